@@ -1,0 +1,8 @@
+//! The numerical core: no I/O, no async runtime, no SQL, no HTTP.
+
+pub mod doe;
+pub mod gp;
+pub mod optim;
+pub mod score;
+pub mod sim;
+pub mod study;

@@ -1,0 +1,8 @@
+//! The simulation core: integrators, signal metrics and the vehicle models.
+
+pub mod models;
+pub mod ode;
+pub mod registry;
+pub mod signal;
+
+pub use registry::{Model, ModelInfo, ParamInfo, ResponseInfo, SimError, VehicleDatum, find_model, models};

@@ -1,0 +1,507 @@
+//! `ev-cornering`: the Formula-style electric car of paper 003 on a radius-5 m circle.
+//!
+//! Five decoupled linear equations of the paper's section 2.1/2.2.3, driven by a cosine
+//! accelerate / cruise / decelerate speed profile:
+//!
+//! ```text
+//! pitch   I_yy θ'' = m a_x h - (k_f a² + k_r b²) θ - (c_f a² + c_r b²) θ'
+//! roll    I_xx φ'' = m a_yr h - (k_f t_f² + k_r t_r²) φ - (c_f t_f² + c_r t_r²) φ'
+//! heave   m z''    = m a_yr h / t_f - (c_f + c_r) z' - (k_f + k_r) z
+//! lateral m y''    = m v²/R - (c_f + c_r) y' - (k_f + k_r) y
+//! yaw     I_z r'   = m v²/L tan(δ) h - (c_f a² + c_r b²) r,   δ = atan(L/R), L = a + b
+//! with a_x = dv/dt and a_yr = v²/R + (1/R) dv/dt (written as in the paper).
+//! ```
+//!
+//! Integrated by fixed-step RK4 (the paper used MATLAB's ode45 with a 1 ms output step; the
+//! system is linear and non-stiff, so RK4 at 1 ms is converged to ~1e-10, see the tests).
+//! Every assumption the paper leaves open is listed in `docs/models/ev-cornering.md`.
+
+use crate::core::score::{Objectives, Sense, Term};
+use crate::core::sim::ode::{rk4_scratch, rk4_step};
+use crate::core::sim::registry::{
+    Model, ModelInfo, ParamInfo, ResponseInfo, SimError, VehicleDatum, check_inputs,
+};
+use crate::core::sim::signal::rms_time;
+
+/// Suspension design parameters (per axle, as the paper's equations use them).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Suspension {
+    /// Front spring stiffness.
+    pub front_stiffness_n_per_m: f64,
+    /// Rear spring stiffness.
+    pub rear_stiffness_n_per_m: f64,
+    /// Front damping coefficient.
+    pub front_damping_n_s_per_m: f64,
+    /// Rear damping coefficient.
+    pub rear_damping_n_s_per_m: f64,
+}
+
+/// Vehicle data (paper 003 Table 1, plus the yaw inertia it lacks) and scenario settings.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Vehicle {
+    /// Sprung mass.
+    pub sprung_mass_kg: f64,
+    /// Pitch moment of inertia.
+    pub pitch_inertia_kg_m2: f64,
+    /// Roll moment of inertia.
+    pub roll_inertia_kg_m2: f64,
+    /// Yaw moment of inertia (not in the paper).
+    pub yaw_inertia_kg_m2: f64,
+    /// CG to front axle, `a`.
+    pub cg_to_front_axle_m: f64,
+    /// CG to rear axle, `b`.
+    pub cg_to_rear_axle_m: f64,
+    /// Half track width, `t_f = t_r`.
+    pub half_track_m: f64,
+    /// CG height above ground.
+    pub cg_height_m: f64,
+    /// Radius of the circular track.
+    pub track_radius_m: f64,
+    /// Cruise speed.
+    pub cruise_speed_m_per_s: f64,
+    /// End of the acceleration phase.
+    pub accel_end_s: f64,
+    /// End of the cruise phase.
+    pub cruise_end_s: f64,
+    /// End of the run (standstill).
+    pub duration_s: f64,
+    /// Integration and output step.
+    pub time_step_s: f64,
+}
+
+/// Speed and longitudinal acceleration at time `t_s` of the cosine profile.
+pub fn speed_profile(v: &Vehicle, t_s: f64) -> (f64, f64) {
+    use std::f64::consts::PI;
+    let vc = v.cruise_speed_m_per_s;
+    if t_s <= 0.0 {
+        (0.0, 0.0)
+    } else if t_s < v.accel_end_s {
+        let w = PI / v.accel_end_s;
+        (0.5 * vc * (1.0 - (w * t_s).cos()), 0.5 * vc * w * (w * t_s).sin())
+    } else if t_s <= v.cruise_end_s {
+        (vc, 0.0)
+    } else if t_s < v.duration_s {
+        let w = PI / (v.duration_s - v.cruise_end_s);
+        let tau = t_s - v.cruise_end_s;
+        (0.5 * vc * (1.0 + (w * tau).cos()), -0.5 * vc * w * (w * tau).sin())
+    } else {
+        (0.0, 0.0)
+    }
+}
+
+/// External loads at one instant.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Loads {
+    /// Pitch moment `M_θ`.
+    pub pitch_moment_n_m: f64,
+    /// Roll moment `M_φ`.
+    pub roll_moment_n_m: f64,
+    /// Heave force `F_z`.
+    pub heave_force_n: f64,
+    /// Lateral force `F_y`.
+    pub lateral_force_n: f64,
+    /// Yaw moment `M_yaw`.
+    pub yaw_moment_n_m: f64,
+}
+
+/// The paper's loads from the speed profile on the circle.
+pub fn cornering_loads(v: &Vehicle, t_s: f64) -> Loads {
+    let (speed, accel) = speed_profile(v, t_s);
+    let m = v.sprung_mass_kg;
+    let h = v.cg_height_m;
+    let r = v.track_radius_m;
+    let wheelbase = v.cg_to_front_axle_m + v.cg_to_rear_axle_m;
+    let steer = (wheelbase / r).atan();
+    // Paper 003, roll and heave sections: a_y = v²/R + (1/R) dv/dt, as written.
+    let a_y_roll = speed * speed / r + accel / r;
+    Loads {
+        pitch_moment_n_m: m * accel * h,
+        roll_moment_n_m: m * a_y_roll * h,
+        heave_force_n: m * a_y_roll * h / v.half_track_m,
+        lateral_force_n: m * speed * speed / r,
+        yaw_moment_n_m: m * speed * speed / wheelbase * steer.tan() * h,
+    }
+}
+
+/// State indices.
+const THETA: usize = 0;
+const PHI: usize = 2;
+const Z: usize = 4;
+const Y: usize = 6;
+const R: usize = 8;
+/// Number of states.
+pub const STATES: usize = 9;
+
+/// Time histories of one run, sampled every `time_step_s` from 0 to the end.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct Trajectory {
+    /// Sample times.
+    pub time_s: Vec<f64>,
+    /// Pitch angle θ.
+    pub pitch_rad: Vec<f64>,
+    /// Pitch acceleration θ''.
+    pub pitch_acc_rad_per_s2: Vec<f64>,
+    /// Roll angle φ.
+    pub roll_rad: Vec<f64>,
+    /// Roll acceleration φ''.
+    pub roll_acc_rad_per_s2: Vec<f64>,
+    /// Heave displacement z.
+    pub heave_m: Vec<f64>,
+    /// Heave acceleration z''.
+    pub heave_acc_m_per_s2: Vec<f64>,
+    /// Lateral sway acceleration y''.
+    pub lateral_acc_m_per_s2: Vec<f64>,
+    /// Yaw rate r.
+    pub yaw_rate_rad_per_s: Vec<f64>,
+}
+
+/// Derivatives of the state under `loads`.
+fn rhs(v: &Vehicle, s: &Suspension, loads: &Loads, y: &[f64], dy: &mut [f64]) {
+    let (a, b, t) = (v.cg_to_front_axle_m, v.cg_to_rear_axle_m, v.half_track_m);
+    let (kf, kr) = (s.front_stiffness_n_per_m, s.rear_stiffness_n_per_m);
+    let (cf, cr) = (s.front_damping_n_s_per_m, s.rear_damping_n_s_per_m);
+    let m = v.sprung_mass_kg;
+    dy[THETA] = y[THETA + 1];
+    dy[THETA + 1] = (loads.pitch_moment_n_m
+        - (kf * a * a + kr * b * b) * y[THETA]
+        - (cf * a * a + cr * b * b) * y[THETA + 1])
+        / v.pitch_inertia_kg_m2;
+    dy[PHI] = y[PHI + 1];
+    dy[PHI + 1] = (loads.roll_moment_n_m - (kf + kr) * t * t * y[PHI] - (cf + cr) * t * t * y[PHI + 1])
+        / v.roll_inertia_kg_m2;
+    dy[Z] = y[Z + 1];
+    dy[Z + 1] = (loads.heave_force_n - (cf + cr) * y[Z + 1] - (kf + kr) * y[Z]) / m;
+    dy[Y] = y[Y + 1];
+    dy[Y + 1] = (loads.lateral_force_n - (cf + cr) * y[Y + 1] - (kf + kr) * y[Y]) / m;
+    dy[R] = (loads.yaw_moment_n_m - (cf * a * a + cr * b * b) * y[R]) / v.yaw_inertia_kg_m2;
+}
+
+/// Integrates from `initial` under `loads(t)` with the vehicle's time step and duration.
+pub fn simulate<L>(v: &Vehicle, s: &Suspension, loads: L, initial: [f64; STATES]) -> Result<Trajectory, SimError>
+where
+    L: Fn(f64) -> Loads,
+{
+    let dt = v.time_step_s;
+    let steps = (v.duration_s / dt).round() as usize;
+    let mut tr = Trajectory::default();
+    let mut y = initial;
+    let mut dy = [0.0; STATES];
+    let mut k = rk4_scratch(STATES);
+    let f = |t: f64, y: &[f64], dy: &mut [f64]| rhs(v, s, &loads(t), y, dy);
+    for i in 0..=steps {
+        let t = i as f64 * dt;
+        if y.iter().any(|x| !x.is_finite()) {
+            return Err(SimError::Diverged { t_s: t });
+        }
+        f(t, &y, &mut dy);
+        tr.time_s.push(t);
+        tr.pitch_rad.push(y[THETA]);
+        tr.pitch_acc_rad_per_s2.push(dy[THETA + 1]);
+        tr.roll_rad.push(y[PHI]);
+        tr.roll_acc_rad_per_s2.push(dy[PHI + 1]);
+        tr.heave_m.push(y[Z]);
+        tr.heave_acc_m_per_s2.push(dy[Z + 1]);
+        tr.lateral_acc_m_per_s2.push(dy[Y + 1]);
+        tr.yaw_rate_rad_per_s.push(y[R]);
+        if i < steps {
+            rk4_step(&f, t, dt, &mut y, &mut k);
+        }
+    }
+    Ok(tr)
+}
+
+/// The model as the registry serves it.
+#[derive(Debug)]
+pub struct EvCornering {
+    info: ModelInfo,
+}
+
+impl Default for EvCornering {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+/// The default vehicle: paper 003 Table 1 and section 2.2.2.
+pub const PAPER_VEHICLE: Vehicle = Vehicle {
+    sprung_mass_kg: 243.0,
+    pitch_inertia_kg_m2: 105.0,
+    roll_inertia_kg_m2: 65.0,
+    yaw_inertia_kg_m2: 140.0,
+    cg_to_front_axle_m: 0.61,
+    cg_to_rear_axle_m: 0.50,
+    half_track_m: 0.55,
+    cg_height_m: 0.25,
+    track_radius_m: 5.0,
+    cruise_speed_m_per_s: 3.5,
+    accel_end_s: 3.0,
+    cruise_end_s: 7.0,
+    duration_s: 10.0,
+    time_step_s: 0.001,
+};
+
+impl EvCornering {
+    /// Builds the catalogue entry.
+    pub fn new() -> Self {
+        let p = |name, unit, description, lo, hi, min, max| ParamInfo {
+            name,
+            unit,
+            description,
+            default_low: lo,
+            default_high: hi,
+            nominal: 0.5 * (lo + hi),
+            min_allowed: min,
+            max_allowed: max,
+        };
+        let d = |name, unit, description, default, min, max| VehicleDatum {
+            name,
+            unit,
+            description,
+            default,
+            min_allowed: min,
+            max_allowed: max,
+        };
+        let r = |name, unit, description| ResponseInfo {
+            name,
+            unit,
+            description,
+        };
+        let v = PAPER_VEHICLE;
+        let info = ModelInfo {
+            name: "ev-cornering",
+            title: "Formula-style EV on a 5 m circle: linear pitch, roll, heave, lateral and yaw (paper 003)",
+            source: "003_54723dc39de33e00: Optimization of EV Suspension Parameters Using Data-Driven Surrogate Modeling",
+            parameters: vec![
+                p("front_spring_stiffness_n_per_m", "N/m", "front spring stiffness k_f (paper: 18-35 N/mm)", 18_000.0, 35_000.0, 1_000.0, 500_000.0),
+                p("rear_spring_stiffness_n_per_m", "N/m", "rear spring stiffness k_r (paper: 18-35 N/mm)", 18_000.0, 35_000.0, 1_000.0, 500_000.0),
+                p("front_damping_n_s_per_m", "N s/m", "front equivalent damping c_f (paper: 1.5-2.5 N s/mm)", 1_500.0, 2_500.0, 10.0, 50_000.0),
+                p("rear_damping_n_s_per_m", "N s/m", "rear equivalent damping c_r (paper: 1.5-2.5 N s/mm)", 1_500.0, 2_500.0, 10.0, 50_000.0),
+            ],
+            vehicle: vec![
+                d("sprung_mass_kg", "kg", "sprung mass m_s (Table 1)", v.sprung_mass_kg, 1.0, 100_000.0),
+                d("pitch_inertia_kg_m2", "kg m^2", "pitch moment of inertia I_yy (Table 1)", v.pitch_inertia_kg_m2, 0.1, 1e6),
+                d("roll_inertia_kg_m2", "kg m^2", "roll moment of inertia I_xx (Table 1)", v.roll_inertia_kg_m2, 0.1, 1e6),
+                d("yaw_inertia_kg_m2", "kg m^2", "yaw moment of inertia I_z (not in the paper; estimate from shared/reference physics.md 5.2)", v.yaw_inertia_kg_m2, 0.1, 1e6),
+                d("cg_to_front_axle_m", "m", "CG to front axle a (Table 1)", v.cg_to_front_axle_m, 0.01, 10.0),
+                d("cg_to_rear_axle_m", "m", "CG to rear axle b (Table 1)", v.cg_to_rear_axle_m, 0.01, 10.0),
+                d("half_track_m", "m", "half track width t_f = t_r (Table 1)", v.half_track_m, 0.01, 5.0),
+                d("cg_height_m", "m", "CG height h_cg (Table 1)", v.cg_height_m, 0.0, 5.0),
+                d("track_radius_m", "m", "radius of the circular track (section 2.2.2)", v.track_radius_m, 0.5, 10_000.0),
+                d("cruise_speed_m_per_s", "m/s", "cruise speed (section 2.2.2)", v.cruise_speed_m_per_s, 0.0, 100.0),
+                d("accel_end_s", "s", "end of the cosine acceleration phase (section 2.2.2)", v.accel_end_s, 0.01, 600.0),
+                d("cruise_end_s", "s", "end of the constant-speed phase (section 2.2.2)", v.cruise_end_s, 0.01, 600.0),
+                d("duration_s", "s", "end of the deceleration phase and of the run (section 2.2.2)", v.duration_s, 0.02, 600.0),
+                d("time_step_s", "s", "RK4 step and output step (section 2.2.2: 1 ms)", v.time_step_s, 1e-5, 0.01),
+            ],
+            responses: vec![
+                r("pitch_angle_rms", "rad", "RMS of the pitch angle θ over the run"),
+                r("pitch_acceleration_rms", "rad/s^2", "RMS of the pitch angular acceleration θ''"),
+                r("roll_angle_rms", "rad", "RMS of the roll angle φ"),
+                r("roll_acceleration_rms", "rad/s^2", "RMS of the roll angular acceleration φ''"),
+                r("heave_acceleration_rms", "m/s^2", "RMS of the heave acceleration z''"),
+                r("lateral_acceleration_rms", "m/s^2", "RMS of the lateral sway acceleration y''"),
+                r("yaw_rate_gain_rms", "1/s", "RMS of the yaw-rate gain r/δ (yaw rate over the constant road-wheel angle δ = atan(L/R))"),
+            ],
+            default_objectives: paper_objectives(),
+        };
+        Self { info }
+    }
+}
+
+/// Paper 003 section 2.2.4: handling 0.4 G_yaw + 0.35 (1 - φ) + 0.25 (1 - a_y),
+/// comfort 0.45 (1 - a_z) + 0.30 (1 - θ'') + 0.25 (1 - φ'').
+pub fn paper_objectives() -> Objectives {
+    let t = |response: &str, weight, sense| Term {
+        response: response.into(),
+        weight,
+        sense,
+    };
+    Objectives {
+        handling: vec![
+            t("yaw_rate_gain_rms", 0.40, Sense::Maximize),
+            t("roll_angle_rms", 0.35, Sense::Minimize),
+            t("lateral_acceleration_rms", 0.25, Sense::Minimize),
+        ],
+        comfort: vec![
+            t("heave_acceleration_rms", 0.45, Sense::Minimize),
+            t("pitch_acceleration_rms", 0.30, Sense::Minimize),
+            t("roll_acceleration_rms", 0.25, Sense::Minimize),
+        ],
+    }
+}
+
+impl Vehicle {
+    fn from_slice(x: &[f64]) -> Self {
+        Self {
+            sprung_mass_kg: x[0],
+            pitch_inertia_kg_m2: x[1],
+            roll_inertia_kg_m2: x[2],
+            yaw_inertia_kg_m2: x[3],
+            cg_to_front_axle_m: x[4],
+            cg_to_rear_axle_m: x[5],
+            half_track_m: x[6],
+            cg_height_m: x[7],
+            track_radius_m: x[8],
+            cruise_speed_m_per_s: x[9],
+            accel_end_s: x[10],
+            cruise_end_s: x[11],
+            duration_s: x[12],
+            time_step_s: x[13],
+        }
+    }
+}
+
+/// The seven responses of one run, in the registry's order.
+pub fn responses(v: &Vehicle, s: &Suspension) -> Result<[f64; 7], SimError> {
+    let tr = simulate(v, s, |t| cornering_loads(v, t), [0.0; STATES])?;
+    let dt = v.time_step_s;
+    let steer = ((v.cg_to_front_axle_m + v.cg_to_rear_axle_m) / v.track_radius_m).atan();
+    let gain: Vec<f64> = tr.yaw_rate_rad_per_s.iter().map(|r| r / steer).collect();
+    Ok([
+        rms_time(&tr.pitch_rad, dt),
+        rms_time(&tr.pitch_acc_rad_per_s2, dt),
+        rms_time(&tr.roll_rad, dt),
+        rms_time(&tr.roll_acc_rad_per_s2, dt),
+        rms_time(&tr.heave_acc_m_per_s2, dt),
+        rms_time(&tr.lateral_acc_m_per_s2, dt),
+        rms_time(&gain, dt),
+    ])
+}
+
+impl Model for EvCornering {
+    fn info(&self) -> &ModelInfo {
+        &self.info
+    }
+
+    fn evaluate(&self, params: &[f64], vehicle: &[f64]) -> Result<Vec<f64>, SimError> {
+        check_inputs(&self.info, params, vehicle)?;
+        let v = Vehicle::from_slice(vehicle);
+        let phase_order = |name: &str, value, min, max| {
+            if value > min && value < max {
+                Ok(())
+            } else {
+                Err(SimError::OutOfRange { name: name.into(), value, min, max })
+            }
+        };
+        phase_order("cruise_end_s", v.cruise_end_s, v.accel_end_s, v.duration_s)?;
+        let steps = v.duration_s / v.time_step_s;
+        if steps > 2.0e6 {
+            return Err(SimError::OutOfRange {
+                name: "time_step_s".into(),
+                value: v.time_step_s,
+                min: v.duration_s / 2.0e6,
+                max: 0.01,
+            });
+        }
+        let s = Suspension {
+            front_stiffness_n_per_m: params[0],
+            rear_stiffness_n_per_m: params[1],
+            front_damping_n_s_per_m: params[2],
+            rear_damping_n_s_per_m: params[3],
+        };
+        Ok(responses(&v, &s)?.to_vec())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const NOMINAL: Suspension = Suspension {
+        front_stiffness_n_per_m: 26_500.0,
+        rear_stiffness_n_per_m: 26_500.0,
+        front_damping_n_s_per_m: 2_000.0,
+        rear_damping_n_s_per_m: 2_000.0,
+    };
+
+    #[test]
+    fn steady_roll_under_constant_lateral_acceleration_equals_the_closed_form() {
+        // φ_ss = m a_y h / ((k_f + k_r) t²): the static balance of the roll equation.
+        let v = Vehicle { duration_s: 20.0, ..PAPER_VEHICLE };
+        let a_y = 2.45;
+        let m = v.sprung_mass_kg * a_y * v.cg_height_m;
+        let tr = simulate(&v, &NOMINAL, |_| Loads { roll_moment_n_m: m, ..Loads::default() }, [0.0; STATES]).unwrap();
+        let expected = m / ((NOMINAL.front_stiffness_n_per_m + NOMINAL.rear_stiffness_n_per_m) * v.half_track_m.powi(2));
+        let last = *tr.roll_rad.last().unwrap();
+        // Roll decays with ζω ≈ 17 1/s, so after 20 s the transient is below 1e-100 of it;
+        // what is left is RK4 round-off, far under 1e-9 relative.
+        assert!(((last - expected) / expected).abs() < 1e-9, "{last} vs {expected}");
+    }
+
+    #[test]
+    fn free_heave_decay_matches_the_damped_oscillator() {
+        // z(0) = 1 cm, no load: z(t) = z0 e^{-ζωt}(cos ω_d t + ζω/ω_d sin ω_d t).
+        let v = Vehicle { duration_s: 2.0, ..PAPER_VEHICLE };
+        let s = Suspension { front_damping_n_s_per_m: 300.0, rear_damping_n_s_per_m: 300.0, ..NOMINAL };
+        let mut init = [0.0; STATES];
+        init[Z] = 0.01;
+        let tr = simulate(&v, &s, |_| Loads::default(), init).unwrap();
+        let k = s.front_stiffness_n_per_m + s.rear_stiffness_n_per_m;
+        let c = s.front_damping_n_s_per_m + s.rear_damping_n_s_per_m;
+        let wn = (k / v.sprung_mass_kg).sqrt();
+        let zeta = c / (2.0 * (k * v.sprung_mass_kg).sqrt());
+        let wd = wn * (1.0 - zeta * zeta).sqrt();
+        let max_err = tr
+            .time_s
+            .iter()
+            .zip(&tr.heave_m)
+            .map(|(&t, &z)| {
+                let exact = 0.01 * (-zeta * wn * t).exp() * ((wd * t).cos() + zeta * wn / wd * (wd * t).sin());
+                (z - exact).abs()
+            })
+            .fold(0.0, f64::max);
+        // RK4 local error ~ (ω dt)^5/120 per step with ω dt ≈ 0.015: ~1e-11 of z0 per step.
+        assert!(max_err < 1e-10, "max error {max_err}");
+        // Frequency and damping ratio recovered from successive peaks (logarithmic decrement).
+        let peaks: Vec<(f64, f64)> = (1..tr.heave_m.len() - 1)
+            .filter(|&i| tr.heave_m[i] > tr.heave_m[i - 1] && tr.heave_m[i] >= tr.heave_m[i + 1])
+            .map(|i| (tr.time_s[i], tr.heave_m[i]))
+            .collect();
+        let (t1, z1) = peaks[0];
+        let (t2, z2) = peaks[1];
+        let delta = (z1 / z2).ln();
+        let zeta_est = delta / (4.0 * std::f64::consts::PI.powi(2) + delta * delta).sqrt();
+        let wd_est = 2.0 * std::f64::consts::PI / (t2 - t1);
+        // Peak times are quantised to dt = 1 ms on a 0.4 s period: 0.5 % on the frequency.
+        assert!((wd_est / wd - 1.0).abs() < 5e-3, "ω_d {wd_est} vs {wd}");
+        assert!((zeta_est / zeta - 1.0).abs() < 1e-2, "ζ {zeta_est} vs {zeta}");
+    }
+
+    #[test]
+    fn halving_the_time_step_changes_the_responses_as_a_fourth_order_method_predicts() {
+        let run = |dt: f64| responses(&Vehicle { time_step_s: dt, ..PAPER_VEHICLE }, &NOMINAL).unwrap();
+        let (r1, r2, r4) = (run(2e-3), run(1e-3), run(5e-4));
+        for k in 0..7 {
+            let d1 = (r1[k] - r2[k]).abs();
+            let d2 = (r2[k] - r4[k]).abs();
+            let rel = d2 / r4[k].abs();
+            // At the paper's 1 ms step the change on halving is tiny...
+            assert!(rel < 1e-6, "response {k}: relative change {rel}");
+            // ...and shrinks at least 8x per halving (16x is the leading-order RK4/Simpson rate;
+            // round-off dominates once the difference is near 1e-13, so that case passes).
+            assert!(d2 < 1e-13 * r4[k].abs() || d1 / d2 > 8.0, "response {k}: {d1} then {d2}");
+        }
+    }
+
+    #[test]
+    fn stiffer_springs_reduce_roll_and_lower_damping_raises_yaw_rate_gain() {
+        // Paper 003 section 3.1.1: stiffness lowers roll; lower damping gives higher yaw gain.
+        let base = responses(&PAPER_VEHICLE, &NOMINAL).unwrap();
+        let stiff = responses(&PAPER_VEHICLE, &Suspension { front_stiffness_n_per_m: 35_000.0, rear_stiffness_n_per_m: 35_000.0, ..NOMINAL }).unwrap();
+        let soft_damped = responses(&PAPER_VEHICLE, &Suspension { front_damping_n_s_per_m: 1_500.0, rear_damping_n_s_per_m: 1_500.0, ..NOMINAL }).unwrap();
+        assert!(stiff[2] < base[2]);
+        assert!(soft_damped[6] > base[6]);
+    }
+
+    #[test]
+    fn the_model_rejects_inputs_outside_their_ranges() {
+        let m = EvCornering::new();
+        let veh: Vec<f64> = m.info.vehicle.iter().map(|d| d.default).collect();
+        assert!(matches!(m.evaluate(&[-1.0, 2e4, 2e3, 2e3], &veh), Err(SimError::OutOfRange { .. })));
+        assert!(matches!(m.evaluate(&[2e4, 2e4, 2e3], &veh), Err(SimError::Arity { .. })));
+        let mut bad = veh.clone();
+        bad[11] = 2.0; // cruise ends before acceleration ends
+        assert!(matches!(m.evaluate(&[2e4, 2e4, 2e3, 2e3], &bad), Err(SimError::OutOfRange { .. })));
+        assert_eq!(m.evaluate(&[2e4, 2e4, 2e3, 2e3], &veh).unwrap().len(), 7);
+    }
+}

@@ -1,0 +1,3 @@
+//! One module per vehicle model.
+
+pub mod ev_cornering;
