@@ -4,4 +4,10 @@
 //! Layers (see ARCHITECTURE.md): [`core`] (numerics, no I/O) ← [`runner`] (executes jobs) ←
 //! [`http`] (REST); [`store`] is the only module with SQL.
 
+pub mod app;
+pub mod cli;
+pub mod config;
 pub mod core;
+pub mod http;
+pub mod runner;
+pub mod store;

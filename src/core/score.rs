@@ -126,10 +126,22 @@ mod tests {
     fn scores_follow_the_papers_weighted_formula() {
         let obj = Objectives {
             handling: vec![
-                Term { response: "a".into(), weight: 0.4, sense: Sense::Maximize },
-                Term { response: "b".into(), weight: 0.6, sense: Sense::Minimize },
+                Term {
+                    response: "a".into(),
+                    weight: 0.4,
+                    sense: Sense::Maximize,
+                },
+                Term {
+                    response: "b".into(),
+                    weight: 0.6,
+                    sense: Sense::Minimize,
+                },
             ],
-            comfort: vec![Term { response: "b".into(), weight: 1.0, sense: Sense::Minimize }],
+            comfort: vec![Term {
+                response: "b".into(),
+                weight: 1.0,
+                sense: Sense::Minimize,
+            }],
         };
         let r = obj.resolve(&["a", "b"]).unwrap();
         let rows = vec![vec![0.0, 10.0], vec![2.0, 20.0], vec![1.0, 15.0]];

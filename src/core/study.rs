@@ -17,7 +17,12 @@ pub struct Ratio {
 
 /// The paper's nine ratios, 0.1:0.9 to 0.9:0.1.
 pub fn paper_ratios() -> Vec<Ratio> {
-    (1..=9).map(|i| Ratio { handling: i as f64 / 10.0, comfort: 1.0 - i as f64 / 10.0 }).collect()
+    (1..=9)
+        .map(|i| Ratio {
+            handling: i as f64 / 10.0,
+            comfort: 1.0 - i as f64 / 10.0,
+        })
+        .collect()
 }
 
 /// Evaluated samples of a job: unit-box inputs and raw responses.
@@ -45,20 +50,52 @@ pub struct Surrogates {
 }
 
 /// Scores every sample and fits one process per objective (the paper's way).
-pub fn fit_surrogates(ev: &Evaluated, obj: &ResolvedObjectives, settings: &GpSettings) -> Result<Surrogates, GpError> {
-    let normalisation = Normalisation::from_samples(&ev.responses).ok_or(GpError::TooFewPoints { min: 3, got: 0 })?;
-    let scores: Vec<(f64, f64)> = ev.responses.iter().map(|r| obj.scores(&normalisation, r)).collect();
+pub fn fit_surrogates(
+    ev: &Evaluated,
+    obj: &ResolvedObjectives,
+    settings: &GpSettings,
+) -> Result<Surrogates, GpError> {
+    let normalisation = Normalisation::from_samples(&ev.responses)
+        .ok_or(GpError::TooFewPoints { min: 3, got: 0 })?;
+    let scores: Vec<(f64, f64)> = ev
+        .responses
+        .iter()
+        .map(|r| obj.scores(&normalisation, r))
+        .collect();
     let h: Vec<f64> = scores.iter().map(|s| s.0).collect();
     let c: Vec<f64> = scores.iter().map(|s| s.1).collect();
     let handling = Gp::fit(&ev.unit_x, &h, settings)?;
-    let comfort = Gp::fit(&ev.unit_x, &c, &GpSettings { seed: settings.seed.wrapping_add(1), ..*settings })?;
-    Ok(Surrogates { handling, comfort, normalisation, scores })
+    let comfort = Gp::fit(
+        &ev.unit_x,
+        &c,
+        &GpSettings {
+            seed: settings.seed.wrapping_add(1),
+            ..*settings
+        },
+    )?;
+    Ok(Surrogates {
+        handling,
+        comfort,
+        normalisation,
+        scores,
+    })
 }
 
 /// Rebuilds stored surrogates from their hyperparameters.
-pub fn rebuild_surrogates(ev: &Evaluated, obj: &ResolvedObjectives, kernel: Kernel, handling: (&[f64], f64), comfort: (&[f64], f64)) -> Result<Surrogates, GpError> {
-    let normalisation = Normalisation::from_samples(&ev.responses).ok_or(GpError::TooFewPoints { min: 3, got: 0 })?;
-    let scores: Vec<(f64, f64)> = ev.responses.iter().map(|r| obj.scores(&normalisation, r)).collect();
+pub fn rebuild_surrogates(
+    ev: &Evaluated,
+    obj: &ResolvedObjectives,
+    kernel: Kernel,
+    handling: (&[f64], f64),
+    comfort: (&[f64], f64),
+) -> Result<Surrogates, GpError> {
+    let normalisation = Normalisation::from_samples(&ev.responses)
+        .ok_or(GpError::TooFewPoints { min: 3, got: 0 })?;
+    let scores: Vec<(f64, f64)> = ev
+        .responses
+        .iter()
+        .map(|r| obj.scores(&normalisation, r))
+        .collect();
     let h: Vec<f64> = scores.iter().map(|s| s.0).collect();
     let c: Vec<f64> = scores.iter().map(|s| s.1).collect();
     Ok(Surrogates {
@@ -97,18 +134,35 @@ impl Surrogates {
 
     /// Maximises the weighted sum of the surrogate means over the unit box from several starts:
     /// the three best evaluated samples for this ratio and `extra_starts` Latin-hypercube points.
-    pub fn maximise(&self, ratio: Ratio, train_x: &[Vec<f64>], extra_starts: usize, seed: u64) -> Vec<f64> {
+    pub fn maximise(
+        &self,
+        ratio: Ratio,
+        train_x: &[Vec<f64>],
+        extra_starts: usize,
+        seed: u64,
+    ) -> Vec<f64> {
         let d = train_x[0].len();
         let mut ranked: Vec<usize> = (0..train_x.len()).collect();
         let total = |i: usize| ratio.handling * self.scores[i].0 + ratio.comfort * self.scores[i].1;
         ranked.sort_by(|&a, &b| total(b).total_cmp(&total(a)));
-        let mut starts: Vec<Vec<f64>> = ranked.iter().take(3).map(|&i| train_x[i].clone()).collect();
-        starts.extend(latin_hypercube(&LhsSettings { samples: extra_starts, dims: d, criterion: LhsCriterion::Random, iterations: 0, seed }));
+        let mut starts: Vec<Vec<f64>> =
+            ranked.iter().take(3).map(|&i| train_x[i].clone()).collect();
+        starts.extend(latin_hypercube(&LhsSettings {
+            samples: extra_starts,
+            dims: d,
+            criterion: LhsCriterion::Random,
+            iterations: 0,
+            seed,
+        }));
         let f = |u: &[f64]| {
             let (mh, gh) = self.handling.mean_and_gradient(u);
             let (mc, gc) = self.comfort.mean_and_gradient(u);
             let v = -(ratio.handling * mh + ratio.comfort * mc);
-            let g = gh.iter().zip(&gc).map(|(a, b)| -(ratio.handling * a + ratio.comfort * b)).collect();
+            let g = gh
+                .iter()
+                .zip(&gc)
+                .map(|(a, b)| -(ratio.handling * a + ratio.comfort * b))
+                .collect();
             Some((v, g))
         };
         let (lo, hi) = (vec![0.0; d], vec![1.0; d]);
@@ -137,9 +191,16 @@ pub struct Recommendation {
 }
 
 /// Scores of one run with the samples' normalisation.
-pub fn verified_scores(sur: &Surrogates, obj: &ResolvedObjectives, responses: &[f64]) -> (f64, f64) {
+pub fn verified_scores(
+    sur: &Surrogates,
+    obj: &ResolvedObjectives,
+    responses: &[f64],
+) -> (f64, f64) {
     obj.scores(&sur.normalisation, responses)
 }
+
+/// Runs the simulator at a real-unit point, returning its raw responses (`None` on failure).
+pub type Evaluator<'a> = &'a dyn Fn(&[f64]) -> Option<Vec<f64>>;
 
 /// Builds the recommendation for each ratio. `evaluate` runs the simulator at a real-unit
 /// point (returning raw responses) when the model is built in; `None` skips verification.
@@ -150,7 +211,7 @@ pub fn recommend(
     ev: &Evaluated,
     ratios: &[Ratio],
     seed: u64,
-    evaluate: Option<&dyn Fn(&[f64]) -> Option<Vec<f64>>>,
+    evaluate: Option<Evaluator<'_>>,
 ) -> Vec<Recommendation> {
     ratios
         .iter()
@@ -166,8 +227,16 @@ pub fn recommend(
                     ta.total_cmp(&tb)
                 })
                 .expect("at least one sample");
-            let verified = evaluate.and_then(|f| f(&params)).map(|r| verified_scores(sur, obj, &r));
-            Recommendation { ratio, params, predicted: sur.predict(&u, ratio), best_sample: (ev.index[bi], bs), verified }
+            let verified = evaluate
+                .and_then(|f| f(&params))
+                .map(|r| verified_scores(sur, obj, &r));
+            Recommendation {
+                ratio,
+                params,
+                predicted: sur.predict(&u, ratio),
+                best_sample: (ev.index[bi], bs),
+                verified,
+            }
         })
         .collect()
 }
@@ -218,7 +287,15 @@ pub fn pareto_front(sur: &Surrogates, space: &Space, ev: &Evaluated, seed: u64) 
     let sweep: Vec<(f64, Vec<f64>, (f64, f64))> = (0..FRONT_SWEEP_RATIOS)
         .map(|k| {
             let w = k as f64 / (FRONT_SWEEP_RATIOS - 1) as f64;
-            let u = sur.maximise(Ratio { handling: w, comfort: 1.0 - w }, &ev.unit_x, 4, seed.wrapping_add(1000 + k as u64));
+            let u = sur.maximise(
+                Ratio {
+                    handling: w,
+                    comfort: 1.0 - w,
+                },
+                &ev.unit_x,
+                4,
+                seed.wrapping_add(1000 + k as u64),
+            );
             let p = (sur.handling.predict(&u).mean, sur.comfort.predict(&u).mean);
             (w, u, p)
         })
@@ -226,7 +303,14 @@ pub fn pareto_front(sur: &Surrogates, space: &Space, ev: &Evaluated, seed: u64) 
     let pts: Vec<(f64, f64)> = sweep.iter().map(|s| s.2).collect();
     for i in non_dominated(&pts) {
         let (w, u, p) = &sweep[i];
-        out.push(FrontPoint { source: FrontSource::Predicted, sample_index: None, ratio_handling: Some(*w), params: space.to_real(u), handling: p.0, comfort: p.1 });
+        out.push(FrontPoint {
+            source: FrontSource::Predicted,
+            sample_index: None,
+            ratio_handling: Some(*w),
+            params: space.to_real(u),
+            handling: p.0,
+            comfort: p.1,
+        });
     }
     out
 }

@@ -132,7 +132,13 @@ fn correlation(kernel: Kernel, x: &[Vec<f64>], l: &[f64], nugget: f64) -> DMatri
     })
 }
 
-fn build_core(kernel: Kernel, x: &[Vec<f64>], ys: &DVector<f64>, l: &[f64], nugget: f64) -> Option<Core> {
+fn build_core(
+    kernel: Kernel,
+    x: &[Vec<f64>],
+    ys: &DVector<f64>,
+    l: &[f64],
+    nugget: f64,
+) -> Option<Core> {
     let n = x.len();
     let chol = Cholesky::new(correlation(kernel, x, l, nugget))?;
     let one = DVector::from_element(n, 1.0);
@@ -142,16 +148,37 @@ fn build_core(kernel: Kernel, x: &[Vec<f64>], ys: &DVector<f64>, l: &[f64], nugg
     let resid = ys - DVector::from_element(n, beta);
     let alpha = chol.solve(&resid);
     let sigma2 = (resid.dot(&alpha) / n as f64).max(1e-300);
-    let log_det: f64 = 2.0 * chol.l_dirty().diagonal().iter().map(|d| d.ln()).sum::<f64>();
-    let lml = -0.5 * n as f64 * (sigma2.ln() + 1.0 + (2.0 * std::f64::consts::PI).ln()) - 0.5 * log_det;
+    let log_det: f64 = 2.0
+        * chol
+            .l_dirty()
+            .diagonal()
+            .iter()
+            .map(|d| d.ln())
+            .sum::<f64>();
+    let lml =
+        -0.5 * n as f64 * (sigma2.ln() + 1.0 + (2.0 * std::f64::consts::PI).ln()) - 0.5 * log_det;
     if !lml.is_finite() {
         return None;
     }
-    Some(Core { chol, beta, sigma2, alpha, rinv_one, one_rinv_one, lml })
+    Some(Core {
+        chol,
+        beta,
+        sigma2,
+        alpha,
+        rinv_one,
+        one_rinv_one,
+        lml,
+    })
 }
 
 /// Concentrated log likelihood and its gradient with respect to `log l`.
-fn lml_and_grad(kernel: Kernel, x: &[Vec<f64>], ys: &DVector<f64>, log_l: &[f64], nugget: f64) -> Option<(f64, Vec<f64>)> {
+fn lml_and_grad(
+    kernel: Kernel,
+    x: &[Vec<f64>],
+    ys: &DVector<f64>,
+    log_l: &[f64],
+    nugget: f64,
+) -> Option<(f64, Vec<f64>)> {
     let l: Vec<f64> = log_l.iter().map(|v| v.exp()).collect();
     let core = build_core(kernel, x, ys, &l, nugget)?;
     let n = x.len();
@@ -194,23 +221,35 @@ impl Gp {
             for s in &starts {
                 let x0: Vec<f64> = s.iter().map(|u| s_lo + u * (s_hi - s_lo)).collect();
                 let r = minimize_box(
-                    |t| lml_and_grad(settings.kernel, x, &ys, t, nugget).map(|(v, g)| (-v, g.iter().map(|v| -v).collect())),
+                    |t| {
+                        lml_and_grad(settings.kernel, x, &ys, t, nugget)
+                            .map(|(v, g)| (-v, g.iter().map(|v| -v).collect()))
+                    },
                     &x0,
                     &vec![lo; d],
                     &vec![hi; d],
                     settings.max_iter,
                     1e-6,
                 );
-                if let Some(r) = r {
-                    if best.as_ref().is_none_or(|b| r.value < b.0) {
-                        best = Some((r.value, r.x));
-                    }
+                if let Some(r) = r
+                    && best.as_ref().is_none_or(|b| r.value < b.0)
+                {
+                    best = Some((r.value, r.x));
                 }
             }
             if let Some((_, log_l)) = best {
                 let l: Vec<f64> = log_l.iter().map(|v| v.exp()).collect();
                 if let Some(core) = build_core(settings.kernel, x, &ys, &l, nugget) {
-                    return Ok(Self { kernel: settings.kernel, x: x.to_vec(), y: y.to_vec(), y_mean, y_std, length_scales: l, nugget, core });
+                    return Ok(Self {
+                        kernel: settings.kernel,
+                        x: x.to_vec(),
+                        y: y.to_vec(),
+                        y_mean,
+                        y_std,
+                        length_scales: l,
+                        nugget,
+                        core,
+                    });
                 }
             }
             if nugget >= MAX_NUGGET {
@@ -222,13 +261,33 @@ impl Gp {
 
     /// Rebuilds a process from stored hyperparameters (no optimisation). Deterministic: the
     /// same data and hyperparameters give the same predictions as the original fit.
-    pub fn with_hyperparameters(x: &[Vec<f64>], y: &[f64], kernel: Kernel, length_scales: &[f64], nugget: f64) -> Result<Self, GpError> {
+    pub fn with_hyperparameters(
+        x: &[Vec<f64>],
+        y: &[f64],
+        kernel: Kernel,
+        length_scales: &[f64],
+        nugget: f64,
+    ) -> Result<Self, GpError> {
         let (ys, y_mean, y_std) = validate_and_standardise(x, y)?;
-        if length_scales.len() != x[0].len() || length_scales.iter().any(|l| !(l.is_finite() && *l > 0.0)) {
-            return Err(GpError::InvalidData("length scales must be positive, one per input".into()));
+        if length_scales.len() != x[0].len()
+            || length_scales.iter().any(|l| !(l.is_finite() && *l > 0.0))
+        {
+            return Err(GpError::InvalidData(
+                "length scales must be positive, one per input".into(),
+            ));
         }
-        let core = build_core(kernel, x, &ys, length_scales, nugget).ok_or(GpError::NotPositiveDefinite { nugget })?;
-        Ok(Self { kernel, x: x.to_vec(), y: y.to_vec(), y_mean, y_std, length_scales: length_scales.to_vec(), nugget, core })
+        let core = build_core(kernel, x, &ys, length_scales, nugget)
+            .ok_or(GpError::NotPositiveDefinite { nugget })?;
+        Ok(Self {
+            kernel,
+            x: x.to_vec(),
+            y: y.to_vec(),
+            y_mean,
+            y_std,
+            length_scales: length_scales.to_vec(),
+            nugget,
+            core,
+        })
     }
 
     /// The kernel.
@@ -257,7 +316,13 @@ impl Gp {
     }
 
     fn cross(&self, p: &[f64]) -> DVector<f64> {
-        DVector::from_iterator(self.x.len(), self.x.iter().map(|xi| self.kernel.corr(Kernel::scaled_distance(p, xi, &self.length_scales))))
+        DVector::from_iterator(
+            self.x.len(),
+            self.x.iter().map(|xi| {
+                self.kernel
+                    .corr(Kernel::scaled_distance(p, xi, &self.length_scales))
+            }),
+        )
     }
 
     /// Posterior mean and standard deviation at a unit-box point, including the uncertainty of
@@ -268,7 +333,10 @@ impl Gp {
         let rinv_r = self.core.chol.solve(&r);
         let u = 1.0 - self.core.rinv_one.dot(&r);
         let var_s = self.core.sigma2 * (1.0 - r.dot(&rinv_r) + u * u / self.core.one_rinv_one);
-        Prediction { mean: self.y_mean + self.y_std * mean_s, sd: self.y_std * var_s.max(0.0).sqrt() }
+        Prediction {
+            mean: self.y_mean + self.y_std * mean_s,
+            sd: self.y_std * var_s.max(0.0).sqrt(),
+        }
     }
 
     /// Posterior mean and its gradient with respect to the unit-box coordinates.
@@ -284,7 +352,10 @@ impl Gp {
                 grad[k] += a * w * (p[k] - xi[k]) / (self.length_scales[k] * self.length_scales[k]);
             }
         }
-        (self.y_mean + self.y_std * mean, grad.into_iter().map(|g| g * self.y_std).collect())
+        (
+            self.y_mean + self.y_std * mean,
+            grad.into_iter().map(|g| g * self.y_std).collect(),
+        )
     }
 
     /// Closed-form leave-one-out residuals (Dubrule 1983, with the GLS mean re-estimated):
@@ -295,7 +366,10 @@ impl Gp {
         (0..self.x.len())
             .map(|i| {
                 let q = rinv[(i, i)] - self.core.rinv_one[i].powi(2) / self.core.one_rinv_one;
-                (self.y_std * self.core.alpha[i] / q, self.y_std * (self.core.sigma2 / q).sqrt())
+                (
+                    self.y_std * self.core.alpha[i] / q,
+                    self.y_std * (self.core.sigma2 / q).sqrt(),
+                )
             })
             .collect()
     }
@@ -307,7 +381,10 @@ impl Gp {
         let ybar = self.y.iter().sum::<f64>() / n;
         let sst: f64 = self.y.iter().map(|v| (v - ybar).powi(2)).sum();
         let sse: f64 = loo.iter().map(|(e, _)| e * e).sum();
-        let z: Vec<f64> = loo.iter().map(|(e, s)| if *s > 0.0 { e / s } else { 0.0 }).collect();
+        let z: Vec<f64> = loo
+            .iter()
+            .map(|(e, s)| if *s > 0.0 { e / s } else { 0.0 })
+            .collect();
         Diagnostics {
             n_samples: loo.len(),
             loo_q2: if sst > 0.0 { 1.0 - sse / sst } else { f64::NAN },
@@ -321,24 +398,44 @@ impl Gp {
     }
 }
 
-fn validate_and_standardise(x: &[Vec<f64>], y: &[f64]) -> Result<(DVector<f64>, f64, f64), GpError> {
+fn validate_and_standardise(
+    x: &[Vec<f64>],
+    y: &[f64],
+) -> Result<(DVector<f64>, f64, f64), GpError> {
     const MIN_POINTS: usize = 3;
     if x.len() < MIN_POINTS {
-        return Err(GpError::TooFewPoints { min: MIN_POINTS, got: x.len() });
+        return Err(GpError::TooFewPoints {
+            min: MIN_POINTS,
+            got: x.len(),
+        });
     }
     if x.len() != y.len() {
-        return Err(GpError::InvalidData(format!("{} inputs but {} outputs", x.len(), y.len())));
+        return Err(GpError::InvalidData(format!(
+            "{} inputs but {} outputs",
+            x.len(),
+            y.len()
+        )));
     }
     let d = x[0].len();
-    if d == 0 || x.iter().any(|r| r.len() != d || r.iter().any(|v| !v.is_finite())) || y.iter().any(|v| !v.is_finite()) {
-        return Err(GpError::InvalidData("inputs must be finite rows of equal length, outputs finite".into()));
+    if d == 0
+        || x.iter()
+            .any(|r| r.len() != d || r.iter().any(|v| !v.is_finite()))
+        || y.iter().any(|v| !v.is_finite())
+    {
+        return Err(GpError::InvalidData(
+            "inputs must be finite rows of equal length, outputs finite".into(),
+        ));
     }
     let n = y.len() as f64;
     let mean = y.iter().sum::<f64>() / n;
     let sd = (y.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / n).sqrt();
     // A constant output is standardised with sd 1: the fit then returns that constant.
     let sd = if sd > 0.0 { sd } else { 1.0 };
-    Ok((DVector::from_iterator(y.len(), y.iter().map(|v| (v - mean) / sd)), mean, sd))
+    Ok((
+        DVector::from_iterator(y.len(), y.iter().map(|v| (v - mean) / sd)),
+        mean,
+        sd,
+    ))
 }
 
 #[cfg(test)]
@@ -346,8 +443,17 @@ mod tests {
     use super::*;
 
     fn data(n: usize, seed: u64) -> (Vec<Vec<f64>>, Vec<f64>) {
-        let x = latin_hypercube(&LhsSettings { samples: n, dims: 3, criterion: LhsCriterion::Maximin, iterations: 2000, seed });
-        let y = x.iter().map(|p| (3.0 * p[0]).sin() + p[1] * p[1] - 0.5 * p[2] + 2.0).collect();
+        let x = latin_hypercube(&LhsSettings {
+            samples: n,
+            dims: 3,
+            criterion: LhsCriterion::Maximin,
+            iterations: 2000,
+            seed,
+        });
+        let y = x
+            .iter()
+            .map(|p| (3.0 * p[0]).sin() + p[1] * p[1] - 0.5 * p[2] + 2.0)
+            .collect();
         (x, y)
     }
 
@@ -355,7 +461,15 @@ mod tests {
     fn posterior_interpolates_the_training_data_up_to_the_nugget() {
         let (x, y) = data(20, 1);
         for kernel in [Kernel::Matern52, Kernel::SquaredExponential] {
-            let gp = Gp::fit(&x, &y, &GpSettings { kernel, ..GpSettings::default() }).unwrap();
+            let gp = Gp::fit(
+                &x,
+                &y,
+                &GpSettings {
+                    kernel,
+                    ..GpSettings::default()
+                },
+            )
+            .unwrap();
             let g = gp.nugget();
             let bound = g * gp.core.alpha.amax() * gp.y_std;
             for (i, (p, v)) in x.iter().zip(&y).enumerate() {
@@ -363,8 +477,14 @@ mod tests {
                 // (C + gI)α = y - β1 gives y_i - μ(x_i) = g α_i exactly (standardised units):
                 // the mean misses the data by the nugget's share and no more.
                 let miss = v - pred.mean;
-                assert!((miss - g * gp.core.alpha[i] * gp.y_std).abs() < 1e-9 + 1e-6 * bound, "{kernel:?}: miss {miss}");
-                assert!(miss.abs() <= bound * (1.0 + 1e-6) + 1e-12, "{kernel:?}: miss {miss} > {bound}");
+                assert!(
+                    (miss - g * gp.core.alpha[i] * gp.y_std).abs() < 1e-9 + 1e-6 * bound,
+                    "{kernel:?}: miss {miss}"
+                );
+                assert!(
+                    miss.abs() <= bound * (1.0 + 1e-6) + 1e-12,
+                    "{kernel:?}: miss {miss} > {bound}"
+                );
                 assert!(pred.sd < 1e-2, "sd at a training point {}", pred.sd);
             }
         }
@@ -383,9 +503,15 @@ mod tests {
                 tp[k] += h;
                 let mut tm = t;
                 tm[k] -= h;
-                let fd = (lml_and_grad(kernel, &x, &ys, &tp, 1e-6).unwrap().0 - lml_and_grad(kernel, &x, &ys, &tm, 1e-6).unwrap().0) / (2.0 * h);
+                let fd = (lml_and_grad(kernel, &x, &ys, &tp, 1e-6).unwrap().0
+                    - lml_and_grad(kernel, &x, &ys, &tm, 1e-6).unwrap().0)
+                    / (2.0 * h);
                 // Central difference truncation ~h² · f''' and round-off ~1e-16/h: both < 1e-6.
-                assert!((fd - g[k]).abs() < 1e-5 * (1.0 + g[k].abs()), "{kernel:?} k={k}: {fd} vs {}", g[k]);
+                assert!(
+                    (fd - g[k]).abs() < 1e-5 * (1.0 + g[k].abs()),
+                    "{kernel:?} k={k}: {fd} vs {}",
+                    g[k]
+                );
             }
         }
     }
@@ -395,23 +521,36 @@ mod tests {
         let (x, y) = data(12, 3);
         // The identity holds for any hyperparameters; moderate ones keep R well conditioned so
         // that the comparison is limited by round-off (~1e-12), not by conditioning.
-        let gp = Gp::with_hyperparameters(&x, &y, Kernel::Matern52, &[0.4, 0.7, 1.1], 1e-8).unwrap();
+        let gp =
+            Gp::with_hyperparameters(&x, &y, Kernel::Matern52, &[0.4, 0.7, 1.1], 1e-8).unwrap();
         let loo = gp.loo();
         for i in 0..x.len() {
             let mut xr = x.clone();
             let mut yr = y.clone();
             xr.remove(i);
             yr.remove(i);
-            let refit = Gp::with_hyperparameters(&xr, &yr, gp.kernel(), gp.length_scales(), gp.nugget()).unwrap();
+            let refit =
+                Gp::with_hyperparameters(&xr, &yr, gp.kernel(), gp.length_scales(), gp.nugget())
+                    .unwrap();
             let p = refit.predict(&x[i]);
             // The GLS-mean predictor is affine-equivariant, so the refit's own standardisation
             // does not matter for the mean; its variance scales with its own σ² estimate.
-            assert!(((y[i] - p.mean) - loo[i].0).abs() < 1e-7, "point {i}: {} vs {}", y[i] - p.mean, loo[i].0);
+            assert!(
+                ((y[i] - p.mean) - loo[i].0).abs() < 1e-7,
+                "point {i}: {} vs {}",
+                y[i] - p.mean,
+                loo[i].0
+            );
             // σ²/Q_ii is the variance of the held-out observation, whose correlation with itself
             // is 1 + g: the refit's latent variance plus σ² g.
-            let var_same_sigma = p.sd.powi(2) * gp.process_variance() / refit.process_variance() + gp.process_variance() * gp.nugget();
+            let var_same_sigma = p.sd.powi(2) * gp.process_variance() / refit.process_variance()
+                + gp.process_variance() * gp.nugget();
             let sd_same_sigma = var_same_sigma.sqrt();
-            assert!((sd_same_sigma / loo[i].1 - 1.0).abs() < 1e-9, "point {i}: sd {sd_same_sigma} vs {}", loo[i].1);
+            assert!(
+                (sd_same_sigma / loo[i].1 - 1.0).abs() < 1e-9,
+                "point {i}: sd {sd_same_sigma} vs {}",
+                loo[i].1
+            );
         }
     }
 
@@ -428,20 +567,36 @@ mod tests {
             let mut b = p;
             b[k] -= h;
             let fd = (gp.predict(&a).mean - gp.predict(&b).mean) / (2.0 * h);
-            assert!((fd - g[k]).abs() < 1e-5 * (1.0 + g[k].abs()), "k={k}: {fd} vs {}", g[k]);
+            assert!(
+                (fd - g[k]).abs() < 1e-5 * (1.0 + g[k].abs()),
+                "k={k}: {fd} vs {}",
+                g[k]
+            );
         }
     }
 
     #[test]
     fn smooth_function_gets_a_high_loo_q2() {
         let (x, y) = data(30, 5);
-        let d = Gp::fit(&x, &y, &GpSettings::default()).unwrap().diagnostics();
+        let d = Gp::fit(&x, &y, &GpSettings::default())
+            .unwrap()
+            .diagnostics();
         assert!(d.loo_q2 > 0.95, "Q2 {}", d.loo_q2);
     }
 
     #[test]
     fn too_few_or_non_finite_points_are_errors() {
-        assert!(matches!(Gp::fit(&[vec![0.1], vec![0.2]], &[1.0, 2.0], &GpSettings::default()), Err(GpError::TooFewPoints { .. })));
-        assert!(matches!(Gp::fit(&[vec![0.1], vec![0.2], vec![0.3]], &[1.0, f64::NAN, 2.0], &GpSettings::default()), Err(GpError::InvalidData(_))));
+        assert!(matches!(
+            Gp::fit(&[vec![0.1], vec![0.2]], &[1.0, 2.0], &GpSettings::default()),
+            Err(GpError::TooFewPoints { .. })
+        ));
+        assert!(matches!(
+            Gp::fit(
+                &[vec![0.1], vec![0.2], vec![0.3]],
+                &[1.0, f64::NAN, 2.0],
+                &GpSettings::default()
+            ),
+            Err(GpError::InvalidData(_))
+        ));
     }
 }

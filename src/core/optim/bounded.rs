@@ -35,7 +35,14 @@ fn project(x: &mut [f64], lo: &[f64], hi: &[f64]) {
 /// kernel matrix that is not positive definite); such points are treated as infinitely bad.
 /// Stops when the projected-gradient step is below `tol` in every coordinate or after
 /// `max_iter` iterations.
-pub fn minimize_box<F>(mut f: F, x0: &[f64], lo: &[f64], hi: &[f64], max_iter: usize, tol: f64) -> Option<BoundedResult>
+pub fn minimize_box<F>(
+    mut f: F,
+    x0: &[f64],
+    lo: &[f64],
+    hi: &[f64],
+    max_iter: usize,
+    tol: f64,
+) -> Option<BoundedResult>
 where
     F: FnMut(&[f64]) -> Option<(f64, Vec<f64>)>,
 {
@@ -50,8 +57,16 @@ where
     let mut step = {
         let mut p: Vec<f64> = x.iter().zip(&g).map(|(a, b)| a - b).collect();
         project(&mut p, lo, hi);
-        let norm = p.iter().zip(&x).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
-        if norm > 0.0 { (1.0 / norm).clamp(STEP_MIN, STEP_MAX) } else { 1.0 }
+        let norm = p
+            .iter()
+            .zip(&x)
+            .map(|(a, b)| (a - b).abs())
+            .fold(0.0, f64::max);
+        if norm > 0.0 {
+            (1.0 / norm).clamp(STEP_MIN, STEP_MAX)
+        } else {
+            1.0
+        }
     };
     let mut iterations = 0;
     while iterations < max_iter {
@@ -68,11 +83,12 @@ where
         let mut accepted = None;
         for _ in 0..40 {
             let xn: Vec<f64> = x.iter().zip(&d).map(|(a, b)| a + alpha * b).collect();
-            if let Some((fn_, gn)) = f(&xn) {
-                if fn_.is_finite() && fn_ <= f_ref + ARMIJO * alpha * gd {
-                    accepted = Some((xn, fn_, gn));
-                    break;
-                }
+            if let Some((fn_, gn)) = f(&xn)
+                && fn_.is_finite()
+                && fn_ <= f_ref + ARMIJO * alpha * gd
+            {
+                accepted = Some((xn, fn_, gn));
+                break;
             }
             alpha *= 0.5;
         }
@@ -81,7 +97,11 @@ where
         let y: Vec<f64> = gn.iter().zip(&g).map(|(a, b)| a - b).collect();
         let sy: f64 = s.iter().zip(&y).map(|(a, b)| a * b).sum();
         let ss: f64 = s.iter().map(|v| v * v).sum();
-        step = if sy <= 0.0 { STEP_MAX } else { (ss / sy).clamp(STEP_MIN, STEP_MAX) };
+        step = if sy <= 0.0 {
+            STEP_MAX
+        } else {
+            (ss / sy).clamp(STEP_MIN, STEP_MAX)
+        };
         x = xn;
         fx = fn_;
         g = gn;
@@ -91,7 +111,11 @@ where
         }
     }
     debug_assert_eq!(x.len(), n);
-    Some(BoundedResult { x, value: fx, iterations })
+    Some(BoundedResult {
+        x,
+        value: fx,
+        iterations,
+    })
 }
 
 #[cfg(test)]
@@ -103,17 +127,29 @@ mod tests {
         let f = |x: &[f64]| {
             let (a, b) = (x[0], x[1]);
             let v = (1.0 - a).powi(2) + 100.0 * (b - a * a).powi(2);
-            let g = vec![-2.0 * (1.0 - a) - 400.0 * a * (b - a * a), 200.0 * (b - a * a)];
+            let g = vec![
+                -2.0 * (1.0 - a) - 400.0 * a * (b - a * a),
+                200.0 * (b - a * a),
+            ];
             Some((v, g))
         };
         let r = minimize_box(f, &[-1.2, 1.0], &[-2.0, -2.0], &[2.0, 2.0], 5_000, 1e-10).unwrap();
-        assert!((r.x[0] - 1.0).abs() < 1e-4 && (r.x[1] - 1.0).abs() < 1e-4, "{:?}", r.x);
+        assert!(
+            (r.x[0] - 1.0).abs() < 1e-4 && (r.x[1] - 1.0).abs() < 1e-4,
+            "{:?}",
+            r.x
+        );
     }
 
     #[test]
     fn stops_exactly_on_an_active_bound() {
         // min (x-3)² + (y+1)² on [0,1]²: the projection of (3,-1) is (1,0).
-        let f = |x: &[f64]| Some(((x[0] - 3.0).powi(2) + (x[1] + 1.0).powi(2), vec![2.0 * (x[0] - 3.0), 2.0 * (x[1] + 1.0)]));
+        let f = |x: &[f64]| {
+            Some((
+                (x[0] - 3.0).powi(2) + (x[1] + 1.0).powi(2),
+                vec![2.0 * (x[0] - 3.0), 2.0 * (x[1] + 1.0)],
+            ))
+        };
         let r = minimize_box(f, &[0.5, 0.5], &[0.0, 0.0], &[1.0, 1.0], 100, 1e-12).unwrap();
         assert_eq!(r.x, vec![1.0, 0.0]);
     }

@@ -4,9 +4,14 @@
 /// decreasing first coordinate. A point is dominated when another is at least as good in both
 /// and strictly better in one; exact duplicates of a non-dominated point are all kept.
 pub fn non_dominated(points: &[(f64, f64)]) -> Vec<usize> {
-    let mut order: Vec<usize> = (0..points.len()).filter(|&i| points[i].0.is_finite() && points[i].1.is_finite()).collect();
+    let mut order: Vec<usize> = (0..points.len())
+        .filter(|&i| points[i].0.is_finite() && points[i].1.is_finite())
+        .collect();
     order.sort_by(|&a, &b| {
-        points[b].0.total_cmp(&points[a].0).then(points[b].1.total_cmp(&points[a].1))
+        points[b]
+            .0
+            .total_cmp(&points[a].0)
+            .then(points[b].1.total_cmp(&points[a].1))
     });
     let mut out: Vec<usize> = Vec::new();
     let mut best: Option<(f64, f64)> = None;

@@ -5,4 +5,6 @@ pub mod ode;
 pub mod registry;
 pub mod signal;
 
-pub use registry::{Model, ModelInfo, ParamInfo, ResponseInfo, SimError, VehicleDatum, find_model, models};
+pub use registry::{
+    Model, ModelInfo, ParamInfo, ResponseInfo, SimError, VehicleDatum, find_model, models,
+};

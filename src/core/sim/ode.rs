@@ -45,7 +45,13 @@ mod tests {
             let mut y = [1.0];
             let mut k = rk4_scratch(1);
             for i in 0..steps {
-                rk4_step(&|_, y: &[f64], d: &mut [f64]| d[0] = -y[0], i as f64 * dt, dt, &mut y, &mut k);
+                rk4_step(
+                    &|_, y: &[f64], d: &mut [f64]| d[0] = -y[0],
+                    i as f64 * dt,
+                    dt,
+                    &mut y,
+                    &mut k,
+                );
             }
             (y[0] - (-1.0f64).exp()).abs()
         };

@@ -133,7 +133,11 @@ pub fn check_inputs(info: &ModelInfo, params: &[f64], vehicle: &[f64]) -> Result
         .parameters
         .iter()
         .map(|p| (p.name, p.min_allowed, p.max_allowed))
-        .chain(info.vehicle.iter().map(|v| (v.name, v.min_allowed, v.max_allowed)));
+        .chain(
+            info.vehicle
+                .iter()
+                .map(|v| (v.name, v.min_allowed, v.max_allowed)),
+        );
     for ((name, min, max), &value) in ranges.zip(params.iter().chain(vehicle)) {
         if !(value.is_finite() && value >= min && value <= max) {
             return Err(SimError::OutOfRange {

@@ -77,13 +77,19 @@ pub fn speed_profile(v: &Vehicle, t_s: f64) -> (f64, f64) {
         (0.0, 0.0)
     } else if t_s < v.accel_end_s {
         let w = PI / v.accel_end_s;
-        (0.5 * vc * (1.0 - (w * t_s).cos()), 0.5 * vc * w * (w * t_s).sin())
+        (
+            0.5 * vc * (1.0 - (w * t_s).cos()),
+            0.5 * vc * w * (w * t_s).sin(),
+        )
     } else if t_s <= v.cruise_end_s {
         (vc, 0.0)
     } else if t_s < v.duration_s {
         let w = PI / (v.duration_s - v.cruise_end_s);
         let tau = t_s - v.cruise_end_s;
-        (0.5 * vc * (1.0 + (w * tau).cos()), -0.5 * vc * w * (w * tau).sin())
+        (
+            0.5 * vc * (1.0 + (w * tau).cos()),
+            -0.5 * vc * w * (w * tau).sin(),
+        )
     } else {
         (0.0, 0.0)
     }
@@ -167,8 +173,9 @@ fn rhs(v: &Vehicle, s: &Suspension, loads: &Loads, y: &[f64], dy: &mut [f64]) {
         - (cf * a * a + cr * b * b) * y[THETA + 1])
         / v.pitch_inertia_kg_m2;
     dy[PHI] = y[PHI + 1];
-    dy[PHI + 1] = (loads.roll_moment_n_m - (kf + kr) * t * t * y[PHI] - (cf + cr) * t * t * y[PHI + 1])
-        / v.roll_inertia_kg_m2;
+    dy[PHI + 1] =
+        (loads.roll_moment_n_m - (kf + kr) * t * t * y[PHI] - (cf + cr) * t * t * y[PHI + 1])
+            / v.roll_inertia_kg_m2;
     dy[Z] = y[Z + 1];
     dy[Z + 1] = (loads.heave_force_n - (cf + cr) * y[Z + 1] - (kf + kr) * y[Z]) / m;
     dy[Y] = y[Y + 1];
@@ -177,7 +184,12 @@ fn rhs(v: &Vehicle, s: &Suspension, loads: &Loads, y: &[f64], dy: &mut [f64]) {
 }
 
 /// Integrates from `initial` under `loads(t)` with the vehicle's time step and duration.
-pub fn simulate<L>(v: &Vehicle, s: &Suspension, loads: L, initial: [f64; STATES]) -> Result<Trajectory, SimError>
+pub fn simulate<L>(
+    v: &Vehicle,
+    s: &Suspension,
+    loads: L,
+    initial: [f64; STATES],
+) -> Result<Trajectory, SimError>
 where
     L: Fn(f64) -> Loads,
 {
@@ -272,35 +284,189 @@ impl EvCornering {
             title: "Formula-style EV on a 5 m circle: linear pitch, roll, heave, lateral and yaw (paper 003)",
             source: "003_54723dc39de33e00: Optimization of EV Suspension Parameters Using Data-Driven Surrogate Modeling",
             parameters: vec![
-                p("front_spring_stiffness_n_per_m", "N/m", "front spring stiffness k_f (paper: 18-35 N/mm)", 18_000.0, 35_000.0, 1_000.0, 500_000.0),
-                p("rear_spring_stiffness_n_per_m", "N/m", "rear spring stiffness k_r (paper: 18-35 N/mm)", 18_000.0, 35_000.0, 1_000.0, 500_000.0),
-                p("front_damping_n_s_per_m", "N s/m", "front equivalent damping c_f (paper: 1.5-2.5 N s/mm)", 1_500.0, 2_500.0, 10.0, 50_000.0),
-                p("rear_damping_n_s_per_m", "N s/m", "rear equivalent damping c_r (paper: 1.5-2.5 N s/mm)", 1_500.0, 2_500.0, 10.0, 50_000.0),
+                p(
+                    "front_spring_stiffness_n_per_m",
+                    "N/m",
+                    "front spring stiffness k_f (paper: 18-35 N/mm)",
+                    18_000.0,
+                    35_000.0,
+                    1_000.0,
+                    500_000.0,
+                ),
+                p(
+                    "rear_spring_stiffness_n_per_m",
+                    "N/m",
+                    "rear spring stiffness k_r (paper: 18-35 N/mm)",
+                    18_000.0,
+                    35_000.0,
+                    1_000.0,
+                    500_000.0,
+                ),
+                p(
+                    "front_damping_n_s_per_m",
+                    "N s/m",
+                    "front equivalent damping c_f (paper: 1.5-2.5 N s/mm)",
+                    1_500.0,
+                    2_500.0,
+                    10.0,
+                    50_000.0,
+                ),
+                p(
+                    "rear_damping_n_s_per_m",
+                    "N s/m",
+                    "rear equivalent damping c_r (paper: 1.5-2.5 N s/mm)",
+                    1_500.0,
+                    2_500.0,
+                    10.0,
+                    50_000.0,
+                ),
             ],
             vehicle: vec![
-                d("sprung_mass_kg", "kg", "sprung mass m_s (Table 1)", v.sprung_mass_kg, 1.0, 100_000.0),
-                d("pitch_inertia_kg_m2", "kg m^2", "pitch moment of inertia I_yy (Table 1)", v.pitch_inertia_kg_m2, 0.1, 1e6),
-                d("roll_inertia_kg_m2", "kg m^2", "roll moment of inertia I_xx (Table 1)", v.roll_inertia_kg_m2, 0.1, 1e6),
-                d("yaw_inertia_kg_m2", "kg m^2", "yaw moment of inertia I_z (not in the paper; estimate from shared/reference physics.md 5.2)", v.yaw_inertia_kg_m2, 0.1, 1e6),
-                d("cg_to_front_axle_m", "m", "CG to front axle a (Table 1)", v.cg_to_front_axle_m, 0.01, 10.0),
-                d("cg_to_rear_axle_m", "m", "CG to rear axle b (Table 1)", v.cg_to_rear_axle_m, 0.01, 10.0),
-                d("half_track_m", "m", "half track width t_f = t_r (Table 1)", v.half_track_m, 0.01, 5.0),
-                d("cg_height_m", "m", "CG height h_cg (Table 1)", v.cg_height_m, 0.0, 5.0),
-                d("track_radius_m", "m", "radius of the circular track (section 2.2.2)", v.track_radius_m, 0.5, 10_000.0),
-                d("cruise_speed_m_per_s", "m/s", "cruise speed (section 2.2.2)", v.cruise_speed_m_per_s, 0.0, 100.0),
-                d("accel_end_s", "s", "end of the cosine acceleration phase (section 2.2.2)", v.accel_end_s, 0.01, 600.0),
-                d("cruise_end_s", "s", "end of the constant-speed phase (section 2.2.2)", v.cruise_end_s, 0.01, 600.0),
-                d("duration_s", "s", "end of the deceleration phase and of the run (section 2.2.2)", v.duration_s, 0.02, 600.0),
-                d("time_step_s", "s", "RK4 step and output step (section 2.2.2: 1 ms)", v.time_step_s, 1e-5, 0.01),
+                d(
+                    "sprung_mass_kg",
+                    "kg",
+                    "sprung mass m_s (Table 1)",
+                    v.sprung_mass_kg,
+                    1.0,
+                    100_000.0,
+                ),
+                d(
+                    "pitch_inertia_kg_m2",
+                    "kg m^2",
+                    "pitch moment of inertia I_yy (Table 1)",
+                    v.pitch_inertia_kg_m2,
+                    0.1,
+                    1e6,
+                ),
+                d(
+                    "roll_inertia_kg_m2",
+                    "kg m^2",
+                    "roll moment of inertia I_xx (Table 1)",
+                    v.roll_inertia_kg_m2,
+                    0.1,
+                    1e6,
+                ),
+                d(
+                    "yaw_inertia_kg_m2",
+                    "kg m^2",
+                    "yaw moment of inertia I_z (not in the paper; estimate from shared/reference physics.md 5.2)",
+                    v.yaw_inertia_kg_m2,
+                    0.1,
+                    1e6,
+                ),
+                d(
+                    "cg_to_front_axle_m",
+                    "m",
+                    "CG to front axle a (Table 1)",
+                    v.cg_to_front_axle_m,
+                    0.01,
+                    10.0,
+                ),
+                d(
+                    "cg_to_rear_axle_m",
+                    "m",
+                    "CG to rear axle b (Table 1)",
+                    v.cg_to_rear_axle_m,
+                    0.01,
+                    10.0,
+                ),
+                d(
+                    "half_track_m",
+                    "m",
+                    "half track width t_f = t_r (Table 1)",
+                    v.half_track_m,
+                    0.01,
+                    5.0,
+                ),
+                d(
+                    "cg_height_m",
+                    "m",
+                    "CG height h_cg (Table 1)",
+                    v.cg_height_m,
+                    0.0,
+                    5.0,
+                ),
+                d(
+                    "track_radius_m",
+                    "m",
+                    "radius of the circular track (section 2.2.2)",
+                    v.track_radius_m,
+                    0.5,
+                    10_000.0,
+                ),
+                d(
+                    "cruise_speed_m_per_s",
+                    "m/s",
+                    "cruise speed (section 2.2.2)",
+                    v.cruise_speed_m_per_s,
+                    0.0,
+                    100.0,
+                ),
+                d(
+                    "accel_end_s",
+                    "s",
+                    "end of the cosine acceleration phase (section 2.2.2)",
+                    v.accel_end_s,
+                    0.01,
+                    600.0,
+                ),
+                d(
+                    "cruise_end_s",
+                    "s",
+                    "end of the constant-speed phase (section 2.2.2)",
+                    v.cruise_end_s,
+                    0.01,
+                    600.0,
+                ),
+                d(
+                    "duration_s",
+                    "s",
+                    "end of the deceleration phase and of the run (section 2.2.2)",
+                    v.duration_s,
+                    0.02,
+                    600.0,
+                ),
+                d(
+                    "time_step_s",
+                    "s",
+                    "RK4 step and output step (section 2.2.2: 1 ms)",
+                    v.time_step_s,
+                    1e-5,
+                    0.01,
+                ),
             ],
             responses: vec![
-                r("pitch_angle_rms", "rad", "RMS of the pitch angle θ over the run"),
-                r("pitch_acceleration_rms", "rad/s^2", "RMS of the pitch angular acceleration θ''"),
+                r(
+                    "pitch_angle_rms",
+                    "rad",
+                    "RMS of the pitch angle θ over the run",
+                ),
+                r(
+                    "pitch_acceleration_rms",
+                    "rad/s^2",
+                    "RMS of the pitch angular acceleration θ''",
+                ),
                 r("roll_angle_rms", "rad", "RMS of the roll angle φ"),
-                r("roll_acceleration_rms", "rad/s^2", "RMS of the roll angular acceleration φ''"),
-                r("heave_acceleration_rms", "m/s^2", "RMS of the heave acceleration z''"),
-                r("lateral_acceleration_rms", "m/s^2", "RMS of the lateral sway acceleration y''"),
-                r("yaw_rate_gain_rms", "1/s", "RMS of the yaw-rate gain r/δ (yaw rate over the constant road-wheel angle δ = atan(L/R))"),
+                r(
+                    "roll_acceleration_rms",
+                    "rad/s^2",
+                    "RMS of the roll angular acceleration φ''",
+                ),
+                r(
+                    "heave_acceleration_rms",
+                    "m/s^2",
+                    "RMS of the heave acceleration z''",
+                ),
+                r(
+                    "lateral_acceleration_rms",
+                    "m/s^2",
+                    "RMS of the lateral sway acceleration y''",
+                ),
+                r(
+                    "yaw_rate_gain_rms",
+                    "1/s",
+                    "RMS of the yaw-rate gain r/δ (yaw rate over the constant road-wheel angle δ = atan(L/R))",
+                ),
             ],
             default_objectives: paper_objectives(),
         };
@@ -380,7 +546,12 @@ impl Model for EvCornering {
             if value > min && value < max {
                 Ok(())
             } else {
-                Err(SimError::OutOfRange { name: name.into(), value, min, max })
+                Err(SimError::OutOfRange {
+                    name: name.into(),
+                    value,
+                    min,
+                    max,
+                })
             }
         };
         phase_order("cruise_end_s", v.cruise_end_s, v.accel_end_s, v.duration_s)?;
@@ -417,22 +588,46 @@ mod tests {
     #[test]
     fn steady_roll_under_constant_lateral_acceleration_equals_the_closed_form() {
         // φ_ss = m a_y h / ((k_f + k_r) t²): the static balance of the roll equation.
-        let v = Vehicle { duration_s: 20.0, ..PAPER_VEHICLE };
+        let v = Vehicle {
+            duration_s: 20.0,
+            ..PAPER_VEHICLE
+        };
         let a_y = 2.45;
         let m = v.sprung_mass_kg * a_y * v.cg_height_m;
-        let tr = simulate(&v, &NOMINAL, |_| Loads { roll_moment_n_m: m, ..Loads::default() }, [0.0; STATES]).unwrap();
-        let expected = m / ((NOMINAL.front_stiffness_n_per_m + NOMINAL.rear_stiffness_n_per_m) * v.half_track_m.powi(2));
+        let tr = simulate(
+            &v,
+            &NOMINAL,
+            |_| Loads {
+                roll_moment_n_m: m,
+                ..Loads::default()
+            },
+            [0.0; STATES],
+        )
+        .unwrap();
+        let expected = m
+            / ((NOMINAL.front_stiffness_n_per_m + NOMINAL.rear_stiffness_n_per_m)
+                * v.half_track_m.powi(2));
         let last = *tr.roll_rad.last().unwrap();
         // Roll decays with ζω ≈ 17 1/s, so after 20 s the transient is below 1e-100 of it;
         // what is left is RK4 round-off, far under 1e-9 relative.
-        assert!(((last - expected) / expected).abs() < 1e-9, "{last} vs {expected}");
+        assert!(
+            ((last - expected) / expected).abs() < 1e-9,
+            "{last} vs {expected}"
+        );
     }
 
     #[test]
     fn free_heave_decay_matches_the_damped_oscillator() {
         // z(0) = 1 cm, no load: z(t) = z0 e^{-ζωt}(cos ω_d t + ζω/ω_d sin ω_d t).
-        let v = Vehicle { duration_s: 2.0, ..PAPER_VEHICLE };
-        let s = Suspension { front_damping_n_s_per_m: 300.0, rear_damping_n_s_per_m: 300.0, ..NOMINAL };
+        let v = Vehicle {
+            duration_s: 2.0,
+            ..PAPER_VEHICLE
+        };
+        let s = Suspension {
+            front_damping_n_s_per_m: 300.0,
+            rear_damping_n_s_per_m: 300.0,
+            ..NOMINAL
+        };
         let mut init = [0.0; STATES];
         init[Z] = 0.01;
         let tr = simulate(&v, &s, |_| Loads::default(), init).unwrap();
@@ -446,7 +641,9 @@ mod tests {
             .iter()
             .zip(&tr.heave_m)
             .map(|(&t, &z)| {
-                let exact = 0.01 * (-zeta * wn * t).exp() * ((wd * t).cos() + zeta * wn / wd * (wd * t).sin());
+                let exact = 0.01
+                    * (-zeta * wn * t).exp()
+                    * ((wd * t).cos() + zeta * wn / wd * (wd * t).sin());
                 (z - exact).abs()
             })
             .fold(0.0, f64::max);
@@ -464,12 +661,24 @@ mod tests {
         let wd_est = 2.0 * std::f64::consts::PI / (t2 - t1);
         // Peak times are quantised to dt = 1 ms on a 0.4 s period: 0.5 % on the frequency.
         assert!((wd_est / wd - 1.0).abs() < 5e-3, "ω_d {wd_est} vs {wd}");
-        assert!((zeta_est / zeta - 1.0).abs() < 1e-2, "ζ {zeta_est} vs {zeta}");
+        assert!(
+            (zeta_est / zeta - 1.0).abs() < 1e-2,
+            "ζ {zeta_est} vs {zeta}"
+        );
     }
 
     #[test]
     fn halving_the_time_step_changes_the_responses_as_a_fourth_order_method_predicts() {
-        let run = |dt: f64| responses(&Vehicle { time_step_s: dt, ..PAPER_VEHICLE }, &NOMINAL).unwrap();
+        let run = |dt: f64| {
+            responses(
+                &Vehicle {
+                    time_step_s: dt,
+                    ..PAPER_VEHICLE
+                },
+                &NOMINAL,
+            )
+            .unwrap()
+        };
         let (r1, r2, r4) = (run(2e-3), run(1e-3), run(5e-4));
         for k in 0..7 {
             let d1 = (r1[k] - r2[k]).abs();
@@ -479,7 +688,10 @@ mod tests {
             assert!(rel < 1e-6, "response {k}: relative change {rel}");
             // ...and shrinks at least 8x per halving (16x is the leading-order RK4/Simpson rate;
             // round-off dominates once the difference is near 1e-13, so that case passes).
-            assert!(d2 < 1e-13 * r4[k].abs() || d1 / d2 > 8.0, "response {k}: {d1} then {d2}");
+            assert!(
+                d2 < 1e-13 * r4[k].abs() || d1 / d2 > 8.0,
+                "response {k}: {d1} then {d2}"
+            );
         }
     }
 
@@ -487,8 +699,24 @@ mod tests {
     fn stiffer_springs_reduce_roll_and_lower_damping_raises_yaw_rate_gain() {
         // Paper 003 section 3.1.1: stiffness lowers roll; lower damping gives higher yaw gain.
         let base = responses(&PAPER_VEHICLE, &NOMINAL).unwrap();
-        let stiff = responses(&PAPER_VEHICLE, &Suspension { front_stiffness_n_per_m: 35_000.0, rear_stiffness_n_per_m: 35_000.0, ..NOMINAL }).unwrap();
-        let soft_damped = responses(&PAPER_VEHICLE, &Suspension { front_damping_n_s_per_m: 1_500.0, rear_damping_n_s_per_m: 1_500.0, ..NOMINAL }).unwrap();
+        let stiff = responses(
+            &PAPER_VEHICLE,
+            &Suspension {
+                front_stiffness_n_per_m: 35_000.0,
+                rear_stiffness_n_per_m: 35_000.0,
+                ..NOMINAL
+            },
+        )
+        .unwrap();
+        let soft_damped = responses(
+            &PAPER_VEHICLE,
+            &Suspension {
+                front_damping_n_s_per_m: 1_500.0,
+                rear_damping_n_s_per_m: 1_500.0,
+                ..NOMINAL
+            },
+        )
+        .unwrap();
         assert!(stiff[2] < base[2]);
         assert!(soft_damped[6] > base[6]);
     }
@@ -497,11 +725,20 @@ mod tests {
     fn the_model_rejects_inputs_outside_their_ranges() {
         let m = EvCornering::new();
         let veh: Vec<f64> = m.info.vehicle.iter().map(|d| d.default).collect();
-        assert!(matches!(m.evaluate(&[-1.0, 2e4, 2e3, 2e3], &veh), Err(SimError::OutOfRange { .. })));
-        assert!(matches!(m.evaluate(&[2e4, 2e4, 2e3], &veh), Err(SimError::Arity { .. })));
+        assert!(matches!(
+            m.evaluate(&[-1.0, 2e4, 2e3, 2e3], &veh),
+            Err(SimError::OutOfRange { .. })
+        ));
+        assert!(matches!(
+            m.evaluate(&[2e4, 2e4, 2e3], &veh),
+            Err(SimError::Arity { .. })
+        ));
         let mut bad = veh.clone();
         bad[11] = 2.0; // cruise ends before acceleration ends
-        assert!(matches!(m.evaluate(&[2e4, 2e4, 2e3, 2e3], &bad), Err(SimError::OutOfRange { .. })));
+        assert!(matches!(
+            m.evaluate(&[2e4, 2e4, 2e3, 2e3], &bad),
+            Err(SimError::OutOfRange { .. })
+        ));
         assert_eq!(m.evaluate(&[2e4, 2e4, 2e3, 2e3], &veh).unwrap().len(), 7);
     }
 }

@@ -1,0 +1,105 @@
+//! Assembly: open and migrate the database, start the runner, bind, serve, shut down.
+
+use std::future::Future;
+use std::hash::{BuildHasher, Hasher};
+use std::net::SocketAddr;
+use std::sync::Arc;
+
+use anyhow::Context;
+use tokio::net::TcpListener;
+
+use crate::config::Config;
+use crate::http::{AppState, router};
+use crate::runner::Runner;
+use crate::store::Db;
+
+/// A bound, migrated, running-runner application, ready to serve.
+pub struct App {
+    listener: TcpListener,
+    runner: Runner,
+    state: AppState,
+}
+
+/// A seed from the process's random hasher keys (OS entropy), for jobs that give none; the
+/// seed used is stored and returned, so the job is still reproducible.
+pub fn fresh_seed() -> u64 {
+    let mut h = std::collections::hash_map::RandomState::new().build_hasher();
+    h.write_u128(
+        std::time::SystemTime::now()
+            .duration_since(std::time::UNIX_EPOCH)
+            .map_or(0, |d| d.as_nanos()),
+    );
+    h.finish()
+}
+
+impl App {
+    /// Opens the database, applies migrations, starts the runner (resuming unfinished jobs)
+    /// and binds the listener.
+    pub async fn build(config: Config) -> anyhow::Result<Self> {
+        let path = config.db_path.clone();
+        let db = tokio::task::spawn_blocking(move || Db::open(&path))
+            .await?
+            .with_context(|| format!("opening database {}", config.db_path.display()))?;
+        let runner =
+            Runner::start(db.clone(), config.worker_count()).context("starting the job runner")?;
+        let listener = TcpListener::bind(&config.addr)
+            .await
+            .with_context(|| format!("binding {}", config.addr))?;
+        tracing::info!(addr = %listener.local_addr()?, db = %config.db_path.display(), workers = config.worker_count(), "sprung listening");
+        let state = AppState {
+            db,
+            runner: runner.handle(),
+            fresh_seed: Arc::new(fresh_seed),
+        };
+        Ok(Self {
+            listener,
+            runner,
+            state,
+        })
+    }
+
+    /// The bound address.
+    pub fn local_addr(&self) -> SocketAddr {
+        self.listener
+            .local_addr()
+            .expect("bound listener has an address")
+    }
+
+    /// Serves until `shutdown` completes: in-flight requests finish, then the runner stops
+    /// at the next sample boundary with every evaluated sample stored.
+    pub async fn run_until_stopped(
+        self,
+        shutdown: impl Future<Output = ()> + Send + 'static,
+    ) -> anyhow::Result<()> {
+        axum::serve(self.listener, router(self.state))
+            .with_graceful_shutdown(shutdown)
+            .await?;
+        let runner = self.runner;
+        tokio::task::spawn_blocking(move || runner.shutdown()).await?;
+        tracing::info!("sprung stopped");
+        Ok(())
+    }
+}
+
+/// Resolves on SIGINT or SIGTERM.
+pub async fn shutdown_signal() {
+    let ctrl_c = async {
+        let _ = tokio::signal::ctrl_c().await;
+    };
+    #[cfg(unix)]
+    let term = async {
+        match tokio::signal::unix::signal(tokio::signal::unix::SignalKind::terminate()) {
+            Ok(mut s) => {
+                s.recv().await;
+            }
+            Err(_) => std::future::pending::<()>().await,
+        }
+    };
+    #[cfg(not(unix))]
+    let term = std::future::pending::<()>();
+    tokio::select! {
+        _ = ctrl_c => {},
+        _ = term => {},
+    }
+    tracing::info!("shutdown signal received");
+}

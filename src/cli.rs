@@ -1,0 +1,250 @@
+//! The command line: `serve` (the default) and `run JOB.json`.
+
+use std::path::PathBuf;
+use std::sync::atomic::AtomicBool;
+
+use anyhow::{Context, bail};
+use clap::{Parser, Subcommand};
+use serde_json::Value;
+
+use crate::app::{App, fresh_seed, shutdown_signal};
+use crate::config::Config;
+use crate::runner::spec::JobRequest;
+use crate::runner::{Outcome, execute_job};
+use crate::store::Db;
+
+/// sprung: find good suspension settings with few simulations.
+#[derive(Debug, Parser)]
+#[command(version, about)]
+pub struct Cli {
+    #[command(subcommand)]
+    command: Option<Command>,
+}
+
+#[derive(Debug, Subcommand)]
+enum Command {
+    /// Start the REST server (the default).
+    Serve(Config),
+    /// Run one job in-process and print its recommendations like paper 003's Table 2.
+    Run {
+        /// Job file: the body of POST /v1/jobs.
+        job: PathBuf,
+        /// Keep the job in this database (default: in memory, discarded).
+        #[arg(long = "db")]
+        db_path: Option<PathBuf>,
+        /// Worker threads (default: the number of CPUs).
+        #[arg(long)]
+        workers: Option<usize>,
+        /// Print the stored recommendations as JSON instead of the table.
+        #[arg(long)]
+        json: bool,
+    },
+}
+
+/// Parses the command line and runs it.
+pub fn run() -> anyhow::Result<()> {
+    let cli = Cli::parse();
+    match cli.command {
+        None => serve(Config::parse_default()),
+        Some(Command::Serve(c)) => serve(c),
+        Some(Command::Run {
+            job,
+            db_path,
+            workers,
+            json,
+        }) => run_job(&job, db_path, workers, json),
+    }
+}
+
+impl Config {
+    /// Defaults and environment only (for `sprung` without arguments).
+    fn parse_default() -> Self {
+        #[derive(Parser)]
+        struct Only {
+            #[command(flatten)]
+            c: Config,
+        }
+        Only::parse_from(["sprung"]).c
+    }
+}
+
+fn serve(config: Config) -> anyhow::Result<()> {
+    let rt = tokio::runtime::Builder::new_multi_thread()
+        .enable_all()
+        .build()?;
+    rt.block_on(async {
+        let app = App::build(config).await?;
+        app.run_until_stopped(shutdown_signal()).await
+    })
+}
+
+fn run_job(
+    path: &PathBuf,
+    db_path: Option<PathBuf>,
+    workers: Option<usize>,
+    json: bool,
+) -> anyhow::Result<()> {
+    let text =
+        std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
+    let de = &mut serde_json::Deserializer::from_str(&text);
+    let req: JobRequest = serde_path_to_error::deserialize(de)
+        .map_err(|e| anyhow::anyhow!("{}: {}: {}", path.display(), e.path(), e.inner()))?;
+    let spec = req
+        .validate(fresh_seed)
+        .map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
+    let db = match &db_path {
+        Some(p) => Db::open(p)?,
+        None => crate::store::in_memory()?,
+    };
+    let request = serde_json::to_value(&spec)?;
+    let job = db.create_job(&spec.model, &request, spec.seed as i64, spec.samples as i64)?;
+    let workers = Config {
+        addr: String::new(),
+        db_path: PathBuf::new(),
+        workers,
+    }
+    .worker_count();
+    eprintln!(
+        "job {} on {}: {} samples, seed {}, {} workers",
+        job.id, spec.model, spec.samples, spec.seed, workers
+    );
+    let started = std::time::Instant::now();
+    let progress = |done: i64, total: i64| eprint!("\revaluating samples: {done}/{total}");
+    let outcome = execute_job(&db, job.id, workers, &AtomicBool::new(false), &progress)?;
+    eprintln!(
+        "\n{:?} in {:.2} s",
+        outcome,
+        started.elapsed().as_secs_f64()
+    );
+    if outcome != Outcome::Done {
+        bail!(
+            "job ended {outcome:?}: {}",
+            db.job(job.id)?.error.unwrap_or_default()
+        );
+    }
+    let recs = db.recommendations(job.id)?;
+    if json {
+        println!(
+            "{}",
+            serde_json::to_string_pretty(
+                &serde_json::json!({"job": job.id, "seed": spec.seed, "recommendations": recs})
+            )?
+        );
+        return Ok(());
+    }
+    print!("{}", table(&recs, &db.surrogates(job.id)?));
+    Ok(())
+}
+
+fn f(v: &Value) -> f64 {
+    v.as_f64().unwrap_or(f64::NAN)
+}
+
+/// The recommendations as a table shaped like paper 003's Table 2, and the diagnostics.
+pub fn table(recs: &[Value], surrogates: &[(String, Value)]) -> String {
+    use std::fmt::Write;
+    let mut out = String::new();
+    let Some(first) = recs.first() else {
+        return "no recommendations\n".into();
+    };
+    let params = first["parameters"].as_array().cloned().unwrap_or_default();
+    let _ = writeln!(
+        out,
+        "Recommendations (predicted by the surrogates; verified = simulator at that point; scores min-max normalised over the samples):"
+    );
+    let mut header = format!("{:<9}", "wh:wc");
+    for p in &params {
+        let _ = write!(
+            header,
+            " {:>24}",
+            format!(
+                "{} [{}]",
+                short(p["name"].as_str().unwrap_or("")),
+                p["unit"].as_str().unwrap_or("")
+            )
+        );
+    }
+    let _ = write!(
+        header,
+        " {:>15} {:>15} {:>7} {:>9} {:>9} {:>9} {:>9}",
+        "handling±sd", "comfort±sd", "total", "ver.hand", "ver.comf", "ver.total", "vs base"
+    );
+    let _ = writeln!(out, "{header}");
+    for r in recs {
+        let mut line = format!(
+            "{:<9}",
+            format!(
+                "{:.2}:{:.2}",
+                f(&r["ratio"]["handling"]),
+                f(&r["ratio"]["comfort"])
+            )
+        );
+        for p in r["parameters"].as_array().into_iter().flatten() {
+            let _ = write!(line, " {:>24.1}", f(&p["value"]));
+        }
+        let pr = &r["predicted"];
+        let v = &r["verification"];
+        let _ = write!(
+            line,
+            " {:>15} {:>15} {:>7.3} {:>9.3} {:>9.3} {:>9.3} {:>8.0}%",
+            format!(
+                "{:.3}±{:.3}",
+                f(&pr["handling"]["mean"]),
+                f(&pr["handling"]["sd"])
+            ),
+            format!(
+                "{:.3}±{:.3}",
+                f(&pr["comfort"]["mean"]),
+                f(&pr["comfort"]["sd"])
+            ),
+            f(&pr["total"]["mean"]),
+            f(&v["handling"]),
+            f(&v["comfort"]),
+            f(&v["total"]),
+            f(&r["improvement_over_baseline"]["verified_total_percent"]),
+        );
+        let _ = writeln!(out, "{line}");
+    }
+    if let Some(b) = first["baseline"].as_object() {
+        let _ = writeln!(
+            out,
+            "Baseline (middle of each range): handling {:.3}, comfort {:.3}",
+            f(&b["handling"]),
+            f(&b["comfort"])
+        );
+    }
+    let _ = writeln!(out, "\nSurrogates (leave-one-out diagnostics):");
+    let _ = writeln!(
+        out,
+        "{:<9} {:>9} {:>4} {:>8} {:>9} {:>9} {:>10} {:>9}  length scales (unit box)",
+        "score", "kernel", "n", "LOO Q2", "LOO RMSE", "cover95", "var.adeq.", "log L"
+    );
+    for (name, s) in surrogates {
+        let d = &s["diagnostics"];
+        let ls: Vec<String> = s["length_scales_unit_box"]
+            .as_array()
+            .into_iter()
+            .flatten()
+            .map(|v| format!("{:.3}", f(v)))
+            .collect();
+        let _ = writeln!(
+            out,
+            "{:<9} {:>9} {:>4} {:>8.4} {:>9.4} {:>9.2} {:>10.3} {:>9.2}  [{}]",
+            name,
+            s["kernel"].as_str().unwrap_or(""),
+            s["n_samples"],
+            f(&d["loo_q2"]),
+            f(&d["loo_rmse"]),
+            f(&d["loo_coverage_95"]),
+            f(&d["variance_adequacy"]),
+            f(&d["log_marginal_likelihood"]),
+            ls.join(", ")
+        );
+    }
+    out
+}
+
+fn short(name: &str) -> String {
+    name.replace("_spring_stiffness_n_per_m", "_k")
+        .replace("_damping_n_s_per_m", "_c")
+}

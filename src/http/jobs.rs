@@ -1,0 +1,274 @@
+//! `/v1/jobs...`: submit, list, inspect, cancel, delete, and read results.
+
+use std::collections::HashMap;
+
+use axum::Json;
+use axum::extract::{Path, Query, State};
+use axum::http::{StatusCode, header};
+use axum::response::{IntoResponse, Response};
+use serde_json::{Value, json};
+
+use super::{ApiError, AppJson, AppState, blocking, check_query};
+use crate::runner::recommend_more;
+use crate::runner::spec::{JobRequest, parse_ratio_list};
+use crate::store::{JobRow, JobStatus};
+
+/// Largest page of `GET /v1/jobs`.
+pub const MAX_PAGE: i64 = 100;
+
+fn parse_id(s: &str) -> Result<i64, ApiError> {
+    s.parse::<i64>()
+        .ok()
+        .filter(|v| *v > 0)
+        .ok_or_else(|| ApiError::NotFound(format!("no job with id '{s}'")))
+}
+
+pub fn job_json(j: &JobRow) -> Value {
+    let fraction = if j.samples_total > 0 {
+        (j.samples_done + j.samples_failed) as f64 / j.samples_total as f64
+    } else {
+        0.0
+    };
+    let base = format!("/v1/jobs/{}", j.id);
+    json!({
+        "id": j.id,
+        "status": j.status,
+        "model": j.model,
+        "progress": {"samples_done": j.samples_done, "samples_failed": j.samples_failed, "samples_total": j.samples_total, "fraction": fraction},
+        "seed": j.seed,
+        "request": j.request,
+        "sprung_version": j.sprung_version,
+        "error": j.error,
+        "cancel_requested": j.cancel_requested,
+        "created_at": j.created_at,
+        "started_at": j.started_at,
+        "finished_at": j.finished_at,
+        "updated_at": j.updated_at,
+        "links": {
+            "self": base,
+            "samples": format!("{base}/samples"),
+            "surrogates": format!("{base}/surrogates"),
+            "recommendations": format!("{base}/recommendations"),
+            "pareto": format!("{base}/pareto"),
+        },
+    })
+}
+
+pub async fn create(
+    State(st): State<AppState>,
+    AppJson(req): AppJson<JobRequest>,
+) -> Result<Response, ApiError> {
+    let seed = st.fresh_seed.clone();
+    let spec = req.validate(|| seed()).map_err(ApiError::field)?;
+    let db = st.db.clone();
+    let job = blocking(move || {
+        let request = serde_json::to_value(&spec).map_err(|e| ApiError::Internal(e.to_string()))?;
+        Ok(db.create_job(&spec.model, &request, spec.seed as i64, spec.samples as i64)?)
+    })
+    .await?;
+    st.runner.submit(job.id);
+    let mut resp = (StatusCode::ACCEPTED, Json(job_json(&job))).into_response();
+    resp.headers_mut().insert(
+        header::LOCATION,
+        format!("/v1/jobs/{}", job.id).parse().expect("ascii"),
+    );
+    Ok(resp)
+}
+
+fn parse_int(
+    q: &HashMap<String, String>,
+    name: &str,
+    default: i64,
+    min: i64,
+    max: i64,
+) -> Result<i64, ApiError> {
+    match q.get(name) {
+        None => Ok(default),
+        Some(s) => s
+            .parse::<i64>()
+            .ok()
+            .filter(|v| (min..=max).contains(v))
+            .ok_or_else(|| ApiError::BadRequest {
+                detail: format!("'{s}' is not an integer in [{min}, {max}]"),
+                field: Some(name.into()),
+            }),
+    }
+}
+
+pub async fn list(
+    State(st): State<AppState>,
+    Query(q): Query<HashMap<String, String>>,
+) -> Result<Json<Value>, ApiError> {
+    check_query(&q, &["status", "limit", "offset"])?;
+    let status = match q.get("status") {
+        None => None,
+        Some(s) => Some(JobStatus::parse(s).ok_or_else(|| ApiError::BadRequest {
+            detail: format!(
+                "'{s}' is not one of: queued, running, fitting, done, failed, cancelled"
+            ),
+            field: Some("status".into()),
+        })?),
+    };
+    let limit = parse_int(&q, "limit", 20, 1, MAX_PAGE)?;
+    let offset = parse_int(&q, "offset", 0, 0, i64::MAX / 2)?;
+    let db = st.db.clone();
+    let (jobs, total) = blocking(move || Ok(db.list_jobs(status, limit, offset)?)).await?;
+    Ok(Json(
+        json!({"jobs": jobs.iter().map(job_json).collect::<Vec<_>>(), "total": total, "limit": limit, "offset": offset}),
+    ))
+}
+
+async fn load_job(st: &AppState, id: &str) -> Result<JobRow, ApiError> {
+    let id = parse_id(id)?;
+    let db = st.db.clone();
+    blocking(move || {
+        db.job(id).map_err(|e| match e {
+            crate::store::StoreError::NotFound => {
+                ApiError::NotFound(format!("no job with id '{id}'"))
+            }
+            e => e.into(),
+        })
+    })
+    .await
+}
+
+pub async fn get_one(
+    State(st): State<AppState>,
+    Path(id): Path<String>,
+) -> Result<Json<Value>, ApiError> {
+    Ok(Json(job_json(&load_job(&st, &id).await?)))
+}
+
+pub async fn cancel(
+    State(st): State<AppState>,
+    Path(id): Path<String>,
+) -> Result<Response, ApiError> {
+    let job = load_job(&st, &id).await?;
+    let db = st.db.clone();
+    let job = blocking(move || Ok(db.request_cancel(job.id)?)).await?;
+    Ok((StatusCode::ACCEPTED, Json(job_json(&job))).into_response())
+}
+
+pub async fn delete(
+    State(st): State<AppState>,
+    Path(id): Path<String>,
+) -> Result<Response, ApiError> {
+    let job = load_job(&st, &id).await?;
+    if matches!(job.status, JobStatus::Running | JobStatus::Fitting) {
+        return Err(ApiError::Conflict(format!(
+            "job {} is {}; cancel it first (POST /v1/jobs/{}/cancel)",
+            job.id,
+            job.status.as_str(),
+            job.id
+        )));
+    }
+    let db = st.db.clone();
+    blocking(move || Ok(db.delete_job(job.id)?)).await?;
+    Ok(StatusCode::NO_CONTENT.into_response())
+}
+
+pub async fn samples(
+    State(st): State<AppState>,
+    Path(id): Path<String>,
+    Query(q): Query<HashMap<String, String>>,
+) -> Result<Json<Value>, ApiError> {
+    check_query(&q, &["status"])?;
+    let status = match q.get("status").map(String::as_str) {
+        None => None,
+        Some(s @ ("pending" | "done" | "failed")) => Some(s.to_string()),
+        Some(s) => {
+            return Err(ApiError::BadRequest {
+                detail: format!("'{s}' is not one of: pending, done, failed"),
+                field: Some("status".into()),
+            });
+        }
+    };
+    let job = load_job(&st, &id).await?;
+    let db = st.db.clone();
+    let rows = blocking(move || Ok(db.samples(job.id, status.as_deref())?)).await?;
+    let units: Value = job.request["parameters"]
+        .as_array()
+        .map(|ps| {
+            ps.iter()
+                .map(|p| {
+                    (
+                        p["name"].as_str().unwrap_or("").to_string(),
+                        p["unit"].clone(),
+                    )
+                })
+                .collect::<serde_json::Map<_, _>>()
+                .into()
+        })
+        .unwrap_or(Value::Null);
+    Ok(Json(
+        json!({"job_id": job.id, "parameter_units": units, "samples": rows}),
+    ))
+}
+
+fn require_done(job: &JobRow, what: &str) -> Result<(), ApiError> {
+    if job.status == JobStatus::Done {
+        Ok(())
+    } else {
+        Err(ApiError::Conflict(format!(
+            "job {} is {}; {what} exist once it is done",
+            job.id,
+            job.status.as_str()
+        )))
+    }
+}
+
+pub async fn surrogates(
+    State(st): State<AppState>,
+    Path(id): Path<String>,
+) -> Result<Json<Value>, ApiError> {
+    let job = load_job(&st, &id).await?;
+    require_done(&job, "surrogates")?;
+    let db = st.db.clone();
+    let rows = blocking(move || Ok(db.surrogates(job.id)?)).await?;
+    Ok(Json(
+        json!({"job_id": job.id, "surrogates": rows.into_iter().map(|(_, b)| b).collect::<Vec<_>>()}),
+    ))
+}
+
+pub async fn recommendations(
+    State(st): State<AppState>,
+    Path(id): Path<String>,
+    Query(q): Query<HashMap<String, String>>,
+) -> Result<Json<Value>, ApiError> {
+    check_query(&q, &["ratios"])?;
+    let ratios = match q.get("ratios") {
+        None => None,
+        Some(s) => Some(
+            parse_ratio_list("ratios", s).map_err(|e| ApiError::BadRequest {
+                detail: e.message,
+                field: Some(e.field),
+            })?,
+        ),
+    };
+    let job = load_job(&st, &id).await?;
+    require_done(&job, "recommendations")?;
+    let db = st.db.clone();
+    let recs = blocking(move || match ratios {
+        None => Ok(db.recommendations(job.id)?),
+        Some(r) => Ok(recommend_more(&db, job.id, &r)?),
+    })
+    .await?;
+    Ok(Json(json!({"job_id": job.id, "recommendations": recs})))
+}
+
+pub async fn pareto(
+    State(st): State<AppState>,
+    Path(id): Path<String>,
+) -> Result<Json<Value>, ApiError> {
+    let job = load_job(&st, &id).await?;
+    require_done(&job, "the Pareto front")?;
+    let db = st.db.clone();
+    let front = blocking(move || {
+        db.front(job.id)?
+            .ok_or_else(|| ApiError::Internal("done job without a stored front".into()))
+    })
+    .await?;
+    let mut v = front;
+    v["job_id"] = json!(job.id);
+    Ok(Json(v))
+}

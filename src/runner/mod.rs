@@ -1,0 +1,331 @@
+//! The job runner: plans, evaluates samples on a bounded pool of blocking worker threads,
+//! stores each sample as soon as it is done, then fits, recommends and stores the results.
+//! No HTTP and no SQL of its own: it talks to the store's methods.
+//!
+//! Crash safety: the plan is stored once, before any evaluation, and each sample's responses
+//! are written in one transaction. A job found `running` or `fitting` at start-up is resumed:
+//! pending samples are evaluated, stored ones are not, and the fit reads the stored responses,
+//! so the results equal those of an uninterrupted run with the same seed.
+
+pub mod results;
+pub mod spec;
+
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+use std::sync::{Arc, mpsc};
+use std::thread::JoinHandle;
+
+use serde_json::{Value, json};
+
+use crate::core::doe::{LhsSettings, latin_hypercube};
+use crate::store::{Db, JobStatus, PlannedSample, ResponseValue, StoreError};
+use spec::JobSpec;
+
+/// Why a job could not be run.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum RunError {
+    /// Storage failed.
+    #[error(transparent)]
+    Store(#[from] StoreError),
+    /// The stored request could not be read.
+    #[error("stored job request is invalid: {0}")]
+    BadSpec(String),
+    /// The job is not in a state that allows this.
+    #[error("{0}")]
+    NotReady(String),
+    /// A request field is invalid.
+    #[error(transparent)]
+    Field(#[from] spec::FieldError),
+}
+
+/// How a job execution ended.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum Outcome {
+    /// Results stored.
+    Done,
+    /// Cancelled by a client.
+    Cancelled,
+    /// Failed, with the reason stored.
+    Failed(String),
+    /// Stopped for shutdown at a sample boundary; resumes at the next start.
+    Interrupted,
+    /// Nothing to do (already final).
+    Skipped,
+}
+
+/// Reports progress of the evaluation phase: `(samples stored, samples planned)`.
+pub type ProgressFn<'a> = &'a (dyn Fn(i64, i64) + Sync);
+
+/// Reads a job's stored spec.
+pub fn job_spec(request: &Value) -> Result<JobSpec, RunError> {
+    serde_json::from_value(request.clone()).map_err(|e| RunError::BadSpec(e.to_string()))
+}
+
+/// The plan of a spec: unit-box points and their real-unit parameters.
+pub fn plan(spec: &JobSpec) -> Vec<PlannedSample> {
+    let space = spec.space();
+    latin_hypercube(&LhsSettings {
+        samples: spec.samples as usize,
+        dims: space.len(),
+        criterion: spec.criterion(),
+        iterations: spec.iterations as usize,
+        seed: spec.seed,
+    })
+    .into_iter()
+    .map(|unit| {
+        let real = space.to_real(&unit);
+        let params: serde_json::Map<String, Value> = spec
+            .parameters
+            .iter()
+            .zip(&real)
+            .map(|(p, v)| (p.name.clone(), json!(v)))
+            .collect();
+        PlannedSample {
+            params: Value::Object(params),
+            unit,
+        }
+    })
+    .collect()
+}
+
+/// Runs one job to its end (or to the next sample boundary after `stop` is set), on the
+/// calling thread plus `workers` scoped worker threads.
+#[tracing::instrument(skip_all, fields(job_id = id))]
+pub fn execute_job(
+    db: &Db,
+    id: i64,
+    workers: usize,
+    stop: &AtomicBool,
+    progress: ProgressFn<'_>,
+) -> Result<Outcome, RunError> {
+    let job = match db.job(id) {
+        Ok(j) => j,
+        // Deleted while queued.
+        Err(StoreError::NotFound) => return Ok(Outcome::Skipped),
+        Err(e) => return Err(e.into()),
+    };
+    if job.status.is_final() {
+        return Ok(Outcome::Skipped);
+    }
+    let spec = match job_spec(&job.request) {
+        Ok(s) => s,
+        Err(e) => {
+            db.set_status(id, JobStatus::Failed, Some(&e.to_string()))?;
+            return Ok(Outcome::Failed(e.to_string()));
+        }
+    };
+    if job.cancel_requested {
+        db.set_status(id, JobStatus::Cancelled, None)?;
+        return Ok(Outcome::Cancelled);
+    }
+    if matches!(job.status, JobStatus::Queued | JobStatus::Running) {
+        db.start_job(id, &plan(&spec))?;
+        let pending = db.samples(id, Some("pending"))?;
+        let total = job.samples_total;
+        let done = AtomicUsize::new((total as usize).saturating_sub(pending.len()));
+        progress(done.load(Ordering::Relaxed) as i64, total);
+        let next = AtomicUsize::new(0);
+        let cancelled = AtomicBool::new(false);
+        let failure: std::sync::Mutex<Option<StoreError>> = std::sync::Mutex::new(None);
+        let names: Vec<(&str, &str)> = spec
+            .model()
+            .info()
+            .responses
+            .iter()
+            .map(|r| (r.name, r.unit))
+            .collect();
+        std::thread::scope(|s| {
+            for _ in 0..workers.max(1) {
+                s.spawn(|| {
+                    loop {
+                        if stop.load(Ordering::Relaxed) || cancelled.load(Ordering::Relaxed) {
+                            return;
+                        }
+                        let i = next.fetch_add(1, Ordering::Relaxed);
+                        let Some(sample) = pending.get(i) else { return };
+                        match db.cancel_requested(id) {
+                            Ok(true) => {
+                                cancelled.store(true, Ordering::Relaxed);
+                                return;
+                            }
+                            Ok(false) => {}
+                            Err(e) => {
+                                *failure.lock().unwrap_or_else(|p| p.into_inner()) = Some(e);
+                                cancelled.store(true, Ordering::Relaxed);
+                                return;
+                            }
+                        }
+                        let varied: Vec<f64> = spec
+                            .parameters
+                            .iter()
+                            .map(|p| sample.params[&p.name].as_f64().unwrap_or(f64::NAN))
+                            .collect();
+                        let stored = match spec.evaluate(&varied) {
+                            Ok(values) => {
+                                let rv: Vec<ResponseValue> = names
+                                    .iter()
+                                    .zip(values)
+                                    .map(|((n, u), v)| ResponseValue {
+                                        name: (*n).into(),
+                                        value: v,
+                                        unit: (*u).into(),
+                                    })
+                                    .collect();
+                                db.store_sample(id, sample.index, &rv)
+                            }
+                            Err(e) => db.fail_sample(id, sample.index, &e.to_string()),
+                        };
+                        if let Err(e) = stored {
+                            *failure.lock().unwrap_or_else(|p| p.into_inner()) = Some(e);
+                            cancelled.store(true, Ordering::Relaxed);
+                            return;
+                        }
+                        let d = done.fetch_add(1, Ordering::Relaxed) + 1;
+                        progress(d as i64, total);
+                    }
+                });
+            }
+        });
+        if let Some(e) = failure.into_inner().unwrap_or_else(|p| p.into_inner()) {
+            return Err(e.into());
+        }
+        if cancelled.load(Ordering::Relaxed) {
+            db.set_status(id, JobStatus::Cancelled, None)?;
+            return Ok(Outcome::Cancelled);
+        }
+        if stop.load(Ordering::Relaxed) && db.samples(id, Some("pending"))?.iter().any(|_| true) {
+            return Ok(Outcome::Interrupted);
+        }
+        db.set_status(id, JobStatus::Fitting, None)?;
+    }
+    match results::fit_and_recommend(db, id, &spec) {
+        Ok(fit) => {
+            db.save_fit(id, &fit)?;
+            Ok(Outcome::Done)
+        }
+        Err(RunError::NotReady(msg)) => {
+            db.set_status(id, JobStatus::Failed, Some(&msg))?;
+            Ok(Outcome::Failed(msg))
+        }
+        Err(e) => Err(e),
+    }
+}
+
+/// A cheap, clonable handle for queueing jobs on the runner.
+#[derive(Clone)]
+pub struct RunnerHandle {
+    tx: mpsc::Sender<i64>,
+    thread_alive: Arc<AtomicBool>,
+}
+
+impl RunnerHandle {
+    /// Queues a job.
+    pub fn submit(&self, id: i64) {
+        let _ = self.tx.send(id);
+    }
+
+    /// Whether the runner thread is alive.
+    pub fn is_running(&self) -> bool {
+        self.thread_alive.load(Ordering::Relaxed)
+    }
+}
+
+/// The background runner: one thread that takes job ids from a queue and executes them one at
+/// a time, each on `workers` worker threads. Nothing runs on the async runtime.
+pub struct Runner {
+    handle: RunnerHandle,
+    stop: Arc<AtomicBool>,
+    thread: Option<JoinHandle<()>>,
+}
+
+/// Queue entry that only wakes the thread (ids are positive).
+const WAKE: i64 = -1;
+
+impl Runner {
+    /// Starts the runner and enqueues every unfinished job found in the store (resume).
+    pub fn start(db: Db, workers: usize) -> Result<Self, StoreError> {
+        let (tx, rx) = mpsc::channel::<i64>();
+        let stop = Arc::new(AtomicBool::new(false));
+        let alive = Arc::new(AtomicBool::new(true));
+        for id in db.unfinished_jobs()? {
+            tracing::info!(job_id = id, "resuming unfinished job");
+            let _ = tx.send(id);
+        }
+        let (stop2, alive2) = (stop.clone(), alive.clone());
+        let thread = std::thread::Builder::new()
+            .name("sprung-runner".into())
+            .spawn(move || {
+                while let Ok(id) = rx.recv() {
+                    if stop2.load(Ordering::Relaxed) {
+                        break;
+                    }
+                    if id == WAKE {
+                        continue;
+                    }
+                    match execute_job(&db, id, workers, &stop2, &|_, _| {}) {
+                        Ok(outcome) => tracing::info!(job_id = id, ?outcome, "job ended"),
+                        Err(e) => {
+                            tracing::error!(job_id = id, error = %e, "job failed");
+                            let _ = db.set_status(id, JobStatus::Failed, Some(&e.to_string()));
+                        }
+                    }
+                }
+                alive2.store(false, Ordering::Relaxed);
+            })
+            .expect("spawn runner thread");
+        Ok(Self {
+            handle: RunnerHandle {
+                tx,
+                thread_alive: alive,
+            },
+            stop,
+            thread: Some(thread),
+        })
+    }
+
+    /// A handle for queueing jobs.
+    pub fn handle(&self) -> RunnerHandle {
+        self.handle.clone()
+    }
+
+    /// Stops at the next sample boundary and waits for the runner thread. Jobs still queued or
+    /// interrupted stay unfinished in the store and resume at the next start.
+    pub fn shutdown(mut self) {
+        self.stop.store(true, Ordering::Relaxed);
+        let _ = self.handle.tx.send(WAKE);
+        if let Some(t) = self.thread.take() {
+            let _ = t.join();
+        }
+    }
+}
+
+/// Computes (and stores) recommendations for further ratios from the stored surrogates.
+pub fn recommend_more(
+    db: &Db,
+    id: i64,
+    ratios: &[spec::RatioSpec],
+) -> Result<Vec<Value>, RunError> {
+    let job = db.job(id)?;
+    if job.status != JobStatus::Done {
+        return Err(RunError::NotReady(format!(
+            "job {id} is {}; recommendations exist once it is done",
+            job.status.as_str()
+        )));
+    }
+    let spec = job_spec(&job.request)?;
+    let recs = results::recommend_from_stored(db, id, &spec, ratios)?;
+    db.add_recommendations(id, &recs)?;
+    let stored = db.recommendations(id)?;
+    Ok(ratios
+        .iter()
+        .filter_map(|r| {
+            stored
+                .iter()
+                .find(|b| {
+                    b["ratio"]["handling"].as_f64() == Some(r.handling)
+                        && b["ratio"]["comfort"].as_f64() == Some(r.comfort)
+                })
+                .cloned()
+        })
+        .collect())
+}

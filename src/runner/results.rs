@@ -1,0 +1,269 @@
+//! The fitting phase: turns stored samples into surrogates, recommendations and a front, and
+//! their stored JSON form (the shapes `openapi.yaml` documents).
+
+use serde_json::{Value, json};
+
+use super::RunError;
+use super::spec::{JobSpec, RatioSpec};
+use crate::core::gp::{GpSettings, Kernel};
+use crate::core::score::ResolvedObjectives;
+use crate::core::study::{self, Evaluated, FrontSource, Ratio, Recommendation, Surrogates};
+use crate::store::{Db, FitResults, RatioBody};
+
+/// What every score is measured in.
+pub const SCORE_UNIT: &str = "dimensionless: weighted sum of responses min-max normalised over the job's evaluated samples (1 = best sample on every term)";
+/// Initial nugget for deterministic simulations, relative to the process variance.
+pub const SIMULATION_NUGGET: f64 = 1e-8;
+
+fn load(db: &Db, id: i64, spec: &JobSpec) -> Result<(Evaluated, ResolvedObjectives), RunError> {
+    let info = spec.model().info();
+    let names: Vec<&str> = info.responses.iter().map(|r| r.name).collect();
+    let mut ev = Evaluated {
+        index: Vec::new(),
+        unit_x: Vec::new(),
+        responses: Vec::new(),
+    };
+    for s in db.samples(id, Some("done"))? {
+        let row: Option<Vec<f64>> = names
+            .iter()
+            .map(|n| s.responses.iter().find(|r| r.name == *n).map(|r| r.value))
+            .collect();
+        let Some(row) = row else { continue };
+        ev.index.push(s.index as usize);
+        ev.unit_x.push(s.unit);
+        ev.responses.push(row);
+    }
+    if ev.index.len() < 3 {
+        return Err(RunError::NotReady(format!(
+            "only {} samples were evaluated successfully; surrogates need at least 3",
+            ev.index.len()
+        )));
+    }
+    let obj = spec
+        .objectives()
+        .resolve(&names)
+        .map_err(|r| RunError::BadSpec(format!("unknown response {r}")))?;
+    Ok((ev, obj))
+}
+
+fn evaluator(spec: &JobSpec) -> impl Fn(&[f64]) -> Option<Vec<f64>> + '_ {
+    move |p: &[f64]| spec.evaluate(p).ok()
+}
+
+fn gp_settings(spec: &JobSpec) -> GpSettings {
+    GpSettings {
+        kernel: Kernel::from_name(&spec.kernel).unwrap_or(Kernel::Matern52),
+        starts: spec.starts as usize,
+        seed: spec.seed ^ 0x5eed_5eed,
+        nugget: SIMULATION_NUGGET,
+        max_iter: 200,
+    }
+}
+
+fn surrogate_json(
+    spec: &JobSpec,
+    objective: &str,
+    gp: &crate::core::gp::Gp,
+    ev: &Evaluated,
+    scores: &[f64],
+) -> Value {
+    let d = gp.diagnostics();
+    let loo = gp.loo();
+    json!({
+        "objective": objective,
+        "kernel": gp.kernel().name(),
+        "mean_function": "constant (generalised least squares)",
+        "n_samples": d.n_samples,
+        "inputs": spec.parameters.iter().map(|p| &p.name).collect::<Vec<_>>(),
+        "length_scales_unit_box": gp.length_scales(),
+        "nugget": gp.nugget(),
+        "process_variance": gp.process_variance(),
+        "mean_constant": gp.mean_constant(),
+        "output_unit": SCORE_UNIT,
+        "diagnostics": {
+            "loo_q2": d.loo_q2,
+            "loo_rmse": d.loo_rmse,
+            "loo_max_abs_error": d.loo_max_abs_error,
+            "loo_coverage_95": d.loo_coverage_95,
+            "variance_adequacy": d.variance_adequacy,
+            "log_marginal_likelihood": d.log_marginal_likelihood,
+            "loo": ev.index.iter().zip(&loo).zip(scores).zip(&d.loo_standardised_residuals).map(|(((i, (e, sd)), y), z)| json!({
+                "sample_index": i, "observed": y, "predicted": y - e, "sd": sd, "standardised_residual": z
+            })).collect::<Vec<_>>(),
+        }
+    })
+}
+
+fn params_json(spec: &JobSpec, values: &[f64]) -> Value {
+    Value::Array(
+        spec.parameters
+            .iter()
+            .zip(values)
+            .map(|(p, v)| json!({"name": p.name, "value": v, "unit": p.unit}))
+            .collect(),
+    )
+}
+
+fn pct(new: f64, old: f64) -> Value {
+    if old.abs() > 0.0 {
+        json!(100.0 * (new - old) / old.abs())
+    } else {
+        Value::Null
+    }
+}
+
+/// Scores of the nominal point (the paper's baseline: the middle of each range).
+fn baseline(
+    spec: &JobSpec,
+    sur: &Surrogates,
+    obj: &ResolvedObjectives,
+) -> Option<(Vec<f64>, (f64, f64))> {
+    let centre = spec.space().centre();
+    let responses = spec.evaluate(&centre).ok()?;
+    Some((centre, study::verified_scores(sur, obj, &responses)))
+}
+
+fn recommendation_json(
+    spec: &JobSpec,
+    r: &Recommendation,
+    base: &Option<(Vec<f64>, (f64, f64))>,
+) -> Value {
+    let total = |s: (f64, f64)| r.ratio.handling * s.0 + r.ratio.comfort * s.1;
+    let p = |x: crate::core::gp::Prediction| json!({"mean": x.mean, "sd": x.sd});
+    let verified = r
+        .verified
+        .map(|s| json!({"handling": s.0, "comfort": s.1, "total": total(s)}));
+    let base_json = base.as_ref().map(|(x, s)| {
+        json!({
+            "parameters": params_json(spec, x),
+            "handling": s.0, "comfort": s.1, "total": total(*s),
+        })
+    });
+    let improvement = base.as_ref().map(|(_, s)| {
+        let b = total(*s);
+        json!({
+            "predicted_total_percent": pct(r.predicted.total.mean, b),
+            "verified_total_percent": r.verified.map(|v| pct(total(v), b)).unwrap_or(Value::Null),
+            "verified_handling_percent": r.verified.map(|v| pct(v.0, s.0)).unwrap_or(Value::Null),
+            "verified_comfort_percent": r.verified.map(|v| pct(v.1, s.1)).unwrap_or(Value::Null),
+        })
+    });
+    json!({
+        "ratio": {"handling": r.ratio.handling, "comfort": r.ratio.comfort},
+        "method": "weighted sum of the surrogate means, maximised by multi-start spectral projected gradient within the bounds",
+        "surrogate_mode": "one process per score",
+        "parameters": params_json(spec, &r.params),
+        "predicted": {"handling": p(r.predicted.handling), "comfort": p(r.predicted.comfort), "total": p(r.predicted.total)},
+        "best_sample": {"sample_index": r.best_sample.0, "handling": r.best_sample.1.0, "comfort": r.best_sample.1.1, "total": total(r.best_sample.1)},
+        "verification": verified,
+        "baseline": base_json,
+        "improvement_over_baseline": improvement,
+        "score_unit": SCORE_UNIT,
+    })
+}
+
+/// Fits the surrogates and computes recommendations and the front for a job whose samples are in.
+pub fn fit_and_recommend(db: &Db, id: i64, spec: &JobSpec) -> Result<FitResults, RunError> {
+    let (ev, obj) = load(db, id, spec)?;
+    let sur = study::fit_surrogates(&ev, &obj, &gp_settings(spec))
+        .map_err(|e| RunError::NotReady(format!("surrogate fit failed: {e}")))?;
+    Ok(assemble(spec, &ev, &obj, &sur, &spec.ratios(), true))
+}
+
+fn assemble(
+    spec: &JobSpec,
+    ev: &Evaluated,
+    obj: &ResolvedObjectives,
+    sur: &Surrogates,
+    ratios: &[Ratio],
+    with_front: bool,
+) -> FitResults {
+    let space = spec.space();
+    let eval = evaluator(spec);
+    let recs = study::recommend(sur, obj, &space, ev, ratios, spec.seed, Some(&eval));
+    let base = baseline(spec, sur, obj);
+    let recommendations = recs
+        .iter()
+        .map(|r| {
+            (
+                (r.ratio.handling, r.ratio.comfort),
+                recommendation_json(spec, r, &base),
+            )
+        })
+        .collect();
+    let front = if with_front {
+        let pts = study::pareto_front(sur, &space, ev, spec.seed);
+        json!({
+            "score_unit": SCORE_UNIT,
+            "sweep_ratios": study::FRONT_SWEEP_RATIOS,
+            "points": pts.iter().map(|p| json!({
+                "source": if p.source == FrontSource::Evaluated { "evaluated" } else { "predicted" },
+                "sample_index": p.sample_index,
+                "ratio_handling": p.ratio_handling,
+                "parameters": params_json(spec, &p.params),
+                "handling": p.handling,
+                "comfort": p.comfort,
+            })).collect::<Vec<_>>(),
+        })
+    } else {
+        Value::Null
+    };
+    let h: Vec<f64> = sur.scores.iter().map(|s| s.0).collect();
+    let c: Vec<f64> = sur.scores.iter().map(|s| s.1).collect();
+    let surrogates = vec![
+        (
+            "handling".to_string(),
+            spec.kernel.clone(),
+            ev.index.len() as i64,
+            surrogate_json(spec, "handling", &sur.handling, ev, &h),
+        ),
+        (
+            "comfort".to_string(),
+            spec.kernel.clone(),
+            ev.index.len() as i64,
+            surrogate_json(spec, "comfort", &sur.comfort, ev, &c),
+        ),
+    ];
+    FitResults {
+        surrogates,
+        recommendations,
+        front,
+    }
+}
+
+/// Recommendations for more ratios from the stored surrogates' hyperparameters.
+pub fn recommend_from_stored(
+    db: &Db,
+    id: i64,
+    spec: &JobSpec,
+    ratios: &[RatioSpec],
+) -> Result<Vec<RatioBody>, RunError> {
+    let (ev, obj) = load(db, id, spec)?;
+    let stored = db.surrogates(id)?;
+    let hyper = |name: &str| -> Result<(Vec<f64>, f64), RunError> {
+        let body = stored
+            .iter()
+            .find(|(o, _)| o == name)
+            .map(|(_, b)| b)
+            .ok_or_else(|| RunError::NotReady(format!("no stored {name} surrogate")))?;
+        let l: Vec<f64> = serde_json::from_value(body["length_scales_unit_box"].clone())
+            .map_err(|e| RunError::BadSpec(e.to_string()))?;
+        let g = body["nugget"]
+            .as_f64()
+            .ok_or_else(|| RunError::BadSpec("stored nugget missing".into()))?;
+        Ok((l, g))
+    };
+    let (lh, gh) = hyper("handling")?;
+    let (lc, gc) = hyper("comfort")?;
+    let kernel = Kernel::from_name(&spec.kernel).unwrap_or(Kernel::Matern52);
+    let sur = study::rebuild_surrogates(&ev, &obj, kernel, (&lh, gh), (&lc, gc))
+        .map_err(|e| RunError::NotReady(format!("rebuilding the surrogates failed: {e}")))?;
+    let ratios: Vec<Ratio> = ratios
+        .iter()
+        .map(|r| Ratio {
+            handling: r.handling,
+            comfort: r.comfort,
+        })
+        .collect();
+    Ok(assemble(spec, &ev, &obj, &sur, &ratios, false).recommendations)
+}

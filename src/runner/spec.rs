@@ -1,0 +1,582 @@
+//! Job requests: the wire form a client sends, and the validated, fully defaulted form that is
+//! stored with the job and executed. Validation lives here so that the server and `sprung run`
+//! accept exactly the same jobs.
+
+use std::collections::BTreeMap;
+
+use serde::{Deserialize, Serialize};
+
+use crate::core::doe::{Dimension, LhsCriterion, Space};
+use crate::core::gp::Kernel;
+use crate::core::score::{Objectives, Sense, Term};
+use crate::core::sim::{Model, find_model, models};
+use crate::core::study::{Ratio, paper_ratios};
+
+/// Most samples a job may plan. The GP fit is O(n³) per likelihood evaluation; at 200 points a
+/// job still fits in seconds on two cores.
+pub const MAX_SAMPLES: u64 = 200;
+/// Fewest samples: a surrogate needs three points.
+pub const MIN_SAMPLES: u64 = 3;
+/// Most optimiser iterations of the plan.
+pub const MAX_PLAN_ITERATIONS: u64 = 1_000_000;
+/// Most ratios per job or query.
+pub const MAX_RATIOS: usize = 101;
+/// Most GP optimiser starts.
+pub const MAX_STARTS: u64 = 64;
+/// Largest seed: 2^53 - 1, exactly representable in JSON numbers everywhere.
+pub const MAX_SEED: u64 = (1 << 53) - 1;
+/// Tolerance on `handling + comfort = 1`.
+pub const RATIO_SUM_TOLERANCE: f64 = 1e-9;
+
+/// A parameter to vary, as sent.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ParamRequest {
+    /// Model parameter name.
+    pub name: String,
+    /// Lower bound (defaults to the model's).
+    pub low: Option<f64>,
+    /// Upper bound (defaults to the model's).
+    pub high: Option<f64>,
+}
+
+/// Plan settings, as sent.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PlanRequest {
+    /// Number of samples (default 20).
+    pub samples: Option<u64>,
+    /// `maximin` (default) or `random`.
+    pub criterion: Option<String>,
+    /// Optimiser swaps (default 10 000, the paper's).
+    pub iterations: Option<u64>,
+    /// Seed; filled in when absent.
+    pub seed: Option<u64>,
+}
+
+/// One weighted response term, as sent and stored.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TermSpec {
+    /// Response name.
+    pub response: String,
+    /// Weight, finite and non-negative.
+    pub weight: f64,
+    /// `maximize` or `minimize`.
+    pub sense: String,
+}
+
+/// Objectives, as sent and stored.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ObjectivesSpec {
+    /// Handling terms.
+    pub handling: Vec<TermSpec>,
+    /// Comfort terms.
+    pub comfort: Vec<TermSpec>,
+}
+
+/// A ratio, as sent and stored.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RatioSpec {
+    /// Handling weight.
+    pub handling: f64,
+    /// Comfort weight.
+    pub comfort: f64,
+}
+
+/// Surrogate settings, as sent.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SurrogateRequest {
+    /// `matern52` (default) or `se`.
+    pub kernel: Option<String>,
+    /// Likelihood optimiser starts (default 8).
+    pub starts: Option<u64>,
+}
+
+/// `POST /v1/jobs` body.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct JobRequest {
+    /// Model name.
+    pub model: String,
+    /// Parameters to vary; default: all of the model's with its bounds.
+    pub parameters: Option<Vec<ParamRequest>>,
+    /// Vehicle-data overrides by name.
+    pub vehicle: Option<BTreeMap<String, f64>>,
+    /// Plan settings.
+    pub plan: Option<PlanRequest>,
+    /// Objectives; default: the model's (the paper's).
+    pub objectives: Option<ObjectivesSpec>,
+    /// Ratios; default: 0.1:0.9 ... 0.9:0.1.
+    pub ratios: Option<Vec<RatioSpec>>,
+    /// Surrogate settings.
+    pub surrogate: Option<SurrogateRequest>,
+}
+
+/// A varied parameter with its bounds and unit.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ParamSpec {
+    /// Name.
+    pub name: String,
+    /// Unit.
+    pub unit: String,
+    /// Lower bound.
+    pub low: f64,
+    /// Upper bound.
+    pub high: f64,
+}
+
+/// The validated, defaulted job, stored as the job's request.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct JobSpec {
+    /// Model name.
+    pub model: String,
+    /// Varied parameters.
+    pub parameters: Vec<ParamSpec>,
+    /// Parameters held at their nominal value.
+    pub fixed: BTreeMap<String, f64>,
+    /// Full vehicle data (defaults with overrides applied).
+    pub vehicle: BTreeMap<String, f64>,
+    /// Number of samples.
+    pub samples: u64,
+    /// `maximin` or `random`.
+    pub criterion: String,
+    /// Plan optimiser swaps.
+    pub iterations: u64,
+    /// Seed actually used.
+    pub seed: u64,
+    /// Objectives.
+    pub objectives: ObjectivesSpec,
+    /// Ratios.
+    pub ratios: Vec<RatioSpec>,
+    /// `matern52` or `se`.
+    pub kernel: String,
+    /// GP optimiser starts.
+    pub starts: u64,
+}
+
+/// A request field that is not acceptable, and why.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("{field}: {message}")]
+pub struct FieldError {
+    /// Path of the field, e.g. `parameters[1].low`.
+    pub field: String,
+    /// What is wrong and what is allowed.
+    pub message: String,
+}
+
+fn err<T>(field: impl Into<String>, message: impl Into<String>) -> Result<T, FieldError> {
+    Err(FieldError {
+        field: field.into(),
+        message: message.into(),
+    })
+}
+
+fn check_range(field: &str, v: f64, min: f64, max: f64) -> Result<(), FieldError> {
+    if !v.is_finite() {
+        return err(field, "must be a finite number");
+    }
+    if v < min || v > max {
+        return err(
+            field,
+            format!("{v} is outside the allowed range [{min}, {max}]"),
+        );
+    }
+    Ok(())
+}
+
+/// Parses `"0.8:0.2,0.5:0.5"` into ratios (the query form).
+pub fn parse_ratio_list(field: &str, s: &str) -> Result<Vec<RatioSpec>, FieldError> {
+    let mut out = Vec::new();
+    for (i, part) in s.split(',').enumerate() {
+        let f = format!("{field}[{i}]");
+        let Some((h, c)) = part.trim().split_once(':') else {
+            return err(
+                f,
+                format!("'{part}' is not of the form handling:comfort, e.g. 0.8:0.2"),
+            );
+        };
+        let h: f64 = h
+            .trim()
+            .parse()
+            .or_else(|_| err(&f, format!("'{h}' is not a number")))?;
+        let c: f64 = c
+            .trim()
+            .parse()
+            .or_else(|_| err(&f, format!("'{c}' is not a number")))?;
+        out.push(RatioSpec {
+            handling: h,
+            comfort: c,
+        });
+    }
+    validate_ratios(field, &out)?;
+    Ok(out)
+}
+
+/// Each ratio in [0, 1] and summing to 1; between 1 and [`MAX_RATIOS`] of them.
+pub fn validate_ratios(field: &str, ratios: &[RatioSpec]) -> Result<(), FieldError> {
+    if ratios.is_empty() || ratios.len() > MAX_RATIOS {
+        return err(
+            field,
+            format!(
+                "give between 1 and {MAX_RATIOS} ratios, got {}",
+                ratios.len()
+            ),
+        );
+    }
+    for (i, r) in ratios.iter().enumerate() {
+        check_range(&format!("{field}[{i}].handling"), r.handling, 0.0, 1.0)?;
+        check_range(&format!("{field}[{i}].comfort"), r.comfort, 0.0, 1.0)?;
+        if (r.handling + r.comfort - 1.0).abs() > RATIO_SUM_TOLERANCE {
+            return err(
+                format!("{field}[{i}]"),
+                format!(
+                    "handling + comfort must be 1, got {} + {} = {}",
+                    r.handling,
+                    r.comfort,
+                    r.handling + r.comfort
+                ),
+            );
+        }
+    }
+    Ok(())
+}
+
+fn objectives_to_spec(o: &Objectives) -> ObjectivesSpec {
+    let t = |terms: &[Term]| {
+        terms
+            .iter()
+            .map(|t| TermSpec {
+                response: t.response.clone(),
+                weight: t.weight,
+                sense: if t.sense == Sense::Maximize {
+                    "maximize"
+                } else {
+                    "minimize"
+                }
+                .into(),
+            })
+            .collect()
+    };
+    ObjectivesSpec {
+        handling: t(&o.handling),
+        comfort: t(&o.comfort),
+    }
+}
+
+impl JobRequest {
+    /// Validates against the model catalogue and fills every default. `fresh_seed` supplies a
+    /// seed when the request has none.
+    pub fn validate(&self, fresh_seed: impl FnOnce() -> u64) -> Result<JobSpec, FieldError> {
+        let model = find_model(&self.model).ok_or_else(|| FieldError {
+            field: "model".into(),
+            message: format!(
+                "unknown model '{}'; known: {}",
+                self.model,
+                models()
+                    .iter()
+                    .map(|m| m.info().name)
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            ),
+        })?;
+        let info = model.info();
+        let mut parameters = Vec::new();
+        match &self.parameters {
+            None => {
+                for p in &info.parameters {
+                    parameters.push(ParamSpec {
+                        name: p.name.into(),
+                        unit: p.unit.into(),
+                        low: p.default_low,
+                        high: p.default_high,
+                    });
+                }
+            }
+            Some(list) => {
+                if list.is_empty() {
+                    return err(
+                        "parameters",
+                        "give at least one parameter to vary, or leave the field out to vary all",
+                    );
+                }
+                for (i, p) in list.iter().enumerate() {
+                    let f = format!("parameters[{i}]");
+                    let Some(pi) = info.parameters.iter().find(|m| m.name == p.name) else {
+                        return err(
+                            format!("{f}.name"),
+                            format!(
+                                "unknown parameter '{}' of {}; known: {}",
+                                p.name,
+                                info.name,
+                                info.parameters
+                                    .iter()
+                                    .map(|m| m.name)
+                                    .collect::<Vec<_>>()
+                                    .join(", ")
+                            ),
+                        );
+                    };
+                    if parameters.iter().any(|q: &ParamSpec| q.name == p.name) {
+                        return err(
+                            format!("{f}.name"),
+                            format!("parameter '{}' is listed twice", p.name),
+                        );
+                    }
+                    let low = p.low.unwrap_or(pi.default_low);
+                    let high = p.high.unwrap_or(pi.default_high);
+                    check_range(&format!("{f}.low"), low, pi.min_allowed, pi.max_allowed)?;
+                    check_range(&format!("{f}.high"), high, pi.min_allowed, pi.max_allowed)?;
+                    if low >= high {
+                        return err(
+                            format!("{f}.low"),
+                            format!("low ({low}) must be below high ({high})"),
+                        );
+                    }
+                    parameters.push(ParamSpec {
+                        name: p.name.clone(),
+                        unit: pi.unit.into(),
+                        low,
+                        high,
+                    });
+                }
+            }
+        }
+        let fixed = info
+            .parameters
+            .iter()
+            .filter(|p| !parameters.iter().any(|q| q.name == p.name))
+            .map(|p| (p.name.to_string(), p.nominal))
+            .collect();
+        let mut vehicle: BTreeMap<String, f64> = info
+            .vehicle
+            .iter()
+            .map(|v| (v.name.to_string(), v.default))
+            .collect();
+        for (name, value) in self.vehicle.iter().flatten() {
+            let f = format!("vehicle.{name}");
+            let Some(vi) = info.vehicle.iter().find(|v| v.name == name) else {
+                return err(
+                    f,
+                    format!(
+                        "unknown vehicle datum; known: {}",
+                        info.vehicle
+                            .iter()
+                            .map(|v| v.name)
+                            .collect::<Vec<_>>()
+                            .join(", ")
+                    ),
+                );
+            };
+            check_range(&f, *value, vi.min_allowed, vi.max_allowed)?;
+            vehicle.insert(name.clone(), *value);
+        }
+        let plan = self.plan.clone().unwrap_or_default();
+        let samples = plan.samples.unwrap_or(20);
+        if !(MIN_SAMPLES..=MAX_SAMPLES).contains(&samples) {
+            return err(
+                "plan.samples",
+                format!("{samples} is outside the allowed range [{MIN_SAMPLES}, {MAX_SAMPLES}]"),
+            );
+        }
+        let criterion = plan.criterion.unwrap_or_else(|| "maximin".into());
+        if criterion != "maximin" && criterion != "random" {
+            return err(
+                "plan.criterion",
+                format!("'{criterion}' is not one of: maximin, random"),
+            );
+        }
+        let iterations = plan.iterations.unwrap_or(10_000);
+        if iterations > MAX_PLAN_ITERATIONS {
+            return err(
+                "plan.iterations",
+                format!("{iterations} is outside the allowed range [0, {MAX_PLAN_ITERATIONS}]"),
+            );
+        }
+        let seed = match plan.seed {
+            Some(s) if s > MAX_SEED => {
+                return err(
+                    "plan.seed",
+                    format!("{s} is outside the allowed range [0, {MAX_SEED}]"),
+                );
+            }
+            Some(s) => s,
+            None => fresh_seed() & MAX_SEED,
+        };
+        let objectives = match &self.objectives {
+            None => objectives_to_spec(&info.default_objectives),
+            Some(o) => {
+                for (which, terms) in [("handling", &o.handling), ("comfort", &o.comfort)] {
+                    if terms.is_empty() {
+                        return err(format!("objectives.{which}"), "needs at least one term");
+                    }
+                    for (i, t) in terms.iter().enumerate() {
+                        let f = format!("objectives.{which}[{i}]");
+                        if !info.responses.iter().any(|r| r.name == t.response) {
+                            return err(
+                                format!("{f}.response"),
+                                format!(
+                                    "unknown response '{}'; known: {}",
+                                    t.response,
+                                    info.responses
+                                        .iter()
+                                        .map(|r| r.name)
+                                        .collect::<Vec<_>>()
+                                        .join(", ")
+                                ),
+                            );
+                        }
+                        check_range(&format!("{f}.weight"), t.weight, 0.0, 1e6)?;
+                        if t.sense != "maximize" && t.sense != "minimize" {
+                            return err(
+                                format!("{f}.sense"),
+                                format!("'{}' is not one of: maximize, minimize", t.sense),
+                            );
+                        }
+                    }
+                }
+                o.clone()
+            }
+        };
+        let ratios = match &self.ratios {
+            None => paper_ratios()
+                .into_iter()
+                .map(|r| RatioSpec {
+                    handling: r.handling,
+                    comfort: r.comfort,
+                })
+                .collect(),
+            Some(r) => {
+                validate_ratios("ratios", r)?;
+                r.clone()
+            }
+        };
+        let sur = self.surrogate.clone().unwrap_or_default();
+        let kernel = sur.kernel.unwrap_or_else(|| "matern52".into());
+        if Kernel::from_name(&kernel).is_none() {
+            return err(
+                "surrogate.kernel",
+                format!("'{kernel}' is not one of: matern52, se"),
+            );
+        }
+        let starts = sur.starts.unwrap_or(8);
+        if !(1..=MAX_STARTS).contains(&starts) {
+            return err(
+                "surrogate.starts",
+                format!("{starts} is outside the allowed range [1, {MAX_STARTS}]"),
+            );
+        }
+        Ok(JobSpec {
+            model: info.name.into(),
+            parameters,
+            fixed,
+            vehicle,
+            samples,
+            criterion,
+            iterations,
+            seed,
+            objectives,
+            ratios,
+            kernel,
+            starts,
+        })
+    }
+}
+
+impl JobSpec {
+    /// The model.
+    pub fn model(&self) -> &'static dyn Model {
+        find_model(&self.model).expect("validated model")
+    }
+
+    /// The design space of the varied parameters.
+    pub fn space(&self) -> Space {
+        Space::new(
+            self.parameters
+                .iter()
+                .map(|p| Dimension {
+                    name: p.name.clone(),
+                    low: p.low,
+                    high: p.high,
+                })
+                .collect(),
+        )
+        .expect("validated bounds")
+    }
+
+    /// The plan criterion.
+    pub fn criterion(&self) -> LhsCriterion {
+        if self.criterion == "random" {
+            LhsCriterion::Random
+        } else {
+            LhsCriterion::Maximin
+        }
+    }
+
+    /// The objectives in core form.
+    pub fn objectives(&self) -> Objectives {
+        let t = |terms: &[TermSpec]| {
+            terms
+                .iter()
+                .map(|t| Term {
+                    response: t.response.clone(),
+                    weight: t.weight,
+                    sense: if t.sense == "maximize" {
+                        Sense::Maximize
+                    } else {
+                        Sense::Minimize
+                    },
+                })
+                .collect()
+        };
+        Objectives {
+            handling: t(&self.objectives.handling),
+            comfort: t(&self.objectives.comfort),
+        }
+    }
+
+    /// The ratios in core form.
+    pub fn ratios(&self) -> Vec<Ratio> {
+        self.ratios
+            .iter()
+            .map(|r| Ratio {
+                handling: r.handling,
+                comfort: r.comfort,
+            })
+            .collect()
+    }
+
+    /// The model's full parameter vector for a point of the varied parameters (real units).
+    pub fn full_params(&self, varied: &[f64]) -> Vec<f64> {
+        self.model()
+            .info()
+            .parameters
+            .iter()
+            .map(
+                |p| match self.parameters.iter().position(|q| q.name == p.name) {
+                    Some(i) => varied[i],
+                    None => self.fixed[p.name],
+                },
+            )
+            .collect()
+    }
+
+    /// The model's vehicle vector.
+    pub fn vehicle_vector(&self) -> Vec<f64> {
+        self.model()
+            .info()
+            .vehicle
+            .iter()
+            .map(|v| self.vehicle[v.name])
+            .collect()
+    }
+
+    /// Runs the model at a point of the varied parameters.
+    pub fn evaluate(&self, varied: &[f64]) -> Result<Vec<f64>, crate::core::sim::SimError> {
+        self.model()
+            .evaluate(&self.full_params(varied), &self.vehicle_vector())
+    }
+}

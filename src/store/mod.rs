@@ -1,0 +1,753 @@
+//! The store: the only module with SQL. One SQLite connection in WAL mode behind a mutex, so
+//! there is exactly one writer and "database is locked" cannot arise inside the process.
+//! Every method is blocking; async callers use `spawn_blocking`.
+
+pub mod migrations;
+
+use std::path::Path;
+use std::sync::{Arc, Mutex, MutexGuard};
+
+use rusqlite::{Connection, OptionalExtension, params};
+use serde::{Deserialize, Serialize};
+use serde_json::Value;
+
+/// Store failures.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum StoreError {
+    /// SQLite reported an error.
+    #[error("database error: {0}")]
+    Sqlite(#[from] rusqlite::Error),
+    /// The database was written by a newer sprung.
+    #[error(
+        "database schema version {found} is newer than this sprung knows ({known}); upgrade sprung or use another --db"
+    )]
+    NewerSchema {
+        /// Version found.
+        found: i64,
+        /// Latest version known.
+        known: i64,
+    },
+    /// A stored JSON column could not be read.
+    #[error("stored data is corrupt: {0}")]
+    Corrupt(String),
+    /// The row does not exist.
+    #[error("not found")]
+    NotFound,
+    /// The change conflicts with the row's state.
+    #[error("{0}")]
+    Conflict(String),
+}
+
+/// A job's lifecycle state.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum JobStatus {
+    /// Waiting for the runner.
+    Queued,
+    /// Samples being evaluated.
+    Running,
+    /// Surrogates, recommendations and the front being computed.
+    Fitting,
+    /// Finished with results.
+    Done,
+    /// Stopped by an error.
+    Failed,
+    /// Cancelled by a client.
+    Cancelled,
+}
+
+impl JobStatus {
+    /// Stored name.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            JobStatus::Queued => "queued",
+            JobStatus::Running => "running",
+            JobStatus::Fitting => "fitting",
+            JobStatus::Done => "done",
+            JobStatus::Failed => "failed",
+            JobStatus::Cancelled => "cancelled",
+        }
+    }
+
+    /// Parses [`JobStatus::as_str`].
+    pub fn parse(s: &str) -> Option<Self> {
+        Some(match s {
+            "queued" => JobStatus::Queued,
+            "running" => JobStatus::Running,
+            "fitting" => JobStatus::Fitting,
+            "done" => JobStatus::Done,
+            "failed" => JobStatus::Failed,
+            "cancelled" => JobStatus::Cancelled,
+            _ => return None,
+        })
+    }
+
+    /// Whether the job will not change any more.
+    pub fn is_final(self) -> bool {
+        matches!(
+            self,
+            JobStatus::Done | JobStatus::Failed | JobStatus::Cancelled
+        )
+    }
+}
+
+/// A stored job.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct JobRow {
+    /// Id.
+    pub id: i64,
+    /// State.
+    pub status: JobStatus,
+    /// Model name.
+    pub model: String,
+    /// Full normalised request.
+    pub request: Value,
+    /// Seed actually used.
+    pub seed: i64,
+    /// sprung version that created it.
+    pub sprung_version: String,
+    /// Planned samples.
+    pub samples_total: i64,
+    /// Samples evaluated.
+    pub samples_done: i64,
+    /// Samples failed.
+    pub samples_failed: i64,
+    /// Error message of a failed job.
+    pub error: Option<String>,
+    /// Whether a cancel was requested.
+    pub cancel_requested: bool,
+    /// Timestamps (RFC 3339, UTC).
+    pub created_at: String,
+    /// When evaluation started.
+    pub started_at: Option<String>,
+    /// When it reached a final state.
+    pub finished_at: Option<String>,
+    /// Last change.
+    pub updated_at: String,
+}
+
+/// One raw response value with its unit.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ResponseValue {
+    /// Response name.
+    pub name: String,
+    /// Value in `unit`.
+    pub value: f64,
+    /// Unit symbol.
+    pub unit: String,
+}
+
+/// A planned sample and, once evaluated, its responses.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct SampleRow {
+    /// Index in the plan.
+    pub index: i64,
+    /// `pending`, `done` or `failed`.
+    pub status: String,
+    /// Parameters in real units, by name.
+    pub params: Value,
+    /// Unit-box coordinates as planned.
+    pub unit: Vec<f64>,
+    /// Raw responses (empty until done).
+    pub responses: Vec<ResponseValue>,
+    /// Failure reason.
+    pub error: Option<String>,
+    /// When the responses were stored.
+    pub evaluated_at: Option<String>,
+}
+
+/// A planned sample to insert.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PlannedSample {
+    /// Parameters by name in real units.
+    pub params: Value,
+    /// Unit-box coordinates.
+    pub unit: Vec<f64>,
+}
+
+/// A stored body keyed by its `(handling, comfort)` ratio.
+pub type RatioBody = ((f64, f64), Value);
+
+/// Results of the fitting phase, written in one transaction with the final status.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FitResults {
+    /// (objective, kernel, n_samples, body).
+    pub surrogates: Vec<(String, String, i64, Value)>,
+    /// ((handling, comfort), body).
+    pub recommendations: Vec<RatioBody>,
+    /// Front body.
+    pub front: Value,
+}
+
+const NOW: &str = "strftime('%Y-%m-%dT%H:%M:%fZ', 'now')";
+
+/// The database handle; cheap to clone.
+#[derive(Clone)]
+pub struct Db {
+    conn: Arc<Mutex<Connection>>,
+}
+
+impl std::fmt::Debug for Db {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str("Db")
+    }
+}
+
+fn json_col(s: String) -> Result<Value, StoreError> {
+    serde_json::from_str(&s).map_err(|e| StoreError::Corrupt(e.to_string()))
+}
+
+impl Db {
+    /// Opens (creating if needed) and migrates the database at `path`; `:memory:` for a
+    /// private in-memory database.
+    pub fn open(path: &Path) -> Result<Self, StoreError> {
+        let mut conn = Connection::open(path)?;
+        conn.busy_timeout(std::time::Duration::from_secs(10))?;
+        // journal_mode returns a row; in-memory databases answer "memory".
+        let _: String = conn.query_row("PRAGMA journal_mode = WAL", [], |r| r.get(0))?;
+        conn.execute_batch("PRAGMA foreign_keys = ON; PRAGMA synchronous = NORMAL;")?;
+        migrations::migrate(&mut conn)?;
+        Ok(Self {
+            conn: Arc::new(Mutex::new(conn)),
+        })
+    }
+
+    fn lock(&self) -> MutexGuard<'_, Connection> {
+        // A panic while holding the lock cannot leave a half-applied transaction behind
+        // (rusqlite rolls back on drop), so the connection is still usable.
+        self.conn.lock().unwrap_or_else(|e| e.into_inner())
+    }
+
+    /// Whether the database answers.
+    pub fn ping(&self) -> Result<(), StoreError> {
+        self.lock().query_row("SELECT 1", [], |_| Ok(()))?;
+        Ok(())
+    }
+
+    /// Inserts a queued job and returns it.
+    pub fn create_job(
+        &self,
+        model: &str,
+        request: &Value,
+        seed: i64,
+        samples_total: i64,
+    ) -> Result<JobRow, StoreError> {
+        let id = {
+            let conn = self.lock();
+            conn.execute(
+                &format!(
+                    "INSERT INTO jobs (status, model, request_json, seed, sprung_version, samples_total, created_at, updated_at)
+                     VALUES ('queued', ?1, ?2, ?3, ?4, ?5, {NOW}, {NOW})"
+                ),
+                params![model, request.to_string(), seed, env!("CARGO_PKG_VERSION"), samples_total],
+            )?;
+            conn.last_insert_rowid()
+        };
+        self.job(id)
+    }
+
+    /// One job.
+    pub fn job(&self, id: i64) -> Result<JobRow, StoreError> {
+        let conn = self.lock();
+        let mut stmt = conn.prepare_cached(&format!("{JOB_SELECT} WHERE j.id = ?1"))?;
+        let row = stmt.query_row([id], job_from_row).optional()?;
+        row.ok_or(StoreError::NotFound)?
+    }
+
+    /// A page of jobs, newest first, optionally with one status; and the total count.
+    pub fn list_jobs(
+        &self,
+        status: Option<JobStatus>,
+        limit: i64,
+        offset: i64,
+    ) -> Result<(Vec<JobRow>, i64), StoreError> {
+        let conn = self.lock();
+        let st = status.map(JobStatus::as_str);
+        let total: i64 = conn.query_row(
+            "SELECT COUNT(*) FROM jobs WHERE (?1 IS NULL OR status = ?1)",
+            [st],
+            |r| r.get(0),
+        )?;
+        let mut stmt = conn.prepare_cached(&format!(
+            "{JOB_SELECT} WHERE (?1 IS NULL OR j.status = ?1) ORDER BY j.id DESC LIMIT ?2 OFFSET ?3"
+        ))?;
+        let rows = stmt.query_map(params![st, limit, offset], job_from_row)?;
+        let mut out = Vec::new();
+        for r in rows {
+            out.push(r??);
+        }
+        Ok((out, total))
+    }
+
+    /// Jobs the runner must (re)start: queued, running or fitting, oldest first.
+    pub fn unfinished_jobs(&self) -> Result<Vec<i64>, StoreError> {
+        let conn = self.lock();
+        let mut stmt = conn.prepare(
+            "SELECT id FROM jobs WHERE status IN ('queued', 'running', 'fitting') ORDER BY id",
+        )?;
+        let ids = stmt
+            .query_map([], |r| r.get(0))?
+            .collect::<Result<Vec<i64>, _>>()?;
+        Ok(ids)
+    }
+
+    /// Stores the plan (if not stored yet) and marks the job running, in one transaction.
+    /// A plan already stored is kept as it is: a resumed job evaluates the same points.
+    pub fn start_job(&self, id: i64, plan: &[PlannedSample]) -> Result<(), StoreError> {
+        let mut conn = self.lock();
+        let tx = conn.transaction()?;
+        let existing: i64 = tx.query_row(
+            "SELECT COUNT(*) FROM samples WHERE job_id = ?1",
+            [id],
+            |r| r.get(0),
+        )?;
+        if existing == 0 {
+            let mut ins = tx.prepare("INSERT INTO samples (job_id, idx, params_json, unit_json, status) VALUES (?1, ?2, ?3, ?4, 'pending')")?;
+            for (i, s) in plan.iter().enumerate() {
+                ins.execute(params![
+                    id,
+                    i as i64,
+                    s.params.to_string(),
+                    serde_json::to_string(&s.unit).expect("floats serialise")
+                ])?;
+            }
+        }
+        tx.execute(
+            &format!("UPDATE jobs SET status = 'running', started_at = COALESCE(started_at, {NOW}), updated_at = {NOW} WHERE id = ?1 AND status IN ('queued', 'running')"),
+            [id],
+        )?;
+        tx.commit()?;
+        Ok(())
+    }
+
+    /// Stores a sample's responses and marks it done, in one transaction. A sample that is not
+    /// pending (already stored) is refused, so no sample is ever stored twice.
+    pub fn store_sample(
+        &self,
+        job_id: i64,
+        idx: i64,
+        responses: &[ResponseValue],
+    ) -> Result<(), StoreError> {
+        let mut conn = self.lock();
+        let tx = conn.transaction()?;
+        let changed = tx.execute(
+            &format!("UPDATE samples SET status = 'done', evaluated_at = {NOW}, error = NULL WHERE job_id = ?1 AND idx = ?2 AND status = 'pending'"),
+            params![job_id, idx],
+        )?;
+        if changed != 1 {
+            return Err(StoreError::Conflict(format!(
+                "sample {idx} of job {job_id} is not pending"
+            )));
+        }
+        {
+            let mut ins = tx.prepare_cached("INSERT INTO responses (job_id, sample_idx, name, value, unit) VALUES (?1, ?2, ?3, ?4, ?5)")?;
+            for r in responses {
+                ins.execute(params![job_id, idx, r.name, r.value, r.unit])?;
+            }
+        }
+        tx.execute(
+            &format!("UPDATE jobs SET updated_at = {NOW} WHERE id = ?1"),
+            [job_id],
+        )?;
+        tx.commit()?;
+        Ok(())
+    }
+
+    /// Marks a pending sample failed with a reason.
+    pub fn fail_sample(&self, job_id: i64, idx: i64, reason: &str) -> Result<(), StoreError> {
+        let conn = self.lock();
+        conn.execute(
+            &format!("UPDATE samples SET status = 'failed', error = ?3, evaluated_at = {NOW} WHERE job_id = ?1 AND idx = ?2 AND status = 'pending'"),
+            params![job_id, idx, reason],
+        )?;
+        Ok(())
+    }
+
+    /// All samples of a job with their responses, by index; optionally only one status.
+    pub fn samples(&self, job_id: i64, status: Option<&str>) -> Result<Vec<SampleRow>, StoreError> {
+        let conn = self.lock();
+        let mut stmt = conn.prepare_cached(
+            "SELECT idx, status, params_json, unit_json, error, evaluated_at FROM samples WHERE job_id = ?1 AND (?2 IS NULL OR status = ?2) ORDER BY idx",
+        )?;
+        let rows = stmt.query_map(params![job_id, status], |r| {
+            Ok((
+                r.get::<_, i64>(0)?,
+                r.get::<_, String>(1)?,
+                r.get::<_, String>(2)?,
+                r.get::<_, String>(3)?,
+                r.get::<_, Option<String>>(4)?,
+                r.get::<_, Option<String>>(5)?,
+            ))
+        })?;
+        let mut out = Vec::new();
+        for row in rows {
+            let (index, status, params, unit, error, evaluated_at) = row?;
+            out.push(SampleRow {
+                index,
+                status,
+                params: json_col(params)?,
+                unit: serde_json::from_str(&unit)
+                    .map_err(|e| StoreError::Corrupt(e.to_string()))?,
+                responses: Vec::new(),
+                error,
+                evaluated_at,
+            });
+        }
+        let mut stmt = conn.prepare_cached("SELECT sample_idx, name, value, unit FROM responses WHERE job_id = ?1 ORDER BY sample_idx, rowid")?;
+        let rows = stmt.query_map([job_id], |r| {
+            Ok((
+                r.get::<_, i64>(0)?,
+                ResponseValue {
+                    name: r.get(1)?,
+                    value: r.get(2)?,
+                    unit: r.get(3)?,
+                },
+            ))
+        })?;
+        for row in rows {
+            let (idx, rv) = row?;
+            if let Ok(pos) = out.binary_search_by_key(&idx, |s| s.index) {
+                out[pos].responses.push(rv);
+            }
+        }
+        Ok(out)
+    }
+
+    /// Sets a job's status (and error); final states also set `finished_at`.
+    pub fn set_status(
+        &self,
+        id: i64,
+        status: JobStatus,
+        error: Option<&str>,
+    ) -> Result<(), StoreError> {
+        let conn = self.lock();
+        let finished = if status.is_final() { NOW } else { "NULL" };
+        conn.execute(
+            &format!("UPDATE jobs SET status = ?2, error = ?3, updated_at = {NOW}, finished_at = {finished} WHERE id = ?1"),
+            params![id, status.as_str(), error],
+        )?;
+        Ok(())
+    }
+
+    /// Replaces the job's surrogates, recommendations and front and marks it done, atomically.
+    pub fn save_fit(&self, id: i64, fit: &FitResults) -> Result<(), StoreError> {
+        let mut conn = self.lock();
+        let tx = conn.transaction()?;
+        tx.execute("DELETE FROM surrogates WHERE job_id = ?1", [id])?;
+        tx.execute("DELETE FROM recommendations WHERE job_id = ?1", [id])?;
+        tx.execute("DELETE FROM fronts WHERE job_id = ?1", [id])?;
+        for (objective, kernel, n, body) in &fit.surrogates {
+            tx.execute(
+                &format!("INSERT INTO surrogates (job_id, objective, kernel, n_samples, body_json, created_at) VALUES (?1, ?2, ?3, ?4, ?5, {NOW})"),
+                params![id, objective, kernel, n, body.to_string()],
+            )?;
+        }
+        insert_recommendations(&tx, id, &fit.recommendations)?;
+        tx.execute(
+            &format!("INSERT INTO fronts (job_id, body_json, created_at) VALUES (?1, ?2, {NOW})"),
+            params![id, fit.front.to_string()],
+        )?;
+        tx.execute(&format!("UPDATE jobs SET status = 'done', error = NULL, finished_at = {NOW}, updated_at = {NOW} WHERE id = ?1"), [id])?;
+        tx.commit()?;
+        Ok(())
+    }
+
+    /// Adds recommendations for further ratios (an existing ratio keeps its first answer).
+    pub fn add_recommendations(&self, id: i64, recs: &[RatioBody]) -> Result<(), StoreError> {
+        let mut conn = self.lock();
+        let tx = conn.transaction()?;
+        insert_recommendations(&tx, id, recs)?;
+        tx.commit()?;
+        Ok(())
+    }
+
+    /// The job's surrogates: (objective, body).
+    pub fn surrogates(&self, id: i64) -> Result<Vec<(String, Value)>, StoreError> {
+        let conn = self.lock();
+        let mut stmt = conn.prepare_cached(
+            "SELECT objective, body_json FROM surrogates WHERE job_id = ?1 ORDER BY id",
+        )?;
+        let rows = stmt.query_map([id], |r| {
+            Ok((r.get::<_, String>(0)?, r.get::<_, String>(1)?))
+        })?;
+        rows.map(|r| {
+            let (o, b) = r?;
+            Ok((o, json_col(b)?))
+        })
+        .collect()
+    }
+
+    /// The job's recommendations, by handling weight.
+    pub fn recommendations(&self, id: i64) -> Result<Vec<Value>, StoreError> {
+        let conn = self.lock();
+        let mut stmt = conn.prepare_cached(
+            "SELECT body_json FROM recommendations WHERE job_id = ?1 ORDER BY ratio_handling, id",
+        )?;
+        let rows = stmt.query_map([id], |r| r.get::<_, String>(0))?;
+        rows.map(|r| json_col(r?)).collect()
+    }
+
+    /// The job's front.
+    pub fn front(&self, id: i64) -> Result<Option<Value>, StoreError> {
+        let conn = self.lock();
+        let body: Option<String> = conn
+            .query_row(
+                "SELECT body_json FROM fronts WHERE job_id = ?1",
+                [id],
+                |r| r.get(0),
+            )
+            .optional()?;
+        body.map(json_col).transpose()
+    }
+
+    /// Asks a running job to stop at the next sample boundary; a queued one is cancelled now.
+    /// Returns the job after the change; a final job is a conflict.
+    pub fn request_cancel(&self, id: i64) -> Result<JobRow, StoreError> {
+        {
+            let conn = self.lock();
+            let status: Option<String> = conn
+                .query_row("SELECT status FROM jobs WHERE id = ?1", [id], |r| r.get(0))
+                .optional()?;
+            let status = status
+                .and_then(|s| JobStatus::parse(&s))
+                .ok_or(StoreError::NotFound)?;
+            if status.is_final() {
+                return Err(StoreError::Conflict(format!(
+                    "job {id} is already {}",
+                    status.as_str()
+                )));
+            }
+            conn.execute(
+                &format!("UPDATE jobs SET cancel_requested = 1, updated_at = {NOW} WHERE id = ?1"),
+                [id],
+            )?;
+            if status == JobStatus::Queued {
+                conn.execute(
+                    &format!(
+                        "UPDATE jobs SET status = 'cancelled', finished_at = {NOW} WHERE id = ?1"
+                    ),
+                    [id],
+                )?;
+            }
+        }
+        self.job(id)
+    }
+
+    /// Whether a cancel was requested.
+    pub fn cancel_requested(&self, id: i64) -> Result<bool, StoreError> {
+        let conn = self.lock();
+        let v: Option<bool> = conn
+            .query_row(
+                "SELECT cancel_requested FROM jobs WHERE id = ?1",
+                [id],
+                |r| r.get(0),
+            )
+            .optional()?;
+        Ok(v.unwrap_or(true))
+    }
+
+    /// Deletes a job and everything stored for it. Returns false when there was none.
+    pub fn delete_job(&self, id: i64) -> Result<bool, StoreError> {
+        let conn = self.lock();
+        Ok(conn.execute("DELETE FROM jobs WHERE id = ?1", [id])? == 1)
+    }
+
+    /// Names of the user tables and their columns, for the schema test.
+    pub fn schema(&self) -> Result<Vec<(String, Vec<String>)>, StoreError> {
+        let conn = self.lock();
+        let mut stmt = conn.prepare("SELECT name FROM sqlite_master WHERE type = 'table' AND name NOT LIKE 'sqlite_%' ORDER BY name")?;
+        let tables = stmt
+            .query_map([], |r| r.get::<_, String>(0))?
+            .collect::<Result<Vec<_>, _>>()?;
+        let mut out = Vec::new();
+        for t in tables {
+            let mut s = conn.prepare(&format!(
+                "SELECT name FROM pragma_table_info('{t}') ORDER BY cid"
+            ))?;
+            let cols = s
+                .query_map([], |r| r.get::<_, String>(0))?
+                .collect::<Result<Vec<_>, _>>()?;
+            out.push((t, cols));
+        }
+        Ok(out)
+    }
+}
+
+fn insert_recommendations(
+    tx: &rusqlite::Transaction<'_>,
+    id: i64,
+    recs: &[RatioBody],
+) -> Result<(), StoreError> {
+    let mut ins = tx.prepare_cached(&format!(
+        "INSERT OR IGNORE INTO recommendations (job_id, ratio_handling, ratio_comfort, body_json, created_at) VALUES (?1, ?2, ?3, ?4, {NOW})"
+    ))?;
+    for ((h, c), body) in recs {
+        ins.execute(params![id, h, c, body.to_string()])?;
+    }
+    Ok(())
+}
+
+const JOB_SELECT: &str = "SELECT j.id, j.status, j.model, j.request_json, j.seed, j.sprung_version, j.samples_total,
+    (SELECT COUNT(*) FROM samples s WHERE s.job_id = j.id AND s.status = 'done'),
+    (SELECT COUNT(*) FROM samples s WHERE s.job_id = j.id AND s.status = 'failed'),
+    j.error, j.cancel_requested, j.created_at, j.started_at, j.finished_at, j.updated_at FROM jobs j";
+
+fn job_from_row(r: &rusqlite::Row<'_>) -> rusqlite::Result<Result<JobRow, StoreError>> {
+    let status: String = r.get(1)?;
+    let request: String = r.get(3)?;
+    let Some(status) = JobStatus::parse(&status) else {
+        return Ok(Err(StoreError::Corrupt(format!("unknown status {status}"))));
+    };
+    let request = match json_col(request) {
+        Ok(v) => v,
+        Err(e) => return Ok(Err(e)),
+    };
+    Ok(Ok(JobRow {
+        id: r.get(0)?,
+        status,
+        model: r.get(2)?,
+        request,
+        seed: r.get(4)?,
+        sprung_version: r.get(5)?,
+        samples_total: r.get(6)?,
+        samples_done: r.get(7)?,
+        samples_failed: r.get(8)?,
+        error: r.get(9)?,
+        cancel_requested: r.get(10)?,
+        created_at: r.get(11)?,
+        started_at: r.get(12)?,
+        finished_at: r.get(13)?,
+        updated_at: r.get(14)?,
+    }))
+}
+
+/// Used by tests and `sprung run`: a private in-memory database.
+pub fn in_memory() -> Result<Db, StoreError> {
+    Db::open(Path::new(":memory:"))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn migrations_build_the_expected_schema_on_an_empty_database() {
+        let db = in_memory().unwrap();
+        let schema = db.schema().unwrap();
+        let names: Vec<&str> = schema.iter().map(|(t, _)| t.as_str()).collect();
+        assert_eq!(
+            names,
+            [
+                "fronts",
+                "jobs",
+                "recommendations",
+                "responses",
+                "samples",
+                "schema_migrations",
+                "surrogates"
+            ]
+        );
+        let samples = &schema.iter().find(|(t, _)| t == "samples").unwrap().1;
+        assert_eq!(
+            samples,
+            &[
+                "job_id",
+                "idx",
+                "params_json",
+                "unit_json",
+                "status",
+                "error",
+                "evaluated_at"
+            ]
+        );
+        // Insert a row in each table through the public API.
+        let job = db
+            .create_job("ev-cornering", &serde_json::json!({"a": 1}), 7, 1)
+            .unwrap();
+        db.start_job(
+            job.id,
+            &[PlannedSample {
+                params: serde_json::json!({"k": 1.0}),
+                unit: vec![0.5],
+            }],
+        )
+        .unwrap();
+        db.store_sample(
+            job.id,
+            0,
+            &[ResponseValue {
+                name: "r".into(),
+                value: 1.5,
+                unit: "m".into(),
+            }],
+        )
+        .unwrap();
+        db.save_fit(
+            job.id,
+            &FitResults {
+                surrogates: vec![(
+                    "handling".into(),
+                    "matern52".into(),
+                    1,
+                    serde_json::json!({}),
+                )],
+                recommendations: vec![((0.5, 0.5), serde_json::json!({"x": 1}))],
+                front: serde_json::json!([]),
+            },
+        )
+        .unwrap();
+        let job = db.job(job.id).unwrap();
+        assert_eq!((job.status, job.samples_done), (JobStatus::Done, 1));
+        assert_eq!(db.recommendations(job.id).unwrap().len(), 1);
+    }
+
+    #[test]
+    fn a_sample_is_never_stored_twice() {
+        let db = in_memory().unwrap();
+        let job = db.create_job("m", &serde_json::json!({}), 1, 1).unwrap();
+        db.start_job(
+            job.id,
+            &[PlannedSample {
+                params: serde_json::json!({}),
+                unit: vec![0.1],
+            }],
+        )
+        .unwrap();
+        let r = [ResponseValue {
+            name: "r".into(),
+            value: 1.0,
+            unit: "m".into(),
+        }];
+        db.store_sample(job.id, 0, &r).unwrap();
+        assert!(matches!(
+            db.store_sample(job.id, 0, &r),
+            Err(StoreError::Conflict(_))
+        ));
+        assert_eq!(db.samples(job.id, None).unwrap()[0].responses.len(), 1);
+    }
+
+    #[test]
+    fn a_database_from_a_newer_version_is_refused() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("x.db");
+        drop(Db::open(&path).unwrap());
+        let conn = Connection::open(&path).unwrap();
+        conn.execute(
+            "INSERT INTO schema_migrations VALUES (999, 'future', 'now')",
+            [],
+        )
+        .unwrap();
+        drop(conn);
+        let err = Db::open(&path).unwrap_err();
+        assert!(
+            matches!(err, StoreError::NewerSchema { found: 999, .. }),
+            "{err}"
+        );
+        // Reopening an up-to-date database applies nothing and works.
+        let dir2 = tempfile::tempdir().unwrap();
+        let p2 = dir2.path().join("y.db");
+        drop(Db::open(&p2).unwrap());
+        assert!(Db::open(&p2).is_ok());
+    }
+}
