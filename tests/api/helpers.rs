@@ -1,0 +1,112 @@
+//! Starting and stopping the real application for a test.
+
+use std::path::PathBuf;
+use std::time::{Duration, Instant};
+
+use serde_json::Value;
+use sprung::app::App;
+use sprung::config::Config;
+use tempfile::TempDir;
+use tokio::sync::oneshot;
+use tokio::task::JoinHandle;
+
+pub struct TestApp {
+    pub base: String,
+    pub client: reqwest::Client,
+    pub db_path: PathBuf,
+    stop: Option<oneshot::Sender<()>>,
+    handle: Option<JoinHandle<anyhow::Result<()>>>,
+}
+
+pub async fn spawn_on(db_path: PathBuf) -> TestApp {
+    let config = Config {
+        addr: "127.0.0.1:0".into(),
+        db_path: db_path.clone(),
+        workers: Some(2),
+    };
+    let app = App::build(config).await.expect("build app");
+    let base = format!("http://{}", app.local_addr());
+    let (stop, rx) = oneshot::channel();
+    let handle = tokio::spawn(app.run_until_stopped(async {
+        rx.await.ok();
+    }));
+    TestApp {
+        base,
+        client: reqwest::Client::new(),
+        db_path,
+        stop: Some(stop),
+        handle: Some(handle),
+    }
+}
+
+/// A fresh app on a fresh database; keep the TempDir alive for the test's duration.
+pub async fn spawn_app() -> (TestApp, TempDir) {
+    let dir = tempfile::tempdir().unwrap();
+    let app = spawn_on(dir.path().join("test.db")).await;
+    (app, dir)
+}
+
+impl TestApp {
+    /// Graceful stop, as on SIGTERM.
+    pub async fn stop(mut self) {
+        if let Some(s) = self.stop.take() {
+            let _ = s.send(());
+        }
+        if let Some(h) = self.handle.take() {
+            h.await.unwrap().unwrap();
+        }
+    }
+
+    pub fn url(&self, path: &str) -> String {
+        format!("{}{}", self.base, path)
+    }
+
+    pub async fn get(&self, path: &str) -> (u16, Value) {
+        let r = self.client.get(self.url(path)).send().await.unwrap();
+        let status = r.status().as_u16();
+        (status, r.json().await.unwrap_or(Value::Null))
+    }
+
+    pub async fn post_json(&self, path: &str, body: &Value) -> (u16, Value) {
+        let r = self
+            .client
+            .post(self.url(path))
+            .json(body)
+            .send()
+            .await
+            .unwrap();
+        let status = r.status().as_u16();
+        (status, r.json().await.unwrap_or(Value::Null))
+    }
+
+    /// Polls a job until it reaches a final state.
+    pub async fn wait_done(&self, id: i64, timeout: Duration) -> Value {
+        let start = Instant::now();
+        loop {
+            let (s, job) = self.get(&format!("/v1/jobs/{id}")).await;
+            assert_eq!(s, 200, "{job}");
+            if ["done", "failed", "cancelled"].contains(&job["status"].as_str().unwrap()) {
+                return job;
+            }
+            assert!(
+                start.elapsed() < timeout,
+                "job {id} not done after {timeout:?}: {job}"
+            );
+            tokio::time::sleep(Duration::from_millis(50)).await;
+        }
+    }
+}
+
+pub fn example_job() -> Value {
+    serde_json::from_str(include_str!("../../examples/ev-cornering.json")).unwrap()
+}
+
+/// A job whose samples take tens of milliseconds each (50x finer time step than the paper).
+pub fn slow_job(samples: u64, seed: u64) -> Value {
+    serde_json::json!({
+        "model": "ev-cornering",
+        "vehicle": {"time_step_s": 2e-5},
+        "plan": {"samples": samples, "seed": seed, "iterations": 2000},
+        "surrogate": {"starts": 2}
+    })
+}

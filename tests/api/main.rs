@@ -1,0 +1,7 @@
+//! Integration tests: the real server on an ephemeral port with a temporary database.
+
+mod crash;
+mod errors;
+mod helpers;
+mod openapi;
+mod study;

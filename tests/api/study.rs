@@ -1,0 +1,228 @@
+//! The paper 003 study end to end through HTTP.
+
+use std::collections::HashSet;
+use std::time::Duration;
+
+use serde_json::Value;
+
+use crate::helpers::{example_job, spawn_app, spawn_on};
+
+fn strip_volatile(v: &Value) -> Value {
+    // Everything except timestamps and ids must be identical between two runs with one seed.
+    match v {
+        Value::Object(m) => Value::Object(
+            m.iter()
+                .filter(|(k, _)| !k.ends_with("_at") && *k != "job_id")
+                .map(|(k, v)| (k.clone(), strip_volatile(v)))
+                .collect(),
+        ),
+        Value::Array(a) => Value::Array(a.iter().map(strip_volatile).collect()),
+        other => other.clone(),
+    }
+}
+
+async fn results(app: &crate::helpers::TestApp, id: i64) -> Value {
+    let mut out = serde_json::Map::new();
+    for part in ["samples", "surrogates", "recommendations", "pareto"] {
+        let (s, v) = app.get(&format!("/v1/jobs/{id}/{part}")).await;
+        assert_eq!(s, 200, "{part}: {v}");
+        out.insert(part.into(), strip_volatile(&v));
+    }
+    Value::Object(out)
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn the_paper_003_study_runs_end_to_end_and_survives_a_restart() {
+    let (app, _dir) = spawn_app().await;
+    let (s, models) = app.get("/v1/models").await;
+    assert_eq!(s, 200);
+    assert_eq!(models["models"][0]["name"], "ev-cornering");
+
+    let resp = app
+        .client
+        .post(app.url("/v1/jobs"))
+        .json(&example_job())
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(resp.status().as_u16(), 202);
+    let location = resp.headers()["location"].to_str().unwrap().to_string();
+    let job: Value = resp.json().await.unwrap();
+    let id = job["id"].as_i64().unwrap();
+    assert_eq!(location, format!("/v1/jobs/{id}"));
+    assert_eq!(job["seed"], 2025);
+
+    let job = app.wait_done(id, Duration::from_secs(120)).await;
+    assert_eq!(job["status"], "done", "{job}");
+    assert_eq!(job["progress"]["samples_done"], 20);
+
+    // 20 samples inside the bounds, one per stratum in every dimension.
+    let (_, samples) = app.get(&format!("/v1/jobs/{id}/samples")).await;
+    let samples = samples["samples"].as_array().unwrap().clone();
+    assert_eq!(samples.len(), 20);
+    let bounds = [
+        ("front_spring_stiffness_n_per_m", 18_000.0, 35_000.0),
+        ("rear_spring_stiffness_n_per_m", 18_000.0, 35_000.0),
+        ("front_damping_n_s_per_m", 1_500.0, 2_500.0),
+        ("rear_damping_n_s_per_m", 1_500.0, 2_500.0),
+    ];
+    for (name, lo, hi) in bounds {
+        let strata: HashSet<i64> = samples
+            .iter()
+            .map(|s| {
+                let v = s["params"][name].as_f64().unwrap();
+                assert!((lo..=hi).contains(&v), "{name} = {v}");
+                ((v - lo) / (hi - lo) * 20.0).floor() as i64
+            })
+            .collect();
+        assert_eq!(strata.len(), 20, "{name}: strata {strata:?}");
+    }
+    for s in &samples {
+        assert_eq!(s["status"], "done");
+        let r = s["responses"].as_array().unwrap();
+        assert_eq!(r.len(), 7);
+        assert!(
+            r.iter()
+                .all(|r| r["unit"].as_str().is_some_and(|u| !u.is_empty()))
+        );
+    }
+
+    // Two surrogates with diagnostics; the smooth linear model is easy to learn.
+    let (_, sur) = app.get(&format!("/v1/jobs/{id}/surrogates")).await;
+    let sur = sur["surrogates"].as_array().unwrap();
+    assert_eq!(sur.len(), 2);
+    for s in sur {
+        let q2 = s["diagnostics"]["loo_q2"].as_f64().unwrap();
+        assert!(q2 > 0.9, "{}: Q2 {q2}", s["objective"]);
+        assert_eq!(s["diagnostics"]["loo"].as_array().unwrap().len(), 20);
+    }
+
+    // Nine recommendations; paper 003 Table 2: both springs at the upper bound at every ratio,
+    // low damping for handling-heavy ratios, high damping for comfort-heavy ones.
+    let (_, recs) = app.get(&format!("/v1/jobs/{id}/recommendations")).await;
+    let recs = recs["recommendations"].as_array().unwrap().clone();
+    assert_eq!(recs.len(), 9);
+    for r in &recs {
+        let p = r["parameters"].as_array().unwrap();
+        for spring in &p[..2] {
+            let v = spring["value"].as_f64().unwrap();
+            assert!(v > 34_000.0, "stiffness {v} at {}", r["ratio"]);
+        }
+        assert!(r["verification"]["total"].as_f64().is_some());
+        assert!(r["predicted"]["total"]["sd"].as_f64().unwrap() >= 0.0);
+    }
+    let damping = |r: &Value| {
+        r["parameters"][2]["value"].as_f64().unwrap()
+            + r["parameters"][3]["value"].as_f64().unwrap()
+    };
+    assert!(
+        damping(&recs[0]) > damping(&recs[8]),
+        "comfort-heavy damping should exceed handling-heavy damping"
+    );
+    // Table 7's trend: at 0.8:0.2 the verified handling beats the baseline by a wide margin.
+    let r08 = &recs[7];
+    assert!((r08["ratio"]["handling"].as_f64().unwrap() - 0.8).abs() < 1e-12);
+    assert!(
+        r08["improvement_over_baseline"]["verified_handling_percent"]
+            .as_f64()
+            .unwrap()
+            > 50.0
+    );
+
+    // The front: no evaluated member is dominated by an evaluated sample.
+    let (_, front) = app.get(&format!("/v1/jobs/{id}/pareto")).await;
+    let pts = front["points"].as_array().unwrap();
+    let evaluated: Vec<(f64, f64)> = pts
+        .iter()
+        .filter(|p| p["source"] == "evaluated")
+        .map(|p| {
+            (
+                p["handling"].as_f64().unwrap(),
+                p["comfort"].as_f64().unwrap(),
+            )
+        })
+        .collect();
+    assert!(!evaluated.is_empty() && pts.iter().any(|p| p["source"] == "predicted"));
+    let all_scores: Vec<(f64, f64)> = {
+        let (_, sur) = app.get(&format!("/v1/jobs/{id}/surrogates")).await;
+        let h = &sur["surrogates"][0]["diagnostics"]["loo"];
+        let c = &sur["surrogates"][1]["diagnostics"]["loo"];
+        (0..20)
+            .map(|i| {
+                (
+                    h[i]["observed"].as_f64().unwrap(),
+                    c[i]["observed"].as_f64().unwrap(),
+                )
+            })
+            .collect()
+    };
+    for p in &evaluated {
+        assert!(
+            !all_scores
+                .iter()
+                .any(|q| q.0 >= p.0 && q.1 >= p.1 && (q.0 > p.0 || q.1 > p.1)),
+            "dominated front member {p:?}"
+        );
+    }
+
+    // Extra ratios computed from the stored surrogates, and stored.
+    let (s, extra) = app
+        .get(&format!("/v1/jobs/{id}/recommendations?ratios=0.75:0.25"))
+        .await;
+    assert_eq!(s, 200, "{extra}");
+    assert_eq!(extra["recommendations"].as_array().unwrap().len(), 1);
+
+    // Everything is still there after a restart on the same database.
+    let before = results(&app, id).await;
+    let db_path = app.db_path.clone();
+    app.stop().await;
+    let app = spawn_on(db_path).await;
+    let after = results(&app, id).await;
+    assert_eq!(before, after);
+    assert_eq!(
+        after["recommendations"]["recommendations"]
+            .as_array()
+            .unwrap()
+            .len(),
+        10
+    );
+
+    // The same seed gives the same results.
+    let (s, job2) = app.post_json("/v1/jobs", &example_job()).await;
+    assert_eq!(s, 202);
+    let id2 = job2["id"].as_i64().unwrap();
+    assert_eq!(
+        app.wait_done(id2, Duration::from_secs(120)).await["status"],
+        "done"
+    );
+    let second = results(&app, id2).await;
+    assert_eq!(before["samples"], second["samples"]);
+    assert_eq!(before["surrogates"], second["surrogates"]);
+    assert_eq!(before["pareto"], second["pareto"]);
+    let job_ratios: Vec<&Value> = before["recommendations"]["recommendations"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter(|r| r["ratio"]["handling"] != 0.75)
+        .collect();
+    let second_recs: Vec<&Value> = second["recommendations"]["recommendations"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .collect();
+    assert_eq!(job_ratios, second_recs);
+
+    // Listing, filtering and deleting.
+    let (_, list) = app.get("/v1/jobs?status=done&limit=1").await;
+    assert_eq!(list["total"], 2);
+    assert_eq!(list["jobs"].as_array().unwrap().len(), 1);
+    let del = app
+        .client
+        .delete(app.url(&format!("/v1/jobs/{id2}")))
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(del.status().as_u16(), 204);
+    assert_eq!(app.get(&format!("/v1/jobs/{id2}")).await.0, 404);
+    app.stop().await;
+}
