@@ -1,0 +1,1387 @@
+openapi: 3.1.0
+info:
+  title: sprung
+  version: 0.1.0
+  description: |
+    REST service for suspension design-of-experiments jobs: a job plans a Latin-hypercube
+    design over chosen suspension parameters, simulates every sample with a built-in vehicle
+    model, fits one Gaussian-process surrogate per objective (handling, comfort), and
+    recommends settings for handling:comfort weight ratios together with a Pareto front.
+
+    Units: every parameter, vehicle datum and raw response is in SI units, named in the
+    `unit` field next to it (e.g. `N/m`, `N s/m`, `kg`, `rad`, `m/s^2`). Handling, comfort and
+    total scores are dimensionless: weighted sums of responses min-max normalised over the
+    job's evaluated samples (for weights summing to 1, 1 means the best sample on every term;
+    verified or predicted points may score outside [0, 1]).
+
+    Errors are RFC 9457 `application/problem+json` bodies (schema `Problem`) naming the
+    offending field where there is one. Every request is limited to 60 s (answered 408 with
+    an empty body) and request bodies to 262144 bytes (413). Unknown query parameters are
+    rejected with 400. A path that is not routed answers 404 and a method that is not
+    routed on a known path answers 405, both as problem+json.
+  license:
+    name: MIT OR Apache-2.0
+servers:
+  - url: http://127.0.0.1:8080
+tags:
+  - name: health
+    description: Liveness and readiness.
+  - name: models
+    description: The built-in simulation models.
+  - name: jobs
+    description: Submit, list, inspect, cancel and delete jobs.
+  - name: results
+    description: Samples, surrogates, recommendations and the Pareto front of a job.
+
+paths:
+  /healthz:
+    get:
+      tags: [health]
+      operationId: healthz
+      summary: Liveness probe
+      description: Answers 200 whenever the HTTP server is up.
+      responses:
+        "200":
+          description: The server is alive.
+          content:
+            application/json:
+              schema:
+                $ref: "#/components/schemas/Health"
+        "408":
+          $ref: "#/components/responses/Timeout"
+
+  /readyz:
+    get:
+      tags: [health]
+      operationId: readyz
+      summary: Readiness probe
+      description: 200 when the database answers and the job runner thread is alive, 503 otherwise.
+      responses:
+        "200":
+          description: Ready.
+          content:
+            application/json:
+              schema:
+                $ref: "#/components/schemas/Readiness"
+        "503":
+          description: Not ready; the body says which part is down.
+          content:
+            application/json:
+              schema:
+                $ref: "#/components/schemas/Readiness"
+        "408":
+          $ref: "#/components/responses/Timeout"
+
+  /v1/models:
+    get:
+      tags: [models]
+      operationId: listModels
+      summary: List the built-in models
+      responses:
+        "200":
+          description: Every built-in model with its parameters, vehicle data, responses and default objectives.
+          content:
+            application/json:
+              schema:
+                $ref: "#/components/schemas/ModelList"
+        "408":
+          $ref: "#/components/responses/Timeout"
+
+  /v1/models/{name}:
+    get:
+      tags: [models]
+      operationId: getModel
+      summary: One built-in model
+      parameters:
+        - name: name
+          in: path
+          required: true
+          description: Model name, e.g. `ev-cornering`.
+          schema:
+            type: string
+          example: ev-cornering
+      responses:
+        "200":
+          description: The model.
+          content:
+            application/json:
+              schema:
+                $ref: "#/components/schemas/Model"
+        "404":
+          $ref: "#/components/responses/NotFound"
+        "408":
+          $ref: "#/components/responses/Timeout"
+
+  /v1/jobs:
+    get:
+      tags: [jobs]
+      operationId: listJobs
+      summary: List jobs, newest first
+      parameters:
+        - name: status
+          in: query
+          required: false
+          description: Only jobs in this state.
+          schema:
+            $ref: "#/components/schemas/JobStatus"
+        - name: limit
+          in: query
+          required: false
+          description: Page size.
+          schema:
+            type: integer
+            minimum: 1
+            maximum: 100
+            default: 20
+        - name: offset
+          in: query
+          required: false
+          description: Number of jobs to skip.
+          schema:
+            type: integer
+            minimum: 0
+            maximum: 4611686018427387903
+            default: 0
+      responses:
+        "200":
+          description: A page of jobs and the total count matching the filter.
+          content:
+            application/json:
+              schema:
+                $ref: "#/components/schemas/JobList"
+        "400":
+          $ref: "#/components/responses/BadRequest"
+        "408":
+          $ref: "#/components/responses/Timeout"
+        "500":
+          $ref: "#/components/responses/InternalError"
+    post:
+      tags: [jobs]
+      operationId: createJob
+      summary: Submit a job
+      description: |
+        Validates the request against the model catalogue, fills every default, stores the
+        job as `queued` and queues it for the runner. The stored, fully defaulted form is
+        returned as the job's `request` (schema `JobSpec`). The body is parsed as JSON
+        whatever the Content-Type header says. Malformed JSON answers 400; a body that is
+        JSON but has the wrong shape (unknown field, wrong type, missing `model`) or values
+        out of range answers 422, with `field` naming the offending field
+        (e.g. `parameters[1].low`, `plan.samples`, `ratios[3]`).
+      requestBody:
+        required: true
+        content:
+          application/json:
+            schema:
+              $ref: "#/components/schemas/JobRequest"
+            examples:
+              ev-cornering:
+                summary: The paper's study (examples/ev-cornering.json)
+                value:
+                  model: ev-cornering
+                  parameters:
+                    - {name: front_spring_stiffness_n_per_m, low: 18000, high: 35000}
+                    - {name: rear_spring_stiffness_n_per_m, low: 18000, high: 35000}
+                    - {name: front_damping_n_s_per_m, low: 1500, high: 2500}
+                    - {name: rear_damping_n_s_per_m, low: 1500, high: 2500}
+                  plan: {samples: 20, criterion: maximin, iterations: 10000, seed: 2025}
+                  ratios:
+                    - {handling: 0.1, comfort: 0.9}
+                    - {handling: 0.2, comfort: 0.8}
+                    - {handling: 0.3, comfort: 0.7}
+                    - {handling: 0.4, comfort: 0.6}
+                    - {handling: 0.5, comfort: 0.5}
+                    - {handling: 0.6, comfort: 0.4}
+                    - {handling: 0.7, comfort: 0.3}
+                    - {handling: 0.8, comfort: 0.2}
+                    - {handling: 0.9, comfort: 0.1}
+                  surrogate: {kernel: matern52, starts: 8}
+      responses:
+        "202":
+          description: Accepted and queued.
+          headers:
+            Location:
+              description: Path of the new job, `/v1/jobs/{id}`.
+              required: true
+              schema:
+                type: string
+                format: uri-reference
+          content:
+            application/json:
+              schema:
+                $ref: "#/components/schemas/Job"
+        "400":
+          $ref: "#/components/responses/BadRequest"
+        "408":
+          $ref: "#/components/responses/Timeout"
+        "413":
+          $ref: "#/components/responses/PayloadTooLarge"
+        "422":
+          $ref: "#/components/responses/Unprocessable"
+        "500":
+          $ref: "#/components/responses/InternalError"
+
+  /v1/jobs/{id}:
+    get:
+      tags: [jobs]
+      operationId: getJob
+      summary: One job with its progress
+      parameters:
+        - $ref: "#/components/parameters/JobId"
+      responses:
+        "200":
+          description: The job.
+          content:
+            application/json:
+              schema:
+                $ref: "#/components/schemas/Job"
+        "404":
+          $ref: "#/components/responses/NotFound"
+        "408":
+          $ref: "#/components/responses/Timeout"
+        "500":
+          $ref: "#/components/responses/InternalError"
+    delete:
+      tags: [jobs]
+      operationId: deleteJob
+      summary: Delete a job and everything stored for it
+      parameters:
+        - $ref: "#/components/parameters/JobId"
+      description: Refused with 409 while the job is `running` or `fitting`; cancel it first.
+      responses:
+        "204":
+          description: Deleted (no body).
+        "404":
+          $ref: "#/components/responses/NotFound"
+        "408":
+          $ref: "#/components/responses/Timeout"
+        "409":
+          $ref: "#/components/responses/Conflict"
+        "500":
+          $ref: "#/components/responses/InternalError"
+
+  /v1/jobs/{id}/cancel:
+    post:
+      tags: [jobs]
+      operationId: cancelJob
+      summary: Cancel a job
+      parameters:
+        - $ref: "#/components/parameters/JobId"
+      description: |
+        A queued job is cancelled at once; a running or fitting one gets `cancel_requested`
+        and stops at the next sample boundary. Any request body is ignored. A job already in a
+        final state (done, failed, cancelled) answers 409.
+      responses:
+        "202":
+          description: Cancel recorded; the job after the change.
+          content:
+            application/json:
+              schema:
+                $ref: "#/components/schemas/Job"
+        "404":
+          $ref: "#/components/responses/NotFound"
+        "408":
+          $ref: "#/components/responses/Timeout"
+        "409":
+          $ref: "#/components/responses/Conflict"
+        "500":
+          $ref: "#/components/responses/InternalError"
+
+  /v1/jobs/{id}/samples:
+    get:
+      tags: [results]
+      operationId: listSamples
+      summary: The job's planned samples and their raw responses
+      description: Available in every job state; samples are planned when the job starts running.
+      parameters:
+        - $ref: "#/components/parameters/JobId"
+        - name: status
+          in: query
+          required: false
+          description: Only samples in this state.
+          schema:
+            $ref: "#/components/schemas/SampleStatus"
+      responses:
+        "200":
+          description: Samples by plan index.
+          content:
+            application/json:
+              schema:
+                $ref: "#/components/schemas/SampleList"
+        "400":
+          $ref: "#/components/responses/BadRequest"
+        "404":
+          $ref: "#/components/responses/NotFound"
+        "408":
+          $ref: "#/components/responses/Timeout"
+        "500":
+          $ref: "#/components/responses/InternalError"
+
+  /v1/jobs/{id}/surrogates:
+    get:
+      tags: [results]
+      operationId: listSurrogates
+      summary: The fitted Gaussian-process surrogates (handling and comfort)
+      parameters:
+        - $ref: "#/components/parameters/JobId"
+      description: 409 unless the job is `done`.
+      responses:
+        "200":
+          description: One surrogate per objective.
+          content:
+            application/json:
+              schema:
+                $ref: "#/components/schemas/SurrogateList"
+        "404":
+          $ref: "#/components/responses/NotFound"
+        "408":
+          $ref: "#/components/responses/Timeout"
+        "409":
+          $ref: "#/components/responses/Conflict"
+        "500":
+          $ref: "#/components/responses/InternalError"
+
+  /v1/jobs/{id}/recommendations:
+    get:
+      tags: [results]
+      operationId: listRecommendations
+      summary: Recommended settings per handling:comfort ratio
+      description: |
+        409 unless the job is `done`. Without `ratios`, every stored recommendation (the job's
+        ratios and any added by earlier queries), ordered by handling weight. With `ratios`,
+        recommendations for exactly those ratios, in the order given, computed from the stored
+        surrogates' hyperparameters; they are stored, and a ratio already stored keeps its
+        first answer.
+      parameters:
+        - $ref: "#/components/parameters/JobId"
+        - name: ratios
+          in: query
+          required: false
+          description: |
+            Comma-separated `handling:comfort` pairs, e.g. `0.8:0.2,0.5:0.5`: between 1 and
+            101 pairs, each weight in [0, 1] and each pair summing to 1 (tolerance 1e-9).
+            Errors answer 400 with `field` like `ratios[0]` or `ratios[0].handling`.
+          schema:
+            type: string
+          example: "0.8:0.2,0.5:0.5"
+      responses:
+        "200":
+          description: Recommendations.
+          content:
+            application/json:
+              schema:
+                $ref: "#/components/schemas/RecommendationList"
+        "400":
+          $ref: "#/components/responses/BadRequest"
+        "404":
+          $ref: "#/components/responses/NotFound"
+        "408":
+          $ref: "#/components/responses/Timeout"
+        "409":
+          $ref: "#/components/responses/Conflict"
+        "500":
+          $ref: "#/components/responses/InternalError"
+
+  /v1/jobs/{id}/pareto:
+    get:
+      tags: [results]
+      operationId: getPareto
+      summary: The handling/comfort Pareto front
+      parameters:
+        - $ref: "#/components/parameters/JobId"
+      description: 409 unless the job is `done`.
+      responses:
+        "200":
+          description: Non-dominated evaluated samples and non-dominated surrogate optima of a 51-ratio sweep.
+          content:
+            application/json:
+              schema:
+                $ref: "#/components/schemas/ParetoFront"
+        "404":
+          $ref: "#/components/responses/NotFound"
+        "408":
+          $ref: "#/components/responses/Timeout"
+        "409":
+          $ref: "#/components/responses/Conflict"
+        "500":
+          $ref: "#/components/responses/InternalError"
+
+components:
+  parameters:
+    JobId:
+      name: id
+      in: path
+      required: true
+      description: Job id, a positive integer. Anything else (or an id with no job) answers 404.
+      schema:
+        type: integer
+        format: int64
+        minimum: 1
+      example: 1
+
+  responses:
+    BadRequest:
+      description: Malformed request (bad JSON syntax, unknown or invalid query parameter).
+      content:
+        application/problem+json:
+          schema:
+            $ref: "#/components/schemas/Problem"
+    NotFound:
+      description: No such job or model.
+      content:
+        application/problem+json:
+          schema:
+            $ref: "#/components/schemas/Problem"
+    Conflict:
+      description: The job is not in a state that allows this.
+      content:
+        application/problem+json:
+          schema:
+            $ref: "#/components/schemas/Problem"
+    PayloadTooLarge:
+      description: The request body exceeds 262144 bytes.
+      content:
+        application/problem+json:
+          schema:
+            $ref: "#/components/schemas/Problem"
+    Unprocessable:
+      description: Well-formed JSON whose shape or values are invalid; `field` names the offending field.
+      content:
+        application/problem+json:
+          schema:
+            $ref: "#/components/schemas/Problem"
+    InternalError:
+      description: The server could not complete the request (details are only logged).
+      content:
+        application/problem+json:
+          schema:
+            $ref: "#/components/schemas/Problem"
+    Timeout:
+      description: The request took longer than 60 s. The body is empty.
+
+  schemas:
+    Problem:
+      type: object
+      description: RFC 9457 problem details.
+      required: [type, title, status, detail]
+      properties:
+        type:
+          type: string
+          description: Always `about:blank`.
+          example: about:blank
+        title:
+          type: string
+          description: Short summary of the status, e.g. `Invalid request`.
+        status:
+          type: integer
+          description: The HTTP status code.
+        detail:
+          type: string
+          description: What is wrong and what is allowed.
+        field:
+          type: string
+          description: Path of the offending field or query parameter, e.g. `parameters[1].low`, `ratios[0]`, `limit`. Absent when the error concerns no single field.
+
+    Health:
+      type: object
+      required: [status]
+      properties:
+        status:
+          type: string
+          const: ok
+
+    Readiness:
+      type: object
+      required: [database, runner]
+      properties:
+        database:
+          type: boolean
+          description: Whether the database answers.
+        runner:
+          type: boolean
+          description: Whether the job runner thread is alive.
+
+    # ---------------------------------------------------------------- request (POST /v1/jobs)
+
+    JobRequest:
+      type: object
+      description: |
+        Body of `POST /v1/jobs`. Only `model` is required; every other field may be left out
+        (or be null) to take the model's or the service's default. Unknown fields are rejected
+        (422).
+      additionalProperties: false
+      required: [model]
+      properties:
+        model:
+          type: string
+          description: Model name, as listed by `GET /v1/models`.
+          enum: [ev-cornering]
+        parameters:
+          description: |
+            Parameters to vary (at least one, each at most once). Default: all of the model's
+            parameters with their default bounds. Parameters not listed are held at their
+            nominal value (returned as the job's `request.fixed`).
+          anyOf:
+            - type: array
+              minItems: 1
+              items:
+                $ref: "#/components/schemas/ParamRequest"
+            - type: "null"
+        vehicle:
+          description: |
+            Vehicle and scenario data overrides by name (see the model's `vehicle` list), each
+            in that datum's unit and within its `min_allowed`..`max_allowed`.
+          anyOf:
+            - type: object
+              additionalProperties:
+                type: number
+            - type: "null"
+          example: {sprung_mass_kg: 250}
+        plan:
+          anyOf:
+            - $ref: "#/components/schemas/PlanRequest"
+            - type: "null"
+        objectives:
+          description: Handling and comfort objectives. Default is the model's (the paper's).
+          anyOf:
+            - $ref: "#/components/schemas/ObjectivesSpec"
+            - type: "null"
+        ratios:
+          description: |
+            Handling:comfort ratios to recommend for: between 1 and 101, each summing to 1
+            (tolerance 1e-9). Default: the nine ratios 0.1:0.9, 0.2:0.8, ..., 0.9:0.1.
+          anyOf:
+            - type: array
+              minItems: 1
+              maxItems: 101
+              items:
+                $ref: "#/components/schemas/RatioSpec"
+            - type: "null"
+        surrogate:
+          anyOf:
+            - $ref: "#/components/schemas/SurrogateRequest"
+            - type: "null"
+
+    ParamRequest:
+      type: object
+      description: |
+        A model parameter to vary. Bounds are in the parameter's unit (see the model's
+        `parameters[].unit`), must lie within its `min_allowed`..`max_allowed`, and `low` must
+        be below `high`.
+      additionalProperties: false
+      required: [name]
+      properties:
+        name:
+          type: string
+          description: Model parameter name, e.g. `front_spring_stiffness_n_per_m`.
+          example: front_spring_stiffness_n_per_m
+        low:
+          type: [number, "null"]
+          description: Lower bound in the parameter's unit. Default is the model's `default_low`.
+        high:
+          type: [number, "null"]
+          description: Upper bound in the parameter's unit. Default is the model's `default_high`.
+
+    PlanRequest:
+      type: object
+      description: Latin-hypercube plan settings.
+      additionalProperties: false
+      properties:
+        samples:
+          type: [integer, "null"]
+          minimum: 3
+          maximum: 200
+          default: 20
+          description: Number of samples to plan and simulate.
+        criterion:
+          type: [string, "null"]
+          enum: [maximin, random, null]
+          default: maximin
+          description: "`maximin` optimises the design for its smallest inter-point distance; `random` keeps the first draw."
+        iterations:
+          type: [integer, "null"]
+          minimum: 0
+          maximum: 1000000
+          default: 10000
+          description: Plan optimiser swaps.
+        seed:
+          type: [integer, "null"]
+          minimum: 0
+          maximum: 9007199254740991
+          description: Random seed (at most 2^53 - 1). Default is a fresh seed, which is stored and returned so the job stays reproducible.
+
+    ObjectivesSpec:
+      type: object
+      description: |
+        Handling and comfort scores, each a weighted sum of min-max normalised responses
+        (dimensionless). A `minimize` term contributes `weight * (1 - normalised)`.
+      additionalProperties: false
+      required: [handling, comfort]
+      properties:
+        handling:
+          type: array
+          minItems: 1
+          items:
+            $ref: "#/components/schemas/TermSpec"
+        comfort:
+          type: array
+          minItems: 1
+          items:
+            $ref: "#/components/schemas/TermSpec"
+
+    TermSpec:
+      type: object
+      additionalProperties: false
+      required: [response, weight, sense]
+      properties:
+        response:
+          type: string
+          description: Name of one of the model's responses, e.g. `roll_angle_rms`.
+          example: roll_angle_rms
+        weight:
+          type: number
+          minimum: 0
+          maximum: 1000000
+          description: Weight of the term (dimensionless).
+        sense:
+          type: string
+          enum: [maximize, minimize]
+
+    RatioSpec:
+      type: object
+      description: A handling:comfort weight pair; the two weights must sum to 1 (tolerance 1e-9).
+      additionalProperties: false
+      required: [handling, comfort]
+      properties:
+        handling:
+          type: number
+          minimum: 0
+          maximum: 1
+        comfort:
+          type: number
+          minimum: 0
+          maximum: 1
+
+    SurrogateRequest:
+      type: object
+      description: Gaussian-process surrogate settings.
+      additionalProperties: false
+      properties:
+        kernel:
+          type: [string, "null"]
+          enum: [matern52, se, null]
+          default: matern52
+          description: "`matern52` (Matérn 5/2) or `se` (squared exponential)."
+        starts:
+          type: [integer, "null"]
+          minimum: 1
+          maximum: 64
+          default: 8
+          description: Likelihood optimiser starts.
+
+    # ---------------------------------------------------------------- shared response parts
+
+    Ratio:
+      type: object
+      description: A handling:comfort weight pair summing to 1.
+      required: [handling, comfort]
+      properties:
+        handling:
+          type: number
+          minimum: 0
+          maximum: 1
+        comfort:
+          type: number
+          minimum: 0
+          maximum: 1
+
+    Term:
+      type: object
+      required: [response, weight, sense]
+      properties:
+        response:
+          type: string
+          description: Response name.
+        weight:
+          type: number
+          minimum: 0
+          description: Weight (dimensionless).
+        sense:
+          type: string
+          enum: [maximize, minimize]
+
+    Objectives:
+      type: object
+      required: [handling, comfort]
+      properties:
+        handling:
+          type: array
+          items:
+            $ref: "#/components/schemas/Term"
+        comfort:
+          type: array
+          items:
+            $ref: "#/components/schemas/Term"
+
+    ParameterValue:
+      type: object
+      description: A varied parameter's value in its unit.
+      required: [name, value, unit]
+      properties:
+        name:
+          type: string
+        value:
+          type: number
+          description: Value in `unit`.
+        unit:
+          type: string
+          description: SI unit symbol, e.g. `N/m`.
+
+    # ---------------------------------------------------------------- jobs
+
+    JobStatus:
+      type: string
+      description: |
+        `queued` waiting for the runner; `running` samples being simulated; `fitting`
+        surrogates, recommendations and front being computed; `done` results available;
+        `failed` stopped by an error (see `error`); `cancelled` by a client.
+      enum: [queued, running, fitting, done, failed, cancelled]
+
+    ParamSpec:
+      type: object
+      description: A varied parameter with its bounds in `unit`.
+      required: [name, unit, low, high]
+      properties:
+        name:
+          type: string
+        unit:
+          type: string
+          description: SI unit symbol of the bounds.
+        low:
+          type: number
+          description: Lower bound in `unit`.
+        high:
+          type: number
+          description: Upper bound in `unit`.
+
+    JobSpec:
+      type: object
+      description: The validated, fully defaulted job request, as stored and executed.
+      required: [model, parameters, fixed, vehicle, samples, criterion, iterations, seed, objectives, ratios, kernel, starts]
+      properties:
+        model:
+          type: string
+        parameters:
+          type: array
+          description: Varied parameters, in plan-dimension order.
+          items:
+            $ref: "#/components/schemas/ParamSpec"
+        fixed:
+          type: object
+          description: Parameters held at their nominal value, by name, each in its unit.
+          additionalProperties:
+            type: number
+        vehicle:
+          type: object
+          description: Full vehicle and scenario data (defaults with overrides), by name, each in its unit.
+          additionalProperties:
+            type: number
+        samples:
+          type: integer
+          minimum: 3
+          maximum: 200
+        criterion:
+          type: string
+          enum: [maximin, random]
+        iterations:
+          type: integer
+          minimum: 0
+          maximum: 1000000
+        seed:
+          type: integer
+          minimum: 0
+          maximum: 9007199254740991
+          description: Seed actually used.
+        objectives:
+          $ref: "#/components/schemas/Objectives"
+        ratios:
+          type: array
+          items:
+            $ref: "#/components/schemas/Ratio"
+        kernel:
+          type: string
+          enum: [matern52, se]
+        starts:
+          type: integer
+          minimum: 1
+          maximum: 64
+
+    Progress:
+      type: object
+      required: [samples_done, samples_failed, samples_total, fraction]
+      properties:
+        samples_done:
+          type: integer
+          minimum: 0
+          description: Samples simulated successfully.
+        samples_failed:
+          type: integer
+          minimum: 0
+          description: Samples whose simulation failed.
+        samples_total:
+          type: integer
+          minimum: 0
+          description: Samples planned.
+        fraction:
+          type: number
+          minimum: 0
+          maximum: 1
+          description: (done + failed) / total; 0 when nothing is planned.
+
+    JobLinks:
+      type: object
+      required: [self, samples, surrogates, recommendations, pareto]
+      properties:
+        self:
+          type: string
+          format: uri-reference
+          example: /v1/jobs/1
+        samples:
+          type: string
+          format: uri-reference
+        surrogates:
+          type: string
+          format: uri-reference
+        recommendations:
+          type: string
+          format: uri-reference
+        pareto:
+          type: string
+          format: uri-reference
+
+    Job:
+      type: object
+      required: [id, status, model, progress, seed, request, sprung_version, error, cancel_requested, created_at, started_at, finished_at, updated_at, links]
+      properties:
+        id:
+          type: integer
+          format: int64
+          minimum: 1
+        status:
+          $ref: "#/components/schemas/JobStatus"
+        model:
+          type: string
+        progress:
+          $ref: "#/components/schemas/Progress"
+        seed:
+          type: integer
+          minimum: 0
+          maximum: 9007199254740991
+          description: Seed actually used (also `request.seed`).
+        request:
+          $ref: "#/components/schemas/JobSpec"
+        sprung_version:
+          type: string
+          description: Version of sprung that created the job.
+        error:
+          type: [string, "null"]
+          description: Why the job failed; null otherwise.
+        cancel_requested:
+          type: boolean
+        created_at:
+          type: string
+          format: date-time
+          description: RFC 3339, UTC.
+        started_at:
+          type: [string, "null"]
+          format: date-time
+          description: When evaluation started; null while queued.
+        finished_at:
+          type: [string, "null"]
+          format: date-time
+          description: When the job reached a final state; null before.
+        updated_at:
+          type: string
+          format: date-time
+        links:
+          $ref: "#/components/schemas/JobLinks"
+
+    JobList:
+      type: object
+      required: [jobs, total, limit, offset]
+      properties:
+        jobs:
+          type: array
+          description: Newest first.
+          items:
+            $ref: "#/components/schemas/Job"
+        total:
+          type: integer
+          minimum: 0
+          description: Number of jobs matching the filter.
+        limit:
+          type: integer
+          minimum: 1
+          maximum: 100
+        offset:
+          type: integer
+          minimum: 0
+
+    # ---------------------------------------------------------------- models
+
+    ModelParameter:
+      type: object
+      required: [name, unit, description, default_low, default_high, nominal, min_allowed, max_allowed]
+      properties:
+        name:
+          type: string
+          example: front_spring_stiffness_n_per_m
+        unit:
+          type: string
+          description: SI unit symbol of every value below.
+          example: N/m
+        description:
+          type: string
+        default_low:
+          type: number
+          description: Default lower bound, in `unit`.
+        default_high:
+          type: number
+          description: Default upper bound, in `unit`.
+        nominal:
+          type: number
+          description: Value used when the parameter is not varied, in `unit`.
+        min_allowed:
+          type: number
+          description: Smallest accepted bound, in `unit`.
+        max_allowed:
+          type: number
+          description: Largest accepted bound, in `unit`.
+
+    VehicleDatum:
+      type: object
+      required: [name, unit, description, default, min_allowed, max_allowed]
+      properties:
+        name:
+          type: string
+          example: sprung_mass_kg
+        unit:
+          type: string
+          example: kg
+        description:
+          type: string
+        default:
+          type: number
+          description: Default value, in `unit`.
+        min_allowed:
+          type: number
+          description: Smallest accepted override, in `unit`.
+        max_allowed:
+          type: number
+          description: Largest accepted override, in `unit`.
+
+    ModelResponse:
+      type: object
+      description: A raw response the model returns.
+      required: [name, unit, description]
+      properties:
+        name:
+          type: string
+          example: roll_angle_rms
+        unit:
+          type: string
+          example: rad
+        description:
+          type: string
+
+    Model:
+      type: object
+      required: [name, title, source, parameters, vehicle, responses, default_objectives, default_ratios]
+      properties:
+        name:
+          type: string
+          example: ev-cornering
+        title:
+          type: string
+        source:
+          type: string
+          description: The paper the model comes from.
+        parameters:
+          type: array
+          items:
+            $ref: "#/components/schemas/ModelParameter"
+        vehicle:
+          type: array
+          items:
+            $ref: "#/components/schemas/VehicleDatum"
+        responses:
+          type: array
+          items:
+            $ref: "#/components/schemas/ModelResponse"
+        default_objectives:
+          $ref: "#/components/schemas/Objectives"
+        default_ratios:
+          type: array
+          items:
+            $ref: "#/components/schemas/Ratio"
+
+    ModelList:
+      type: object
+      required: [models]
+      properties:
+        models:
+          type: array
+          items:
+            $ref: "#/components/schemas/Model"
+
+    # ---------------------------------------------------------------- samples
+
+    SampleStatus:
+      type: string
+      enum: [pending, done, failed]
+
+    ResponseValue:
+      type: object
+      description: One raw response value.
+      required: [name, value, unit]
+      properties:
+        name:
+          type: string
+        value:
+          type: number
+          description: Value in `unit`.
+        unit:
+          type: string
+          description: SI unit symbol.
+
+    Sample:
+      type: object
+      required: [index, status, params, unit, responses, error, evaluated_at]
+      properties:
+        index:
+          type: integer
+          minimum: 0
+          description: Index in the plan.
+        status:
+          $ref: "#/components/schemas/SampleStatus"
+        params:
+          type: object
+          description: Varied parameters by name, each in its unit (see `parameter_units`).
+          additionalProperties:
+            type: number
+        unit:
+          type: array
+          description: Unit-box coordinates as planned (dimensionless, one per varied parameter).
+          items:
+            type: number
+        responses:
+          type: array
+          description: Raw responses; empty until the sample is done.
+          items:
+            $ref: "#/components/schemas/ResponseValue"
+        error:
+          type: [string, "null"]
+          description: Why the simulation failed; null otherwise.
+        evaluated_at:
+          type: [string, "null"]
+          format: date-time
+          description: When the sample was evaluated; null while pending.
+
+    SampleList:
+      type: object
+      required: [job_id, parameter_units, samples]
+      properties:
+        job_id:
+          type: integer
+          format: int64
+        parameter_units:
+          type: [object, "null"]
+          description: Unit symbol of each varied parameter, by name.
+          additionalProperties:
+            type: string
+        samples:
+          type: array
+          description: By plan index.
+          items:
+            $ref: "#/components/schemas/Sample"
+
+    # ---------------------------------------------------------------- surrogates
+
+    LooPoint:
+      type: object
+      description: Leave-one-out prediction of one training sample (scores dimensionless).
+      required: [sample_index, observed, predicted, sd, standardised_residual]
+      properties:
+        sample_index:
+          type: integer
+          minimum: 0
+        observed:
+          type: number
+        predicted:
+          type: number
+        sd:
+          type: number
+        standardised_residual:
+          type: number
+
+    Diagnostics:
+      type: object
+      required: [loo_q2, loo_rmse, loo_max_abs_error, loo_coverage_95, variance_adequacy, log_marginal_likelihood, loo]
+      properties:
+        loo_q2:
+          type: [number, "null"]
+          description: Leave-one-out coefficient of determination; null when the training scores do not vary.
+        loo_rmse:
+          type: number
+          description: Leave-one-out root mean square error (score units, dimensionless).
+        loo_max_abs_error:
+          type: number
+          description: Largest absolute leave-one-out error (dimensionless).
+        loo_coverage_95:
+          type: number
+          minimum: 0
+          maximum: 1
+          description: Fraction of samples inside their leave-one-out 95 % interval.
+        variance_adequacy:
+          type: number
+          minimum: 0
+          description: Mean squared standardised leave-one-out residual; about 1 when the predicted variances are calibrated.
+        log_marginal_likelihood:
+          type: number
+          description: Concentrated log marginal likelihood of the standardised outputs.
+        loo:
+          type: array
+          items:
+            $ref: "#/components/schemas/LooPoint"
+
+    Surrogate:
+      type: object
+      required: [objective, kernel, mean_function, n_samples, inputs, length_scales_unit_box, nugget, process_variance, mean_constant, output_unit, diagnostics]
+      properties:
+        objective:
+          type: string
+          enum: [handling, comfort]
+        kernel:
+          type: string
+          enum: [matern52, se]
+        mean_function:
+          type: string
+        n_samples:
+          type: integer
+          minimum: 0
+          description: Training samples (successfully evaluated).
+        inputs:
+          type: array
+          description: Varied parameter names, in the order of `length_scales_unit_box`.
+          items:
+            type: string
+        length_scales_unit_box:
+          type: array
+          description: Length scales in unit-box coordinates (dimensionless).
+          items:
+            type: number
+        nugget:
+          type: number
+          description: Nugget relative to the process variance.
+        process_variance:
+          type: number
+          description: Process variance, in squared score units (dimensionless).
+        mean_constant:
+          type: number
+          description: Constant mean (dimensionless score).
+        output_unit:
+          type: string
+          description: What the surrogate's output (a score) is measured in.
+        diagnostics:
+          $ref: "#/components/schemas/Diagnostics"
+
+    SurrogateList:
+      type: object
+      required: [job_id, surrogates]
+      properties:
+        job_id:
+          type: integer
+          format: int64
+        surrogates:
+          type: array
+          items:
+            $ref: "#/components/schemas/Surrogate"
+
+    # ---------------------------------------------------------------- recommendations
+
+    Prediction:
+      type: object
+      description: Surrogate posterior mean and standard deviation of a score (dimensionless).
+      required: [mean, sd]
+      properties:
+        mean:
+          type: number
+        sd:
+          type: number
+          minimum: 0
+
+    PredictedScores:
+      type: object
+      required: [handling, comfort, total]
+      properties:
+        handling:
+          $ref: "#/components/schemas/Prediction"
+        comfort:
+          $ref: "#/components/schemas/Prediction"
+        total:
+          $ref: "#/components/schemas/Prediction"
+
+    Scores:
+      type: object
+      description: Scores (dimensionless); `total` is the ratio-weighted sum.
+      required: [handling, comfort, total]
+      properties:
+        handling:
+          type: number
+        comfort:
+          type: number
+        total:
+          type: number
+
+    BestSample:
+      type: object
+      description: The best evaluated sample for this ratio, with its scores (dimensionless).
+      required: [sample_index, handling, comfort, total]
+      properties:
+        sample_index:
+          type: integer
+          minimum: 0
+        handling:
+          type: number
+        comfort:
+          type: number
+        total:
+          type: number
+
+    Baseline:
+      type: object
+      description: The centre of the design box (the paper's baseline), simulated, with its scores (dimensionless).
+      required: [parameters, handling, comfort, total]
+      properties:
+        parameters:
+          type: array
+          items:
+            $ref: "#/components/schemas/ParameterValue"
+        handling:
+          type: number
+        comfort:
+          type: number
+        total:
+          type: number
+
+    Improvement:
+      type: object
+      description: Percent change over the baseline, `100 * (new - baseline) / |baseline|`; null when the baseline score is 0 or the recommendation could not be verified.
+      required: [predicted_total_percent, verified_total_percent, verified_handling_percent, verified_comfort_percent]
+      properties:
+        predicted_total_percent:
+          type: [number, "null"]
+        verified_total_percent:
+          type: [number, "null"]
+        verified_handling_percent:
+          type: [number, "null"]
+        verified_comfort_percent:
+          type: [number, "null"]
+
+    Recommendation:
+      type: object
+      required: [ratio, method, surrogate_mode, parameters, predicted, best_sample, verification, baseline, improvement_over_baseline, score_unit]
+      properties:
+        ratio:
+          $ref: "#/components/schemas/Ratio"
+        method:
+          type: string
+        surrogate_mode:
+          type: string
+        parameters:
+          type: array
+          description: Recommended values of the varied parameters, each in its unit.
+          items:
+            $ref: "#/components/schemas/ParameterValue"
+        predicted:
+          $ref: "#/components/schemas/PredictedScores"
+        best_sample:
+          $ref: "#/components/schemas/BestSample"
+        verification:
+          description: Scores of a simulation at the recommended point (with the samples' normalisation); null when that simulation failed.
+          anyOf:
+            - $ref: "#/components/schemas/Scores"
+            - type: "null"
+        baseline:
+          description: Null when the baseline simulation failed.
+          anyOf:
+            - $ref: "#/components/schemas/Baseline"
+            - type: "null"
+        improvement_over_baseline:
+          description: Null when there is no baseline.
+          anyOf:
+            - $ref: "#/components/schemas/Improvement"
+            - type: "null"
+        score_unit:
+          type: string
+          description: What every score is measured in (dimensionless, min-max normalised).
+
+    RecommendationList:
+      type: object
+      required: [job_id, recommendations]
+      properties:
+        job_id:
+          type: integer
+          format: int64
+        recommendations:
+          type: array
+          items:
+            $ref: "#/components/schemas/Recommendation"
+
+    # ---------------------------------------------------------------- Pareto front
+
+    FrontPoint:
+      type: object
+      required: [source, sample_index, ratio_handling, parameters, handling, comfort]
+      properties:
+        source:
+          type: string
+          enum: [evaluated, predicted]
+          description: "`evaluated`: a simulated sample; `predicted`: a surrogate optimum of the ratio sweep."
+        sample_index:
+          type: [integer, "null"]
+          minimum: 0
+          description: Plan index of an evaluated point; null for predicted points.
+        ratio_handling:
+          type: [number, "null"]
+          minimum: 0
+          maximum: 1
+          description: Handling weight whose optimum a predicted point is; null for evaluated points.
+        parameters:
+          type: array
+          description: Varied parameters, each in its unit.
+          items:
+            $ref: "#/components/schemas/ParameterValue"
+        handling:
+          type: number
+          description: Handling score (dimensionless; predicted mean for predicted points).
+        comfort:
+          type: number
+          description: Comfort score (dimensionless; predicted mean for predicted points).
+
+    ParetoFront:
+      type: object
+      required: [job_id, score_unit, sweep_ratios, points]
+      properties:
+        job_id:
+          type: integer
+          format: int64
+        score_unit:
+          type: string
+        sweep_ratios:
+          type: integer
+          description: Number of handling weights in the sweep (0, 0.02, ..., 1).
+          example: 51
+        points:
+          type: array
+          items:
+            $ref: "#/components/schemas/FrontPoint"
