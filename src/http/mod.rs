@@ -121,8 +121,14 @@ impl<S: Send + Sync, T: DeserializeOwned> FromRequest<S> for AppJson<T> {
             }
         })?;
         let de = &mut serde_json::Deserializer::from_slice(&bytes);
-        match serde_path_to_error::deserialize(de) {
-            Ok(v) => Ok(AppJson(v)),
+        match serde_path_to_error::deserialize(&mut *de) {
+            Ok(v) => match de.end() {
+                Ok(()) => Ok(AppJson(v)),
+                Err(e) => Err(ApiError::BadRequest {
+                    detail: format!("malformed JSON: {e}"),
+                    field: None,
+                }),
+            },
             Err(e) => {
                 let path = e.path().to_string();
                 let inner = e.into_inner();

@@ -199,6 +199,11 @@ pub fn execute_job(
         db.set_status(id, JobStatus::Fitting, None)?;
     }
     match results::fit_and_recommend(db, id, &spec) {
+        // A cancel that arrived while fitting wins: the results are not stored.
+        Ok(_) if db.cancel_requested(id)? => {
+            db.set_status(id, JobStatus::Cancelled, None)?;
+            Ok(Outcome::Cancelled)
+        }
         Ok(fit) => {
             db.save_fit(id, &fit)?;
             Ok(Outcome::Done)

@@ -148,6 +148,13 @@ async fn invalid_jobs_are_refused_with_the_field_and_the_allowed_range() {
     expect_problem(&app, "[1, 2, 3]".to_string().into(), 422, None).await;
     expect_problem(
         &app,
+        "{\"model\": \"ev-cornering\"} trailing".to_string().into(),
+        400,
+        None,
+    )
+    .await;
+    expect_problem(
+        &app,
         "{\"model\": \"ev-cornering\", \"plan\": {\"samples\": 1e999}}"
             .to_string()
             .into(),
