@@ -3,6 +3,23 @@
 //!
 //! Layers (see ARCHITECTURE.md): [`core`] (numerics, no I/O) ← [`runner`] (executes jobs) ←
 //! [`http`] (REST); [`store`] is the only module with SQL.
+//!
+//! The numerical core works on its own, for example paper 003's plan and one simulation:
+//!
+//! ```
+//! use sprung::core::doe::{LhsCriterion, LhsSettings, latin_hypercube};
+//! use sprung::core::sim::find_model;
+//!
+//! let plan = latin_hypercube(&LhsSettings {
+//!     samples: 20, dims: 4, criterion: LhsCriterion::Maximin, iterations: 10_000, seed: 2025,
+//! });
+//! assert_eq!(plan.len(), 20);
+//!
+//! let model = find_model("ev-cornering").unwrap();
+//! let vehicle: Vec<f64> = model.info().vehicle.iter().map(|v| v.default).collect();
+//! let responses = model.evaluate(&[35_000.0, 35_000.0, 1_500.0, 1_500.0], &vehicle).unwrap();
+//! assert_eq!(responses.len(), model.info().responses.len());
+//! ```
 
 pub mod app;
 pub mod cli;
