@@ -9,7 +9,7 @@ use anyhow::Context;
 use tokio::net::TcpListener;
 
 use crate::config::Config;
-use crate::http::{AppState, router};
+use crate::http::{AppState, HttpSettings, RateLimiter, router};
 use crate::runner::Runner;
 use crate::store::Db;
 
@@ -18,6 +18,7 @@ pub struct App {
     listener: TcpListener,
     runner: Runner,
     state: AppState,
+    settings: HttpSettings,
 }
 
 /// A seed from the process's random hasher keys (OS entropy), for jobs that give none; the
@@ -33,28 +34,56 @@ pub fn fresh_seed() -> u64 {
 }
 
 impl App {
-    /// Opens the database, applies migrations, starts the runner (resuming unfinished jobs)
-    /// and binds the listener.
+    /// Opens the database, applies migrations, checks that the address may be served with the
+    /// teams defined, starts the runner (resuming unfinished jobs) and binds the listener.
     pub async fn build(config: Config) -> anyhow::Result<Self> {
         let path = config.db_path.clone();
-        let db = tokio::task::spawn_blocking(move || Db::open(&path))
+        let max_db = (config.max_db_bytes > 0).then_some(config.max_db_bytes);
+        let db = tokio::task::spawn_blocking(move || Db::open_with_limit(&path, max_db))
             .await?
             .with_context(|| format!("opening database {}", config.db_path.display()))?;
+        let addr = tokio::net::lookup_host(&config.addr)
+            .await
+            .with_context(|| format!("resolving --addr {}", config.addr))?
+            .next()
+            .with_context(|| format!("--addr {} resolves to nothing", config.addr))?;
+        let loopback = addr.ip().is_loopback();
+        let teams = db.active_teams()?;
+        if !loopback && teams == 0 && !config.insecure {
+            anyhow::bail!(
+                "refusing to serve {addr} without authentication: no team is defined in {}. Add one with `sprung team add NAME --db {}`, bind to 127.0.0.1, or pass --insecure",
+                config.db_path.display(),
+                config.db_path.display()
+            );
+        }
+        let open_mode_allowed = loopback || config.insecure;
+        if teams == 0 {
+            tracing::warn!(%addr, "no team is defined: the API is open to anyone who can reach this address (add a team with `sprung team add NAME`)");
+        }
         let runner =
             Runner::start(db.clone(), config.worker_count()).context("starting the job runner")?;
-        let listener = TcpListener::bind(&config.addr)
+        let listener = TcpListener::bind(addr)
             .await
-            .with_context(|| format!("binding {}", config.addr))?;
-        tracing::info!(addr = %listener.local_addr()?, db = %config.db_path.display(), workers = config.worker_count(), "sprung listening");
+            .with_context(|| format!("binding {addr}"))?;
+        tracing::info!(addr = %listener.local_addr()?, db = %config.db_path.display(), workers = config.worker_count(), teams, "sprung listening");
         let state = AppState {
             db,
             runner: runner.handle(),
             fresh_seed: Arc::new(fresh_seed),
+            limits: config.limits(),
+            max_queued_jobs: config.max_queued_jobs,
+            open_mode_allowed,
+            rate: Arc::new(RateLimiter::new(config.rate_limit_per_s)),
+        };
+        let settings = HttpSettings {
+            max_body_bytes: config.max_body_bytes,
+            cors_origins: config.cors_origins.clone(),
         };
         Ok(Self {
             listener,
             runner,
             state,
+            settings,
         })
     }
 
@@ -71,7 +100,7 @@ impl App {
         self,
         shutdown: impl Future<Output = ()> + Send + 'static,
     ) -> anyhow::Result<()> {
-        axum::serve(self.listener, router(self.state))
+        axum::serve(self.listener, router(self.state, &self.settings))
             .with_graceful_shutdown(shutdown)
             .await?;
         let runner = self.runner;

@@ -39,6 +39,54 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
+    /// Manage teams and their API keys.
+    Team {
+        #[command(subcommand)]
+        action: TeamAction,
+        /// Database file.
+        #[arg(
+            long = "db",
+            env = "SPRUNG_DB",
+            default_value = "sprung.db",
+            global = true
+        )]
+        db_path: PathBuf,
+    },
+    /// Write a consistent copy of the database while the server runs.
+    Backup {
+        /// Destination file (must not exist).
+        dest: PathBuf,
+        /// Database file.
+        #[arg(long = "db", env = "SPRUNG_DB", default_value = "sprung.db")]
+        db_path: PathBuf,
+    },
+    /// Run SQLite's integrity check and sprung's consistency checks; exit 1 on any finding.
+    Check {
+        /// Database file.
+        #[arg(long = "db", env = "SPRUNG_DB", default_value = "sprung.db")]
+        db_path: PathBuf,
+    },
+}
+
+#[derive(Debug, Subcommand)]
+enum TeamAction {
+    /// Add a team and print its new key (shown only once).
+    Add {
+        /// Team name.
+        name: String,
+    },
+    /// List teams (never their keys).
+    List,
+    /// Revoke a team's key; its jobs stay stored.
+    Revoke {
+        /// Team name.
+        name: String,
+    },
+    /// Replace a team's key and print the new one; the old one stops working.
+    Rotate {
+        /// Team name.
+        name: String,
+    },
 }
 
 /// Parses the command line and runs it.
@@ -53,6 +101,14 @@ pub fn run() -> anyhow::Result<()> {
             workers,
             json,
         }) => run_job(&job, db_path, workers, json),
+        Some(Command::Team { action, db_path }) => team(action, &db_path),
+        Some(Command::Backup { dest, db_path }) => {
+            let db = open_existing(&db_path)?;
+            db.backup_to(&dest)?;
+            eprintln!("backed up {} to {}", db_path.display(), dest.display());
+            Ok(())
+        }
+        Some(Command::Check { db_path }) => check(&db_path),
     }
 }
 
@@ -66,6 +122,112 @@ impl Config {
         }
         Only::parse_from(["sprung"]).c
     }
+}
+
+fn open_existing(path: &std::path::Path) -> anyhow::Result<Db> {
+    if !path.exists() {
+        bail!(
+            "no database at {} (start the server once, or pass --db)",
+            path.display()
+        );
+    }
+    Ok(Db::open(path).with_context(|| format!("opening {}", path.display()))?)
+}
+
+fn team(action: TeamAction, db_path: &std::path::Path) -> anyhow::Result<()> {
+    let db = Db::open(db_path).with_context(|| format!("opening {}", db_path.display()))?;
+    let valid = |name: &str| -> anyhow::Result<()> {
+        if name.is_empty()
+            || name.len() > 64
+            || !name
+                .chars()
+                .all(|c| c.is_ascii_alphanumeric() || "-_.".contains(c))
+        {
+            bail!("team names are 1 to 64 characters of letters, digits, '-', '_' and '.'");
+        }
+        Ok(())
+    };
+    match action {
+        TeamAction::Add { name } => {
+            valid(&name)?;
+            let key = crate::auth::generate_key()?;
+            let t = db.add_team(&name, &crate::auth::hash_key(&key))?;
+            eprintln!(
+                "team '{}' added (id {}); its key is shown only this once:",
+                t.name, t.id
+            );
+            println!("{key}");
+        }
+        TeamAction::List => {
+            println!(
+                "{:<6} {:<24} {:<26} {:<26} {}",
+                "id", "name", "created", "rotated", "revoked"
+            );
+            for t in db.teams()? {
+                println!(
+                    "{:<6} {:<24} {:<26} {:<26} {}",
+                    t.id,
+                    t.name,
+                    t.created_at,
+                    t.rotated_at.unwrap_or_default(),
+                    t.revoked_at.unwrap_or_default()
+                );
+            }
+        }
+        TeamAction::Revoke { name } => {
+            db.revoke_team(&name)
+                .map_err(|e| anyhow::anyhow!("no active team '{name}': {e}"))?;
+            eprintln!("team '{name}' revoked");
+        }
+        TeamAction::Rotate { name } => {
+            let key = crate::auth::generate_key()?;
+            db.rotate_team(&name, &crate::auth::hash_key(&key))
+                .map_err(|e| anyhow::anyhow!("no active team '{name}': {e}"))?;
+            eprintln!("team '{name}' has a new key; the old one no longer works:");
+            println!("{key}");
+        }
+    }
+    Ok(())
+}
+
+fn check(db_path: &std::path::Path) -> anyhow::Result<()> {
+    let db = open_existing(db_path)?;
+    let r = db.check()?;
+    println!(
+        "{}: {} jobs, {} samples, {} responses",
+        db_path.display(),
+        r.counts.0,
+        r.counts.1,
+        r.counts.2
+    );
+    println!(
+        "integrity_check: {}",
+        if r.integrity.is_empty() {
+            "ok".to_string()
+        } else {
+            r.integrity.join("; ")
+        }
+    );
+    println!(
+        "foreign keys: {}",
+        if r.foreign_keys.is_empty() {
+            "ok".to_string()
+        } else {
+            r.foreign_keys.join("; ")
+        }
+    );
+    println!(
+        "consistency: {}",
+        if r.consistency.is_empty() {
+            "ok".to_string()
+        } else {
+            r.consistency.join("; ")
+        }
+    );
+    if !r.is_clean() {
+        bail!("the database has problems (see above)");
+    }
+    Ok(())
 }
 
 fn serve(config: Config) -> anyhow::Result<()> {
@@ -90,18 +252,25 @@ fn run_job(
     let req: JobRequest = serde_path_to_error::deserialize(de)
         .map_err(|e| anyhow::anyhow!("{}: {}: {}", path.display(), e.path(), e.inner()))?;
     let spec = req
-        .validate(fresh_seed)
+        .validate(&crate::runner::spec::Limits::default(), fresh_seed)
         .map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
     let db = match &db_path {
         Some(p) => Db::open(p)?,
         None => crate::store::in_memory()?,
     };
     let request = serde_json::to_value(&spec)?;
-    let job = db.create_job(&spec.model, &request, spec.seed as i64, spec.samples as i64)?;
+    let (job, _) = db.create_job(&crate::store::NewJob {
+        team_id: None,
+        model: &spec.model,
+        request: &request,
+        seed: spec.seed as i64,
+        samples_total: spec.samples as i64,
+        idempotency: None,
+        max_unfinished: None,
+    })?;
     let workers = Config {
-        addr: String::new(),
-        db_path: PathBuf::new(),
         workers,
+        ..Config::with("", PathBuf::new())
     }
     .worker_count();
     eprintln!(

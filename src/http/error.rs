@@ -17,6 +17,8 @@ pub enum ApiError {
         detail: String,
         field: Option<String>,
     },
+    /// 401: missing, malformed, unknown or revoked API key.
+    Unauthorized(String),
     /// 404.
     NotFound(String),
     /// 409: the resource is not in a state that allows this.
@@ -28,6 +30,12 @@ pub enum ApiError {
         detail: String,
         field: Option<String>,
     },
+    /// 429 with `Retry-After` seconds.
+    TooManyRequests { detail: String, retry_after_s: u64 },
+    /// 503 with `Retry-After`: the database cannot be written now (read-only, I/O error).
+    Unavailable(String),
+    /// 507: the database cannot grow (disk or configured limit full).
+    InsufficientStorage(String),
     /// 500: logged, never shown.
     Internal(String),
 }
@@ -47,6 +55,29 @@ impl From<StoreError> for ApiError {
         match e {
             StoreError::NotFound => ApiError::NotFound("no such resource".into()),
             StoreError::Conflict(m) => ApiError::Conflict(m),
+            StoreError::IdempotencyMismatch(_) => ApiError::Unprocessable {
+                detail: e.to_string(),
+                field: Some("Idempotency-Key".into()),
+            },
+            StoreError::QueueFull(_) => ApiError::TooManyRequests {
+                detail: e.to_string(),
+                retry_after_s: 10,
+            },
+            StoreError::Sqlite(ref s)
+                if s.sqlite_error_code() == Some(rusqlite::ErrorCode::DiskFull) =>
+            {
+                tracing::error!(error = %e, "database full");
+                ApiError::InsufficientStorage(
+                    "the database is full (disk or --max-db-bytes); nothing was stored".into(),
+                )
+            }
+            ref other if other.is_storage() => {
+                tracing::error!(error = %other, "storage unavailable");
+                ApiError::Unavailable(
+                    "the database cannot be written at the moment; nothing was stored, retry later"
+                        .into(),
+                )
+            }
             other => ApiError::Internal(other.to_string()),
         }
     }
@@ -65,9 +96,15 @@ impl From<RunError> for ApiError {
 
 impl IntoResponse for ApiError {
     fn into_response(self) -> Response {
+        let mut retry_after = None;
+        let mut authenticate = false;
         let (status, title, detail, field) = match self {
             ApiError::BadRequest { detail, field } => {
                 (StatusCode::BAD_REQUEST, "Bad request", detail, field)
+            }
+            ApiError::Unauthorized(d) => {
+                authenticate = true;
+                (StatusCode::UNAUTHORIZED, "Unauthorized", d, None)
             }
             ApiError::NotFound(d) => (StatusCode::NOT_FOUND, "Not found", d, None),
             ApiError::Conflict(d) => (StatusCode::CONFLICT, "Conflict", d, None),
@@ -80,6 +117,33 @@ impl IntoResponse for ApiError {
                 detail,
                 field,
             ),
+            ApiError::TooManyRequests {
+                detail,
+                retry_after_s,
+            } => {
+                retry_after = Some(retry_after_s);
+                (
+                    StatusCode::TOO_MANY_REQUESTS,
+                    "Too many requests",
+                    detail,
+                    None,
+                )
+            }
+            ApiError::Unavailable(d) => {
+                retry_after = Some(5);
+                (
+                    StatusCode::SERVICE_UNAVAILABLE,
+                    "Service unavailable",
+                    d,
+                    None,
+                )
+            }
+            ApiError::InsufficientStorage(d) => (
+                StatusCode::INSUFFICIENT_STORAGE,
+                "Insufficient storage",
+                d,
+                None,
+            ),
             ApiError::Internal(d) => {
                 tracing::error!(error = %d, "internal error");
                 (
@@ -90,15 +154,45 @@ impl IntoResponse for ApiError {
                 )
             }
         };
-        let mut body = json!({"type": "about:blank", "title": title, "status": status.as_u16(), "detail": detail});
-        if let Some(f) = field {
-            body["field"] = json!(f);
-        }
-        let mut resp = (status, body.to_string()).into_response();
-        resp.headers_mut().insert(
-            header::CONTENT_TYPE,
-            HeaderValue::from_static("application/problem+json"),
-        );
-        resp
+        problem(
+            status,
+            title,
+            &detail,
+            field.as_deref(),
+            retry_after,
+            authenticate,
+        )
     }
+}
+
+/// A problem+json response.
+pub fn problem(
+    status: StatusCode,
+    title: &str,
+    detail: &str,
+    field: Option<&str>,
+    retry_after_s: Option<u64>,
+    authenticate: bool,
+) -> Response {
+    let mut body =
+        json!({"type": "about:blank", "title": title, "status": status.as_u16(), "detail": detail});
+    if let Some(f) = field {
+        body["field"] = json!(f);
+    }
+    let mut resp = (status, body.to_string()).into_response();
+    let h = resp.headers_mut();
+    h.insert(
+        header::CONTENT_TYPE,
+        HeaderValue::from_static("application/problem+json"),
+    );
+    if let Some(s) = retry_after_s {
+        h.insert(header::RETRY_AFTER, HeaderValue::from(s));
+    }
+    if authenticate {
+        h.insert(
+            header::WWW_AUTHENTICATE,
+            HeaderValue::from_static("Bearer realm=\"sprung\""),
+        );
+    }
+    resp
 }

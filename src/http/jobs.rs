@@ -2,16 +2,18 @@
 
 use std::collections::HashMap;
 
+use axum::Extension;
 use axum::Json;
 use axum::extract::{Path, Query, State};
 use axum::http::{StatusCode, header};
 use axum::response::{IntoResponse, Response};
 use serde_json::{Value, json};
 
-use super::{ApiError, AppJson, AppState, blocking, check_query};
+use super::{ApiError, AppState, Caller, RawBody, blocking, check_query, parse_json};
+use crate::auth::sha256_hex;
 use crate::runner::recommend_more;
 use crate::runner::spec::{JobRequest, parse_ratio_list};
-use crate::store::{JobRow, JobStatus};
+use crate::store::{JobRow, JobStatus, NewJob, StoreError};
 
 /// Largest page of `GET /v1/jobs`.
 pub const MAX_PAGE: i64 = 100;
@@ -54,24 +56,60 @@ pub fn job_json(j: &JobRow) -> Value {
     })
 }
 
+/// Longest accepted `Idempotency-Key`.
+pub const MAX_IDEMPOTENCY_KEY: usize = 255;
+
 pub async fn create(
     State(st): State<AppState>,
-    AppJson(req): AppJson<JobRequest>,
+    Extension(caller): Extension<Caller>,
+    headers: axum::http::HeaderMap,
+    RawBody(body): RawBody,
 ) -> Result<Response, ApiError> {
+    let key = match headers.get("idempotency-key") {
+        None => None,
+        Some(v) => Some(
+            v.to_str()
+                .ok()
+                .filter(|k| !k.is_empty() && k.len() <= MAX_IDEMPOTENCY_KEY && k.chars().all(|c| c.is_ascii_graphic()))
+                .ok_or_else(|| ApiError::BadRequest { detail: format!("Idempotency-Key must be 1 to {MAX_IDEMPOTENCY_KEY} visible ASCII characters"), field: Some("Idempotency-Key".into()) })?
+                .to_string(),
+        ),
+    };
+    let req: JobRequest = parse_json(&body)?;
     let seed = st.fresh_seed.clone();
-    let spec = req.validate(|| seed()).map_err(ApiError::field)?;
+    let spec = req
+        .validate(&st.limits, || seed())
+        .map_err(ApiError::field)?;
+    let body_hash = sha256_hex(&body);
     let db = st.db.clone();
-    let job = blocking(move || {
+    let max_unfinished = st.max_queued_jobs;
+    let (job, created) = blocking(move || {
         let request = serde_json::to_value(&spec).map_err(|e| ApiError::Internal(e.to_string()))?;
-        Ok(db.create_job(&spec.model, &request, spec.seed as i64, spec.samples as i64)?)
+        Ok(db.create_job(&NewJob {
+            team_id: caller.team(),
+            model: &spec.model,
+            request: &request,
+            seed: spec.seed as i64,
+            samples_total: spec.samples as i64,
+            idempotency: key.as_deref().map(|k| (k, body_hash.as_str())),
+            max_unfinished: Some(max_unfinished),
+        })?)
     })
     .await?;
-    st.runner.submit(job.id);
+    if created {
+        st.runner.submit(job.id);
+    }
     let mut resp = (StatusCode::ACCEPTED, Json(job_json(&job))).into_response();
     resp.headers_mut().insert(
         header::LOCATION,
         format!("/v1/jobs/{}", job.id).parse().expect("ascii"),
     );
+    if !created {
+        resp.headers_mut().insert(
+            "idempotent-replayed",
+            axum::http::HeaderValue::from_static("true"),
+        );
+    }
     Ok(resp)
 }
 
@@ -97,6 +135,7 @@ fn parse_int(
 
 pub async fn list(
     State(st): State<AppState>,
+    Extension(caller): Extension<Caller>,
     Query(q): Query<HashMap<String, String>>,
 ) -> Result<Json<Value>, ApiError> {
     check_query(&q, &["status", "limit", "offset"])?;
@@ -112,38 +151,46 @@ pub async fn list(
     let limit = parse_int(&q, "limit", 20, 1, MAX_PAGE)?;
     let offset = parse_int(&q, "offset", 0, 0, i64::MAX / 2)?;
     let db = st.db.clone();
-    let (jobs, total) = blocking(move || Ok(db.list_jobs(status, limit, offset)?)).await?;
+    let (jobs, total) =
+        blocking(move || Ok(db.list_jobs(caller.team(), status, limit, offset)?)).await?;
     Ok(Json(
         json!({"jobs": jobs.iter().map(job_json).collect::<Vec<_>>(), "total": total, "limit": limit, "offset": offset}),
     ))
 }
 
-async fn load_job(st: &AppState, id: &str) -> Result<JobRow, ApiError> {
+/// The caller's job: another team's job answers exactly like a missing one.
+async fn load_job(st: &AppState, caller: Caller, id: &str) -> Result<JobRow, ApiError> {
     let id = parse_id(id)?;
     let db = st.db.clone();
-    blocking(move || {
+    let not_found = move || ApiError::NotFound(format!("no job with id '{id}'"));
+    let job = blocking(move || {
         db.job(id).map_err(|e| match e {
-            crate::store::StoreError::NotFound => {
-                ApiError::NotFound(format!("no job with id '{id}'"))
-            }
+            StoreError::NotFound => not_found(),
             e => e.into(),
         })
     })
-    .await
+    .await?;
+    if job.team_id == caller.team() {
+        Ok(job)
+    } else {
+        Err(not_found())
+    }
 }
 
 pub async fn get_one(
     State(st): State<AppState>,
+    Extension(caller): Extension<Caller>,
     Path(id): Path<String>,
 ) -> Result<Json<Value>, ApiError> {
-    Ok(Json(job_json(&load_job(&st, &id).await?)))
+    Ok(Json(job_json(&load_job(&st, caller, &id).await?)))
 }
 
 pub async fn cancel(
     State(st): State<AppState>,
+    Extension(caller): Extension<Caller>,
     Path(id): Path<String>,
 ) -> Result<Response, ApiError> {
-    let job = load_job(&st, &id).await?;
+    let job = load_job(&st, caller, &id).await?;
     let db = st.db.clone();
     let job = blocking(move || Ok(db.request_cancel(job.id)?)).await?;
     Ok((StatusCode::ACCEPTED, Json(job_json(&job))).into_response())
@@ -151,9 +198,10 @@ pub async fn cancel(
 
 pub async fn delete(
     State(st): State<AppState>,
+    Extension(caller): Extension<Caller>,
     Path(id): Path<String>,
 ) -> Result<Response, ApiError> {
-    let job = load_job(&st, &id).await?;
+    let job = load_job(&st, caller, &id).await?;
     if matches!(job.status, JobStatus::Running | JobStatus::Fitting) {
         return Err(ApiError::Conflict(format!(
             "job {} is {}; cancel it first (POST /v1/jobs/{}/cancel)",
@@ -169,6 +217,7 @@ pub async fn delete(
 
 pub async fn samples(
     State(st): State<AppState>,
+    Extension(caller): Extension<Caller>,
     Path(id): Path<String>,
     Query(q): Query<HashMap<String, String>>,
 ) -> Result<Json<Value>, ApiError> {
@@ -183,7 +232,7 @@ pub async fn samples(
             });
         }
     };
-    let job = load_job(&st, &id).await?;
+    let job = load_job(&st, caller, &id).await?;
     let db = st.db.clone();
     let rows = blocking(move || Ok(db.samples(job.id, status.as_deref())?)).await?;
     let units: Value = job.request["parameters"]
@@ -219,9 +268,10 @@ fn require_done(job: &JobRow, what: &str) -> Result<(), ApiError> {
 
 pub async fn surrogates(
     State(st): State<AppState>,
+    Extension(caller): Extension<Caller>,
     Path(id): Path<String>,
 ) -> Result<Json<Value>, ApiError> {
-    let job = load_job(&st, &id).await?;
+    let job = load_job(&st, caller, &id).await?;
     require_done(&job, "surrogates")?;
     let db = st.db.clone();
     let rows = blocking(move || Ok(db.surrogates(job.id)?)).await?;
@@ -232,6 +282,7 @@ pub async fn surrogates(
 
 pub async fn recommendations(
     State(st): State<AppState>,
+    Extension(caller): Extension<Caller>,
     Path(id): Path<String>,
     Query(q): Query<HashMap<String, String>>,
 ) -> Result<Json<Value>, ApiError> {
@@ -245,7 +296,7 @@ pub async fn recommendations(
             })?,
         ),
     };
-    let job = load_job(&st, &id).await?;
+    let job = load_job(&st, caller, &id).await?;
     require_done(&job, "recommendations")?;
     let db = st.db.clone();
     let recs = blocking(move || match ratios {
@@ -258,9 +309,10 @@ pub async fn recommendations(
 
 pub async fn pareto(
     State(st): State<AppState>,
+    Extension(caller): Extension<Caller>,
     Path(id): Path<String>,
 ) -> Result<Json<Value>, ApiError> {
-    let job = load_job(&st, &id).await?;
+    let job = load_job(&st, caller, &id).await?;
     require_done(&job, "the Pareto front")?;
     let db = st.db.clone();
     let front = blocking(move || {

@@ -2,6 +2,7 @@
 //! store or the runner on blocking threads; nothing here computes.
 
 pub mod error;
+pub mod guard;
 mod jobs;
 mod models;
 
@@ -12,20 +13,20 @@ use std::time::Duration;
 use axum::Router;
 use axum::body::Bytes;
 use axum::extract::{DefaultBodyLimit, FromRequest, Request};
-use axum::http::StatusCode;
-use axum::response::{IntoResponse, Response};
+use axum::http::{HeaderValue, Method, StatusCode, header};
 use axum::routing::{get, post};
 use serde::de::DeserializeOwned;
+use tower_http::cors::{AllowOrigin, CorsLayer};
 use tower_http::timeout::TimeoutLayer;
 use tower_http::trace::TraceLayer;
 
 pub use error::ApiError;
+pub use guard::{Caller, RateLimiter};
 
 use crate::runner::RunnerHandle;
+use crate::runner::spec::Limits;
 use crate::store::Db;
 
-/// Largest accepted request body.
-pub const MAX_BODY_BYTES: usize = 256 * 1024;
 /// Requests taking longer are answered 408 (and cannot hold up shutdown).
 pub const REQUEST_TIMEOUT: Duration = Duration::from_secs(60);
 
@@ -38,6 +39,23 @@ pub struct AppState {
     pub runner: RunnerHandle,
     /// Seed source for jobs that give none.
     pub fresh_seed: Arc<dyn Fn() -> u64 + Send + Sync>,
+    /// Job limits.
+    pub limits: Limits,
+    /// Most unfinished jobs per team.
+    pub max_queued_jobs: i64,
+    /// Whether requests without a key are served while no team exists (loopback or --insecure).
+    pub open_mode_allowed: bool,
+    /// Per-key rate limiter.
+    pub rate: Arc<RateLimiter>,
+}
+
+/// HTTP settings that shape the router.
+#[derive(Debug, Clone, Default)]
+pub struct HttpSettings {
+    /// Largest accepted request body.
+    pub max_body_bytes: usize,
+    /// Origins allowed by CORS (empty: same origin only).
+    pub cors_origins: Vec<String>,
 }
 
 /// Every routed (method, path), in openapi.yaml's path syntax; the contract test checks that
@@ -59,8 +77,9 @@ pub const ROUTES: &[(&str, &str)] = &[
 ];
 
 /// The router with all middleware.
-pub fn router(state: AppState) -> Router {
-    Router::new()
+pub fn router(state: AppState, settings: &HttpSettings) -> Router {
+    let max_body = settings.max_body_bytes;
+    let mut app = Router::new()
         .route(
             "/healthz",
             get(|| async { axum::Json(serde_json::json!({"status": "ok"})) }),
@@ -76,76 +95,106 @@ pub fn router(state: AppState) -> Router {
         .route("/v1/jobs/{id}/recommendations", get(jobs::recommendations))
         .route("/v1/jobs/{id}/pareto", get(jobs::pareto))
         .fallback(|| async { ApiError::NotFound("no such route; see openapi.yaml".into()) })
-        .method_not_allowed_fallback(|| async { method_not_allowed() })
-        .layer(DefaultBodyLimit::max(MAX_BODY_BYTES))
+        .method_not_allowed_fallback(|| async {
+            error::problem(
+                StatusCode::METHOD_NOT_ALLOWED,
+                "Method not allowed",
+                "method not allowed on this path; see openapi.yaml",
+                None,
+                None,
+                false,
+            )
+        })
+        .layer(axum::middleware::from_fn_with_state(
+            state.clone(),
+            guard::authenticate,
+        ))
+        .layer(axum::Extension(BodyLimit(max_body)))
+        .layer(DefaultBodyLimit::max(max_body))
         .layer(TimeoutLayer::with_status_code(
             StatusCode::REQUEST_TIMEOUT,
             REQUEST_TIMEOUT,
-        ))
+        ));
+    if !settings.cors_origins.is_empty() {
+        let origins: Vec<HeaderValue> = settings
+            .cors_origins
+            .iter()
+            .filter_map(|o| o.parse().ok())
+            .collect();
+        app = app.layer(
+            CorsLayer::new()
+                .allow_origin(AllowOrigin::list(origins))
+                .allow_methods([Method::GET, Method::POST, Method::DELETE])
+                .allow_headers([
+                    header::AUTHORIZATION,
+                    header::CONTENT_TYPE,
+                    header::HeaderName::from_static("idempotency-key"),
+                ])
+                .expose_headers([header::LOCATION, header::RETRY_AFTER]),
+        );
+    }
+    app.layer(axum::middleware::from_fn(guard::security_headers))
         .layer(TraceLayer::new_for_http())
         .with_state(state)
 }
 
-fn method_not_allowed() -> Response {
-    let mut r = ApiError::BadRequest {
-        detail: "method not allowed on this path; see openapi.yaml".into(),
-        field: None,
+/// The configured body limit, for error messages.
+#[derive(Debug, Clone, Copy)]
+pub struct BodyLimit(pub usize);
+
+/// Parses a JSON body, naming the path of the failing field in the error.
+pub fn parse_json<T: DeserializeOwned>(bytes: &[u8]) -> Result<T, ApiError> {
+    let de = &mut serde_json::Deserializer::from_slice(bytes);
+    match serde_path_to_error::deserialize(&mut *de) {
+        Ok(v) => match de.end() {
+            Ok(()) => Ok(v),
+            Err(e) => Err(ApiError::BadRequest {
+                detail: format!("malformed JSON: {e}"),
+                field: None,
+            }),
+        },
+        Err(e) => {
+            let path = e.path().to_string();
+            let inner = e.into_inner();
+            let field = if path == "." { None } else { Some(path) };
+            if inner.is_data() {
+                Err(ApiError::Unprocessable {
+                    detail: inner.to_string(),
+                    field,
+                })
+            } else {
+                Err(ApiError::BadRequest {
+                    detail: format!("malformed JSON: {inner}"),
+                    field,
+                })
+            }
+        }
     }
-    .into_response();
-    *r.status_mut() = StatusCode::METHOD_NOT_ALLOWED;
-    if let Ok(v) = serde_json::to_string(
-        &serde_json::json!({"type": "about:blank", "title": "Method not allowed", "status": 405, "detail": "method not allowed on this path; see openapi.yaml"}),
-    ) {
-        *r.body_mut() = axum::body::Body::from(v);
-    }
-    r
 }
 
-/// A JSON body parsed with the path of the failing field in the error.
-pub struct AppJson<T>(pub T);
+/// The raw body, with a problem+json 413 beyond the limit.
+pub struct RawBody(pub Bytes);
 
-impl<S: Send + Sync, T: DeserializeOwned> FromRequest<S> for AppJson<T> {
+impl<S: Send + Sync> FromRequest<S> for RawBody {
     type Rejection = ApiError;
 
     async fn from_request(req: Request, state: &S) -> Result<Self, Self::Rejection> {
-        let bytes = Bytes::from_request(req, state).await.map_err(|e| {
-            if e.status() == StatusCode::PAYLOAD_TOO_LARGE {
-                ApiError::PayloadTooLarge(format!(
-                    "request bodies are limited to {MAX_BODY_BYTES} bytes"
-                ))
-            } else {
-                ApiError::BadRequest {
-                    detail: e.body_text(),
-                    field: None,
-                }
-            }
-        })?;
-        let de = &mut serde_json::Deserializer::from_slice(&bytes);
-        match serde_path_to_error::deserialize(&mut *de) {
-            Ok(v) => match de.end() {
-                Ok(()) => Ok(AppJson(v)),
-                Err(e) => Err(ApiError::BadRequest {
-                    detail: format!("malformed JSON: {e}"),
-                    field: None,
-                }),
-            },
-            Err(e) => {
-                let path = e.path().to_string();
-                let inner = e.into_inner();
-                let field = if path == "." { None } else { Some(path) };
-                if inner.is_data() {
-                    Err(ApiError::Unprocessable {
-                        detail: inner.to_string(),
-                        field,
-                    })
+        let limit = req.extensions().get::<BodyLimit>().map_or(0, |b| b.0);
+        Bytes::from_request(req, state)
+            .await
+            .map(RawBody)
+            .map_err(|e| {
+                if e.status() == StatusCode::PAYLOAD_TOO_LARGE {
+                    ApiError::PayloadTooLarge(format!(
+                        "request bodies are limited to {limit} bytes"
+                    ))
                 } else {
-                    Err(ApiError::BadRequest {
-                        detail: format!("malformed JSON: {inner}"),
-                        field,
-                    })
+                    ApiError::BadRequest {
+                        detail: e.body_text(),
+                        field: None,
+                    }
                 }
-            }
-        }
+            })
     }
 }
 
@@ -174,9 +223,4 @@ where
     tokio::task::spawn_blocking(f)
         .await
         .map_err(|e| ApiError::Internal(format!("blocking task failed: {e}")))?
-}
-
-/// A `201/202`-style JSON response.
-pub fn json_status(status: StatusCode, v: serde_json::Value) -> Response {
-    (status, axum::Json(v)).into_response()
 }

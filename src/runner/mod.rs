@@ -243,6 +243,9 @@ pub struct Runner {
     thread: Option<JoinHandle<()>>,
 }
 
+/// Delay before a job whose storage failed is tried again.
+pub const STORAGE_RETRY: std::time::Duration = std::time::Duration::from_secs(10);
+
 /// Queue entry that only wakes the thread (ids are positive).
 const WAKE: i64 = -1;
 
@@ -256,7 +259,7 @@ impl Runner {
             tracing::info!(job_id = id, "resuming unfinished job");
             let _ = tx.send(id);
         }
-        let (stop2, alive2) = (stop.clone(), alive.clone());
+        let (stop2, alive2, retry_tx) = (stop.clone(), alive.clone(), tx.clone());
         let thread = std::thread::Builder::new()
             .name("sprung-runner".into())
             .spawn(move || {
@@ -269,6 +272,16 @@ impl Runner {
                     }
                     match execute_job(&db, id, workers, &stop2, &|_, _| {}) {
                         Ok(outcome) => tracing::info!(job_id = id, ?outcome, "job ended"),
+                        // The storage failed (full, read-only, I/O): everything written so far is
+                        // consistent, so retry the job later instead of failing it.
+                        Err(RunError::Store(e)) if e.is_storage() => {
+                            tracing::error!(job_id = id, error = %e, retry_in_s = STORAGE_RETRY.as_secs(), "storage error; the job will be retried");
+                            let tx = retry_tx.clone();
+                            std::thread::spawn(move || {
+                                std::thread::sleep(STORAGE_RETRY);
+                                let _ = tx.send(id);
+                            });
+                        }
                         Err(e) => {
                             tracing::error!(job_id = id, error = %e, "job failed");
                             let _ = db.set_status(id, JobStatus::Failed, Some(&e.to_string()));

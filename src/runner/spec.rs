@@ -12,9 +12,27 @@ use crate::core::score::{Objectives, Sense, Term};
 use crate::core::sim::{Model, find_model, models};
 use crate::core::study::{Ratio, paper_ratios};
 
-/// Most samples a job may plan. The GP fit is O(n³) per likelihood evaluation; at 200 points a
-/// job still fits in seconds on two cores.
+/// Default most samples a job may plan (`--max-samples`). The GP fit is O(n³) per likelihood
+/// evaluation; at 200 points a job still fits in seconds on two cores.
 pub const MAX_SAMPLES: u64 = 200;
+
+/// Configurable limits on a job.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Limits {
+    /// Most samples.
+    pub max_samples: u64,
+    /// Most varied parameters.
+    pub max_parameters: usize,
+}
+
+impl Default for Limits {
+    fn default() -> Self {
+        Self {
+            max_samples: MAX_SAMPLES,
+            max_parameters: 16,
+        }
+    }
+}
 /// Fewest samples: a surrogate needs three points.
 pub const MIN_SAMPLES: u64 = 3;
 /// Most optimiser iterations of the plan.
@@ -270,7 +288,11 @@ fn objectives_to_spec(o: &Objectives) -> ObjectivesSpec {
 impl JobRequest {
     /// Validates against the model catalogue and fills every default. `fresh_seed` supplies a
     /// seed when the request has none.
-    pub fn validate(&self, fresh_seed: impl FnOnce() -> u64) -> Result<JobSpec, FieldError> {
+    pub fn validate(
+        &self,
+        limits: &Limits,
+        fresh_seed: impl FnOnce() -> u64,
+    ) -> Result<JobSpec, FieldError> {
         let model = find_model(&self.model).ok_or_else(|| FieldError {
             field: "model".into(),
             message: format!(
@@ -345,6 +367,16 @@ impl JobRequest {
                 }
             }
         }
+        if parameters.len() > limits.max_parameters {
+            return err(
+                "parameters",
+                format!(
+                    "{} parameters varied; this server allows at most {}",
+                    parameters.len(),
+                    limits.max_parameters
+                ),
+            );
+        }
         let fixed = info
             .parameters
             .iter()
@@ -376,10 +408,11 @@ impl JobRequest {
         }
         let plan = self.plan.clone().unwrap_or_default();
         let samples = plan.samples.unwrap_or(20);
-        if !(MIN_SAMPLES..=MAX_SAMPLES).contains(&samples) {
+        let max_samples = limits.max_samples;
+        if !(MIN_SAMPLES..=max_samples).contains(&samples) {
             return err(
                 "plan.samples",
-                format!("{samples} is outside the allowed range [{MIN_SAMPLES}, {MAX_SAMPLES}]"),
+                format!("{samples} is outside the allowed range [{MIN_SAMPLES}, {max_samples}]"),
             );
         }
         let criterion = plan.criterion.unwrap_or_else(|| "maximin".into());

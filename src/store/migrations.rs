@@ -6,11 +6,18 @@ use rusqlite::{Connection, OptionalExtension};
 use super::StoreError;
 
 /// Every migration in order: (version, name, SQL). Append only; never edit a released one.
-pub const MIGRATIONS: &[(i64, &str, &str)] = &[(
-    1,
-    "0001_init",
-    include_str!("../../migrations/0001_init.sql"),
-)];
+pub const MIGRATIONS: &[(i64, &str, &str)] = &[
+    (
+        1,
+        "0001_init",
+        include_str!("../../migrations/0001_init.sql"),
+    ),
+    (
+        2,
+        "0002_teams_limits",
+        include_str!("../../migrations/0002_teams_limits.sql"),
+    ),
+];
 
 /// The schema version this build knows.
 pub fn latest_version() -> i64 {

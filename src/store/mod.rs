@@ -2,7 +2,9 @@
 //! there is exactly one writer and "database is locked" cannot arise inside the process.
 //! Every method is blocking; async callers use `spawn_blocking`.
 
+pub mod maintenance;
 pub mod migrations;
+pub mod teams;
 
 use std::path::Path;
 use std::sync::{Arc, Mutex, MutexGuard};
@@ -37,6 +39,12 @@ pub enum StoreError {
     /// The change conflicts with the row's state.
     #[error("{0}")]
     Conflict(String),
+    /// The team already has the most unfinished jobs allowed.
+    #[error("{0} jobs are already queued or running; wait for one to finish")]
+    QueueFull(i64),
+    /// An idempotency key was reused with a different request body.
+    #[error("Idempotency-Key '{0}' was already used with a different request body")]
+    IdempotencyMismatch(String),
 }
 
 /// A job's lifecycle state.
@@ -97,6 +105,8 @@ impl JobStatus {
 pub struct JobRow {
     /// Id.
     pub id: i64,
+    /// Owning team (`None`: created in open mode).
+    pub team_id: Option<i64>,
     /// State.
     pub status: JobStatus,
     /// Model name.
@@ -157,6 +167,25 @@ pub struct SampleRow {
     pub evaluated_at: Option<String>,
 }
 
+/// A job to insert.
+#[derive(Debug, Clone, Copy)]
+pub struct NewJob<'a> {
+    /// Owning team, `None` in open mode.
+    pub team_id: Option<i64>,
+    /// Model name.
+    pub model: &'a str,
+    /// Normalised request.
+    pub request: &'a Value,
+    /// Seed used.
+    pub seed: i64,
+    /// Planned samples.
+    pub samples_total: i64,
+    /// `(Idempotency-Key, hash of the request body)`.
+    pub idempotency: Option<(&'a str, &'a str)>,
+    /// Refuse with [`StoreError::QueueFull`] when the team has this many unfinished jobs.
+    pub max_unfinished: Option<i64>,
+}
+
 /// A planned sample to insert.
 #[derive(Debug, Clone, PartialEq)]
 pub struct PlannedSample {
@@ -194,6 +223,15 @@ impl std::fmt::Debug for Db {
     }
 }
 
+impl StoreError {
+    /// Whether the failure is the storage's (full, read-only, I/O) rather than the request's:
+    /// such writes may succeed later and are retried.
+    pub fn is_storage(&self) -> bool {
+        use rusqlite::ErrorCode as C;
+        matches!(self, StoreError::Sqlite(e) if matches!(e.sqlite_error_code(), Some(C::DiskFull | C::ReadOnly | C::SystemIoFailure | C::CannotOpen | C::DatabaseBusy | C::DatabaseLocked)))
+    }
+}
+
 fn json_col(s: String) -> Result<Value, StoreError> {
     serde_json::from_str(&s).map_err(|e| StoreError::Corrupt(e.to_string()))
 }
@@ -202,12 +240,25 @@ impl Db {
     /// Opens (creating if needed) and migrates the database at `path`; `:memory:` for a
     /// private in-memory database.
     pub fn open(path: &Path) -> Result<Self, StoreError> {
+        Self::open_with_limit(path, None)
+    }
+
+    /// Like [`Db::open`], refusing to grow the file beyond `max_bytes` (SQLite's
+    /// `max_page_count`): writes beyond it fail as on a full disk, and nothing else changes.
+    pub fn open_with_limit(path: &Path, max_bytes: Option<u64>) -> Result<Self, StoreError> {
         let mut conn = Connection::open(path)?;
         conn.busy_timeout(std::time::Duration::from_secs(10))?;
         // journal_mode returns a row; in-memory databases answer "memory".
         let _: String = conn.query_row("PRAGMA journal_mode = WAL", [], |r| r.get(0))?;
         conn.execute_batch("PRAGMA foreign_keys = ON; PRAGMA synchronous = NORMAL;")?;
         migrations::migrate(&mut conn)?;
+        if let Some(max) = max_bytes {
+            let page: i64 = conn.query_row("PRAGMA page_size", [], |r| r.get(0))?;
+            let pages = (max as i64 / page).max(1);
+            let _: i64 = conn.query_row(&format!("PRAGMA max_page_count = {pages}"), [], |r| {
+                r.get(0)
+            })?;
+        }
         Ok(Self {
             conn: Arc::new(Mutex::new(conn)),
         })
@@ -225,26 +276,50 @@ impl Db {
         Ok(())
     }
 
-    /// Inserts a queued job and returns it.
-    pub fn create_job(
-        &self,
-        model: &str,
-        request: &Value,
-        seed: i64,
-        samples_total: i64,
-    ) -> Result<JobRow, StoreError> {
-        let id = {
-            let conn = self.lock();
-            conn.execute(
-                &format!(
-                    "INSERT INTO jobs (status, model, request_json, seed, sprung_version, samples_total, created_at, updated_at)
-                     VALUES ('queued', ?1, ?2, ?3, ?4, ?5, {NOW}, {NOW})"
-                ),
-                params![model, request.to_string(), seed, env!("CARGO_PKG_VERSION"), samples_total],
-            )?;
-            conn.last_insert_rowid()
+    /// Inserts a queued job and returns it with `true`; or, when the idempotency key was used
+    /// before with the same request hash, returns that first job with `false`.
+    pub fn create_job(&self, new: &NewJob<'_>) -> Result<(JobRow, bool), StoreError> {
+        let team_key = new.team_id.unwrap_or(0);
+        let (id, created) = {
+            let mut conn = self.lock();
+            let tx = conn.transaction()?;
+            let previous: Option<(String, i64)> = match new.idempotency {
+                Some((key, _)) => tx
+                    .query_row("SELECT request_hash, job_id FROM idempotency_keys WHERE team_id = ?1 AND key = ?2", params![team_key, key], |r| Ok((r.get(0)?, r.get(1)?)))
+                    .optional()?,
+                None => None,
+            };
+            match (previous, new.idempotency) {
+                (Some((hash, job_id)), Some((key, new_hash))) => {
+                    if hash != new_hash {
+                        return Err(StoreError::IdempotencyMismatch(key.to_string()));
+                    }
+                    (job_id, false)
+                }
+                _ => {
+                    if let Some(max) = new.max_unfinished {
+                        let n: i64 = tx.query_row("SELECT COUNT(*) FROM jobs WHERE team_id IS ?1 AND status IN ('queued', 'running', 'fitting')", [new.team_id], |r| r.get(0))?;
+                        if n >= max {
+                            return Err(StoreError::QueueFull(n));
+                        }
+                    }
+                    tx.execute(
+                        &format!(
+                            "INSERT INTO jobs (status, team_id, model, request_json, seed, sprung_version, samples_total, created_at, updated_at)
+                             VALUES ('queued', ?1, ?2, ?3, ?4, ?5, ?6, {NOW}, {NOW})"
+                        ),
+                        params![new.team_id, new.model, new.request.to_string(), new.seed, env!("CARGO_PKG_VERSION"), new.samples_total],
+                    )?;
+                    let id = tx.last_insert_rowid();
+                    if let Some((key, hash)) = new.idempotency {
+                        tx.execute(&format!("INSERT INTO idempotency_keys (team_id, key, request_hash, job_id, created_at) VALUES (?1, ?2, ?3, ?4, {NOW})"), params![team_key, key, hash, id])?;
+                    }
+                    tx.commit()?;
+                    (id, true)
+                }
+            }
         };
-        self.job(id)
+        Ok((self.job(id)?, created))
     }
 
     /// One job.
@@ -255,9 +330,11 @@ impl Db {
         row.ok_or(StoreError::NotFound)?
     }
 
-    /// A page of jobs, newest first, optionally with one status; and the total count.
+    /// A page of one team's jobs (`None`: open mode's), newest first, optionally with one
+    /// status; and the total count.
     pub fn list_jobs(
         &self,
+        team: Option<i64>,
         status: Option<JobStatus>,
         limit: i64,
         offset: i64,
@@ -265,14 +342,12 @@ impl Db {
         let conn = self.lock();
         let st = status.map(JobStatus::as_str);
         let total: i64 = conn.query_row(
-            "SELECT COUNT(*) FROM jobs WHERE (?1 IS NULL OR status = ?1)",
-            [st],
+            "SELECT COUNT(*) FROM jobs WHERE team_id IS ?1 AND (?2 IS NULL OR status = ?2)",
+            params![team, st],
             |r| r.get(0),
         )?;
-        let mut stmt = conn.prepare_cached(&format!(
-            "{JOB_SELECT} WHERE (?1 IS NULL OR j.status = ?1) ORDER BY j.id DESC LIMIT ?2 OFFSET ?3"
-        ))?;
-        let rows = stmt.query_map(params![st, limit, offset], job_from_row)?;
+        let mut stmt = conn.prepare_cached(&format!("{JOB_SELECT} WHERE j.team_id IS ?1 AND (?2 IS NULL OR j.status = ?2) ORDER BY j.id DESC LIMIT ?3 OFFSET ?4"))?;
+        let rows = stmt.query_map(params![team, st, limit, offset], job_from_row)?;
         let mut out = Vec::new();
         for r in rows {
             out.push(r??);
@@ -591,7 +666,7 @@ fn insert_recommendations(
 const JOB_SELECT: &str = "SELECT j.id, j.status, j.model, j.request_json, j.seed, j.sprung_version, j.samples_total,
     (SELECT COUNT(*) FROM samples s WHERE s.job_id = j.id AND s.status = 'done'),
     (SELECT COUNT(*) FROM samples s WHERE s.job_id = j.id AND s.status = 'failed'),
-    j.error, j.cancel_requested, j.created_at, j.started_at, j.finished_at, j.updated_at FROM jobs j";
+    j.error, j.cancel_requested, j.created_at, j.started_at, j.finished_at, j.updated_at, j.team_id FROM jobs j";
 
 fn job_from_row(r: &rusqlite::Row<'_>) -> rusqlite::Result<Result<JobRow, StoreError>> {
     let status: String = r.get(1)?;
@@ -605,6 +680,7 @@ fn job_from_row(r: &rusqlite::Row<'_>) -> rusqlite::Result<Result<JobRow, StoreE
     };
     Ok(Ok(JobRow {
         id: r.get(0)?,
+        team_id: r.get(15)?,
         status,
         model: r.get(2)?,
         request,
@@ -631,6 +707,50 @@ pub fn in_memory() -> Result<Db, StoreError> {
 mod tests {
     use super::*;
 
+    fn new_job(
+        db: &Db,
+        team: Option<i64>,
+        key: Option<(&str, &str)>,
+    ) -> Result<(JobRow, bool), StoreError> {
+        let req = serde_json::json!({"a": 1});
+        db.create_job(&NewJob {
+            team_id: team,
+            model: "ev-cornering",
+            request: &req,
+            seed: 7,
+            samples_total: 1,
+            idempotency: key,
+            max_unfinished: Some(3),
+        })
+    }
+
+    #[test]
+    fn an_idempotency_key_returns_the_first_job_and_refuses_another_body() {
+        let db = in_memory().unwrap();
+        let (a, created) = new_job(&db, None, Some(("k1", "h1"))).unwrap();
+        assert!(created);
+        let (b, created) = new_job(&db, None, Some(("k1", "h1"))).unwrap();
+        assert!(!created);
+        assert_eq!(a.id, b.id);
+        assert!(matches!(
+            new_job(&db, None, Some(("k1", "h2"))),
+            Err(StoreError::IdempotencyMismatch(_))
+        ));
+        // Keys are per team.
+        let t = db.add_team("a", "hash-a").unwrap();
+        assert!(new_job(&db, Some(t.id), Some(("k1", "h2"))).unwrap().1);
+        assert_eq!(db.list_jobs(None, None, 10, 0).unwrap().1, 1);
+        assert_eq!(db.list_jobs(Some(t.id), None, 10, 0).unwrap().1, 1);
+        // Three unfinished jobs of open mode: the fourth is refused, other teams are not.
+        new_job(&db, None, None).unwrap();
+        new_job(&db, None, None).unwrap();
+        assert!(matches!(
+            new_job(&db, None, None),
+            Err(StoreError::QueueFull(3))
+        ));
+        assert!(new_job(&db, Some(t.id), None).is_ok());
+    }
+
     #[test]
     fn migrations_build_the_expected_schema_on_an_empty_database() {
         let db = in_memory().unwrap();
@@ -640,12 +760,14 @@ mod tests {
             names,
             [
                 "fronts",
+                "idempotency_keys",
                 "jobs",
                 "recommendations",
                 "responses",
                 "samples",
                 "schema_migrations",
-                "surrogates"
+                "surrogates",
+                "teams"
             ]
         );
         let samples = &schema.iter().find(|(t, _)| t == "samples").unwrap().1;
@@ -662,9 +784,7 @@ mod tests {
             ]
         );
         // Insert a row in each table through the public API.
-        let job = db
-            .create_job("ev-cornering", &serde_json::json!({"a": 1}), 7, 1)
-            .unwrap();
+        let job = new_job(&db, None, None).unwrap().0;
         db.start_job(
             job.id,
             &[PlannedSample {
@@ -705,7 +825,7 @@ mod tests {
     #[test]
     fn a_sample_is_never_stored_twice() {
         let db = in_memory().unwrap();
-        let job = db.create_job("m", &serde_json::json!({}), 1, 1).unwrap();
+        let job = new_job(&db, None, None).unwrap().0;
         db.start_job(
             job.id,
             &[PlannedSample {

@@ -20,9 +20,8 @@ pub struct TestApp {
 
 pub async fn spawn_on(db_path: PathBuf) -> TestApp {
     let config = Config {
-        addr: "127.0.0.1:0".into(),
-        db_path: db_path.clone(),
         workers: Some(2),
+        ..Config::with("127.0.0.1:0", db_path.clone())
     };
     let app = App::build(config).await.expect("build app");
     let base = format!("http://{}", app.local_addr());
