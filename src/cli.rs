@@ -131,7 +131,7 @@ fn open_existing(path: &std::path::Path) -> anyhow::Result<Db> {
             path.display()
         );
     }
-    Ok(Db::open(path).with_context(|| format!("opening {}", path.display()))?)
+    Db::open(path).with_context(|| format!("opening {}", path.display()))
 }
 
 fn team(action: TeamAction, db_path: &std::path::Path) -> anyhow::Result<()> {
@@ -159,10 +159,7 @@ fn team(action: TeamAction, db_path: &std::path::Path) -> anyhow::Result<()> {
             println!("{key}");
         }
         TeamAction::List => {
-            println!(
-                "{:<6} {:<24} {:<26} {:<26} {}",
-                "id", "name", "created", "rotated", "revoked"
-            );
+            println!("{:<6} {:<24} {:<26} {:<26} revoked", "id", "name", "created", "rotated");
             for t in db.teams()? {
                 println!(
                     "{:<6} {:<24} {:<26} {:<26} {}",
