@@ -159,7 +159,10 @@ fn team(action: TeamAction, db_path: &std::path::Path) -> anyhow::Result<()> {
             println!("{key}");
         }
         TeamAction::List => {
-            println!("{:<6} {:<24} {:<26} {:<26} revoked", "id", "name", "created", "rotated");
+            println!(
+                "{:<6} {:<24} {:<26} {:<26} revoked",
+                "id", "name", "created", "rotated"
+            );
             for t in db.teams()? {
                 println!(
                     "{:<6} {:<24} {:<26} {:<26} {}",

@@ -19,10 +19,16 @@ pub struct TestApp {
 }
 
 pub async fn spawn_on(db_path: PathBuf) -> TestApp {
-    let config = Config {
+    spawn_with(db_path, |_| {}).await
+}
+
+/// An app on `db_path` with the test defaults changed by `f`.
+pub async fn spawn_with(db_path: PathBuf, f: impl FnOnce(&mut Config)) -> TestApp {
+    let mut config = Config {
         workers: Some(2),
         ..Config::with("127.0.0.1:0", db_path.clone())
     };
+    f(&mut config);
     let app = App::build(config).await.expect("build app");
     let base = format!("http://{}", app.local_addr());
     let (stop, rx) = oneshot::channel();

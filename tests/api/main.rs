@@ -1,5 +1,6 @@
 //! Integration tests: the real server on an ephemeral port with a temporary database.
 
+mod access;
 mod crash;
 mod errors;
 mod helpers;
