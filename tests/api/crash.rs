@@ -22,6 +22,10 @@ struct Server {
 }
 
 async fn start_server(db: &std::path::Path) -> Server {
+    start_server_with(db, &[]).await
+}
+
+async fn start_server_with(db: &std::path::Path, extra: &[&str]) -> Server {
     let client = reqwest::Client::new();
     for _attempt in 0..5 {
         let port = free_port();
@@ -35,6 +39,7 @@ async fn start_server(db: &std::path::Path) -> Server {
                 "--workers",
                 "2",
             ])
+            .args(extra)
             .env("RUST_LOG", "warn")
             .stdout(Stdio::null())
             .stderr(Stdio::null())
@@ -207,4 +212,145 @@ async fn a_job_killed_mid_run_resumes_with_exactly_the_planned_samples_and_the_s
     let clean = results(&app.client, &app.base, id2).await;
     assert_eq!(resumed, clean);
     app.stop().await;
+}
+
+async fn all_jobs(client: &reqwest::Client, base: &str) -> Vec<Value> {
+    let mut out = Vec::new();
+    loop {
+        let page: Value = client
+            .get(format!("{base}/v1/jobs?limit=100&offset={}", out.len()))
+            .send()
+            .await
+            .unwrap()
+            .json()
+            .await
+            .unwrap();
+        let jobs = page["jobs"].as_array().unwrap();
+        if jobs.is_empty() {
+            return out;
+        }
+        out.extend(jobs.iter().cloned());
+    }
+}
+
+/// Rounds of the random-kill harness: `SPRUNG_CRASH_ROUNDS` (default 30; the documented longer
+/// run uses 300).
+fn crash_rounds() -> usize {
+    std::env::var("SPRUNG_CRASH_ROUNDS")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(30)
+}
+
+fn small_job() -> Value {
+    json!({
+        "model": "ev-cornering",
+        "vehicle": {"time_step_s": 2e-5},
+        "plan": {"samples": 20, "seed": 99, "iterations": 1000},
+        "surrogate": {"starts": 2},
+        "ratios": [{"handling": 0.8, "comfort": 0.2}]
+    })
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn random_sigkills_never_lose_or_duplicate_samples_and_results_match_an_uninterrupted_run() {
+    use rand::Rng;
+    use rand_chacha::ChaCha8Rng;
+    use rand_chacha::rand_core::SeedableRng;
+
+    let rounds = crash_rounds();
+    let mut rng = ChaCha8Rng::seed_from_u64(2026);
+    let dir = tempfile::tempdir().unwrap();
+    let db = dir.path().join("harness.db");
+    let client = reqwest::Client::new();
+    let extra = ["--max-queued-jobs", "10000", "--rate-limit-per-s", "10000"];
+    let mut server = start_server_with(&db, &extra).await;
+    let mut seen: std::collections::HashMap<i64, i64> = std::collections::HashMap::new();
+    let mut killed_while_running = 0;
+    for round in 0..rounds {
+        // One new job per round; the key makes a retry after a kill harmless.
+        let r = client
+            .post(format!("{}/v1/jobs", server.base))
+            .header("idempotency-key", format!("round-{round}"))
+            .json(&small_job())
+            .send()
+            .await
+            .unwrap();
+        assert_eq!(r.status().as_u16(), 202);
+        tokio::time::sleep(Duration::from_millis(rng.random_range(20..400))).await;
+        let list: Value = client
+            .get(format!("{}/v1/jobs?limit=100", server.base))
+            .send()
+            .await
+            .unwrap()
+            .json()
+            .await
+            .unwrap();
+        if list["jobs"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .any(|j| j["status"] == "running" || j["status"] == "fitting")
+        {
+            killed_while_running += 1;
+        }
+        server.child.kill().unwrap(); // SIGKILL at a random moment
+        server.child.wait().unwrap();
+        let out = Command::new(env!("CARGO_BIN_EXE_sprung"))
+            .args(["check", "--db", db.to_str().unwrap()])
+            .env("RUST_LOG", "warn")
+            .output()
+            .unwrap();
+        assert!(
+            out.status.success(),
+            "round {round}: check failed: {}",
+            String::from_utf8_lossy(&out.stdout)
+        );
+        server = start_server_with(&db, &extra).await;
+        for j in &all_jobs(&client, &server.base).await {
+            let (id, done) = (
+                j["id"].as_i64().unwrap(),
+                j["progress"]["samples_done"].as_i64().unwrap(),
+            );
+            let before = seen.insert(id, done).unwrap_or(0);
+            assert!(
+                done >= before,
+                "round {round}: job {id} went from {before} to {done} samples"
+            );
+            assert!(done <= 20);
+        }
+    }
+    assert!(
+        killed_while_running * 2 >= rounds,
+        "only {killed_while_running} of {rounds} kills hit a running job"
+    );
+    // Let everything finish.
+    let start = Instant::now();
+    let ids: Vec<i64> = loop {
+        let jobs = all_jobs(&client, &server.base).await;
+        assert_eq!(jobs.len(), rounds, "one job per round, none duplicated");
+        if jobs.iter().all(|j| j["status"] == "done") {
+            break jobs.iter().map(|j| j["id"].as_i64().unwrap()).collect();
+        }
+        assert!(start.elapsed() < Duration::from_secs(600), "jobs not done");
+        tokio::time::sleep(Duration::from_millis(100)).await;
+    };
+    let (app, _dir2) = spawn_app().await;
+    let (_, j) = app.post_json("/v1/jobs", &small_job()).await;
+    let clean_id = j["id"].as_i64().unwrap();
+    assert_eq!(
+        app.wait_done(clean_id, Duration::from_secs(120)).await["status"],
+        "done"
+    );
+    let clean = results(&app.client, &app.base, clean_id).await;
+    for id in ids {
+        let got = results(&client, &server.base, id).await;
+        assert_eq!(got, clean, "job {id} differs from the uninterrupted run");
+    }
+    app.stop().await;
+    server.child.kill().unwrap();
+    server.child.wait().unwrap();
+    eprintln!(
+        "crash harness: {rounds} SIGKILL rounds, {killed_while_running} during running jobs, all results equal"
+    );
 }
