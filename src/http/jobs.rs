@@ -9,10 +9,10 @@ use axum::http::{StatusCode, header};
 use axum::response::{IntoResponse, Response};
 use serde_json::{Value, json};
 
-use super::{ApiError, AppState, Caller, RawBody, blocking, check_query, parse_json};
+use super::{ApiError, AppState, Caller, RawBody, blocking, check_query, from_value, parse_value};
 use crate::auth::sha256_hex;
 use crate::runner::recommend_more;
-use crate::runner::spec::{JobRequest, parse_ratio_list};
+use crate::runner::spec::{JobRequest, check_shapes, parse_ratio_list};
 use crate::store::{JobRow, JobStatus, NewJob, StoreError};
 
 /// Largest page of `GET /v1/jobs`.
@@ -75,7 +75,9 @@ pub async fn create(
                 .to_string(),
         ),
     };
-    let req: JobRequest = parse_json(&body)?;
+    let value = parse_value(&body)?;
+    check_shapes(&value).map_err(ApiError::field)?;
+    let req: JobRequest = from_value(value)?;
     let seed = st.fresh_seed.clone();
     let spec = req
         .validate(&st.limits, || seed())

@@ -15,6 +15,7 @@ use axum::body::Bytes;
 use axum::extract::{DefaultBodyLimit, FromRequest, Request};
 use axum::http::{HeaderValue, Method, StatusCode, header};
 use axum::routing::{get, post};
+use serde::Deserialize;
 use serde::de::DeserializeOwned;
 use tower_http::cors::{AllowOrigin, CorsLayer};
 use tower_http::timeout::TimeoutLayer;
@@ -142,34 +143,30 @@ pub fn router(state: AppState, settings: &HttpSettings) -> Router {
 #[derive(Debug, Clone, Copy)]
 pub struct BodyLimit(pub usize);
 
-/// Parses a JSON body, naming the path of the failing field in the error.
-pub fn parse_json<T: DeserializeOwned>(bytes: &[u8]) -> Result<T, ApiError> {
+/// Parses a JSON body into a value (400 for bad syntax or trailing data).
+pub fn parse_value(bytes: &[u8]) -> Result<serde_json::Value, ApiError> {
     let de = &mut serde_json::Deserializer::from_slice(bytes);
-    match serde_path_to_error::deserialize(&mut *de) {
-        Ok(v) => match de.end() {
-            Ok(()) => Ok(v),
-            Err(e) => Err(ApiError::BadRequest {
-                detail: format!("malformed JSON: {e}"),
-                field: None,
-            }),
-        },
-        Err(e) => {
-            let path = e.path().to_string();
-            let inner = e.into_inner();
-            let field = if path == "." { None } else { Some(path) };
-            if inner.is_data() {
-                Err(ApiError::Unprocessable {
-                    detail: inner.to_string(),
-                    field,
-                })
-            } else {
-                Err(ApiError::BadRequest {
-                    detail: format!("malformed JSON: {inner}"),
-                    field,
-                })
-            }
+    let v = serde_json::Value::deserialize(&mut *de).map_err(|e| ApiError::BadRequest {
+        detail: format!("malformed JSON: {e}"),
+        field: None,
+    })?;
+    de.end().map_err(|e| ApiError::BadRequest {
+        detail: format!("malformed JSON: {e}"),
+        field: None,
+    })?;
+    Ok(v)
+}
+
+/// Converts a parsed body to `T`, naming the path of the failing field (422).
+pub fn from_value<T: DeserializeOwned>(v: serde_json::Value) -> Result<T, ApiError> {
+    serde_path_to_error::deserialize(v).map_err(|e| {
+        let path = e.path().to_string();
+        let field = if path == "." { None } else { Some(path) };
+        ApiError::Unprocessable {
+            detail: e.into_inner().to_string(),
+            field,
         }
-    }
+    })
 }
 
 /// The raw body, with a problem+json 413 beyond the limit.

@@ -46,6 +46,60 @@ pub const MAX_SEED: u64 = (1 << 53) - 1;
 /// Tolerance on `handling + comfort = 1`.
 pub const RATIO_SUM_TOLERANCE: f64 = 1e-9;
 
+/// Reads an optional non-negative whole number, also when written as `20.0` or `2e1` (JSON
+/// Schema counts those as integers too).
+fn whole_number<'de, D: serde::Deserializer<'de>>(d: D) -> Result<Option<u64>, D::Error> {
+    use serde::de::Error;
+    let v: Option<serde_json::Number> = Option::deserialize(d)?;
+    let Some(n) = v else { return Ok(None) };
+    if let Some(u) = n.as_u64() {
+        return Ok(Some(u));
+    }
+    match n.as_f64() {
+        Some(f) if f >= 0.0 && f.fract() == 0.0 && f <= u64::MAX as f64 => Ok(Some(f as u64)),
+        _ => Err(D::Error::custom(format!(
+            "expected a non-negative whole number, got {n}"
+        ))),
+    }
+}
+
+/// Where a request must have a JSON object (serde would also read a struct from an array).
+const OBJECT_PATHS: &[&str] = &["", "/plan", "/surrogate", "/objectives", "/vehicle"];
+/// Where a request must have an array of objects.
+const OBJECT_ARRAY_PATHS: &[&str] = &[
+    "/parameters",
+    "/ratios",
+    "/objectives/handling",
+    "/objectives/comfort",
+];
+
+/// Checks that the request's objects are JSON objects, naming the first field that is not.
+pub fn check_shapes(v: &serde_json::Value) -> Result<(), FieldError> {
+    let name = |p: &str| {
+        if p.is_empty() {
+            "body".to_string()
+        } else {
+            p.trim_start_matches('/').replace('/', ".")
+        }
+    };
+    for p in OBJECT_PATHS {
+        match v.pointer(p) {
+            None | Some(serde_json::Value::Null) | Some(serde_json::Value::Object(_)) => {}
+            Some(_) => return err(name(p), "must be a JSON object"),
+        }
+    }
+    for p in OBJECT_ARRAY_PATHS {
+        if let Some(serde_json::Value::Array(items)) = v.pointer(p) {
+            for (i, item) in items.iter().enumerate() {
+                if !item.is_object() {
+                    return err(format!("{}[{i}]", name(p)), "must be a JSON object");
+                }
+            }
+        }
+    }
+    Ok(())
+}
+
 /// A parameter to vary, as sent.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -63,12 +117,15 @@ pub struct ParamRequest {
 #[serde(deny_unknown_fields)]
 pub struct PlanRequest {
     /// Number of samples (default 20).
+    #[serde(default, deserialize_with = "whole_number")]
     pub samples: Option<u64>,
     /// `maximin` (default) or `random`.
     pub criterion: Option<String>,
     /// Optimiser swaps (default 10 000, the paper's).
+    #[serde(default, deserialize_with = "whole_number")]
     pub iterations: Option<u64>,
     /// Seed; filled in when absent.
+    #[serde(default, deserialize_with = "whole_number")]
     pub seed: Option<u64>,
 }
 
@@ -111,6 +168,7 @@ pub struct SurrogateRequest {
     /// `matern52` (default) or `se`.
     pub kernel: Option<String>,
     /// Likelihood optimiser starts (default 8).
+    #[serde(default, deserialize_with = "whole_number")]
     pub starts: Option<u64>,
 }
 

@@ -146,6 +146,28 @@ async fn invalid_jobs_are_refused_with_the_field_and_the_allowed_range() {
     )
     .await;
     expect_problem(&app, "[1, 2, 3]".to_string().into(), 422, None).await;
+    // serde would read a struct from an array; the API does not (found by schemathesis).
+    expect_problem(
+        &app,
+        with(job.clone(), "/surrogate", json!([null, null])),
+        422,
+        Some("surrogate"),
+    )
+    .await;
+    expect_problem(
+        &app,
+        with(job.clone(), "/ratios/0", json!([0.5, 0.5])),
+        422,
+        Some("ratios[0]"),
+    )
+    .await;
+    expect_problem(
+        &app,
+        with(job.clone(), "/plan/samples", json!(20.5)),
+        422,
+        Some("plan.samples"),
+    )
+    .await;
     expect_problem(
         &app,
         "{\"model\": \"ev-cornering\"} trailing".to_string().into(),

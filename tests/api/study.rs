@@ -187,8 +187,10 @@ async fn the_paper_003_study_runs_end_to_end_and_survives_a_restart() {
         10
     );
 
-    // The same seed gives the same results.
-    let (s, job2) = app.post_json("/v1/jobs", &example_job()).await;
+    // The same seed gives the same results (20.0 is the same whole number as 20).
+    let mut again = example_job();
+    again["plan"]["samples"] = serde_json::json!(20.0);
+    let (s, job2) = app.post_json("/v1/jobs", &again).await;
     assert_eq!(s, 202);
     let id2 = job2["id"].as_i64().unwrap();
     assert_eq!(
