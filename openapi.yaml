@@ -14,18 +14,45 @@ info:
     job's evaluated samples (for weights summing to 1, 1 means the best sample on every term;
     verified or predicted points may score outside [0, 1]).
 
+    Authentication: every path except `/healthz` and `/readyz` needs
+    `Authorization: Bearer <key>` (scheme `bearerAuth`); keys belong to teams and are created
+    with `sprung team add NAME`. A missing, malformed, unknown or revoked key answers 401 with
+    `WWW-Authenticate: Bearer realm="sprung"`. A server with no team defined that listens on
+    a loopback address (or was started with `--insecure`) runs open: requests without an
+    `Authorization` header are served (a header that is sent is still checked). Each team
+    sees only its own jobs; another team's job answers 404 exactly like a missing one.
+
+    Limits: requests are rate limited per key (per server in open mode; `--rate-limit-per-s`,
+    default 100 per second with bursts of twice that) and a team may have at most
+    `--max-queued-jobs` (default 20) queued, running or fitting jobs; both answer 429 with a
+    `Retry-After` header in seconds. A job may plan at most `--max-samples` samples (default
+    200, at most 1000) and vary at most `--max-parameters` parameters (default 16); more
+    answer 422.
+
     Errors are RFC 9457 `application/problem+json` bodies (schema `Problem`) naming the
     offending field where there is one. Every request is limited to 60 s (answered 408 with
-    an empty body) and request bodies to 262144 bytes (413). Unknown query parameters are
-    rejected with 400. A path that is not routed answers 404 and a method that is not
-    routed on a known path answers 405, both as problem+json.
+    an empty body) and request bodies to `--max-body-bytes` (default 262144 bytes; 413).
+    Unknown query parameters are rejected with 400. A path that is not routed answers 404
+    and a method that is not routed on a known path answers 405, both as problem+json.
+    A request that must write while the database cannot be written (read-only, I/O error,
+    locked) answers 503 with `Retry-After`, and one that would grow a full database (disk or
+    `--max-db-bytes`) answers 507; nothing is stored in either case.
+
+    Every response carries the security headers `X-Content-Type-Options: nosniff`,
+    `X-Frame-Options: DENY`, `Referrer-Policy: no-referrer`,
+    `Content-Security-Policy: default-src 'none'; frame-ancestors 'none'`,
+    `Cross-Origin-Resource-Policy: same-origin` and `Cache-Control: no-store` (see
+    `components.headers`). CORS is off unless origins are allowed with `--cors-origin`.
   license:
     name: MIT OR Apache-2.0
 servers:
   - url: http://127.0.0.1:8080
+security:
+  - bearerAuth: []
+  - {}
 tags:
   - name: health
-    description: Liveness and readiness.
+    description: Liveness and readiness (public, no key needed).
   - name: models
     description: The built-in simulation models.
   - name: jobs
@@ -39,7 +66,8 @@ paths:
       tags: [health]
       operationId: healthz
       summary: Liveness probe
-      description: Answers 200 whenever the HTTP server is up.
+      description: Answers 200 whenever the HTTP server is up. Public; no key needed and not rate limited.
+      security: []
       responses:
         "200":
           description: The server is alive.
@@ -55,7 +83,10 @@ paths:
       tags: [health]
       operationId: readyz
       summary: Readiness probe
-      description: 200 when the database answers and the job runner thread is alive, 503 otherwise.
+      description: |
+        200 when the database answers and the job runner thread is alive, 503 otherwise.
+        Public; no key needed and not rate limited.
+      security: []
       responses:
         "200":
           description: Ready.
@@ -84,8 +115,12 @@ paths:
             application/json:
               schema:
                 $ref: "#/components/schemas/ModelList"
+        "401":
+          $ref: "#/components/responses/Unauthorized"
         "408":
           $ref: "#/components/responses/Timeout"
+        "429":
+          $ref: "#/components/responses/TooManyRequests"
 
   /v1/models/{name}:
     get:
@@ -107,16 +142,21 @@ paths:
             application/json:
               schema:
                 $ref: "#/components/schemas/Model"
+        "401":
+          $ref: "#/components/responses/Unauthorized"
         "404":
           $ref: "#/components/responses/NotFound"
         "408":
           $ref: "#/components/responses/Timeout"
+        "429":
+          $ref: "#/components/responses/TooManyRequests"
 
   /v1/jobs:
     get:
       tags: [jobs]
       operationId: listJobs
       summary: List jobs, newest first
+      description: Only the calling team's jobs (in open mode, the jobs submitted without a key).
       parameters:
         - name: status
           in: query
@@ -151,8 +191,12 @@ paths:
                 $ref: "#/components/schemas/JobList"
         "400":
           $ref: "#/components/responses/BadRequest"
+        "401":
+          $ref: "#/components/responses/Unauthorized"
         "408":
           $ref: "#/components/responses/Timeout"
+        "429":
+          $ref: "#/components/responses/TooManyRequests"
         "500":
           $ref: "#/components/responses/InternalError"
     post:
@@ -161,12 +205,23 @@ paths:
       summary: Submit a job
       description: |
         Validates the request against the model catalogue, fills every default, stores the
-        job as `queued` and queues it for the runner. The stored, fully defaulted form is
-        returned as the job's `request` (schema `JobSpec`). The body is parsed as JSON
-        whatever the Content-Type header says. Malformed JSON answers 400; a body that is
-        JSON but has the wrong shape (unknown field, wrong type, missing `model`) or values
-        out of range answers 422, with `field` naming the offending field
-        (e.g. `parameters[1].low`, `plan.samples`, `ratios[3]`).
+        job as `queued` for the calling team and queues it for the runner. The stored, fully
+        defaulted form is returned as the job's `request` (schema `JobSpec`). The body is
+        parsed as JSON whatever the Content-Type header says. Malformed JSON answers 400; a
+        body that is JSON but has the wrong shape (unknown field, wrong type, an array where an
+        object belongs, missing `model`) or values out of range answers 422, with `field`
+        naming the offending field (e.g. `parameters[1].low`, `plan.samples`, `ratios[3]`).
+        Whole numbers may also be written as floats (`20.0`).
+
+        With an `Idempotency-Key` header, a retry with the same key and the same body (byte
+        for byte) creates nothing and answers 202 with the job the first request created and
+        `idempotent-replayed: true`; the same key with a different body answers 422 with
+        `field` `Idempotency-Key`. Keys are scoped to the team.
+
+        A team with `--max-queued-jobs` (default 20) jobs queued, running or fitting is
+        refused with 429 until some finish.
+      parameters:
+        - $ref: "#/components/parameters/IdempotencyKey"
       requestBody:
         required: true
         content:
@@ -197,28 +252,61 @@ paths:
                   surrogate: {kernel: matern52, starts: 8}
       responses:
         "202":
-          description: Accepted and queued.
+          description: |
+            Accepted and queued; or, for a replay of an earlier request with the same
+            `Idempotency-Key` and body, the job that request created (in its current state).
           headers:
             Location:
-              description: Path of the new job, `/v1/jobs/{id}`.
+              description: Path of the job, `/v1/jobs/{id}`.
               required: true
               schema:
                 type: string
                 format: uri-reference
+            idempotent-replayed:
+              description: "`true` when this answers a replay of an earlier request with the same `Idempotency-Key` and body (nothing new was created); absent otherwise."
+              required: false
+              schema:
+                type: string
+                enum: ["true"]
           content:
             application/json:
               schema:
                 $ref: "#/components/schemas/Job"
         "400":
-          $ref: "#/components/responses/BadRequest"
+          description: |
+            Malformed request: the body is not valid JSON (syntax error or trailing data), or
+            the `Idempotency-Key` header is not 1 to 255 visible ASCII characters (`field`
+            `Idempotency-Key`).
+          content:
+            application/problem+json:
+              schema:
+                $ref: "#/components/schemas/Problem"
+        "401":
+          $ref: "#/components/responses/Unauthorized"
         "408":
           $ref: "#/components/responses/Timeout"
         "413":
           $ref: "#/components/responses/PayloadTooLarge"
         "422":
           $ref: "#/components/responses/Unprocessable"
+        "429":
+          description: |
+            Too many requests for this key (rate limit, `--rate-limit-per-s`), or the team
+            already has `--max-queued-jobs` unfinished (queued, running or fitting) jobs.
+            `Retry-After` says when to try again.
+          headers:
+            Retry-After:
+              $ref: "#/components/headers/RetryAfter"
+          content:
+            application/problem+json:
+              schema:
+                $ref: "#/components/schemas/Problem"
         "500":
           $ref: "#/components/responses/InternalError"
+        "503":
+          $ref: "#/components/responses/Unavailable"
+        "507":
+          $ref: "#/components/responses/InsufficientStorage"
 
   /v1/jobs/{id}:
     get:
@@ -234,10 +322,14 @@ paths:
             application/json:
               schema:
                 $ref: "#/components/schemas/Job"
+        "401":
+          $ref: "#/components/responses/Unauthorized"
         "404":
           $ref: "#/components/responses/NotFound"
         "408":
           $ref: "#/components/responses/Timeout"
+        "429":
+          $ref: "#/components/responses/TooManyRequests"
         "500":
           $ref: "#/components/responses/InternalError"
     delete:
@@ -250,14 +342,22 @@ paths:
       responses:
         "204":
           description: Deleted (no body).
+        "401":
+          $ref: "#/components/responses/Unauthorized"
         "404":
           $ref: "#/components/responses/NotFound"
         "408":
           $ref: "#/components/responses/Timeout"
         "409":
           $ref: "#/components/responses/Conflict"
+        "429":
+          $ref: "#/components/responses/TooManyRequests"
         "500":
           $ref: "#/components/responses/InternalError"
+        "503":
+          $ref: "#/components/responses/Unavailable"
+        "507":
+          $ref: "#/components/responses/InsufficientStorage"
 
   /v1/jobs/{id}/cancel:
     post:
@@ -277,14 +377,22 @@ paths:
             application/json:
               schema:
                 $ref: "#/components/schemas/Job"
+        "401":
+          $ref: "#/components/responses/Unauthorized"
         "404":
           $ref: "#/components/responses/NotFound"
         "408":
           $ref: "#/components/responses/Timeout"
         "409":
           $ref: "#/components/responses/Conflict"
+        "429":
+          $ref: "#/components/responses/TooManyRequests"
         "500":
           $ref: "#/components/responses/InternalError"
+        "503":
+          $ref: "#/components/responses/Unavailable"
+        "507":
+          $ref: "#/components/responses/InsufficientStorage"
 
   /v1/jobs/{id}/samples:
     get:
@@ -309,10 +417,14 @@ paths:
                 $ref: "#/components/schemas/SampleList"
         "400":
           $ref: "#/components/responses/BadRequest"
+        "401":
+          $ref: "#/components/responses/Unauthorized"
         "404":
           $ref: "#/components/responses/NotFound"
         "408":
           $ref: "#/components/responses/Timeout"
+        "429":
+          $ref: "#/components/responses/TooManyRequests"
         "500":
           $ref: "#/components/responses/InternalError"
 
@@ -331,12 +443,16 @@ paths:
             application/json:
               schema:
                 $ref: "#/components/schemas/SurrogateList"
+        "401":
+          $ref: "#/components/responses/Unauthorized"
         "404":
           $ref: "#/components/responses/NotFound"
         "408":
           $ref: "#/components/responses/Timeout"
         "409":
           $ref: "#/components/responses/Conflict"
+        "429":
+          $ref: "#/components/responses/TooManyRequests"
         "500":
           $ref: "#/components/responses/InternalError"
 
@@ -350,7 +466,8 @@ paths:
         ratios and any added by earlier queries), ordered by handling weight. With `ratios`,
         recommendations for exactly those ratios, in the order given, computed from the stored
         surrogates' hyperparameters; they are stored, and a ratio already stored keeps its
-        first answer.
+        first answer. Because a query with `ratios` writes, it can answer 503 or 507 when the
+        database cannot be written or is full.
       parameters:
         - $ref: "#/components/parameters/JobId"
         - name: ratios
@@ -372,14 +489,22 @@ paths:
                 $ref: "#/components/schemas/RecommendationList"
         "400":
           $ref: "#/components/responses/BadRequest"
+        "401":
+          $ref: "#/components/responses/Unauthorized"
         "404":
           $ref: "#/components/responses/NotFound"
         "408":
           $ref: "#/components/responses/Timeout"
         "409":
           $ref: "#/components/responses/Conflict"
+        "429":
+          $ref: "#/components/responses/TooManyRequests"
         "500":
           $ref: "#/components/responses/InternalError"
+        "503":
+          $ref: "#/components/responses/Unavailable"
+        "507":
+          $ref: "#/components/responses/InsufficientStorage"
 
   /v1/jobs/{id}/pareto:
     get:
@@ -396,27 +521,110 @@ paths:
             application/json:
               schema:
                 $ref: "#/components/schemas/ParetoFront"
+        "401":
+          $ref: "#/components/responses/Unauthorized"
         "404":
           $ref: "#/components/responses/NotFound"
         "408":
           $ref: "#/components/responses/Timeout"
         "409":
           $ref: "#/components/responses/Conflict"
+        "429":
+          $ref: "#/components/responses/TooManyRequests"
         "500":
           $ref: "#/components/responses/InternalError"
 
 components:
+  securitySchemes:
+    bearerAuth:
+      type: http
+      scheme: bearer
+      description: |
+        A team's API key, sent as `Authorization: Bearer <key>`. Keys are created with
+        `sprung team add NAME` (shown only once; `sprung team rotate NAME` replaces one,
+        `sprung team revoke NAME` disables it). A server with no team defined and bound to a
+        loopback address runs open and needs no key.
+
   parameters:
     JobId:
       name: id
       in: path
       required: true
-      description: Job id, a positive integer. Anything else (or an id with no job) answers 404.
+      description: |
+        Job id, a positive integer. Anything else, an id with no job, or another team's job
+        answers 404.
       schema:
         type: integer
         format: int64
         minimum: 1
       example: 1
+    IdempotencyKey:
+      name: Idempotency-Key
+      in: header
+      required: false
+      description: |
+        Client-chosen key (1 to 255 visible ASCII characters, e.g. a UUID) making the
+        submission safe to retry: a retry with the same key and body answers 202 with the job
+        the first request created (header `idempotent-replayed: true`) instead of creating
+        another; the same key with a different body answers 422. An invalid key answers 400.
+      schema:
+        type: string
+        minLength: 1
+        maxLength: 255
+        pattern: "^[!-~]+$"
+      example: 3f1c2a9e-7b4d-4e0a-9c51-2d8e6f0b1a77
+
+  headers:
+    RetryAfter:
+      description: Seconds to wait before retrying.
+      required: true
+      schema:
+        type: integer
+        minimum: 1
+      example: 1
+    WWWAuthenticate:
+      description: The authentication scheme the server expects.
+      required: true
+      schema:
+        type: string
+      example: Bearer realm="sprung"
+    # Security headers: the server adds these to every response.
+    XContentTypeOptions:
+      description: Security header on every response.
+      required: false
+      schema:
+        type: string
+        example: nosniff
+    XFrameOptions:
+      description: Security header on every response.
+      required: false
+      schema:
+        type: string
+        example: DENY
+    ReferrerPolicy:
+      description: Security header on every response.
+      required: false
+      schema:
+        type: string
+        example: no-referrer
+    ContentSecurityPolicy:
+      description: Security header on every response.
+      required: false
+      schema:
+        type: string
+        example: "default-src 'none'; frame-ancestors 'none'"
+    CrossOriginResourcePolicy:
+      description: Security header on every response.
+      required: false
+      schema:
+        type: string
+        example: same-origin
+    CacheControl:
+      description: Security header on every response; API responses are never cached.
+      required: false
+      schema:
+        type: string
+        example: no-store
 
   responses:
     BadRequest:
@@ -425,8 +633,20 @@ components:
         application/problem+json:
           schema:
             $ref: "#/components/schemas/Problem"
+    Unauthorized:
+      description: |
+        Missing, malformed (not `Bearer <key>`), unknown or revoked API key. A server in open
+        mode answers requests without an `Authorization` header, but still checks one that is
+        sent.
+      headers:
+        WWW-Authenticate:
+          $ref: "#/components/headers/WWWAuthenticate"
+      content:
+        application/problem+json:
+          schema:
+            $ref: "#/components/schemas/Problem"
     NotFound:
-      description: No such job or model.
+      description: No such job or model (another team's job answers exactly like a missing one).
       content:
         application/problem+json:
           schema:
@@ -438,13 +658,44 @@ components:
           schema:
             $ref: "#/components/schemas/Problem"
     PayloadTooLarge:
-      description: The request body exceeds 262144 bytes.
+      description: The request body exceeds the server's limit (`--max-body-bytes`, default 262144 bytes).
       content:
         application/problem+json:
           schema:
             $ref: "#/components/schemas/Problem"
     Unprocessable:
-      description: Well-formed JSON whose shape or values are invalid; `field` names the offending field.
+      description: |
+        Well-formed JSON whose shape or values are invalid (`field` names the offending field,
+        e.g. `parameters[1].low`, `plan.samples`), or an `Idempotency-Key` already used with a
+        different request body (`field` is `Idempotency-Key`).
+      content:
+        application/problem+json:
+          schema:
+            $ref: "#/components/schemas/Problem"
+    TooManyRequests:
+      description: |
+        More requests for this key than the server's rate limit allows (`--rate-limit-per-s`
+        per second, bursts of twice that). `Retry-After` says when to try again.
+      headers:
+        Retry-After:
+          $ref: "#/components/headers/RetryAfter"
+      content:
+        application/problem+json:
+          schema:
+            $ref: "#/components/schemas/Problem"
+    Unavailable:
+      description: |
+        The database cannot be written at the moment (read-only, I/O error, locked); nothing
+        was stored. Retry after `Retry-After` seconds.
+      headers:
+        Retry-After:
+          $ref: "#/components/headers/RetryAfter"
+      content:
+        application/problem+json:
+          schema:
+            $ref: "#/components/schemas/Problem"
+    InsufficientStorage:
+      description: The database is full (disk or `--max-db-bytes`); nothing was stored.
       content:
         application/problem+json:
           schema:
@@ -506,8 +757,9 @@ components:
       type: object
       description: |
         Body of `POST /v1/jobs`. Only `model` is required; every other field may be left out
-        (or be null) to take the model's or the service's default. Unknown fields are rejected
-        (422).
+        (or be null) to take the model's or the service's default. Unknown fields, and arrays
+        or other values where an object belongs, are rejected (422). Integer fields also
+        accept whole numbers written as floats (e.g. `20.0`).
       additionalProperties: false
       required: [model]
       properties:
@@ -517,7 +769,8 @@ components:
           enum: [ev-cornering]
         parameters:
           description: |
-            Parameters to vary (at least one, each at most once). Default: all of the model's
+            Parameters to vary (at least one, each at most once, and at most the server's
+            `--max-parameters`, default 16; more answer 422). Default: all of the model's
             parameters with their default bounds. Parameters not listed are held at their
             nominal value (returned as the job's `request.fixed`).
           anyOf:
@@ -589,9 +842,11 @@ components:
         samples:
           type: [integer, "null"]
           minimum: 3
-          maximum: 200
+          maximum: 1000
           default: 20
-          description: Number of samples to plan and simulate.
+          description: |
+            Number of samples to plan and simulate. The server's maximum is configurable
+            (`--max-samples`, default 200, never above 1000); more answer 422.
         criterion:
           type: [string, "null"]
           enum: [maximin, random, null]
@@ -788,7 +1043,7 @@ components:
         samples:
           type: integer
           minimum: 3
-          maximum: 200
+          maximum: 1000
         criterion:
           type: string
           enum: [maximin, random]

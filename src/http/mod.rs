@@ -131,7 +131,11 @@ pub fn router(state: AppState, settings: &HttpSettings) -> Router {
                     header::CONTENT_TYPE,
                     header::HeaderName::from_static("idempotency-key"),
                 ])
-                .expose_headers([header::LOCATION, header::RETRY_AFTER]),
+                .expose_headers([
+                    header::LOCATION,
+                    header::RETRY_AFTER,
+                    header::HeaderName::from_static("idempotent-replayed"),
+                ]),
         );
     }
     app.layer(axum::middleware::from_fn(guard::security_headers))

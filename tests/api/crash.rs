@@ -354,3 +354,81 @@ async fn random_sigkills_never_lose_or_duplicate_samples_and_results_match_an_un
         "crash harness: {rounds} SIGKILL rounds, {killed_while_running} during running jobs, all results equal"
     );
 }
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn sigterm_stops_a_running_job_at_a_sample_boundary_and_the_job_resumes() {
+    let dir = tempfile::tempdir().unwrap();
+    let db = dir.path().join("term.db");
+    let client = reqwest::Client::new();
+    let mut server = start_server(&db).await;
+    let created: Value = client
+        .post(format!("{}/v1/jobs", server.base))
+        .json(&job())
+        .send()
+        .await
+        .unwrap()
+        .json()
+        .await
+        .unwrap();
+    let id = created["id"].as_i64().unwrap();
+    loop {
+        let j: Value = client
+            .get(format!("{}/v1/jobs/{id}", server.base))
+            .send()
+            .await
+            .unwrap()
+            .json()
+            .await
+            .unwrap();
+        if j["progress"]["samples_done"].as_i64().unwrap() >= 4 {
+            break;
+        }
+        tokio::time::sleep(Duration::from_millis(10)).await;
+    }
+    let pid = server.child.id().to_string();
+    let sent = Instant::now();
+    assert!(
+        Command::new("kill")
+            .args(["-TERM", &pid])
+            .status()
+            .unwrap()
+            .success()
+    );
+    let status = server.child.wait().unwrap();
+    let took = sent.elapsed();
+    assert!(status.success(), "exit status {status:?}");
+    // Documented in README: in-flight requests finish and the runner stops after the samples in
+    // progress (tens of ms each here); 10 s is far above that.
+    assert!(took < Duration::from_secs(10), "shutdown took {took:?}");
+    let server = start_server(&db).await;
+    let j: Value = client
+        .get(format!("{}/v1/jobs/{id}", server.base))
+        .send()
+        .await
+        .unwrap()
+        .json()
+        .await
+        .unwrap();
+    assert!(j["progress"]["samples_done"].as_i64().unwrap() >= 4, "{j}");
+    let start = Instant::now();
+    loop {
+        let j: Value = client
+            .get(format!("{}/v1/jobs/{id}", server.base))
+            .send()
+            .await
+            .unwrap()
+            .json()
+            .await
+            .unwrap();
+        if j["status"] == "done" {
+            assert_eq!(j["progress"]["samples_done"], 60);
+            break;
+        }
+        assert!(start.elapsed() < Duration::from_secs(120), "{j}");
+        tokio::time::sleep(Duration::from_millis(50)).await;
+    }
+    let mut server = server;
+    server.child.kill().unwrap();
+    server.child.wait().unwrap();
+    eprintln!("SIGTERM shutdown took {took:?}");
+}
