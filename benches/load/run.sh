@@ -25,13 +25,18 @@ echo "== writers (POST /v1/jobs)"; cat "$tmp/post.txt"
 echo "== readers (GET job, list, samples, models)"; cat "$tmp/read.txt"
 posted=$(awk '/requests in/ {print $1}' "$tmp/post.txt")
 count() { curl -fsS "$base/v1/jobs?limit=1$1" | python3 -c 'import json,sys; print(json.load(sys.stdin)["total"])'; }
+# Requests still in flight when wrk stopped may create jobs a moment later: wait until every
+# stored job has ended and the total no longer moves.
+sleep 2
 for _ in $(seq 600); do
-  [ "$(count '&status=queued')" = 0 ] && [ "$(count '&status=running')" = 0 ] && [ "$(count '&status=fitting')" = 0 ] && break
+  total=$(count '')
+  ended=$(( $(count '&status=done') + $(count '&status=failed') + $(count '&status=cancelled') ))
+  [ "$ended" = "$total" ] && [ "$(count '')" = "$total" ] && break
   sleep 1
 done
 done_jobs=$(count '&status=done')
 total=$(count '')
-echo "== posted $posted jobs (+1 seed job); stored $total; done $done_jobs"
+echo "== posted $posted jobs (+1 seed job); stored $total; done $done_jobs; failed $(count '&status=failed'): $(curl -fsS "$base/v1/jobs?status=failed&limit=3" | python3 -c 'import json,sys; print([j["error"] for j in json.load(sys.stdin)["jobs"]])')"
 RUST_LOG=warn target/release/sprung check --db "$tmp/load.db"
 # wrk does not count the requests still in flight when it stops (at most one per connection),
 # so the store may hold up to 16 more jobs than wrk reports, never fewer.

@@ -85,9 +85,12 @@ pub async fn create(
     let body_hash = sha256_hex(&body);
     let db = st.db.clone();
     let max_unfinished = st.max_queued_jobs;
+    let runner = st.runner.clone();
+    // Create and queue in one blocking task: it runs to the end even when the client hangs up
+    // and this handler is dropped, so a stored job is always queued (found by the load test).
     let (job, created) = blocking(move || {
         let request = serde_json::to_value(&spec).map_err(|e| ApiError::Internal(e.to_string()))?;
-        Ok(db.create_job(&NewJob {
+        let (job, created) = db.create_job(&NewJob {
             team_id: caller.team(),
             model: &spec.model,
             request: &request,
@@ -95,12 +98,13 @@ pub async fn create(
             samples_total: spec.samples as i64,
             idempotency: key.as_deref().map(|k| (k, body_hash.as_str())),
             max_unfinished: Some(max_unfinished),
-        })?)
+        })?;
+        if created {
+            runner.submit(job.id);
+        }
+        Ok((job, created))
     })
     .await?;
-    if created {
-        st.runner.submit(job.id);
-    }
     let mut resp = (StatusCode::ACCEPTED, Json(job_json(&job))).into_response();
     resp.headers_mut().insert(
         header::LOCATION,

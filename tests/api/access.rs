@@ -352,3 +352,38 @@ async fn a_full_database_gives_507_keeps_reads_working_and_recovers_cleanly() {
     let (ok, report, err) = cli(&["check", "--db", db.to_str().unwrap()]);
     assert!(ok, "{report}\n{err}");
 }
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_client_that_hangs_up_mid_post_never_leaves_a_stored_job_unqueued() {
+    // Regression (found by the load test): the job was stored, the handler dropped with the
+    // connection before queueing it, and the job stayed queued until a restart.
+    let dir = tempfile::tempdir().unwrap();
+    let app = spawn_with(dir.path().join("h.db"), |c| c.max_queued_jobs = 1000).await;
+    let impatient = reqwest::Client::builder()
+        .timeout(Duration::from_micros(1500))
+        .build()
+        .unwrap();
+    let body = json!({"model": "ev-cornering", "plan": {"samples": 3, "iterations": 10, "seed": 1}, "surrogate": {"starts": 1}, "ratios": [{"handling": 0.5, "comfort": 0.5}]});
+    for _ in 0..40 {
+        let _ = impatient.post(app.url("/v1/jobs")).json(&body).send().await;
+    }
+    let start = Instant::now();
+    loop {
+        let (_, _, list) = send(&app, "GET", "/v1/jobs?limit=100", None, None).await;
+        let jobs = list["jobs"].as_array().unwrap();
+        if jobs.iter().all(|j| j["status"] == "done") {
+            break;
+        }
+        let stuck: Vec<(&Value, &Value)> = jobs
+            .iter()
+            .filter(|j| j["status"] != "done")
+            .map(|j| (&j["id"], &j["status"]))
+            .collect();
+        assert!(
+            start.elapsed() < Duration::from_secs(30),
+            "stored jobs never run: {stuck:?}"
+        );
+        tokio::time::sleep(Duration::from_millis(50)).await;
+    }
+    app.stop().await;
+}
