@@ -49,21 +49,29 @@ pub struct Surrogates {
     pub scores: Vec<(f64, f64)>,
 }
 
+/// Normalisation over the samples and each sample's `(handling, comfort)`.
+fn training_scores(
+    ev: &Evaluated,
+    obj: &ResolvedObjectives,
+) -> Result<(Normalisation, Vec<(f64, f64)>), GpError> {
+    let normalisation = Normalisation::from_samples(&ev.responses)
+        .ok_or(GpError::TooFewPoints { min: 3, got: 0 })?;
+    let scores = ev
+        .responses
+        .iter()
+        .map(|r| obj.scores(&normalisation, r))
+        .collect();
+    Ok((normalisation, scores))
+}
+
 /// Scores every sample and fits one process per objective (the paper's way).
 pub fn fit_surrogates(
     ev: &Evaluated,
     obj: &ResolvedObjectives,
     settings: &GpSettings,
 ) -> Result<Surrogates, GpError> {
-    let normalisation = Normalisation::from_samples(&ev.responses)
-        .ok_or(GpError::TooFewPoints { min: 3, got: 0 })?;
-    let scores: Vec<(f64, f64)> = ev
-        .responses
-        .iter()
-        .map(|r| obj.scores(&normalisation, r))
-        .collect();
-    let h: Vec<f64> = scores.iter().map(|s| s.0).collect();
-    let c: Vec<f64> = scores.iter().map(|s| s.1).collect();
+    let (normalisation, scores) = training_scores(ev, obj)?;
+    let (h, c): (Vec<f64>, Vec<f64>) = scores.iter().copied().unzip();
     let handling = Gp::fit(&ev.unit_x, &h, settings)?;
     let comfort = Gp::fit(
         &ev.unit_x,
@@ -81,7 +89,7 @@ pub fn fit_surrogates(
     })
 }
 
-/// Rebuilds stored surrogates from their hyperparameters.
+/// Rebuilds stored surrogates from their hyperparameters `(length scales, nugget)`.
 pub fn rebuild_surrogates(
     ev: &Evaluated,
     obj: &ResolvedObjectives,
@@ -89,15 +97,8 @@ pub fn rebuild_surrogates(
     handling: (&[f64], f64),
     comfort: (&[f64], f64),
 ) -> Result<Surrogates, GpError> {
-    let normalisation = Normalisation::from_samples(&ev.responses)
-        .ok_or(GpError::TooFewPoints { min: 3, got: 0 })?;
-    let scores: Vec<(f64, f64)> = ev
-        .responses
-        .iter()
-        .map(|r| obj.scores(&normalisation, r))
-        .collect();
-    let h: Vec<f64> = scores.iter().map(|s| s.0).collect();
-    let c: Vec<f64> = scores.iter().map(|s| s.1).collect();
+    let (normalisation, scores) = training_scores(ev, obj)?;
+    let (h, c): (Vec<f64>, Vec<f64>) = scores.iter().copied().unzip();
     Ok(Surrogates {
         handling: Gp::with_hyperparameters(&ev.unit_x, &h, kernel, handling.0, handling.1)?,
         comfort: Gp::with_hyperparameters(&ev.unit_x, &c, kernel, comfort.0, comfort.1)?,

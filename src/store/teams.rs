@@ -20,6 +20,16 @@ pub struct TeamRow {
     pub revoked_at: Option<String>,
 }
 
+fn team_from_row(r: &rusqlite::Row<'_>) -> rusqlite::Result<TeamRow> {
+    Ok(TeamRow {
+        id: r.get(0)?,
+        name: r.get(1)?,
+        created_at: r.get(2)?,
+        rotated_at: r.get(3)?,
+        revoked_at: r.get(4)?,
+    })
+}
+
 fn is_unique_violation(e: &rusqlite::Error) -> bool {
     matches!(e, rusqlite::Error::SqliteFailure(f, _) if f.code == rusqlite::ErrorCode::ConstraintViolation)
 }
@@ -50,15 +60,7 @@ impl Db {
         conn.query_row(
             "SELECT id, name, created_at, rotated_at, revoked_at FROM teams WHERE name = ?1",
             [name],
-            |r| {
-                Ok(TeamRow {
-                    id: r.get(0)?,
-                    name: r.get(1)?,
-                    created_at: r.get(2)?,
-                    rotated_at: r.get(3)?,
-                    revoked_at: r.get(4)?,
-                })
-            },
+            team_from_row,
         )
         .optional()?
         .ok_or(StoreError::NotFound)
@@ -70,15 +72,7 @@ impl Db {
         let mut stmt = conn.prepare(
             "SELECT id, name, created_at, rotated_at, revoked_at FROM teams ORDER BY name",
         )?;
-        let rows = stmt.query_map([], |r| {
-            Ok(TeamRow {
-                id: r.get(0)?,
-                name: r.get(1)?,
-                created_at: r.get(2)?,
-                rotated_at: r.get(3)?,
-                revoked_at: r.get(4)?,
-            })
-        })?;
+        let rows = stmt.query_map([], team_from_row)?;
         Ok(rows.collect::<Result<Vec<_>, _>>()?)
     }
 

@@ -6,7 +6,7 @@ use std::time::{Duration, Instant};
 
 use serde_json::{Value, json};
 
-use crate::helpers::spawn_app;
+use crate::helpers::{get_json, poll_job, results, spawn_app};
 
 fn free_port() -> u16 {
     std::net::TcpListener::bind("127.0.0.1:0")
@@ -77,35 +77,6 @@ fn job() -> Value {
     })
 }
 
-fn strip(v: &Value) -> Value {
-    match v {
-        Value::Object(m) => Value::Object(
-            m.iter()
-                .filter(|(k, _)| !k.ends_with("_at") && *k != "job_id")
-                .map(|(k, v)| (k.clone(), strip(v)))
-                .collect(),
-        ),
-        Value::Array(a) => Value::Array(a.iter().map(strip).collect()),
-        o => o.clone(),
-    }
-}
-
-async fn results(client: &reqwest::Client, base: &str, id: i64) -> Value {
-    let mut out = serde_json::Map::new();
-    for part in ["samples", "surrogates", "recommendations", "pareto"] {
-        let v: Value = client
-            .get(format!("{base}/v1/jobs/{id}/{part}"))
-            .send()
-            .await
-            .unwrap()
-            .json()
-            .await
-            .unwrap();
-        out.insert(part.into(), strip(&v));
-    }
-    Value::Object(out)
-}
-
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn a_job_killed_mid_run_resumes_with_exactly_the_planned_samples_and_the_same_results() {
     let dir = tempfile::tempdir().unwrap();
@@ -122,29 +93,15 @@ async fn a_job_killed_mid_run_resumes_with_exactly_the_planned_samples_and_the_s
         .await
         .unwrap();
     let id = created["id"].as_i64().unwrap();
+    let done = |j: &Value| j["progress"]["samples_done"].as_i64().unwrap();
     let mut kills = 0;
     // Kill at three points of progress; each time the samples stored so far must survive.
     for threshold in [5, 20, 35] {
-        let start = Instant::now();
-        let done_before_kill = loop {
-            let j: Value = client
-                .get(format!("{}/v1/jobs/{id}", server.base))
-                .send()
-                .await
-                .unwrap()
-                .json()
-                .await
-                .unwrap();
-            let done = j["progress"]["samples_done"].as_i64().unwrap();
-            if done >= threshold || j["status"] == "done" {
-                break done;
-            }
-            assert!(
-                start.elapsed() < Duration::from_secs(120),
-                "no progress: {j}"
-            );
-            tokio::time::sleep(Duration::from_millis(10)).await;
-        };
+        let j = poll_job(&client, &server.base, id, Duration::from_secs(120), |j| {
+            done(j) >= threshold || j["status"] == "done"
+        })
+        .await;
+        let done_before_kill = done(&j);
         if done_before_kill >= 60 {
             break;
         }
@@ -152,40 +109,18 @@ async fn a_job_killed_mid_run_resumes_with_exactly_the_planned_samples_and_the_s
         server.child.wait().unwrap();
         kills += 1;
         server = start_server(&db).await;
-        let j: Value = client
-            .get(format!("{}/v1/jobs/{id}", server.base))
-            .send()
-            .await
-            .unwrap()
-            .json()
-            .await
-            .unwrap();
-        assert!(
-            j["progress"]["samples_done"].as_i64().unwrap() >= done_before_kill,
-            "lost samples: {j}"
-        );
+        let j = get_json(&client, &server.base, &format!("/v1/jobs/{id}")).await;
+        assert!(done(&j) >= done_before_kill, "lost samples: {j}");
     }
     assert!(
         kills >= 2,
         "the job finished before the kills; make it slower"
     );
-    let start = Instant::now();
-    loop {
-        let j: Value = client
-            .get(format!("{}/v1/jobs/{id}", server.base))
-            .send()
-            .await
-            .unwrap()
-            .json()
-            .await
-            .unwrap();
-        if j["status"] == "done" {
-            assert_eq!(j["progress"]["samples_done"], 60);
-            break;
-        }
-        assert!(start.elapsed() < Duration::from_secs(180), "not done: {j}");
-        tokio::time::sleep(Duration::from_millis(50)).await;
-    }
+    let j = poll_job(&client, &server.base, id, Duration::from_secs(180), |j| {
+        j["status"] == "done"
+    })
+    .await;
+    assert_eq!(done(&j), 60);
     let resumed = results(&client, &server.base, id).await;
     let samples = resumed["samples"]["samples"].as_array().unwrap();
     let idx: Vec<i64> = samples
@@ -371,20 +306,11 @@ async fn sigterm_stops_a_running_job_at_a_sample_boundary_and_the_job_resumes() 
         .await
         .unwrap();
     let id = created["id"].as_i64().unwrap();
-    loop {
-        let j: Value = client
-            .get(format!("{}/v1/jobs/{id}", server.base))
-            .send()
-            .await
-            .unwrap()
-            .json()
-            .await
-            .unwrap();
-        if j["progress"]["samples_done"].as_i64().unwrap() >= 4 {
-            break;
-        }
-        tokio::time::sleep(Duration::from_millis(10)).await;
-    }
+    let done = |j: &Value| j["progress"]["samples_done"].as_i64().unwrap();
+    poll_job(&client, &server.base, id, Duration::from_secs(120), |j| {
+        done(j) >= 4
+    })
+    .await;
     let pid = server.child.id().to_string();
     let sent = Instant::now();
     assert!(
@@ -400,34 +326,14 @@ async fn sigterm_stops_a_running_job_at_a_sample_boundary_and_the_job_resumes() 
     // Documented in README: in-flight requests finish and the runner stops after the samples in
     // progress (tens of ms each here); 10 s is far above that.
     assert!(took < Duration::from_secs(10), "shutdown took {took:?}");
-    let server = start_server(&db).await;
-    let j: Value = client
-        .get(format!("{}/v1/jobs/{id}", server.base))
-        .send()
-        .await
-        .unwrap()
-        .json()
-        .await
-        .unwrap();
-    assert!(j["progress"]["samples_done"].as_i64().unwrap() >= 4, "{j}");
-    let start = Instant::now();
-    loop {
-        let j: Value = client
-            .get(format!("{}/v1/jobs/{id}", server.base))
-            .send()
-            .await
-            .unwrap()
-            .json()
-            .await
-            .unwrap();
-        if j["status"] == "done" {
-            assert_eq!(j["progress"]["samples_done"], 60);
-            break;
-        }
-        assert!(start.elapsed() < Duration::from_secs(120), "{j}");
-        tokio::time::sleep(Duration::from_millis(50)).await;
-    }
-    let mut server = server;
+    let mut server = start_server(&db).await;
+    let j = get_json(&client, &server.base, &format!("/v1/jobs/{id}")).await;
+    assert!(done(&j) >= 4, "{j}");
+    let j = poll_job(&client, &server.base, id, Duration::from_secs(120), |j| {
+        j["status"] == "done"
+    })
+    .await;
+    assert_eq!(done(&j), 60);
     server.child.kill().unwrap();
     server.child.wait().unwrap();
     eprintln!("SIGTERM shutdown took {took:?}");

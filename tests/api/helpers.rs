@@ -115,3 +115,66 @@ pub fn slow_job(samples: u64, seed: u64) -> Value {
         "surrogate": {"starts": 2}
     })
 }
+
+/// Everything except timestamps and ids, which must be identical between two runs with one seed.
+pub fn strip_volatile(v: &Value) -> Value {
+    match v {
+        Value::Object(m) => Value::Object(
+            m.iter()
+                .filter(|(k, _)| !k.ends_with("_at") && *k != "job_id")
+                .map(|(k, v)| (k.clone(), strip_volatile(v)))
+                .collect(),
+        ),
+        Value::Array(a) => Value::Array(a.iter().map(strip_volatile).collect()),
+        other => other.clone(),
+    }
+}
+
+/// GET `base + path` as JSON.
+pub async fn get_json(client: &reqwest::Client, base: &str, path: &str) -> Value {
+    client
+        .get(format!("{base}{path}"))
+        .send()
+        .await
+        .unwrap()
+        .json()
+        .await
+        .unwrap()
+}
+
+/// A job's samples, surrogates, recommendations and front without volatile fields.
+pub async fn results(client: &reqwest::Client, base: &str, id: i64) -> Value {
+    let mut out = serde_json::Map::new();
+    for part in ["samples", "surrogates", "recommendations", "pareto"] {
+        let r = client
+            .get(format!("{base}/v1/jobs/{id}/{part}"))
+            .send()
+            .await
+            .unwrap();
+        assert_eq!(r.status().as_u16(), 200, "{part}");
+        out.insert(part.into(), strip_volatile(&r.json().await.unwrap()));
+    }
+    Value::Object(out)
+}
+
+/// Polls a job until `done(job)` holds, failing after `timeout`.
+pub async fn poll_job(
+    client: &reqwest::Client,
+    base: &str,
+    id: i64,
+    timeout: Duration,
+    done: impl Fn(&Value) -> bool,
+) -> Value {
+    let start = Instant::now();
+    loop {
+        let j = get_json(client, base, &format!("/v1/jobs/{id}")).await;
+        if done(&j) {
+            return j;
+        }
+        assert!(
+            start.elapsed() < timeout,
+            "job {id} not there after {timeout:?}: {j}"
+        );
+        tokio::time::sleep(Duration::from_millis(10)).await;
+    }
+}

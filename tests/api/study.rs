@@ -7,28 +7,8 @@ use serde_json::Value;
 
 use crate::helpers::{example_job, spawn_app, spawn_on};
 
-fn strip_volatile(v: &Value) -> Value {
-    // Everything except timestamps and ids must be identical between two runs with one seed.
-    match v {
-        Value::Object(m) => Value::Object(
-            m.iter()
-                .filter(|(k, _)| !k.ends_with("_at") && *k != "job_id")
-                .map(|(k, v)| (k.clone(), strip_volatile(v)))
-                .collect(),
-        ),
-        Value::Array(a) => Value::Array(a.iter().map(strip_volatile).collect()),
-        other => other.clone(),
-    }
-}
-
 async fn results(app: &crate::helpers::TestApp, id: i64) -> Value {
-    let mut out = serde_json::Map::new();
-    for part in ["samples", "surrogates", "recommendations", "pareto"] {
-        let (s, v) = app.get(&format!("/v1/jobs/{id}/{part}")).await;
-        assert_eq!(s, 200, "{part}: {v}");
-        out.insert(part.into(), strip_volatile(&v));
-    }
-    Value::Object(out)
+    crate::helpers::results(&app.client, &app.base, id).await
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]

@@ -122,36 +122,32 @@ fn optimise_phi_p(cols: &mut [Vec<f64>], iterations: usize, rng: &mut ChaCha8Rng
     }
 }
 
-/// The Morris-Mitchell criterion `phi_p` of a design (rows are points); lower is better.
-pub fn maximin_phi_p(points: &[Vec<f64>]) -> f64 {
-    let mut sum = 0.0;
-    for i in 0..points.len() {
-        for j in (i + 1)..points.len() {
-            let d2: f64 = points[i]
+/// Squared distances of every pair of points.
+fn pair_sq_distances(points: &[Vec<f64>]) -> impl Iterator<Item = f64> + '_ {
+    (0..points.len()).flat_map(move |i| {
+        ((i + 1)..points.len()).map(move |j| {
+            points[i]
                 .iter()
                 .zip(&points[j])
                 .map(|(a, b)| (a - b).powi(2))
-                .sum();
-            sum += inv_pow(d2);
-        }
-    }
-    sum.powf(1.0 / PHI_P_EXPONENT as f64)
+                .sum::<f64>()
+        })
+    })
+}
+
+/// The Morris-Mitchell criterion `phi_p` of a design (rows are points); lower is better.
+pub fn maximin_phi_p(points: &[Vec<f64>]) -> f64 {
+    pair_sq_distances(points)
+        .map(inv_pow)
+        .sum::<f64>()
+        .powf(1.0 / PHI_P_EXPONENT as f64)
 }
 
 /// The smallest Euclidean distance between two points of a design.
 pub fn min_pairwise_distance(points: &[Vec<f64>]) -> f64 {
-    let mut best = f64::INFINITY;
-    for i in 0..points.len() {
-        for j in (i + 1)..points.len() {
-            let d2: f64 = points[i]
-                .iter()
-                .zip(&points[j])
-                .map(|(a, b)| (a - b).powi(2))
-                .sum();
-            best = best.min(d2.sqrt());
-        }
-    }
-    best
+    pair_sq_distances(points)
+        .fold(f64::INFINITY, f64::min)
+        .sqrt()
 }
 
 #[cfg(test)]
