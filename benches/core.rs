@@ -96,23 +96,14 @@ fn bench(c: &mut Criterion) {
     let spec = req
         .validate(&sprung::runner::spec::Limits::default(), || 0)
         .unwrap();
-    let request = serde_json::to_value(&spec).unwrap();
     let mut group = c.benchmark_group("whole_job");
     group.sample_size(20);
     group.bench_function("ev_cornering_20_samples_in_memory_db_2_workers", |b| {
         b.iter(|| {
             let db = sprung::store::in_memory().unwrap();
-            let (job, _) = db
-                .create_job(&sprung::store::NewJob {
-                    team_id: None,
-                    model: &spec.model,
-                    request: &request,
-                    seed: spec.seed as i64,
-                    samples_total: spec.samples as i64,
-                    idempotency: None,
-                    max_unfinished: None,
-                })
-                .unwrap();
+            let (job, _) =
+                sprung::runner::create_job(&db, &spec, sprung::runner::Submission::default())
+                    .unwrap();
             execute_job(&db, job.id, 2, &AtomicBool::new(false), &|_, _| {}).unwrap()
         })
     });

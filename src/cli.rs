@@ -258,16 +258,7 @@ fn run_job(
         Some(p) => Db::open(p)?,
         None => crate::store::in_memory()?,
     };
-    let request = serde_json::to_value(&spec)?;
-    let (job, _) = db.create_job(&crate::store::NewJob {
-        team_id: None,
-        model: &spec.model,
-        request: &request,
-        seed: spec.seed as i64,
-        samples_total: spec.samples as i64,
-        idempotency: None,
-        max_unfinished: None,
-    })?;
+    let (job, _) = crate::runner::create_job(&db, &spec, crate::runner::Submission::default())?;
     let workers = Config {
         workers,
         ..Config::with("", PathBuf::new())

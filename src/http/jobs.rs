@@ -11,9 +11,9 @@ use serde_json::{Value, json};
 
 use super::{ApiError, AppState, Caller, RawBody, blocking, check_query, from_value, parse_value};
 use crate::auth::sha256_hex;
-use crate::runner::recommend_more;
 use crate::runner::spec::{JobRequest, check_shapes, parse_ratio_list};
-use crate::store::{JobRow, JobStatus, NewJob, StoreError};
+use crate::runner::{Submission, recommend_more};
+use crate::store::{JobRow, JobStatus, StoreError};
 
 /// Largest page of `GET /v1/jobs`.
 pub const MAX_PAGE: i64 = 100;
@@ -89,16 +89,15 @@ pub async fn create(
     // Create and queue in one blocking task: it runs to the end even when the client hangs up
     // and this handler is dropped, so a stored job is always queued (found by the load test).
     let (job, created) = blocking(move || {
-        let request = serde_json::to_value(&spec).map_err(|e| ApiError::Internal(e.to_string()))?;
-        let (job, created) = db.create_job(&NewJob {
-            team_id: caller.team(),
-            model: &spec.model,
-            request: &request,
-            seed: spec.seed as i64,
-            samples_total: spec.samples as i64,
-            idempotency: key.as_deref().map(|k| (k, body_hash.as_str())),
-            max_unfinished: Some(max_unfinished),
-        })?;
+        let (job, created) = crate::runner::create_job(
+            &db,
+            &spec,
+            Submission {
+                team_id: caller.team(),
+                idempotency: key.as_deref().map(|k| (k, body_hash.as_str())),
+                max_unfinished: Some(max_unfinished),
+            },
+        )?;
         if created {
             runner.submit(job.id);
         }

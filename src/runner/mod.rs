@@ -17,7 +17,7 @@ use std::thread::JoinHandle;
 use serde_json::{Value, json};
 
 use crate::core::doe::{LhsSettings, latin_hypercube};
-use crate::store::{Db, JobStatus, PlannedSample, ResponseValue, StoreError};
+use crate::store::{Db, JobRow, JobStatus, NewJob, PlannedSample, ResponseValue, StoreError};
 use spec::JobSpec;
 
 /// Why a job could not be run.
@@ -55,6 +55,36 @@ pub enum Outcome {
 
 /// Reports progress of the evaluation phase: `(samples stored, samples planned)`.
 pub type ProgressFn<'a> = &'a (dyn Fn(i64, i64) + Sync);
+
+/// Who submits a job and under which conditions (see [`create_job`]).
+#[derive(Debug, Clone, Copy, Default)]
+pub struct Submission<'a> {
+    /// Owning team (`None`: open mode or `sprung run`).
+    pub team_id: Option<i64>,
+    /// `(Idempotency-Key, hash of the request body)`.
+    pub idempotency: Option<(&'a str, &'a str)>,
+    /// Refuse when the team has this many unfinished jobs.
+    pub max_unfinished: Option<i64>,
+}
+
+/// Stores a validated job as queued (its spec is the stored request). Returns the job and
+/// whether it was created (`false`: an idempotent replay of an earlier one).
+pub fn create_job(
+    db: &Db,
+    spec: &JobSpec,
+    sub: Submission<'_>,
+) -> Result<(JobRow, bool), RunError> {
+    let request = serde_json::to_value(spec).map_err(|e| RunError::BadSpec(e.to_string()))?;
+    Ok(db.create_job(&NewJob {
+        team_id: sub.team_id,
+        model: &spec.model,
+        request: &request,
+        seed: spec.seed as i64,
+        samples_total: spec.samples as i64,
+        idempotency: sub.idempotency,
+        max_unfinished: sub.max_unfinished,
+    })?)
+}
 
 /// Reads a job's stored spec.
 pub fn job_spec(request: &Value) -> Result<JobSpec, RunError> {
