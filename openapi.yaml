@@ -849,9 +849,9 @@ components:
             (`--max-samples`, default 200, never above 1000); more answer 422.
         criterion:
           type: [string, "null"]
-          enum: [maximin, random, null]
+          enum: [maximin, random, centered, null]
           default: maximin
-          description: "`maximin` optimises the design for its smallest inter-point distance; `random` keeps the first draw."
+          description: "`maximin` optimises the design for its smallest inter-point distance; `random` keeps the first draw (a random point in each stratum); `centered` puts every point at the centre of its strata."
         iterations:
           type: [integer, "null"]
           minimum: 0
@@ -923,9 +923,9 @@ components:
       properties:
         kernel:
           type: [string, "null"]
-          enum: [matern52, se, null]
+          enum: [matern52, matern32, se, null]
           default: matern52
-          description: "`matern52` (Matérn 5/2) or `se` (squared exponential)."
+          description: "`matern52` (Matérn 5/2), `matern32` (Matérn 3/2) or `se` (squared exponential)."
         starts:
           type: [integer, "null"]
           minimum: 1
@@ -1046,7 +1046,7 @@ components:
           maximum: 1000
         criterion:
           type: string
-          enum: [maximin, random]
+          enum: [maximin, random, centered]
         iterations:
           type: integer
           minimum: 0
@@ -1064,7 +1064,7 @@ components:
             $ref: "#/components/schemas/Ratio"
         kernel:
           type: string
-          enum: [matern52, se]
+          enum: [matern52, matern32, se]
         starts:
           type: integer
           minimum: 1
@@ -1417,7 +1417,7 @@ components:
           enum: [handling, comfort]
         kernel:
           type: string
-          enum: [matern52, se]
+          enum: [matern52, matern32, se]
         mean_function:
           type: string
         n_samples:

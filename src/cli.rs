@@ -39,6 +39,28 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
+    /// Print a Latin-hypercube design as CSV (header x1..xD), in the unit cube unless bounds
+    /// are given.
+    Design {
+        /// Number of points (strata per dimension).
+        #[arg(long, value_parser = clap::value_parser!(u64).range(1..=100_000))]
+        samples: u64,
+        /// Number of dimensions.
+        #[arg(long, value_parser = clap::value_parser!(u64).range(1..=1_000))]
+        dims: u64,
+        /// maximin (optimised), random or centered.
+        #[arg(long, default_value = "maximin")]
+        criterion: String,
+        /// Seed of the ChaCha8 generator.
+        #[arg(long, default_value_t = 0)]
+        seed: u64,
+        /// Candidate swaps of the maximin optimiser.
+        #[arg(long, default_value_t = 10_000)]
+        iterations: usize,
+        /// Real-unit bounds per dimension: lo:hi,lo:hi,...
+        #[arg(long)]
+        bounds: Option<String>,
+    },
     /// Manage teams and their API keys.
     Team {
         #[command(subcommand)]
@@ -109,6 +131,27 @@ pub fn run() -> anyhow::Result<()> {
             Ok(())
         }
         Some(Command::Check { db_path }) => check(&db_path),
+        Some(Command::Design {
+            samples,
+            dims,
+            criterion,
+            seed,
+            iterations,
+            bounds,
+        }) => {
+            print!(
+                "{}",
+                design_csv(
+                    samples as usize,
+                    dims as usize,
+                    &criterion,
+                    seed,
+                    iterations,
+                    bounds.as_deref()
+                )?
+            );
+            Ok(())
+        }
     }
 }
 
@@ -132,6 +175,79 @@ fn open_existing(path: &std::path::Path) -> anyhow::Result<Db> {
         );
     }
     Db::open(path).with_context(|| format!("opening {}", path.display()))
+}
+
+/// The `design` command's output: a header `x1,...,xD` and one row per point.
+pub fn design_csv(
+    samples: usize,
+    dims: usize,
+    criterion: &str,
+    seed: u64,
+    iterations: usize,
+    bounds: Option<&str>,
+) -> anyhow::Result<String> {
+    use crate::core::doe::{Dimension, LhsCriterion, LhsSettings, Space, latin_hypercube};
+    let Some(criterion) = LhsCriterion::from_name(criterion) else {
+        bail!(
+            "--criterion '{criterion}' is not one of: maximin, random, centered (correlation and discrepancy are not implemented yet)"
+        );
+    };
+    let space = match bounds {
+        None => None,
+        Some(text) => {
+            let parts: Vec<&str> = text.split(',').collect();
+            if parts.len() != dims {
+                bail!("--bounds has {} entries but --dims is {dims}", parts.len());
+            }
+            let mut out = Vec::with_capacity(dims);
+            for (i, part) in parts.iter().enumerate() {
+                let parsed = part.split_once(':').and_then(|(lo, hi)| {
+                    Some((
+                        lo.trim().parse::<f64>().ok()?,
+                        hi.trim().parse::<f64>().ok()?,
+                    ))
+                });
+                let Some((low, high)) = parsed else {
+                    bail!(
+                        "--bounds entry {} ('{part}') is not of the form lo:hi",
+                        i + 1
+                    );
+                };
+                out.push(Dimension {
+                    name: format!("x{}", i + 1),
+                    low,
+                    high,
+                });
+            }
+            Some(Space::new(out).map_err(|e| anyhow::anyhow!("--bounds: {e}"))?)
+        }
+    };
+    let design = latin_hypercube(&LhsSettings {
+        samples,
+        dims,
+        criterion,
+        iterations,
+        seed,
+    });
+    let mut out = (1..=dims)
+        .map(|k| format!("x{k}"))
+        .collect::<Vec<_>>()
+        .join(",");
+    out.push('\n');
+    for p in design {
+        let row = match &space {
+            Some(s) => s.to_real(&p),
+            None => p,
+        };
+        out.push_str(
+            &row.iter()
+                .map(|v| v.to_string())
+                .collect::<Vec<_>>()
+                .join(","),
+        );
+        out.push('\n');
+    }
+    Ok(out)
 }
 
 fn team(action: TeamAction, db_path: &std::path::Path) -> anyhow::Result<()> {

@@ -1,6 +1,6 @@
-//! The `sprung` binary: parse the command line, set up tracing, hand over to `cli::run`.
+//! The `sprung` binary: set up tracing, hand over to `cli::run`, report a failure in one line.
 
-fn main() -> anyhow::Result<()> {
+fn main() {
     tracing_subscriber::fmt()
         .with_env_filter(
             tracing_subscriber::EnvFilter::try_from_default_env()
@@ -8,5 +8,9 @@ fn main() -> anyhow::Result<()> {
         )
         .with_writer(std::io::stderr)
         .init();
-    sprung::cli::run()
+    if let Err(e) = sprung::cli::run() {
+        // `{:#}` prints the whole context chain ("opening database x: ...") on one line.
+        eprintln!("sprung: {e:#}");
+        std::process::exit(1);
+    }
 }

@@ -474,10 +474,10 @@ impl JobRequest {
             );
         }
         let criterion = plan.criterion.unwrap_or_else(|| "maximin".into());
-        if criterion != "maximin" && criterion != "random" {
+        if LhsCriterion::from_name(&criterion).is_none() {
             return err(
                 "plan.criterion",
-                format!("'{criterion}' is not one of: maximin, random"),
+                format!("'{criterion}' is not one of: maximin, random, centered"),
             );
         }
         let iterations = plan.iterations.unwrap_or(10_000);
@@ -550,7 +550,7 @@ impl JobRequest {
         if Kernel::from_name(&kernel).is_none() {
             return err(
                 "surrogate.kernel",
-                format!("'{kernel}' is not one of: matern52, se"),
+                format!("'{kernel}' is not one of: matern52, matern32, se"),
             );
         }
         let starts = sur.starts.unwrap_or(8);
@@ -600,11 +600,7 @@ impl JobSpec {
 
     /// The plan criterion.
     pub fn criterion(&self) -> LhsCriterion {
-        if self.criterion == "random" {
-            LhsCriterion::Random
-        } else {
-            LhsCriterion::Maximin
-        }
+        LhsCriterion::from_name(&self.criterion).unwrap_or(LhsCriterion::Maximin)
     }
 
     /// The objectives in core form.

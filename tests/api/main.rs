@@ -1,6 +1,7 @@
 //! Integration tests: the real server on an ephemeral port with a temporary database.
 
 mod access;
+mod cli;
 mod crash;
 mod errors;
 mod helpers;

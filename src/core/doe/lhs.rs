@@ -16,13 +16,27 @@ use rand_chacha::rand_core::SeedableRng;
 /// of 10-50; 10 keeps `d^-p` far from overflow for any `n` we accept.
 pub const PHI_P_EXPONENT: i32 = 10;
 
-/// How the plan is improved after the random Latin hypercube is drawn.
+/// How the points sit in their strata and how the plan is improved after it is drawn.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum LhsCriterion {
-    /// A plain random Latin hypercube.
+    /// A plain random Latin hypercube: a random point in each stratum, random pairing.
     Random,
+    /// Every point at the centre of its strata, random pairing.
+    Centered,
     /// Optimised for maximin distance (Morris-Mitchell `phi_p`).
     Maximin,
+}
+
+impl LhsCriterion {
+    /// Parses `random`, `centered` or `maximin`.
+    pub fn from_name(s: &str) -> Option<Self> {
+        match s {
+            "random" => Some(Self::Random),
+            "centered" => Some(Self::Centered),
+            "maximin" => Some(Self::Maximin),
+            _ => None,
+        }
+    }
 }
 
 /// Plan settings.
@@ -52,7 +66,14 @@ pub fn latin_hypercube(settings: &LhsSettings) -> Vec<Vec<f64>> {
             strata.shuffle(&mut rng);
             strata
                 .into_iter()
-                .map(|s| (s as f64 + rng.random::<f64>()) / n as f64)
+                .map(|s| {
+                    let offset = if settings.criterion == LhsCriterion::Centered {
+                        0.5
+                    } else {
+                        rng.random::<f64>()
+                    };
+                    (s as f64 + offset) / n as f64
+                })
                 .collect()
         })
         .collect();
@@ -180,9 +201,9 @@ mod tests {
     proptest! {
         #[test]
         fn lhs_puts_one_point_per_stratum_in_each_dimension(
-            n in 2usize..40, d in 1usize..7, seed in any::<u64>(), maximin in any::<bool>()
+            n in 2usize..40, d in 1usize..7, seed in any::<u64>(), kind in 0usize..3
         ) {
-            let c = if maximin { LhsCriterion::Maximin } else { LhsCriterion::Random };
+            let c = [LhsCriterion::Random, LhsCriterion::Centered, LhsCriterion::Maximin][kind];
             let design = latin_hypercube(&settings(n, d, c, seed));
             prop_assert_eq!(design.len(), n);
             prop_assert!(one_point_per_stratum(&design));
@@ -194,6 +215,17 @@ mod tests {
             let random = latin_hypercube(&settings(n, d, LhsCriterion::Random, seed));
             let opt = latin_hypercube(&settings(n, d, LhsCriterion::Maximin, seed));
             prop_assert!(maximin_phi_p(&opt) <= maximin_phi_p(&random) * (1.0 + 1e-12));
+        }
+    }
+
+    #[test]
+    fn centred_designs_put_every_coordinate_at_a_stratum_centre() {
+        let design = latin_hypercube(&settings(10, 3, LhsCriterion::Centered, 4));
+        for p in &design {
+            for v in p {
+                let k = v * 10.0 - 0.5;
+                assert!((k - k.round()).abs() < 1e-12, "{v}");
+            }
         }
     }
 

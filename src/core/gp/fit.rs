@@ -460,7 +460,11 @@ mod tests {
     #[test]
     fn posterior_interpolates_the_training_data_up_to_the_nugget() {
         let (x, y) = data(20, 1);
-        for kernel in [Kernel::Matern52, Kernel::SquaredExponential] {
+        for kernel in [
+            Kernel::Matern52,
+            Kernel::Matern32,
+            Kernel::SquaredExponential,
+        ] {
             let gp = Gp::fit(
                 &x,
                 &y,
@@ -494,7 +498,11 @@ mod tests {
     fn likelihood_gradient_matches_central_differences() {
         let (x, y) = data(15, 2);
         let (ys, _, _) = validate_and_standardise(&x, &y).unwrap();
-        for kernel in [Kernel::Matern52, Kernel::SquaredExponential] {
+        for kernel in [
+            Kernel::Matern52,
+            Kernel::Matern32,
+            Kernel::SquaredExponential,
+        ] {
             let t = [(-0.7f64), 0.1, 0.9];
             let (_, g) = lml_and_grad(kernel, &x, &ys, &t, 1e-6).unwrap();
             for k in 0..3 {

@@ -6,17 +6,21 @@
 pub enum Kernel {
     /// Matern 5/2: `(1 + √5 r + 5r²/3) exp(-√5 r)`.
     Matern52,
+    /// Matern 3/2: `(1 + √3 r) exp(-√3 r)`.
+    Matern32,
     /// Squared exponential: `exp(-r²/2)`.
     SquaredExponential,
 }
 
 const SQRT5: f64 = 2.236_067_977_499_79;
+const SQRT3: f64 = 1.732_050_807_568_877_2;
 
 impl Kernel {
     /// Stable name used in requests and storage.
     pub fn name(self) -> &'static str {
         match self {
             Kernel::Matern52 => "matern52",
+            Kernel::Matern32 => "matern32",
             Kernel::SquaredExponential => "se",
         }
     }
@@ -25,6 +29,7 @@ impl Kernel {
     pub fn from_name(s: &str) -> Option<Self> {
         match s {
             "matern52" => Some(Kernel::Matern52),
+            "matern32" => Some(Kernel::Matern32),
             "se" => Some(Kernel::SquaredExponential),
             _ => None,
         }
@@ -34,6 +39,7 @@ impl Kernel {
     pub fn corr(self, r: f64) -> f64 {
         match self {
             Kernel::Matern52 => (1.0 + SQRT5 * r + 5.0 / 3.0 * r * r) * (-SQRT5 * r).exp(),
+            Kernel::Matern32 => (1.0 + SQRT3 * r) * (-SQRT3 * r).exp(),
             Kernel::SquaredExponential => (-0.5 * r * r).exp(),
         }
     }
@@ -43,6 +49,7 @@ impl Kernel {
     pub fn dcorr_over_r(self, r: f64) -> f64 {
         match self {
             Kernel::Matern52 => -5.0 / 3.0 * (1.0 + SQRT5 * r) * (-SQRT5 * r).exp(),
+            Kernel::Matern32 => -3.0 * (-SQRT3 * r).exp(),
             Kernel::SquaredExponential => -(-0.5 * r * r).exp(),
         }
     }
@@ -64,7 +71,11 @@ mod tests {
 
     #[test]
     fn derivative_helper_matches_central_differences() {
-        for k in [Kernel::Matern52, Kernel::SquaredExponential] {
+        for k in [
+            Kernel::Matern52,
+            Kernel::Matern32,
+            Kernel::SquaredExponential,
+        ] {
             for r in [0.05, 0.4, 1.3, 3.0] {
                 let h = 1e-6;
                 let fd = (k.corr(r + h) - k.corr(r - h)) / (2.0 * h);
