@@ -1566,6 +1566,11 @@ components:
           anyOf:
             - $ref: "#/components/schemas/Scores"
             - type: "null"
+        probability_better_than_baseline:
+          type: number
+          minimum: 0
+          maximum: 1
+          description: Probability under the surrogates that the weighted total at the recommended point exceeds the nominal point's, from each process's posterior covariance between the two points (handling and comfort processes taken as independent).
         baseline:
           description: Null when the baseline simulation failed.
           anyOf:

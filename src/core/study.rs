@@ -176,6 +176,54 @@ impl Surrogates {
     }
 }
 
+/// Standard normal cumulative distribution, `Φ(z) = erfc(-z/√2)/2`, with erfc by the
+/// Chebyshev fit of Numerical Recipes (3rd ed., §6.2.2, `erfccheb`-class accuracy: fractional
+/// error below 1.2e-7 everywhere), ample for a probability reported to two decimals.
+pub fn normal_cdf(z: f64) -> f64 {
+    let x = -z / std::f64::consts::SQRT_2;
+    let t = 1.0 / (1.0 + 0.5 * x.abs());
+    let poly = -x * x - 1.265_512_23
+        + t * (1.000_023_68
+            + t * (0.374_091_96
+                + t * (0.096_784_18
+                    + t * (-0.186_288_06
+                        + t * (0.278_868_07
+                            + t * (-1.135_203_98
+                                + t * (1.488_515_87 + t * (-0.822_152_23 + t * 0.170_872_77))))))));
+    let erfc_abs = t * poly.exp();
+    let erfc = if x >= 0.0 { erfc_abs } else { 2.0 - erfc_abs };
+    0.5 * erfc
+}
+
+impl Surrogates {
+    /// Probability under the surrogates that the weighted total at `u` exceeds the one at
+    /// `baseline` (both unit-box points), using each process's posterior covariance between
+    /// the two points; the two processes are taken as independent.
+    pub fn probability_better(&self, u: &[f64], baseline: &[f64], ratio: Ratio) -> f64 {
+        let diff = |gp: &Gp| {
+            let (a, b) = (gp.predict(u), gp.predict(baseline));
+            (
+                a.mean - b.mean,
+                (a.sd * a.sd + b.sd * b.sd - 2.0 * gp.covariance(u, baseline)).max(0.0),
+            )
+        };
+        let (mh, vh) = diff(&self.handling);
+        let (mc, vc) = diff(&self.comfort);
+        let mean = ratio.handling * mh + ratio.comfort * mc;
+        let var = ratio.handling.powi(2) * vh + ratio.comfort.powi(2) * vc;
+        if var <= 0.0 {
+            return if mean > 0.0 {
+                1.0
+            } else if mean < 0.0 {
+                0.0
+            } else {
+                0.5
+            };
+        }
+        normal_cdf(mean / var.sqrt())
+    }
+}
+
 /// A recommended setting for one ratio.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Recommendation {
@@ -189,6 +237,8 @@ pub struct Recommendation {
     pub best_sample: (usize, (f64, f64)),
     /// The simulator's scores at the recommended point, with the samples' normalisation.
     pub verified: Option<(f64, f64)>,
+    /// Probability under the surrogates that the total beats the nominal point's.
+    pub probability_better_than_baseline: f64,
 }
 
 /// Scores of one run with the samples' normalisation.
@@ -231,12 +281,16 @@ pub fn recommend(
             let verified = evaluate
                 .and_then(|f| f(&params))
                 .map(|r| verified_scores(sur, obj, &r));
+            // The nominal point (the paper's baseline) is the centre of the unit box.
+            let probability_better_than_baseline =
+                sur.probability_better(&u, &vec![0.5; u.len()], ratio);
             Recommendation {
                 ratio,
                 params,
                 predicted: sur.predict(&u, ratio),
                 best_sample: (ev.index[bi], bs),
                 verified,
+                probability_better_than_baseline,
             }
         })
         .collect()
@@ -319,4 +373,27 @@ pub fn pareto_front(sur: &Surrogates, space: &Space, ev: &Evaluated, seed: u64) 
 /// The diagnostics of both surrogates.
 pub fn diagnostics(sur: &Surrogates) -> (Diagnostics, Diagnostics) {
     (sur.handling.diagnostics(), sur.comfort.diagnostics())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn normal_cdf_matches_tabulated_values() {
+        // Φ(0) = 0.5, Φ(1) = 0.841344746, Φ(1.96) = 0.975002105, Φ(-3) = 0.001349898
+        // (standard normal table, e.g. Abramowitz & Stegun 26.2); the fit is good to 1.2e-7.
+        for (z, p) in [
+            (0.0, 0.5),
+            (1.0, 0.841_344_746),
+            (1.96, 0.975_002_105),
+            (-3.0, 0.001_349_898),
+        ] {
+            assert!(
+                (normal_cdf(z) - p).abs() < 2e-7,
+                "Φ({z}) = {}",
+                normal_cdf(z)
+            );
+        }
+    }
 }

@@ -156,6 +156,7 @@ fn recommendation_json(
         "predicted": {"handling": p(r.predicted.handling), "comfort": p(r.predicted.comfort), "total": p(r.predicted.total)},
         "best_sample": {"sample_index": r.best_sample.0, "handling": r.best_sample.1.0, "comfort": r.best_sample.1.1, "total": total(r.best_sample.1)},
         "verification": verified,
+        "probability_better_than_baseline": r.probability_better_than_baseline,
         "baseline": base_json,
         "improvement_over_baseline": improvement,
         "score_unit": SCORE_UNIT,

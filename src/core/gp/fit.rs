@@ -339,6 +339,20 @@ impl Gp {
         }
     }
 
+    /// Posterior covariance of the process at two unit-box points, in output units².
+    pub fn covariance(&self, a: &[f64], b: &[f64]) -> f64 {
+        let ra = self.cross(a);
+        let rb = self.cross(b);
+        let k_ab = self
+            .kernel
+            .corr(Kernel::scaled_distance(a, b, &self.length_scales));
+        let ua = 1.0 - self.core.rinv_one.dot(&ra);
+        let ub = 1.0 - self.core.rinv_one.dot(&rb);
+        let cov_s = self.core.sigma2
+            * (k_ab - ra.dot(&self.core.chol.solve(&rb)) + ua * ub / self.core.one_rinv_one);
+        cov_s * self.y_std * self.y_std
+    }
+
     /// Posterior mean and its gradient with respect to the unit-box coordinates.
     pub fn mean_and_gradient(&self, p: &[f64]) -> (f64, Vec<f64>) {
         let mut mean = self.core.beta;
@@ -560,6 +574,21 @@ mod tests {
                 loo[i].1
             );
         }
+    }
+
+    #[test]
+    fn covariance_at_one_point_is_the_predictive_variance_and_is_symmetric() {
+        let (x, y) = data(15, 6);
+        let gp = Gp::fit(&x, &y, &GpSettings::default()).unwrap();
+        let (a, b) = ([0.2, 0.7, 0.4], [0.9, 0.1, 0.5]);
+        let sd = gp.predict(&a).sd;
+        assert!((gp.covariance(&a, &a) - sd * sd).abs() < 1e-12 * (1.0 + sd * sd));
+        assert!((gp.covariance(&a, &b) - gp.covariance(&b, &a)).abs() < 1e-12);
+        // Cauchy-Schwarz for a valid covariance.
+        assert!(
+            gp.covariance(&a, &b).powi(2)
+                <= gp.covariance(&a, &a) * gp.covariance(&b, &b) * (1.0 + 1e-9)
+        );
     }
 
     #[test]
