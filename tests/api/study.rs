@@ -108,6 +108,9 @@ async fn the_paper_003_study_runs_end_to_end_and_survives_a_restart() {
             .unwrap()
             > 50.0
     );
+    // ...and the surrogates are (rightly) sure the recommendation beats the nominal point.
+    let p = r08["probability_better_than_baseline"].as_f64().unwrap();
+    assert!((0.9..=1.0).contains(&p), "P(better) {p}");
 
     // The front: no evaluated member is dominated by an evaluated sample.
     let (_, front) = app.get(&format!("/v1/jobs/{id}/pareto")).await;
