@@ -86,9 +86,28 @@ pub fn create_job(
     })?)
 }
 
-/// Reads a job's stored spec.
+/// Reads a job's stored spec, checking that its model still exists and its bounds still hold,
+/// so that the rest of the runner may rely on them.
 pub fn job_spec(request: &Value) -> Result<JobSpec, RunError> {
-    serde_json::from_value(request.clone()).map_err(|e| RunError::BadSpec(e.to_string()))
+    let spec: JobSpec =
+        serde_json::from_value(request.clone()).map_err(|e| RunError::BadSpec(e.to_string()))?;
+    if crate::core::sim::find_model(&spec.model).is_none() {
+        return Err(RunError::BadSpec(format!(
+            "model '{}' is not built into this sprung",
+            spec.model
+        )));
+    }
+    let dims = spec
+        .parameters
+        .iter()
+        .map(|p| crate::core::doe::Dimension {
+            name: p.name.clone(),
+            low: p.low,
+            high: p.high,
+        })
+        .collect();
+    crate::core::doe::Space::new(dims).map_err(|e| RunError::BadSpec(e.to_string()))?;
+    Ok(spec)
 }
 
 /// The plan of a spec: unit-box points and their real-unit parameters.
@@ -300,7 +319,13 @@ impl Runner {
                     if id == WAKE {
                         continue;
                     }
-                    match execute_job(&db, id, workers, &stop2, &|_, _| {}) {
+                    // A panic in one job (a bug) must not take the runner down with it.
+                    let run = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| execute_job(&db, id, workers, &stop2, &|_, _| {})));
+                    let run = run.unwrap_or_else(|p| {
+                        let msg = p.downcast_ref::<&str>().map(|s| s.to_string()).or_else(|| p.downcast_ref::<String>().cloned()).unwrap_or_default();
+                        Err(RunError::BadSpec(format!("internal error while running the job: {msg}")))
+                    });
+                    match run {
                         Ok(outcome) => tracing::info!(job_id = id, ?outcome, "job ended"),
                         // The storage failed (full, read-only, I/O): everything written so far is
                         // consistent, so retry the job later instead of failing it.

@@ -645,7 +645,8 @@ impl JobSpec {
             .map(
                 |p| match self.parameters.iter().position(|q| q.name == p.name) {
                     Some(i) => varied[i],
-                    None => self.fixed[p.name],
+                    // A parameter added to the model after the job was stored sits at its nominal.
+                    None => self.fixed.get(p.name).copied().unwrap_or(p.nominal),
                 },
             )
             .collect()
@@ -657,7 +658,7 @@ impl JobSpec {
             .info()
             .vehicle
             .iter()
-            .map(|v| self.vehicle[v.name])
+            .map(|v| self.vehicle.get(v.name).copied().unwrap_or(v.default))
             .collect()
     }
 
