@@ -813,6 +813,11 @@ components:
           anyOf:
             - $ref: "#/components/schemas/SurrogateRequest"
             - type: "null"
+        recommendation_method:
+          type: [string, "null"]
+          enum: [weighted_sum, tchebycheff, null]
+          default: weighted_sum
+          description: "`weighted_sum` (the paper's: maximise w_h handling + w_c comfort) or `tchebycheff` (augmented Tchebycheff distance to the utopia point, which also reaches concave stretches of the front)."
 
     ParamRequest:
       type: object
@@ -1023,6 +1028,10 @@ components:
       description: The validated, fully defaulted job request, as stored and executed.
       required: [model, parameters, fixed, vehicle, samples, criterion, iterations, seed, objectives, ratios, kernel, starts]
       properties:
+        recommendation_method:
+          type: string
+          enum: [weighted_sum, tchebycheff]
+          description: Scalarisation used for recommendations (absent in jobs stored by older versions, meaning weighted_sum).
         model:
           type: string
         parameters:
@@ -1550,6 +1559,10 @@ components:
           $ref: "#/components/schemas/Ratio"
         method:
           type: string
+          enum: [weighted_sum, tchebycheff]
+          description: Scalarisation that chose the point (the job's recommendation_method).
+        method_description:
+          type: string
         surrogate_mode:
           type: string
         parameters:
@@ -1616,6 +1629,10 @@ components:
           minimum: 0
           maximum: 1
           description: Handling weight whose optimum a predicted point is; null for evaluated points.
+        method:
+          type: [string, "null"]
+          enum: [weighted_sum, tchebycheff, null]
+          description: Scalarisation that found a predicted point; null for evaluated points.
         parameters:
           type: array
           description: Varied parameters, each in its unit.
@@ -1645,3 +1662,20 @@ components:
           type: array
           items:
             $ref: "#/components/schemas/FrontPoint"
+        weighted_sum_gaps:
+          type: array
+          description: Stretches between two adjacent sweep ratios that the weighted sum jumps over, where Tchebycheff finds non-dominated points below the chord joining the two weighted-sum optima (unreachable by any weighted sum).
+          items:
+            type: object
+            required: [ratio_handling_from, ratio_handling_to, from, to, unsupported_points]
+            properties:
+              ratio_handling_from: {type: number}
+              ratio_handling_to: {type: number}
+              from:
+                type: object
+                properties: {handling: {type: number}, comfort: {type: number}}
+              to:
+                type: object
+                properties: {handling: {type: number}, comfort: {type: number}}
+              unsupported_points: {type: integer, minimum: 1}
+              detail: {type: string}

@@ -8,7 +8,10 @@ use criterion::{Criterion, criterion_group, criterion_main};
 use sprung::core::doe::{Dimension, LhsCriterion, LhsSettings, Space, latin_hypercube};
 use sprung::core::gp::{Gp, GpSettings};
 use sprung::core::sim::find_model;
-use sprung::core::study::{Evaluated, fit_surrogates, paper_ratios, pareto_front, recommend};
+use sprung::core::study::{
+    Evaluated, RecommendOptions, Scalarisation, fit_surrogates, paper_ratios, pareto_front,
+    recommend,
+};
 use sprung::runner::execute_job;
 use sprung::runner::spec::JobRequest;
 
@@ -84,7 +87,18 @@ fn bench(c: &mut Criterion) {
                 };
                 let sur = fit_surrogates(&ev, &obj, &GpSettings::default()).unwrap();
                 let f = |p: &[f64]| model.evaluate(&[p[0], p[1], p[2], p[3]], &vehicle).ok();
-                let recs = recommend(&sur, &obj, &space, &ev, &paper_ratios(), 1, Some(&f));
+                let recs = recommend(
+                    &sur,
+                    &obj,
+                    &space,
+                    &ev,
+                    &paper_ratios(),
+                    RecommendOptions {
+                        seed: 1,
+                        method: Scalarisation::WeightedSum,
+                    },
+                    Some(&f),
+                );
                 let front = pareto_front(&sur, &space, &ev, 1);
                 (recs, front)
             })

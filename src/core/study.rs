@@ -107,6 +107,42 @@ pub fn rebuild_surrogates(
     })
 }
 
+/// How a ratio turns the two scores into one objective.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Scalarisation {
+    /// `w_h h + w_c c` (the paper's); reaches only the convex hull of the front.
+    WeightedSum,
+    /// Augmented Tchebycheff distance to the utopia point; reaches concave stretches too.
+    Tchebycheff,
+}
+
+impl Scalarisation {
+    /// Stable name used in requests and responses.
+    pub fn name(self) -> &'static str {
+        match self {
+            Scalarisation::WeightedSum => "weighted_sum",
+            Scalarisation::Tchebycheff => "tchebycheff",
+        }
+    }
+
+    /// Parses [`Scalarisation::name`].
+    pub fn from_name(s: &str) -> Option<Self> {
+        match s {
+            "weighted_sum" => Some(Scalarisation::WeightedSum),
+            "tchebycheff" => Some(Scalarisation::Tchebycheff),
+            _ => None,
+        }
+    }
+}
+
+/// Distance of the utopia point beyond each score's surrogate maximum (scores are O(1)).
+pub const UTOPIA_MARGIN: f64 = 1e-3;
+/// Sharpness of the smoothed max in the Tchebycheff scalarisation: its error is at most
+/// ln 2 / 2000 ≈ 3.5e-4 in score units, well below the surrogates' standard deviations.
+pub const TCHEBYCHEFF_SHARPNESS: f64 = 2000.0;
+/// Augmentation ρ of the Tchebycheff scalarisation, which keeps weakly dominated points out.
+pub const TCHEBYCHEFF_AUGMENTATION: f64 = 1e-3;
+
 /// Predicted scores at a point.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct PredictedScores {
@@ -142,6 +178,53 @@ impl Surrogates {
         extra_starts: usize,
         seed: u64,
     ) -> Vec<f64> {
+        self.optimise(
+            Scalarisation::WeightedSum,
+            None,
+            ratio,
+            train_x,
+            extra_starts,
+            seed,
+        )
+    }
+
+    /// The utopia point: each score's surrogate maximum over the box, plus [`UTOPIA_MARGIN`].
+    pub fn ideal(&self, train_x: &[Vec<f64>], seed: u64) -> (f64, f64) {
+        let h = self.maximise(
+            Ratio {
+                handling: 1.0,
+                comfort: 0.0,
+            },
+            train_x,
+            4,
+            seed,
+        );
+        let c = self.maximise(
+            Ratio {
+                handling: 0.0,
+                comfort: 1.0,
+            },
+            train_x,
+            4,
+            seed.wrapping_add(1),
+        );
+        (
+            self.handling.predict(&h).mean + UTOPIA_MARGIN,
+            self.comfort.predict(&c).mean + UTOPIA_MARGIN,
+        )
+    }
+
+    /// Optimises a scalarisation of the two surrogate means over the unit box (multi-start
+    /// SPG). Tchebycheff needs the utopia point `ideal`.
+    pub fn optimise(
+        &self,
+        method: Scalarisation,
+        ideal: Option<(f64, f64)>,
+        ratio: Ratio,
+        train_x: &[Vec<f64>],
+        extra_starts: usize,
+        seed: u64,
+    ) -> Vec<f64> {
         let d = train_x[0].len();
         let mut ranked: Vec<usize> = (0..train_x.len()).collect();
         let total = |i: usize| ratio.handling * self.scores[i].0 + ratio.comfort * self.scores[i].1;
@@ -155,16 +238,46 @@ impl Surrogates {
             iterations: 0,
             seed,
         }));
+        let (zh, zc) = ideal.unwrap_or((0.0, 0.0));
         let f = |u: &[f64]| {
             let (mh, gh) = self.handling.mean_and_gradient(u);
             let (mc, gc) = self.comfort.mean_and_gradient(u);
-            let v = -(ratio.handling * mh + ratio.comfort * mc);
-            let g = gh
-                .iter()
-                .zip(&gc)
-                .map(|(a, b)| -(ratio.handling * a + ratio.comfort * b))
-                .collect();
-            Some((v, g))
+            match method {
+                Scalarisation::WeightedSum => {
+                    let v = -(ratio.handling * mh + ratio.comfort * mc);
+                    Some((
+                        v,
+                        gh.iter()
+                            .zip(&gc)
+                            .map(|(a, b)| -(ratio.handling * a + ratio.comfort * b))
+                            .collect(),
+                    ))
+                }
+                Scalarisation::Tchebycheff => {
+                    // Augmented Tchebycheff: max_i w_i (z_i - f_i) + ρ Σ w_i (z_i - f_i), with the
+                    // max smoothed by a log-sum-exp of sharpness τ (error at most ln 2 / τ).
+                    let (a, b) = (ratio.handling * (zh - mh), ratio.comfort * (zc - mc));
+                    let m = a.max(b);
+                    let (ea, eb) = (
+                        (TCHEBYCHEFF_SHARPNESS * (a - m)).exp(),
+                        (TCHEBYCHEFF_SHARPNESS * (b - m)).exp(),
+                    );
+                    let v = m
+                        + (ea + eb).ln() / TCHEBYCHEFF_SHARPNESS
+                        + TCHEBYCHEFF_AUGMENTATION * (a + b);
+                    let (pa, pb) = (
+                        ea / (ea + eb) + TCHEBYCHEFF_AUGMENTATION,
+                        eb / (ea + eb) + TCHEBYCHEFF_AUGMENTATION,
+                    );
+                    Some((
+                        v,
+                        gh.iter()
+                            .zip(&gc)
+                            .map(|(x, y)| -(pa * ratio.handling * x + pb * ratio.comfort * y))
+                            .collect(),
+                    ))
+                }
+            }
         };
         let (lo, hi) = (vec![0.0; d], vec![1.0; d]);
         starts
@@ -229,6 +342,8 @@ impl Surrogates {
 pub struct Recommendation {
     /// The ratio.
     pub ratio: Ratio,
+    /// The scalarisation that chose the point.
+    pub method: Scalarisation,
     /// Recommended parameters in real units (the job's varied parameters, in order).
     pub params: Vec<f64>,
     /// Predicted scores.
@@ -253,6 +368,15 @@ pub fn verified_scores(
 /// Runs the simulator at a real-unit point, returning its raw responses (`None` on failure).
 pub type Evaluator<'a> = &'a dyn Fn(&[f64]) -> Option<Vec<f64>>;
 
+/// How recommendations are computed.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RecommendOptions {
+    /// Seed of the optimiser starts.
+    pub seed: u64,
+    /// Scalarisation of the two scores.
+    pub method: Scalarisation,
+}
+
 /// Builds the recommendation for each ratio. `evaluate` runs the simulator at a real-unit
 /// point (returning raw responses) when the model is built in; `None` skips verification.
 pub fn recommend(
@@ -261,14 +385,24 @@ pub fn recommend(
     space: &Space,
     ev: &Evaluated,
     ratios: &[Ratio],
-    seed: u64,
+    how: RecommendOptions,
     evaluate: Option<Evaluator<'_>>,
 ) -> Vec<Recommendation> {
+    let RecommendOptions { seed, method } = how;
+    let ideal = (method == Scalarisation::Tchebycheff)
+        .then(|| sur.ideal(&ev.unit_x, seed.wrapping_add(500)));
     ratios
         .iter()
         .enumerate()
         .map(|(k, &ratio)| {
-            let u = sur.maximise(ratio, &ev.unit_x, 8, seed.wrapping_add(k as u64));
+            let u = sur.optimise(
+                method,
+                ideal,
+                ratio,
+                &ev.unit_x,
+                8,
+                seed.wrapping_add(k as u64),
+            );
             let params = space.to_real(&u);
             let (bi, bs) = (0..ev.unit_x.len())
                 .map(|i| (i, sur.scores[i]))
@@ -286,6 +420,7 @@ pub fn recommend(
                 sur.probability_better(&u, &vec![0.5; u.len()], ratio);
             Recommendation {
                 ratio,
+                method,
                 params,
                 predicted: sur.predict(&u, ratio),
                 best_sample: (ev.index[bi], bs),
@@ -314,6 +449,8 @@ pub struct FrontPoint {
     pub sample_index: Option<usize>,
     /// Handling weight whose optimum this is, for predicted points.
     pub ratio_handling: Option<f64>,
+    /// The scalarisation that found a predicted point.
+    pub method: Option<Scalarisation>,
     /// Parameters in real units.
     pub params: Vec<f64>,
     /// Handling score (predicted mean for predicted points).
@@ -325,49 +462,121 @@ pub struct FrontPoint {
 /// Number of ratios in the dense sweep that traces the surrogate front.
 pub const FRONT_SWEEP_RATIOS: usize = 51;
 
-/// The non-dominated evaluated samples and the non-dominated surrogate optima of a dense
-/// ratio sweep (handling weight 0, 0.02, ..., 1).
-pub fn pareto_front(sur: &Surrogates, space: &Space, ev: &Evaluated, seed: u64) -> Vec<FrontPoint> {
+/// A stretch of the surrogate front between two adjacent sweep ratios that the weighted sum
+/// jumps over: Tchebycheff finds non-dominated points there below the chord joining the two
+/// weighted-sum optima, which no weighted sum can reach.
+#[derive(Debug, Clone, PartialEq)]
+pub struct WeightedSumGap {
+    /// Handling weights of the two adjacent weighted-sum optima.
+    pub ratio_handling: (f64, f64),
+    /// Their `(handling, comfort)`.
+    pub ends: ((f64, f64), (f64, f64)),
+    /// Non-dominated Tchebycheff points strictly between them and below their chord.
+    pub unsupported_points: usize,
+}
+
+/// The front of a job: points and the weighted sum's gaps.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Front {
+    /// Evaluated and predicted non-dominated points.
+    pub points: Vec<FrontPoint>,
+    /// Stretches the weighted sum cannot reach.
+    pub weighted_sum_gaps: Vec<WeightedSumGap>,
+}
+
+/// How far below the chord a point must lie to count as unreachable (score units; the
+/// smoothed Tchebycheff optimum is accurate to about 4e-4).
+pub const CHORD_TOLERANCE: f64 = 2e-3;
+
+/// The non-dominated evaluated samples, and the non-dominated surrogate optima of a dense
+/// sweep of handling weights 0, 0.02, ..., 1 by both the weighted sum and Tchebycheff, with
+/// the stretches of the front that the weighted sum jumps over.
+pub fn pareto_front(sur: &Surrogates, space: &Space, ev: &Evaluated, seed: u64) -> Front {
     let mut out: Vec<FrontPoint> = non_dominated(&sur.scores)
         .into_iter()
         .map(|i| FrontPoint {
             source: FrontSource::Evaluated,
             sample_index: Some(ev.index[i]),
             ratio_handling: None,
+            method: None,
             params: space.to_real(&ev.unit_x[i]),
             handling: sur.scores[i].0,
             comfort: sur.scores[i].1,
         })
         .collect();
-    let sweep: Vec<(f64, Vec<f64>, (f64, f64))> = (0..FRONT_SWEEP_RATIOS)
-        .map(|k| {
-            let w = k as f64 / (FRONT_SWEEP_RATIOS - 1) as f64;
-            let u = sur.maximise(
-                Ratio {
-                    handling: w,
-                    comfort: 1.0 - w,
-                },
-                &ev.unit_x,
-                4,
-                seed.wrapping_add(1000 + k as u64),
-            );
-            let p = (sur.handling.predict(&u).mean, sur.comfort.predict(&u).mean);
-            (w, u, p)
-        })
-        .collect();
-    let pts: Vec<(f64, f64)> = sweep.iter().map(|s| s.2).collect();
-    for i in non_dominated(&pts) {
-        let (w, u, p) = &sweep[i];
+    let ideal = sur.ideal(&ev.unit_x, seed.wrapping_add(900));
+    let sweep = |method: Scalarisation| -> Vec<(f64, Vec<f64>, (f64, f64))> {
+        (0..FRONT_SWEEP_RATIOS)
+            .map(|k| {
+                let w = k as f64 / (FRONT_SWEEP_RATIOS - 1) as f64;
+                let u = sur.optimise(
+                    method,
+                    Some(ideal),
+                    Ratio {
+                        handling: w,
+                        comfort: 1.0 - w,
+                    },
+                    &ev.unit_x,
+                    4,
+                    seed.wrapping_add(1000 + k as u64),
+                );
+                let p = (sur.handling.predict(&u).mean, sur.comfort.predict(&u).mean);
+                (w, u, p)
+            })
+            .collect()
+    };
+    let ws = sweep(Scalarisation::WeightedSum);
+    let tch = sweep(Scalarisation::Tchebycheff);
+    let all: Vec<(f64, f64)> = ws.iter().chain(&tch).map(|s| s.2).collect();
+    let front = non_dominated(&all);
+    for &i in &front {
+        let (method, (w, u, p)) = if i < ws.len() {
+            (Scalarisation::WeightedSum, &ws[i])
+        } else {
+            (Scalarisation::Tchebycheff, &tch[i - ws.len()])
+        };
         out.push(FrontPoint {
             source: FrontSource::Predicted,
             sample_index: None,
             ratio_handling: Some(*w),
+            method: Some(method),
             params: space.to_real(u),
             handling: p.0,
             comfort: p.1,
         });
     }
-    out
+    let front_tch: Vec<(f64, f64)> = front
+        .iter()
+        .filter(|&&i| i >= ws.len())
+        .map(|&i| all[i])
+        .collect();
+    let mut weighted_sum_gaps = Vec::new();
+    for pair in ws.windows(2) {
+        let (a, b) = (pair[0].2, pair[1].2);
+        let (lo, hi) = if a.0 <= b.0 { (a, b) } else { (b, a) };
+        if hi.0 - lo.0 <= CHORD_TOLERANCE {
+            continue;
+        }
+        let below = front_tch
+            .iter()
+            .filter(|p| {
+                p.0 > lo.0 + CHORD_TOLERANCE
+                    && p.0 < hi.0 - CHORD_TOLERANCE
+                    && p.1 < lo.1 + (hi.1 - lo.1) * (p.0 - lo.0) / (hi.0 - lo.0) - CHORD_TOLERANCE
+            })
+            .count();
+        if below > 0 {
+            weighted_sum_gaps.push(WeightedSumGap {
+                ratio_handling: (pair[0].0, pair[1].0),
+                ends: (a, b),
+                unsupported_points: below,
+            });
+        }
+    }
+    Front {
+        points: out,
+        weighted_sum_gaps,
+    }
 }
 
 /// The diagnostics of both surrogates.
@@ -395,5 +604,93 @@ mod tests {
                 normal_cdf(z)
             );
         }
+    }
+
+    /// Surrogates of h = u, c = (1 - u)² on u in [0, 1]: a front c = (1 - h)² that bows
+    /// towards the origin, so a weighted sum reaches only its two ends.
+    fn concave_front() -> (Surrogates, ResolvedObjectives, Space, Evaluated) {
+        use crate::core::doe::Dimension;
+        use crate::core::score::{Objectives, Sense, Term};
+        let unit_x: Vec<Vec<f64>> = (0..15).map(|i| vec![i as f64 / 14.0]).collect();
+        let responses = unit_x
+            .iter()
+            .map(|u| vec![u[0], (1.0 - u[0]).powi(2)])
+            .collect();
+        let ev = Evaluated {
+            index: (0..15).collect(),
+            unit_x,
+            responses,
+        };
+        let t = |r: &str| {
+            vec![Term {
+                response: r.into(),
+                weight: 1.0,
+                sense: Sense::Maximize,
+            }]
+        };
+        let obj = Objectives {
+            handling: t("h"),
+            comfort: t("c"),
+        }
+        .resolve(&["h", "c"])
+        .unwrap();
+        let sur = fit_surrogates(&ev, &obj, &GpSettings::default()).unwrap();
+        let space = Space::new(vec![Dimension {
+            name: "u".into(),
+            low: 0.0,
+            high: 1.0,
+        }])
+        .unwrap();
+        (sur, obj, space, ev)
+    }
+
+    #[test]
+    fn tchebycheff_reaches_a_concave_stretch_of_the_front_that_the_weighted_sum_cannot() {
+        let (sur, obj, space, ev) = concave_front();
+        let half = [Ratio {
+            handling: 0.5,
+            comfort: 0.5,
+        }];
+        let ws = recommend(
+            &sur,
+            &obj,
+            &space,
+            &ev,
+            &half,
+            RecommendOptions {
+                seed: 1,
+                method: Scalarisation::WeightedSum,
+            },
+            None,
+        );
+        let tch = recommend(
+            &sur,
+            &obj,
+            &space,
+            &ev,
+            &half,
+            RecommendOptions {
+                seed: 1,
+                method: Scalarisation::Tchebycheff,
+            },
+            None,
+        );
+        let u_ws = ws[0].params[0];
+        let u_tch = tch[0].params[0];
+        // The weighted sum ends at a corner; Tchebycheff with equal weights balances
+        // u = (1 - u)², i.e. u = (3 - √5)/2 ≈ 0.382 (up to the surrogate's error).
+        assert!(!(0.05..=0.95).contains(&u_ws), "weighted sum at u = {u_ws}");
+        assert!((u_tch - 0.382).abs() < 0.03, "Tchebycheff at u = {u_tch}");
+        let front = pareto_front(&sur, &space, &ev, 1);
+        assert!(
+            !front.weighted_sum_gaps.is_empty(),
+            "the gap between the corners is reported"
+        );
+        assert!(
+            front
+                .weighted_sum_gaps
+                .iter()
+                .all(|g| g.unsupported_points > 0)
+        );
     }
 }

@@ -7,7 +7,9 @@ use super::RunError;
 use super::spec::{JobSpec, RatioSpec};
 use crate::core::gp::{GpSettings, Kernel};
 use crate::core::score::ResolvedObjectives;
-use crate::core::study::{self, Evaluated, FrontSource, Ratio, Recommendation, Surrogates};
+use crate::core::study::{
+    self, Evaluated, FrontSource, Ratio, Recommendation, Scalarisation, Surrogates,
+};
 use crate::store::{Db, FitResults, RatioBody};
 
 /// What every score is measured in.
@@ -150,7 +152,11 @@ fn recommendation_json(
     });
     json!({
         "ratio": {"handling": r.ratio.handling, "comfort": r.ratio.comfort},
-        "method": "weighted sum of the surrogate means, maximised by multi-start spectral projected gradient within the bounds",
+        "method": r.method.name(),
+        "method_description": match r.method {
+            Scalarisation::WeightedSum => "weighted sum of the surrogate means, maximised by multi-start spectral projected gradient within the bounds",
+            Scalarisation::Tchebycheff => "augmented Tchebycheff distance of the surrogate means to the utopia point, minimised by multi-start spectral projected gradient within the bounds",
+        },
         "surrogate_mode": "one process per score",
         "parameters": params_json(spec, &r.params),
         "predicted": {"handling": p(r.predicted.handling), "comfort": p(r.predicted.comfort), "total": p(r.predicted.total)},
@@ -181,7 +187,18 @@ fn assemble(
 ) -> FitResults {
     let space = spec.space();
     let eval = evaluator(spec);
-    let recs = study::recommend(sur, obj, &space, ev, ratios, spec.seed, Some(&eval));
+    let recs = study::recommend(
+        sur,
+        obj,
+        &space,
+        ev,
+        ratios,
+        study::RecommendOptions {
+            seed: spec.seed,
+            method: spec.method(),
+        },
+        Some(&eval),
+    );
     let base = baseline(spec, sur, obj);
     let recommendations = recs
         .iter()
@@ -193,17 +210,26 @@ fn assemble(
         })
         .collect();
     let front = if with_front {
-        let pts = study::pareto_front(sur, &space, ev, spec.seed);
+        let front = study::pareto_front(sur, &space, ev, spec.seed);
         json!({
             "score_unit": SCORE_UNIT,
             "sweep_ratios": study::FRONT_SWEEP_RATIOS,
-            "points": pts.iter().map(|p| json!({
+            "points": front.points.iter().map(|p| json!({
                 "source": if p.source == FrontSource::Evaluated { "evaluated" } else { "predicted" },
                 "sample_index": p.sample_index,
                 "ratio_handling": p.ratio_handling,
+                "method": p.method.map(Scalarisation::name),
                 "parameters": params_json(spec, &p.params),
                 "handling": p.handling,
                 "comfort": p.comfort,
+            })).collect::<Vec<_>>(),
+            "weighted_sum_gaps": front.weighted_sum_gaps.iter().map(|g| json!({
+                "ratio_handling_from": g.ratio_handling.0,
+                "ratio_handling_to": g.ratio_handling.1,
+                "from": {"handling": g.ends.0.0, "comfort": g.ends.0.1},
+                "to": {"handling": g.ends.1.0, "comfort": g.ends.1.1},
+                "unsupported_points": g.unsupported_points,
+                "detail": "the weighted sum jumps between these two optima; the front between them is reachable only by the Tchebycheff scalarisation (recommendation_method: tchebycheff)",
             })).collect::<Vec<_>>(),
         })
     } else {

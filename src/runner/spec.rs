@@ -10,7 +10,7 @@ use crate::core::doe::{Dimension, LhsCriterion, Space};
 use crate::core::gp::Kernel;
 use crate::core::score::{Objectives, Sense, Term};
 use crate::core::sim::{Model, find_model, models};
-use crate::core::study::{Ratio, paper_ratios};
+use crate::core::study::{Ratio, Scalarisation, paper_ratios};
 
 /// Default most samples a job may plan (`--max-samples`). The GP fit is O(n³) per likelihood
 /// evaluation; at 200 points a job still fits in seconds on two cores.
@@ -190,6 +190,8 @@ pub struct JobRequest {
     pub ratios: Option<Vec<RatioSpec>>,
     /// Surrogate settings.
     pub surrogate: Option<SurrogateRequest>,
+    /// `weighted_sum` (default, the paper's) or `tchebycheff`.
+    pub recommendation_method: Option<String>,
 }
 
 /// A varied parameter with its bounds and unit.
@@ -232,6 +234,13 @@ pub struct JobSpec {
     pub kernel: String,
     /// GP optimiser starts.
     pub starts: u64,
+    /// `weighted_sum` or `tchebycheff` (absent in jobs stored before it existed).
+    #[serde(default = "default_method")]
+    pub recommendation_method: String,
+}
+
+fn default_method() -> String {
+    "weighted_sum".into()
 }
 
 /// A request field that is not acceptable, and why.
@@ -560,6 +569,16 @@ impl JobRequest {
                 format!("{starts} is outside the allowed range [1, {MAX_STARTS}]"),
             );
         }
+        let recommendation_method = self
+            .recommendation_method
+            .clone()
+            .unwrap_or_else(default_method);
+        if Scalarisation::from_name(&recommendation_method).is_none() {
+            return err(
+                "recommendation_method",
+                format!("'{recommendation_method}' is not one of: weighted_sum, tchebycheff"),
+            );
+        }
         Ok(JobSpec {
             model: info.name.into(),
             parameters,
@@ -573,6 +592,7 @@ impl JobRequest {
             ratios,
             kernel,
             starts,
+            recommendation_method,
         })
     }
 }
@@ -623,6 +643,11 @@ impl JobSpec {
             handling: t(&self.objectives.handling),
             comfort: t(&self.objectives.comfort),
         }
+    }
+
+    /// The recommendation scalarisation.
+    pub fn method(&self) -> Scalarisation {
+        Scalarisation::from_name(&self.recommendation_method).unwrap_or(Scalarisation::WeightedSum)
     }
 
     /// The ratios in core form.

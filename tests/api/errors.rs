@@ -127,6 +127,15 @@ async fn invalid_jobs_are_refused_with_the_field_and_the_allowed_range() {
         Some("surrogate.kernel"),
     )
     .await;
+    let mut tch = job.clone();
+    tch["recommendation_method"] = json!("pareto-magic");
+    expect_problem(
+        &app,
+        tch.to_string().into(),
+        422,
+        Some("recommendation_method"),
+    )
+    .await;
     expect_problem(
         &app,
         with(

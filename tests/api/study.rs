@@ -148,6 +148,14 @@ async fn the_paper_003_study_runs_end_to_end_and_survives_a_restart() {
         );
     }
 
+    // Every predicted front point says which scalarisation found it.
+    assert!(
+        pts.iter()
+            .filter(|p| p["source"] == "predicted")
+            .all(|p| p["method"] == "weighted_sum" || p["method"] == "tchebycheff")
+    );
+    assert!(front["weighted_sum_gaps"].is_array());
+
     // Extra ratios computed from the stored surrogates, and stored.
     let (s, extra) = app
         .get(&format!("/v1/jobs/{id}/recommendations?ratios=0.75:0.25"))
@@ -209,5 +217,27 @@ async fn the_paper_003_study_runs_end_to_end_and_survives_a_restart() {
         .unwrap();
     assert_eq!(del.status().as_u16(), 204);
     assert_eq!(app.get(&format!("/v1/jobs/{id2}")).await.0, 404);
+    app.stop().await;
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_tchebycheff_job_recommends_intermediate_damping_where_the_weighted_sum_picks_corners() {
+    let (app, _dir) = spawn_app().await;
+    let mut job = example_job();
+    job["recommendation_method"] = serde_json::json!("tchebycheff");
+    let (s, j) = app.post_json("/v1/jobs", &job).await;
+    assert_eq!(s, 202, "{j}");
+    let id = j["id"].as_i64().unwrap();
+    assert_eq!(
+        app.wait_done(id, Duration::from_secs(120)).await["status"],
+        "done"
+    );
+    let (_, recs) = app.get(&format!("/v1/jobs/{id}/recommendations")).await;
+    let recs = recs["recommendations"].as_array().unwrap();
+    assert!(recs.iter().all(|r| r["method"] == "tchebycheff"));
+    // At 0.5:0.5 the rear damping sits strictly inside its range (the weighted sum puts it on
+    // a bound), as in paper 003's Table 2 where c_r varies between the ratios.
+    let c_r = recs[4]["parameters"][3]["value"].as_f64().unwrap();
+    assert!(c_r > 1_550.0 && c_r < 2_450.0, "rear damping {c_r}");
     app.stop().await;
 }
