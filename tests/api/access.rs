@@ -1,26 +1,12 @@
 //! Teams, keys, limits, idempotency and storage faults.
 
-use std::process::Command;
 use std::time::{Duration, Instant};
 
 use serde_json::{Value, json};
 use sprung::app::App;
 use sprung::config::Config;
 
-use crate::helpers::{example_job, slow_job, spawn_with};
-
-fn cli(args: &[&str]) -> (bool, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_sprung"))
-        .args(args)
-        .env("RUST_LOG", "warn")
-        .output()
-        .unwrap();
-    (
-        out.status.success(),
-        String::from_utf8_lossy(&out.stdout).trim().to_string(),
-        String::from_utf8_lossy(&out.stderr).to_string(),
-    )
-}
+use crate::helpers::{example_job, run_cli as cli, slow_job, spawn_with};
 
 async fn send(
     app: &crate::helpers::TestApp,

@@ -1,20 +1,8 @@
 //! The command line's `design` and error reporting.
 
 use std::collections::HashSet;
-use std::process::Command;
 
-fn sprung(args: &[&str]) -> (bool, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_sprung"))
-        .args(args)
-        .env("RUST_LOG", "warn")
-        .output()
-        .unwrap();
-    (
-        out.status.success(),
-        String::from_utf8_lossy(&out.stdout).to_string(),
-        String::from_utf8_lossy(&out.stderr).to_string(),
-    )
-}
+use crate::helpers::run_cli as sprung;
 
 fn rows(csv: &str) -> Vec<Vec<f64>> {
     csv.lines()

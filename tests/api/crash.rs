@@ -6,7 +6,7 @@ use std::time::{Duration, Instant};
 
 use serde_json::{Value, json};
 
-use crate::helpers::{get_json, poll_job, results, spawn_app};
+use crate::helpers::{get_json, poll_job, results, spawn_app, submit_job};
 
 fn free_port() -> u16 {
     std::net::TcpListener::bind("127.0.0.1:0")
@@ -83,16 +83,7 @@ async fn a_job_killed_mid_run_resumes_with_exactly_the_planned_samples_and_the_s
     let db = dir.path().join("crash.db");
     let client = reqwest::Client::new();
     let mut server = start_server(&db).await;
-    let created: Value = client
-        .post(format!("{}/v1/jobs", server.base))
-        .json(&job())
-        .send()
-        .await
-        .unwrap()
-        .json()
-        .await
-        .unwrap();
-    let id = created["id"].as_i64().unwrap();
+    let id = submit_job(&client, &server.base, &job()).await;
     let done = |j: &Value| j["progress"]["samples_done"].as_i64().unwrap();
     let mut kills = 0;
     // Kill at three points of progress; each time the samples stored so far must survive.
@@ -296,16 +287,7 @@ async fn sigterm_stops_a_running_job_at_a_sample_boundary_and_the_job_resumes() 
     let db = dir.path().join("term.db");
     let client = reqwest::Client::new();
     let mut server = start_server(&db).await;
-    let created: Value = client
-        .post(format!("{}/v1/jobs", server.base))
-        .json(&job())
-        .send()
-        .await
-        .unwrap()
-        .json()
-        .await
-        .unwrap();
-    let id = created["id"].as_i64().unwrap();
+    let id = submit_job(&client, &server.base, &job()).await;
     let done = |j: &Value| j["progress"]["samples_done"].as_i64().unwrap();
     poll_job(&client, &server.base, id, Duration::from_secs(120), |j| {
         done(j) >= 4

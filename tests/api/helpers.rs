@@ -178,3 +178,33 @@ pub async fn poll_job(
         tokio::time::sleep(Duration::from_millis(10)).await;
     }
 }
+
+/// Runs the `sprung` binary: (success, stdout trimmed, stderr).
+pub fn run_cli(args: &[&str]) -> (bool, String, String) {
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_sprung"))
+        .args(args)
+        .env("RUST_LOG", "warn")
+        .output()
+        .unwrap();
+    (
+        out.status.success(),
+        String::from_utf8_lossy(&out.stdout).trim().to_string(),
+        String::from_utf8_lossy(&out.stderr).to_string(),
+    )
+}
+
+/// Submits a job body and returns its id.
+pub async fn submit_job(client: &reqwest::Client, base: &str, body: &Value) -> i64 {
+    let created: Value = client
+        .post(format!("{base}/v1/jobs"))
+        .json(body)
+        .send()
+        .await
+        .unwrap()
+        .json()
+        .await
+        .unwrap();
+    created["id"]
+        .as_i64()
+        .unwrap_or_else(|| panic!("no job created: {created}"))
+}
