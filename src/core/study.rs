@@ -2,7 +2,7 @@
 //! recommendations with verification, and the Pareto front (paper 003 sections 2.2.4-3.2).
 
 use crate::core::doe::{LhsCriterion, LhsSettings, Space, latin_hypercube};
-use crate::core::gp::{Diagnostics, Gp, GpError, GpSettings, Kernel, Prediction};
+use crate::core::gp::{Gp, GpError, GpSettings, Kernel, Prediction};
 use crate::core::optim::{minimize_box, non_dominated};
 use crate::core::score::{Normalisation, ResolvedObjectives};
 
@@ -577,11 +577,6 @@ pub fn pareto_front(sur: &Surrogates, space: &Space, ev: &Evaluated, seed: u64) 
         points: out,
         weighted_sum_gaps,
     }
-}
-
-/// The diagnostics of both surrogates.
-pub fn diagnostics(sur: &Surrogates) -> (Diagnostics, Diagnostics) {
-    (sur.handling.diagnostics(), sur.comfort.diagnostics())
 }
 
 #[cfg(test)]

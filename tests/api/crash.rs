@@ -143,14 +143,12 @@ async fn a_job_killed_mid_run_resumes_with_exactly_the_planned_samples_and_the_s
 async fn all_jobs(client: &reqwest::Client, base: &str) -> Vec<Value> {
     let mut out = Vec::new();
     loop {
-        let page: Value = client
-            .get(format!("{base}/v1/jobs?limit=100&offset={}", out.len()))
-            .send()
-            .await
-            .unwrap()
-            .json()
-            .await
-            .unwrap();
+        let page = get_json(
+            client,
+            base,
+            &format!("/v1/jobs?limit=100&offset={}", out.len()),
+        )
+        .await;
         let jobs = page["jobs"].as_array().unwrap();
         if jobs.is_empty() {
             return out;
