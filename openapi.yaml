@@ -822,9 +822,13 @@ components:
     ParamRequest:
       type: object
       description: |
-        A model parameter to vary. Bounds are in the parameter's unit (see the model's
-        `parameters[].unit`), must lie within its `min_allowed`..`max_allowed`, and `low` must
-        be below `high`.
+        A model parameter to vary, or to hold at a `value`. Bounds are in the parameter's unit
+        (see the model's `parameters[].unit`), must lie within its `min_allowed`..`max_allowed`,
+        and `low` must be below `high`. A `levels` parameter takes one of the listed values
+        (strictly increasing, 2 to 10000 of them; give no `low`/`high`); an `integer` one any
+        whole number from `low` to `high`. The plan puts each discrete parameter's samples on
+        its levels as evenly as the sample count allows (distinct levels when there are at
+        least as many levels as samples), and recommendations are rounded to levels.
       additionalProperties: false
       required: [name]
       properties:
@@ -838,6 +842,24 @@ components:
         high:
           type: [number, "null"]
           description: Upper bound in the parameter's unit. Default is the model's `default_high`.
+        scale:
+          type: [string, "null"]
+          enum: [linear, log, integer, levels, null]
+          default: linear
+          description: "`linear` (uniform between the bounds), `log` (uniform in the logarithm, for a quantity spanning decades; needs low > 0), `integer` (whole numbers low..high; whole-number bounds), `levels` (the values in `levels`; implied when `levels` is given)."
+        levels:
+          description: Allowed values in the parameter's unit, strictly increasing.
+          anyOf:
+            - type: array
+              minItems: 2
+              maxItems: 10000
+              items:
+                type: number
+            - type: "null"
+          example: [20000, 25000, 30000]
+        value:
+          type: [number, "null"]
+          description: Holds the parameter at this value (in its unit) instead of varying it; then give no low, high, scale or levels. Returned in the job's `request.fixed`.
 
     PlanRequest:
       type: object
@@ -1011,6 +1033,15 @@ components:
       description: A varied parameter with its bounds in `unit`.
       required: [name, unit, low, high]
       properties:
+        scale:
+          type: string
+          enum: [linear, log, integer, levels]
+          description: How the plan's unit interval maps to the parameter (absent in jobs stored by older versions, meaning linear).
+        levels:
+          type: array
+          items:
+            type: number
+          description: The allowed values of a `levels` parameter, in `unit`.
         name:
           type: string
         unit:
@@ -1041,7 +1072,7 @@ components:
             $ref: "#/components/schemas/ParamSpec"
         fixed:
           type: object
-          description: Parameters held at their nominal value, by name, each in its unit.
+          description: Parameters not varied, held at the value given in the request or else at their nominal value, by name, each in its unit.
           additionalProperties:
             type: number
         vehicle:

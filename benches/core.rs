@@ -16,11 +16,7 @@ use sprung::runner::execute_job;
 use sprung::runner::spec::JobRequest;
 
 fn paper_space() -> Space {
-    let d = |name: &str, low, high| Dimension {
-        name: name.into(),
-        low,
-        high,
-    };
+    let d = |name: &str, low, high| Dimension::linear(name, low, high);
     Space::new(vec![
         d("kf", 18_000.0, 35_000.0),
         d("kr", 18_000.0, 35_000.0),

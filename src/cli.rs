@@ -213,11 +213,7 @@ pub fn design_csv(
                         i + 1
                     );
                 };
-                out.push(Dimension {
-                    name: format!("x{}", i + 1),
-                    low,
-                    high,
-                });
+                out.push(Dimension::linear(format!("x{}", i + 1), low, high));
             }
             Some(Space::new(out).map_err(|e| anyhow::anyhow!("--bounds: {e}"))?)
         }

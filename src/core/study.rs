@@ -173,12 +173,14 @@ impl Surrogates {
     /// the three best evaluated samples for this ratio and `extra_starts` Latin-hypercube points.
     pub fn maximise(
         &self,
+        space: &Space,
         ratio: Ratio,
         train_x: &[Vec<f64>],
         extra_starts: usize,
         seed: u64,
     ) -> Vec<f64> {
         self.optimise(
+            space,
             Scalarisation::WeightedSum,
             None,
             ratio,
@@ -189,8 +191,9 @@ impl Surrogates {
     }
 
     /// The utopia point: each score's surrogate maximum over the box, plus [`UTOPIA_MARGIN`].
-    pub fn ideal(&self, train_x: &[Vec<f64>], seed: u64) -> (f64, f64) {
+    pub fn ideal(&self, space: &Space, train_x: &[Vec<f64>], seed: u64) -> (f64, f64) {
         let h = self.maximise(
+            space,
             Ratio {
                 handling: 1.0,
                 comfort: 0.0,
@@ -200,6 +203,7 @@ impl Surrogates {
             seed,
         );
         let c = self.maximise(
+            space,
             Ratio {
                 handling: 0.0,
                 comfort: 1.0,
@@ -215,9 +219,14 @@ impl Surrogates {
     }
 
     /// Optimises a scalarisation of the two surrogate means over the unit box (multi-start
-    /// SPG). Tchebycheff needs the utopia point `ideal`.
+    /// SPG). Tchebycheff needs the utopia point `ideal`. Discrete parameters are relaxed to
+    /// the continuum, then rounded to their nearest level, improved by trying each
+    /// discrete parameter's neighbouring levels, and the continuous parameters re-optimised
+    /// with the levels held.
+    #[allow(clippy::too_many_arguments)]
     pub fn optimise(
         &self,
+        space: &Space,
         method: Scalarisation,
         ideal: Option<(f64, f64)>,
         ratio: Ratio,
@@ -280,12 +289,69 @@ impl Surrogates {
             }
         };
         let (lo, hi) = (vec![0.0; d], vec![1.0; d]);
-        starts
+        let relaxed = starts
             .iter()
             .filter_map(|s| minimize_box(f, s, &lo, &hi, 500, 1e-9))
             .min_by(|a, b| a.value.total_cmp(&b.value))
             .map(|r| r.x)
-            .unwrap_or_else(|| starts[0].clone())
+            .unwrap_or_else(|| starts[0].clone());
+        if !space.has_levels() {
+            return relaxed;
+        }
+        round_to_levels(
+            space,
+            &relaxed,
+            |u| f(u).map_or(f64::INFINITY, |v| v.0),
+            |u, lo, hi| minimize_box(f, u, lo, hi, 500, 1e-9).map(|r| r.x),
+        )
+    }
+}
+
+/// Most rounds of the neighbouring-level search (each round tries two levels per discrete
+/// parameter); it stops earlier as soon as a round improves nothing.
+const LEVEL_SEARCH_ROUNDS: usize = 50;
+
+/// Rounds a relaxed optimum's discrete coordinates to levels: nearest level, then greedy
+/// moves to a neighbouring level of one parameter while they lower `value`, then `polish`
+/// re-optimises the continuous coordinates within bounds that pin the discrete ones.
+fn round_to_levels(
+    space: &Space,
+    relaxed: &[f64],
+    value: impl Fn(&[f64]) -> f64,
+    polish: impl Fn(&[f64], &[f64], &[f64]) -> Option<Vec<f64>>,
+) -> Vec<f64> {
+    let mut u = space.snap(relaxed);
+    let mut best = value(&u);
+    for _ in 0..LEVEL_SEARCH_ROUNDS {
+        let mut improved = false;
+        for (k, dim) in space.dims().iter().enumerate() {
+            let Some(l) = dim.level_count() else { continue };
+            let step = 1.0 / l as f64;
+            for cand in [u[k] - step, u[k] + step] {
+                if !(0.0..=1.0).contains(&cand) {
+                    continue;
+                }
+                let mut v = u.clone();
+                v[k] = cand;
+                let val = value(&v);
+                if val < best {
+                    (u, best, improved) = (v, val, true);
+                }
+            }
+        }
+        if !improved {
+            break;
+        }
+    }
+    let (mut lo, mut hi) = (vec![0.0; u.len()], vec![1.0; u.len()]);
+    for (k, dim) in space.dims().iter().enumerate() {
+        if dim.level_count().is_some() {
+            (lo[k], hi[k]) = (u[k], u[k]);
+        }
+    }
+    match polish(&u, &lo, &hi) {
+        Some(p) if value(&p) <= best => p,
+        _ => u,
     }
 }
 
@@ -390,12 +456,14 @@ pub fn recommend(
 ) -> Vec<Recommendation> {
     let RecommendOptions { seed, method } = how;
     let ideal = (method == Scalarisation::Tchebycheff)
-        .then(|| sur.ideal(&ev.unit_x, seed.wrapping_add(500)));
+        .then(|| sur.ideal(space, &ev.unit_x, seed.wrapping_add(500)));
+    let baseline = space.to_unit(&space.centre());
     ratios
         .iter()
         .enumerate()
         .map(|(k, &ratio)| {
             let u = sur.optimise(
+                space,
                 method,
                 ideal,
                 ratio,
@@ -415,9 +483,8 @@ pub fn recommend(
             let verified = evaluate
                 .and_then(|f| f(&params))
                 .map(|r| verified_scores(sur, obj, &r));
-            // The nominal point (the paper's baseline) is the centre of the unit box.
-            let probability_better_than_baseline =
-                sur.probability_better(&u, &vec![0.5; u.len()], ratio);
+            // The nominal point (the paper's baseline): the centre of each range.
+            let probability_better_than_baseline = sur.probability_better(&u, &baseline, ratio);
             Recommendation {
                 ratio,
                 method,
@@ -504,12 +571,13 @@ pub fn pareto_front(sur: &Surrogates, space: &Space, ev: &Evaluated, seed: u64) 
             comfort: sur.scores[i].1,
         })
         .collect();
-    let ideal = sur.ideal(&ev.unit_x, seed.wrapping_add(900));
+    let ideal = sur.ideal(space, &ev.unit_x, seed.wrapping_add(900));
     let sweep = |method: Scalarisation| -> Vec<(f64, Vec<f64>, (f64, f64))> {
         (0..FRONT_SWEEP_RATIOS)
             .map(|k| {
                 let w = k as f64 / (FRONT_SWEEP_RATIOS - 1) as f64;
                 let u = sur.optimise(
+                    space,
                     method,
                     Some(ideal),
                     Ratio {
@@ -630,12 +698,7 @@ mod tests {
         .resolve(&["h", "c"])
         .unwrap();
         let sur = fit_surrogates(&ev, &obj, &GpSettings::default()).unwrap();
-        let space = Space::new(vec![Dimension {
-            name: "u".into(),
-            low: 0.0,
-            high: 1.0,
-        }])
-        .unwrap();
+        let space = Space::new(vec![Dimension::linear("u", 0.0, 1.0)]).unwrap();
         (sur, obj, space, ev)
     }
 

@@ -97,44 +97,39 @@ pub fn job_spec(request: &Value) -> Result<JobSpec, RunError> {
             spec.model
         )));
     }
-    let dims = spec
-        .parameters
-        .iter()
-        .map(|p| crate::core::doe::Dimension {
-            name: p.name.clone(),
-            low: p.low,
-            high: p.high,
-        })
-        .collect();
-    crate::core::doe::Space::new(dims).map_err(|e| RunError::BadSpec(e.to_string()))?;
+    spec.checked_space()
+        .map_err(|e| RunError::BadSpec(e.to_string()))?;
     Ok(spec)
 }
 
 /// The plan of a spec: unit-box points and their real-unit parameters.
 pub fn plan(spec: &JobSpec) -> Vec<PlannedSample> {
     let space = spec.space();
-    latin_hypercube(&LhsSettings {
-        samples: spec.samples as usize,
-        dims: space.len(),
-        criterion: spec.criterion(),
-        iterations: spec.iterations as usize,
-        seed: spec.seed,
-    })
-    .into_iter()
-    .map(|unit| {
-        let real = space.to_real(&unit);
-        let params: serde_json::Map<String, Value> = spec
-            .parameters
-            .iter()
-            .zip(&real)
-            .map(|(p, v)| (p.name.clone(), json!(v)))
-            .collect();
-        PlannedSample {
-            params: Value::Object(params),
-            unit,
-        }
-    })
-    .collect()
+    // Discrete parameters get level values, and their unit coordinates the level's centre,
+    // so the surrogates train on the settings actually used.
+    space
+        .plan_points(latin_hypercube(&LhsSettings {
+            samples: spec.samples as usize,
+            dims: space.len(),
+            criterion: spec.criterion(),
+            iterations: spec.iterations as usize,
+            seed: spec.seed,
+        }))
+        .into_iter()
+        .map(|unit| {
+            let real = space.to_real(&unit);
+            let params: serde_json::Map<String, Value> = spec
+                .parameters
+                .iter()
+                .zip(&real)
+                .map(|(p, v)| (p.name.clone(), json!(v)))
+                .collect();
+            PlannedSample {
+                params: Value::Object(params),
+                unit,
+            }
+        })
+        .collect()
 }
 
 /// Runs one job to its end (or to the next sample boundary after `stop` is set), on the

@@ -6,7 +6,7 @@ use std::collections::BTreeMap;
 
 use serde::{Deserialize, Serialize};
 
-use crate::core::doe::{Dimension, LhsCriterion, Space};
+use crate::core::doe::{Dimension, LhsCriterion, MAX_LEVELS, Scale, Space};
 use crate::core::gp::Kernel;
 use crate::core::score::{Objectives, Sense, Term};
 use crate::core::sim::{Model, find_model, models};
@@ -110,6 +110,12 @@ pub struct ParamRequest {
     pub low: Option<f64>,
     /// Upper bound (defaults to the model's).
     pub high: Option<f64>,
+    /// `linear` (default), `log`, `integer` or `levels`.
+    pub scale: Option<String>,
+    /// The allowed values, strictly increasing (scale `levels`, implied when given).
+    pub levels: Option<Vec<f64>>,
+    /// Holds the parameter at this value instead of varying it.
+    pub value: Option<f64>,
 }
 
 /// Plan settings, as sent.
@@ -205,6 +211,34 @@ pub struct ParamSpec {
     pub low: f64,
     /// Upper bound.
     pub high: f64,
+    /// `linear`, `log`, `integer` or `levels` (absent in jobs stored before scales existed).
+    #[serde(default = "default_scale")]
+    pub scale: String,
+    /// The allowed values of a `levels` parameter.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub levels: Option<Vec<f64>>,
+}
+
+fn default_scale() -> String {
+    "linear".into()
+}
+
+impl ParamSpec {
+    /// The parameter as a design dimension.
+    pub fn dimension(&self) -> Dimension {
+        let scale = match self.scale.as_str() {
+            "log" => Scale::Log,
+            "integer" => Scale::Integer,
+            "levels" => Scale::Levels(self.levels.clone().unwrap_or_default()),
+            _ => Scale::Linear,
+        };
+        Dimension {
+            name: self.name.clone(),
+            low: self.low,
+            high: self.high,
+            scale,
+        }
+    }
 }
 
 /// The validated, defaulted job, stored as the job's request.
@@ -352,6 +386,117 @@ fn objectives_to_spec(o: &Objectives) -> ObjectivesSpec {
     }
 }
 
+/// Validates one varied parameter's bounds and scale against the model's limits.
+fn param_spec(
+    f: &str,
+    p: &ParamRequest,
+    pi: &crate::core::sim::ParamInfo,
+) -> Result<ParamSpec, FieldError> {
+    let scale = p.scale.clone().unwrap_or_else(|| {
+        if p.levels.is_some() {
+            "levels"
+        } else {
+            "linear"
+        }
+        .into()
+    });
+    let (low, high, levels) = match scale.as_str() {
+        "linear" | "log" | "integer" => {
+            if p.levels.is_some() {
+                return err(
+                    format!("{f}.levels"),
+                    format!("levels need scale 'levels' (or no scale), not '{scale}'"),
+                );
+            }
+            let low = p.low.unwrap_or(pi.default_low);
+            let high = p.high.unwrap_or(pi.default_high);
+            check_range(&format!("{f}.low"), low, pi.min_allowed, pi.max_allowed)?;
+            check_range(&format!("{f}.high"), high, pi.min_allowed, pi.max_allowed)?;
+            if low >= high {
+                return err(
+                    format!("{f}.low"),
+                    format!("low ({low}) must be below high ({high})"),
+                );
+            }
+            if scale == "log" && low <= 0.0 {
+                return err(
+                    format!("{f}.low"),
+                    format!("a log scale needs low > 0, got {low}"),
+                );
+            }
+            if scale == "integer" {
+                for (name, v) in [("low", low), ("high", high)] {
+                    if v.fract() != 0.0 {
+                        return err(
+                            format!("{f}.{name}"),
+                            format!("an integer scale needs whole-number bounds, got {v}"),
+                        );
+                    }
+                }
+                if high - low >= MAX_LEVELS as f64 {
+                    return err(
+                        format!("{f}.high"),
+                        format!("an integer scale may have at most {MAX_LEVELS} levels"),
+                    );
+                }
+            }
+            (low, high, None)
+        }
+        "levels" => {
+            if p.low.is_some() || p.high.is_some() {
+                return err(
+                    format!("{f}.levels"),
+                    "a levels parameter takes its bounds from its levels; leave low and high out",
+                );
+            }
+            let Some(levels) = p.levels.clone() else {
+                return err(
+                    format!("{f}.levels"),
+                    "scale 'levels' needs the list of levels",
+                );
+            };
+            if !(2..=MAX_LEVELS).contains(&levels.len()) {
+                return err(
+                    format!("{f}.levels"),
+                    format!(
+                        "give between 2 and {MAX_LEVELS} levels, got {}",
+                        levels.len()
+                    ),
+                );
+            }
+            for (k, v) in levels.iter().enumerate() {
+                check_range(
+                    &format!("{f}.levels[{k}]"),
+                    *v,
+                    pi.min_allowed,
+                    pi.max_allowed,
+                )?;
+            }
+            if let Some(k) = levels.windows(2).position(|w| w[0] >= w[1]) {
+                return err(
+                    format!("{f}.levels[{}]", k + 1),
+                    "levels must be strictly increasing",
+                );
+            }
+            (levels[0], levels[levels.len() - 1], Some(levels))
+        }
+        other => {
+            return err(
+                format!("{f}.scale"),
+                format!("'{other}' is not one of: linear, log, integer, levels"),
+            );
+        }
+    };
+    Ok(ParamSpec {
+        name: p.name.clone(),
+        unit: pi.unit.into(),
+        low,
+        high,
+        scale,
+        levels,
+    })
+}
+
 impl JobRequest {
     /// Validates against the model catalogue and fills every default. `fresh_seed` supplies a
     /// seed when the request has none.
@@ -374,6 +519,7 @@ impl JobRequest {
         })?;
         let info = model.info();
         let mut parameters = Vec::new();
+        let mut pinned: BTreeMap<String, f64> = BTreeMap::new();
         match &self.parameters {
             None => {
                 for p in &info.parameters {
@@ -382,6 +528,8 @@ impl JobRequest {
                         unit: p.unit.into(),
                         low: p.default_low,
                         high: p.default_high,
+                        scale: default_scale(),
+                        levels: None,
                     });
                 }
             }
@@ -415,24 +563,36 @@ impl JobRequest {
                             format!("parameter '{}' is listed twice", p.name),
                         );
                     }
-                    let low = p.low.unwrap_or(pi.default_low);
-                    let high = p.high.unwrap_or(pi.default_high);
-                    check_range(&format!("{f}.low"), low, pi.min_allowed, pi.max_allowed)?;
-                    check_range(&format!("{f}.high"), high, pi.min_allowed, pi.max_allowed)?;
-                    if low >= high {
+                    if pinned.contains_key(&p.name) {
                         return err(
-                            format!("{f}.low"),
-                            format!("low ({low}) must be below high ({high})"),
+                            format!("{f}.name"),
+                            format!("parameter '{}' is listed twice", p.name),
                         );
                     }
-                    parameters.push(ParamSpec {
-                        name: p.name.clone(),
-                        unit: pi.unit.into(),
-                        low,
-                        high,
-                    });
+                    if let Some(v) = p.value {
+                        if p.low.is_some()
+                            || p.high.is_some()
+                            || p.scale.is_some()
+                            || p.levels.is_some()
+                        {
+                            return err(
+                                format!("{f}.value"),
+                                "a parameter held at a value takes no low, high, scale or levels",
+                            );
+                        }
+                        check_range(&format!("{f}.value"), v, pi.min_allowed, pi.max_allowed)?;
+                        pinned.insert(p.name.clone(), v);
+                        continue;
+                    }
+                    parameters.push(param_spec(&f, p, pi)?);
                 }
             }
+        }
+        if parameters.is_empty() {
+            return err(
+                "parameters",
+                "every listed parameter is held at a value; at least one must vary",
+            );
         }
         if parameters.len() > limits.max_parameters {
             return err(
@@ -448,7 +608,10 @@ impl JobRequest {
             .parameters
             .iter()
             .filter(|p| !parameters.iter().any(|q| q.name == p.name))
-            .map(|p| (p.name.to_string(), p.nominal))
+            .map(|p| {
+                let v = pinned.get(p.name).copied().unwrap_or(p.nominal);
+                (p.name.to_string(), v)
+            })
             .collect();
         let mut vehicle: BTreeMap<String, f64> = info
             .vehicle
@@ -603,19 +766,15 @@ impl JobSpec {
         find_model(&self.model).expect("validated model")
     }
 
+    /// The design space of the varied parameters, or why it is not one (a stored job that
+    /// was edited by hand).
+    pub fn checked_space(&self) -> Result<Space, crate::core::doe::SpaceError> {
+        Space::new(self.parameters.iter().map(ParamSpec::dimension).collect())
+    }
+
     /// The design space of the varied parameters.
     pub fn space(&self) -> Space {
-        Space::new(
-            self.parameters
-                .iter()
-                .map(|p| Dimension {
-                    name: p.name.clone(),
-                    low: p.low,
-                    high: p.high,
-                })
-                .collect(),
-        )
-        .expect("validated bounds")
+        self.checked_space().expect("validated bounds")
     }
 
     /// The plan criterion.

@@ -38,6 +38,78 @@ fn with(mut base: Value, pointer: &str, value: Value) -> reqwest::Body {
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn bad_scales_levels_and_fixed_values_name_their_field() {
+    let (app, _dir) = spawn_app().await;
+    let job = |p: Value| {
+        reqwest::Body::from(json!({"model": "ev-cornering", "parameters": p}).to_string())
+    };
+    let k = "front_spring_stiffness_n_per_m";
+    for (params, field, needle) in [
+        (
+            json!([{"name": k, "levels": [20000, 30000, 25000]}]),
+            "parameters[0].levels[2]",
+            "increasing",
+        ),
+        (
+            json!([{"name": k, "levels": [20000]}]),
+            "parameters[0].levels",
+            "between 2",
+        ),
+        (
+            json!([{"name": k, "levels": [20000, 1e9]}]),
+            "parameters[0].levels[1]",
+            "allowed range",
+        ),
+        (
+            json!([{"name": k, "levels": [20000, 30000], "low": 1}]),
+            "parameters[0].levels",
+            "leave low",
+        ),
+        (
+            json!([{"name": k, "scale": "cubic"}]),
+            "parameters[0].scale",
+            "linear, log, integer, levels",
+        ),
+        (
+            json!([{"name": k, "scale": "integer", "low": 20000.5, "high": 30000}]),
+            "parameters[0].low",
+            "whole-number",
+        ),
+        (
+            json!([{"name": k, "scale": "log", "levels": [1, 2]}]),
+            "parameters[0].levels",
+            "scale 'levels'",
+        ),
+        (
+            json!([{"name": k, "value": 30000, "low": 20000}]),
+            "parameters[0].value",
+            "no low",
+        ),
+        (
+            json!([{"name": k, "value": 1e12}]),
+            "parameters[0].value",
+            "allowed range",
+        ),
+        (
+            json!([{"name": k, "value": 30000}]),
+            "parameters",
+            "at least one must vary",
+        ),
+        (
+            json!([{"name": k, "value": 30000}, {"name": k, "low": 20000}]),
+            "parameters[1].name",
+            "twice",
+        ),
+    ] {
+        let v = expect_problem(&app, job(params.clone()), 422, Some(field)).await;
+        assert!(
+            v["detail"].as_str().unwrap().contains(needle),
+            "{params}: {v}"
+        );
+    }
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn invalid_jobs_are_refused_with_the_field_and_the_allowed_range() {
     let (app, _dir) = spawn_app().await;
     let job = example_job();

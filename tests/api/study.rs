@@ -241,3 +241,79 @@ async fn a_tchebycheff_job_recommends_intermediate_damping_where_the_weighted_su
     assert!(c_r > 1_550.0 && c_r < 2_450.0, "rear damping {c_r}");
     app.stop().await;
 }
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn levels_integer_log_and_fixed_parameters_plan_and_recommend_only_allowed_values() {
+    let (app, _dir) = spawn_app().await;
+    let springs = [18_000.0, 22_000.0, 26_000.0, 30_000.0, 35_000.0];
+    let body = serde_json::json!({
+        "model": "ev-cornering",
+        "parameters": [
+            {"name": "front_spring_stiffness_n_per_m", "levels": springs},
+            {"name": "front_damping_n_s_per_m", "scale": "log", "low": 1500, "high": 2500},
+            {"name": "rear_damping_n_s_per_m", "scale": "integer", "low": 1500, "high": 1510},
+            {"name": "rear_spring_stiffness_n_per_m", "value": 30000}
+        ],
+        "plan": {"samples": 20, "seed": 11, "iterations": 2000},
+        "ratios": [{"handling": 0.8, "comfort": 0.2}, {"handling": 0.2, "comfort": 0.8}],
+        "surrogate": {"starts": 3}
+    });
+    let id = crate::helpers::submit_job(&app.client, &app.base, &body).await;
+    let job = app.wait_done(id, Duration::from_secs(120)).await;
+    assert_eq!(job["status"], "done", "{job}");
+    assert_eq!(
+        job["request"]["fixed"]["rear_spring_stiffness_n_per_m"],
+        30000.0
+    );
+    assert_eq!(job["request"]["parameters"][0]["scale"], "levels");
+    assert_eq!(job["request"]["parameters"][1]["scale"], "log");
+
+    let (_, samples) = app.get(&format!("/v1/jobs/{id}/samples")).await;
+    let samples = samples["samples"].as_array().unwrap().clone();
+    assert_eq!(samples.len(), 20);
+    // 20 samples over 5 levels: each level exactly 4 times; 11 integer levels: 1 or 2 each.
+    let mut per_level = [0; 5];
+    let mut per_integer = [0; 11];
+    let mut log_strata = HashSet::new();
+    for s in &samples {
+        let p = &s["params"];
+        let k = p["front_spring_stiffness_n_per_m"].as_f64().unwrap();
+        per_level[springs.iter().position(|v| *v == k).expect("a level")] += 1;
+        let c = p["rear_damping_n_s_per_m"].as_f64().unwrap();
+        assert_eq!(c.fract(), 0.0, "{c}");
+        per_integer[(c - 1500.0) as usize] += 1;
+        // Log scale: one point per stratum of ln(c) over [ln 1500, ln 2500].
+        let f = p["front_damping_n_s_per_m"].as_f64().unwrap();
+        assert!((1500.0..=2500.0).contains(&f), "{f}");
+        log_strata.insert(((f / 1500.0).ln() / (2500.0f64 / 1500.0).ln() * 20.0).floor() as i64);
+        assert!(p.get("rear_spring_stiffness_n_per_m").is_none(), "{p}");
+    }
+    assert_eq!(per_level, [4; 5]);
+    assert!(
+        per_integer.iter().all(|&n| n == 1 || n == 2),
+        "{per_integer:?}"
+    );
+    assert_eq!(log_strata.len(), 20, "{log_strata:?}");
+
+    let (_, res) = app.get(&format!("/v1/jobs/{id}/recommendations")).await;
+    let recs = res["recommendations"].as_array().expect("recommendations");
+    assert_eq!(recs.len(), 2);
+    for r in recs {
+        let v = |name: &str| {
+            r["parameters"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .find(|p| p["name"] == name)
+                .unwrap()["value"]
+                .as_f64()
+                .unwrap()
+        };
+        assert!(
+            springs.contains(&v("front_spring_stiffness_n_per_m")),
+            "{r}"
+        );
+        assert_eq!(v("rear_damping_n_s_per_m").fract(), 0.0, "{r}");
+        assert!(r["verification"]["total"].is_number(), "{r}");
+    }
+}

@@ -4,4 +4,4 @@ pub mod lhs;
 pub mod space;
 
 pub use lhs::{LhsCriterion, LhsSettings, latin_hypercube, maximin_phi_p, min_pairwise_distance};
-pub use space::{Dimension, Space, SpaceError};
+pub use space::{Dimension, MAX_LEVELS, Scale, Space, SpaceError};
