@@ -815,9 +815,29 @@ components:
             - type: "null"
         recommendation_method:
           type: [string, "null"]
-          enum: [weighted_sum, tchebycheff, null]
+          enum: [weighted_sum, tchebycheff, achievement, null]
           default: weighted_sum
-          description: "`weighted_sum` (the paper's: maximise w_h handling + w_c comfort) or `tchebycheff` (augmented Tchebycheff distance to the utopia point, which also reaches concave stretches of the front)."
+          description: "`weighted_sum` (the paper's: maximise w_h handling + w_c comfort), `tchebycheff` (augmented Tchebycheff distance to the utopia point, which also reaches concave stretches of the front) or `achievement` (augmented achievement scalarisation from the aspiration `reference_point`: an attainable aspiration gives a point that dominates it)."
+        reference_point:
+          description: Aspiration scores for `recommendation_method` `achievement` (422 with any other method). Default is the nominal point's predicted scores.
+          anyOf:
+            - $ref: "#/components/schemas/ScoresSpec"
+            - type: "null"
+
+    ScoresSpec:
+      type: object
+      description: Handling and comfort scores (dimensionless, min-max normalised over the samples; 1 = best sample on every term).
+      additionalProperties: false
+      required: [handling, comfort]
+      properties:
+        handling:
+          type: number
+          minimum: -1000
+          maximum: 1000
+        comfort:
+          type: number
+          minimum: -1000
+          maximum: 1000
 
     ParamRequest:
       type: object
@@ -959,6 +979,11 @@ components:
           maximum: 64
           default: 8
           description: Likelihood optimiser starts.
+        mode:
+          type: [string, "null"]
+          enum: [per_score, per_response, null]
+          default: per_score
+          description: "`per_score` fits one process to each score (the paper's way); `per_response` fits one process per raw response the objectives use and computes the scores from the predicted responses with the samples' normalisation."
 
     # ---------------------------------------------------------------- shared response parts
 
@@ -1061,8 +1086,14 @@ components:
       properties:
         recommendation_method:
           type: string
-          enum: [weighted_sum, tchebycheff]
+          enum: [weighted_sum, tchebycheff, achievement]
           description: Scalarisation used for recommendations (absent in jobs stored by older versions, meaning weighted_sum).
+        reference_point:
+          $ref: "#/components/schemas/ScoresSpec"
+        surrogate_mode:
+          type: string
+          enum: [per_score, per_response]
+          description: What the processes are fitted to (absent in jobs stored by older versions, meaning per_score).
         model:
           type: string
         parameters:
@@ -1403,7 +1434,7 @@ components:
 
     LooPoint:
       type: object
-      description: Leave-one-out prediction of one training sample (scores dimensionless).
+      description: Leave-one-out prediction of one training sample, in the surrogate's `output_unit`.
       required: [sample_index, observed, predicted, sd, standardised_residual]
       properties:
         sample_index:
@@ -1427,10 +1458,10 @@ components:
           description: Leave-one-out coefficient of determination; null when the training scores do not vary.
         loo_rmse:
           type: number
-          description: Leave-one-out root mean square error (score units, dimensionless).
+          description: Leave-one-out root mean square error, in `output_unit`.
         loo_max_abs_error:
           type: number
-          description: Largest absolute leave-one-out error (dimensionless).
+          description: Largest absolute leave-one-out error, in `output_unit`.
         loo_coverage_95:
           type: number
           minimum: 0
@@ -1454,7 +1485,13 @@ components:
       properties:
         objective:
           type: string
-          enum: [handling, comfort]
+          description: "`handling` or `comfort` for a score's process, or the response's name in `per_response` mode."
+        target:
+          type: string
+          enum: [score, response]
+        surrogate_mode:
+          type: string
+          enum: [per_score, per_response]
         kernel:
           type: string
           enum: [matern52, matern32, se]
@@ -1479,7 +1516,7 @@ components:
           description: Nugget relative to the process variance.
         process_variance:
           type: number
-          description: Process variance, in squared score units (dimensionless).
+          description: Process variance, in `output_unit` squared.
         mean_constant:
           type: number
           description: Constant mean (dimensionless score).
@@ -1590,11 +1627,19 @@ components:
           $ref: "#/components/schemas/Ratio"
         method:
           type: string
-          enum: [weighted_sum, tchebycheff]
+          enum: [weighted_sum, tchebycheff, achievement]
           description: Scalarisation that chose the point (the job's recommendation_method).
         method_description:
           type: string
+        reference_point:
+          description: The utopia point (tchebycheff) or aspiration point (achievement) the scalarisation measured from; null for the weighted sum.
+          anyOf:
+            - $ref: "#/components/schemas/ScoresSpec"
+            - type: "null"
         surrogate_mode:
+          type: string
+          enum: [per_score, per_response]
+        surrogate_mode_description:
           type: string
         parameters:
           type: array

@@ -9,8 +9,8 @@ use sprung::core::doe::{Dimension, LhsCriterion, LhsSettings, Space, latin_hyper
 use sprung::core::gp::{Gp, GpSettings};
 use sprung::core::sim::find_model;
 use sprung::core::study::{
-    Evaluated, RecommendOptions, Scalarisation, fit_surrogates, paper_ratios, pareto_front,
-    recommend,
+    Evaluated, RecommendOptions, Scalarisation, SurrogateMode, fit_surrogates, paper_ratios,
+    pareto_front, recommend,
 };
 use sprung::runner::execute_job;
 use sprung::runner::spec::JobRequest;
@@ -81,7 +81,9 @@ fn bench(c: &mut Criterion) {
                     unit_x: x,
                     responses,
                 };
-                let sur = fit_surrogates(&ev, &obj, &GpSettings::default()).unwrap();
+                let sur =
+                    fit_surrogates(&ev, &obj, &GpSettings::default(), SurrogateMode::PerScore)
+                        .unwrap();
                 let f = |p: &[f64]| model.evaluate(&[p[0], p[1], p[2], p[3]], &vehicle).ok();
                 let recs = recommend(
                     &sur,
@@ -92,6 +94,7 @@ fn bench(c: &mut Criterion) {
                     RecommendOptions {
                         seed: 1,
                         method: Scalarisation::WeightedSum,
+                        reference: None,
                     },
                     Some(&f),
                 );

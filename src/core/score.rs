@@ -59,6 +59,22 @@ pub struct ResolvedObjectives {
     comfort: Vec<(usize, f64, Sense)>,
 }
 
+/// `offset + Σ coef · x[index]`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Affine {
+    /// Constant part.
+    pub offset: f64,
+    /// `(index, coefficient)` pairs, each index once.
+    pub terms: Vec<(usize, f64)>,
+}
+
+impl Affine {
+    /// The value at `x`.
+    pub fn apply(&self, x: &[f64]) -> f64 {
+        self.offset + self.terms.iter().map(|&(k, c)| c * x[k]).sum::<f64>()
+    }
+}
+
 /// Per-response minimum and maximum over a job's evaluated samples.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Normalisation {
@@ -109,6 +125,47 @@ impl ResolvedObjectives {
             .sum()
     }
 
+    /// Each score as an affine function `offset + Σ coef_k x_k` of the raw responses under a
+    /// normalisation: `(handling, comfort)`, each `(offset, [(response index, coef)])`. A
+    /// response that does not vary contributes its constant `0.5 w` to the offset.
+    pub fn affine(&self, norm: &Normalisation) -> (Affine, Affine) {
+        let map = |terms: &[(usize, f64, Sense)]| {
+            let mut out = Affine {
+                offset: 0.0,
+                terms: Vec::new(),
+            };
+            for &(k, w, sense) in terms {
+                let span = norm.max[k] - norm.min[k];
+                if span <= 0.0 {
+                    out.offset += 0.5 * w;
+                    continue;
+                }
+                let (offset, coef) = match sense {
+                    Sense::Maximize => (-w * norm.min[k] / span, w / span),
+                    Sense::Minimize => (w + w * norm.min[k] / span, -w / span),
+                };
+                out.offset += offset;
+                match out.terms.iter_mut().find(|t| t.0 == k) {
+                    Some(t) => t.1 += coef,
+                    None => out.terms.push((k, coef)),
+                }
+            }
+            out
+        };
+        (map(&self.handling), map(&self.comfort))
+    }
+
+    /// The responses the scores use, in first-use order (handling terms first).
+    pub fn responses_used(&self) -> Vec<usize> {
+        let mut out: Vec<usize> = Vec::new();
+        for &(k, _, _) in self.handling.iter().chain(&self.comfort) {
+            if !out.contains(&k) {
+                out.push(k);
+            }
+        }
+        out
+    }
+
     /// `(handling, comfort)` of one row of raw responses.
     pub fn scores(&self, norm: &Normalisation, row: &[f64]) -> (f64, f64) {
         (
@@ -152,5 +209,40 @@ mod tests {
         // Best row on every term scores the sum of weights.
         assert!((r.scores(&norm, &[2.0, 10.0]).0 - 1.0).abs() < 1e-12);
         assert_eq!(obj.resolve(&["a"]), Err("b".to_string()));
+    }
+
+    proptest::proptest! {
+        #[test]
+        fn affine_form_reproduces_the_scores(
+            rows in proptest::collection::vec(proptest::collection::vec(-1e3f64..1e3, 3), 2..10),
+            w in proptest::collection::vec(0.0f64..5.0, 4),
+            probe in proptest::collection::vec(-2e3f64..2e3, 3),
+        ) {
+            let term = |r: &str, w: f64, sense| Term { response: r.into(), weight: w, sense };
+            let obj = Objectives {
+                handling: vec![term("a", w[0], Sense::Maximize), term("b", w[1], Sense::Minimize)],
+                comfort: vec![term("b", w[2], Sense::Maximize), term("c", w[3], Sense::Minimize)],
+            }
+            .resolve(&["a", "b", "c"])
+            .unwrap();
+            let mut rows = rows;
+            // A constant third response exercises the 0.5-weight branch: it scores 0.5 w
+            // whatever its value, in both forms.
+            for r in rows.iter_mut() {
+                r[2] = 7.0;
+            }
+            let norm = Normalisation::from_samples(&rows).unwrap();
+            let (h, c) = obj.affine(&norm);
+            // Rounding: the affine form adds terms as large as |offset| and |coef x|.
+            let tol = |a: &Affine, x: &[f64]| {
+                1e-12 * (1.0 + a.offset.abs() + a.terms.iter().map(|&(k, c)| (c * x[k]).abs()).sum::<f64>())
+            };
+            for x in rows.iter().chain([&probe]) {
+                let (sh, sc) = obj.scores(&norm, x);
+                proptest::prop_assert!((h.apply(x) - sh).abs() <= tol(&h, x));
+                proptest::prop_assert!((c.apply(x) - sc).abs() <= tol(&c, x));
+            }
+            proptest::prop_assert_eq!(obj.responses_used(), vec![0, 1, 2]);
+        }
     }
 }

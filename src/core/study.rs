@@ -4,7 +4,7 @@
 use crate::core::doe::{LhsCriterion, LhsSettings, Space, latin_hypercube};
 use crate::core::gp::{Gp, GpError, GpSettings, Kernel, Prediction};
 use crate::core::optim::{minimize_box, non_dominated};
-use crate::core::score::{Normalisation, ResolvedObjectives};
+use crate::core::score::{Affine, Normalisation, ResolvedObjectives};
 
 /// A handling:comfort weight pair, summing to 1.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -36,17 +36,71 @@ pub struct Evaluated {
     pub responses: Vec<Vec<f64>>,
 }
 
-/// The two fitted surrogates with the normalisation their training scores used.
+/// What the Gaussian processes of a study are fitted to.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum SurrogateMode {
+    /// One process per score, trained on the samples' scores (the paper's way, the default).
+    PerScore,
+    /// One process per raw response the objectives use; each score is computed from the
+    /// predicted responses with the samples' normalisation.
+    PerResponse,
+}
+
+impl SurrogateMode {
+    /// Stable name used in requests and responses.
+    pub fn name(self) -> &'static str {
+        match self {
+            SurrogateMode::PerScore => "per_score",
+            SurrogateMode::PerResponse => "per_response",
+        }
+    }
+
+    /// Parses [`SurrogateMode::name`].
+    pub fn from_name(s: &str) -> Option<Self> {
+        match s {
+            "per_score" => Some(SurrogateMode::PerScore),
+            "per_response" => Some(SurrogateMode::PerResponse),
+            _ => None,
+        }
+    }
+}
+
+/// What one process predicts.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Target {
+    /// The handling score.
+    Handling,
+    /// The comfort score.
+    Comfort,
+    /// A raw response, by index into the model's responses.
+    Response(usize),
+}
+
+/// One fitted process and what it predicts.
+#[derive(Debug, Clone)]
+pub struct Process {
+    /// Its target.
+    pub target: Target,
+    /// The process.
+    pub gp: Gp,
+}
+
+/// The fitted surrogates with the normalisation their training scores used. Each score is an
+/// affine function of the processes (the identity per score; the objectives' weighted,
+/// normalised terms per response), so means, gradients, variances and covariances of the
+/// scores follow exactly from the processes', taken as independent.
 #[derive(Debug, Clone)]
 pub struct Surrogates {
-    /// Process for the handling score.
-    pub handling: Gp,
-    /// Process for the comfort score.
-    pub comfort: Gp,
+    /// What the processes are fitted to.
+    pub mode: SurrogateMode,
+    /// The processes: `[handling, comfort]` per score, one per used response otherwise.
+    pub processes: Vec<Process>,
     /// Min-max normalisation of the raw responses over the samples.
     pub normalisation: Normalisation,
     /// Training scores `(handling, comfort)` per sample.
     pub scores: Vec<(f64, f64)>,
+    /// Each score as an affine map of the process outputs.
+    maps: (Affine, Affine),
 }
 
 /// Normalisation over the samples and each sample's `(handling, comfort)`.
@@ -64,47 +118,135 @@ fn training_scores(
     Ok((normalisation, scores))
 }
 
-/// Scores every sample and fits one process per objective (the paper's way).
+/// The targets of a mode and each target's training values, with the score maps.
+#[allow(clippy::type_complexity)]
+fn targets(
+    mode: SurrogateMode,
+    ev: &Evaluated,
+    obj: &ResolvedObjectives,
+    normalisation: &Normalisation,
+    scores: &[(f64, f64)],
+) -> (Vec<(Target, Vec<f64>)>, (Affine, Affine)) {
+    match mode {
+        SurrogateMode::PerScore => {
+            let one = |k| Affine {
+                offset: 0.0,
+                terms: vec![(k, 1.0)],
+            };
+            (
+                vec![
+                    (Target::Handling, scores.iter().map(|s| s.0).collect()),
+                    (Target::Comfort, scores.iter().map(|s| s.1).collect()),
+                ],
+                (one(0), one(1)),
+            )
+        }
+        SurrogateMode::PerResponse => {
+            let used = obj.responses_used();
+            // Re-index the affine maps from response indices to process indices.
+            let (h, c) = obj.affine(normalisation);
+            let reindex = |a: Affine| Affine {
+                offset: a.offset,
+                terms: a
+                    .terms
+                    .into_iter()
+                    .map(|(k, coef)| (used.iter().position(|u| *u == k).unwrap_or(0), coef))
+                    .collect(),
+            };
+            (
+                used.iter()
+                    .map(|&k| {
+                        (
+                            Target::Response(k),
+                            ev.responses.iter().map(|r| r[k]).collect(),
+                        )
+                    })
+                    .collect(),
+                (reindex(h), reindex(c)),
+            )
+        }
+    }
+}
+
+/// Scores every sample and fits the processes of `mode` (per score is the paper's way).
 pub fn fit_surrogates(
     ev: &Evaluated,
     obj: &ResolvedObjectives,
     settings: &GpSettings,
+    mode: SurrogateMode,
 ) -> Result<Surrogates, GpError> {
     let (normalisation, scores) = training_scores(ev, obj)?;
-    let (h, c): (Vec<f64>, Vec<f64>) = scores.iter().copied().unzip();
-    let handling = Gp::fit(&ev.unit_x, &h, settings)?;
-    let comfort = Gp::fit(
-        &ev.unit_x,
-        &c,
-        &GpSettings {
-            seed: settings.seed.wrapping_add(1),
-            ..*settings
-        },
-    )?;
+    let (targets, maps) = targets(mode, ev, obj, &normalisation, &scores);
+    let processes = targets
+        .into_iter()
+        .enumerate()
+        .map(|(i, (target, y))| {
+            let gp = Gp::fit(
+                &ev.unit_x,
+                &y,
+                &GpSettings {
+                    seed: settings.seed.wrapping_add(i as u64),
+                    ..*settings
+                },
+            )?;
+            Ok(Process { target, gp })
+        })
+        .collect::<Result<_, GpError>>()?;
     Ok(Surrogates {
-        handling,
-        comfort,
+        mode,
+        processes,
         normalisation,
         scores,
+        maps,
     })
 }
 
-/// Rebuilds stored surrogates from their hyperparameters `(length scales, nugget)`.
+/// Rebuilds stored surrogates from each process's hyperparameters `(length scales, nugget)`,
+/// in the order [`fit_surrogates`] returns the processes.
 pub fn rebuild_surrogates(
     ev: &Evaluated,
     obj: &ResolvedObjectives,
     kernel: Kernel,
-    handling: (&[f64], f64),
-    comfort: (&[f64], f64),
+    mode: SurrogateMode,
+    hyper: &[(Vec<f64>, f64)],
 ) -> Result<Surrogates, GpError> {
     let (normalisation, scores) = training_scores(ev, obj)?;
-    let (h, c): (Vec<f64>, Vec<f64>) = scores.iter().copied().unzip();
+    let (targets, maps) = targets(mode, ev, obj, &normalisation, &scores);
+    if targets.len() != hyper.len() {
+        return Err(GpError::InvalidData(format!(
+            "{} stored processes for {} targets",
+            hyper.len(),
+            targets.len()
+        )));
+    }
+    let processes = targets
+        .into_iter()
+        .zip(hyper)
+        .map(|((target, y), (l, g))| {
+            Ok(Process {
+                target,
+                gp: Gp::with_hyperparameters(&ev.unit_x, &y, kernel, l, *g)?,
+            })
+        })
+        .collect::<Result<_, GpError>>()?;
     Ok(Surrogates {
-        handling: Gp::with_hyperparameters(&ev.unit_x, &h, kernel, handling.0, handling.1)?,
-        comfort: Gp::with_hyperparameters(&ev.unit_x, &c, kernel, comfort.0, comfort.1)?,
+        mode,
+        processes,
         normalisation,
         scores,
+        maps,
     })
+}
+
+/// Which score, or a weighted total of both.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum ScoreOf {
+    /// The handling score.
+    Handling,
+    /// The comfort score.
+    Comfort,
+    /// `w_h handling + w_c comfort`.
+    Total(Ratio),
 }
 
 /// How a ratio turns the two scores into one objective.
@@ -114,6 +256,11 @@ pub enum Scalarisation {
     WeightedSum,
     /// Augmented Tchebycheff distance to the utopia point; reaches concave stretches too.
     Tchebycheff,
+    /// Augmented achievement scalarisation (Wierzbicki's reference-point method): the same
+    /// weighted max-distance, measured from an aspiration point the user gives (default: the
+    /// nominal point's predicted scores). An attainable aspiration gives a point that
+    /// dominates it; an unattainable one, the front point nearest it in the weighted sense.
+    Achievement,
 }
 
 impl Scalarisation {
@@ -122,6 +269,7 @@ impl Scalarisation {
         match self {
             Scalarisation::WeightedSum => "weighted_sum",
             Scalarisation::Tchebycheff => "tchebycheff",
+            Scalarisation::Achievement => "achievement",
         }
     }
 
@@ -130,6 +278,7 @@ impl Scalarisation {
         match s {
             "weighted_sum" => Some(Scalarisation::WeightedSum),
             "tchebycheff" => Some(Scalarisation::Tchebycheff),
+            "achievement" => Some(Scalarisation::Achievement),
             _ => None,
         }
     }
@@ -155,17 +304,65 @@ pub struct PredictedScores {
 }
 
 impl Surrogates {
+    /// The affine map of a score over the processes.
+    fn map(&self, of: ScoreOf) -> Affine {
+        let (h, c) = &self.maps;
+        let scaled = |a: &Affine, w: f64| Affine {
+            offset: w * a.offset,
+            terms: a.terms.iter().map(|&(k, v)| (k, w * v)).collect(),
+        };
+        match of {
+            ScoreOf::Handling => h.clone(),
+            ScoreOf::Comfort => c.clone(),
+            ScoreOf::Total(r) => {
+                let mut out = scaled(h, r.handling);
+                out.offset += r.comfort * c.offset;
+                for &(k, v) in &c.terms {
+                    match out.terms.iter_mut().find(|t| t.0 == k) {
+                        Some(t) => t.1 += r.comfort * v,
+                        None => out.terms.push((k, r.comfort * v)),
+                    }
+                }
+                out
+            }
+        }
+    }
+
+    /// Posterior mean and standard deviation of a score at a unit-box point.
+    pub fn score(&self, of: ScoreOf, u: &[f64]) -> Prediction {
+        let m = self.map(of);
+        let (mut mean, mut var) = (m.offset, 0.0);
+        for &(k, c) in &m.terms {
+            let p = self.processes[k].gp.predict(u);
+            mean += c * p.mean;
+            var += (c * p.sd).powi(2);
+        }
+        Prediction {
+            mean,
+            sd: var.sqrt(),
+        }
+    }
+
+    /// Posterior mean of a score and its gradient with respect to the unit-box coordinates.
+    pub fn score_mean_and_gradient(&self, of: ScoreOf, u: &[f64]) -> (f64, Vec<f64>) {
+        let m = self.map(of);
+        let (mut mean, mut grad) = (m.offset, vec![0.0; u.len()]);
+        for &(k, c) in &m.terms {
+            let (pm, pg) = self.processes[k].gp.mean_and_gradient(u);
+            mean += c * pm;
+            for (g, v) in grad.iter_mut().zip(pg) {
+                *g += c * v;
+            }
+        }
+        (mean, grad)
+    }
+
     /// Predicted scores at a unit-box point for a ratio.
     pub fn predict(&self, u: &[f64], ratio: Ratio) -> PredictedScores {
-        let h = self.handling.predict(u);
-        let c = self.comfort.predict(u);
         PredictedScores {
-            handling: h,
-            comfort: c,
-            total: Prediction {
-                mean: ratio.handling * h.mean + ratio.comfort * c.mean,
-                sd: ((ratio.handling * h.sd).powi(2) + (ratio.comfort * c.sd).powi(2)).sqrt(),
-            },
+            handling: self.score(ScoreOf::Handling, u),
+            comfort: self.score(ScoreOf::Comfort, u),
+            total: self.score(ScoreOf::Total(ratio), u),
         }
     }
 
@@ -213,13 +410,14 @@ impl Surrogates {
             seed.wrapping_add(1),
         );
         (
-            self.handling.predict(&h).mean + UTOPIA_MARGIN,
-            self.comfort.predict(&c).mean + UTOPIA_MARGIN,
+            self.score(ScoreOf::Handling, &h).mean + UTOPIA_MARGIN,
+            self.score(ScoreOf::Comfort, &c).mean + UTOPIA_MARGIN,
         )
     }
 
     /// Optimises a scalarisation of the two surrogate means over the unit box (multi-start
-    /// SPG). Tchebycheff needs the utopia point `ideal`. Discrete parameters are relaxed to
+    /// SPG). Tchebycheff needs the utopia point and the achievement scalarisation the
+    /// aspiration point, as `reference`. Discrete parameters are relaxed to
     /// the continuum, then rounded to their nearest level, improved by trying each
     /// discrete parameter's neighbouring levels, and the continuous parameters re-optimised
     /// with the levels held.
@@ -228,7 +426,7 @@ impl Surrogates {
         &self,
         space: &Space,
         method: Scalarisation,
-        ideal: Option<(f64, f64)>,
+        reference: Option<(f64, f64)>,
         ratio: Ratio,
         train_x: &[Vec<f64>],
         extra_starts: usize,
@@ -247,10 +445,10 @@ impl Surrogates {
             iterations: 0,
             seed,
         }));
-        let (zh, zc) = ideal.unwrap_or((0.0, 0.0));
+        let (zh, zc) = reference.unwrap_or((0.0, 0.0));
         let f = |u: &[f64]| {
-            let (mh, gh) = self.handling.mean_and_gradient(u);
-            let (mc, gc) = self.comfort.mean_and_gradient(u);
+            let (mh, gh) = self.score_mean_and_gradient(ScoreOf::Handling, u);
+            let (mc, gc) = self.score_mean_and_gradient(ScoreOf::Comfort, u);
             match method {
                 Scalarisation::WeightedSum => {
                     let v = -(ratio.handling * mh + ratio.comfort * mc);
@@ -262,8 +460,8 @@ impl Surrogates {
                             .collect(),
                     ))
                 }
-                Scalarisation::Tchebycheff => {
-                    // Augmented Tchebycheff: max_i w_i (z_i - f_i) + ρ Σ w_i (z_i - f_i), with the
+                Scalarisation::Tchebycheff | Scalarisation::Achievement => {
+                    // Augmented Tchebycheff / achievement: max_i w_i (z_i - f_i) + ρ Σ w_i (z_i - f_i), with the
                     // max smoothed by a log-sum-exp of sharpness τ (error at most ln 2 / τ).
                     let (a, b) = (ratio.handling * (zh - mh), ratio.comfort * (zc - mc));
                     let m = a.max(b);
@@ -377,19 +575,15 @@ pub fn normal_cdf(z: f64) -> f64 {
 impl Surrogates {
     /// Probability under the surrogates that the weighted total at `u` exceeds the one at
     /// `baseline` (both unit-box points), using each process's posterior covariance between
-    /// the two points; the two processes are taken as independent.
+    /// the two points; the processes are taken as independent.
     pub fn probability_better(&self, u: &[f64], baseline: &[f64], ratio: Ratio) -> f64 {
-        let diff = |gp: &Gp| {
+        let (mut mean, mut var) = (0.0, 0.0);
+        for &(k, c) in &self.map(ScoreOf::Total(ratio)).terms {
+            let gp = &self.processes[k].gp;
             let (a, b) = (gp.predict(u), gp.predict(baseline));
-            (
-                a.mean - b.mean,
-                (a.sd * a.sd + b.sd * b.sd - 2.0 * gp.covariance(u, baseline)).max(0.0),
-            )
-        };
-        let (mh, vh) = diff(&self.handling);
-        let (mc, vc) = diff(&self.comfort);
-        let mean = ratio.handling * mh + ratio.comfort * mc;
-        let var = ratio.handling.powi(2) * vh + ratio.comfort.powi(2) * vc;
+            mean += c * (a.mean - b.mean);
+            var += c * c * (a.sd * a.sd + b.sd * b.sd - 2.0 * gp.covariance(u, baseline)).max(0.0);
+        }
         if var <= 0.0 {
             return if mean > 0.0 {
                 1.0
@@ -410,6 +604,8 @@ pub struct Recommendation {
     pub ratio: Ratio,
     /// The scalarisation that chose the point.
     pub method: Scalarisation,
+    /// The utopia (Tchebycheff) or aspiration (achievement) point it measured from.
+    pub reference: Option<(f64, f64)>,
     /// Recommended parameters in real units (the job's varied parameters, in order).
     pub params: Vec<f64>,
     /// Predicted scores.
@@ -441,6 +637,9 @@ pub struct RecommendOptions {
     pub seed: u64,
     /// Scalarisation of the two scores.
     pub method: Scalarisation,
+    /// Aspiration `(handling, comfort)` of the achievement scalarisation; `None` takes the
+    /// nominal point's predicted scores.
+    pub reference: Option<(f64, f64)>,
 }
 
 /// Builds the recommendation for each ratio. `evaluate` runs the simulator at a real-unit
@@ -454,10 +653,22 @@ pub fn recommend(
     how: RecommendOptions,
     evaluate: Option<Evaluator<'_>>,
 ) -> Vec<Recommendation> {
-    let RecommendOptions { seed, method } = how;
-    let ideal = (method == Scalarisation::Tchebycheff)
-        .then(|| sur.ideal(space, &ev.unit_x, seed.wrapping_add(500)));
+    let RecommendOptions {
+        seed,
+        method,
+        reference,
+    } = how;
     let baseline = space.to_unit(&space.centre());
+    let reference = match method {
+        Scalarisation::WeightedSum => None,
+        Scalarisation::Tchebycheff => Some(sur.ideal(space, &ev.unit_x, seed.wrapping_add(500))),
+        Scalarisation::Achievement => Some(reference.unwrap_or_else(|| {
+            (
+                sur.score(ScoreOf::Handling, &baseline).mean,
+                sur.score(ScoreOf::Comfort, &baseline).mean,
+            )
+        })),
+    };
     ratios
         .iter()
         .enumerate()
@@ -465,7 +676,7 @@ pub fn recommend(
             let u = sur.optimise(
                 space,
                 method,
-                ideal,
+                reference,
                 ratio,
                 &ev.unit_x,
                 8,
@@ -488,6 +699,7 @@ pub fn recommend(
             Recommendation {
                 ratio,
                 method,
+                reference,
                 params,
                 predicted: sur.predict(&u, ratio),
                 best_sample: (ev.index[bi], bs),
@@ -588,7 +800,10 @@ pub fn pareto_front(sur: &Surrogates, space: &Space, ev: &Evaluated, seed: u64) 
                     4,
                     seed.wrapping_add(1000 + k as u64),
                 );
-                let p = (sur.handling.predict(&u).mean, sur.comfort.predict(&u).mean);
+                let p = (
+                    sur.score(ScoreOf::Handling, &u).mean,
+                    sur.score(ScoreOf::Comfort, &u).mean,
+                );
                 (w, u, p)
             })
             .collect()
@@ -697,9 +912,71 @@ mod tests {
         }
         .resolve(&["h", "c"])
         .unwrap();
-        let sur = fit_surrogates(&ev, &obj, &GpSettings::default()).unwrap();
+        let sur =
+            fit_surrogates(&ev, &obj, &GpSettings::default(), SurrogateMode::PerScore).unwrap();
         let space = Space::new(vec![Dimension::linear("u", 0.0, 1.0)]).unwrap();
         (sur, obj, space, ev)
+    }
+
+    #[test]
+    fn per_response_scores_follow_the_predicted_responses_and_their_correlation() {
+        // Responses a = u and b = (1 - u)²; handling maximises a, comfort minimises a and
+        // maximises b. At 0.5:0.5 the a-terms cancel: total = 0.25 + 0.25 b_norm, so the
+        // total's sd is a quarter of b's normalised sd, not the independent-scores value.
+        use crate::core::score::{Objectives, Sense, Term};
+        let unit_x: Vec<Vec<f64>> = (0..15).map(|i| vec![i as f64 / 14.0]).collect();
+        let responses: Vec<Vec<f64>> = unit_x
+            .iter()
+            .map(|u| vec![u[0], (1.0 - u[0]).powi(2)])
+            .collect();
+        let ev = Evaluated {
+            index: (0..15).collect(),
+            unit_x,
+            responses,
+        };
+        let t = |r: &str, w, sense| Term {
+            response: r.into(),
+            weight: w,
+            sense,
+        };
+        let obj = Objectives {
+            handling: vec![t("a", 0.5, Sense::Maximize)],
+            comfort: vec![t("a", 0.5, Sense::Minimize), t("b", 0.5, Sense::Maximize)],
+        }
+        .resolve(&["a", "b"])
+        .unwrap();
+        let sur = fit_surrogates(
+            &ev,
+            &obj,
+            &GpSettings::default(),
+            SurrogateMode::PerResponse,
+        )
+        .unwrap();
+        assert_eq!(sur.processes.len(), 2);
+        assert_eq!(sur.processes[0].target, Target::Response(0));
+        let u = [0.3];
+        // True scores at u = 0.3 (a and b normalise over [0, 1] exactly): handling 0.15,
+        // comfort 0.5 (1 - 0.3) + 0.5 * 0.49 = 0.595; the processes interpolate smooth
+        // functions from 15 points, so 1e-3 is ample.
+        let h = sur.score(ScoreOf::Handling, &u);
+        let c = sur.score(ScoreOf::Comfort, &u);
+        assert!((h.mean - 0.15).abs() < 1e-3, "{h:?}");
+        assert!((c.mean - 0.595).abs() < 1e-3, "{c:?}");
+        let half = Ratio {
+            handling: 0.5,
+            comfort: 0.5,
+        };
+        let total = sur.score(ScoreOf::Total(half), &u);
+        assert!((total.mean - 0.5 * (h.mean + c.mean)).abs() < 1e-12);
+        let b_sd = sur.processes[1].gp.predict(&u).sd;
+        assert!(
+            (total.sd - 0.25 * b_sd).abs() < 1e-12,
+            "{total:?} vs {b_sd}"
+        );
+        // The per-score mode fits the scores themselves and predicts them as well.
+        let per_score =
+            fit_surrogates(&ev, &obj, &GpSettings::default(), SurrogateMode::PerScore).unwrap();
+        assert!((per_score.score(ScoreOf::Comfort, &u).mean - 0.595).abs() < 1e-3);
     }
 
     #[test]
@@ -718,6 +995,7 @@ mod tests {
             RecommendOptions {
                 seed: 1,
                 method: Scalarisation::WeightedSum,
+                reference: None,
             },
             None,
         );
@@ -730,9 +1008,30 @@ mod tests {
             RecommendOptions {
                 seed: 1,
                 method: Scalarisation::Tchebycheff,
+                reference: None,
             },
             None,
         );
+        // The achievement scalarisation from the aspiration (0.6, 0.05) with equal weights
+        // balances 0.6 - u = 0.05 - (1 - u)², i.e. u = (3 - √2.8)/2 ≈ 0.663, a point that
+        // dominates the aspiration, where Tchebycheff from the utopia point stops at 0.382.
+        let ach = recommend(
+            &sur,
+            &obj,
+            &space,
+            &ev,
+            &half,
+            RecommendOptions {
+                seed: 1,
+                method: Scalarisation::Achievement,
+                reference: Some((0.6, 0.05)),
+            },
+            None,
+        );
+        let u_ach = ach[0].params[0];
+        assert!((u_ach - 0.663).abs() < 0.03, "achievement at u = {u_ach}");
+        assert!(ach[0].predicted.handling.mean >= 0.6 && ach[0].predicted.comfort.mean >= 0.05);
+        assert_eq!(ach[0].reference, Some((0.6, 0.05)));
         let u_ws = ws[0].params[0];
         let u_tch = tch[0].params[0];
         // The weighted sum ends at a corner; Tchebycheff with equal weights balances

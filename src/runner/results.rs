@@ -8,7 +8,8 @@ use super::spec::{JobSpec, RatioSpec};
 use crate::core::gp::{GpSettings, Kernel};
 use crate::core::score::ResolvedObjectives;
 use crate::core::study::{
-    self, Evaluated, FrontSource, Ratio, Recommendation, Scalarisation, Surrogates,
+    self, Evaluated, FrontSource, Process, Ratio, Recommendation, Scalarisation, SurrogateMode,
+    Surrogates, Target,
 };
 use crate::store::{Db, FitResults, RatioBody};
 
@@ -62,17 +63,36 @@ fn gp_settings(spec: &JobSpec) -> GpSettings {
     }
 }
 
-fn surrogate_json(
-    spec: &JobSpec,
-    objective: &str,
-    gp: &crate::core::gp::Gp,
-    ev: &Evaluated,
-    scores: &[f64],
-) -> Value {
+/// A process's stored name (a score's or a response's), whether it is a score, and its unit.
+fn target_label(spec: &JobSpec, target: Target) -> (String, &'static str, String) {
+    match target {
+        Target::Handling => ("handling".into(), "score", SCORE_UNIT.into()),
+        Target::Comfort => ("comfort".into(), "score", SCORE_UNIT.into()),
+        Target::Response(k) => {
+            let r = &spec.model().info().responses[k];
+            (r.name.into(), "response", r.unit.into())
+        }
+    }
+}
+
+/// The training values of a process: the samples' scores or raw responses.
+fn training_values(sur: &Surrogates, ev: &Evaluated, target: Target) -> Vec<f64> {
+    match target {
+        Target::Handling => sur.scores.iter().map(|s| s.0).collect(),
+        Target::Comfort => sur.scores.iter().map(|s| s.1).collect(),
+        Target::Response(k) => ev.responses.iter().map(|r| r[k]).collect(),
+    }
+}
+
+fn surrogate_json(spec: &JobSpec, process: &Process, ev: &Evaluated, observed: &[f64]) -> Value {
+    let gp = &process.gp;
+    let (objective, kind, unit) = target_label(spec, process.target);
     let d = gp.diagnostics();
     let loo = gp.loo();
     json!({
         "objective": objective,
+        "target": kind,
+        "surrogate_mode": spec.surrogate_mode().name(),
         "kernel": gp.kernel().name(),
         "mean_function": "constant (generalised least squares)",
         "n_samples": d.n_samples,
@@ -81,7 +101,7 @@ fn surrogate_json(
         "nugget": gp.nugget(),
         "process_variance": gp.process_variance(),
         "mean_constant": gp.mean_constant(),
-        "output_unit": SCORE_UNIT,
+        "output_unit": unit,
         "diagnostics": {
             "loo_q2": d.loo_q2,
             "loo_rmse": d.loo_rmse,
@@ -89,7 +109,7 @@ fn surrogate_json(
             "loo_coverage_95": d.loo_coverage_95,
             "variance_adequacy": d.variance_adequacy,
             "log_marginal_likelihood": d.log_marginal_likelihood,
-            "loo": ev.index.iter().zip(&loo).zip(scores).zip(&d.loo_standardised_residuals).map(|(((i, (e, sd)), y), z)| json!({
+            "loo": ev.index.iter().zip(&loo).zip(observed).zip(&d.loo_standardised_residuals).map(|(((i, (e, sd)), y), z)| json!({
                 "sample_index": i, "observed": y, "predicted": y - e, "sd": sd, "standardised_residual": z
             })).collect::<Vec<_>>(),
         }
@@ -156,8 +176,14 @@ fn recommendation_json(
         "method_description": match r.method {
             Scalarisation::WeightedSum => "weighted sum of the surrogate means, maximised by multi-start spectral projected gradient within the bounds",
             Scalarisation::Tchebycheff => "augmented Tchebycheff distance of the surrogate means to the utopia point, minimised by multi-start spectral projected gradient within the bounds",
+            Scalarisation::Achievement => "augmented achievement scalarisation: weighted max-distance of the surrogate means to the aspiration point (reference_point), minimised by multi-start spectral projected gradient within the bounds; an attainable aspiration gives a point that dominates it",
         },
-        "surrogate_mode": "one process per score",
+        "reference_point": r.reference.map(|(h, c)| json!({"handling": h, "comfort": c})),
+        "surrogate_mode": spec.surrogate_mode().name(),
+        "surrogate_mode_description": match spec.surrogate_mode() {
+            SurrogateMode::PerScore => "one process per score, trained on the samples' scores (the paper's way)",
+            SurrogateMode::PerResponse => "one process per response; scores computed from the predicted responses with the samples' normalisation, processes taken as independent",
+        },
         "parameters": params_json(spec, &r.params),
         "predicted": {"handling": p(r.predicted.handling), "comfort": p(r.predicted.comfort), "total": p(r.predicted.total)},
         "best_sample": {"sample_index": r.best_sample.0, "handling": r.best_sample.1.0, "comfort": r.best_sample.1.1, "total": total(r.best_sample.1)},
@@ -172,7 +198,7 @@ fn recommendation_json(
 /// Fits the surrogates and computes recommendations and the front for a job whose samples are in.
 pub fn fit_and_recommend(db: &Db, id: i64, spec: &JobSpec) -> Result<FitResults, RunError> {
     let (ev, obj) = load(db, id, spec)?;
-    let sur = study::fit_surrogates(&ev, &obj, &gp_settings(spec))
+    let sur = study::fit_surrogates(&ev, &obj, &gp_settings(spec), spec.surrogate_mode())
         .map_err(|e| RunError::NotReady(format!("surrogate fit failed: {e}")))?;
     Ok(assemble(spec, &ev, &obj, &sur, &spec.ratios(), true))
 }
@@ -196,6 +222,7 @@ fn assemble(
         study::RecommendOptions {
             seed: spec.seed,
             method: spec.method(),
+            reference: spec.reference_point.map(|r| (r.handling, r.comfort)),
         },
         Some(&eval),
     );
@@ -235,22 +262,18 @@ fn assemble(
     } else {
         Value::Null
     };
-    let h: Vec<f64> = sur.scores.iter().map(|s| s.0).collect();
-    let c: Vec<f64> = sur.scores.iter().map(|s| s.1).collect();
-    let surrogates = vec![
-        (
-            "handling".to_string(),
-            spec.kernel.clone(),
-            ev.index.len() as i64,
-            surrogate_json(spec, "handling", &sur.handling, ev, &h),
-        ),
-        (
-            "comfort".to_string(),
-            spec.kernel.clone(),
-            ev.index.len() as i64,
-            surrogate_json(spec, "comfort", &sur.comfort, ev, &c),
-        ),
-    ];
+    let surrogates = sur
+        .processes
+        .iter()
+        .map(|p| {
+            (
+                target_label(spec, p.target).0,
+                spec.kernel.clone(),
+                ev.index.len() as i64,
+                surrogate_json(spec, p, ev, &training_values(sur, ev, p.target)),
+            )
+        })
+        .collect();
     FitResults {
         surrogates,
         recommendations,
@@ -280,10 +303,23 @@ pub fn recommend_from_stored(
             .ok_or_else(|| RunError::BadSpec("stored nugget missing".into()))?;
         Ok((l, g))
     };
-    let (lh, gh) = hyper("handling")?;
-    let (lc, gc) = hyper("comfort")?;
+    let mode = spec.surrogate_mode();
+    let names: Vec<String> = match mode {
+        SurrogateMode::PerScore => vec!["handling".into(), "comfort".into()],
+        SurrogateMode::PerResponse => {
+            let info = spec.model().info();
+            obj.responses_used()
+                .into_iter()
+                .map(|k| info.responses[k].name.to_string())
+                .collect()
+        }
+    };
+    let hyper = names
+        .iter()
+        .map(|n| hyper(n))
+        .collect::<Result<Vec<_>, _>>()?;
     let kernel = Kernel::from_name(&spec.kernel).unwrap_or(Kernel::Matern52);
-    let sur = study::rebuild_surrogates(&ev, &obj, kernel, (&lh, gh), (&lc, gc))
+    let sur = study::rebuild_surrogates(&ev, &obj, kernel, mode, &hyper)
         .map_err(|e| RunError::NotReady(format!("rebuilding the surrogates failed: {e}")))?;
     let ratios: Vec<Ratio> = ratios
         .iter()

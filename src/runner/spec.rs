@@ -10,7 +10,7 @@ use crate::core::doe::{Dimension, LhsCriterion, MAX_LEVELS, Scale, Space};
 use crate::core::gp::Kernel;
 use crate::core::score::{Objectives, Sense, Term};
 use crate::core::sim::{Model, find_model, models};
-use crate::core::study::{Ratio, Scalarisation, paper_ratios};
+use crate::core::study::{Ratio, Scalarisation, SurrogateMode, paper_ratios};
 
 /// Default most samples a job may plan (`--max-samples`). The GP fit is O(n³) per likelihood
 /// evaluation; at 200 points a job still fits in seconds on two cores.
@@ -176,6 +176,8 @@ pub struct SurrogateRequest {
     /// Likelihood optimiser starts (default 8).
     #[serde(default, deserialize_with = "whole_number")]
     pub starts: Option<u64>,
+    /// `per_score` (default, the paper's) or `per_response`.
+    pub mode: Option<String>,
 }
 
 /// `POST /v1/jobs` body.
@@ -196,9 +198,25 @@ pub struct JobRequest {
     pub ratios: Option<Vec<RatioSpec>>,
     /// Surrogate settings.
     pub surrogate: Option<SurrogateRequest>,
-    /// `weighted_sum` (default, the paper's) or `tchebycheff`.
+    /// `weighted_sum` (default, the paper's), `tchebycheff` or `achievement`.
     pub recommendation_method: Option<String>,
+    /// Aspiration scores of the `achievement` method (default: the nominal point's predicted).
+    pub reference_point: Option<ScoresSpec>,
 }
+
+/// A `(handling, comfort)` pair of scores, as sent and stored.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ScoresSpec {
+    /// Handling score.
+    pub handling: f64,
+    /// Comfort score.
+    pub comfort: f64,
+}
+
+/// Largest magnitude of an aspiration score: scores are O(1) (1 = best sample on every term),
+/// so anything beyond this is a mistake rather than an aspiration.
+pub const MAX_REFERENCE_SCORE: f64 = 1e3;
 
 /// A varied parameter with its bounds and unit.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -268,9 +286,19 @@ pub struct JobSpec {
     pub kernel: String,
     /// GP optimiser starts.
     pub starts: u64,
-    /// `weighted_sum` or `tchebycheff` (absent in jobs stored before it existed).
+    /// `per_score` or `per_response` (absent in jobs stored before it existed).
+    #[serde(default = "default_surrogate_mode")]
+    pub surrogate_mode: String,
+    /// `weighted_sum`, `tchebycheff` or `achievement` (absent in jobs stored before it existed).
     #[serde(default = "default_method")]
     pub recommendation_method: String,
+    /// Aspiration scores of the achievement method, when given.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub reference_point: Option<ScoresSpec>,
+}
+
+fn default_surrogate_mode() -> String {
+    "per_score".into()
 }
 
 fn default_method() -> String {
@@ -732,6 +760,13 @@ impl JobRequest {
                 format!("{starts} is outside the allowed range [1, {MAX_STARTS}]"),
             );
         }
+        let surrogate_mode = sur.mode.unwrap_or_else(default_surrogate_mode);
+        if SurrogateMode::from_name(&surrogate_mode).is_none() {
+            return err(
+                "surrogate.mode",
+                format!("'{surrogate_mode}' is not one of: per_score, per_response"),
+            );
+        }
         let recommendation_method = self
             .recommendation_method
             .clone()
@@ -739,8 +774,21 @@ impl JobRequest {
         if Scalarisation::from_name(&recommendation_method).is_none() {
             return err(
                 "recommendation_method",
-                format!("'{recommendation_method}' is not one of: weighted_sum, tchebycheff"),
+                format!(
+                    "'{recommendation_method}' is not one of: weighted_sum, tchebycheff, achievement"
+                ),
             );
+        }
+        if let Some(r) = self.reference_point {
+            if recommendation_method != "achievement" {
+                return err(
+                    "reference_point",
+                    "a reference point is only used by recommendation_method 'achievement'",
+                );
+            }
+            let m = MAX_REFERENCE_SCORE;
+            check_range("reference_point.handling", r.handling, -m, m)?;
+            check_range("reference_point.comfort", r.comfort, -m, m)?;
         }
         Ok(JobSpec {
             model: info.name.into(),
@@ -755,7 +803,9 @@ impl JobRequest {
             ratios,
             kernel,
             starts,
+            surrogate_mode,
             recommendation_method,
+            reference_point: self.reference_point,
         })
     }
 }
@@ -802,6 +852,11 @@ impl JobSpec {
             handling: t(&self.objectives.handling),
             comfort: t(&self.objectives.comfort),
         }
+    }
+
+    /// What the surrogates are fitted to.
+    pub fn surrogate_mode(&self) -> SurrogateMode {
+        SurrogateMode::from_name(&self.surrogate_mode).unwrap_or(SurrogateMode::PerScore)
     }
 
     /// The recommendation scalarisation.

@@ -110,6 +110,28 @@ async fn bad_scales_levels_and_fixed_values_name_their_field() {
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn bad_reference_points_and_surrogate_modes_name_their_field() {
+    let (app, _dir) = spawn_app().await;
+    for (body, field) in [
+        (
+            json!({"model": "ev-cornering", "reference_point": {"handling": 1, "comfort": 1}}),
+            "reference_point",
+        ),
+        (
+            json!({"model": "ev-cornering", "recommendation_method": "achievement",
+                   "reference_point": {"handling": 1e9, "comfort": 1}}),
+            "reference_point.handling",
+        ),
+        (
+            json!({"model": "ev-cornering", "surrogate": {"mode": "per_sample"}}),
+            "surrogate.mode",
+        ),
+    ] {
+        expect_problem(&app, body.to_string().into(), 422, Some(field)).await;
+    }
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn invalid_jobs_are_refused_with_the_field_and_the_allowed_range() {
     let (app, _dir) = spawn_app().await;
     let job = example_job();

@@ -317,3 +317,76 @@ async fn levels_integer_log_and_fixed_parameters_plan_and_recommend_only_allowed
         assert!(r["verification"]["total"].is_number(), "{r}");
     }
 }
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn per_response_surrogates_and_the_achievement_method_are_served_and_rebuilt() {
+    let (app, _dir) = spawn_app().await;
+    let body = serde_json::json!({
+        "model": "ev-cornering",
+        "plan": {"samples": 16, "seed": 5, "iterations": 2000},
+        "ratios": [{"handling": 0.8, "comfort": 0.2}],
+        "surrogate": {"starts": 3, "mode": "per_response"},
+        "recommendation_method": "achievement",
+        "reference_point": {"handling": 0.7, "comfort": 0.6}
+    });
+    let id = crate::helpers::submit_job(&app.client, &app.base, &body).await;
+    let job = app.wait_done(id, Duration::from_secs(120)).await;
+    assert_eq!(job["status"], "done", "{job}");
+
+    // One process per response the paper's objectives use, each in the response's unit.
+    let (_, models) = app.get("/v1/models/ev-cornering").await;
+    let mut used: Vec<String> = Vec::new();
+    for side in ["handling", "comfort"] {
+        for t in models["default_objectives"][side].as_array().unwrap() {
+            let r = t["response"].as_str().unwrap().to_string();
+            if !used.contains(&r) {
+                used.push(r);
+            }
+        }
+    }
+    let (_, sur) = app.get(&format!("/v1/jobs/{id}/surrogates")).await;
+    let sur = sur["surrogates"].as_array().unwrap().clone();
+    let names: Vec<String> = sur
+        .iter()
+        .map(|s| s["objective"].as_str().unwrap().to_string())
+        .collect();
+    assert_eq!(names, used);
+    for s in &sur {
+        assert_eq!(s["target"], "response", "{s}");
+        assert_eq!(s["surrogate_mode"], "per_response");
+        let unit = models["responses"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|r| r["name"] == s["objective"])
+            .unwrap()["unit"]
+            .clone();
+        assert_eq!(s["output_unit"], unit, "{s}");
+        assert!(s["diagnostics"]["loo_q2"].as_f64().unwrap() > 0.9, "{s}");
+    }
+
+    let (_, recs) = app.get(&format!("/v1/jobs/{id}/recommendations")).await;
+    let r = &recs["recommendations"][0];
+    assert_eq!(r["method"], "achievement", "{r}");
+    assert_eq!(r["surrogate_mode"], "per_response");
+    assert_eq!(r["reference_point"]["handling"], 0.7);
+    // The aspiration is attainable under the surrogates here, so the point dominates it.
+    assert!(
+        r["predicted"]["handling"]["mean"].as_f64().unwrap() >= 0.7 - 1e-6,
+        "{r}"
+    );
+    assert!(
+        r["predicted"]["comfort"]["mean"].as_f64().unwrap() >= 0.6 - 1e-6,
+        "{r}"
+    );
+
+    // Extra ratios rebuild the per-response processes from their stored hyperparameters.
+    let (s, more) = app
+        .get(&format!("/v1/jobs/{id}/recommendations?ratios=0.6:0.4"))
+        .await;
+    assert_eq!(s, 200, "{more}");
+    let more = more["recommendations"].as_array().unwrap();
+    assert_eq!(more.len(), 1, "{more:?}");
+    assert_eq!(more[0]["ratio"]["handling"], 0.6);
+    assert_eq!(more[0]["surrogate_mode"], "per_response");
+}
