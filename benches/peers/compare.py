@@ -26,7 +26,8 @@ What it does:
 
 A method that cannot run (library not installed, sprung subcommand or criterion missing) gets a
 "not available: <reason>" cell; a call past its timeout a "timeout" cell, and the remaining seeds
-of that method at that size are skipped.
+of that method at that size (designs), or the larger n of that method on that function
+(surrogates), are skipped and shown as timeouts too.
 """
 import argparse
 import hashlib
@@ -554,7 +555,7 @@ def mark_design_targets(rows):
         if r["min_distance"] < best:
             fails.append(f"min dist {r['min_distance'] / best:.2f}x best peer")
         if r["median_seconds"] > 0.1 * ref["median_seconds"]:
-            fails.append(f"time {r['median_seconds'] / ref['median_seconds']:.2g}x {ref['method']}")
+            fails.append(f"time {r['median_seconds'] / ref['median_seconds']:.3g}x {ref['method']}")
         r["target"] = "yes" if not fails else "no: " + "; ".join(fails)
 
 
@@ -587,6 +588,7 @@ def run_surrogates(args, workers, sprung):
     import numpy as np
 
     results = []
+    timed_out = {}  # (function, method) -> the n at which it timed out
     tmp = tempfile.mkdtemp(prefix="peers-")
     try:
         for name in args.functions:
@@ -599,7 +601,13 @@ def run_surrogates(args, workers, sprung):
                 rows = []
                 for label, lib, method in FIT_METHODS:
                     row = {"function": name, "n": n, "d": d, "method": label, "library": lib, "status": "ok"}
-                    timeout = args.fit_timeout
+                    timeout = args.lib_timeout.get(lib, args.fit_timeout)
+                    if (name, label) in timed_out:
+                        # a larger n only takes longer: not tried again
+                        row.update(status="timeout", reason=f"skipped: > {timeout:g} s at n = {timed_out[(name, label)]}", timeout_seconds=timeout)
+                        log(f"fit {name} n={n} {label}: " + describe(row, "nrmse"))
+                        rows.append(row)
+                        continue
                     if lib == "sprung":
                         if sprung["error"]:
                             status, reply = "na", sprung["error"]
@@ -634,6 +642,8 @@ def run_surrogates(args, workers, sprung):
                         row["status"] = status
                         row["reason"] = reply if status != "timeout" else f"> {timeout:g} s"
                         row["timeout_seconds"] = timeout
+                        if status == "timeout":
+                            timed_out[(name, label)] = n
                     log(f"fit {name} n={n} {label}: " + describe(row, "nrmse"))
                     rows.append(row)
                 mark_fit_targets(rows)
@@ -667,7 +677,7 @@ def mark_fit_targets(rows):
                 continue  # nothing to compare with; the row says why
             ref = p["seconds"] if p["status"] == "ok" else p["timeout_seconds"]  # a timeout is a lower bound
             if r["seconds"] > factor * ref:
-                fails.append(f"time {r['seconds'] / ref:.2g}x {lib}")
+                fails.append(f"time {r['seconds'] / ref:.3g}x {lib}")
         r["target"] = "yes" if not fails else "no: " + "; ".join(fails)
 
 
@@ -784,7 +794,8 @@ def render(report):
                     L.append(f"| {r['method']} | {cell(r)} | | | | {tgt} |")
             L.append("")
     if report.get("surrogates") is not None:
-        L.append(f"### Surrogates (timeout {a['fit_timeout']:g} s a fit)")
+        extra = "".join(f", {k} {v:g} s" for k, v in a["lib_timeout"].items())
+        L.append(f"### Surrogates (timeout {a['fit_timeout']:g} s a fit{extra}; after a timeout the larger n of that method are skipped)")
         L.append("")
         L.append(f"Training points: one scipy `LatinHypercube` (plain, seed {a['train_seed']}) per n, the same for every method; "
                  f"{a['test_points']} uniform random test points (numpy `default_rng({a['test_seed']})`); inputs scaled to the unit "
@@ -854,7 +865,8 @@ def parse_args():
     p.add_argument("--design-sizes", type=parse_sizes, help="NxD,NxD,... (default 20x4,100x6,1000x10)")
     p.add_argument("--design-timeout", type=float, help="seconds per design call (default 300, quick 20)")
     p.add_argument("--train-sizes", help="n,n,... (default 20,50,200,1000; quick 20,50,200)")
-    p.add_argument("--fit-timeout", type=float, help="seconds per fit (default 300, quick 60)")
+    p.add_argument("--fit-timeout", type=float, help="seconds per fit (default 300, quick 30)")
+    p.add_argument("--lib-timeout", default="", help="per-library fit timeouts overriding --fit-timeout, e.g. scikit-learn=600,smt=120 (libraries: scikit-learn, smt, egobox, sprung)")
     p.add_argument("--functions", default="branin,hartmann6,borehole")
     p.add_argument("--test-points", type=int, default=2000)
     p.add_argument("--train-seed", type=int, default=2026)
@@ -870,7 +882,8 @@ def parse_args():
     a.design_sizes = a.design_sizes or [(20, 4), (100, 6), (1000, 10)]
     a.design_timeout = a.design_timeout if a.design_timeout is not None else (20.0 if q else 300.0)
     a.train_sizes = [int(v) for v in (a.train_sizes or ("20,50,200" if q else "20,50,200,1000")).split(",")]
-    a.fit_timeout = a.fit_timeout if a.fit_timeout is not None else (60.0 if q else 300.0)
+    a.fit_timeout = a.fit_timeout if a.fit_timeout is not None else (30.0 if q else 300.0)
+    a.lib_timeout = {k.strip(): float(v) for k, _, v in (part.partition("=") for part in a.lib_timeout.split(",") if part)}
     a.functions = [f for f in a.functions.split(",") if f]
     for f in a.functions:
         if f not in FUNCTIONS:
