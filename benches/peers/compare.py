@@ -759,7 +759,7 @@ def render(report):
     m = report["machine"]
     L = []
     L.append(f"Run of {report['date']} ({'QUICK run: fewer seeds, sizes and short timeouts; not for comparison' if a['quick'] else 'full run'}), "
-             f"`bash benches/peers/run.sh{' --quick' if a['quick'] else ''}`, {report['duration_s'] / 60:.1f} min in all.")
+             f"`{report['command']}`, {report['duration_s'] / 60:.1f} min in all.")
     L.append("")
     L.append(f"Machine: {m['nproc']} CPUs (`nproc`), {m['cpu']}, {m['memory']} RAM, Linux {m['kernel']}, CPython {m['python']}; "
              "shared with other work, so times are indicative. Every library with its default threading.")
@@ -777,7 +777,13 @@ def render(report):
                  "the seeds. Peers are timed around the library call alone; sprung as the whole `sprung design` process "
                  f"(it includes process start: `sprung design --samples 3 --dims 1` takes {fmt_time(report['sprung'].get('startup_s')) or 'n/a'}). "
                  "Target (sprung rows): min distance at least the best peer's, in at most a tenth of the time of the fastest "
-                 "peer that reaches the best peer's min distance (meant for `maximin`; shown for every criterion).")
+                 "peer that reaches the best peer's min distance (meant for `maximin`; shown for every criterion). "
+                 "Settings: scipy `LatinHypercube(d, optimization=None|'random-cd', rng=seed)`; pyDOE3 `lhs(D, samples=N, "
+                 "criterion='maximin', seed=seed)` with `iterations` at its default (5); pymoo `sampling_lhs(N, D, "
+                 "criterion=criterion_maxmin)` with `n_iter` at its default (50); SMT `LHS(criterion='ese', seed=seed)`; "
+                 "egobox `lhs(xspecs, N, seed=seed)` (egobox 1.0 has no `Lhs(kind=LhsKind.Optimized)` any more; `lhs` is "
+                 "its optimised, ESE, design); `sprung design --samples N --dims D --criterion C --seed S` (default "
+                 "10 000 maximin swaps).")
         L.append("")
         for n, d in a["design_sizes"]:
             L.append(f"**N = {n}, D = {d}**")
@@ -943,6 +949,7 @@ def main():
         workers[lib] = Worker(lib, entry.get("error"))
     report = {
         "date": time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime(started)),
+        "command": " ".join(["benches/peers/compare.py", *sys.argv[1:]]),
         "machine": machine(),
         "versions": versions(status),
         "sprung": {k: v for k, v in sprung.items() if k != "error"} | {"error": sprung["error"]},
