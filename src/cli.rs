@@ -48,14 +48,14 @@ enum Command {
         /// Number of dimensions.
         #[arg(long, value_parser = clap::value_parser!(u64).range(1..=1_000))]
         dims: u64,
-        /// maximin (optimised), random or centered.
+        /// maximin, correlation or discrepancy (optimised by ESE), random or centered.
         #[arg(long, default_value = "maximin")]
         criterion: String,
         /// Seed of the ChaCha8 generator.
         #[arg(long, default_value_t = 0)]
         seed: u64,
-        /// Candidate swaps of the maximin optimiser.
-        #[arg(long, default_value_t = 10_000)]
+        /// Most candidate exchanges the ESE optimiser evaluates (its run time is proportional).
+        #[arg(long, default_value_t = DESIGN_ITERATIONS)]
         iterations: usize,
         /// Real-unit bounds per dimension: lo:hi,lo:hi,...
         #[arg(long)]
@@ -177,6 +177,11 @@ fn open_existing(path: &std::path::Path) -> anyhow::Result<Db> {
     Db::open(path).with_context(|| format!("opening {}", path.display()))
 }
 
+/// The `design` command's default optimiser budget, in candidate exchanges: in a release build
+/// about 0.4 s of CPU for a 1000 × 10 maximin design (0.3 s discrepancy, 10 ms correlation),
+/// where it beats SMT's ESE defaults (30 000 candidates at d = 10) on the smallest distance.
+pub const DESIGN_ITERATIONS: usize = 100_000;
+
 /// The `design` command's output: a header `x1,...,xD` and one row per point.
 pub fn design_csv(
     samples: usize,
@@ -189,7 +194,8 @@ pub fn design_csv(
     use crate::core::doe::{Dimension, LhsCriterion, LhsSettings, Space, latin_hypercube};
     let Some(criterion) = LhsCriterion::from_name(criterion) else {
         bail!(
-            "--criterion '{criterion}' is not one of: maximin, random, centered (correlation and discrepancy are not implemented yet)"
+            "--criterion '{criterion}' is not one of: {}",
+            LhsCriterion::NAMES
         );
     };
     let space = match bounds {

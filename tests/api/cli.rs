@@ -43,6 +43,56 @@ fn design_prints_a_stratified_csv_in_the_unit_cube_or_within_the_bounds() {
     }
 }
 
+fn assert_stratified(pts: &[Vec<f64>], n: usize, d: usize) {
+    assert_eq!(pts.len(), n);
+    for k in 0..d {
+        let strata: HashSet<i64> = pts
+            .iter()
+            .map(|p| (p[k] * n as f64).floor() as i64)
+            .filter(|s| (0..n as i64).contains(s))
+            .collect();
+        assert_eq!(strata.len(), n, "dimension {k}");
+    }
+}
+
+#[test]
+fn correlation_designs_are_stratified_csv() {
+    let (ok, out, err) = sprung(&[
+        "design",
+        "--samples",
+        "30",
+        "--dims",
+        "5",
+        "--criterion",
+        "correlation",
+        "--seed",
+        "3",
+    ]);
+    assert!(ok, "{err}");
+    assert_eq!(out.lines().next(), Some("x1,x2,x3,x4,x5"));
+    assert_stratified(&rows(&out), 30, 5);
+}
+
+#[test]
+fn discrepancy_designs_are_stratified_csv() {
+    let (ok, out, err) = sprung(&[
+        "design",
+        "--samples",
+        "25",
+        "--dims",
+        "3",
+        "--criterion",
+        "discrepancy",
+        "--seed",
+        "4",
+        "--iterations",
+        "5000",
+    ]);
+    assert!(ok, "{err}");
+    assert_eq!(out.lines().next(), Some("x1,x2,x3"));
+    assert_stratified(&rows(&out), 25, 3);
+}
+
 #[test]
 fn bad_design_arguments_exit_non_zero_with_one_clear_line() {
     for (args, expect) in [
@@ -82,9 +132,9 @@ fn bad_design_arguments_exit_non_zero_with_one_clear_line() {
                 "--dims",
                 "2",
                 "--criterion",
-                "discrepancy",
+                "entropy",
             ],
-            "is not one of: maximin, random, centered",
+            "'entropy' is not one of: maximin, correlation, discrepancy, random, centered",
         ),
         (
             vec!["check", "--db", "/nonexistent/x.db"],

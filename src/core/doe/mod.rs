@@ -3,5 +3,8 @@
 pub mod lhs;
 pub mod space;
 
-pub use lhs::{LhsCriterion, LhsSettings, latin_hypercube, maximin_phi_p, min_pairwise_distance};
+pub use lhs::{
+    LhsCriterion, LhsSettings, centered_l2_discrepancy, extend_design, latin_hypercube,
+    max_abs_column_correlation, maximin_phi_p, min_pairwise_distance,
+};
 pub use space::{Dimension, Space, SpaceError};
