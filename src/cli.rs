@@ -182,6 +182,10 @@ fn open_existing(path: &std::path::Path) -> anyhow::Result<Db> {
 /// where it beats SMT's ESE defaults (30 000 candidates at d = 10) on the smallest distance.
 pub const DESIGN_ITERATIONS: usize = 100_000;
 
+/// Most points of a maximin or discrepancy design: their optimisers keep `n × n` matrices
+/// (1.6 GB for maximin at this size).
+pub const MAX_OPTIMISED_SAMPLES: usize = 10_000;
+
 /// The `design` command's output: a header `x1,...,xD` and one row per point.
 pub fn design_csv(
     samples: usize,
@@ -198,6 +202,18 @@ pub fn design_csv(
             LhsCriterion::NAMES
         );
     };
+    if matches!(criterion, LhsCriterion::Maximin | LhsCriterion::Discrepancy)
+        && samples > MAX_OPTIMISED_SAMPLES
+    {
+        bail!(
+            "--samples {samples} is above {MAX_OPTIMISED_SAMPLES}, the most the {} optimiser plans (it keeps n x n matrices); use --criterion correlation, random or centered",
+            if criterion == LhsCriterion::Maximin {
+                "maximin"
+            } else {
+                "discrepancy"
+            }
+        );
+    }
     let space = match bounds {
         None => None,
         Some(text) => {

@@ -137,6 +137,10 @@ fn bad_design_arguments_exit_non_zero_with_one_clear_line() {
             "'entropy' is not one of: maximin, correlation, discrepancy, random, centered",
         ),
         (
+            vec!["design", "--samples", "20000", "--dims", "2"],
+            "--samples 20000 is above 10000, the most the maximin optimiser plans",
+        ),
+        (
             vec!["check", "--db", "/nonexistent/x.db"],
             "no database at /nonexistent/x.db",
         ),

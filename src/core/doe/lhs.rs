@@ -199,20 +199,17 @@ fn to_rows(cols: &[Vec<f64>], n: usize) -> Vec<Vec<f64>> {
         .collect()
 }
 
-/// Runs ESE on the settings' criterion (nothing for random and centred designs).
+/// Runs ESE on the settings' criterion (nothing for random and centred designs). With one
+/// dimension every pairing gives the same set of points, so there is nothing to optimise.
 fn optimise(settings: &LhsSettings, cols: &mut [Vec<f64>], rows: &[usize], rng: &mut ChaCha8Rng) {
-    if rows.len() < 2 || cols.is_empty() || settings.iterations == 0 {
+    if rows.len() < 2 || cols.len() < 2 || settings.iterations == 0 {
         return;
     }
     let budget = settings.iterations;
     match settings.criterion {
         LhsCriterion::Random | LhsCriterion::Centered => {}
         LhsCriterion::Maximin => ese(&mut PhiP::new(cols), cols, rows, budget, rng),
-        LhsCriterion::Correlation => {
-            if cols.len() > 1 {
-                ese(&mut Correlation::new(cols), cols, rows, budget, rng)
-            }
-        }
+        LhsCriterion::Correlation => ese(&mut Correlation::new(cols), cols, rows, budget, rng),
         LhsCriterion::Discrepancy => ese(&mut Cl2::new(cols), cols, rows, budget, rng),
     }
 }
