@@ -54,6 +54,18 @@ fn bench(c: &mut Criterion) {
         b.iter(|| latin_hypercube(black_box(&plan)))
     });
 
+    // One ESE run at the `design` command's default budget.
+    let ese_plan = LhsSettings {
+        samples: 100,
+        dims: 6,
+        criterion: LhsCriterion::Maximin,
+        iterations: sprung::cli::DESIGN_ITERATIONS,
+        seed: 2025,
+    };
+    c.bench_function("lhs_ese_maximin_100x6", |b| {
+        b.iter(|| latin_hypercube(black_box(&ese_plan)))
+    });
+
     let x = latin_hypercube(&plan);
     let responses: Vec<Vec<f64>> = x
         .iter()
