@@ -21,7 +21,7 @@
 //!   then falls slowly (`T *= 0.9`) until `a < 0.1` again;
 //! - the best design seen is returned, so the result is never worse than the starting design.
 //!
-//! Defaults, from the paper (section 3.3): `J = n_e / 5` capped at 50 (at least 1), where
+//! Defaults, from the paper: `J = n_e / 5` capped at 50 (at least 1), where
 //! `n_e = r(r-1)/2` is the number of distinct exchanges in a column of `r` swappable rows;
 //! `M = 2 n_e d / J` capped at 100; `T0 = 0.005 × criterion of the starting design`; the
 //! multipliers 0.8, 0.9, 0.7 and the ratios 0.1, 0.8. The paper stops after a fixed number of
