@@ -896,15 +896,15 @@ components:
             (`--max-samples`, default 200, never above 1000); more answer 422.
         criterion:
           type: [string, "null"]
-          enum: [maximin, random, centered, null]
+          enum: [maximin, correlation, discrepancy, random, centered, null]
           default: maximin
-          description: "`maximin` optimises the design for its smallest inter-point distance; `random` keeps the first draw (a random point in each stratum); `centered` puts every point at the centre of its strata."
+          description: "`maximin` optimises the design for its smallest inter-point distance (Morris-Mitchell φ_p), `correlation` for the smallest sum of squared column correlations, `discrepancy` for the smallest centred L2 discrepancy, each by the enhanced stochastic evolutionary algorithm (Jin, Chen and Sudjianto 2005); `random` keeps the first draw (a random point in each stratum); `centered` puts every point at the centre of its strata. Every design has one point per stratum in every dimension."
         iterations:
           type: [integer, "null"]
           minimum: 0
           maximum: 1000000
           default: 10000
-          description: Plan optimiser swaps.
+          description: Candidate exchanges the plan optimiser evaluates (its budget).
         seed:
           type: [integer, "null"]
           minimum: 0
@@ -1117,7 +1117,7 @@ components:
           maximum: 1000
         criterion:
           type: string
-          enum: [maximin, random, centered]
+          enum: [maximin, correlation, discrepancy, random, centered]
         iterations:
           type: integer
           minimum: 0

@@ -125,7 +125,7 @@ pub struct PlanRequest {
     /// Number of samples (default 20).
     #[serde(default, deserialize_with = "whole_number")]
     pub samples: Option<u64>,
-    /// `maximin` (default) or `random`.
+    /// `maximin` (default), `correlation`, `discrepancy`, `random` or `centered`.
     pub criterion: Option<String>,
     /// Optimiser swaps (default 10 000, the paper's).
     #[serde(default, deserialize_with = "whole_number")]
@@ -272,7 +272,7 @@ pub struct JobSpec {
     pub vehicle: BTreeMap<String, f64>,
     /// Number of samples.
     pub samples: u64,
-    /// `maximin` or `random`.
+    /// `maximin`, `correlation`, `discrepancy`, `random` or `centered`.
     pub criterion: String,
     /// Plan optimiser swaps.
     pub iterations: u64,
@@ -677,7 +677,7 @@ impl JobRequest {
         if LhsCriterion::from_name(&criterion).is_none() {
             return err(
                 "plan.criterion",
-                format!("'{criterion}' is not one of: maximin, random, centered"),
+                format!("'{criterion}' is not one of: {}", LhsCriterion::NAMES),
             );
         }
         let iterations = plan.iterations.unwrap_or(10_000);

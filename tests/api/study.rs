@@ -254,7 +254,7 @@ async fn levels_integer_log_and_fixed_parameters_plan_and_recommend_only_allowed
             {"name": "rear_damping_n_s_per_m", "scale": "integer", "low": 1500, "high": 1510},
             {"name": "rear_spring_stiffness_n_per_m", "value": 30000}
         ],
-        "plan": {"samples": 20, "seed": 11, "iterations": 2000},
+        "plan": {"samples": 20, "seed": 11, "iterations": 2000, "criterion": "correlation"},
         "ratios": [{"handling": 0.8, "comfort": 0.2}, {"handling": 0.2, "comfort": 0.8}],
         "surrogate": {"starts": 3}
     });
@@ -323,7 +323,7 @@ async fn per_response_surrogates_and_the_achievement_method_are_served_and_rebui
     let (app, _dir) = spawn_app().await;
     let body = serde_json::json!({
         "model": "ev-cornering",
-        "plan": {"samples": 16, "seed": 5, "iterations": 2000},
+        "plan": {"samples": 16, "seed": 5, "iterations": 2000, "criterion": "discrepancy"},
         "ratios": [{"handling": 0.8, "comfort": 0.2}],
         "surrogate": {"starts": 3, "mode": "per_response"},
         "recommendation_method": "achievement",
