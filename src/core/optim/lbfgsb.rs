@@ -1,0 +1,281 @@
+//! Box-constrained quasi-Newton minimisation: a projected limited-memory BFGS in the manner of
+//! Kim, Sra and Dhillon ("Tackling box-constrained optimization via a new projected
+//! quasi-Newton approach", SIAM J. Sci. Comput. 32(6), 2010). Each iteration fixes the
+//! variables that sit on a bound with the gradient pushing outwards, takes the L-BFGS direction
+//! (two-loop recursion) in the remaining ones, and backtracks along the projected path
+//! `P(x + a d)` until the Armijo condition holds.
+//!
+//! This is simpler than Byrd, Lu and Nocedal's L-BFGS-B (no generalised Cauchy point, no
+//! subspace minimisation with the compact representation) but shares its stopping rules, which
+//! are scipy's defaults and so scikit-learn's: stop when the relative decrease of `f` is below
+//! `ftol` or the projected gradient is below `gtol` in every coordinate. On the smooth,
+//! low-dimensional likelihoods it serves (at most a few tens of variables) it converges in a
+//! few tens of iterations, several times fewer evaluations than the spectral projected
+//! gradient in `bounded.rs`, which matters when one evaluation is a Cholesky of 1000 points.
+
+use super::bounded::BoundedResult;
+
+/// Settings of [`minimize_lbfgsb`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LbfgsbSettings {
+    /// Correction pairs kept (scipy's `maxcor`, default 10).
+    pub memory: usize,
+    /// Iteration limit.
+    pub max_iter: usize,
+    /// Stop when `(f_old - f_new) / max(|f_old|, |f_new|, 1) <= ftol` (scipy's `ftol`,
+    /// `factr * eps` = 2.2e-9 by default).
+    pub ftol: f64,
+    /// Stop when every projected gradient component `|P(x - g) - x|` is at most `gtol`
+    /// (scipy's `pgtol`, 1e-5 by default).
+    pub gtol: f64,
+}
+
+impl Default for LbfgsbSettings {
+    fn default() -> Self {
+        Self {
+            memory: 10,
+            max_iter: 200,
+            ftol: 2.220_446_049_250_313e-9,
+            gtol: 1e-5,
+        }
+    }
+}
+
+/// Sufficient-decrease constant of the Armijo backtracking.
+const ARMIJO: f64 = 1e-4;
+/// Backtracking halvings before the iteration is abandoned.
+const MAX_BACKTRACKS: usize = 40;
+
+fn dot(a: &[f64], b: &[f64]) -> f64 {
+    a.iter().zip(b).map(|(x, y)| x * y).sum()
+}
+
+fn projected_gradient_norm(x: &[f64], g: &[f64], lo: &[f64], hi: &[f64]) -> f64 {
+    (0..x.len())
+        .map(|i| ((x[i] - g[i]).clamp(lo[i], hi[i]) - x[i]).abs())
+        .fold(0.0, f64::max)
+}
+
+/// Minimises `f` over the box `[lo, hi]` from `x0` (projected onto the box first).
+///
+/// `f` returns the value and gradient, or `None` where it cannot be evaluated (for example a
+/// kernel matrix that is not positive definite); the line search backs off from such points.
+/// Returns `None` only when `f` cannot be evaluated at the (projected) start.
+pub fn minimize_lbfgsb<F>(
+    mut f: F,
+    x0: &[f64],
+    lo: &[f64],
+    hi: &[f64],
+    settings: &LbfgsbSettings,
+) -> Option<BoundedResult>
+where
+    F: FnMut(&[f64]) -> Option<(f64, Vec<f64>)>,
+{
+    let n = x0.len();
+    let mut x: Vec<f64> = (0..n).map(|i| x0[i].clamp(lo[i], hi[i])).collect();
+    let (mut fx, mut g) = f(&x)?;
+    if !fx.is_finite() || g.iter().any(|v| !v.is_finite()) {
+        return None;
+    }
+    let mut s_hist: Vec<Vec<f64>> = Vec::new();
+    let mut y_hist: Vec<Vec<f64>> = Vec::new();
+    let mut rho_hist: Vec<f64> = Vec::new();
+    let mut iterations = 0;
+    while iterations < settings.max_iter {
+        if projected_gradient_norm(&x, &g, lo, hi) <= settings.gtol {
+            break;
+        }
+        iterations += 1;
+        // Variables held on their bound this iteration: the gradient points out of the box.
+        let active: Vec<bool> = (0..n)
+            .map(|i| (x[i] <= lo[i] && g[i] > 0.0) || (x[i] >= hi[i] && g[i] < 0.0))
+            .collect();
+        let mask = |v: &mut [f64]| {
+            for (vi, a) in v.iter_mut().zip(&active) {
+                if *a {
+                    *vi = 0.0;
+                }
+            }
+        };
+        // Two-loop recursion on the free variables.
+        let mut q = g.clone();
+        mask(&mut q);
+        let m = s_hist.len();
+        let mut a = vec![0.0; m];
+        for k in (0..m).rev() {
+            let mut s = s_hist[k].clone();
+            mask(&mut s);
+            a[k] = rho_hist[k] * dot(&s, &q);
+            for i in 0..n {
+                if !active[i] {
+                    q[i] -= a[k] * y_hist[k][i];
+                }
+            }
+        }
+        let gamma = match m {
+            0 => {
+                // First step: a unit move in the largest coordinate, like scipy's first step.
+                let gmax = q.iter().fold(0.0f64, |acc, v| acc.max(v.abs()));
+                if gmax > 0.0 { 1.0 / gmax } else { 1.0 }
+            }
+            _ => {
+                let (s, y) = (&s_hist[m - 1], &y_hist[m - 1]);
+                dot(s, y) / dot(y, y)
+            }
+        };
+        for v in q.iter_mut() {
+            *v *= gamma;
+        }
+        for k in 0..m {
+            let b = rho_hist[k] * dot(&y_hist[k], &q);
+            for i in 0..n {
+                if !active[i] {
+                    q[i] += (a[k] - b) * s_hist[k][i];
+                }
+            }
+        }
+        let mut d: Vec<f64> = q.iter().map(|v| -v).collect();
+        mask(&mut d);
+        if dot(&d, &g) >= 0.0 {
+            // Not a descent direction (curvature information gone stale near a bound):
+            // forget it and take the scaled steepest descent step.
+            s_hist.clear();
+            y_hist.clear();
+            rho_hist.clear();
+            let gmax = g.iter().fold(0.0f64, |acc, v| acc.max(v.abs()));
+            d = g.iter().map(|v| -v / gmax.max(1e-300)).collect();
+            mask(&mut d);
+        }
+        // Projected backtracking: accept the first P(x + a d) with sufficient decrease.
+        let mut step = 1.0;
+        let mut accepted = None;
+        for _ in 0..MAX_BACKTRACKS {
+            let xn: Vec<f64> = (0..n)
+                .map(|i| (x[i] + step * d[i]).clamp(lo[i], hi[i]))
+                .collect();
+            let decrease: f64 = (0..n).map(|i| g[i] * (xn[i] - x[i])).sum();
+            if let Some((fnew, gnew)) = f(&xn)
+                && fnew.is_finite()
+                && gnew.iter().all(|v| v.is_finite())
+                && fnew <= fx + ARMIJO * decrease
+            {
+                accepted = Some((xn, fnew, gnew));
+                break;
+            }
+            step *= 0.5;
+        }
+        let Some((xn, fnew, gnew)) = accepted else {
+            break;
+        };
+        let s: Vec<f64> = xn.iter().zip(&x).map(|(a, b)| a - b).collect();
+        let y: Vec<f64> = gnew.iter().zip(&g).map(|(a, b)| a - b).collect();
+        let sy = dot(&s, &y);
+        // Keep the pair only with positive curvature (BFGS update stays positive definite).
+        if sy > 1e-10 * dot(&y, &y).max(1e-300) {
+            if s_hist.len() == settings.memory.max(1) {
+                s_hist.remove(0);
+                y_hist.remove(0);
+                rho_hist.remove(0);
+            }
+            s_hist.push(s);
+            y_hist.push(y);
+            rho_hist.push(1.0 / sy);
+        }
+        let f_old = fx;
+        x = xn;
+        fx = fnew;
+        g = gnew;
+        if (f_old - fx) <= settings.ftol * f_old.abs().max(fx.abs()).max(1.0) {
+            break;
+        }
+    }
+    Some(BoundedResult {
+        x,
+        value: fx,
+        iterations,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn rosenbrock(x: &[f64]) -> Option<(f64, Vec<f64>)> {
+        let (a, b) = (x[0], x[1]);
+        Some((
+            (1.0 - a).powi(2) + 100.0 * (b - a * a).powi(2),
+            vec![
+                -2.0 * (1.0 - a) - 400.0 * a * (b - a * a),
+                200.0 * (b - a * a),
+            ],
+        ))
+    }
+
+    fn tight() -> LbfgsbSettings {
+        LbfgsbSettings {
+            max_iter: 1_000,
+            ftol: 0.0,
+            gtol: 1e-9,
+            ..LbfgsbSettings::default()
+        }
+    }
+
+    #[test]
+    fn finds_the_rosenbrock_minimum_inside_the_box() {
+        let r = minimize_lbfgsb(
+            rosenbrock,
+            &[-1.2, 1.0],
+            &[-2.0, -2.0],
+            &[2.0, 2.0],
+            &tight(),
+        )
+        .unwrap();
+        // The minimum (1, 1) is interior; at gtol 1e-9 the iterate is within ~1e-8 of it.
+        assert!(
+            (r.x[0] - 1.0).abs() < 1e-6 && (r.x[1] - 1.0).abs() < 1e-6,
+            "{:?} after {} iterations",
+            r.x,
+            r.iterations
+        );
+        assert!(r.iterations < 100, "{} iterations", r.iterations);
+    }
+
+    #[test]
+    fn finds_the_rosenbrock_minimum_on_an_active_bound() {
+        // With x ≤ 0.5 the minimum lies on the bound x = 0.5: there f = 0.25 + 100 (y - 0.25)²
+        // in y, so y = 0.25, and ∂f/∂x = -2(1 - 0.5) - 400·0.5·0 = -1 < 0 pushes out of the box
+        // (the KKT condition of an upper bound).
+        let r = minimize_lbfgsb(
+            rosenbrock,
+            &[-1.2, 1.0],
+            &[-2.0, -2.0],
+            &[0.5, 2.0],
+            &tight(),
+        )
+        .unwrap();
+        assert_eq!(r.x[0], 0.5);
+        assert!((r.x[1] - 0.25).abs() < 1e-7, "{:?}", r.x);
+        assert!((r.value - 0.25).abs() < 1e-12, "{}", r.value);
+    }
+
+    #[test]
+    fn finds_the_minimum_at_a_corner() {
+        // min (x-3)² + (y+1)² on [0,1]²: the projection of (3,-1) is (1,0).
+        let f = |x: &[f64]| {
+            Some((
+                (x[0] - 3.0).powi(2) + (x[1] + 1.0).powi(2),
+                vec![2.0 * (x[0] - 3.0), 2.0 * (x[1] + 1.0)],
+            ))
+        };
+        let r = minimize_lbfgsb(f, &[0.5, 0.5], &[0.0, 0.0], &[1.0, 1.0], &tight()).unwrap();
+        assert_eq!(r.x, vec![1.0, 0.0]);
+    }
+
+    #[test]
+    fn backs_off_from_points_where_the_objective_fails() {
+        // f undefined for x > 1.5; the minimum of (x-1)² is inside the defined part.
+        let f = |x: &[f64]| (x[0] <= 1.5).then(|| ((x[0] - 1.0).powi(2), vec![2.0 * (x[0] - 1.0)]));
+        let r = minimize_lbfgsb(f, &[-3.0], &[-5.0], &[5.0], &tight()).unwrap();
+        assert!((r.x[0] - 1.0).abs() < 1e-8, "{:?}", r.x);
+    }
+}
