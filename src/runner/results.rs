@@ -59,6 +59,7 @@ fn gp_settings(spec: &JobSpec) -> GpSettings {
         seed: spec.seed ^ 0x5eed_5eed,
         nugget: SIMULATION_NUGGET,
         max_iter: 200,
+        ..GpSettings::default()
     }
 }
 

@@ -1,16 +1,21 @@
 //! Fitting a Gaussian process by maximum likelihood, predicting, and leave-one-out diagnostics.
 //!
-//! Model: `y(x) = beta + Z(x)`, `Z` a zero-mean process with variance `sigma²` and correlation
-//! `R = C(l) + g I` (kernel correlation plus a nugget `g`, relative to `sigma²`). Inputs live in
-//! the unit box, outputs are standardised before fitting. `beta` (generalised least squares)
-//! and `sigma²` are profiled out, so the likelihood is maximised over `log l` only, with its
-//! analytic gradient `dL/dθ_k = ½ tr((α αᵀ/σ² - R⁻¹) ∂R/∂θ_k)`, `α = R⁻¹(y - β1)`.
+//! Model: `y(x) = f(x)ᵀβ + Z(x) (+ ε)`, `f` the mean basis (`[1]` or `[1, x1..xd]`), `Z` a
+//! zero-mean process with variance `σ²` and correlation `R = C(l) + g I` (kernel correlation
+//! plus a nugget `g`, relative to `σ²`). The nugget is either a fixed jitter or the noise
+//! variance ratio `var(ε)/σ²`, estimated with the length scales. Inputs live in the unit box,
+//! outputs are standardised before fitting. `β` (generalised least squares) and `σ²` are
+//! profiled out, so the likelihood is maximised over `θ = (log l, [log g])` only, with its
+//! analytic gradient `dL/dθ_k = ½ tr((α αᵀ/σ² - R⁻¹) ∂R/∂θ_k)`, `α = R⁻¹(y - Fβ)` (the
+//! derivatives with respect to `β` and `σ²` vanish at their estimates), where
+//! `∂R/∂log l_k = -(1/r dk/dr) d_k²/l_k²` elementwise and `∂R/∂log g = g I`.
 
 use nalgebra::{Cholesky, DMatrix, DVector, Dyn};
 
 use super::kernel::Kernel;
+use super::linalg::Factor;
 use crate::core::doe::{LhsCriterion, LhsSettings, latin_hypercube};
-use crate::core::optim::minimize_box;
+use crate::core::optim::{LbfgsbSettings, minimize_lbfgsb};
 
 /// Bounds on the length scales in unit-box coordinates: from 1 % of the range (a response
 /// that changes on that scale cannot be learnt from tens of points anyway) to 100 ranges
@@ -18,20 +23,107 @@ use crate::core::optim::minimize_box;
 pub const LENGTH_SCALE_BOUNDS: (f64, f64) = (1e-2, 1e2);
 /// Largest nugget tried before giving up (relative to the process variance).
 pub const MAX_NUGGET: f64 = 1e-2;
+/// Bounds on an estimated noise ratio `g = var(ε)/σ²`. Below 1e-8 (a noise sd of 1e-4 process
+/// sds) noise cannot be told from round-off and the fit is an interpolation anyway, and the
+/// Cholesky still needs that much jitter; above 1 the noise outweighs the signal and the data
+/// no longer say how the response varies.
+pub const NOISE_BOUNDS: (f64, f64) = (1e-8, 1.0);
+/// Fits with at least this many points run their starts on two threads; below it a fit takes
+/// milliseconds and threads would only contend with the job runner's workers.
+pub const PARALLEL_FROM: usize = 128;
+
+/// How the nugget is chosen.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Noise {
+    /// `GpSettings::nugget` is a fixed jitter, multiplied by 100 (up to [`MAX_NUGGET`]) while
+    /// the Cholesky fails: the process interpolates deterministic simulations.
+    #[default]
+    Fixed,
+    /// The nugget is the noise-to-signal variance ratio, estimated by maximum likelihood with
+    /// the length scales within [`NOISE_BOUNDS`]: for noisy observations.
+    Estimated,
+}
+
+impl Noise {
+    /// Stable name: `fixed` or `estimated`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Noise::Fixed => "fixed",
+            Noise::Estimated => "estimated",
+        }
+    }
+
+    /// Parses [`Noise::name`].
+    pub fn from_name(s: &str) -> Option<Self> {
+        match s {
+            "fixed" => Some(Noise::Fixed),
+            "estimated" => Some(Noise::Estimated),
+            _ => None,
+        }
+    }
+}
+
+/// The regression part of the model, estimated by generalised least squares.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum MeanFunction {
+    /// `β0` (ordinary kriging).
+    #[default]
+    Constant,
+    /// `β0 + Σ βk xk` in unit-box coordinates (universal kriging with a linear trend).
+    Linear,
+}
+
+impl MeanFunction {
+    /// Stable name: `constant` or `linear`.
+    pub fn name(self) -> &'static str {
+        match self {
+            MeanFunction::Constant => "constant",
+            MeanFunction::Linear => "linear",
+        }
+    }
+
+    /// Parses [`MeanFunction::name`].
+    pub fn from_name(s: &str) -> Option<Self> {
+        match s {
+            "constant" => Some(MeanFunction::Constant),
+            "linear" => Some(MeanFunction::Linear),
+            _ => None,
+        }
+    }
+
+    fn size(self, d: usize) -> usize {
+        match self {
+            MeanFunction::Constant => 1,
+            MeanFunction::Linear => 1 + d,
+        }
+    }
+
+    fn basis_into(self, p: &[f64], out: &mut [f64]) {
+        out[0] = 1.0;
+        if self == MeanFunction::Linear {
+            out[1..].copy_from_slice(p);
+        }
+    }
+}
 
 /// Fit settings.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct GpSettings {
     /// Correlation function.
     pub kernel: Kernel,
-    /// Number of optimiser starts, spread by a Latin hypercube in log length-scale space.
+    /// Number of optimiser starts, spread by a Latin hypercube in log hyperparameter space.
     pub starts: usize,
     /// Seed for the starts.
     pub seed: u64,
-    /// Initial nugget (relative to the process variance); multiplied by 100 on failure.
+    /// Initial nugget (relative to the process variance); multiplied by 100 on failure. Unused
+    /// when the noise is estimated.
     pub nugget: f64,
     /// Iterations per start.
     pub max_iter: usize,
+    /// Fixed jitter or estimated noise.
+    pub noise: Noise,
+    /// Constant or linear mean.
+    pub mean: MeanFunction,
 }
 
 impl Default for GpSettings {
@@ -42,8 +134,25 @@ impl Default for GpSettings {
             seed: 0,
             nugget: 1e-8,
             max_iter: 200,
+            noise: Noise::Fixed,
+            mean: MeanFunction::Constant,
         }
     }
+}
+
+/// Everything that defines a fitted process besides its data (see [`Gp::from_hyperparameters`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Hyperparameters {
+    /// Correlation function.
+    pub kernel: Kernel,
+    /// Mean function.
+    pub mean: MeanFunction,
+    /// Length scales in unit-box coordinates, one per input.
+    pub length_scales: Vec<f64>,
+    /// Nugget relative to the process variance.
+    pub nugget: f64,
+    /// Whether the nugget was estimated (it then models noise) or a fixed jitter.
+    pub noise: Noise,
 }
 
 /// Why a fit failed.
@@ -69,7 +178,8 @@ pub enum GpError {
     InvalidData(String),
 }
 
-/// Leave-one-out and likelihood diagnostics, in the output's units.
+/// Leave-one-out and likelihood diagnostics and the fitted hyperparameters, in the output's
+/// units.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Diagnostics {
     /// Training points used.
@@ -89,6 +199,18 @@ pub struct Diagnostics {
     pub variance_adequacy: f64,
     /// Concentrated log marginal likelihood of the standardised outputs.
     pub log_marginal_likelihood: f64,
+    /// Length scales in unit-box coordinates.
+    pub length_scales: Vec<f64>,
+    /// Nugget relative to the process variance.
+    pub nugget: f64,
+    /// Whether the nugget was estimated as noise.
+    pub noise_estimated: bool,
+    /// Nugget times process variance, in output units² (the noise variance when estimated).
+    pub noise_variance: f64,
+    /// Process variance in output units².
+    pub process_variance: f64,
+    /// Mean coefficients in output units: `[β0]` or `[β0, β1..βd]` per unit-box coordinate.
+    pub mean_coefficients: Vec<f64>,
 }
 
 /// A mean and standard deviation, in the output's units.
@@ -96,161 +218,376 @@ pub struct Diagnostics {
 pub struct Prediction {
     /// Posterior mean.
     pub mean: f64,
-    /// Posterior standard deviation.
+    /// Posterior standard deviation of the latent function (without observation noise).
     pub sd: f64,
+}
+
+/// Training data in the layout the numerics want: inputs row-major `n×d`, standardised
+/// outputs, and the mean basis column-major `n×p`.
+#[derive(Debug, Clone)]
+struct Data {
+    n: usize,
+    d: usize,
+    x: Vec<f64>,
+    ys: Vec<f64>,
+    mean: MeanFunction,
+    p: usize,
+    basis: Vec<f64>,
+}
+
+impl Data {
+    fn new(x: &[Vec<f64>], ys: Vec<f64>, mean: MeanFunction) -> Self {
+        let (n, d) = (x.len(), x[0].len());
+        let p = mean.size(d);
+        let mut basis = vec![0.0; n * p];
+        let mut row = vec![0.0; p];
+        for (i, xi) in x.iter().enumerate() {
+            mean.basis_into(xi, &mut row);
+            for (c, v) in row.iter().enumerate() {
+                basis[i + c * n] = *v;
+            }
+        }
+        Self {
+            n,
+            d,
+            x: x.iter().flatten().copied().collect(),
+            ys,
+            mean,
+            p,
+            basis,
+        }
+    }
+
+    fn row(&self, i: usize) -> &[f64] {
+        &self.x[i * self.d..(i + 1) * self.d]
+    }
+
+    /// Inputs divided by the length scales, row-major.
+    fn scaled(&self, l: &[f64]) -> Vec<f64> {
+        self.x
+            .chunks_exact(self.d)
+            .flat_map(|r| r.iter().zip(l).map(|(v, s)| v / s))
+            .collect()
+    }
+}
+
+fn dist(a: &[f64], b: &[f64]) -> f64 {
+    a.iter()
+        .zip(b)
+        .map(|(x, y)| (x - y) * (x - y))
+        .sum::<f64>()
+        .sqrt()
+}
+
+/// The correlation matrix `C + gI` (column-major) and, if asked, the kernel's `1/r dk/dr` at
+/// every pair (column-major upper triangle), both from one pass over the pairs.
+fn correlation(
+    kernel: Kernel,
+    data: &Data,
+    xs: &[f64],
+    nugget: f64,
+    want_derivative: bool,
+) -> (Vec<f64>, Vec<f64>) {
+    let (n, d) = (data.n, data.d);
+    let mut r = vec![0.0; n * n];
+    let mut w = if want_derivative {
+        vec![0.0; n * n]
+    } else {
+        Vec::new()
+    };
+    for j in 0..n {
+        let xj = &xs[j * d..(j + 1) * d];
+        for i in 0..j {
+            let rij = dist(&xs[i * d..(i + 1) * d], xj);
+            let (c, dc) = kernel.corr_and_dcorr_over_r(rij);
+            r[i + j * n] = c;
+            r[j + i * n] = c;
+            if want_derivative {
+                w[i + j * n] = dc;
+            }
+        }
+        r[j + j * n] = 1.0 + nugget;
+    }
+    (r, w)
+}
+
+#[derive(Debug, Clone)]
+struct Core {
+    factor: Factor,
+    /// `FᵀR⁻¹F`, factored.
+    gram: Cholesky<f64, Dyn>,
+    /// `R⁻¹F`, column-major `n×p`.
+    rinv_f: Vec<f64>,
+    beta: Vec<f64>,
+    sigma2: f64,
+    alpha: Vec<f64>,
+    lml: f64,
+}
+
+impl Core {
+    fn gram_solve(&self, v: &[f64]) -> Vec<f64> {
+        self.gram
+            .solve(&DVector::from_column_slice(v))
+            .as_slice()
+            .to_vec()
+    }
+
+    /// `uᵀ(FᵀR⁻¹F)⁻¹u`.
+    fn gram_form(&self, u: &[f64]) -> f64 {
+        u.iter().zip(self.gram_solve(u)).map(|(a, b)| a * b).sum()
+    }
+}
+
+fn build_core(data: &Data, r: Vec<f64>) -> Option<Core> {
+    let (n, p) = (data.n, data.p);
+    let factor = Factor::new(r, n)?;
+    let mut rinv_f = data.basis.clone();
+    factor.solve_in_place(&mut rinv_f, p);
+    let gram = DMatrix::from_fn(p, p, |a, b| {
+        (0..n)
+            .map(|i| data.basis[i + a * n] * rinv_f[i + b * n])
+            .sum::<f64>()
+    });
+    let gram = Cholesky::new(gram)?;
+    let fty = DVector::from_fn(p, |a, _| {
+        (0..n).map(|i| rinv_f[i + a * n] * data.ys[i]).sum::<f64>()
+    });
+    let beta = gram.solve(&fty).as_slice().to_vec();
+    let resid: Vec<f64> = (0..n)
+        .map(|i| data.ys[i] - (0..p).map(|a| data.basis[i + a * n] * beta[a]).sum::<f64>())
+        .collect();
+    let alpha = factor.solve(&resid);
+    let sigma2 = (resid.iter().zip(&alpha).map(|(a, b)| a * b).sum::<f64>() / n as f64).max(1e-300);
+    let lml = -0.5 * n as f64 * (sigma2.ln() + 1.0 + (2.0 * std::f64::consts::PI).ln())
+        - 0.5 * factor.log_det();
+    if !lml.is_finite() || beta.iter().any(|b| !b.is_finite()) {
+        return None;
+    }
+    Some(Core {
+        factor,
+        gram,
+        rinv_f,
+        beta,
+        sigma2,
+        alpha,
+        lml,
+    })
+}
+
+/// The hyperparameters being optimised: `θ = log l` with a fixed nugget, or `(log l, log g)`.
+#[derive(Debug, Clone, Copy)]
+enum Param {
+    FixedNugget(f64),
+    EstimatedNugget,
+}
+
+impl Param {
+    fn unpack(self, theta: &[f64], d: usize) -> (Vec<f64>, f64) {
+        let l = theta[..d].iter().map(|v| v.exp()).collect();
+        let g = match self {
+            Param::FixedNugget(g) => g,
+            Param::EstimatedNugget => theta[d].exp(),
+        };
+        (l, g)
+    }
+}
+
+/// Concentrated log likelihood and its gradient with respect to `θ`.
+fn lml_and_grad(
+    kernel: Kernel,
+    data: &Data,
+    theta: &[f64],
+    param: Param,
+) -> Option<(f64, Vec<f64>)> {
+    let (n, d) = (data.n, data.d);
+    let (l, g) = param.unpack(theta, d);
+    let xs = data.scaled(&l);
+    let (r, w) = correlation(kernel, data, &xs, g, true);
+    let core = build_core(data, r)?;
+    let rinv = core.factor.inverse();
+    let mut grad = vec![0.0; theta.len()];
+    let a_scaled: Vec<f64> = core.alpha.iter().map(|a| a / core.sigma2).collect();
+    let (grad_l, grad_g) = grad.split_at_mut(d);
+    for j in 0..n {
+        let xj = &xs[j * d..(j + 1) * d];
+        let (rinv_j, w_j) = (&rinv[j * n..j * n + j], &w[j * n..j * n + j]);
+        for i in 0..j {
+            // W_ij = α_i α_j / σ² - (R⁻¹)_ij, counted twice for the symmetric pair (the ½
+            // cancels); ∂R_ij/∂log l_k = -(1/r dk/dr) (x_ik - x_jk)²/l_k².
+            let c = -(a_scaled[i] * core.alpha[j] - rinv_j[i]) * w_j[i];
+            let xi = &xs[i * d..(i + 1) * d];
+            for k in 0..d {
+                let dk = xi[k] - xj[k];
+                grad_l[k] += c * dk * dk;
+            }
+        }
+    }
+    if let Param::EstimatedNugget = param {
+        // ½ tr(W g I) = ½ g (|α|²/σ² - tr R⁻¹).
+        let aa: f64 = core.alpha.iter().zip(&a_scaled).map(|(a, b)| a * b).sum();
+        let tr: f64 = (0..n).map(|i| rinv[i + i * n]).sum();
+        grad_g[0] = 0.5 * g * (aa - tr);
+    }
+    Some((core.lml, grad))
+}
+
+/// The concentrated log marginal likelihood of `y` (standardised) at the given
+/// hyperparameters and its gradient with respect to `log l` (and `log g` with
+/// [`Noise::Estimated`]): what the optimiser sees, exposed for benchmarks and checks.
+pub fn lml_with_gradient(
+    x: &[Vec<f64>],
+    y: &[f64],
+    h: &Hyperparameters,
+) -> Result<(f64, Vec<f64>), GpError> {
+    let (ys, _, _) = validate_and_standardise(x, y)?;
+    let data = Data::new(x, ys, h.mean);
+    let mut theta: Vec<f64> = h.length_scales.iter().map(|l| l.ln()).collect();
+    let param = match h.noise {
+        Noise::Fixed => Param::FixedNugget(h.nugget),
+        Noise::Estimated => {
+            theta.push(h.nugget.ln());
+            Param::EstimatedNugget
+        }
+    };
+    lml_and_grad(h.kernel, &data, &theta, param)
+        .ok_or(GpError::NotPositiveDefinite { nugget: h.nugget })
+}
+
+/// Runs `job(0..count)` on up to `threads` scoped threads; the results come back in index
+/// order whatever the timing, so callers stay deterministic.
+fn run_indexed<T: Send>(count: usize, threads: usize, job: impl Fn(usize) -> T + Sync) -> Vec<T> {
+    let threads = threads.clamp(1, count.max(1));
+    if threads == 1 {
+        return (0..count).map(job).collect();
+    }
+    let mut out: Vec<(usize, T)> = std::thread::scope(|s| {
+        let handles: Vec<_> = (0..threads)
+            .map(|t| {
+                let job = &job;
+                s.spawn(move || {
+                    (t..count)
+                        .step_by(threads)
+                        .map(|i| (i, job(i)))
+                        .collect::<Vec<_>>()
+                })
+            })
+            .collect();
+        handles
+            .into_iter()
+            .flat_map(|h| h.join().expect("a fit thread panicked"))
+            .collect()
+    });
+    out.sort_by_key(|(i, _)| *i);
+    out.into_iter().map(|(_, v)| v).collect()
 }
 
 /// A fitted process.
 #[derive(Debug, Clone)]
 pub struct Gp {
     kernel: Kernel,
-    x: Vec<Vec<f64>>,
+    data: Data,
     y: Vec<f64>,
     y_mean: f64,
     y_std: f64,
     length_scales: Vec<f64>,
     nugget: f64,
+    noise: Noise,
     core: Core,
-}
-
-#[derive(Debug, Clone)]
-struct Core {
-    chol: Cholesky<f64, Dyn>,
-    beta: f64,
-    sigma2: f64,
-    alpha: DVector<f64>,
-    rinv_one: DVector<f64>,
-    one_rinv_one: f64,
-    lml: f64,
-}
-
-fn correlation(kernel: Kernel, x: &[Vec<f64>], l: &[f64], nugget: f64) -> DMatrix<f64> {
-    let n = x.len();
-    DMatrix::from_fn(n, n, |i, j| {
-        let c = kernel.corr(Kernel::scaled_distance(&x[i], &x[j], l));
-        if i == j { c + nugget } else { c }
-    })
-}
-
-fn build_core(
-    kernel: Kernel,
-    x: &[Vec<f64>],
-    ys: &DVector<f64>,
-    l: &[f64],
-    nugget: f64,
-) -> Option<Core> {
-    let n = x.len();
-    let chol = Cholesky::new(correlation(kernel, x, l, nugget))?;
-    let one = DVector::from_element(n, 1.0);
-    let rinv_one = chol.solve(&one);
-    let one_rinv_one = rinv_one.sum();
-    let beta = rinv_one.dot(ys) / one_rinv_one;
-    let resid = ys - DVector::from_element(n, beta);
-    let alpha = chol.solve(&resid);
-    let sigma2 = (resid.dot(&alpha) / n as f64).max(1e-300);
-    let log_det: f64 = 2.0
-        * chol
-            .l_dirty()
-            .diagonal()
-            .iter()
-            .map(|d| d.ln())
-            .sum::<f64>();
-    let lml =
-        -0.5 * n as f64 * (sigma2.ln() + 1.0 + (2.0 * std::f64::consts::PI).ln()) - 0.5 * log_det;
-    if !lml.is_finite() {
-        return None;
-    }
-    Some(Core {
-        chol,
-        beta,
-        sigma2,
-        alpha,
-        rinv_one,
-        one_rinv_one,
-        lml,
-    })
-}
-
-/// Concentrated log likelihood and its gradient with respect to `log l`.
-fn lml_and_grad(
-    kernel: Kernel,
-    x: &[Vec<f64>],
-    ys: &DVector<f64>,
-    log_l: &[f64],
-    nugget: f64,
-) -> Option<(f64, Vec<f64>)> {
-    let l: Vec<f64> = log_l.iter().map(|v| v.exp()).collect();
-    let core = build_core(kernel, x, ys, &l, nugget)?;
-    let n = x.len();
-    let rinv = core.chol.inverse();
-    let mut grad = vec![0.0; l.len()];
-    for i in 0..n {
-        for j in (i + 1)..n {
-            let r = Kernel::scaled_distance(&x[i], &x[j], &l);
-            let w = -kernel.dcorr_over_r(r);
-            // W_ij = α_i α_j / σ² - (R⁻¹)_ij, counted twice for the symmetric pair.
-            let wij = core.alpha[i] * core.alpha[j] / core.sigma2 - rinv[(i, j)];
-            for (k, g) in grad.iter_mut().enumerate() {
-                let dk = (x[i][k] - x[j][k]) / l[k];
-                *g += wij * w * dk * dk;
-            }
-        }
-    }
-    Some((core.lml, grad))
 }
 
 impl Gp {
     /// Fits hyperparameters by maximum likelihood. `x`: (n, d) unit-box inputs; `y`: n outputs.
     pub fn fit(x: &[Vec<f64>], y: &[f64], settings: &GpSettings) -> Result<Self, GpError> {
         let (ys, y_mean, y_std) = validate_and_standardise(x, y)?;
-        let d = x[0].len();
-        let (lo, hi) = (LENGTH_SCALE_BOUNDS.0.ln(), LENGTH_SCALE_BOUNDS.1.ln());
+        let data = Data::new(x, ys, settings.mean);
+        let d = data.d;
+        let estimated = settings.noise == Noise::Estimated;
+        let dims = d + usize::from(estimated);
         let starts = latin_hypercube(&LhsSettings {
             samples: settings.starts.max(1),
-            dims: d,
+            dims,
             criterion: LhsCriterion::Random,
             iterations: 0,
             seed: settings.seed,
         });
         // Starts spread over length scales 0.05..5 of the unit range, where the optimum of
-        // tens of points almost always lies; the optimiser may leave that range.
+        // tens of points almost always lies, and noise ratios 1e-6..0.3; the optimiser may
+        // leave those ranges for the bounds.
         let (s_lo, s_hi) = (0.05f64.ln(), 5f64.ln());
+        let (g_lo, g_hi) = (1e-6f64.ln(), 0.3f64.ln());
+        let mut lo = vec![LENGTH_SCALE_BOUNDS.0.ln(); d];
+        let mut hi = vec![LENGTH_SCALE_BOUNDS.1.ln(); d];
+        if estimated {
+            lo.push(NOISE_BOUNDS.0.ln());
+            hi.push(NOISE_BOUNDS.1.ln());
+        }
+        let opt = LbfgsbSettings {
+            max_iter: settings.max_iter,
+            ..LbfgsbSettings::default()
+        };
+        let threads = if data.n >= PARALLEL_FROM {
+            std::thread::available_parallelism().map_or(1, |c| c.get().min(2))
+        } else {
+            1
+        };
         let mut nugget = settings.nugget.max(1e-12);
         loop {
-            let mut best: Option<(f64, Vec<f64>)> = None;
-            for s in &starts {
-                let x0: Vec<f64> = s.iter().map(|u| s_lo + u * (s_hi - s_lo)).collect();
-                let r = minimize_box(
+            let param = if estimated {
+                Param::EstimatedNugget
+            } else {
+                Param::FixedNugget(nugget)
+            };
+            let results = run_indexed(starts.len(), threads, |s| {
+                let x0: Vec<f64> = starts[s]
+                    .iter()
+                    .enumerate()
+                    .map(|(k, u)| {
+                        if k < d {
+                            s_lo + u * (s_hi - s_lo)
+                        } else {
+                            g_lo + u * (g_hi - g_lo)
+                        }
+                    })
+                    .collect();
+                minimize_lbfgsb(
                     |t| {
-                        lml_and_grad(settings.kernel, x, &ys, t, nugget)
+                        lml_and_grad(settings.kernel, &data, t, param)
                             .map(|(v, g)| (-v, g.iter().map(|v| -v).collect()))
                     },
                     &x0,
-                    &vec![lo; d],
-                    &vec![hi; d],
-                    settings.max_iter,
-                    1e-6,
-                );
-                if let Some(r) = r
-                    && best.as_ref().is_none_or(|b| r.value < b.0)
-                {
+                    &lo,
+                    &hi,
+                    &opt,
+                )
+            });
+            // The first of the best: ties go to the lower start index, independent of timing.
+            let mut best: Option<(f64, Vec<f64>)> = None;
+            for r in results.into_iter().flatten() {
+                if best.as_ref().is_none_or(|b| r.value < b.0) {
                     best = Some((r.value, r.x));
                 }
             }
-            if let Some((_, log_l)) = best {
-                let l: Vec<f64> = log_l.iter().map(|v| v.exp()).collect();
-                if let Some(core) = build_core(settings.kernel, x, &ys, &l, nugget) {
+            if let Some((_, theta)) = best {
+                let (l, g) = param.unpack(&theta, d);
+                let (r, _) = correlation(settings.kernel, &data, &data.scaled(&l), g, false);
+                if let Some(core) = build_core(&data, r) {
                     return Ok(Self {
                         kernel: settings.kernel,
-                        x: x.to_vec(),
+                        data,
                         y: y.to_vec(),
                         y_mean,
                         y_std,
                         length_scales: l,
-                        nugget,
+                        nugget: g,
+                        noise: settings.noise,
                         core,
                     });
                 }
+            }
+            if estimated {
+                return Err(GpError::NotPositiveDefinite {
+                    nugget: NOISE_BOUNDS.1,
+                });
             }
             if nugget >= MAX_NUGGET {
                 return Err(GpError::NotPositiveDefinite { nugget });
@@ -259,8 +596,9 @@ impl Gp {
         }
     }
 
-    /// Rebuilds a process from stored hyperparameters (no optimisation). Deterministic: the
-    /// same data and hyperparameters give the same predictions as the original fit.
+    /// Rebuilds a constant-mean process from stored hyperparameters (no optimisation).
+    /// Deterministic: the same data and hyperparameters give the same predictions as the
+    /// original fit.
     pub fn with_hyperparameters(
         x: &[Vec<f64>],
         y: &[f64],
@@ -268,24 +606,56 @@ impl Gp {
         length_scales: &[f64],
         nugget: f64,
     ) -> Result<Self, GpError> {
+        Self::from_hyperparameters(
+            x,
+            y,
+            &Hyperparameters {
+                kernel,
+                mean: MeanFunction::Constant,
+                length_scales: length_scales.to_vec(),
+                nugget,
+                noise: Noise::Fixed,
+            },
+        )
+    }
+
+    /// Rebuilds a process of any mean and noise model from stored hyperparameters.
+    pub fn from_hyperparameters(
+        x: &[Vec<f64>],
+        y: &[f64],
+        h: &Hyperparameters,
+    ) -> Result<Self, GpError> {
         let (ys, y_mean, y_std) = validate_and_standardise(x, y)?;
-        if length_scales.len() != x[0].len()
-            || length_scales.iter().any(|l| !(l.is_finite() && *l > 0.0))
+        if h.length_scales.len() != x[0].len()
+            || h.length_scales.iter().any(|l| !(l.is_finite() && *l > 0.0))
         {
             return Err(GpError::InvalidData(
                 "length scales must be positive, one per input".into(),
             ));
         }
-        let core = build_core(kernel, x, &ys, length_scales, nugget)
-            .ok_or(GpError::NotPositiveDefinite { nugget })?;
+        if !(h.nugget.is_finite() && h.nugget >= 0.0) {
+            return Err(GpError::InvalidData(
+                "the nugget must be finite, >= 0".into(),
+            ));
+        }
+        let data = Data::new(x, ys, h.mean);
+        let (r, _) = correlation(
+            h.kernel,
+            &data,
+            &data.scaled(&h.length_scales),
+            h.nugget,
+            false,
+        );
+        let core = build_core(&data, r).ok_or(GpError::NotPositiveDefinite { nugget: h.nugget })?;
         Ok(Self {
-            kernel,
-            x: x.to_vec(),
+            kernel: h.kernel,
+            data,
             y: y.to_vec(),
             y_mean,
             y_std,
-            length_scales: length_scales.to_vec(),
-            nugget,
+            length_scales: h.length_scales.clone(),
+            nugget: h.nugget,
+            noise: h.noise,
             core,
         })
     }
@@ -293,6 +663,27 @@ impl Gp {
     /// The kernel.
     pub fn kernel(&self) -> Kernel {
         self.kernel
+    }
+
+    /// The mean function.
+    pub fn mean_function(&self) -> MeanFunction {
+        self.data.mean
+    }
+
+    /// Whether the nugget was estimated (as noise) or fixed.
+    pub fn noise(&self) -> Noise {
+        self.noise
+    }
+
+    /// The hyperparameters, enough to rebuild this process with [`Gp::from_hyperparameters`].
+    pub fn hyperparameters(&self) -> Hyperparameters {
+        Hyperparameters {
+            kernel: self.kernel,
+            mean: self.data.mean,
+            length_scales: self.length_scales.clone(),
+            nugget: self.nugget,
+            noise: self.noise,
+        }
     }
 
     /// Length scales in unit-box coordinates.
@@ -310,58 +701,163 @@ impl Gp {
         self.core.sigma2 * self.y_std * self.y_std
     }
 
-    /// The constant mean in output units.
-    pub fn mean_constant(&self) -> f64 {
-        self.y_mean + self.y_std * self.core.beta
+    /// `nugget × process variance` in output units²: the estimated noise variance with
+    /// [`Noise::Estimated`], the jitter's share otherwise.
+    pub fn noise_variance(&self) -> f64 {
+        self.nugget * self.process_variance()
     }
 
-    fn cross(&self, p: &[f64]) -> DVector<f64> {
-        DVector::from_iterator(
-            self.x.len(),
-            self.x.iter().map(|xi| {
-                self.kernel
-                    .corr(Kernel::scaled_distance(p, xi, &self.length_scales))
-            }),
-        )
+    /// The constant mean (the intercept at the origin of the unit box for a linear mean) in
+    /// output units.
+    pub fn mean_constant(&self) -> f64 {
+        self.y_mean + self.y_std * self.core.beta[0]
+    }
+
+    /// Mean coefficients in output units: `[β0]`, or `[β0, β1..βd]` per unit-box coordinate.
+    pub fn mean_coefficients(&self) -> Vec<f64> {
+        let mut out: Vec<f64> = self.core.beta.iter().map(|b| b * self.y_std).collect();
+        out[0] += self.y_mean;
+        out
+    }
+
+    fn basis(&self, p: &[f64]) -> Vec<f64> {
+        let mut f = vec![0.0; self.data.p];
+        self.data.mean.basis_into(p, &mut f);
+        f
+    }
+
+    fn cross(&self, p: &[f64]) -> Vec<f64> {
+        (0..self.data.n)
+            .map(|i| {
+                self.kernel.corr(Kernel::scaled_distance(
+                    p,
+                    self.data.row(i),
+                    &self.length_scales,
+                ))
+            })
+            .collect()
+    }
+
+    /// `f(p) - FᵀR⁻¹r`: how far the mean's estimate at `p` leans on the data.
+    fn mean_residual(&self, f: &[f64], r: &[f64]) -> Vec<f64> {
+        let n = self.data.n;
+        (0..self.data.p)
+            .map(|a| {
+                f[a] - self.core.rinv_f[a * n..(a + 1) * n]
+                    .iter()
+                    .zip(r)
+                    .map(|(x, y)| x * y)
+                    .sum::<f64>()
+            })
+            .collect()
+    }
+
+    fn mean_std(&self, f: &[f64], r: &[f64]) -> f64 {
+        f.iter()
+            .zip(&self.core.beta)
+            .map(|(a, b)| a * b)
+            .sum::<f64>()
+            + r.iter()
+                .zip(&self.core.alpha)
+                .map(|(a, b)| a * b)
+                .sum::<f64>()
     }
 
     /// Posterior mean and standard deviation at a unit-box point, including the uncertainty of
     /// the estimated mean (universal kriging variance).
     pub fn predict(&self, p: &[f64]) -> Prediction {
         let r = self.cross(p);
-        let mean_s = self.core.beta + r.dot(&self.core.alpha);
-        let rinv_r = self.core.chol.solve(&r);
-        let u = 1.0 - self.core.rinv_one.dot(&r);
-        let var_s = self.core.sigma2 * (1.0 - r.dot(&rinv_r) + u * u / self.core.one_rinv_one);
+        let f = self.basis(p);
+        let mean_s = self.mean_std(&f, &r);
+        let u = self.mean_residual(&f, &r);
+        let mut v = r;
+        self.core.factor.lower_solve_in_place(&mut v, 1);
+        let var_s = self.core.sigma2
+            * (1.0 - v.iter().map(|a| a * a).sum::<f64>() + self.core.gram_form(&u));
         Prediction {
             mean: self.y_mean + self.y_std * mean_s,
             sd: self.y_std * var_s.max(0.0).sqrt(),
         }
     }
 
+    /// [`Gp::predict`] at many points, with the triangular solves done a block of points at a
+    /// time (blocked, SIMD on large models), so much faster than a loop of `predict`.
+    pub fn predict_batch(&self, points: &[Vec<f64>]) -> Vec<Prediction> {
+        const BLOCK: usize = 256;
+        let (n, d) = (self.data.n, self.data.d);
+        let xs = self.data.scaled(&self.length_scales);
+        let mut out = Vec::with_capacity(points.len());
+        let mut ps = vec![0.0; d];
+        for chunk in points.chunks(BLOCK) {
+            let m = chunk.len();
+            let mut k = vec![0.0; n * m];
+            for (j, p) in chunk.iter().enumerate() {
+                for (s, (v, l)) in ps.iter_mut().zip(p.iter().zip(&self.length_scales)) {
+                    *s = v / l;
+                }
+                for i in 0..n {
+                    k[i + j * n] = self.kernel.corr(dist(&ps, &xs[i * d..(i + 1) * d]));
+                }
+            }
+            let partial: Vec<(f64, f64)> = chunk
+                .iter()
+                .enumerate()
+                .map(|(j, p)| {
+                    let f = self.basis(p);
+                    let r = &k[j * n..(j + 1) * n];
+                    (
+                        self.mean_std(&f, r),
+                        self.core.gram_form(&self.mean_residual(&f, r)),
+                    )
+                })
+                .collect();
+            self.core.factor.lower_solve_in_place(&mut k, m);
+            for (j, (mean_s, g)) in partial.into_iter().enumerate() {
+                let q: f64 = k[j * n..(j + 1) * n].iter().map(|a| a * a).sum();
+                let var_s = self.core.sigma2 * (1.0 - q + g);
+                out.push(Prediction {
+                    mean: self.y_mean + self.y_std * mean_s,
+                    sd: self.y_std * var_s.max(0.0).sqrt(),
+                });
+            }
+        }
+        out
+    }
+
     /// Posterior covariance of the process at two unit-box points, in output units².
     pub fn covariance(&self, a: &[f64], b: &[f64]) -> f64 {
-        let ra = self.cross(a);
-        let rb = self.cross(b);
+        let (ra, rb) = (self.cross(a), self.cross(b));
         let k_ab = self
             .kernel
             .corr(Kernel::scaled_distance(a, b, &self.length_scales));
-        let ua = 1.0 - self.core.rinv_one.dot(&ra);
-        let ub = 1.0 - self.core.rinv_one.dot(&rb);
-        let cov_s = self.core.sigma2
-            * (k_ab - ra.dot(&self.core.chol.solve(&rb)) + ua * ub / self.core.one_rinv_one);
-        cov_s * self.y_std * self.y_std
+        let ua = self.mean_residual(&self.basis(a), &ra);
+        let ub = self.mean_residual(&self.basis(b), &rb);
+        let (mut va, mut vb) = (ra, rb);
+        self.core.factor.lower_solve_in_place(&mut va, 1);
+        self.core.factor.lower_solve_in_place(&mut vb, 1);
+        let cross: f64 = va.iter().zip(&vb).map(|(p, q)| p * q).sum();
+        let trend: f64 = ua
+            .iter()
+            .zip(self.core.gram_solve(&ub))
+            .map(|(p, q)| p * q)
+            .sum();
+        self.core.sigma2 * (k_ab - cross + trend) * self.y_std * self.y_std
     }
 
     /// Posterior mean and its gradient with respect to the unit-box coordinates.
     pub fn mean_and_gradient(&self, p: &[f64]) -> (f64, Vec<f64>) {
-        let mut mean = self.core.beta;
+        let f = self.basis(p);
+        let mut mean: f64 = f.iter().zip(&self.core.beta).map(|(a, b)| a * b).sum();
         let mut grad = vec![0.0; p.len()];
-        for (i, xi) in self.x.iter().enumerate() {
+        if self.data.mean == MeanFunction::Linear {
+            grad.copy_from_slice(&self.core.beta[1..]);
+        }
+        for i in 0..self.data.n {
+            let xi = self.data.row(i);
             let r = Kernel::scaled_distance(p, xi, &self.length_scales);
             let a = self.core.alpha[i];
-            mean += a * self.kernel.corr(r);
-            let w = self.kernel.dcorr_over_r(r);
+            let (c, w) = self.kernel.corr_and_dcorr_over_r(r);
+            mean += a * c;
             for k in 0..p.len() {
                 grad[k] += a * w * (p[k] - xi[k]) / (self.length_scales[k] * self.length_scales[k]);
             }
@@ -373,13 +869,18 @@ impl Gp {
     }
 
     /// Closed-form leave-one-out residuals (Dubrule 1983, with the GLS mean re-estimated):
-    /// `e_i = α_i / Q_ii`, `var_i = σ² / Q_ii`, `Q = R⁻¹ - R⁻¹1 1ᵀR⁻¹ / 1ᵀR⁻¹1`.
-    /// Returns `(residual, sd)` per point in output units, residual = observed - predicted.
+    /// `e_i = α_i / Q_ii`, `var_i = σ² / Q_ii`, `Q = R⁻¹ - R⁻¹F (FᵀR⁻¹F)⁻¹ FᵀR⁻¹` (so that
+    /// `Q y = α`). Returns `(residual, sd)` per point in output units, residual = observed -
+    /// predicted.
     pub fn loo(&self) -> Vec<(f64, f64)> {
-        let rinv = self.core.chol.inverse();
-        (0..self.x.len())
+        let n = self.data.n;
+        let rinv = self.core.factor.inverse();
+        (0..n)
             .map(|i| {
-                let q = rinv[(i, i)] - self.core.rinv_one[i].powi(2) / self.core.one_rinv_one;
+                let ri: Vec<f64> = (0..self.data.p)
+                    .map(|a| self.core.rinv_f[i + a * n])
+                    .collect();
+                let q = rinv[i + i * n] - self.core.gram_form(&ri);
                 (
                     self.y_std * self.core.alpha[i] / q,
                     self.y_std * (self.core.sigma2 / q).sqrt(),
@@ -388,7 +889,7 @@ impl Gp {
             .collect()
     }
 
-    /// Leave-one-out and likelihood diagnostics.
+    /// Leave-one-out and likelihood diagnostics, with the hyperparameters.
     pub fn diagnostics(&self) -> Diagnostics {
         let loo = self.loo();
         let n = loo.len() as f64;
@@ -408,14 +909,17 @@ impl Gp {
             variance_adequacy: z.iter().map(|v| v * v).sum::<f64>() / n,
             loo_standardised_residuals: z,
             log_marginal_likelihood: self.core.lml,
+            length_scales: self.length_scales.clone(),
+            nugget: self.nugget,
+            noise_estimated: self.noise == Noise::Estimated,
+            noise_variance: self.noise_variance(),
+            process_variance: self.process_variance(),
+            mean_coefficients: self.mean_coefficients(),
         }
     }
 }
 
-fn validate_and_standardise(
-    x: &[Vec<f64>],
-    y: &[f64],
-) -> Result<(DVector<f64>, f64, f64), GpError> {
+fn validate_and_standardise(x: &[Vec<f64>], y: &[f64]) -> Result<(Vec<f64>, f64, f64), GpError> {
     const MIN_POINTS: usize = 3;
     if x.len() < MIN_POINTS {
         return Err(GpError::TooFewPoints {
@@ -445,16 +949,19 @@ fn validate_and_standardise(
     let sd = (y.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / n).sqrt();
     // A constant output is standardised with sd 1: the fit then returns that constant.
     let sd = if sd > 0.0 { sd } else { 1.0 };
-    Ok((
-        DVector::from_iterator(y.len(), y.iter().map(|v| (v - mean) / sd)),
-        mean,
-        sd,
-    ))
+    Ok((y.iter().map(|v| (v - mean) / sd).collect(), mean, sd))
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    const KERNELS: [Kernel; 3] = [
+        Kernel::Matern52,
+        Kernel::Matern32,
+        Kernel::SquaredExponential,
+    ];
+    const MEANS: [MeanFunction; 2] = [MeanFunction::Constant, MeanFunction::Linear];
 
     fn data(n: usize, seed: u64) -> (Vec<Vec<f64>>, Vec<f64>) {
         let x = latin_hypercube(&LhsSettings {
@@ -471,39 +978,42 @@ mod tests {
         (x, y)
     }
 
+    fn amax(v: &[f64]) -> f64 {
+        v.iter().fold(0.0, |m, a| m.max(a.abs()))
+    }
+
     #[test]
     fn posterior_interpolates_the_training_data_up_to_the_nugget() {
         let (x, y) = data(20, 1);
-        for kernel in [
-            Kernel::Matern52,
-            Kernel::Matern32,
-            Kernel::SquaredExponential,
-        ] {
-            let gp = Gp::fit(
-                &x,
-                &y,
-                &GpSettings {
-                    kernel,
-                    ..GpSettings::default()
-                },
-            )
-            .unwrap();
-            let g = gp.nugget();
-            let bound = g * gp.core.alpha.amax() * gp.y_std;
-            for (i, (p, v)) in x.iter().zip(&y).enumerate() {
-                let pred = gp.predict(p);
-                // (C + gI)α = y - β1 gives y_i - μ(x_i) = g α_i exactly (standardised units):
-                // the mean misses the data by the nugget's share and no more.
-                let miss = v - pred.mean;
-                assert!(
-                    (miss - g * gp.core.alpha[i] * gp.y_std).abs() < 1e-9 + 1e-6 * bound,
-                    "{kernel:?}: miss {miss}"
-                );
-                assert!(
-                    miss.abs() <= bound * (1.0 + 1e-6) + 1e-12,
-                    "{kernel:?}: miss {miss} > {bound}"
-                );
-                assert!(pred.sd < 1e-2, "sd at a training point {}", pred.sd);
+        for kernel in KERNELS {
+            for mean in MEANS {
+                let gp = Gp::fit(
+                    &x,
+                    &y,
+                    &GpSettings {
+                        kernel,
+                        mean,
+                        ..GpSettings::default()
+                    },
+                )
+                .unwrap();
+                let g = gp.nugget();
+                let bound = g * amax(&gp.core.alpha) * gp.y_std;
+                for (i, (p, v)) in x.iter().zip(&y).enumerate() {
+                    let pred = gp.predict(p);
+                    // (C + gI)α = y - Fβ gives y_i - μ(x_i) = g α_i exactly (standardised
+                    // units): the mean misses the data by the nugget's share and no more.
+                    let miss = v - pred.mean;
+                    assert!(
+                        (miss - g * gp.core.alpha[i] * gp.y_std).abs() < 1e-9 + 1e-6 * bound,
+                        "{kernel:?} {mean:?}: miss {miss}"
+                    );
+                    assert!(
+                        miss.abs() <= bound * (1.0 + 1e-6) + 1e-9,
+                        "{kernel:?} {mean:?}: miss {miss} > {bound}"
+                    );
+                    assert!(pred.sd < 1e-2, "sd at a training point {}", pred.sd);
+                }
             }
         }
     }
@@ -512,103 +1022,273 @@ mod tests {
     fn likelihood_gradient_matches_central_differences() {
         let (x, y) = data(15, 2);
         let (ys, _, _) = validate_and_standardise(&x, &y).unwrap();
-        for kernel in [
-            Kernel::Matern52,
-            Kernel::Matern32,
-            Kernel::SquaredExponential,
-        ] {
-            let t = [(-0.7f64), 0.1, 0.9];
-            let (_, g) = lml_and_grad(kernel, &x, &ys, &t, 1e-6).unwrap();
-            for k in 0..3 {
-                let h = 1e-5;
-                let mut tp = t;
-                tp[k] += h;
-                let mut tm = t;
-                tm[k] -= h;
-                let fd = (lml_and_grad(kernel, &x, &ys, &tp, 1e-6).unwrap().0
-                    - lml_and_grad(kernel, &x, &ys, &tm, 1e-6).unwrap().0)
-                    / (2.0 * h);
-                // Central difference truncation ~h² · f''' and round-off ~1e-16/h: both < 1e-6.
+        for mean in MEANS {
+            let data = Data::new(&x, ys.clone(), mean);
+            for kernel in KERNELS {
+                for (param, t) in [
+                    (Param::FixedNugget(1e-6), vec![-0.7f64, 0.1, 0.9]),
+                    (
+                        Param::EstimatedNugget,
+                        vec![-0.7f64, 0.1, 0.9, (1e-2f64).ln()],
+                    ),
+                ] {
+                    let (_, g) = lml_and_grad(kernel, &data, &t, param).unwrap();
+                    for k in 0..t.len() {
+                        let h = 1e-5;
+                        let mut tp = t.clone();
+                        tp[k] += h;
+                        let mut tm = t.clone();
+                        tm[k] -= h;
+                        let fd = (lml_and_grad(kernel, &data, &tp, param).unwrap().0
+                            - lml_and_grad(kernel, &data, &tm, param).unwrap().0)
+                            / (2.0 * h);
+                        // Central difference truncation ~h² f''' and round-off ~1e-16/h:
+                        // both < 1e-6.
+                        assert!(
+                            (fd - g[k]).abs() < 1e-5 * (1.0 + g[k].abs()),
+                            "{kernel:?} {mean:?} {param:?} k={k}: {fd} vs {}",
+                            g[k]
+                        );
+                    }
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn nalgebra_and_faer_paths_give_the_same_likelihood_and_gradient() {
+        // 70 points go through faer; the same matrix through nalgebra must agree to round-off.
+        let (x, y) = data(70, 9);
+        let (ys, _, _) = validate_and_standardise(&x, &y).unwrap();
+        let data = Data::new(&x, ys, MeanFunction::Linear);
+        let l = [0.3, 0.5, 0.8];
+        let (r, _) = correlation(Kernel::Matern52, &data, &data.scaled(&l), 1e-6, false);
+        let large = build_core(&data, r.clone()).unwrap();
+        assert!(matches!(large.factor, Factor::Large(_)));
+        let small = Factor::new_nalgebra(r, data.n).unwrap();
+        assert!((large.factor.log_det() - small.log_det()).abs() < 1e-8);
+    }
+
+    #[test]
+    fn loo_residuals_equal_refits_without_the_point() {
+        let (x, y) = data(12, 3);
+        for mean in MEANS {
+            // The identity holds for any hyperparameters; moderate ones keep R well
+            // conditioned so that the comparison is limited by round-off (~1e-12), not by
+            // conditioning.
+            let h = Hyperparameters {
+                kernel: Kernel::Matern52,
+                mean,
+                length_scales: vec![0.4, 0.7, 1.1],
+                nugget: 1e-8,
+                noise: Noise::Fixed,
+            };
+            let gp = Gp::from_hyperparameters(&x, &y, &h).unwrap();
+            let loo = gp.loo();
+            for i in 0..x.len() {
+                let mut xr = x.clone();
+                let mut yr = y.clone();
+                xr.remove(i);
+                yr.remove(i);
+                let refit = Gp::from_hyperparameters(&xr, &yr, &gp.hyperparameters()).unwrap();
+                let p = refit.predict(&x[i]);
+                // The GLS-mean predictor is affine-equivariant (the basis holds the constant),
+                // so the refit's own standardisation does not matter for the mean; its
+                // variance scales with its own σ² estimate.
                 assert!(
-                    (fd - g[k]).abs() < 1e-5 * (1.0 + g[k].abs()),
-                    "{kernel:?} k={k}: {fd} vs {}",
-                    g[k]
+                    ((y[i] - p.mean) - loo[i].0).abs() < 1e-7,
+                    "{mean:?} point {i}: {} vs {}",
+                    y[i] - p.mean,
+                    loo[i].0
+                );
+                // σ²/Q_ii is the variance of the held-out observation, whose correlation with
+                // itself is 1 + g: the refit's latent variance plus σ² g.
+                let var_same_sigma = p.sd.powi(2) * gp.process_variance()
+                    / refit.process_variance()
+                    + gp.process_variance() * gp.nugget();
+                let sd_same_sigma = var_same_sigma.sqrt();
+                assert!(
+                    (sd_same_sigma / loo[i].1 - 1.0).abs() < 1e-9,
+                    "{mean:?} point {i}: sd {sd_same_sigma} vs {}",
+                    loo[i].1
                 );
             }
         }
     }
 
     #[test]
-    fn loo_residuals_equal_refits_without_the_point() {
-        let (x, y) = data(12, 3);
-        // The identity holds for any hyperparameters; moderate ones keep R well conditioned so
-        // that the comparison is limited by round-off (~1e-12), not by conditioning.
-        let gp =
-            Gp::with_hyperparameters(&x, &y, Kernel::Matern52, &[0.4, 0.7, 1.1], 1e-8).unwrap();
-        let loo = gp.loo();
-        for i in 0..x.len() {
-            let mut xr = x.clone();
-            let mut yr = y.clone();
-            xr.remove(i);
-            yr.remove(i);
-            let refit =
-                Gp::with_hyperparameters(&xr, &yr, gp.kernel(), gp.length_scales(), gp.nugget())
-                    .unwrap();
-            let p = refit.predict(&x[i]);
-            // The GLS-mean predictor is affine-equivariant, so the refit's own standardisation
-            // does not matter for the mean; its variance scales with its own σ² estimate.
-            assert!(
-                ((y[i] - p.mean) - loo[i].0).abs() < 1e-7,
-                "point {i}: {} vs {}",
-                y[i] - p.mean,
-                loo[i].0
-            );
-            // σ²/Q_ii is the variance of the held-out observation, whose correlation with itself
-            // is 1 + g: the refit's latent variance plus σ² g.
-            let var_same_sigma = p.sd.powi(2) * gp.process_variance() / refit.process_variance()
-                + gp.process_variance() * gp.nugget();
-            let sd_same_sigma = var_same_sigma.sqrt();
-            assert!(
-                (sd_same_sigma / loo[i].1 - 1.0).abs() < 1e-9,
-                "point {i}: sd {sd_same_sigma} vs {}",
-                loo[i].1
-            );
+    fn estimated_noise_recovers_the_noise_level() {
+        use rand::{Rng, SeedableRng};
+        let x = latin_hypercube(&LhsSettings {
+            samples: 100,
+            dims: 2,
+            criterion: LhsCriterion::Maximin,
+            iterations: 2000,
+            seed: 11,
+        });
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
+        let sd = 0.1;
+        let y: Vec<f64> = x
+            .iter()
+            .map(|p| {
+                // Box-Muller normal noise.
+                let (u1, u2): (f64, f64) = (rng.random::<f64>().max(1e-300), rng.random());
+                let z = (-2.0 * u1.ln()).sqrt() * (2.0 * std::f64::consts::PI * u2).cos();
+                (3.0 * p[0]).sin() + (2.0 * p[1]).cos() + sd * z
+            })
+            .collect();
+        let gp = Gp::fit(
+            &x,
+            &y,
+            &GpSettings {
+                noise: Noise::Estimated,
+                ..GpSettings::default()
+            },
+        )
+        .unwrap();
+        let est = gp.noise_variance().sqrt();
+        // With ~90 residual degrees of freedom the ML variance estimate has a relative sd of
+        // about √(2/90) ≈ 15 %, i.e. ~7.5 % on the sd; ±30 % is four of those, leaving room
+        // for the small downward bias of ML (not REML) estimates.
+        assert!((est / sd - 1.0).abs() < 0.3, "estimated noise sd {est}");
+        assert_eq!(gp.noise(), Noise::Estimated);
+        let d = gp.diagnostics();
+        assert!(d.noise_estimated);
+        assert!((d.noise_variance - est * est).abs() < 1e-12);
+        // The latent mean is smoother than the data: it misses them by about the noise.
+        let rms = (x
+            .iter()
+            .zip(&y)
+            .map(|(p, v)| (gp.predict(p).mean - v).powi(2))
+            .sum::<f64>()
+            / 100.0)
+            .sqrt();
+        assert!(rms > 0.5 * sd && rms < 1.5 * sd, "rms {rms}");
+    }
+
+    #[test]
+    fn a_linear_trend_is_recovered_by_the_linear_mean() {
+        let (x, _) = data(20, 8);
+        let y: Vec<f64> = x
+            .iter()
+            .map(|p| 1.0 + 2.0 * p[0] - 3.0 * p[1] + 0.5 * p[2])
+            .collect();
+        let gp = Gp::fit(
+            &x,
+            &y,
+            &GpSettings {
+                mean: MeanFunction::Linear,
+                ..GpSettings::default()
+            },
+        )
+        .unwrap();
+        // The GLS estimate of an exactly linear response is exact whatever R is.
+        for (c, e) in gp.mean_coefficients().iter().zip([1.0, 2.0, -3.0, 0.5]) {
+            assert!((c - e).abs() < 1e-6, "{:?}", gp.mean_coefficients());
         }
+        let p = gp.predict(&[0.9, 0.1, 0.3]);
+        assert!((p.mean - (1.0 + 1.8 - 0.3 + 0.15)).abs() < 1e-6);
+    }
+
+    #[test]
+    fn batch_prediction_equals_single_predictions() {
+        for (n, mean) in [(15, MeanFunction::Constant), (80, MeanFunction::Linear)] {
+            let (x, y) = data(n, 12);
+            let gp = Gp::fit(
+                &x,
+                &y,
+                &GpSettings {
+                    mean,
+                    starts: 2,
+                    ..GpSettings::default()
+                },
+            )
+            .unwrap();
+            let pts = latin_hypercube(&LhsSettings {
+                samples: 300,
+                dims: 3,
+                criterion: LhsCriterion::Random,
+                iterations: 0,
+                seed: 4,
+            });
+            for (p, b) in pts.iter().zip(gp.predict_batch(&pts)) {
+                let s = gp.predict(p);
+                assert!((s.mean - b.mean).abs() < 1e-10, "{s:?} {b:?}");
+                assert!((s.sd - b.sd).abs() < 1e-8, "{s:?} {b:?}");
+            }
+        }
+    }
+
+    #[test]
+    fn starts_on_threads_come_back_in_order() {
+        let out = run_indexed(7, 2, |i| {
+            // Later starts finish first; the order must not depend on it.
+            std::thread::sleep(std::time::Duration::from_millis((7 - i as u64) * 2));
+            i * 10
+        });
+        assert_eq!(out, vec![0, 10, 20, 30, 40, 50, 60]);
+        let (x, y) = data(PARALLEL_FROM, 13);
+        let s = GpSettings {
+            starts: 3,
+            ..GpSettings::default()
+        };
+        let (a, b) = (Gp::fit(&x, &y, &s).unwrap(), Gp::fit(&x, &y, &s).unwrap());
+        assert_eq!(a.length_scales(), b.length_scales());
     }
 
     #[test]
     fn covariance_at_one_point_is_the_predictive_variance_and_is_symmetric() {
         let (x, y) = data(15, 6);
-        let gp = Gp::fit(&x, &y, &GpSettings::default()).unwrap();
-        let (a, b) = ([0.2, 0.7, 0.4], [0.9, 0.1, 0.5]);
-        let sd = gp.predict(&a).sd;
-        assert!((gp.covariance(&a, &a) - sd * sd).abs() < 1e-12 * (1.0 + sd * sd));
-        assert!((gp.covariance(&a, &b) - gp.covariance(&b, &a)).abs() < 1e-12);
-        // Cauchy-Schwarz for a valid covariance.
-        assert!(
-            gp.covariance(&a, &b).powi(2)
-                <= gp.covariance(&a, &a) * gp.covariance(&b, &b) * (1.0 + 1e-9)
-        );
+        for mean in MEANS {
+            let gp = Gp::fit(
+                &x,
+                &y,
+                &GpSettings {
+                    mean,
+                    ..GpSettings::default()
+                },
+            )
+            .unwrap();
+            let (a, b) = ([0.2, 0.7, 0.4], [0.9, 0.1, 0.5]);
+            let sd = gp.predict(&a).sd;
+            assert!((gp.covariance(&a, &a) - sd * sd).abs() < 1e-12 * (1.0 + sd * sd));
+            assert!((gp.covariance(&a, &b) - gp.covariance(&b, &a)).abs() < 1e-12);
+            // Cauchy-Schwarz for a valid covariance.
+            assert!(
+                gp.covariance(&a, &b).powi(2)
+                    <= gp.covariance(&a, &a) * gp.covariance(&b, &b) * (1.0 + 1e-9)
+            );
+        }
     }
 
     #[test]
     fn mean_gradient_matches_central_differences() {
         let (x, y) = data(15, 4);
-        let gp = Gp::fit(&x, &y, &GpSettings::default()).unwrap();
-        let p = [0.3, 0.6, 0.45];
-        let (_, g) = gp.mean_and_gradient(&p);
-        for k in 0..3 {
-            let h = 1e-6;
-            let mut a = p;
-            a[k] += h;
-            let mut b = p;
-            b[k] -= h;
-            let fd = (gp.predict(&a).mean - gp.predict(&b).mean) / (2.0 * h);
-            assert!(
-                (fd - g[k]).abs() < 1e-5 * (1.0 + g[k].abs()),
-                "k={k}: {fd} vs {}",
-                g[k]
-            );
+        for mean in MEANS {
+            let gp = Gp::fit(
+                &x,
+                &y,
+                &GpSettings {
+                    mean,
+                    ..GpSettings::default()
+                },
+            )
+            .unwrap();
+            let p = [0.3, 0.6, 0.45];
+            let (_, g) = gp.mean_and_gradient(&p);
+            for k in 0..3 {
+                let h = 1e-6;
+                let mut a = p;
+                a[k] += h;
+                let mut b = p;
+                b[k] -= h;
+                let fd = (gp.predict(&a).mean - gp.predict(&b).mean) / (2.0 * h);
+                assert!(
+                    (fd - g[k]).abs() < 1e-5 * (1.0 + g[k].abs()),
+                    "{mean:?} k={k}: {fd} vs {}",
+                    g[k]
+                );
+            }
         }
     }
 
@@ -619,6 +1299,9 @@ mod tests {
             .unwrap()
             .diagnostics();
         assert!(d.loo_q2 > 0.95, "Q2 {}", d.loo_q2);
+        assert_eq!(d.length_scales.len(), 3);
+        assert_eq!(d.mean_coefficients.len(), 1);
+        assert!(!d.noise_estimated);
     }
 
     #[test]

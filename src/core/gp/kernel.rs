@@ -54,6 +54,27 @@ impl Kernel {
         }
     }
 
+    /// [`Kernel::corr`] and [`Kernel::dcorr_over_r`] together, sharing the exponential.
+    pub fn corr_and_dcorr_over_r(self, r: f64) -> (f64, f64) {
+        match self {
+            Kernel::Matern52 => {
+                let e = (-SQRT5 * r).exp();
+                (
+                    (1.0 + SQRT5 * r + 5.0 / 3.0 * r * r) * e,
+                    -5.0 / 3.0 * (1.0 + SQRT5 * r) * e,
+                )
+            }
+            Kernel::Matern32 => {
+                let e = (-SQRT3 * r).exp();
+                ((1.0 + SQRT3 * r) * e, -3.0 * e)
+            }
+            Kernel::SquaredExponential => {
+                let e = (-0.5 * r * r).exp();
+                (e, -e)
+            }
+        }
+    }
+
     /// Scaled distance between `a` and `b` with length scales `l`.
     pub fn scaled_distance(a: &[f64], b: &[f64], l: &[f64]) -> f64 {
         a.iter()
@@ -83,6 +104,9 @@ mod tests {
                 assert!((fd - k.dcorr_over_r(r) * r).abs() < 1e-8, "{k:?} r={r}");
             }
             assert!((k.corr(0.0) - 1.0).abs() < 1e-15);
+            for r in [0.0, 0.7, 2.5] {
+                assert_eq!(k.corr_and_dcorr_over_r(r), (k.corr(r), k.dcorr_over_r(r)));
+            }
         }
     }
 }

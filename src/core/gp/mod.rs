@@ -1,8 +1,13 @@
-//! Gaussian-process regression on nalgebra: kernels, maximum-likelihood fitting, prediction and
-//! closed-form leave-one-out diagnostics.
+//! Gaussian-process regression: kernels, maximum-likelihood fitting (fixed jitter or estimated
+//! noise, constant or linear mean), prediction and closed-form leave-one-out diagnostics.
+//! Small matrices go through nalgebra, large ones through faer (see `linalg`).
 
 pub mod fit;
 pub mod kernel;
+pub mod linalg;
 
-pub use fit::{Diagnostics, Gp, GpError, GpSettings, Prediction};
+pub use fit::{
+    Diagnostics, Gp, GpError, GpSettings, Hyperparameters, MeanFunction, Noise, Prediction,
+    lml_with_gradient,
+};
 pub use kernel::Kernel;

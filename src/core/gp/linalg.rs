@@ -1,0 +1,170 @@
+//! The Cholesky factor of a correlation matrix, on nalgebra for small matrices and on faer
+//! (blocked, SIMD) for large ones. Matrices cross this boundary as column-major `Vec<f64>`.
+//!
+//! Measured on the 2-core development machine (docs/BENCHMARKS.md): faer's factor-and-inverse
+//! is several times faster than nalgebra's from a few hundred points on, while below
+//! [`FAER_FROM`] points nalgebra's unblocked code has less overhead per call.
+
+use nalgebra::{Cholesky, DMatrix, Dyn};
+
+/// Matrices of at least this many rows are factored by faer.
+pub const FAER_FROM: usize = 64;
+
+/// A Cholesky factor `R = L Lᵀ`.
+#[derive(Debug, Clone)]
+pub enum Factor {
+    /// nalgebra's unblocked factor.
+    Small(Cholesky<f64, Dyn>),
+    /// faer's blocked factor.
+    Large(faer::linalg::solvers::Llt<f64>),
+}
+
+impl Factor {
+    /// Factors the symmetric positive definite `n×n` matrix `a` (column-major, both triangles
+    /// filled), choosing the library by size; `None` if it is not positive definite.
+    pub fn new(a: Vec<f64>, n: usize) -> Option<Self> {
+        if n >= FAER_FROM {
+            Self::new_faer(&a, n)
+        } else {
+            Self::new_nalgebra(a, n)
+        }
+    }
+
+    /// Factors with nalgebra whatever the size.
+    pub fn new_nalgebra(a: Vec<f64>, n: usize) -> Option<Self> {
+        Cholesky::new(DMatrix::from_vec(n, n, a)).map(Factor::Small)
+    }
+
+    /// Factors with faer whatever the size.
+    pub fn new_faer(a: &[f64], n: usize) -> Option<Self> {
+        faer::MatRef::from_column_major_slice(a, n, n)
+            .llt(faer::Side::Lower)
+            .ok()
+            .map(Factor::Large)
+    }
+
+    /// Order of the matrix.
+    pub fn n(&self) -> usize {
+        match self {
+            Factor::Small(c) => c.l_dirty().nrows(),
+            Factor::Large(c) => c.L().nrows(),
+        }
+    }
+
+    /// `log det R`.
+    pub fn log_det(&self) -> f64 {
+        let n = self.n();
+        2.0 * match self {
+            Factor::Small(c) => c.l_dirty().diagonal().iter().map(|d| d.ln()).sum::<f64>(),
+            Factor::Large(c) => (0..n).map(|i| c.L()[(i, i)].ln()).sum::<f64>(),
+        }
+    }
+
+    /// `R⁻¹ B` for an `n×m` column-major `B`, in place.
+    pub fn solve_in_place(&self, b: &mut [f64], m: usize) {
+        let n = self.n();
+        match self {
+            Factor::Small(c) => {
+                let mut bm = DMatrix::from_column_slice(n, m, b);
+                c.solve_mut(&mut bm);
+                b.copy_from_slice(bm.as_slice());
+            }
+            Factor::Large(c) => {
+                use faer::linalg::solvers::Solve;
+                c.solve_in_place(faer::MatMut::from_column_major_slice_mut(b, n, m));
+            }
+        }
+    }
+
+    /// `R⁻¹ b` for one vector.
+    pub fn solve(&self, b: &[f64]) -> Vec<f64> {
+        let mut out = b.to_vec();
+        self.solve_in_place(&mut out, 1);
+        out
+    }
+
+    /// `L⁻¹ B` for an `n×m` column-major `B`, in place (one triangular solve: half the work of
+    /// [`Factor::solve_in_place`], enough for quadratic forms `bᵀR⁻¹b = |L⁻¹b|²`).
+    pub fn lower_solve_in_place(&self, b: &mut [f64], m: usize) {
+        let n = self.n();
+        match self {
+            Factor::Small(c) => {
+                let mut bm = DMatrix::from_column_slice(n, m, b);
+                c.l_dirty().solve_lower_triangular_mut(&mut bm);
+                b.copy_from_slice(bm.as_slice());
+            }
+            Factor::Large(c) => {
+                faer::linalg::triangular_solve::solve_lower_triangular_in_place(
+                    c.L(),
+                    faer::MatMut::from_column_major_slice_mut(b, n, m),
+                    faer::Par::Seq,
+                );
+            }
+        }
+    }
+
+    /// `R⁻¹`, column-major, both triangles.
+    pub fn inverse(&self) -> Vec<f64> {
+        match self {
+            Factor::Small(c) => c.inverse().as_slice().to_vec(),
+            Factor::Large(c) => {
+                use faer::linalg::solvers::DenseSolveCore;
+                let inv = c.inverse();
+                let n = inv.nrows();
+                let mut out = Vec::with_capacity(n * n);
+                for j in 0..n {
+                    out.extend_from_slice(inv.col_as_slice(j));
+                }
+                out
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn spd(n: usize) -> Vec<f64> {
+        // A Matern-like correlation of points on a line plus a small nugget: positive definite.
+        let mut a = vec![0.0; n * n];
+        for i in 0..n {
+            for j in 0..n {
+                let r = (i as f64 - j as f64).abs() / n as f64 * 4.0;
+                a[i + j * n] = (-r).exp() * (1.0 + r) + if i == j { 1e-6 } else { 0.0 };
+            }
+        }
+        a
+    }
+
+    #[test]
+    fn nalgebra_and_faer_agree() {
+        for n in [5, 70] {
+            let a = spd(n);
+            let (s, l) = (
+                Factor::new_nalgebra(a.clone(), n).unwrap(),
+                Factor::new_faer(&a, n).unwrap(),
+            );
+            assert!((s.log_det() - l.log_det()).abs() < 1e-9 * (1.0 + s.log_det().abs()));
+            let b: Vec<f64> = (0..2 * n).map(|i| (i as f64 * 0.37).sin()).collect();
+            for f in [Factor::solve_in_place, Factor::lower_solve_in_place] {
+                let (mut x, mut y) = (b.clone(), b.clone());
+                f(&s, &mut x, 2);
+                f(&l, &mut y, 2);
+                let scale = x.iter().fold(1.0f64, |m, v| m.max(v.abs()));
+                assert!(x.iter().zip(&y).all(|(p, q)| (p - q).abs() < 1e-8 * scale));
+            }
+            let (is, il) = (s.inverse(), l.inverse());
+            let scale = is.iter().fold(1.0f64, |m, v| m.max(v.abs()));
+            assert!(
+                is.iter()
+                    .zip(&il)
+                    .all(|(p, q)| (p - q).abs() < 1e-8 * scale)
+            );
+        }
+        let mut bad = spd(4);
+        bad[0] = -1.0;
+        assert!(Factor::new_nalgebra(bad.clone(), 4).is_none());
+        assert!(Factor::new_faer(&bad, 4).is_none());
+    }
+}
