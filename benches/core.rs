@@ -6,7 +6,10 @@ use std::sync::atomic::AtomicBool;
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use sprung::core::doe::{Dimension, LhsCriterion, LhsSettings, Space, latin_hypercube};
-use sprung::core::gp::{Gp, GpSettings};
+use sprung::core::gp::linalg::Factor;
+use sprung::core::gp::{
+    Gp, GpSettings, Hyperparameters, Kernel, MeanFunction, Noise, lml_with_gradient,
+};
 use sprung::core::sim::find_model;
 use sprung::core::study::{
     Evaluated, RecommendOptions, Scalarisation, fit_surrogates, paper_ratios, pareto_front,
@@ -124,5 +127,98 @@ fn bench(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, bench);
+/// The borehole function (Morris, Mitchell and Ylvisaker 1993), a standard 8-input test of
+/// surrogates, at a unit-box point mapped to its physical ranges.
+fn borehole(u: &[f64]) -> f64 {
+    let s = |k: usize, lo: f64, hi: f64| lo + u[k] * (hi - lo);
+    let (rw, r, tu, hu) = (
+        s(0, 0.05, 0.15),
+        s(1, 100.0, 50_000.0),
+        s(2, 63_070.0, 115_600.0),
+        s(3, 990.0, 1_110.0),
+    );
+    let (tl, hl, l, kw) = (
+        s(4, 63.1, 116.0),
+        s(5, 700.0, 820.0),
+        s(6, 1_120.0, 1_680.0),
+        s(7, 9_855.0, 12_045.0),
+    );
+    let lr = (r / rw).ln();
+    2.0 * std::f64::consts::PI * tu * (hu - hl)
+        / (lr * (1.0 + 2.0 * l * tu / (lr * rw * rw * kw) + tu / tl))
+}
+
+fn random_points(n: usize, d: usize, seed: u64) -> Vec<Vec<f64>> {
+    latin_hypercube(&LhsSettings {
+        samples: n,
+        dims: d,
+        criterion: LhsCriterion::Random,
+        iterations: 0,
+        seed,
+    })
+}
+
+/// Large-model fitting: the linear algebra on its own, one likelihood evaluation, a whole fit
+/// of 1000 points and a batch prediction.
+fn bench_gp_scale(c: &mut Criterion) {
+    let mut group = c.benchmark_group("gp_scale");
+    group.sample_size(10);
+    for n in [200, 1000] {
+        let x = random_points(n, 8, 3);
+        let l = [0.5; 8];
+        let mut a = vec![0.0; n * n];
+        for i in 0..n {
+            for j in 0..n {
+                a[i + j * n] = Kernel::Matern52.corr(Kernel::scaled_distance(&x[i], &x[j], &l))
+                    + if i == j { 1e-8 } else { 0.0 };
+            }
+        }
+        group.bench_function(format!("cholesky_inverse_nalgebra_{n}"), |b| {
+            b.iter(|| {
+                Factor::new_nalgebra(black_box(a.clone()), n)
+                    .unwrap()
+                    .inverse()
+            })
+        });
+        group.bench_function(format!("cholesky_inverse_faer_{n}"), |b| {
+            b.iter(|| Factor::new_faer(black_box(&a), n).unwrap().inverse())
+        });
+    }
+    let x = random_points(200, 8, 4);
+    let y: Vec<f64> = x.iter().map(|u| borehole(u)).collect();
+    let h = Hyperparameters {
+        kernel: Kernel::Matern52,
+        mean: MeanFunction::Constant,
+        length_scales: vec![0.8, 2.0, 3.0, 1.5, 3.0, 1.5, 1.5, 3.0],
+        nugget: 1e-8,
+        noise: Noise::Fixed,
+    };
+    group.bench_function("gp_lml_grad_200x8", |b| {
+        b.iter(|| lml_with_gradient(black_box(&x), black_box(&y), &h).unwrap())
+    });
+    let gp = Gp::from_hyperparameters(&x, &y, &h).unwrap();
+    let pts = random_points(2000, 8, 5);
+    group.bench_function("gp_predict_batch_2000", |b| {
+        b.iter(|| gp.predict_batch(black_box(&pts)))
+    });
+    group.bench_function("gp_predict_loop_2000", |b| {
+        b.iter(|| {
+            pts.iter()
+                .map(|p| gp.predict(black_box(p)))
+                .collect::<Vec<_>>()
+        })
+    });
+    let x = random_points(1000, 8, 6);
+    let y: Vec<f64> = x.iter().map(|u| borehole(u)).collect();
+    let settings = GpSettings {
+        starts: 5,
+        ..GpSettings::default()
+    };
+    group.bench_function("gp_fit_borehole_1000x8_5_starts", |b| {
+        b.iter(|| Gp::fit(black_box(&x), black_box(&y), &settings).unwrap())
+    });
+    group.finish();
+}
+
+criterion_group!(benches, bench, bench_gp_scale);
 criterion_main!(benches);
