@@ -1,4 +1,5 @@
-//! The command line: `serve` (the default) and `run JOB.json`.
+//! The command line: `serve` (the default), `run JOB.json`, `design`, `fit`, and database
+//! administration.
 
 use std::path::PathBuf;
 use std::sync::atomic::AtomicBool;
@@ -9,6 +10,7 @@ use serde_json::Value;
 
 use crate::app::{App, fresh_seed, shutdown_signal};
 use crate::config::Config;
+use crate::core::gp::{Gp, Kernel, MeanFunction, Noise};
 use crate::runner::spec::JobRequest;
 use crate::runner::{Outcome, execute_job};
 use crate::store::Db;
@@ -60,6 +62,45 @@ enum Command {
         /// Real-unit bounds per dimension: lo:hi,lo:hi,...
         #[arg(long)]
         bounds: Option<String>,
+    },
+    /// Fit a Gaussian process to a CSV of samples and print its predictions at new points.
+    ///
+    /// TRAIN.csv has a header naming columns x1..xD (in any order) and the target; other
+    /// columns are ignored. TEST.csv has the same x1..xD. Plain comma-separated numbers: no
+    /// quoting. Each input is used as given after scaling to the unit box by the training
+    /// data's minimum and maximum in that column (a constant column maps to 0); test points
+    /// outside that range are extrapolated. Prints CSV `mean,sd` with one row per test point,
+    /// in order; sd is the latent function's (without the estimated noise).
+    Fit {
+        /// Training samples: x1..xD and the target column.
+        #[arg(long)]
+        train: PathBuf,
+        /// Name of the target column in TRAIN.csv.
+        #[arg(long)]
+        target: String,
+        /// Points to predict at: x1..xD.
+        #[arg(long)]
+        test: PathBuf,
+        /// Correlation function.
+        #[arg(long, default_value = "matern52", value_parser = ["matern52", "matern32", "se"])]
+        kernel: String,
+        /// Optimiser restarts after the first start, so R+1 starts in total (like
+        /// scikit-learn's n_restarts_optimizer).
+        #[arg(long, default_value_t = 4, value_parser = clap::value_parser!(u64).range(0..=1_000))]
+        restarts: u64,
+        /// fixed: a tiny jitter, the process interpolates; estimated: the noise variance is a
+        /// hyperparameter fitted by maximum likelihood.
+        #[arg(long, default_value = "fixed", value_parser = ["fixed", "estimated"])]
+        noise: String,
+        /// Mean function, estimated by generalised least squares: constant or linear in x.
+        #[arg(long, default_value = "constant", value_parser = ["constant", "linear"])]
+        mean: String,
+        /// Seed of the optimiser's starting points.
+        #[arg(long, default_value_t = 0)]
+        seed: u64,
+        /// Write the diagnostics as JSON to this file instead of as text to stderr.
+        #[arg(long)]
+        diagnostics: Option<PathBuf>,
     },
     /// Manage teams and their API keys.
     Team {
@@ -131,6 +172,40 @@ pub fn run() -> anyhow::Result<()> {
             Ok(())
         }
         Some(Command::Check { db_path }) => check(&db_path),
+        Some(Command::Fit {
+            train,
+            target,
+            test,
+            kernel,
+            restarts,
+            noise,
+            mean,
+            seed,
+            diagnostics,
+        }) => {
+            let settings = crate::core::gp::GpSettings {
+                kernel: Kernel::from_name(&kernel).context("unknown kernel")?,
+                starts: restarts as usize + 1,
+                seed,
+                noise: Noise::from_name(&noise).context("unknown noise model")?,
+                mean: MeanFunction::from_name(&mean).context("unknown mean function")?,
+                ..Default::default()
+            };
+            let out = fit_csv(&train, &target, &test, &settings)?;
+            print!("{}", out.predictions);
+            match diagnostics {
+                Some(path) => {
+                    std::fs::write(
+                        &path,
+                        serde_json::to_string_pretty(&out.diagnostics)? + "\n",
+                    )
+                    .with_context(|| format!("writing {}", path.display()))?;
+                    eprintln!("diagnostics written to {}", path.display());
+                }
+                None => eprint!("{}", diagnostics_text(&out.diagnostics)),
+            }
+            Ok(())
+        }
         Some(Command::Design {
             samples,
             dims,
@@ -523,4 +598,235 @@ pub fn table(recs: &[Value], surrogates: &[(String, Value)]) -> String {
 fn short(name: &str) -> String {
     name.replace("_spring_stiffness_n_per_m", "_k")
         .replace("_damping_n_s_per_m", "_c")
+}
+
+/// A parsed CSV: header names and rows of numbers, every cell checked.
+struct Table {
+    names: Vec<String>,
+    rows: Vec<Vec<f64>>,
+}
+
+/// Reads a plain comma-separated file with a header; every cell must be a finite number and
+/// every row as long as the header. Errors name the file, the line (the header is line 1) and
+/// the column.
+fn read_table(path: &std::path::Path) -> anyhow::Result<Table> {
+    let file = path.display();
+    let text = std::fs::read_to_string(path).with_context(|| format!("reading {file}"))?;
+    let mut lines = text
+        .lines()
+        .enumerate()
+        .filter(|(_, l)| !l.trim().is_empty());
+    let Some((_, header)) = lines.next() else {
+        bail!("{file}: empty file, expected a header line");
+    };
+    let names: Vec<String> = header.split(',').map(|c| c.trim().to_string()).collect();
+    let mut rows = Vec::new();
+    for (i, line) in lines {
+        let line_no = i + 1;
+        let cells: Vec<&str> = line.split(',').map(str::trim).collect();
+        if cells.len() != names.len() {
+            bail!(
+                "{file}: line {line_no} has {} cells but the header has {} columns",
+                cells.len(),
+                names.len()
+            );
+        }
+        let mut row = Vec::with_capacity(cells.len());
+        for (cell, name) in cells.iter().zip(&names) {
+            match cell.parse::<f64>() {
+                Ok(v) if v.is_finite() => row.push(v),
+                Ok(_) => bail!("{file}: line {line_no}, column {name}: '{cell}' is not finite"),
+                Err(_) => {
+                    bail!("{file}: line {line_no}, column {name}: '{cell}' is not a number")
+                }
+            }
+        }
+        rows.push(row);
+    }
+    Ok(Table { names, rows })
+}
+
+impl Table {
+    fn column(&self, file: &std::path::Path, name: &str) -> anyhow::Result<usize> {
+        self.names.iter().position(|n| n == name).with_context(|| {
+            format!(
+                "{}: no column '{name}' in the header ({})",
+                file.display(),
+                self.names.join(",")
+            )
+        })
+    }
+
+    /// Indices of x1..xD, D the largest k with a column xk; every xj below it must exist.
+    fn inputs(&self, file: &std::path::Path) -> anyhow::Result<Vec<usize>> {
+        let d = self
+            .names
+            .iter()
+            .filter_map(|n| n.strip_prefix('x')?.parse::<usize>().ok())
+            .max()
+            .with_context(|| {
+                format!(
+                    "{}: no input columns x1..xD in the header ({})",
+                    file.display(),
+                    self.names.join(",")
+                )
+            })?;
+        (1..=d)
+            .map(|k| self.column(file, &format!("x{k}")))
+            .collect()
+    }
+}
+
+/// What `sprung fit` prints and writes.
+pub struct FitOutput {
+    /// CSV `mean,sd`, one row per test point.
+    pub predictions: String,
+    /// The fit's diagnostics and hyperparameters.
+    pub diagnostics: Value,
+}
+
+/// The `fit` command: reads the files, scales the inputs to the unit box by the training
+/// data's range, fits and predicts.
+pub fn fit_csv(
+    train: &std::path::Path,
+    target: &str,
+    test: &std::path::Path,
+    settings: &crate::core::gp::GpSettings,
+) -> anyhow::Result<FitOutput> {
+    let tr = read_table(train)?;
+    let te = read_table(test)?;
+    let target_col = tr.column(train, target)?;
+    let cols = tr.inputs(train)?;
+    let d = cols.len();
+    if cols.contains(&target_col) {
+        bail!(
+            "{}: the target '{target}' is also an input column",
+            train.display()
+        );
+    }
+    let test_cols = te.inputs(test)?;
+    if test_cols.len() != d {
+        bail!(
+            "{}: has inputs x1..x{} but {} has x1..x{d}",
+            test.display(),
+            test_cols.len(),
+            train.display()
+        );
+    }
+    if tr.rows.len() < 3 {
+        bail!(
+            "{}: {} data rows; a fit needs at least 3",
+            train.display(),
+            tr.rows.len()
+        );
+    }
+    let ranges: Vec<(f64, f64)> = cols
+        .iter()
+        .map(|&c| {
+            tr.rows
+                .iter()
+                .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), r| {
+                    (lo.min(r[c]), hi.max(r[c]))
+                })
+        })
+        .collect();
+    let scale = |row: &[f64], cols: &[usize]| -> Vec<f64> {
+        cols.iter()
+            .zip(&ranges)
+            .map(|(&c, &(lo, hi))| {
+                if hi > lo {
+                    (row[c] - lo) / (hi - lo)
+                } else {
+                    0.0
+                }
+            })
+            .collect()
+    };
+    let x: Vec<Vec<f64>> = tr.rows.iter().map(|r| scale(r, &cols)).collect();
+    let y: Vec<f64> = tr.rows.iter().map(|r| r[target_col]).collect();
+    let xt: Vec<Vec<f64>> = te.rows.iter().map(|r| scale(r, &test_cols)).collect();
+    let started = std::time::Instant::now();
+    let gp = Gp::fit(&x, &y, settings).map_err(|e| anyhow::anyhow!("{}: {e}", train.display()))?;
+    let seconds = started.elapsed().as_secs_f64();
+    let mut predictions = String::from("mean,sd\n");
+    for p in gp.predict_batch(&xt) {
+        predictions.push_str(&format!("{},{}\n", p.mean, p.sd));
+    }
+    let dg = gp.diagnostics();
+    let diagnostics = serde_json::json!({
+        "train": train.display().to_string(),
+        "target": target,
+        "n_samples": dg.n_samples,
+        "inputs": (1..=d).map(|k| format!("x{k}")).collect::<Vec<_>>(),
+        "input_ranges": ranges.iter().map(|(lo, hi)| [lo, hi]).collect::<Vec<_>>(),
+        "kernel": gp.kernel().name(),
+        "mean_function": gp.mean_function().name(),
+        "noise": gp.noise().name(),
+        "starts": settings.starts,
+        "seed": settings.seed,
+        "fit_seconds": seconds,
+        "length_scales_unit_box": dg.length_scales,
+        "length_scales_input_units": dg.length_scales.iter().zip(&ranges)
+            .map(|(l, (lo, hi))| l * (hi - lo)).collect::<Vec<_>>(),
+        "nugget": dg.nugget,
+        "noise_estimated": dg.noise_estimated,
+        "noise_variance": dg.noise_variance,
+        "process_variance": dg.process_variance,
+        "mean_coefficients_unit_box": dg.mean_coefficients,
+        "log_marginal_likelihood": dg.log_marginal_likelihood,
+        "loo_q2": dg.loo_q2,
+        "loo_rmse": dg.loo_rmse,
+        "loo_max_abs_error": dg.loo_max_abs_error,
+        "loo_coverage_95": dg.loo_coverage_95,
+        "variance_adequacy": dg.variance_adequacy,
+        "loo_standardised_residuals": dg.loo_standardised_residuals,
+    });
+    Ok(FitOutput {
+        predictions,
+        diagnostics,
+    })
+}
+
+/// The diagnostics of `fit` as readable text.
+fn diagnostics_text(d: &Value) -> String {
+    let list = |v: &Value| -> String {
+        v.as_array()
+            .into_iter()
+            .flatten()
+            .map(|x| format!("{:.4}", f(x)))
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
+    format!(
+        "fit of {} on {} samples: kernel {}, mean {}, noise {}, {} starts (seed {}), {:.2} s\n\
+         length scales (unit box): [{}]\n\
+         process variance {:.4e}, nugget {:.3e}, noise variance {:.4e}{}\n\
+         mean coefficients (unit box): [{}]\n\
+         log marginal likelihood {:.3}\n\
+         LOO: Q2 {:.4}, RMSE {:.4e}, max |e| {:.4e}, 95 % coverage {:.2}, variance adequacy {:.3}\n",
+        d["target"].as_str().unwrap_or(""),
+        d["n_samples"],
+        d["kernel"].as_str().unwrap_or(""),
+        d["mean_function"].as_str().unwrap_or(""),
+        d["noise"].as_str().unwrap_or(""),
+        d["starts"],
+        d["seed"],
+        f(&d["fit_seconds"]),
+        list(&d["length_scales_unit_box"]),
+        f(&d["process_variance"]),
+        f(&d["nugget"]),
+        f(&d["noise_variance"]),
+        if d["noise_estimated"].as_bool() == Some(true) {
+            " (estimated)"
+        } else {
+            " (fixed jitter)"
+        },
+        list(&d["mean_coefficients_unit_box"]),
+        f(&d["log_marginal_likelihood"]),
+        f(&d["loo_q2"]),
+        f(&d["loo_rmse"]),
+        f(&d["loo_max_abs_error"]),
+        f(&d["loo_coverage_95"]),
+        f(&d["variance_adequacy"]),
+    )
 }

@@ -1,4 +1,4 @@
-//! The command line's `design` and error reporting.
+//! The command line: `design`, `fit` and error reporting.
 
 use std::collections::HashSet;
 
@@ -95,5 +95,194 @@ fn bad_design_arguments_exit_non_zero_with_one_clear_line() {
         assert!(!ok, "{args:?} should fail");
         assert!(err.contains(expect), "{args:?}: {err}");
         assert!(!err.contains("Stack backtrace"), "{args:?}: {err}");
+    }
+}
+
+/// The function behind the `fit` tests, in real units: x1 in [0, 30], x2 in [-1, 2].
+fn truth(x1: f64, x2: f64) -> f64 {
+    (x1 / 8.0).sin() + 0.5 * x2 * x2
+}
+
+/// Writes `name` in `dir` and returns its path as a string.
+fn write(dir: &tempfile::TempDir, name: &str, text: &str) -> String {
+    let path = dir.path().join(name);
+    std::fs::write(&path, text).unwrap();
+    path.to_str().unwrap().to_string()
+}
+
+/// A 6×6 grid of training samples with the columns in a shuffled order and an unused one.
+fn training_csv() -> String {
+    let mut out = String::from("y,note,x2,x1\n");
+    for i in 0..6 {
+        for j in 0..6 {
+            let (x1, x2) = (30.0 * i as f64 / 5.0, -1.0 + 3.0 * j as f64 / 5.0);
+            out.push_str(&format!("{},7,{x2},{x1}\n", truth(x1, x2)));
+        }
+    }
+    out
+}
+
+#[test]
+fn fit_predicts_a_smooth_function_at_new_points() {
+    let dir = tempfile::tempdir().unwrap();
+    let train = write(&dir, "train.csv", &training_csv());
+    let points: Vec<(f64, f64)> = (0..9)
+        .map(|k| (3.0 + 3.1 * k as f64, -0.8 + 0.33 * k as f64))
+        .collect();
+    let mut test = String::from("x1,x2\n");
+    for (a, b) in &points {
+        test.push_str(&format!("{a},{b}\n"));
+    }
+    let test = write(&dir, "test.csv", &test);
+    let diag = dir.path().join("diag.json");
+    for extra in [
+        vec![],
+        vec!["--mean", "linear", "--noise", "estimated", "--kernel", "se"],
+    ] {
+        let mut args = vec![
+            "fit",
+            "--train",
+            &train,
+            "--target",
+            "y",
+            "--test",
+            &test,
+            "--diagnostics",
+            diag.to_str().unwrap(),
+        ];
+        args.extend(extra.iter());
+        let (ok, out, err) = sprung(&args);
+        assert!(ok, "{extra:?}: {err}");
+        let mut lines = out.lines();
+        assert_eq!(lines.next(), Some("mean,sd"));
+        let preds: Vec<Vec<f64>> = lines
+            .map(|l| l.split(',').map(|v| v.parse().unwrap()).collect())
+            .collect();
+        assert_eq!(preds.len(), points.len());
+        for ((a, b), p) in points.iter().zip(&preds) {
+            // 36 samples of a function that varies over tens of units along x1 and over the
+            // whole range along x2: interpolation error ~1e-3 of the output range (~2.5).
+            assert!(
+                (p[0] - truth(*a, *b)).abs() < 0.02,
+                "{extra:?} at ({a}, {b}): {} vs {}",
+                p[0],
+                truth(*a, *b)
+            );
+            assert!(p[1] >= 0.0 && p[1] < 0.1, "{extra:?}: sd {}", p[1]);
+        }
+        let d: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(&diag).unwrap()).unwrap();
+        assert_eq!(d["n_samples"], 36);
+        assert_eq!(d["starts"], 5, "--restarts 4 by default: 5 starts");
+        assert!(d["loo_q2"].as_f64().unwrap() > 0.99, "{d}");
+        assert_eq!(d["length_scales_unit_box"].as_array().unwrap().len(), 2);
+    }
+    // Without --diagnostics the text goes to stderr.
+    let (ok, _, err) = sprung(&[
+        "fit",
+        "--train",
+        &train,
+        "--target",
+        "y",
+        "--test",
+        &test,
+        "--restarts",
+        "1",
+    ]);
+    assert!(ok, "{err}");
+    assert!(err.contains("2 starts") && err.contains("LOO: Q2"), "{err}");
+}
+
+#[test]
+fn bad_fit_files_exit_non_zero_naming_the_file_line_and_column() {
+    let dir = tempfile::tempdir().unwrap();
+    let good_train = write(&dir, "train.csv", &training_csv());
+    let good_test = write(&dir, "test.csv", "x1,x2\n1,0.5\n");
+    let cases: Vec<(&str, String, String, &str, String)> = vec![
+        (
+            "missing file",
+            "/nonexistent/train.csv".into(),
+            good_test.clone(),
+            "y",
+            "reading /nonexistent/train.csv".into(),
+        ),
+        (
+            "missing target column",
+            good_train.clone(),
+            good_test.clone(),
+            "z",
+            "train.csv: no column 'z' in the header".into(),
+        ),
+        (
+            "non-numeric cell",
+            write(&dir, "t1.csv", "x1,x2,y\n1,2,3\n4,abc,6\n7,8,9\n"),
+            good_test.clone(),
+            "y",
+            "t1.csv: line 3, column x2: 'abc' is not a number".into(),
+        ),
+        (
+            "NaN",
+            write(&dir, "t2.csv", "x1,x2,y\n1,2,3\n4,5,6\n7,8,NaN\n"),
+            good_test.clone(),
+            "y",
+            "t2.csv: line 4, column y: 'NaN' is not finite".into(),
+        ),
+        (
+            "infinity",
+            write(&dir, "t3.csv", "x1,x2,y\n1,inf,3\n4,5,6\n7,8,9\n"),
+            good_test.clone(),
+            "y",
+            "t3.csv: line 2, column x2: 'inf' is not finite".into(),
+        ),
+        (
+            "ragged row",
+            write(&dir, "t4.csv", "x1,x2,y\n1,2,3\n4,5\n7,8,9\n"),
+            good_test.clone(),
+            "y",
+            "t4.csv: line 3 has 2 cells but the header has 3 columns".into(),
+        ),
+        (
+            "too few rows",
+            write(&dir, "t5.csv", "x1,x2,y\n1,2,3\n4,5,6\n"),
+            good_test.clone(),
+            "y",
+            "t5.csv: 2 data rows; a fit needs at least 3".into(),
+        ),
+        (
+            "a gap in the inputs",
+            write(&dir, "t6.csv", "x1,x3,y\n1,2,3\n4,5,6\n7,8,9\n"),
+            good_test.clone(),
+            "y",
+            "t6.csv: no column 'x2' in the header (x1,x3,y)".into(),
+        ),
+        (
+            "test with fewer inputs",
+            good_train.clone(),
+            write(&dir, "s1.csv", "x1\n0.5\n"),
+            "y",
+            "s1.csv: has inputs x1..x1 but".into(),
+        ),
+        (
+            "test without x1",
+            good_train.clone(),
+            write(&dir, "s2.csv", "x2,x3\n0.5,1\n"),
+            "y",
+            "s2.csv: no column 'x1' in the header (x2,x3)".into(),
+        ),
+        (
+            "bad test cell",
+            good_train.clone(),
+            write(&dir, "s3.csv", "x1,x2\n0.5,1\n0.5,-\n"),
+            "y",
+            "s3.csv: line 3, column x2: '-' is not a number".into(),
+        ),
+    ];
+    for (what, train, test, target, expect) in cases {
+        let (ok, out, err) = sprung(&[
+            "fit", "--train", &train, "--target", target, "--test", &test,
+        ]);
+        assert!(!ok, "{what} should fail, printed {out}");
+        assert!(err.contains(&expect), "{what}: {err}");
+        assert_eq!(err.trim().lines().count(), 1, "{what}: one line, got {err}");
     }
 }
