@@ -1191,6 +1191,58 @@ mod tests {
     }
 
     #[test]
+    fn quasi_newton_fits_reach_at_least_the_likelihood_of_the_gradient_method() {
+        // The optimiser was SPG with a 1e-6 step tolerance; L-BFGS-B with scipy's stopping
+        // rules must not find worse optima from the same starts.
+        use crate::core::optim::minimize_box;
+        let (x, y) = data(25, 7);
+        let (ys, _, _) = validate_and_standardise(&x, &y).unwrap();
+        let data = Data::new(&x, ys, MeanFunction::Constant);
+        for kernel in KERNELS {
+            let settings = GpSettings {
+                kernel,
+                ..GpSettings::default()
+            };
+            let lml = Gp::fit(&x, &y, &settings)
+                .unwrap()
+                .diagnostics()
+                .log_marginal_likelihood;
+            let starts = latin_hypercube(&LhsSettings {
+                samples: settings.starts,
+                dims: 3,
+                criterion: LhsCriterion::Random,
+                iterations: 0,
+                seed: settings.seed,
+            });
+            let (lo, hi) = (LENGTH_SCALE_BOUNDS.0.ln(), LENGTH_SCALE_BOUNDS.1.ln());
+            let spg = starts
+                .iter()
+                .filter_map(|s| {
+                    let x0: Vec<f64> = s
+                        .iter()
+                        .map(|u| 0.05f64.ln() + u * (5f64.ln() - 0.05f64.ln()))
+                        .collect();
+                    minimize_box(
+                        |t| {
+                            lml_and_grad(kernel, &data, t, Param::FixedNugget(1e-8))
+                                .map(|(v, g)| (-v, g.iter().map(|v| -v).collect()))
+                        },
+                        &x0,
+                        &[lo; 3],
+                        &[hi; 3],
+                        200,
+                        1e-6,
+                    )
+                })
+                .map(|r| -r.value)
+                .fold(f64::NEG_INFINITY, f64::max);
+            // Both stop within ~1e-6 (relative) of an optimum; 1e-4 absolute is far above that
+            // and far below any difference between distinct local optima.
+            assert!(lml >= spg - 1e-4, "{kernel:?}: L-BFGS-B {lml} < SPG {spg}");
+        }
+    }
+
+    #[test]
     fn batch_prediction_equals_single_predictions() {
         for (n, mean) in [(15, MeanFunction::Constant), (80, MeanFunction::Linear)] {
             let (x, y) = data(n, 12);
