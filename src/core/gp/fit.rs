@@ -453,22 +453,29 @@ pub fn lml_with_gradient(
         .ok_or(GpError::NotPositiveDefinite { nugget: h.nugget })
 }
 
-/// Runs `job(0..count)` on up to `threads` scoped threads; the results come back in index
-/// order whatever the timing, so callers stay deterministic.
+/// Runs `job(0..count)` on up to `threads` scoped threads, each taking the next index when it
+/// is free (starts differ in length, so a fixed split would leave a thread idle); the results
+/// come back in index order whatever the timing, so callers stay deterministic.
 fn run_indexed<T: Send>(count: usize, threads: usize, job: impl Fn(usize) -> T + Sync) -> Vec<T> {
+    use std::sync::atomic::{AtomicUsize, Ordering};
     let threads = threads.clamp(1, count.max(1));
     if threads == 1 {
         return (0..count).map(job).collect();
     }
+    let next = AtomicUsize::new(0);
     let mut out: Vec<(usize, T)> = std::thread::scope(|s| {
         let handles: Vec<_> = (0..threads)
-            .map(|t| {
-                let job = &job;
+            .map(|_| {
+                let (job, next) = (&job, &next);
                 s.spawn(move || {
-                    (t..count)
-                        .step_by(threads)
-                        .map(|i| (i, job(i)))
-                        .collect::<Vec<_>>()
+                    let mut done = Vec::new();
+                    loop {
+                        let i = next.fetch_add(1, Ordering::Relaxed);
+                        if i >= count {
+                            break done;
+                        }
+                        done.push((i, job(i)));
+                    }
                 })
             })
             .collect();
