@@ -984,6 +984,16 @@ components:
           enum: [per_score, per_response, null]
           default: per_score
           description: "`per_score` fits one process to each score (the paper's way); `per_response` fits one process per raw response the objectives use and computes the scores from the predicted responses with the samples' normalisation."
+        noise:
+          type: [string, "null"]
+          enum: [fixed, estimated, null]
+          default: fixed
+          description: "`fixed` (a 1e-8 jitter, grown only if the factorisation fails: built-in simulations are deterministic) or `estimated` (a noise variance by maximum likelihood, for measured data)."
+        mean:
+          type: [string, "null"]
+          enum: [constant, linear, null]
+          default: constant
+          description: The processes' mean function, estimated by generalised least squares.
 
     # ---------------------------------------------------------------- shared response parts
 
@@ -1094,6 +1104,12 @@ components:
           type: string
           enum: [per_score, per_response]
           description: What the processes are fitted to (absent in jobs stored by older versions, meaning per_score).
+        noise:
+          type: string
+          enum: [fixed, estimated]
+        mean_function:
+          type: string
+          enum: [constant, linear]
         model:
           type: string
         parameters:
@@ -1497,6 +1513,24 @@ components:
           enum: [matern52, matern32, se]
         mean_function:
           type: string
+          enum: [constant, linear]
+        mean_function_description:
+          type: string
+        mean_coefficients:
+          type: array
+          description: "`[β0]` for a constant mean, `[β0, β1..βd]` (per unit-box input) for a linear one, in `output_unit`."
+          items:
+            type: number
+        noise:
+          type: string
+          enum: [fixed, estimated]
+          description: "`fixed`: the nugget is a jitter for deterministic simulations; `estimated`: the nugget is the noise-to-signal variance ratio estimated by maximum likelihood."
+        noise_variance:
+          type: number
+          minimum: 0
+          description: Nugget times the process variance, in `noise_variance_unit`; with estimated noise, the variance of the measurement noise.
+        noise_variance_unit:
+          type: string
         n_samples:
           type: integer
           minimum: 0
@@ -1519,10 +1553,10 @@ components:
           description: Process variance, in `output_unit` squared.
         mean_constant:
           type: number
-          description: Constant mean (dimensionless score).
+          description: The mean's constant term β0, in `output_unit`.
         output_unit:
           type: string
-          description: What the surrogate's output (a score) is measured in.
+          description: What the surrogate's output (a score, or a response in per_response mode) is measured in.
         diagnostics:
           $ref: "#/components/schemas/Diagnostics"
 

@@ -2,7 +2,7 @@
 //! recommendations with verification, and the Pareto front (paper 003 sections 2.2.4-3.2).
 
 use crate::core::doe::{LhsCriterion, LhsSettings, Space, latin_hypercube};
-use crate::core::gp::{Gp, GpError, GpSettings, Kernel, Prediction};
+use crate::core::gp::{Gp, GpError, GpSettings, Hyperparameters, Prediction};
 use crate::core::optim::{minimize_box, non_dominated};
 use crate::core::score::{Affine, Normalisation, ResolvedObjectives};
 
@@ -201,14 +201,13 @@ pub fn fit_surrogates(
     })
 }
 
-/// Rebuilds stored surrogates from each process's hyperparameters `(length scales, nugget)`,
-/// in the order [`fit_surrogates`] returns the processes.
+/// Rebuilds stored surrogates from each process's hyperparameters, in the order
+/// [`fit_surrogates`] returns the processes.
 pub fn rebuild_surrogates(
     ev: &Evaluated,
     obj: &ResolvedObjectives,
-    kernel: Kernel,
     mode: SurrogateMode,
-    hyper: &[(Vec<f64>, f64)],
+    hyper: &[Hyperparameters],
 ) -> Result<Surrogates, GpError> {
     let (normalisation, scores) = training_scores(ev, obj)?;
     let (targets, maps) = targets(mode, ev, obj, &normalisation, &scores);
@@ -222,10 +221,10 @@ pub fn rebuild_surrogates(
     let processes = targets
         .into_iter()
         .zip(hyper)
-        .map(|((target, y), (l, g))| {
+        .map(|((target, y), h)| {
             Ok(Process {
                 target,
-                gp: Gp::with_hyperparameters(&ev.unit_x, &y, kernel, l, *g)?,
+                gp: Gp::from_hyperparameters(&ev.unit_x, &y, h)?,
             })
         })
         .collect::<Result<_, GpError>>()?;
@@ -977,6 +976,30 @@ mod tests {
         let per_score =
             fit_surrogates(&ev, &obj, &GpSettings::default(), SurrogateMode::PerScore).unwrap();
         assert!((per_score.score(ScoreOf::Comfort, &u).mean - 0.595).abs() < 1e-3);
+
+        // Rebuilding from the stored hyperparameters reproduces every prediction, whatever
+        // the mean and noise models.
+        let settings = GpSettings {
+            mean: crate::core::gp::MeanFunction::Linear,
+            noise: crate::core::gp::Noise::Estimated,
+            ..GpSettings::default()
+        };
+        for mode in [SurrogateMode::PerScore, SurrogateMode::PerResponse] {
+            let fitted = fit_surrogates(&ev, &obj, &settings, mode).unwrap();
+            let hyper: Vec<_> = fitted
+                .processes
+                .iter()
+                .map(|p| p.gp.hyperparameters())
+                .collect();
+            let rebuilt = rebuild_surrogates(&ev, &obj, mode, &hyper).unwrap();
+            for v in [0.05, 0.37, 0.81] {
+                let (a, b) = (
+                    fitted.score(ScoreOf::Total(half), &[v]),
+                    rebuilt.score(ScoreOf::Total(half), &[v]),
+                );
+                assert!((a.mean - b.mean).abs() < 1e-12 && (a.sd - b.sd).abs() < 1e-12);
+            }
+        }
     }
 
     #[test]

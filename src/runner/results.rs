@@ -5,7 +5,7 @@ use serde_json::{Value, json};
 
 use super::RunError;
 use super::spec::{JobSpec, RatioSpec};
-use crate::core::gp::{GpSettings, Kernel};
+use crate::core::gp::{GpSettings, Hyperparameters, Kernel, MeanFunction, Noise};
 use crate::core::score::ResolvedObjectives;
 use crate::core::study::{
     self, Evaluated, FrontSource, Process, Ratio, Recommendation, Scalarisation, SurrogateMode,
@@ -60,6 +60,8 @@ fn gp_settings(spec: &JobSpec) -> GpSettings {
         seed: spec.seed ^ 0x5eed_5eed,
         nugget: SIMULATION_NUGGET,
         max_iter: 200,
+        noise: spec.noise(),
+        mean: spec.mean_function(),
     }
 }
 
@@ -94,7 +96,15 @@ fn surrogate_json(spec: &JobSpec, process: &Process, ev: &Evaluated, observed: &
         "target": kind,
         "surrogate_mode": spec.surrogate_mode().name(),
         "kernel": gp.kernel().name(),
-        "mean_function": "constant (generalised least squares)",
+        "mean_function": gp.mean_function().name(),
+        "mean_function_description": match gp.mean_function() {
+            MeanFunction::Constant => "constant, estimated by generalised least squares",
+            MeanFunction::Linear => "linear in the unit-box inputs, estimated by generalised least squares",
+        },
+        "mean_coefficients": gp.mean_coefficients(),
+        "noise": gp.noise().name(),
+        "noise_variance": gp.noise_variance(),
+        "noise_variance_unit": format!("({unit})²"),
         "n_samples": d.n_samples,
         "inputs": spec.parameters.iter().map(|p| &p.name).collect::<Vec<_>>(),
         "length_scales_unit_box": gp.length_scales(),
@@ -290,7 +300,8 @@ pub fn recommend_from_stored(
 ) -> Result<Vec<RatioBody>, RunError> {
     let (ev, obj) = load(db, id, spec)?;
     let stored = db.surrogates(id)?;
-    let hyper = |name: &str| -> Result<(Vec<f64>, f64), RunError> {
+    let kernel = Kernel::from_name(&spec.kernel).unwrap_or(Kernel::Matern52);
+    let hyper = |name: &str| -> Result<Hyperparameters, RunError> {
         let body = stored
             .iter()
             .find(|(o, _)| o == name)
@@ -301,7 +312,16 @@ pub fn recommend_from_stored(
         let g = body["nugget"]
             .as_f64()
             .ok_or_else(|| RunError::BadSpec("stored nugget missing".into()))?;
-        Ok((l, g))
+        // Fits stored before the mean and noise models existed were constant and fixed.
+        let named = |key: &str| body[key].as_str().unwrap_or_default().to_string();
+        Ok(Hyperparameters {
+            kernel,
+            mean: MeanFunction::from_name(&named("mean_function"))
+                .unwrap_or(MeanFunction::Constant),
+            length_scales: l,
+            nugget: g,
+            noise: Noise::from_name(&named("noise")).unwrap_or(Noise::Fixed),
+        })
     };
     let mode = spec.surrogate_mode();
     let names: Vec<String> = match mode {
@@ -318,8 +338,7 @@ pub fn recommend_from_stored(
         .iter()
         .map(|n| hyper(n))
         .collect::<Result<Vec<_>, _>>()?;
-    let kernel = Kernel::from_name(&spec.kernel).unwrap_or(Kernel::Matern52);
-    let sur = study::rebuild_surrogates(&ev, &obj, kernel, mode, &hyper)
+    let sur = study::rebuild_surrogates(&ev, &obj, mode, &hyper)
         .map_err(|e| RunError::NotReady(format!("rebuilding the surrogates failed: {e}")))?;
     let ratios: Vec<Ratio> = ratios
         .iter()

@@ -7,7 +7,7 @@ use std::collections::BTreeMap;
 use serde::{Deserialize, Serialize};
 
 use crate::core::doe::{Dimension, LhsCriterion, MAX_LEVELS, Scale, Space};
-use crate::core::gp::Kernel;
+use crate::core::gp::{Kernel, MeanFunction, Noise};
 use crate::core::score::{Objectives, Sense, Term};
 use crate::core::sim::{Model, find_model, models};
 use crate::core::study::{Ratio, Scalarisation, SurrogateMode, paper_ratios};
@@ -178,6 +178,10 @@ pub struct SurrogateRequest {
     pub starts: Option<u64>,
     /// `per_score` (default, the paper's) or `per_response`.
     pub mode: Option<String>,
+    /// `fixed` (default: a jitter for deterministic simulations) or `estimated`.
+    pub noise: Option<String>,
+    /// `constant` (default) or `linear`.
+    pub mean: Option<String>,
 }
 
 /// `POST /v1/jobs` body.
@@ -289,12 +293,26 @@ pub struct JobSpec {
     /// `per_score` or `per_response` (absent in jobs stored before it existed).
     #[serde(default = "default_surrogate_mode")]
     pub surrogate_mode: String,
+    /// `fixed` or `estimated` (absent in jobs stored before it existed).
+    #[serde(default = "default_noise")]
+    pub noise: String,
+    /// `constant` or `linear` (absent in jobs stored before it existed).
+    #[serde(default = "default_mean")]
+    pub mean_function: String,
     /// `weighted_sum`, `tchebycheff` or `achievement` (absent in jobs stored before it existed).
     #[serde(default = "default_method")]
     pub recommendation_method: String,
     /// Aspiration scores of the achievement method, when given.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub reference_point: Option<ScoresSpec>,
+}
+
+fn default_noise() -> String {
+    "fixed".into()
+}
+
+fn default_mean() -> String {
+    "constant".into()
 }
 
 fn default_surrogate_mode() -> String {
@@ -760,6 +778,20 @@ impl JobRequest {
                 format!("{starts} is outside the allowed range [1, {MAX_STARTS}]"),
             );
         }
+        let noise = sur.noise.clone().unwrap_or_else(default_noise);
+        if Noise::from_name(&noise).is_none() {
+            return err(
+                "surrogate.noise",
+                format!("'{noise}' is not one of: fixed, estimated"),
+            );
+        }
+        let mean_function = sur.mean.clone().unwrap_or_else(default_mean);
+        if MeanFunction::from_name(&mean_function).is_none() {
+            return err(
+                "surrogate.mean",
+                format!("'{mean_function}' is not one of: constant, linear"),
+            );
+        }
         let surrogate_mode = sur.mode.unwrap_or_else(default_surrogate_mode);
         if SurrogateMode::from_name(&surrogate_mode).is_none() {
             return err(
@@ -804,6 +836,8 @@ impl JobRequest {
             kernel,
             starts,
             surrogate_mode,
+            noise,
+            mean_function,
             recommendation_method,
             reference_point: self.reference_point,
         })
@@ -852,6 +886,16 @@ impl JobSpec {
             handling: t(&self.objectives.handling),
             comfort: t(&self.objectives.comfort),
         }
+    }
+
+    /// How the processes choose their nugget.
+    pub fn noise(&self) -> Noise {
+        Noise::from_name(&self.noise).unwrap_or(Noise::Fixed)
+    }
+
+    /// The processes' regression part.
+    pub fn mean_function(&self) -> MeanFunction {
+        MeanFunction::from_name(&self.mean_function).unwrap_or(MeanFunction::Constant)
     }
 
     /// What the surrogates are fitted to.

@@ -126,6 +126,14 @@ async fn bad_reference_points_and_surrogate_modes_name_their_field() {
             json!({"model": "ev-cornering", "surrogate": {"mode": "per_sample"}}),
             "surrogate.mode",
         ),
+        (
+            json!({"model": "ev-cornering", "surrogate": {"noise": "white"}}),
+            "surrogate.noise",
+        ),
+        (
+            json!({"model": "ev-cornering", "surrogate": {"mean": "quadratic"}}),
+            "surrogate.mean",
+        ),
     ] {
         expect_problem(&app, body.to_string().into(), 422, Some(field)).await;
     }

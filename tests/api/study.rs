@@ -325,7 +325,7 @@ async fn per_response_surrogates_and_the_achievement_method_are_served_and_rebui
         "model": "ev-cornering",
         "plan": {"samples": 16, "seed": 5, "iterations": 2000, "criterion": "discrepancy"},
         "ratios": [{"handling": 0.8, "comfort": 0.2}],
-        "surrogate": {"starts": 3, "mode": "per_response"},
+        "surrogate": {"starts": 3, "mode": "per_response", "noise": "estimated", "mean": "linear"},
         "recommendation_method": "achievement",
         "reference_point": {"handling": 0.7, "comfort": 0.6}
     });
@@ -362,6 +362,10 @@ async fn per_response_surrogates_and_the_achievement_method_are_served_and_rebui
             .unwrap()["unit"]
             .clone();
         assert_eq!(s["output_unit"], unit, "{s}");
+        assert_eq!(s["noise"], "estimated", "{s}");
+        assert!(s["noise_variance"].as_f64().unwrap() >= 0.0, "{s}");
+        assert_eq!(s["mean_function"], "linear", "{s}");
+        assert_eq!(s["mean_coefficients"].as_array().unwrap().len(), 5, "{s}");
         assert!(s["diagnostics"]["loo_q2"].as_f64().unwrap() > 0.9, "{s}");
     }
 
