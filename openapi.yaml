@@ -428,6 +428,200 @@ paths:
         "500":
           $ref: "#/components/responses/InternalError"
 
+  /v1/jobs/{id}/samples/{idx}/responses:
+    post:
+      tags: [results]
+      operationId: postSampleResponses
+      summary: Post one measurement of one sample (external jobs)
+      parameters:
+        - $ref: "#/components/parameters/JobId"
+        - $ref: "#/components/parameters/SampleIndex"
+        - $ref: "#/components/parameters/ResultsIdempotencyKey"
+      description: |
+        Only for jobs of model `external` that are `running` (waiting for results): any other
+        job answers 409, as does a job that is done, failed, cancelled or being cancelled.
+        Every declared response needs a finite value, and no other name is accepted (422 naming
+        the field). Posting again to a done sample stores a repeated measurement; the fit uses
+        the mean of the repeats and the sample's `repeats` counts them. A sample marked failed
+        answers 409. Nothing is stored unless everything is valid. Surrogates, recommendations
+        and the front are (re)computed in the background once enough samples are done.
+        An unknown sample index answers 404.
+      requestBody:
+        required: true
+        content:
+          application/json:
+            schema:
+              $ref: "#/components/schemas/SampleResponsesRequest"
+      responses:
+        "200":
+          description: Stored; the stored rows and the job after the change (a replay under the same `Idempotency-Key` answers the first answer with `idempotent-replayed` true).
+          headers:
+            idempotent-replayed:
+              description: "`true` when the answer is a replay of an earlier post with the same key and body."
+              schema:
+                type: string
+                enum: ["true"]
+          content:
+            application/json:
+              schema:
+                $ref: "#/components/schemas/ResultsRecorded"
+        "400":
+          $ref: "#/components/responses/BadRequest"
+        "401":
+          $ref: "#/components/responses/Unauthorized"
+        "404":
+          $ref: "#/components/responses/NotFound"
+        "408":
+          $ref: "#/components/responses/Timeout"
+        "409":
+          $ref: "#/components/responses/Conflict"
+        "413":
+          $ref: "#/components/responses/PayloadTooLarge"
+        "415":
+          $ref: "#/components/responses/UnsupportedMediaType"
+        "422":
+          $ref: "#/components/responses/Unprocessable"
+        "429":
+          $ref: "#/components/responses/TooManyRequests"
+        "500":
+          $ref: "#/components/responses/InternalError"
+        "503":
+          $ref: "#/components/responses/Unavailable"
+        "507":
+          $ref: "#/components/responses/InsufficientStorage"
+
+  /v1/jobs/{id}/samples/{idx}/fail:
+    post:
+      tags: [results]
+      operationId: failSample
+      summary: Mark a pending sample failed (external jobs)
+      parameters:
+        - $ref: "#/components/parameters/JobId"
+        - $ref: "#/components/parameters/SampleIndex"
+        - $ref: "#/components/parameters/ResultsIdempotencyKey"
+      description: |
+        The test of the sample was aborted: the sample is kept with its reason and left out of
+        fits. Only a pending sample of a `running` external job can be marked failed (409
+        otherwise: a done or already failed sample, another model, a finished job); an unknown
+        sample answers 404. When no sample is pending any more the job ends.
+      requestBody:
+        required: true
+        content:
+          application/json:
+            schema:
+              $ref: "#/components/schemas/FailSampleRequest"
+      responses:
+        "200":
+          description: Stored; the stored rows and the job after the change (a replay under the same `Idempotency-Key` answers the first answer with `idempotent-replayed` true).
+          headers:
+            idempotent-replayed:
+              description: "`true` when the answer is a replay of an earlier post with the same key and body."
+              schema:
+                type: string
+                enum: ["true"]
+          content:
+            application/json:
+              schema:
+                $ref: "#/components/schemas/SampleFailed"
+        "400":
+          $ref: "#/components/responses/BadRequest"
+        "401":
+          $ref: "#/components/responses/Unauthorized"
+        "404":
+          $ref: "#/components/responses/NotFound"
+        "408":
+          $ref: "#/components/responses/Timeout"
+        "409":
+          $ref: "#/components/responses/Conflict"
+        "413":
+          $ref: "#/components/responses/PayloadTooLarge"
+        "415":
+          $ref: "#/components/responses/UnsupportedMediaType"
+        "422":
+          $ref: "#/components/responses/Unprocessable"
+        "429":
+          $ref: "#/components/responses/TooManyRequests"
+        "500":
+          $ref: "#/components/responses/InternalError"
+        "503":
+          $ref: "#/components/responses/Unavailable"
+        "507":
+          $ref: "#/components/responses/InsufficientStorage"
+
+  /v1/jobs/{id}/responses:
+    post:
+      tags: [results]
+      operationId: postResponses
+      summary: Post measurements of many samples, as JSON or CSV (external jobs)
+      parameters:
+        - $ref: "#/components/parameters/JobId"
+        - $ref: "#/components/parameters/ResultsIdempotencyKey"
+      description: |
+        Only for jobs of model `external` that are `running` (waiting for results): any other
+        job answers 409, as does a job that is done, failed, cancelled or being cancelled.
+        Every declared response needs a finite value, and no other name is accepted (422 naming
+        the field). Posting again to a done sample stores a repeated measurement; the fit uses
+        the mean of the repeats and the sample's `repeats` counts them. A sample marked failed
+        answers 409. Nothing is stored unless everything is valid. Surrogates, recommendations
+        and the front are (re)computed in the background once enough samples are done.
+        A row naming a sample the plan does not have answers 422 with `field`
+        `results[i].sample_index` (CSV: `line[n].sample_index`, n the 1-based line of the file);
+        a row naming a failed sample answers 409 with that field. The same sample may appear in
+        several rows (each is a repeat). CSV: a header row `sample_index,<response names>`
+        (columns in any order; a name may carry its unit as `name [unit]`, which must match the
+        declared unit; errors name `header[k]`), then one row per measurement, comma-separated,
+        no quoting needed. Other content types answer 415.
+      requestBody:
+        required: true
+        content:
+          application/json:
+            schema:
+              $ref: "#/components/schemas/ResultsBatchRequest"
+          text/csv:
+            schema:
+              type: string
+              example: |
+                sample_index,lap_time_s [s],body_accel_rms [m/s^2]
+                0,12.31,0.82
+                3,12.05,0.91
+      responses:
+        "200":
+          description: Stored; the stored rows and the job after the change (a replay under the same `Idempotency-Key` answers the first answer with `idempotent-replayed` true).
+          headers:
+            idempotent-replayed:
+              description: "`true` when the answer is a replay of an earlier post with the same key and body."
+              schema:
+                type: string
+                enum: ["true"]
+          content:
+            application/json:
+              schema:
+                $ref: "#/components/schemas/ResultsRecorded"
+        "400":
+          $ref: "#/components/responses/BadRequest"
+        "401":
+          $ref: "#/components/responses/Unauthorized"
+        "404":
+          $ref: "#/components/responses/NotFound"
+        "408":
+          $ref: "#/components/responses/Timeout"
+        "409":
+          $ref: "#/components/responses/Conflict"
+        "413":
+          $ref: "#/components/responses/PayloadTooLarge"
+        "415":
+          $ref: "#/components/responses/UnsupportedMediaType"
+        "422":
+          $ref: "#/components/responses/Unprocessable"
+        "429":
+          $ref: "#/components/responses/TooManyRequests"
+        "500":
+          $ref: "#/components/responses/InternalError"
+        "503":
+          $ref: "#/components/responses/Unavailable"
+        "507":
+          $ref: "#/components/responses/InsufficientStorage"
+
   /v1/jobs/{id}/surrogates:
     get:
       tags: [results]
@@ -435,7 +629,7 @@ paths:
       summary: The fitted Gaussian-process surrogates (handling and comfort)
       parameters:
         - $ref: "#/components/parameters/JobId"
-      description: 409 unless the job is `done`.
+      description: 409 unless the job is `done`, or is an external job waiting for results whose first fit is stored (refitted as results arrive; `n_samples` says how many samples a fit used).
       responses:
         "200":
           description: One surrogate per objective.
@@ -513,7 +707,7 @@ paths:
       summary: The handling/comfort Pareto front
       parameters:
         - $ref: "#/components/parameters/JobId"
-      description: 409 unless the job is `done`.
+      description: 409 unless the job is `done`, or is an external job waiting for results whose first fit is stored (refitted as results arrive; `n_samples` says how many samples a fit used).
       responses:
         "200":
           description: Non-dominated evaluated samples and non-dominated surrogate optima of a 51-ratio sweep.
@@ -573,6 +767,30 @@ components:
         maxLength: 255
         pattern: "^[!-~]+$"
       example: 3f1c2a9e-7b4d-4e0a-9c51-2d8e6f0b1a77
+
+    SampleIndex:
+      name: idx
+      in: path
+      required: true
+      description: Index of the sample in the plan (0-based). An index the plan does not have answers 404.
+      schema:
+        type: integer
+        minimum: 0
+      example: 0
+    ResultsIdempotencyKey:
+      name: Idempotency-Key
+      in: header
+      required: false
+      description: |
+        Client-chosen key (1 to 255 visible ASCII characters) making a result post safe to
+        retry: a retry with the same key, path, content type and body stores nothing and
+        answers the first answer (header `idempotent-replayed: true`), so a retried
+        measurement is never counted as a repeat; the same key with anything else answers 422.
+      schema:
+        type: string
+        minLength: 1
+        maxLength: 255
+        pattern: "^[!-~]+$"
 
   headers:
     RetryAfter:
@@ -653,6 +871,12 @@ components:
             $ref: "#/components/schemas/Problem"
     Conflict:
       description: The job is not in a state that allows this.
+      content:
+        application/problem+json:
+          schema:
+            $ref: "#/components/schemas/Problem"
+    UnsupportedMediaType:
+      description: A body in a content type the route does not read (`field` is `Content-Type`).
       content:
         application/problem+json:
           schema:
@@ -765,8 +989,8 @@ components:
       properties:
         model:
           type: string
-          description: Model name, as listed by `GET /v1/models`.
-          enum: [ev-cornering]
+          description: Model name, as listed by `GET /v1/models`, or `external` for a model the team runs itself (a car on a track, its own simulator), declared in `external`.
+          enum: [ev-cornering, external]
         parameters:
           description: |
             Parameters to vary (at least one, each at most once, and at most the server's
@@ -823,6 +1047,177 @@ components:
           anyOf:
             - $ref: "#/components/schemas/ScoresSpec"
             - type: "null"
+        external:
+          description: |
+            Required with model `external` (422 with any other model): the parameters the team
+            sets and the responses it measures. An external job takes no `parameters` or
+            `vehicle` and needs `objectives` over its declared responses; its plan needs at
+            least max(3, parameters + 1) samples. Its plan is stored at once and the job is
+            `running` while it waits for results (it does not count against
+            `--max-queued-jobs`).
+          anyOf:
+            - $ref: "#/components/schemas/ExternalModel"
+            - type: "null"
+
+    ExternalModel:
+      type: object
+      additionalProperties: false
+      required: [parameters, responses]
+      properties:
+        parameters:
+          type: array
+          minItems: 1
+          description: At most `--max-parameters` (default 16), each name once.
+          items:
+            $ref: "#/components/schemas/ExternalParameter"
+        responses:
+          type: array
+          minItems: 1
+          maxItems: 32
+          items:
+            $ref: "#/components/schemas/ExternalResponse"
+      example:
+        parameters:
+          - {name: compression_knob, unit: "1", scale: integer, low: 1, high: 12}
+          - {name: rebound_knob, unit: "1", scale: integer, low: 1, high: 22}
+          - {name: spring_index, unit: "1", levels: [1, 2, 3]}
+        responses:
+          - {name: lap_time_s, unit: s}
+          - {name: body_accel_rms, unit: "m/s^2"}
+
+    ExternalParameter:
+      type: object
+      additionalProperties: false
+      required: [name, unit]
+      description: Either `low` and `high` (with an optional `scale`) or `levels`; bounds and levels within ±1e12.
+      properties:
+        name:
+          type: string
+          pattern: "^[A-Za-z0-9_.-]{1,64}$"
+        unit:
+          type: string
+          minLength: 1
+          maxLength: 32
+          description: Unit symbol; `1` for a dimensionless index such as a knob position. No commas, brackets or quotes.
+        low:
+          type: [number, "null"]
+        high:
+          type: [number, "null"]
+        scale:
+          type: [string, "null"]
+          enum: [linear, log, integer, levels, null]
+          description: As for built-in parameters; `integer` plans whole numbers only (knob positions).
+        levels:
+          type: [array, "null"]
+          minItems: 2
+          items:
+            type: number
+          description: The allowed values, strictly increasing.
+
+    ExternalResponse:
+      type: object
+      additionalProperties: false
+      required: [name, unit]
+      properties:
+        name:
+          type: string
+          pattern: "^[A-Za-z0-9_.-]{1,64}$"
+          description: Any name but `sample_index`, each once.
+        unit:
+          type: string
+          minLength: 1
+          maxLength: 32
+          description: Unit symbol (no commas, brackets or quotes); results in CSV may repeat it in the header as `name [unit]`.
+
+    SampleResponsesRequest:
+      type: object
+      additionalProperties: false
+      required: [responses]
+      properties:
+        responses:
+          type: object
+          description: One finite value per declared response, by name, in the declared unit.
+          additionalProperties:
+            type: number
+      example: {responses: {lap_time_s: 12.31, body_accel_rms: 0.82}}
+
+    ResultsBatchRequest:
+      type: object
+      additionalProperties: false
+      required: [results]
+      properties:
+        results:
+          type: array
+          minItems: 1
+          items:
+            type: object
+            additionalProperties: false
+            required: [sample_index, responses]
+            properties:
+              sample_index:
+                type: integer
+                minimum: 0
+              responses:
+                type: object
+                additionalProperties:
+                  type: number
+
+    FailSampleRequest:
+      type: object
+      additionalProperties: false
+      required: [reason]
+      properties:
+        reason:
+          type: string
+          minLength: 1
+          maxLength: 1000
+      example: {reason: "test aborted: red flag"}
+
+    ResultsRecorded:
+      type: object
+      required: [job_id, recorded, job]
+      properties:
+        job_id:
+          type: integer
+          format: int64
+        recorded:
+          type: array
+          description: One entry per stored row, in order.
+          items:
+            type: object
+            required: [sample_index, repeat]
+            properties:
+              sample_index:
+                type: integer
+                minimum: 0
+              repeat:
+                type: integer
+                minimum: 1
+                description: 1 for a sample's first measurement, 2 for its first repeat, ...
+        job:
+          $ref: "#/components/schemas/Job"
+
+    SampleFailed:
+      type: object
+      required: [job_id, recorded, job]
+      properties:
+        job_id:
+          type: integer
+          format: int64
+        recorded:
+          type: object
+          required: [sample_index, status, error]
+          properties:
+            sample_index:
+              type: integer
+              minimum: 0
+            status:
+              type: string
+              enum: [failed]
+            error:
+              type: string
+        job:
+          $ref: "#/components/schemas/Job"
 
     ScoresSpec:
       type: object
@@ -1048,7 +1443,9 @@ components:
     JobStatus:
       type: string
       description: |
-        `queued` waiting for the runner; `running` samples being simulated; `fitting`
+        `queued` waiting for the runner; `running` samples being simulated, or for an
+        external job, waiting for results to be posted (`awaiting_results`; its provisional
+        surrogates, recommendations and front are served once enough samples are done); `fitting`
         surrogates, recommendations and front being computed; `done` results available;
         `failed` stopped by an error (see `error`); `cancelled` by a client.
       enum: [queued, running, fitting, done, failed, cancelled]
@@ -1140,11 +1537,30 @@ components:
           type: integer
           minimum: 1
           maximum: 64
+        external:
+          type: object
+          description: The declared responses of an external job (absent for built-in models); its parameters are in `parameters`.
+          required: [responses]
+          properties:
+            responses:
+              type: array
+              items:
+                type: object
+                required: [name, unit]
+                properties:
+                  name:
+                    type: string
+                  unit:
+                    type: string
 
     Progress:
       type: object
-      required: [samples_done, samples_failed, samples_total, fraction]
+      required: [samples_pending, samples_done, samples_failed, samples_total, fraction]
       properties:
+        samples_pending:
+          type: integer
+          minimum: 0
+          description: Samples not evaluated (simulated or measured) yet.
         samples_done:
           type: integer
           minimum: 0
@@ -1183,6 +1599,14 @@ components:
         pareto:
           type: string
           format: uri-reference
+        pending_samples:
+          type: string
+          format: uri-reference
+          description: External jobs only; the samples to run next.
+        responses:
+          type: string
+          format: uri-reference
+          description: External jobs only; where to post results.
 
     Job:
       type: object
@@ -1213,6 +1637,9 @@ components:
           description: Why the job failed; null otherwise.
         cancel_requested:
           type: boolean
+        awaiting_results:
+          type: boolean
+          description: An external job that is running, i.e. waiting for results to be posted.
         created_at:
           type: string
           format: date-time
@@ -1411,6 +1838,10 @@ components:
           type: [string, "null"]
           format: date-time
           description: When the sample was evaluated; null while pending.
+        repeats:
+          type: integer
+          minimum: 1
+          description: External jobs, once measured; how many measurements were posted. `responses` are their means.
 
     SampleList:
       type: object
@@ -1474,6 +1905,14 @@ components:
         log_marginal_likelihood:
           type: number
           description: Concentrated log marginal likelihood of the standardised outputs.
+        supported:
+          type: boolean
+          description: Whether the data support the fit (no `warnings`).
+        warnings:
+          type: array
+          description: "Why the data may not support the fit: fewer than 2 samples per parameter + 1, training values that barely vary (relative spread below 1e-6), or LOO Q2 below 0.5."
+          items:
+            type: string
         loo:
           type: array
           items:
@@ -1655,6 +2094,13 @@ components:
           anyOf:
             - $ref: "#/components/schemas/Scores"
             - type: "null"
+        verification_note:
+          type: [string, "null"]
+          description: External jobs; why there is no verification, baseline or improvement (sprung cannot run the model).
+        n_samples:
+          type: integer
+          minimum: 3
+          description: Samples the surrogates behind this recommendation were fitted to.
         probability_better_than_baseline:
           type: number
           minimum: 0
@@ -1730,6 +2176,10 @@ components:
           format: int64
         score_unit:
           type: string
+        n_samples:
+          type: integer
+          minimum: 3
+          description: Samples the surrogates behind the front were fitted to.
         sweep_ratios:
           type: integer
           description: Number of handling weights in the sweep (0, 0.02, ..., 1).

@@ -366,6 +366,12 @@ fn run_job(
     let spec = req
         .validate(&crate::runner::spec::Limits::default(), fresh_seed)
         .map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
+    if spec.is_external() {
+        anyhow::bail!(
+            "{}: an external job waits for results posted over HTTP; submit it to `sprung serve` instead",
+            path.display()
+        );
+    }
     let db = match &db_path {
         Some(p) => Db::open(p)?,
         None => crate::store::in_memory()?,

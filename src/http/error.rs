@@ -23,8 +23,12 @@ pub enum ApiError {
     NotFound(String),
     /// 409: the resource is not in a state that allows this.
     Conflict(String),
+    /// 409 naming the request field that addresses the resource.
+    ConflictAt { detail: String, field: String },
     /// 413: body too large.
     PayloadTooLarge(String),
+    /// 415: a body in a format the route does not read.
+    UnsupportedMediaType(String),
     /// 422: well-formed but invalid values.
     Unprocessable {
         detail: String,
@@ -89,6 +93,15 @@ impl From<RunError> for ApiError {
             RunError::Store(s) => s.into(),
             RunError::NotReady(m) => ApiError::Conflict(m),
             RunError::Field(f) => ApiError::field(f),
+            RunError::NotFound(m) => ApiError::NotFound(m),
+            RunError::Conflict {
+                detail,
+                field: None,
+            } => ApiError::Conflict(detail),
+            RunError::Conflict {
+                detail,
+                field: Some(field),
+            } => ApiError::ConflictAt { detail, field },
             other => ApiError::Internal(other.to_string()),
         }
     }
@@ -108,6 +121,15 @@ impl IntoResponse for ApiError {
             }
             ApiError::NotFound(d) => (StatusCode::NOT_FOUND, "Not found", d, None),
             ApiError::Conflict(d) => (StatusCode::CONFLICT, "Conflict", d, None),
+            ApiError::ConflictAt { detail, field } => {
+                (StatusCode::CONFLICT, "Conflict", detail, Some(field))
+            }
+            ApiError::UnsupportedMediaType(d) => (
+                StatusCode::UNSUPPORTED_MEDIA_TYPE,
+                "Unsupported media type",
+                d,
+                Some("Content-Type".to_string()),
+            ),
             ApiError::PayloadTooLarge(d) => {
                 (StatusCode::PAYLOAD_TOO_LARGE, "Payload too large", d, None)
             }

@@ -11,7 +11,9 @@ use serde_json::{Value, json};
 
 use super::{ApiError, AppState, Caller, RawBody, blocking, check_query, from_value, parse_value};
 use crate::auth::sha256_hex;
-use crate::runner::spec::{JobRequest, check_shapes, parse_ratio_list};
+use crate::runner::spec::{
+    EXTERNAL_MODEL, JobRequest, check_shapes, min_fit_samples, parse_ratio_list,
+};
 use crate::runner::{Submission, recommend_more};
 use crate::store::{JobRow, JobStatus, StoreError};
 
@@ -32,11 +34,25 @@ pub fn job_json(j: &JobRow) -> Value {
         0.0
     };
     let base = format!("/v1/jobs/{}", j.id);
+    let pending = (j.samples_total - j.samples_done - j.samples_failed).max(0);
+    let mut links = json!({
+        "self": base,
+        "samples": format!("{base}/samples"),
+        "surrogates": format!("{base}/surrogates"),
+        "recommendations": format!("{base}/recommendations"),
+        "pareto": format!("{base}/pareto"),
+    });
+    let external = j.model == EXTERNAL_MODEL;
+    if external {
+        links["pending_samples"] = json!(format!("{base}/samples?status=pending"));
+        links["responses"] = json!(format!("{base}/responses"));
+    }
     json!({
         "id": j.id,
         "status": j.status,
         "model": j.model,
-        "progress": {"samples_done": j.samples_done, "samples_failed": j.samples_failed, "samples_total": j.samples_total, "fraction": fraction},
+        "progress": {"samples_pending": pending, "samples_done": j.samples_done, "samples_failed": j.samples_failed, "samples_total": j.samples_total, "fraction": fraction},
+        "awaiting_results": external && j.status == JobStatus::Running,
         "seed": j.seed,
         "request": j.request,
         "sprung_version": j.sprung_version,
@@ -46,26 +62,16 @@ pub fn job_json(j: &JobRow) -> Value {
         "started_at": j.started_at,
         "finished_at": j.finished_at,
         "updated_at": j.updated_at,
-        "links": {
-            "self": base,
-            "samples": format!("{base}/samples"),
-            "surrogates": format!("{base}/surrogates"),
-            "recommendations": format!("{base}/recommendations"),
-            "pareto": format!("{base}/pareto"),
-        },
+        "links": links,
     })
 }
 
 /// Longest accepted `Idempotency-Key`.
 pub const MAX_IDEMPOTENCY_KEY: usize = 255;
 
-pub async fn create(
-    State(st): State<AppState>,
-    Extension(caller): Extension<Caller>,
-    headers: axum::http::HeaderMap,
-    RawBody(body): RawBody,
-) -> Result<Response, ApiError> {
-    let key = match headers.get("idempotency-key") {
+/// The request's `Idempotency-Key` (400 when malformed).
+pub fn idempotency_key(headers: &axum::http::HeaderMap) -> Result<Option<String>, ApiError> {
+    Ok(match headers.get("idempotency-key") {
         None => None,
         Some(v) => Some(
             v.to_str()
@@ -74,7 +80,16 @@ pub async fn create(
                 .ok_or_else(|| ApiError::BadRequest { detail: format!("Idempotency-Key must be 1 to {MAX_IDEMPOTENCY_KEY} visible ASCII characters"), field: Some("Idempotency-Key".into()) })?
                 .to_string(),
         ),
-    };
+    })
+}
+
+pub async fn create(
+    State(st): State<AppState>,
+    Extension(caller): Extension<Caller>,
+    headers: axum::http::HeaderMap,
+    RawBody(body): RawBody,
+) -> Result<Response, ApiError> {
+    let key = idempotency_key(&headers)?;
     let value = parse_value(&body)?;
     check_shapes(&value).map_err(ApiError::field)?;
     let req: JobRequest = from_value(value)?;
@@ -164,7 +179,7 @@ pub async fn list(
 }
 
 /// The caller's job: another team's job answers exactly like a missing one.
-async fn load_job(st: &AppState, caller: Caller, id: &str) -> Result<JobRow, ApiError> {
+pub async fn load_job(st: &AppState, caller: Caller, id: &str) -> Result<JobRow, ApiError> {
     let id = parse_id(id)?;
     let db = st.db.clone();
     let not_found = move || ApiError::NotFound(format!("no job with id '{id}'"));
@@ -259,16 +274,34 @@ pub async fn samples(
     ))
 }
 
-fn require_done(job: &JobRow, what: &str) -> Result<(), ApiError> {
+/// Results exist once a job is done, and for an external job still waiting for results as
+/// soon as its first fit is stored.
+async fn require_results(st: &AppState, job: &JobRow, what: &str) -> Result<(), ApiError> {
     if job.status == JobStatus::Done {
-        Ok(())
-    } else {
-        Err(ApiError::Conflict(format!(
-            "job {} is {}; {what} exist once it is done",
-            job.id,
-            job.status.as_str()
-        )))
+        return Ok(());
     }
+    if job.model == EXTERNAL_MODEL && job.status == JobStatus::Running {
+        let db = st.db.clone();
+        let id = job.id;
+        if blocking(move || Ok(db.fit_measurements(id)?))
+            .await?
+            .is_some()
+        {
+            return Ok(());
+        }
+        let d = job.request["parameters"].as_array().map_or(0, Vec::len);
+        return Err(ApiError::Conflict(format!(
+            "job {} has {} samples done; {what} are fitted once {} are done",
+            job.id,
+            job.samples_done,
+            min_fit_samples(d)
+        )));
+    }
+    Err(ApiError::Conflict(format!(
+        "job {} is {}; {what} exist once it is done",
+        job.id,
+        job.status.as_str()
+    )))
 }
 
 pub async fn surrogates(
@@ -277,7 +310,7 @@ pub async fn surrogates(
     Path(id): Path<String>,
 ) -> Result<Json<Value>, ApiError> {
     let job = load_job(&st, caller, &id).await?;
-    require_done(&job, "surrogates")?;
+    require_results(&st, &job, "surrogates").await?;
     let db = st.db.clone();
     let rows = blocking(move || Ok(db.surrogates(job.id)?)).await?;
     Ok(Json(
@@ -302,7 +335,7 @@ pub async fn recommendations(
         ),
     };
     let job = load_job(&st, caller, &id).await?;
-    require_done(&job, "recommendations")?;
+    require_results(&st, &job, "recommendations").await?;
     let db = st.db.clone();
     let recs = blocking(move || match ratios {
         None => Ok(db.recommendations(job.id)?),
@@ -318,7 +351,7 @@ pub async fn pareto(
     Path(id): Path<String>,
 ) -> Result<Json<Value>, ApiError> {
     let job = load_job(&st, caller, &id).await?;
-    require_done(&job, "the Pareto front")?;
+    require_results(&st, &job, "the Pareto front").await?;
     let db = st.db.clone();
     let front = blocking(move || {
         db.front(job.id)?

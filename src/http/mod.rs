@@ -2,6 +2,7 @@
 //! store or the runner on blocking threads; nothing here computes.
 
 pub mod error;
+mod external;
 pub mod guard;
 mod jobs;
 mod models;
@@ -72,6 +73,9 @@ pub const ROUTES: &[(&str, &str)] = &[
     ("delete", "/v1/jobs/{id}"),
     ("post", "/v1/jobs/{id}/cancel"),
     ("get", "/v1/jobs/{id}/samples"),
+    ("post", "/v1/jobs/{id}/samples/{idx}/responses"),
+    ("post", "/v1/jobs/{id}/samples/{idx}/fail"),
+    ("post", "/v1/jobs/{id}/responses"),
     ("get", "/v1/jobs/{id}/surrogates"),
     ("get", "/v1/jobs/{id}/recommendations"),
     ("get", "/v1/jobs/{id}/pareto"),
@@ -92,6 +96,15 @@ pub fn router(state: AppState, settings: &HttpSettings) -> Router {
         .route("/v1/jobs/{id}", get(jobs::get_one).delete(jobs::delete))
         .route("/v1/jobs/{id}/cancel", post(jobs::cancel))
         .route("/v1/jobs/{id}/samples", get(jobs::samples))
+        .route(
+            "/v1/jobs/{id}/samples/{idx}/responses",
+            post(external::post_sample),
+        )
+        .route(
+            "/v1/jobs/{id}/samples/{idx}/fail",
+            post(external::fail_sample),
+        )
+        .route("/v1/jobs/{id}/responses", post(external::post_many))
         .route("/v1/jobs/{id}/surrogates", get(jobs::surrogates))
         .route("/v1/jobs/{id}/recommendations", get(jobs::recommendations))
         .route("/v1/jobs/{id}/pareto", get(jobs::pareto))

@@ -7,6 +7,7 @@
 //! pending samples are evaluated, stored ones are not, and the fit reads the stored responses,
 //! so the results equal those of an uninterrupted run with the same seed.
 
+pub mod external;
 pub mod results;
 pub mod spec;
 
@@ -36,6 +37,17 @@ pub enum RunError {
     /// A request field is invalid.
     #[error(transparent)]
     Field(#[from] spec::FieldError),
+    /// What the request addresses does not exist.
+    #[error("{0}")]
+    NotFound(String),
+    /// The request conflicts with the state of what it addresses.
+    #[error("{detail}")]
+    Conflict {
+        /// What is wrong.
+        detail: String,
+        /// The request field that addresses it.
+        field: Option<String>,
+    },
 }
 
 /// How a job execution ended.
@@ -51,6 +63,8 @@ pub enum Outcome {
     Interrupted,
     /// Nothing to do (already final).
     Skipped,
+    /// An external job waiting for more results (fitted if enough are in).
+    Waiting,
 }
 
 /// Reports progress of the evaluation phase: `(samples stored, samples planned)`.
@@ -69,12 +83,15 @@ pub struct Submission<'a> {
 
 /// Stores a validated job as queued (its spec is the stored request). Returns the job and
 /// whether it was created (`false`: an idempotent replay of an earlier one).
+/// An external job is stored with its plan and starts `running`: its samples are pending at
+/// once, waiting for the client's results.
 pub fn create_job(
     db: &Db,
     spec: &JobSpec,
     sub: Submission<'_>,
 ) -> Result<(JobRow, bool), RunError> {
     let request = serde_json::to_value(spec).map_err(|e| RunError::BadSpec(e.to_string()))?;
+    let external_plan = spec.is_external().then(|| plan(spec));
     Ok(db.create_job(&NewJob {
         team_id: sub.team_id,
         model: &spec.model,
@@ -82,7 +99,13 @@ pub fn create_job(
         seed: spec.seed as i64,
         samples_total: spec.samples as i64,
         idempotency: sub.idempotency,
-        max_unfinished: sub.max_unfinished,
+        // External jobs cost nothing while they wait and are not counted.
+        max_unfinished: if spec.is_external() {
+            None
+        } else {
+            sub.max_unfinished
+        },
+        plan: external_plan.as_deref(),
     })?)
 }
 
@@ -91,7 +114,12 @@ pub fn create_job(
 pub fn job_spec(request: &Value) -> Result<JobSpec, RunError> {
     let spec: JobSpec =
         serde_json::from_value(request.clone()).map_err(|e| RunError::BadSpec(e.to_string()))?;
-    if crate::core::sim::find_model(&spec.model).is_none() {
+    if spec.is_external() != (spec.model == spec::EXTERNAL_MODEL) {
+        return Err(RunError::BadSpec(
+            "only model 'external' has declared responses".into(),
+        ));
+    }
+    if !spec.is_external() && crate::core::sim::find_model(&spec.model).is_none() {
         return Err(RunError::BadSpec(format!(
             "model '{}' is not built into this sprung",
             spec.model
@@ -161,6 +189,9 @@ pub fn execute_job(
     if job.cancel_requested {
         db.set_status(id, JobStatus::Cancelled, None)?;
         return Ok(Outcome::Cancelled);
+    }
+    if spec.is_external() {
+        return external::step(db, id, &spec);
     }
     if matches!(job.status, JobStatus::Queued | JobStatus::Running) {
         db.start_job(id, &plan(&spec))?;
@@ -374,7 +405,8 @@ pub fn recommend_more(
     ratios: &[spec::RatioSpec],
 ) -> Result<Vec<Value>, RunError> {
     let job = db.job(id)?;
-    if job.status != JobStatus::Done {
+    let external_fitted = job.status == JobStatus::Running && db.fit_measurements(id)?.is_some();
+    if job.status != JobStatus::Done && !external_fitted {
         return Err(RunError::NotReady(format!(
             "job {id} is {}; recommendations exist once it is done",
             job.status.as_str()

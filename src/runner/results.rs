@@ -4,7 +4,7 @@
 use serde_json::{Value, json};
 
 use super::RunError;
-use super::spec::{JobSpec, RatioSpec};
+use super::spec::{JobSpec, MIN_SAMPLES, RatioSpec, min_fit_samples};
 use crate::core::gp::{GpSettings, Kernel};
 use crate::core::score::ResolvedObjectives;
 use crate::core::study::{
@@ -17,10 +17,18 @@ use crate::store::{Db, FitResults, RatioBody};
 pub const SCORE_UNIT: &str = "dimensionless: weighted sum of responses min-max normalised over the job's evaluated samples (1 = best sample on every term)";
 /// Initial nugget for deterministic simulations, relative to the process variance.
 pub const SIMULATION_NUGGET: f64 = 1e-8;
+/// Nugget for measured (noisy) data of external jobs, relative to the process variance: the
+/// largest the fit allows, so the process smooths rather than interpolates the measurements.
+pub const MEASUREMENT_NUGGET: f64 = crate::core::gp::fit::MAX_NUGGET;
+/// LOO Q2 below which a surrogate is flagged as not supported by its data.
+pub const MIN_SUPPORTED_Q2: f64 = 0.5;
+/// Relative spread (range over the largest magnitude) below which training values are
+/// considered constant.
+pub const MIN_RELATIVE_SPREAD: f64 = 1e-6;
 
 fn load(db: &Db, id: i64, spec: &JobSpec) -> Result<(Evaluated, ResolvedObjectives), RunError> {
-    let info = spec.model().info();
-    let names: Vec<&str> = info.responses.iter().map(|r| r.name).collect();
+    let declared = spec.responses();
+    let names: Vec<&str> = declared.iter().map(|r| r.name.as_str()).collect();
     let mut ev = Evaluated {
         index: Vec::new(),
         unit_x: Vec::new(),
@@ -36,10 +44,18 @@ fn load(db: &Db, id: i64, spec: &JobSpec) -> Result<(Evaluated, ResolvedObjectiv
         ev.unit_x.push(s.unit);
         ev.responses.push(row);
     }
-    if ev.index.len() < 3 {
+    // Built-in jobs keep the historical minimum of three; external ones also need one more
+    // sample than parameters before they are fitted.
+    let min = if spec.is_external() {
+        min_fit_samples(spec.parameters.len())
+    } else {
+        MIN_SAMPLES as usize
+    };
+    if ev.index.len() < min {
         return Err(RunError::NotReady(format!(
-            "only {} samples were evaluated successfully; surrogates need at least 3",
-            ev.index.len()
+            "only {} samples were evaluated successfully; surrogates over {} parameters need at least {min}",
+            ev.index.len(),
+            spec.parameters.len()
         )));
     }
     let obj = spec
@@ -49,16 +65,28 @@ fn load(db: &Db, id: i64, spec: &JobSpec) -> Result<(Evaluated, ResolvedObjectiv
     Ok((ev, obj))
 }
 
-fn evaluator(spec: &JobSpec) -> impl Fn(&[f64]) -> Option<Vec<f64>> + '_ {
-    move |p: &[f64]| spec.evaluate(p).ok()
+/// Runs the built-in model at a point, for verification; external jobs cannot be run.
+fn evaluator(spec: &JobSpec) -> Option<impl Fn(&[f64]) -> Option<Vec<f64>> + '_> {
+    (!spec.is_external()).then_some(move |p: &[f64]| spec.evaluate(p).ok())
 }
 
-fn gp_settings(spec: &JobSpec) -> GpSettings {
+/// The one place that chooses the Gaussian-process settings of a job.
+///
+/// Built-in models are deterministic simulations: a tiny nugget, so the process interpolates.
+/// External jobs are measurements and noisy.
+// NOISE: when `Noise::Estimated` lands in `core::gp::GpSettings`, external jobs switch to it
+// here (estimate the noise variance by maximum likelihood) instead of the fixed
+// `MEASUREMENT_NUGGET`.
+pub fn gp_settings(spec: &JobSpec) -> GpSettings {
     GpSettings {
         kernel: Kernel::from_name(&spec.kernel).unwrap_or(Kernel::Matern52),
         starts: spec.starts as usize,
         seed: spec.seed ^ 0x5eed_5eed,
-        nugget: SIMULATION_NUGGET,
+        nugget: if spec.is_external() {
+            MEASUREMENT_NUGGET
+        } else {
+            SIMULATION_NUGGET
+        },
         max_iter: 200,
     }
 }
@@ -69,8 +97,8 @@ fn target_label(spec: &JobSpec, target: Target) -> (String, &'static str, String
         Target::Handling => ("handling".into(), "score", SCORE_UNIT.into()),
         Target::Comfort => ("comfort".into(), "score", SCORE_UNIT.into()),
         Target::Response(k) => {
-            let r = &spec.model().info().responses[k];
-            (r.name.into(), "response", r.unit.into())
+            let r = &spec.responses()[k];
+            (r.name.clone(), "response", r.unit.clone())
         }
     }
 }
@@ -89,6 +117,7 @@ fn surrogate_json(spec: &JobSpec, process: &Process, ev: &Evaluated, observed: &
     let (objective, kind, unit) = target_label(spec, process.target);
     let d = gp.diagnostics();
     let loo = gp.loo();
+    let warnings = support_warnings(spec.parameters.len(), observed, d.loo_q2);
     json!({
         "objective": objective,
         "target": kind,
@@ -109,11 +138,43 @@ fn surrogate_json(spec: &JobSpec, process: &Process, ev: &Evaluated, observed: &
             "loo_coverage_95": d.loo_coverage_95,
             "variance_adequacy": d.variance_adequacy,
             "log_marginal_likelihood": d.log_marginal_likelihood,
+            "supported": warnings.is_empty(),
+            "warnings": warnings,
             "loo": ev.index.iter().zip(&loo).zip(observed).zip(&d.loo_standardised_residuals).map(|(((i, (e, sd)), y), z)| json!({
                 "sample_index": i, "observed": y, "predicted": y - e, "sd": sd, "standardised_residual": z
             })).collect::<Vec<_>>(),
         }
     })
+}
+
+/// Why the data may not support a fit: too few samples for the parameters, training values that
+/// barely vary, or a leave-one-out Q2 below [`MIN_SUPPORTED_Q2`]. Empty when none applies.
+pub fn support_warnings(parameters: usize, observed: &[f64], loo_q2: f64) -> Vec<String> {
+    let mut out = Vec::new();
+    let n = observed.len();
+    let enough = 2 * parameters + 1;
+    if n < enough {
+        out.push(format!(
+            "too few samples: {n} for {parameters} parameters; at least {enough} (2 per parameter + 1) are needed before the surrogate can be trusted"
+        ));
+    }
+    let (lo, hi) = observed
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &y| {
+            (a.min(y), b.max(y))
+        });
+    let scale = lo.abs().max(hi.abs());
+    if n > 0 && (hi - lo) <= MIN_RELATIVE_SPREAD * scale.max(f64::MIN_POSITIVE) {
+        out.push(format!(
+            "the training values barely vary (from {lo} to {hi}): the samples cannot tell the settings apart"
+        ));
+    }
+    if loo_q2.is_nan() || loo_q2 < MIN_SUPPORTED_Q2 {
+        out.push(format!(
+            "leave-one-out Q2 is {loo_q2:.3}, below {MIN_SUPPORTED_Q2}: the surrogate predicts left-out samples poorly"
+        ));
+    }
+    out
 }
 
 fn params_json(spec: &JobSpec, values: &[f64]) -> Value {
@@ -140,6 +201,9 @@ fn baseline(
     sur: &Surrogates,
     obj: &ResolvedObjectives,
 ) -> Option<(Vec<f64>, (f64, f64))> {
+    if spec.is_external() {
+        return None;
+    }
     let centre = spec.space().centre();
     let responses = spec.evaluate(&centre).ok()?;
     Some((centre, study::verified_scores(sur, obj, &responses)))
@@ -149,6 +213,7 @@ fn recommendation_json(
     spec: &JobSpec,
     r: &Recommendation,
     base: &Option<(Vec<f64>, (f64, f64))>,
+    n_samples: usize,
 ) -> Value {
     let total = |s: (f64, f64)| r.ratio.handling * s.0 + r.ratio.comfort * s.1;
     let p = |x: crate::core::gp::Prediction| json!({"mean": x.mean, "sd": x.sd});
@@ -188,6 +253,12 @@ fn recommendation_json(
         "predicted": {"handling": p(r.predicted.handling), "comfort": p(r.predicted.comfort), "total": p(r.predicted.total)},
         "best_sample": {"sample_index": r.best_sample.0, "handling": r.best_sample.1.0, "comfort": r.best_sample.1.1, "total": total(r.best_sample.1)},
         "verification": verified,
+        "verification_note": if spec.is_external() {
+            Value::from("external model: sprung cannot run the recommended setting; measure it on your car or simulator before trusting it (baseline and improvement are null for the same reason)")
+        } else {
+            Value::Null
+        },
+        "n_samples": n_samples,
         "probability_better_than_baseline": r.probability_better_than_baseline,
         "baseline": base_json,
         "improvement_over_baseline": improvement,
@@ -213,6 +284,7 @@ fn assemble(
 ) -> FitResults {
     let space = spec.space();
     let eval = evaluator(spec);
+    let eval_ref = eval.as_ref().map(|f| f as study::Evaluator<'_>);
     let recs = study::recommend(
         sur,
         obj,
@@ -224,7 +296,7 @@ fn assemble(
             method: spec.method(),
             reference: spec.reference_point.map(|r| (r.handling, r.comfort)),
         },
-        Some(&eval),
+        eval_ref,
     );
     let base = baseline(spec, sur, obj);
     let recommendations = recs
@@ -232,7 +304,7 @@ fn assemble(
         .map(|r| {
             (
                 (r.ratio.handling, r.ratio.comfort),
-                recommendation_json(spec, r, &base),
+                recommendation_json(spec, r, &base, ev.index.len()),
             )
         })
         .collect();
@@ -240,6 +312,7 @@ fn assemble(
         let front = study::pareto_front(sur, &space, ev, spec.seed);
         json!({
             "score_unit": SCORE_UNIT,
+            "n_samples": ev.index.len(),
             "sweep_ratios": study::FRONT_SWEEP_RATIOS,
             "points": front.points.iter().map(|p| json!({
                 "source": if p.source == FrontSource::Evaluated { "evaluated" } else { "predicted" },
@@ -307,10 +380,10 @@ pub fn recommend_from_stored(
     let names: Vec<String> = match mode {
         SurrogateMode::PerScore => vec!["handling".into(), "comfort".into()],
         SurrogateMode::PerResponse => {
-            let info = spec.model().info();
+            let declared = spec.responses();
             obj.responses_used()
                 .into_iter()
-                .map(|k| info.responses[k].name.to_string())
+                .map(|k| declared[k].name.clone())
                 .collect()
         }
     };
@@ -329,4 +402,25 @@ pub fn recommend_from_stored(
         })
         .collect();
     Ok(assemble(spec, &ev, &obj, &sur, &ratios, false).recommendations)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn support_warnings_name_few_samples_flat_data_and_poor_q2() {
+        let varied = [1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0];
+        assert!(support_warnings(3, &varied, 0.9).is_empty());
+        let w = support_warnings(3, &varied[..6], 0.9);
+        assert_eq!(w.len(), 1);
+        assert!(
+            w[0].contains("too few samples: 6 for 3 parameters"),
+            "{w:?}"
+        );
+        let flat = [2.0, 2.0 + 1e-9, 2.0, 2.0, 2.0, 2.0, 2.0];
+        assert!(support_warnings(3, &flat, 0.9)[0].contains("barely vary"));
+        assert!(support_warnings(3, &varied, 0.49)[0].contains("Q2 is 0.490"));
+        assert_eq!(support_warnings(3, &varied, f64::NAN).len(), 1);
+    }
 }

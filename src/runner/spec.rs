@@ -64,13 +64,22 @@ fn whole_number<'de, D: serde::Deserializer<'de>>(d: D) -> Result<Option<u64>, D
 }
 
 /// Where a request must have a JSON object (serde would also read a struct from an array).
-const OBJECT_PATHS: &[&str] = &["", "/plan", "/surrogate", "/objectives", "/vehicle"];
+const OBJECT_PATHS: &[&str] = &[
+    "",
+    "/plan",
+    "/surrogate",
+    "/objectives",
+    "/vehicle",
+    "/external",
+];
 /// Where a request must have an array of objects.
 const OBJECT_ARRAY_PATHS: &[&str] = &[
     "/parameters",
     "/ratios",
     "/objectives/handling",
     "/objectives/comfort",
+    "/external/parameters",
+    "/external/responses",
 ];
 
 /// Checks that the request's objects are JSON objects, naming the first field that is not.
@@ -180,6 +189,122 @@ pub struct SurrogateRequest {
     pub mode: Option<String>,
 }
 
+/// The model name of a job whose samples are evaluated outside sprung (ask/tell).
+pub const EXTERNAL_MODEL: &str = "external";
+/// Most responses an external model may declare.
+pub const MAX_EXTERNAL_RESPONSES: usize = 32;
+/// Longest name of an external parameter or response.
+pub const MAX_NAME_LEN: usize = 64;
+/// Longest unit of an external parameter or response.
+pub const MAX_UNIT_LEN: usize = 32;
+/// Largest magnitude of an external parameter's bound or level.
+pub const MAX_EXTERNAL_VALUE: f64 = 1e12;
+
+/// Fewest successful samples before surrogates are fitted: three, and one more than the number
+/// of varied parameters (a constant mean and one length scale per parameter need that much).
+pub fn min_fit_samples(parameters: usize) -> usize {
+    (MIN_SAMPLES as usize).max(parameters + 1)
+}
+
+/// A parameter of an external model, as sent.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ExternalParamRequest {
+    /// Name (letters, digits, `_`, `-`, `.`).
+    pub name: String,
+    /// Unit symbol (`1` for a dimensionless index).
+    pub unit: Option<String>,
+    /// Lower bound.
+    pub low: Option<f64>,
+    /// Upper bound.
+    pub high: Option<f64>,
+    /// `linear` (default), `log`, `integer` or `levels`.
+    pub scale: Option<String>,
+    /// The allowed values, strictly increasing.
+    pub levels: Option<Vec<f64>>,
+}
+
+/// A response of an external model, as sent.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ExternalResponseRequest {
+    /// Name (letters, digits, `_`, `-`, `.`).
+    pub name: String,
+    /// Unit symbol.
+    pub unit: Option<String>,
+}
+
+/// The declaration of an external model, as sent.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ExternalRequest {
+    /// Parameters the team sets on its car or simulator.
+    pub parameters: Vec<ExternalParamRequest>,
+    /// Responses the team measures.
+    pub responses: Vec<ExternalResponseRequest>,
+}
+
+/// A declared response with its unit, as stored.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ResponseSpec {
+    /// Name.
+    pub name: String,
+    /// Unit.
+    pub unit: String,
+}
+
+/// What an external job stores beyond its parameters.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ExternalSpec {
+    /// The declared responses, in order.
+    pub responses: Vec<ResponseSpec>,
+}
+
+/// The model-dependent part of a validated job.
+struct ModelPart {
+    model: String,
+    parameters: Vec<ParamSpec>,
+    fixed: BTreeMap<String, f64>,
+    vehicle: BTreeMap<String, f64>,
+    responses: Vec<ResponseSpec>,
+    default_objectives: Option<ObjectivesSpec>,
+    external: Option<ExternalSpec>,
+}
+
+fn check_name(field: &str, name: &str) -> Result<(), FieldError> {
+    if name.is_empty()
+        || name.len() > MAX_NAME_LEN
+        || !name
+            .chars()
+            .all(|c| c.is_ascii_alphanumeric() || "_-.".contains(c))
+    {
+        return err(
+            field,
+            format!("'{name}' is not a name: 1 to {MAX_NAME_LEN} letters, digits, '_', '-' or '.'"),
+        );
+    }
+    Ok(())
+}
+
+fn check_unit(field: &str, unit: &Option<String>) -> Result<String, FieldError> {
+    let Some(u) = unit else {
+        return err(field, "needs a unit (use \"1\" for a dimensionless index)");
+    };
+    if u.is_empty()
+        || u.len() > MAX_UNIT_LEN
+        || u.trim() != u
+        || u.chars().any(|c| c.is_control() || ",[]\"".contains(c))
+    {
+        return err(
+            field,
+            format!(
+                "'{u}' is not a unit: 1 to {MAX_UNIT_LEN} characters without commas, brackets, quotes or surrounding spaces (\"1\" for dimensionless)"
+            ),
+        );
+    }
+    Ok(u.clone())
+}
+
 /// `POST /v1/jobs` body.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -202,6 +327,8 @@ pub struct JobRequest {
     pub recommendation_method: Option<String>,
     /// Aspiration scores of the `achievement` method (default: the nominal point's predicted).
     pub reference_point: Option<ScoresSpec>,
+    /// The declaration of model `external`: its parameters and responses.
+    pub external: Option<ExternalRequest>,
 }
 
 /// A `(handling, comfort)` pair of scores, as sent and stored.
@@ -295,6 +422,9 @@ pub struct JobSpec {
     /// Aspiration scores of the achievement method, when given.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub reference_point: Option<ScoresSpec>,
+    /// The declared responses of model `external` (absent for built-in models).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub external: Option<ExternalSpec>,
 }
 
 fn default_surrogate_mode() -> String {
@@ -418,7 +548,9 @@ fn objectives_to_spec(o: &Objectives) -> ObjectivesSpec {
 fn param_spec(
     f: &str,
     p: &ParamRequest,
-    pi: &crate::core::sim::ParamInfo,
+    unit: &str,
+    defaults: Option<(f64, f64)>,
+    (min_allowed, max_allowed): (f64, f64),
 ) -> Result<ParamSpec, FieldError> {
     let scale = p.scale.clone().unwrap_or_else(|| {
         if p.levels.is_some() {
@@ -436,10 +568,24 @@ fn param_spec(
                     format!("levels need scale 'levels' (or no scale), not '{scale}'"),
                 );
             }
-            let low = p.low.unwrap_or(pi.default_low);
-            let high = p.high.unwrap_or(pi.default_high);
-            check_range(&format!("{f}.low"), low, pi.min_allowed, pi.max_allowed)?;
-            check_range(&format!("{f}.high"), high, pi.min_allowed, pi.max_allowed)?;
+            let (low, high) = match (p.low, p.high, defaults) {
+                (Some(l), Some(h), _) => (l, h),
+                (l, h, Some((dl, dh))) => (l.unwrap_or(dl), h.unwrap_or(dh)),
+                (None, _, None) => {
+                    return err(
+                        format!("{f}.low"),
+                        "needs low and high (or a list of levels)",
+                    );
+                }
+                (_, None, None) => {
+                    return err(
+                        format!("{f}.high"),
+                        "needs low and high (or a list of levels)",
+                    );
+                }
+            };
+            check_range(&format!("{f}.low"), low, min_allowed, max_allowed)?;
+            check_range(&format!("{f}.high"), high, min_allowed, max_allowed)?;
             if low >= high {
                 return err(
                     format!("{f}.low"),
@@ -493,12 +639,7 @@ fn param_spec(
                 );
             }
             for (k, v) in levels.iter().enumerate() {
-                check_range(
-                    &format!("{f}.levels[{k}]"),
-                    *v,
-                    pi.min_allowed,
-                    pi.max_allowed,
-                )?;
+                check_range(&format!("{f}.levels[{k}]"), *v, min_allowed, max_allowed)?;
             }
             if let Some(k) = levels.windows(2).position(|w| w[0] >= w[1]) {
                 return err(
@@ -517,7 +658,7 @@ fn param_spec(
     };
     Ok(ParamSpec {
         name: p.name.clone(),
-        unit: pi.unit.into(),
+        unit: unit.into(),
         low,
         high,
         scale,
@@ -533,6 +674,280 @@ impl JobRequest {
         limits: &Limits,
         fresh_seed: impl FnOnce() -> u64,
     ) -> Result<JobSpec, FieldError> {
+        let part = if self.model == EXTERNAL_MODEL {
+            self.external_part()?
+        } else {
+            self.builtin_part()?
+        };
+        let parameters = &part.parameters;
+        if parameters.len() > limits.max_parameters {
+            return err(
+                "parameters",
+                format!(
+                    "{} parameters varied; this server allows at most {}",
+                    parameters.len(),
+                    limits.max_parameters
+                ),
+            );
+        }
+        let plan = self.plan.clone().unwrap_or_default();
+        let samples = plan.samples.unwrap_or(20);
+        let max_samples = limits.max_samples;
+        if !(MIN_SAMPLES..=max_samples).contains(&samples) {
+            return err(
+                "plan.samples",
+                format!("{samples} is outside the allowed range [{MIN_SAMPLES}, {max_samples}]"),
+            );
+        }
+        let min_fit = min_fit_samples(part.parameters.len()) as u64;
+        if part.external.is_some() && samples < min_fit {
+            return err(
+                "plan.samples",
+                format!(
+                    "{samples} samples cannot support surrogates over {} parameters; plan at least {min_fit}",
+                    part.parameters.len()
+                ),
+            );
+        }
+        let criterion = plan.criterion.unwrap_or_else(|| "maximin".into());
+        if LhsCriterion::from_name(&criterion).is_none() {
+            return err(
+                "plan.criterion",
+                format!("'{criterion}' is not one of: maximin, random, centered"),
+            );
+        }
+        let iterations = plan.iterations.unwrap_or(10_000);
+        if iterations > MAX_PLAN_ITERATIONS {
+            return err(
+                "plan.iterations",
+                format!("{iterations} is outside the allowed range [0, {MAX_PLAN_ITERATIONS}]"),
+            );
+        }
+        let seed = match plan.seed {
+            Some(s) if s > MAX_SEED => {
+                return err(
+                    "plan.seed",
+                    format!("{s} is outside the allowed range [0, {MAX_SEED}]"),
+                );
+            }
+            Some(s) => s,
+            None => fresh_seed() & MAX_SEED,
+        };
+        let objectives = match &self.objectives {
+            None => match &part.default_objectives {
+                Some(o) => o.clone(),
+                None => {
+                    return err(
+                        "objectives",
+                        "an external model needs objectives: handling and comfort terms over its declared responses",
+                    );
+                }
+            },
+            Some(o) => {
+                for (which, terms) in [("handling", &o.handling), ("comfort", &o.comfort)] {
+                    if terms.is_empty() {
+                        return err(format!("objectives.{which}"), "needs at least one term");
+                    }
+                    for (i, t) in terms.iter().enumerate() {
+                        let f = format!("objectives.{which}[{i}]");
+                        if !part.responses.iter().any(|r| r.name == t.response) {
+                            return err(
+                                format!("{f}.response"),
+                                format!(
+                                    "unknown response '{}'; known: {}",
+                                    t.response,
+                                    part.responses
+                                        .iter()
+                                        .map(|r| r.name.as_str())
+                                        .collect::<Vec<_>>()
+                                        .join(", ")
+                                ),
+                            );
+                        }
+                        check_range(&format!("{f}.weight"), t.weight, 0.0, 1e6)?;
+                        if t.sense != "maximize" && t.sense != "minimize" {
+                            return err(
+                                format!("{f}.sense"),
+                                format!("'{}' is not one of: maximize, minimize", t.sense),
+                            );
+                        }
+                    }
+                }
+                o.clone()
+            }
+        };
+        let ratios = match &self.ratios {
+            None => paper_ratios()
+                .into_iter()
+                .map(|r| RatioSpec {
+                    handling: r.handling,
+                    comfort: r.comfort,
+                })
+                .collect(),
+            Some(r) => {
+                validate_ratios("ratios", r)?;
+                r.clone()
+            }
+        };
+        let sur = self.surrogate.clone().unwrap_or_default();
+        let kernel = sur.kernel.unwrap_or_else(|| "matern52".into());
+        if Kernel::from_name(&kernel).is_none() {
+            return err(
+                "surrogate.kernel",
+                format!("'{kernel}' is not one of: matern52, matern32, se"),
+            );
+        }
+        let starts = sur.starts.unwrap_or(8);
+        if !(1..=MAX_STARTS).contains(&starts) {
+            return err(
+                "surrogate.starts",
+                format!("{starts} is outside the allowed range [1, {MAX_STARTS}]"),
+            );
+        }
+        let surrogate_mode = sur.mode.unwrap_or_else(default_surrogate_mode);
+        if SurrogateMode::from_name(&surrogate_mode).is_none() {
+            return err(
+                "surrogate.mode",
+                format!("'{surrogate_mode}' is not one of: per_score, per_response"),
+            );
+        }
+        let recommendation_method = self
+            .recommendation_method
+            .clone()
+            .unwrap_or_else(default_method);
+        if Scalarisation::from_name(&recommendation_method).is_none() {
+            return err(
+                "recommendation_method",
+                format!(
+                    "'{recommendation_method}' is not one of: weighted_sum, tchebycheff, achievement"
+                ),
+            );
+        }
+        if let Some(r) = self.reference_point {
+            if recommendation_method != "achievement" {
+                return err(
+                    "reference_point",
+                    "a reference point is only used by recommendation_method 'achievement'",
+                );
+            }
+            let m = MAX_REFERENCE_SCORE;
+            check_range("reference_point.handling", r.handling, -m, m)?;
+            check_range("reference_point.comfort", r.comfort, -m, m)?;
+        }
+        Ok(JobSpec {
+            model: part.model,
+            parameters: part.parameters,
+            fixed: part.fixed,
+            vehicle: part.vehicle,
+            external: part.external,
+            samples,
+            criterion,
+            iterations,
+            seed,
+            objectives,
+            ratios,
+            kernel,
+            starts,
+            surrogate_mode,
+            recommendation_method,
+            reference_point: self.reference_point,
+        })
+    }
+
+    /// The external model's part of the spec: its declared parameters and responses.
+    fn external_part(&self) -> Result<ModelPart, FieldError> {
+        let Some(ext) = &self.external else {
+            return err(
+                "external",
+                "model 'external' needs an 'external' object declaring its parameters and responses",
+            );
+        };
+        if self.parameters.is_some() {
+            return err(
+                "parameters",
+                "an external model declares its parameters in external.parameters",
+            );
+        }
+        if self.vehicle.is_some() {
+            return err("vehicle", "an external model has no vehicle data");
+        }
+        if ext.parameters.is_empty() {
+            return err("external.parameters", "declare at least one parameter");
+        }
+        let mut parameters: Vec<ParamSpec> = Vec::new();
+        for (i, p) in ext.parameters.iter().enumerate() {
+            let f = format!("external.parameters[{i}]");
+            check_name(&format!("{f}.name"), &p.name)?;
+            if parameters.iter().any(|q| q.name == p.name) {
+                return err(
+                    format!("{f}.name"),
+                    format!("parameter '{}' is declared twice", p.name),
+                );
+            }
+            let unit = check_unit(&format!("{f}.unit"), &p.unit)?;
+            let req = ParamRequest {
+                name: p.name.clone(),
+                low: p.low,
+                high: p.high,
+                scale: p.scale.clone(),
+                levels: p.levels.clone(),
+                value: None,
+            };
+            parameters.push(param_spec(
+                &f,
+                &req,
+                &unit,
+                None,
+                (-MAX_EXTERNAL_VALUE, MAX_EXTERNAL_VALUE),
+            )?);
+        }
+        if !(1..=MAX_EXTERNAL_RESPONSES).contains(&ext.responses.len()) {
+            return err(
+                "external.responses",
+                format!(
+                    "declare between 1 and {MAX_EXTERNAL_RESPONSES} responses, got {}",
+                    ext.responses.len()
+                ),
+            );
+        }
+        let mut responses: Vec<ResponseSpec> = Vec::new();
+        for (i, r) in ext.responses.iter().enumerate() {
+            let f = format!("external.responses[{i}]");
+            check_name(&format!("{f}.name"), &r.name)?;
+            if responses.iter().any(|q| q.name == r.name) || r.name == "sample_index" {
+                return err(
+                    format!("{f}.name"),
+                    format!("response '{}' is declared twice or reserved", r.name),
+                );
+            }
+            let unit = check_unit(&format!("{f}.unit"), &r.unit)?;
+            responses.push(ResponseSpec {
+                name: r.name.clone(),
+                unit,
+            });
+        }
+        Ok(ModelPart {
+            model: EXTERNAL_MODEL.into(),
+            parameters,
+            fixed: BTreeMap::new(),
+            vehicle: BTreeMap::new(),
+            responses: responses.clone(),
+            default_objectives: None,
+            external: Some(ExternalSpec { responses }),
+        })
+    }
+
+    /// The built-in model's part of the spec: its parameters, vehicle data and responses.
+    fn builtin_part(&self) -> Result<ModelPart, FieldError> {
+        if self.external.is_some() {
+            return err(
+                "external",
+                format!(
+                    "only model '{EXTERNAL_MODEL}' declares its own parameters and responses; '{}' is built in",
+                    self.model
+                ),
+            );
+        }
         let model = find_model(&self.model).ok_or_else(|| FieldError {
             field: "model".into(),
             message: format!(
@@ -612,7 +1027,13 @@ impl JobRequest {
                         pinned.insert(p.name.clone(), v);
                         continue;
                     }
-                    parameters.push(param_spec(&f, p, pi)?);
+                    parameters.push(param_spec(
+                        &f,
+                        p,
+                        pi.unit,
+                        Some((pi.default_low, pi.default_high)),
+                        (pi.min_allowed, pi.max_allowed),
+                    )?);
                 }
             }
         }
@@ -620,16 +1041,6 @@ impl JobRequest {
             return err(
                 "parameters",
                 "every listed parameter is held at a value; at least one must vary",
-            );
-        }
-        if parameters.len() > limits.max_parameters {
-            return err(
-                "parameters",
-                format!(
-                    "{} parameters varied; this server allows at most {}",
-                    parameters.len(),
-                    limits.max_parameters
-                ),
             );
         }
         let fixed = info
@@ -664,156 +1075,51 @@ impl JobRequest {
             check_range(&f, *value, vi.min_allowed, vi.max_allowed)?;
             vehicle.insert(name.clone(), *value);
         }
-        let plan = self.plan.clone().unwrap_or_default();
-        let samples = plan.samples.unwrap_or(20);
-        let max_samples = limits.max_samples;
-        if !(MIN_SAMPLES..=max_samples).contains(&samples) {
-            return err(
-                "plan.samples",
-                format!("{samples} is outside the allowed range [{MIN_SAMPLES}, {max_samples}]"),
-            );
-        }
-        let criterion = plan.criterion.unwrap_or_else(|| "maximin".into());
-        if LhsCriterion::from_name(&criterion).is_none() {
-            return err(
-                "plan.criterion",
-                format!("'{criterion}' is not one of: maximin, random, centered"),
-            );
-        }
-        let iterations = plan.iterations.unwrap_or(10_000);
-        if iterations > MAX_PLAN_ITERATIONS {
-            return err(
-                "plan.iterations",
-                format!("{iterations} is outside the allowed range [0, {MAX_PLAN_ITERATIONS}]"),
-            );
-        }
-        let seed = match plan.seed {
-            Some(s) if s > MAX_SEED => {
-                return err(
-                    "plan.seed",
-                    format!("{s} is outside the allowed range [0, {MAX_SEED}]"),
-                );
-            }
-            Some(s) => s,
-            None => fresh_seed() & MAX_SEED,
-        };
-        let objectives = match &self.objectives {
-            None => objectives_to_spec(&info.default_objectives),
-            Some(o) => {
-                for (which, terms) in [("handling", &o.handling), ("comfort", &o.comfort)] {
-                    if terms.is_empty() {
-                        return err(format!("objectives.{which}"), "needs at least one term");
-                    }
-                    for (i, t) in terms.iter().enumerate() {
-                        let f = format!("objectives.{which}[{i}]");
-                        if !info.responses.iter().any(|r| r.name == t.response) {
-                            return err(
-                                format!("{f}.response"),
-                                format!(
-                                    "unknown response '{}'; known: {}",
-                                    t.response,
-                                    info.responses
-                                        .iter()
-                                        .map(|r| r.name)
-                                        .collect::<Vec<_>>()
-                                        .join(", ")
-                                ),
-                            );
-                        }
-                        check_range(&format!("{f}.weight"), t.weight, 0.0, 1e6)?;
-                        if t.sense != "maximize" && t.sense != "minimize" {
-                            return err(
-                                format!("{f}.sense"),
-                                format!("'{}' is not one of: maximize, minimize", t.sense),
-                            );
-                        }
-                    }
-                }
-                o.clone()
-            }
-        };
-        let ratios = match &self.ratios {
-            None => paper_ratios()
-                .into_iter()
-                .map(|r| RatioSpec {
-                    handling: r.handling,
-                    comfort: r.comfort,
-                })
-                .collect(),
-            Some(r) => {
-                validate_ratios("ratios", r)?;
-                r.clone()
-            }
-        };
-        let sur = self.surrogate.clone().unwrap_or_default();
-        let kernel = sur.kernel.unwrap_or_else(|| "matern52".into());
-        if Kernel::from_name(&kernel).is_none() {
-            return err(
-                "surrogate.kernel",
-                format!("'{kernel}' is not one of: matern52, matern32, se"),
-            );
-        }
-        let starts = sur.starts.unwrap_or(8);
-        if !(1..=MAX_STARTS).contains(&starts) {
-            return err(
-                "surrogate.starts",
-                format!("{starts} is outside the allowed range [1, {MAX_STARTS}]"),
-            );
-        }
-        let surrogate_mode = sur.mode.unwrap_or_else(default_surrogate_mode);
-        if SurrogateMode::from_name(&surrogate_mode).is_none() {
-            return err(
-                "surrogate.mode",
-                format!("'{surrogate_mode}' is not one of: per_score, per_response"),
-            );
-        }
-        let recommendation_method = self
-            .recommendation_method
-            .clone()
-            .unwrap_or_else(default_method);
-        if Scalarisation::from_name(&recommendation_method).is_none() {
-            return err(
-                "recommendation_method",
-                format!(
-                    "'{recommendation_method}' is not one of: weighted_sum, tchebycheff, achievement"
-                ),
-            );
-        }
-        if let Some(r) = self.reference_point {
-            if recommendation_method != "achievement" {
-                return err(
-                    "reference_point",
-                    "a reference point is only used by recommendation_method 'achievement'",
-                );
-            }
-            let m = MAX_REFERENCE_SCORE;
-            check_range("reference_point.handling", r.handling, -m, m)?;
-            check_range("reference_point.comfort", r.comfort, -m, m)?;
-        }
-        Ok(JobSpec {
+        Ok(ModelPart {
             model: info.name.into(),
             parameters,
             fixed,
             vehicle,
-            samples,
-            criterion,
-            iterations,
-            seed,
-            objectives,
-            ratios,
-            kernel,
-            starts,
-            surrogate_mode,
-            recommendation_method,
-            reference_point: self.reference_point,
+            responses: info
+                .responses
+                .iter()
+                .map(|r| ResponseSpec {
+                    name: r.name.into(),
+                    unit: r.unit.into(),
+                })
+                .collect(),
+            default_objectives: Some(objectives_to_spec(&info.default_objectives)),
+            external: None,
         })
     }
 }
 
 impl JobSpec {
-    /// The model.
+    /// The model (built-in jobs only; see [`JobSpec::is_external`]).
     pub fn model(&self) -> &'static dyn Model {
         find_model(&self.model).expect("validated model")
+    }
+
+    /// Whether the samples are evaluated outside sprung (model `external`, ask/tell).
+    pub fn is_external(&self) -> bool {
+        self.external.is_some()
+    }
+
+    /// The responses with their units: the built-in model's or the declared ones.
+    pub fn responses(&self) -> Vec<ResponseSpec> {
+        match &self.external {
+            Some(e) => e.responses.clone(),
+            None => self
+                .model()
+                .info()
+                .responses
+                .iter()
+                .map(|r| ResponseSpec {
+                    name: r.name.into(),
+                    unit: r.unit.into(),
+                })
+                .collect(),
+        }
     }
 
     /// The design space of the varied parameters, or why it is not one (a stored job that

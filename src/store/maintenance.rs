@@ -117,6 +117,7 @@ mod tests {
                 samples_total: 2,
                 idempotency: None,
                 max_unfinished: None,
+                plan: None,
             })
             .unwrap();
         let plan = vec![

@@ -17,6 +17,11 @@ pub const MIGRATIONS: &[(i64, &str, &str)] = &[
         "0002_teams_limits",
         include_str!("../../migrations/0002_teams_limits.sql"),
     ),
+    (
+        3,
+        "0003_external_measurements",
+        include_str!("../../migrations/0003_external_measurements.sql"),
+    ),
 ];
 
 /// The schema version this build knows.

@@ -2,6 +2,7 @@
 //! there is exactly one writer and "database is locked" cannot arise inside the process.
 //! Every method is blocking; async callers use `spawn_blocking`.
 
+pub mod external;
 pub mod maintenance;
 pub mod migrations;
 pub mod teams;
@@ -165,6 +166,9 @@ pub struct SampleRow {
     pub error: Option<String>,
     /// When the responses were stored.
     pub evaluated_at: Option<String>,
+    /// Measurements posted for the sample (external jobs; the responses are their means).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub repeats: Option<i64>,
 }
 
 /// A job to insert.
@@ -184,6 +188,9 @@ pub struct NewJob<'a> {
     pub idempotency: Option<(&'a str, &'a str)>,
     /// Refuse with [`StoreError::QueueFull`] when the team has this many unfinished jobs.
     pub max_unfinished: Option<i64>,
+    /// A plan stored with the job, which then starts `running` (external jobs: their samples
+    /// are pending from the start).
+    pub plan: Option<&'a [PlannedSample]>,
 }
 
 /// A planned sample to insert.
@@ -298,7 +305,8 @@ impl Db {
                 }
                 _ => {
                     if let Some(max) = new.max_unfinished {
-                        let n: i64 = tx.query_row("SELECT COUNT(*) FROM jobs WHERE team_id IS ?1 AND status IN ('queued', 'running', 'fitting')", [new.team_id], |r| r.get(0))?;
+                        // External jobs wait for their results at no cost and are not counted.
+                        let n: i64 = tx.query_row("SELECT COUNT(*) FROM jobs WHERE team_id IS ?1 AND status IN ('queued', 'running', 'fitting') AND model <> 'external'", [new.team_id], |r| r.get(0))?;
                         if n >= max {
                             return Err(StoreError::QueueFull(n));
                         }
@@ -311,6 +319,10 @@ impl Db {
                         params![new.team_id, new.model, new.request.to_string(), new.seed, env!("CARGO_PKG_VERSION"), new.samples_total],
                     )?;
                     let id = tx.last_insert_rowid();
+                    if let Some(plan) = new.plan {
+                        insert_plan(&tx, id, plan)?;
+                        tx.execute(&format!("UPDATE jobs SET status = 'running', started_at = {NOW} WHERE id = ?1"), [id])?;
+                    }
                     if let Some((key, hash)) = new.idempotency {
                         tx.execute(&format!("INSERT INTO idempotency_keys (team_id, key, request_hash, job_id, created_at) VALUES (?1, ?2, ?3, ?4, {NOW})"), params![team_key, key, hash, id])?;
                     }
@@ -378,15 +390,7 @@ impl Db {
             |r| r.get(0),
         )?;
         if existing == 0 {
-            let mut ins = tx.prepare("INSERT INTO samples (job_id, idx, params_json, unit_json, status) VALUES (?1, ?2, ?3, ?4, 'pending')")?;
-            for (i, s) in plan.iter().enumerate() {
-                ins.execute(params![
-                    id,
-                    i as i64,
-                    s.params.to_string(),
-                    serde_json::to_string(&s.unit).expect("floats serialise")
-                ])?;
-            }
+            insert_plan(&tx, id, plan)?;
         }
         tx.execute(
             &format!("UPDATE jobs SET status = 'running', started_at = COALESCE(started_at, {NOW}), updated_at = {NOW} WHERE id = ?1 AND status IN ('queued', 'running')"),
@@ -467,7 +471,16 @@ impl Db {
                 responses: Vec::new(),
                 error,
                 evaluated_at,
+                repeats: None,
             });
+        }
+        let mut stmt = conn.prepare_cached("SELECT sample_idx, COUNT(DISTINCT repeat) FROM measurements WHERE job_id = ?1 GROUP BY sample_idx")?;
+        let rows = stmt.query_map([job_id], |r| Ok((r.get::<_, i64>(0)?, r.get::<_, i64>(1)?)))?;
+        for row in rows {
+            let (idx, n) = row?;
+            if let Ok(pos) = out.binary_search_by_key(&idx, |s| s.index) {
+                out[pos].repeats = Some(n);
+            }
         }
         let mut stmt = conn.prepare_cached("SELECT sample_idx, name, value, unit FROM responses WHERE job_id = ?1 ORDER BY sample_idx, rowid")?;
         let rows = stmt.query_map([job_id], |r| {
@@ -509,20 +522,7 @@ impl Db {
     pub fn save_fit(&self, id: i64, fit: &FitResults) -> Result<(), StoreError> {
         let mut conn = self.lock();
         let tx = conn.transaction()?;
-        tx.execute("DELETE FROM surrogates WHERE job_id = ?1", [id])?;
-        tx.execute("DELETE FROM recommendations WHERE job_id = ?1", [id])?;
-        tx.execute("DELETE FROM fronts WHERE job_id = ?1", [id])?;
-        for (objective, kernel, n, body) in &fit.surrogates {
-            tx.execute(
-                &format!("INSERT INTO surrogates (job_id, objective, kernel, n_samples, body_json, created_at) VALUES (?1, ?2, ?3, ?4, ?5, {NOW})"),
-                params![id, objective, kernel, n, body.to_string()],
-            )?;
-        }
-        insert_recommendations(&tx, id, &fit.recommendations)?;
-        tx.execute(
-            &format!("INSERT INTO fronts (job_id, body_json, created_at) VALUES (?1, ?2, {NOW})"),
-            params![id, fit.front.to_string()],
-        )?;
+        replace_fit(&tx, id, fit, None)?;
         tx.execute(&format!("UPDATE jobs SET status = 'done', error = NULL, finished_at = {NOW}, updated_at = {NOW} WHERE id = ?1"), [id])?;
         tx.commit()?;
         Ok(())
@@ -597,7 +597,13 @@ impl Db {
                 &format!("UPDATE jobs SET cancel_requested = 1, updated_at = {NOW} WHERE id = ?1"),
                 [id],
             )?;
-            if status == JobStatus::Queued {
+            let external: bool = conn.query_row(
+                "SELECT model = 'external' FROM jobs WHERE id = ?1",
+                [id],
+                |r| r.get(0),
+            )?;
+            // Nothing runs for a queued job or an external one waiting for results.
+            if status == JobStatus::Queued || external {
                 conn.execute(
                     &format!(
                         "UPDATE jobs SET status = 'cancelled', finished_at = {NOW} WHERE id = ?1"
@@ -647,6 +653,47 @@ impl Db {
         }
         Ok(out)
     }
+}
+
+/// Replaces a job's surrogates, recommendations and front inside a transaction.
+fn replace_fit(
+    tx: &rusqlite::Transaction<'_>,
+    id: i64,
+    fit: &FitResults,
+    n_measurements: Option<i64>,
+) -> Result<(), StoreError> {
+    tx.execute("DELETE FROM surrogates WHERE job_id = ?1", [id])?;
+    tx.execute("DELETE FROM recommendations WHERE job_id = ?1", [id])?;
+    tx.execute("DELETE FROM fronts WHERE job_id = ?1", [id])?;
+    for (objective, kernel, n, body) in &fit.surrogates {
+        tx.execute(
+                &format!("INSERT INTO surrogates (job_id, objective, kernel, n_samples, body_json, created_at) VALUES (?1, ?2, ?3, ?4, ?5, {NOW})"),
+                params![id, objective, kernel, n, body.to_string()],
+            )?;
+    }
+    insert_recommendations(tx, id, &fit.recommendations)?;
+    tx.execute(
+            &format!("INSERT INTO fronts (job_id, body_json, created_at, n_measurements) VALUES (?1, ?2, {NOW}, ?3)"),
+            params![id, fit.front.to_string(), n_measurements],
+        )?;
+    Ok(())
+}
+
+fn insert_plan(
+    tx: &rusqlite::Transaction<'_>,
+    id: i64,
+    plan: &[PlannedSample],
+) -> Result<(), StoreError> {
+    let mut ins = tx.prepare("INSERT INTO samples (job_id, idx, params_json, unit_json, status) VALUES (?1, ?2, ?3, ?4, 'pending')")?;
+    for (i, s) in plan.iter().enumerate() {
+        ins.execute(params![
+            id,
+            i as i64,
+            s.params.to_string(),
+            serde_json::to_string(&s.unit).expect("floats serialise")
+        ])?;
+    }
+    Ok(())
 }
 
 fn insert_recommendations(
@@ -721,6 +768,7 @@ mod tests {
             samples_total: 1,
             idempotency: key,
             max_unfinished: Some(3),
+            plan: None,
         })
     }
 
@@ -762,6 +810,8 @@ mod tests {
                 "fronts",
                 "idempotency_keys",
                 "jobs",
+                "measurements",
+                "post_idempotency_keys",
                 "recommendations",
                 "responses",
                 "samples",

@@ -40,7 +40,12 @@ fn openapi_lists_exactly_the_routed_paths() {
 async fn every_documented_route_is_served_by_the_router() {
     let (app, _dir) = spawn_app().await;
     for (method, path) in spec_routes() {
-        let url = app.url(&path.replace("{id}", "1").replace("{name}", "ev-cornering"));
+        let url = app.url(
+            &path
+                .replace("{id}", "1")
+                .replace("{idx}", "0")
+                .replace("{name}", "ev-cornering"),
+        );
         let req = match method.as_str() {
             "get" => app.client.get(&url),
             "post" => app

@@ -1,0 +1,552 @@
+//! Ask/tell for external jobs (model `external`): checking posted results against the declared
+//! responses (JSON or CSV), storing them, and refitting as results arrive. The job is never
+//! evaluated here; it waits `running` until every sample is done or failed, then ends `done`
+//! after a final fit.
+
+use serde_json::Value;
+
+use super::spec::{JobSpec, ResponseSpec, min_fit_samples};
+use super::{Outcome, RunError, plan, results};
+use crate::store::external::{Measurement, PostKey};
+use crate::store::{Db, JobRow, JobStatus, ResponseValue};
+
+/// Longest reason of a failed sample.
+pub const MAX_REASON_LEN: usize = 1000;
+
+/// One posted row and the request field it came from (`results[2]`, `line[4]`, ...).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Row {
+    /// Field path of the row, for errors.
+    pub field: String,
+    /// The values.
+    pub measurement: Measurement,
+}
+
+fn field_err(field: impl Into<String>, message: impl Into<String>) -> RunError {
+    RunError::Field(super::spec::FieldError {
+        field: field.into(),
+        message: message.into(),
+    })
+}
+
+fn known(declared: &[ResponseSpec]) -> String {
+    declared
+        .iter()
+        .map(|r| r.name.as_str())
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
+/// Checks a `{"name": value, ...}` object against the declared responses: every declared name
+/// once, nothing else, finite numbers. `field` is the object's path.
+pub fn responses_from_json(
+    field: &str,
+    v: &Value,
+    declared: &[ResponseSpec],
+) -> Result<Vec<ResponseValue>, RunError> {
+    let Some(map) = v.as_object() else {
+        return Err(field_err(field, "must be a JSON object of response values"));
+    };
+    for name in map.keys() {
+        if !declared.iter().any(|r| &r.name == name) {
+            return Err(field_err(
+                format!("{field}.{name}"),
+                format!("unknown response '{name}'; declared: {}", known(declared)),
+            ));
+        }
+    }
+    declared
+        .iter()
+        .map(|r| {
+            let f = format!("{field}.{}", r.name);
+            match map.get(&r.name) {
+                None => Err(field_err(
+                    f,
+                    "missing: every declared response needs a value",
+                )),
+                Some(x) => match x.as_f64() {
+                    Some(value) if value.is_finite() => Ok(ResponseValue {
+                        name: r.name.clone(),
+                        value,
+                        unit: r.unit.clone(),
+                    }),
+                    _ => Err(field_err(f, format!("must be a finite number, got {x}"))),
+                },
+            }
+        })
+        .collect()
+}
+
+fn sample_index(field: &str, v: Option<&Value>) -> Result<i64, RunError> {
+    match v {
+        None => Err(field_err(field, "missing")),
+        Some(x) => match x.as_u64() {
+            Some(i) if i <= i64::MAX as u64 => Ok(i as i64),
+            _ => Err(field_err(
+                field,
+                format!("must be a sample index (a non-negative whole number), got {x}"),
+            )),
+        },
+    }
+}
+
+/// Reads `{"results": [{"sample_index": i, "responses": {...}}, ...]}`.
+pub fn rows_from_json(v: &Value, declared: &[ResponseSpec]) -> Result<Vec<Row>, RunError> {
+    let Some(obj) = v.as_object() else {
+        return Err(field_err("body", "must be a JSON object with 'results'"));
+    };
+    if let Some(k) = obj.keys().find(|k| *k != "results") {
+        return Err(field_err(
+            k.as_str(),
+            "unknown field; expected only 'results'",
+        ));
+    }
+    let Some(list) = obj.get("results").and_then(Value::as_array) else {
+        return Err(field_err("results", "must be an array of results"));
+    };
+    if list.is_empty() {
+        return Err(field_err("results", "give at least one result"));
+    }
+    list.iter()
+        .enumerate()
+        .map(|(i, item)| {
+            let f = format!("results[{i}]");
+            let Some(o) = item.as_object() else {
+                return Err(field_err(&f, "must be a JSON object"));
+            };
+            if let Some(k) = o.keys().find(|k| *k != "sample_index" && *k != "responses") {
+                return Err(field_err(
+                    format!("{f}.{k}"),
+                    "unknown field; expected sample_index and responses",
+                ));
+            }
+            let index = sample_index(&format!("{f}.sample_index"), o.get("sample_index"))?;
+            let responses = responses_from_json(
+                &format!("{f}.responses"),
+                o.get("responses").unwrap_or(&Value::Null),
+                declared,
+            )?;
+            Ok(Row {
+                field: f,
+                measurement: Measurement { index, responses },
+            })
+        })
+        .collect()
+}
+
+/// Reads a single sample's `{"responses": {...}}`.
+pub fn row_from_json(index: i64, v: &Value, declared: &[ResponseSpec]) -> Result<Row, RunError> {
+    let Some(obj) = v.as_object() else {
+        return Err(field_err("body", "must be a JSON object with 'responses'"));
+    };
+    if let Some(k) = obj.keys().find(|k| *k != "responses") {
+        return Err(field_err(
+            k.as_str(),
+            "unknown field; expected only 'responses'",
+        ));
+    }
+    let responses = responses_from_json(
+        "responses",
+        obj.get("responses").unwrap_or(&Value::Null),
+        declared,
+    )?;
+    Ok(Row {
+        field: "sample_index".into(),
+        measurement: Measurement { index, responses },
+    })
+}
+
+/// Reads CSV: a header `sample_index,<response names>` (each name optionally `name [unit]`, the
+/// unit matching the declared one), then one row per measurement. Columns may come in any
+/// order; every declared response needs one. Errors name `header[k]` or `line[n].column`, with
+/// `n` the 1-based line of the file.
+pub fn rows_from_csv(text: &str, declared: &[ResponseSpec]) -> Result<Vec<Row>, RunError> {
+    let text = text.strip_prefix('\u{feff}').unwrap_or(text);
+    let mut lines = text
+        .lines()
+        .enumerate()
+        .map(|(i, l)| (i + 1, l.trim_end_matches('\r')))
+        .filter(|(_, l)| !l.trim().is_empty());
+    let Some((_, header)) = lines.next() else {
+        return Err(field_err("body", "empty CSV: expected a header row"));
+    };
+    let cell = |c: &str| c.trim().trim_matches('"').trim().to_string();
+    let mut columns: Vec<Option<usize>> = Vec::new(); // declared index per column, None = sample_index
+    let mut seen = vec![false; declared.len()];
+    let mut has_index = false;
+    for (k, h) in header.split(',').map(cell).enumerate() {
+        let f = format!("header[{k}]");
+        let (name, unit) = match h.split_once('[') {
+            Some((n, rest)) => {
+                let Some(u) = rest.strip_suffix(']') else {
+                    return Err(field_err(
+                        f,
+                        format!("'{h}' is not 'name' or 'name [unit]'"),
+                    ));
+                };
+                (n.trim().to_string(), Some(u.trim().to_string()))
+            }
+            None => (h.clone(), None),
+        };
+        if name == "sample_index" {
+            if has_index {
+                return Err(field_err(f, "sample_index appears twice"));
+            }
+            has_index = true;
+            columns.push(None);
+            continue;
+        }
+        let Some(j) = declared.iter().position(|r| r.name == name) else {
+            return Err(field_err(
+                f,
+                format!("unknown response '{name}'; declared: {}", known(declared)),
+            ));
+        };
+        if seen[j] {
+            return Err(field_err(f, format!("response '{name}' appears twice")));
+        }
+        if let Some(u) = unit
+            && u != declared[j].unit
+        {
+            return Err(field_err(
+                f,
+                format!(
+                    "unit '{u}' of '{name}' does not match the declared '{}'",
+                    declared[j].unit
+                ),
+            ));
+        }
+        seen[j] = true;
+        columns.push(Some(j));
+    }
+    if !has_index {
+        return Err(field_err("header", "needs a sample_index column"));
+    }
+    if let Some(j) = seen.iter().position(|s| !s) {
+        return Err(field_err(
+            "header",
+            format!("missing a column for response '{}'", declared[j].name),
+        ));
+    }
+    let mut rows = Vec::new();
+    for (n, line) in lines {
+        let f = format!("line[{n}]");
+        let cells: Vec<String> = line.split(',').map(cell).collect();
+        if cells.len() != columns.len() {
+            return Err(field_err(
+                f,
+                format!("{} cells; the header has {}", cells.len(), columns.len()),
+            ));
+        }
+        let mut index = None;
+        let mut values: Vec<Option<f64>> = vec![None; declared.len()];
+        for (c, col) in cells.iter().zip(&columns) {
+            match col {
+                None => {
+                    index = Some(c.parse::<i64>().ok().filter(|i| *i >= 0).ok_or_else(|| {
+                        field_err(
+                            format!("{f}.sample_index"),
+                            format!("'{c}' is not a sample index"),
+                        )
+                    })?)
+                }
+                Some(j) => {
+                    let v = c
+                        .parse::<f64>()
+                        .ok()
+                        .filter(|v| v.is_finite())
+                        .ok_or_else(|| {
+                            field_err(
+                                format!("{f}.{}", declared[*j].name),
+                                format!("'{c}' is not a finite number"),
+                            )
+                        })?;
+                    values[*j] = Some(v);
+                }
+            }
+        }
+        rows.push(Row {
+            field: f,
+            measurement: Measurement {
+                index: index.expect("sample_index column checked"),
+                responses: declared
+                    .iter()
+                    .zip(values)
+                    .map(|(r, v)| ResponseValue {
+                        name: r.name.clone(),
+                        value: v.expect("every column checked"),
+                        unit: r.unit.clone(),
+                    })
+                    .collect(),
+            },
+        });
+    }
+    if rows.is_empty() {
+        return Err(field_err("body", "the CSV has a header but no rows"));
+    }
+    Ok(rows)
+}
+
+/// The spec of a job that takes results, or why it takes none.
+pub fn waiting_spec(job: &JobRow) -> Result<JobSpec, RunError> {
+    let spec = super::job_spec(&job.request)?;
+    if !spec.is_external() {
+        return Err(RunError::Conflict {
+            detail: format!(
+                "job {} runs the built-in model '{}'; only jobs of model 'external' take results",
+                job.id, job.model
+            ),
+            field: None,
+        });
+    }
+    if job.status != JobStatus::Running || job.cancel_requested {
+        return Err(RunError::Conflict {
+            detail: format!(
+                "job {} is {}; it takes no more results",
+                job.id,
+                if job.cancel_requested && !job.status.is_final() {
+                    "being cancelled"
+                } else {
+                    job.status.as_str()
+                }
+            ),
+            field: None,
+        });
+    }
+    Ok(spec)
+}
+
+/// Stores posted rows atomically after checking that their samples exist and are not failed.
+/// `single` (a sample addressed by the path): an unknown sample is 404; in a batch it is the
+/// row's field (422). Returns the stored `[{sample_index, repeat}]` and whether it was stored
+/// now (`false`: an idempotent replay).
+pub fn record(
+    db: &Db,
+    job: &JobRow,
+    rows: &[Row],
+    single: bool,
+    key: Option<PostKey<'_>>,
+) -> Result<(Value, bool), RunError> {
+    let samples = db.samples(job.id, None)?;
+    for row in rows {
+        let i = row.measurement.index;
+        let f = if single {
+            None
+        } else {
+            Some(format!("{}.sample_index", row.field))
+        };
+        match samples.iter().find(|s| s.index == i) {
+            None if single => {
+                return Err(RunError::NotFound(format!(
+                    "job {} has no sample {i}",
+                    job.id
+                )));
+            }
+            None => {
+                return Err(field_err(
+                    f.unwrap_or_default(),
+                    format!(
+                        "job {} has no sample {i}; its samples are 0 to {}",
+                        job.id,
+                        samples.len().saturating_sub(1)
+                    ),
+                ));
+            }
+            Some(s) if s.status == "failed" => {
+                return Err(RunError::Conflict {
+                    detail: format!(
+                        "sample {i} was marked failed ({}); it takes no results",
+                        s.error.as_deref().unwrap_or("no reason")
+                    ),
+                    field: f,
+                });
+            }
+            Some(_) => {}
+        }
+    }
+    let measurements: Vec<Measurement> = rows.iter().map(|r| r.measurement.clone()).collect();
+    Ok(db.record_measurements(job.id, &measurements, key)?)
+}
+
+/// Marks a pending sample failed with a reason.
+pub fn fail(
+    db: &Db,
+    job: &JobRow,
+    index: i64,
+    reason: &str,
+    key: Option<PostKey<'_>>,
+) -> Result<(Value, bool), RunError> {
+    if reason.trim().is_empty() || reason.chars().count() > MAX_REASON_LEN {
+        return Err(field_err(
+            "reason",
+            format!("give a reason of 1 to {MAX_REASON_LEN} characters"),
+        ));
+    }
+    let samples = db.samples(job.id, None)?;
+    match samples.iter().find(|s| s.index == index) {
+        None => Err(RunError::NotFound(format!(
+            "job {} has no sample {index}",
+            job.id
+        ))),
+        Some(s) if s.status != "pending" => Err(RunError::Conflict {
+            detail: format!(
+                "sample {index} is {}; only a pending sample can be marked failed",
+                s.status
+            ),
+            field: None,
+        }),
+        Some(_) => Ok(db.fail_pending_sample(job.id, index, reason, key)?),
+    }
+}
+
+/// The runner's step for an external job: store the plan if it is missing, fit when enough
+/// samples are done and the stored fit is older than the measurements, and end the job `done`
+/// (or `failed`, with too few samples) once no sample is pending.
+pub fn step(db: &Db, id: i64, spec: &JobSpec) -> Result<Outcome, RunError> {
+    db.start_job(id, &plan(spec))?;
+    let min = min_fit_samples(spec.parameters.len()) as i64;
+    loop {
+        let c = db.sample_counts(id)?;
+        let last = c.pending == 0;
+        if c.done < min {
+            if last {
+                let msg = format!(
+                    "every sample is done or failed, but only {} are done; surrogates over {} parameters need at least {min}",
+                    c.done,
+                    spec.parameters.len()
+                );
+                db.set_status(id, JobStatus::Failed, Some(&msg))?;
+                return Ok(Outcome::Failed(msg));
+            }
+            return Ok(Outcome::Waiting);
+        }
+        if !last && db.fit_measurements(id)? == Some(c.measurements) {
+            return Ok(Outcome::Waiting);
+        }
+        let fit = match results::fit_and_recommend(db, id, spec) {
+            Ok(f) => f,
+            Err(RunError::NotReady(msg)) if !last => {
+                tracing::warn!(job_id = id, error = %msg, "fit failed; waiting for more results");
+                return Ok(Outcome::Waiting);
+            }
+            Err(RunError::NotReady(msg)) => {
+                db.set_status(id, JobStatus::Failed, Some(&msg))?;
+                return Ok(Outcome::Failed(msg));
+            }
+            Err(e) => return Err(e),
+        };
+        if db.save_external_fit(id, &fit, c.measurements, last)? {
+            return Ok(if last {
+                Outcome::Done
+            } else {
+                Outcome::Waiting
+            });
+        }
+        // Results arrived (or the job was cancelled) while fitting: look again.
+        if db.job(id)?.status != JobStatus::Running {
+            return Ok(Outcome::Skipped);
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn declared() -> Vec<ResponseSpec> {
+        vec![
+            ResponseSpec {
+                name: "lap_time_s".into(),
+                unit: "s".into(),
+            },
+            ResponseSpec {
+                name: "accel_rms".into(),
+                unit: "m/s^2".into(),
+            },
+        ]
+    }
+
+    fn field_of(e: RunError) -> String {
+        match e {
+            RunError::Field(f) => f.field,
+            other => panic!("expected a field error, got {other}"),
+        }
+    }
+
+    #[test]
+    fn csv_columns_may_come_in_any_order_with_units_and_crlf() {
+        let rows = rows_from_csv(
+            "\u{feff}accel_rms [m/s^2],sample_index,lap_time_s\r\n0.5,3,12.25\r\n\r\n0.75, 1 ,12.5\n",
+            &declared(),
+        )
+        .unwrap();
+        assert_eq!(rows.len(), 2);
+        assert_eq!(rows[0].field, "line[2]");
+        assert_eq!(rows[0].measurement.index, 3);
+        assert_eq!(rows[0].measurement.responses[0].value, 12.25);
+        assert_eq!(rows[0].measurement.responses[1].value, 0.5);
+        assert_eq!(rows[1].field, "line[4]");
+        assert_eq!(rows[1].measurement.index, 1);
+    }
+
+    #[test]
+    fn csv_errors_name_the_header_cell_or_the_line_and_column() {
+        let d = declared();
+        for (text, field) in [
+            ("sample_index,lap_time_s [ms],accel_rms\n0,1,2", "header[1]"),
+            (
+                "sample_index,lap_time_s,accel_rms,fuel\n0,1,2,3",
+                "header[3]",
+            ),
+            ("sample_index,lap_time_s\n0,1", "header"),
+            ("lap_time_s,accel_rms\n1,2", "header"),
+            (
+                "sample_index,lap_time_s,accel_rms\n0,1,2\n1,inf,2",
+                "line[3].lap_time_s",
+            ),
+            (
+                "sample_index,lap_time_s,accel_rms\n-1,1,2",
+                "line[2].sample_index",
+            ),
+            ("sample_index,lap_time_s,accel_rms\n0,1", "line[2]"),
+            ("sample_index,lap_time_s,accel_rms\n", "body"),
+        ] {
+            assert_eq!(
+                field_of(rows_from_csv(text, &d).unwrap_err()),
+                field,
+                "{text}"
+            );
+        }
+    }
+
+    #[test]
+    fn json_results_need_every_declared_response_and_nothing_else() {
+        let d = declared();
+        for (body, field) in [
+            (
+                serde_json::json!({"results": [{"sample_index": 0, "responses": {"lap_time_s": 1}}]}),
+                "results[0].responses.accel_rms",
+            ),
+            (
+                serde_json::json!({"results": [{"sample_index": 0, "responses": {"lap_time_s": 1, "accel_rms": 2, "x": 3}}]}),
+                "results[0].responses.x",
+            ),
+            (
+                serde_json::json!({"results": [{"sample_index": 1.5, "responses": {}}]}),
+                "results[0].sample_index",
+            ),
+            (
+                serde_json::json!({"results": [{"sample_index": 0, "responses": {"lap_time_s": "1", "accel_rms": 2}}]}),
+                "results[0].responses.lap_time_s",
+            ),
+            (serde_json::json!({"results": []}), "results"),
+            (serde_json::json!({"rows": []}), "rows"),
+        ] {
+            assert_eq!(
+                field_of(rows_from_json(&body, &d).unwrap_err()),
+                field,
+                "{body}"
+            );
+        }
+    }
+}
