@@ -619,3 +619,58 @@ async fn bad_external_declarations_name_their_field() {
     assert_eq!(list["total"], 0, "nothing was stored");
     app.stop().await;
 }
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_waiting_external_job_survives_a_restart_and_keeps_taking_results() {
+    let dir = tempfile::tempdir().unwrap();
+    let db = dir.path().join("ext.db");
+    let app = crate::helpers::spawn_on(db.clone()).await;
+    let id = submit_job(&app.client, &app.base, &external_job()).await;
+    let (_, pending) = app
+        .get(&format!("/v1/jobs/{id}/samples?status=pending"))
+        .await;
+    let plan = pending["samples"].as_array().unwrap().clone();
+    let mut track = Track {
+        rng: ChaCha8Rng::seed_from_u64(7),
+    };
+    let rows: Vec<Value> = (0..4)
+        .map(|i| result_row(i, track.measure(&plan[i as usize]["params"])))
+        .collect();
+    let (s, v) = post_json(
+        &app,
+        &format!("/v1/jobs/{id}/responses"),
+        json!({"results": rows}),
+    )
+    .await;
+    assert_eq!(s, 200, "{v}");
+    // Stopped right after the post: the fit may or may not have been stored.
+    app.stop().await;
+    let app = crate::helpers::spawn_on(db.clone()).await;
+    // The same plan is still there, and the resumed runner fits the four stored samples.
+    let (_, again) = app.get(&format!("/v1/jobs/{id}/samples")).await;
+    let params = |v: &Value| {
+        v["samples"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|s| s["params"].clone())
+            .collect::<Vec<_>>()
+    };
+    assert_eq!(
+        params(&again),
+        plan.iter().map(|s| s["params"].clone()).collect::<Vec<_>>()
+    );
+    wait_for_fit(&app, id, 4).await;
+    let r = result_row(4, track.measure(&plan[4]["params"]));
+    let (s, v) = post_json(
+        &app,
+        &format!("/v1/jobs/{id}/responses"),
+        json!({"results": [r]}),
+    )
+    .await;
+    assert_eq!(s, 200, "{v}");
+    wait_for_fit(&app, id, 5).await;
+    app.stop().await;
+    let (ok, report, err) = crate::helpers::run_cli(&["check", "--db", db.to_str().unwrap()]);
+    assert!(ok, "{report}\n{err}");
+}
