@@ -674,3 +674,75 @@ async fn a_waiting_external_job_survives_a_restart_and_keeps_taking_results() {
     let (ok, report, err) = crate::helpers::run_cli(&["check", "--db", db.to_str().unwrap()]);
     assert!(ok, "{report}\n{err}");
 }
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn the_estimated_noise_of_measured_responses_is_near_the_noise_that_was_added() {
+    // Two smooth responses of two inputs with Gaussian noise of known sd 0.05, posted as one
+    // CSV batch; per-response processes with the external default (estimated noise). The ML
+    // estimate of a noise sd from n = 40 points has a relative standard error of about
+    // 1/sqrt(2(n - p)) ≈ 12 %, so ±35 % is roughly three standard errors.
+    const NOISE_SD: f64 = 0.05;
+    let (app, _dir) = spawn_app().await;
+    let body = json!({
+        "model": "external",
+        "external": {
+            "parameters": [
+                {"name": "a", "unit": "1", "low": 0, "high": 1},
+                {"name": "b", "unit": "1", "low": 0, "high": 1}
+            ],
+            "responses": [
+                {"name": "f", "unit": "m"},
+                {"name": "g", "unit": "m"}
+            ]
+        },
+        "objectives": {
+            "handling": [{"response": "f", "weight": 1.0, "sense": "maximize"}],
+            "comfort": [{"response": "g", "weight": 1.0, "sense": "maximize"}]
+        },
+        "plan": {"samples": 40, "seed": 8, "iterations": 2000},
+        "ratios": [{"handling": 0.5, "comfort": 0.5}],
+        "surrogate": {"starts": 4, "mode": "per_response"}
+    });
+    let id = submit_job(&app.client, &app.base, &body).await;
+    let (_, samples) = app
+        .get(&format!("/v1/jobs/{id}/samples?status=pending"))
+        .await;
+    let samples = samples["samples"].as_array().unwrap().clone();
+    assert_eq!(samples.len(), 40);
+    let mut rng = ChaCha8Rng::seed_from_u64(99);
+    let mut normal = || {
+        let (u1, u2): (f64, f64) = (rng.random::<f64>().max(1e-12), rng.random());
+        (-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos()
+    };
+    let mut csv = String::from("sample_index,f [m],g [m]\n");
+    for s in &samples {
+        let (a, b) = (
+            s["params"]["a"].as_f64().unwrap(),
+            s["params"]["b"].as_f64().unwrap(),
+        );
+        let f = (3.0 * a).sin() + b * b;
+        let g = (1.0 - a) * (2.0 * b).cos();
+        csv.push_str(&format!(
+            "{},{},{}\n",
+            s["index"],
+            f + NOISE_SD * normal(),
+            g + NOISE_SD * normal()
+        ));
+    }
+    let path = format!("/v1/jobs/{id}/responses");
+    let (s, v, _) = post(&app, &path, "text/csv", csv, None).await;
+    assert_eq!(s, 200, "{v}");
+    let job = app.wait_done(id, Duration::from_secs(120)).await;
+    assert_eq!(job["status"], "done", "{job}");
+    let sur = wait_for_fit(&app, id, 40).await;
+    for s in sur["surrogates"].as_array().unwrap() {
+        assert_eq!(s["noise"], "estimated", "{s}");
+        assert_eq!(s["noise_variance_unit"], "(m)²", "{s}");
+        let sd = s["noise_variance"].as_f64().unwrap().sqrt();
+        assert!(
+            (sd - NOISE_SD).abs() <= 0.35 * NOISE_SD,
+            "{}: estimated noise sd {sd}, added {NOISE_SD}",
+            s["objective"]
+        );
+    }
+}
