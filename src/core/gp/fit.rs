@@ -12,7 +12,7 @@
 
 use nalgebra::{Cholesky, DMatrix, DVector, Dyn};
 
-use super::kernel::Kernel;
+use super::kernel::{Kernel, dist};
 use super::linalg::Factor;
 use crate::core::doe::{LhsCriterion, LhsSettings, latin_hypercube};
 use crate::core::optim::{LbfgsbSettings, minimize_lbfgsb};
@@ -271,16 +271,9 @@ impl Data {
     }
 }
 
-fn dist(a: &[f64], b: &[f64]) -> f64 {
-    a.iter()
-        .zip(b)
-        .map(|(x, y)| (x - y) * (x - y))
-        .sum::<f64>()
-        .sqrt()
-}
-
 /// The correlation matrix `C + gI` (column-major) and, if asked, the kernel's `1/r dk/dr` at
-/// every pair (column-major upper triangle), both from one pass over the pairs.
+/// every pair (column-major upper triangle), both from one pass over the pairs; for product
+/// kernels, whose derivatives need the correlation itself, that triangle holds `C`.
 fn correlation(
     kernel: Kernel,
     data: &Data,
@@ -295,11 +288,17 @@ fn correlation(
     } else {
         Vec::new()
     };
+    let product = kernel.is_product();
     for j in 0..n {
         let xj = &xs[j * d..(j + 1) * d];
         for i in 0..j {
-            let rij = dist(&xs[i * d..(i + 1) * d], xj);
-            let (c, dc) = kernel.corr_and_dcorr_over_r(rij);
+            let xi = &xs[i * d..(i + 1) * d];
+            let (c, dc) = if product {
+                let c = kernel.corr_scaled(xi, xj);
+                (c, c)
+            } else {
+                kernel.corr_and_dcorr_over_r(dist(xi, xj))
+            };
             r[i + j * n] = c;
             r[j + i * n] = c;
             if want_derivative {
@@ -408,17 +407,27 @@ fn lml_and_grad(
     let mut grad = vec![0.0; theta.len()];
     let a_scaled: Vec<f64> = core.alpha.iter().map(|a| a / core.sigma2).collect();
     let (grad_l, grad_g) = grad.split_at_mut(d);
+    let product = kernel.is_product();
     for j in 0..n {
         let xj = &xs[j * d..(j + 1) * d];
         let (rinv_j, w_j) = (&rinv[j * n..j * n + j], &w[j * n..j * n + j]);
         for i in 0..j {
             // W_ij = α_i α_j / σ² - (R⁻¹)_ij, counted twice for the symmetric pair (the ½
-            // cancels); ∂R_ij/∂log l_k = -(1/r dk/dr) (x_ik - x_jk)²/l_k².
+            // cancels).
             let c = -(a_scaled[i] * core.alpha[j] - rinv_j[i]) * w_j[i];
             let xi = &xs[i * d..(i + 1) * d];
-            for k in 0..d {
-                let dk = xi[k] - xj[k];
-                grad_l[k] += c * dk * dk;
+            if product {
+                // ∂R_ij/∂log l_k = -R_ij s_k g'(s_k)/g(s_k), s_k = (x_ik - x_jk)/l_k.
+                for k in 0..d {
+                    let sk = xi[k] - xj[k];
+                    grad_l[k] += c * sk * kernel.factor_dlog(sk);
+                }
+            } else {
+                // ∂R_ij/∂log l_k = -(1/r dk/dr) (x_ik - x_jk)²/l_k².
+                for k in 0..d {
+                    let dk = xi[k] - xj[k];
+                    grad_l[k] += c * dk * dk;
+                }
             }
         }
     }
@@ -736,11 +745,8 @@ impl Gp {
     fn cross(&self, p: &[f64]) -> Vec<f64> {
         (0..self.data.n)
             .map(|i| {
-                self.kernel.corr(Kernel::scaled_distance(
-                    p,
-                    self.data.row(i),
-                    &self.length_scales,
-                ))
+                self.kernel
+                    .corr_between(p, self.data.row(i), &self.length_scales)
             })
             .collect()
     }
@@ -803,7 +809,7 @@ impl Gp {
                     *s = v / l;
                 }
                 for i in 0..n {
-                    k[i + j * n] = self.kernel.corr(dist(&ps, &xs[i * d..(i + 1) * d]));
+                    k[i + j * n] = self.kernel.corr_scaled(&ps, &xs[i * d..(i + 1) * d]);
                 }
             }
             let partial: Vec<(f64, f64)> = chunk
@@ -834,9 +840,7 @@ impl Gp {
     /// Posterior covariance of the process at two unit-box points, in output units².
     pub fn covariance(&self, a: &[f64], b: &[f64]) -> f64 {
         let (ra, rb) = (self.cross(a), self.cross(b));
-        let k_ab = self
-            .kernel
-            .corr(Kernel::scaled_distance(a, b, &self.length_scales));
+        let k_ab = self.kernel.corr_between(a, b, &self.length_scales);
         let ua = self.mean_residual(&self.basis(a), &ra);
         let ub = self.mean_residual(&self.basis(b), &rb);
         let (mut va, mut vb) = (ra, rb);
@@ -859,14 +863,25 @@ impl Gp {
         if self.data.mean == MeanFunction::Linear {
             grad.copy_from_slice(&self.core.beta[1..]);
         }
+        let l = &self.length_scales;
         for i in 0..self.data.n {
             let xi = self.data.row(i);
-            let r = Kernel::scaled_distance(p, xi, &self.length_scales);
             let a = self.core.alpha[i];
-            let (c, w) = self.kernel.corr_and_dcorr_over_r(r);
-            mean += a * c;
-            for k in 0..p.len() {
-                grad[k] += a * w * (p[k] - xi[k]) / (self.length_scales[k] * self.length_scales[k]);
+            if self.kernel.is_product() {
+                // ∂k/∂p_k = k g'(s_k)/g(s_k) / l_k, s_k = (p_k - x_ik)/l_k.
+                let c = self.kernel.corr_between(p, xi, l);
+                mean += a * c;
+                for k in 0..p.len() {
+                    let sk = (p[k] - xi[k]) / l[k];
+                    grad[k] += a * c * self.kernel.factor_dlog(sk) / l[k];
+                }
+            } else {
+                let r = Kernel::scaled_distance(p, xi, l);
+                let (c, w) = self.kernel.corr_and_dcorr_over_r(r);
+                mean += a * c;
+                for k in 0..p.len() {
+                    grad[k] += a * w * (p[k] - xi[k]) / (l[k] * l[k]);
+                }
             }
         }
         (
@@ -963,11 +978,7 @@ fn validate_and_standardise(x: &[Vec<f64>], y: &[f64]) -> Result<(Vec<f64>, f64,
 mod tests {
     use super::*;
 
-    const KERNELS: [Kernel; 3] = [
-        Kernel::Matern52,
-        Kernel::Matern32,
-        Kernel::SquaredExponential,
-    ];
+    const KERNELS: [Kernel; 5] = Kernel::ALL;
     const MEANS: [MeanFunction; 2] = [MeanFunction::Constant, MeanFunction::Linear];
 
     fn data(n: usize, seed: u64) -> (Vec<Vec<f64>>, Vec<f64>) {
@@ -1069,22 +1080,30 @@ mod tests {
         let (ys, _, _) = validate_and_standardise(&x, &y).unwrap();
         let data = Data::new(&x, ys, MeanFunction::Linear);
         let l = [0.3, 0.5, 0.8];
-        let (r, _) = correlation(Kernel::Matern52, &data, &data.scaled(&l), 1e-6, false);
-        let large = build_core(&data, r.clone()).unwrap();
-        assert!(matches!(large.factor, Factor::Large(_)));
-        let small = Factor::new_nalgebra(r, data.n).unwrap();
-        assert!((large.factor.log_det() - small.log_det()).abs() < 1e-8);
+        for kernel in KERNELS {
+            let (r, _) = correlation(kernel, &data, &data.scaled(&l), 1e-6, false);
+            let large = build_core(&data, r.clone()).unwrap();
+            assert!(matches!(large.factor, Factor::Large(_)));
+            let small = Factor::new_nalgebra(r, data.n).unwrap();
+            assert!(
+                (large.factor.log_det() - small.log_det()).abs() < 1e-8,
+                "{kernel:?}"
+            );
+        }
     }
 
     #[test]
     fn loo_residuals_equal_refits_without_the_point() {
         let (x, y) = data(12, 3);
-        for mean in MEANS {
+        for (kernel, mean) in KERNELS
+            .into_iter()
+            .flat_map(|k| MEANS.into_iter().map(move |m| (k, m)))
+        {
             // The identity holds for any hyperparameters; moderate ones keep R well
             // conditioned so that the comparison is limited by round-off (~1e-12), not by
             // conditioning.
             let h = Hyperparameters {
-                kernel: Kernel::Matern52,
+                kernel,
                 mean,
                 length_scales: vec![0.4, 0.7, 1.1],
                 nugget: 1e-8,
@@ -1104,7 +1123,7 @@ mod tests {
                 // variance scales with its own σ² estimate.
                 assert!(
                     ((y[i] - p.mean) - loo[i].0).abs() < 1e-7,
-                    "{mean:?} point {i}: {} vs {}",
+                    "{kernel:?} {mean:?} point {i}: {} vs {}",
                     y[i] - p.mean,
                     loo[i].0
                 );
@@ -1116,7 +1135,7 @@ mod tests {
                 let sd_same_sigma = var_same_sigma.sqrt();
                 assert!(
                     (sd_same_sigma / loo[i].1 - 1.0).abs() < 1e-9,
-                    "{mean:?} point {i}: sd {sd_same_sigma} vs {}",
+                    "{kernel:?} {mean:?} point {i}: sd {sd_same_sigma} vs {}",
                     loo[i].1
                 );
             }
@@ -1251,12 +1270,19 @@ mod tests {
 
     #[test]
     fn batch_prediction_equals_single_predictions() {
-        for (n, mean) in [(15, MeanFunction::Constant), (80, MeanFunction::Linear)] {
+        let cases = [
+            (15, MeanFunction::Constant, Kernel::Matern52),
+            (80, MeanFunction::Linear, Kernel::Matern52),
+            (15, MeanFunction::Constant, Kernel::Matern52Product),
+            (80, MeanFunction::Linear, Kernel::Matern32Product),
+        ];
+        for (n, mean, kernel) in cases {
             let (x, y) = data(n, 12);
             let gp = Gp::fit(
                 &x,
                 &y,
                 &GpSettings {
+                    kernel,
                     mean,
                     starts: 2,
                     ..GpSettings::default()
@@ -1323,11 +1349,15 @@ mod tests {
     #[test]
     fn mean_gradient_matches_central_differences() {
         let (x, y) = data(15, 4);
-        for mean in MEANS {
+        for (kernel, mean) in KERNELS
+            .into_iter()
+            .flat_map(|k| MEANS.into_iter().map(move |m| (k, m)))
+        {
             let gp = Gp::fit(
                 &x,
                 &y,
                 &GpSettings {
+                    kernel,
                     mean,
                     ..GpSettings::default()
                 },
@@ -1344,7 +1374,7 @@ mod tests {
                 let fd = (gp.predict(&a).mean - gp.predict(&b).mean) / (2.0 * h);
                 assert!(
                     (fd - g[k]).abs() < 1e-5 * (1.0 + g[k].abs()),
-                    "{mean:?} k={k}: {fd} vs {}",
+                    "{kernel:?} {mean:?} k={k}: {fd} vs {}",
                     g[k]
                 );
             }
