@@ -1365,9 +1365,9 @@ components:
       properties:
         kernel:
           type: [string, "null"]
-          enum: [matern52, matern32, se, null]
+          enum: [matern52, matern32, se, matern52_product, matern32_product, null]
           default: matern52
-          description: "`matern52` (Matérn 5/2), `matern32` (Matérn 3/2) or `se` (squared exponential)."
+          description: "`matern52` (Matérn 5/2), `matern32` (Matérn 3/2) or `se` (squared exponential) of the length-scaled Euclidean distance; `matern52_product` / `matern32_product`: product over inputs of one-dimensional Matérn correlations (as in SMT and egobox)."
         starts:
           type: [integer, "null"]
           minimum: 1
@@ -1548,7 +1548,8 @@ components:
             $ref: "#/components/schemas/Ratio"
         kernel:
           type: string
-          enum: [matern52, matern32, se]
+          enum: [matern52, matern32, se, matern52_product, matern32_product]
+          description: "Correlation; the `_product` kernels are products over inputs of one-dimensional Matérn correlations."
         starts:
           type: integer
           minimum: 1
@@ -1949,7 +1950,8 @@ components:
           enum: [per_score, per_response]
         kernel:
           type: string
-          enum: [matern52, matern32, se]
+          enum: [matern52, matern32, se, matern52_product, matern32_product]
+          description: "Correlation; the `_product` kernels are products over inputs of one-dimensional Matérn correlations."
         mean_function:
           type: string
           enum: [constant, linear]

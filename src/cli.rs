@@ -82,7 +82,7 @@ enum Command {
         #[arg(long)]
         test: PathBuf,
         /// Correlation function.
-        #[arg(long, default_value = "matern52", value_parser = ["matern52", "matern32", "se"])]
+        #[arg(long, default_value = "matern52", value_parser = ["matern52", "matern32", "se", "matern52_product", "matern32_product"])]
         kernel: String,
         /// Optimiser restarts after the first start, so R+1 starts in total (like
         /// scikit-learn's n_restarts_optimizer).

@@ -812,7 +812,9 @@ impl JobRequest {
         if Kernel::from_name(&kernel).is_none() {
             return err(
                 "surrogate.kernel",
-                format!("'{kernel}' is not one of: matern52, matern32, se"),
+                format!(
+                    "'{kernel}' is not one of: matern52, matern32, se, matern52_product, matern32_product"
+                ),
             );
         }
         let starts = sur.starts.unwrap_or(8);
