@@ -92,6 +92,12 @@ enum Command {
         /// hyperparameter fitted by maximum likelihood.
         #[arg(long, default_value = "fixed", value_parser = ["fixed", "estimated"])]
         noise: String,
+        /// The fixed jitter, relative to the process variance, in [1e-12, 1e-2]: multiplied by
+        /// 100 while the factorisation fails. Smaller interpolates smooth functions more
+        /// closely (1e-12 suits noise-free analytic test functions); ignored with
+        /// --noise estimated.
+        #[arg(long, default_value_t = 1e-8, value_parser = parse_nugget)]
+        nugget: f64,
         /// Mean function, estimated by generalised least squares: constant or linear in x.
         #[arg(long, default_value = "constant", value_parser = ["constant", "linear"])]
         mean: String,
@@ -179,6 +185,7 @@ pub fn run() -> anyhow::Result<()> {
             kernel,
             restarts,
             noise,
+            nugget,
             mean,
             seed,
             diagnostics,
@@ -187,6 +194,7 @@ pub fn run() -> anyhow::Result<()> {
                 kernel: Kernel::from_name(&kernel).context("unknown kernel")?,
                 starts: restarts as usize + 1,
                 seed,
+                nugget,
                 noise: Noise::from_name(&noise).context("unknown noise model")?,
                 mean: MeanFunction::from_name(&mean).context("unknown mean function")?,
                 ..Default::default()
@@ -260,6 +268,16 @@ pub const DESIGN_ITERATIONS: usize = 100_000;
 /// Most points of a maximin or discrepancy design: their optimisers keep `n × n` matrices
 /// (1.6 GB for maximin at this size).
 pub const MAX_OPTIMISED_SAMPLES: usize = 10_000;
+
+/// `--nugget`: a number in [1e-12, MAX_NUGGET].
+fn parse_nugget(s: &str) -> Result<f64, String> {
+    let max = crate::core::gp::fit::MAX_NUGGET;
+    match s.parse::<f64>() {
+        Ok(v) if (1e-12..=max).contains(&v) => Ok(v),
+        Ok(_) => Err(format!("{s} is outside the allowed range [1e-12, {max}]")),
+        Err(_) => Err(format!("'{s}' is not a number")),
+    }
+}
 
 /// The `design` command's output: a header `x1,...,xD` and one row per point.
 pub fn design_csv(

@@ -144,6 +144,12 @@ fn bad_design_arguments_exit_non_zero_with_one_clear_line() {
             vec!["check", "--db", "/nonexistent/x.db"],
             "no database at /nonexistent/x.db",
         ),
+        (
+            vec![
+                "fit", "--train", "a.csv", "--target", "y", "--test", "b.csv", "--nugget", "1e-20",
+            ],
+            "1e-20 is outside the allowed range [1e-12, 0.01]",
+        ),
     ] {
         let (ok, _, err) = sprung(&args);
         assert!(!ok, "{args:?} should fail");
@@ -192,6 +198,7 @@ fn fit_predicts_a_smooth_function_at_new_points() {
     for extra in [
         vec![],
         vec!["--mean", "linear", "--noise", "estimated", "--kernel", "se"],
+        vec!["--kernel", "matern52_product", "--nugget", "1e-12"],
     ] {
         let mut args = vec![
             "fit",
@@ -230,6 +237,10 @@ fn fit_predicts_a_smooth_function_at_new_points() {
         assert_eq!(d["starts"], 5, "--restarts 4 by default: 5 starts");
         assert!(d["loo_q2"].as_f64().unwrap() > 0.99, "{d}");
         assert_eq!(d["length_scales_unit_box"].as_array().unwrap().len(), 2);
+        if extra.contains(&"--nugget") {
+            // The jitter asked for is the one used (it only grows if a factorisation fails).
+            assert!(d["nugget"].as_f64().unwrap() <= 1e-10, "{d}");
+        }
     }
     // Without --diagnostics the text goes to stderr.
     let (ok, _, err) = sprung(&[
