@@ -408,6 +408,13 @@ paths:
           description: Only samples in this state.
           schema:
             $ref: "#/components/schemas/SampleStatus"
+        - name: format
+          in: query
+          required: false
+          description: "`json` (default) or `csv`. Without it, an `Accept` header naming `text/csv` and not `application/json` asks for CSV."
+          schema:
+            type: string
+            enum: [json, csv]
       responses:
         "200":
           description: Samples by plan index.
@@ -415,6 +422,11 @@ paths:
             application/json:
               schema:
                 $ref: "#/components/schemas/SampleList"
+            text/csv:
+              schema:
+                type: string
+                description: "A header row `sample_index,status,<parameter> [unit],...,<response> [unit],...,repeats,error`, then one row per sample; empty cells where a value does not exist yet (responses of pending samples, repeats of built-in jobs). Cells with commas or quotes are quoted (RFC 4180)."
+              example: "sample_index,status,front_spring_stiffness_n_per_m [N/m],roll_angle_rms [rad],repeats,error\n0,done,26500,0.0123,,\n"
         "400":
           $ref: "#/components/responses/BadRequest"
         "401":

@@ -240,8 +240,24 @@ pub async fn samples(
     Extension(caller): Extension<Caller>,
     Path(id): Path<String>,
     Query(q): Query<HashMap<String, String>>,
-) -> Result<Json<Value>, ApiError> {
-    check_query(&q, &["status"])?;
+    headers: axum::http::HeaderMap,
+) -> Result<Response, ApiError> {
+    check_query(&q, &["status", "format"])?;
+    let csv = match q.get("format").map(String::as_str) {
+        Some("csv") => true,
+        Some("json") => false,
+        Some(f) => {
+            return Err(ApiError::BadRequest {
+                detail: format!("'{f}' is not one of: json, csv"),
+                field: Some("format".into()),
+            });
+        }
+        // Without `format`, an Accept header that names text/csv (and not JSON) asks for CSV.
+        None => headers
+            .get(header::ACCEPT)
+            .and_then(|v| v.to_str().ok())
+            .is_some_and(|a| a.contains("text/csv") && !a.contains("application/json")),
+    };
     let status = match q.get("status").map(String::as_str) {
         None => None,
         Some(s @ ("pending" | "done" | "failed")) => Some(s.to_string()),
@@ -269,9 +285,82 @@ pub async fn samples(
                 .into()
         })
         .unwrap_or(Value::Null);
-    Ok(Json(
-        json!({"job_id": job.id, "parameter_units": units, "samples": rows}),
-    ))
+    if csv {
+        let responses = crate::runner::job_spec(&job.request)
+            .map(|s| s.responses())
+            .unwrap_or_default();
+        let body = samples_csv(&job.request, &responses, &rows);
+        return Ok((
+            [
+                (header::CONTENT_TYPE, "text/csv; charset=utf-8".to_string()),
+                (
+                    header::CONTENT_DISPOSITION,
+                    format!("attachment; filename=\"job-{}-samples.csv\"", job.id),
+                ),
+            ],
+            body,
+        )
+            .into_response());
+    }
+    Ok(Json(json!({"job_id": job.id, "parameter_units": units, "samples": rows})).into_response())
+}
+
+/// A CSV cell: quoted (RFC 4180) when it holds a comma, a quote or a line break.
+fn csv_cell(s: &str) -> String {
+    if s.contains([',', '"', '\n', '\r']) {
+        format!("\"{}\"", s.replace('"', "\"\""))
+    } else {
+        s.to_string()
+    }
+}
+
+/// The samples as CSV: `sample_index,status`, each varied parameter and each response as
+/// `name [unit]`, then `repeats` and `error`; empty cells where a value does not exist yet.
+fn samples_csv(
+    request: &Value,
+    responses: &[crate::runner::spec::ResponseSpec],
+    rows: &[crate::store::SampleRow],
+) -> String {
+    let params: Vec<(String, String)> = request["parameters"]
+        .as_array()
+        .into_iter()
+        .flatten()
+        .map(|p| {
+            (
+                p["name"].as_str().unwrap_or_default().to_string(),
+                p["unit"].as_str().unwrap_or_default().to_string(),
+            )
+        })
+        .collect();
+    let mut header = vec!["sample_index".to_string(), "status".to_string()];
+    header.extend(params.iter().map(|(n, u)| format!("{n} [{u}]")));
+    header.extend(responses.iter().map(|r| format!("{} [{}]", r.name, r.unit)));
+    header.extend(["repeats".to_string(), "error".to_string()]);
+    let mut out = header
+        .iter()
+        .map(|h| csv_cell(h))
+        .collect::<Vec<_>>()
+        .join(",");
+    out.push('\n');
+    for s in rows {
+        let mut cells = vec![s.index.to_string(), s.status.clone()];
+        cells.extend(params.iter().map(|(n, _)| {
+            s.params[n.as_str()]
+                .as_f64()
+                .map_or(String::new(), |v| v.to_string())
+        }));
+        cells.extend(responses.iter().map(|r| {
+            s.responses
+                .iter()
+                .find(|v| v.name == r.name)
+                .map_or(String::new(), |v| v.value.to_string())
+        }));
+        cells.push(s.repeats.map_or(String::new(), |r| r.to_string()));
+        cells.push(s.error.as_deref().map_or(String::new(), csv_cell));
+        out.push_str(&cells.join(","));
+        out.push('\n');
+    }
+    out
 }
 
 /// Results exist once a job is done, and for an external job still waiting for results as

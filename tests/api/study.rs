@@ -394,3 +394,76 @@ async fn per_response_surrogates_and_the_achievement_method_are_served_and_rebui
     assert_eq!(more[0]["ratio"]["handling"], 0.6);
     assert_eq!(more[0]["surrogate_mode"], "per_response");
 }
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn samples_export_as_csv_with_units_in_the_header() {
+    let (app, _dir) = spawn_app().await;
+    let body = serde_json::json!({
+        "model": "ev-cornering",
+        "plan": {"samples": 5, "seed": 4, "iterations": 100},
+        "ratios": [{"handling": 0.5, "comfort": 0.5}],
+        "surrogate": {"starts": 1}
+    });
+    let id = crate::helpers::submit_job(&app.client, &app.base, &body).await;
+    app.wait_done(id, Duration::from_secs(120)).await;
+    let (_, json) = app.get(&format!("/v1/jobs/{id}/samples")).await;
+    let (_, model) = app.get("/v1/models/ev-cornering").await;
+    for req in [
+        app.client
+            .get(app.url(&format!("/v1/jobs/{id}/samples?format=csv"))),
+        app.client
+            .get(app.url(&format!("/v1/jobs/{id}/samples")))
+            .header("accept", "text/csv"),
+    ] {
+        let r = req.send().await.unwrap();
+        assert_eq!(r.status().as_u16(), 200);
+        assert!(
+            r.headers()["content-type"]
+                .to_str()
+                .unwrap()
+                .starts_with("text/csv")
+        );
+        let text = r.text().await.unwrap();
+        let mut lines = text.lines();
+        let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+        assert_eq!(&header[..2], ["sample_index", "status"]);
+        assert!(
+            header.contains(&"front_damping_n_s_per_m [N s/m]"),
+            "{header:?}"
+        );
+        let responses = model["responses"].as_array().unwrap();
+        assert_eq!(header.len(), 2 + 4 + responses.len() + 2, "{header:?}");
+        let rows: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();
+        assert_eq!(rows.len(), 5);
+        // Every number in the CSV is the JSON's, in the same units.
+        for (row, s) in rows.iter().zip(json["samples"].as_array().unwrap()) {
+            assert_eq!(row[0], s["index"].to_string());
+            assert_eq!(row[1], "done");
+            for (cell, h) in row.iter().zip(&header).skip(2) {
+                let Some((name, unit)) = h.strip_suffix(']').and_then(|h| h.split_once(" ["))
+                else {
+                    continue;
+                };
+                let v: f64 = cell.parse().unwrap();
+                let expected = s["params"][name].as_f64().or_else(|| {
+                    s["responses"]
+                        .as_array()
+                        .unwrap()
+                        .iter()
+                        .find(|r| r["name"] == name)
+                        .map(|r| {
+                            assert_eq!(r["unit"], unit);
+                            r["value"].as_f64().unwrap()
+                        })
+                });
+                // serde_json's default float parser may be one ulp off a correctly rounded
+                // parse (it lacks `float_roundtrip`), so compare to 1e-15 relative.
+                let e = expected.unwrap_or(f64::NAN);
+                assert!((v - e).abs() <= 1e-15 * e.abs(), "{name}: {v} vs {e}");
+            }
+        }
+    }
+    let (s, v) = app.get(&format!("/v1/jobs/{id}/samples?format=xml")).await;
+    assert_eq!(s, 400, "{v}");
+    assert_eq!(v["field"], "format");
+}
