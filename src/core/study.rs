@@ -118,7 +118,32 @@ fn training_scores(
     Ok((normalisation, scores))
 }
 
-/// The targets of a mode and each target's training values, with the score maps.
+/// The processes a mode fits, in the order [`fit_surrogates`] returns (and
+/// [`rebuild_surrogates`] expects) them.
+pub fn process_targets(mode: SurrogateMode, obj: &ResolvedObjectives) -> Vec<Target> {
+    match mode {
+        SurrogateMode::PerScore => vec![Target::Handling, Target::Comfort],
+        SurrogateMode::PerResponse => obj
+            .responses_used()
+            .into_iter()
+            .map(Target::Response)
+            .collect(),
+    }
+}
+
+impl Target {
+    /// What this target's process is trained on: the samples' scores or raw responses.
+    pub fn training_values(self, ev: &Evaluated, scores: &[(f64, f64)]) -> Vec<f64> {
+        match self {
+            Target::Handling => scores.iter().map(|s| s.0).collect(),
+            Target::Comfort => scores.iter().map(|s| s.1).collect(),
+            Target::Response(k) => ev.responses.iter().map(|r| r[k]).collect(),
+        }
+    }
+}
+
+/// The targets of a mode with their training values, and each score as an affine map of the
+/// process outputs (process indices, not response indices).
 #[allow(clippy::type_complexity)]
 fn targets(
     mode: SurrogateMode,
@@ -127,45 +152,36 @@ fn targets(
     normalisation: &Normalisation,
     scores: &[(f64, f64)],
 ) -> (Vec<(Target, Vec<f64>)>, (Affine, Affine)) {
-    match mode {
+    let list = process_targets(mode, obj);
+    let maps = match mode {
         SurrogateMode::PerScore => {
             let one = |k| Affine {
                 offset: 0.0,
                 terms: vec![(k, 1.0)],
             };
-            (
-                vec![
-                    (Target::Handling, scores.iter().map(|s| s.0).collect()),
-                    (Target::Comfort, scores.iter().map(|s| s.1).collect()),
-                ],
-                (one(0), one(1)),
-            )
+            (one(0), one(1))
         }
         SurrogateMode::PerResponse => {
-            let used = obj.responses_used();
-            // Re-index the affine maps from response indices to process indices.
             let (h, c) = obj.affine(normalisation);
             let reindex = |a: Affine| Affine {
                 offset: a.offset,
                 terms: a
                     .terms
                     .into_iter()
-                    .map(|(k, coef)| (used.iter().position(|u| *u == k).unwrap_or(0), coef))
-                    .collect(),
-            };
-            (
-                used.iter()
-                    .map(|&k| {
-                        (
-                            Target::Response(k),
-                            ev.responses.iter().map(|r| r[k]).collect(),
-                        )
+                    .map(|(k, coef)| {
+                        let i = list.iter().position(|t| *t == Target::Response(k));
+                        (i.expect("every term's response has a process"), coef)
                     })
                     .collect(),
-                (reindex(h), reindex(c)),
-            )
+            };
+            (reindex(h), reindex(c))
         }
-    }
+    };
+    let with_values = list
+        .into_iter()
+        .map(|t| (t, t.training_values(ev, scores)))
+        .collect();
+    (with_values, maps)
 }
 
 /// Scores every sample and fits the processes of `mode` (per score is the paper's way).
@@ -883,21 +899,26 @@ mod tests {
         }
     }
 
-    /// Surrogates of h = u, c = (1 - u)² on u in [0, 1]: a front c = (1 - h)² that bows
-    /// towards the origin, so a weighted sum reaches only its two ends.
-    fn concave_front() -> (Surrogates, ResolvedObjectives, Space, Evaluated) {
-        use crate::core::doe::Dimension;
-        use crate::core::score::{Objectives, Sense, Term};
+    /// 15 evenly spaced samples of u in [0, 1] with the responses `[u, (1 - u)²]`.
+    fn u_and_square_samples() -> Evaluated {
         let unit_x: Vec<Vec<f64>> = (0..15).map(|i| vec![i as f64 / 14.0]).collect();
         let responses = unit_x
             .iter()
             .map(|u| vec![u[0], (1.0 - u[0]).powi(2)])
             .collect();
-        let ev = Evaluated {
+        Evaluated {
             index: (0..15).collect(),
             unit_x,
             responses,
-        };
+        }
+    }
+
+    /// Surrogates of h = u, c = (1 - u)² on u in [0, 1]: a front c = (1 - h)² that bows
+    /// towards the origin, so a weighted sum reaches only its two ends.
+    fn concave_front() -> (Surrogates, ResolvedObjectives, Space, Evaluated) {
+        use crate::core::doe::Dimension;
+        use crate::core::score::{Objectives, Sense, Term};
+        let ev = u_and_square_samples();
         let t = |r: &str| {
             vec![Term {
                 response: r.into(),
@@ -923,16 +944,7 @@ mod tests {
         // maximises b. At 0.5:0.5 the a-terms cancel: total = 0.25 + 0.25 b_norm, so the
         // total's sd is a quarter of b's normalised sd, not the independent-scores value.
         use crate::core::score::{Objectives, Sense, Term};
-        let unit_x: Vec<Vec<f64>> = (0..15).map(|i| vec![i as f64 / 14.0]).collect();
-        let responses: Vec<Vec<f64>> = unit_x
-            .iter()
-            .map(|u| vec![u[0], (1.0 - u[0]).powi(2)])
-            .collect();
-        let ev = Evaluated {
-            index: (0..15).collect(),
-            unit_x,
-            responses,
-        };
+        let ev = u_and_square_samples();
         let t = |r: &str, w, sense| Term {
             response: r.into(),
             weight: w,

@@ -104,15 +104,6 @@ fn target_label(spec: &JobSpec, target: Target) -> (String, &'static str, String
     }
 }
 
-/// The training values of a process: the samples' scores or raw responses.
-fn training_values(sur: &Surrogates, ev: &Evaluated, target: Target) -> Vec<f64> {
-    match target {
-        Target::Handling => sur.scores.iter().map(|s| s.0).collect(),
-        Target::Comfort => sur.scores.iter().map(|s| s.1).collect(),
-        Target::Response(k) => ev.responses.iter().map(|r| r[k]).collect(),
-    }
-}
-
 fn surrogate_json(spec: &JobSpec, process: &Process, ev: &Evaluated, observed: &[f64]) -> Value {
     let gp = &process.gp;
     let (objective, kind, unit) = target_label(spec, process.target);
@@ -352,7 +343,7 @@ fn assemble(
                 target_label(spec, p.target).0,
                 spec.kernel.clone(),
                 ev.index.len() as i64,
-                surrogate_json(spec, p, ev, &training_values(sur, ev, p.target)),
+                surrogate_json(spec, p, ev, &p.target.training_values(ev, &sur.scores)),
             )
         })
         .collect();
@@ -396,19 +387,9 @@ pub fn recommend_from_stored(
         })
     };
     let mode = spec.surrogate_mode();
-    let names: Vec<String> = match mode {
-        SurrogateMode::PerScore => vec!["handling".into(), "comfort".into()],
-        SurrogateMode::PerResponse => {
-            let declared = spec.responses();
-            obj.responses_used()
-                .into_iter()
-                .map(|k| declared[k].name.clone())
-                .collect()
-        }
-    };
-    let hyper = names
-        .iter()
-        .map(|n| hyper(n))
+    let hyper = study::process_targets(mode, &obj)
+        .into_iter()
+        .map(|t| hyper(&target_label(spec, t).0))
         .collect::<Result<Vec<_>, _>>()?;
     let sur = study::rebuild_surrogates(&ev, &obj, mode, &hyper)
         .map_err(|e| RunError::NotReady(format!("rebuilding the surrogates failed: {e}")))?;
