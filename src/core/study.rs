@@ -320,15 +320,16 @@ pub struct PredictedScores {
 
 impl Surrogates {
     /// The affine map of a score over the processes.
-    fn map(&self, of: ScoreOf) -> Affine {
+    fn map(&self, of: ScoreOf) -> std::borrow::Cow<'_, Affine> {
+        use std::borrow::Cow;
         let (h, c) = &self.maps;
         let scaled = |a: &Affine, w: f64| Affine {
             offset: w * a.offset,
             terms: a.terms.iter().map(|&(k, v)| (k, w * v)).collect(),
         };
         match of {
-            ScoreOf::Handling => h.clone(),
-            ScoreOf::Comfort => c.clone(),
+            ScoreOf::Handling => Cow::Borrowed(h),
+            ScoreOf::Comfort => Cow::Borrowed(c),
             ScoreOf::Total(r) => {
                 let mut out = scaled(h, r.handling);
                 out.offset += r.comfort * c.offset;
@@ -338,7 +339,7 @@ impl Surrogates {
                         None => out.terms.push((k, r.comfort * v)),
                     }
                 }
-                out
+                Cow::Owned(out)
             }
         }
     }
