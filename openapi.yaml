@@ -1070,6 +1070,18 @@ components:
           anyOf:
             - $ref: "#/components/schemas/ExternalModel"
             - type: "null"
+        scenario:
+          description: The built-in model's scenario (see `scenarios` of GET /v1/models/{name}); default its first. 422 for an unknown one or with model `external`.
+          type: [string, "null"]
+          maxLength: 64
+        scenario_settings:
+          description: The scenario's settings by name, each a number in the setting's range or the name of one of its options; the others take their defaults. 422 names an unknown setting, a value of the wrong kind or out of range.
+          type: [object, "null"]
+          additionalProperties:
+            oneOf:
+              - type: number
+              - type: string
+                maxLength: 64
 
     ExternalModel:
       type: object
@@ -1566,6 +1578,16 @@ components:
           type: integer
           minimum: 1
           maximum: 64
+        scenario:
+          type: string
+          description: The built-in model's scenario (absent when the job took the default, the model's first).
+        scenario_settings:
+          type: object
+          description: Every setting of the scenario, defaults filled in (absent when it has none).
+          additionalProperties:
+            oneOf:
+              - type: number
+              - type: string
         external:
           type: object
           description: The declared responses of an external job (absent for built-in models); its parameters are in `parameters`.
@@ -1777,7 +1799,7 @@ components:
 
     Model:
       type: object
-      required: [name, title, source, parameters, vehicle, responses, default_objectives, default_ratios]
+      required: [name, title, source, parameters, vehicle, scenarios, responses, default_objectives, default_ratios]
       properties:
         name:
           type: string
@@ -1795,8 +1817,14 @@ components:
           type: array
           items:
             $ref: "#/components/schemas/VehicleDatum"
+        scenarios:
+          type: array
+          description: The model's scenarios (manoeuvres, road inputs), the first being the default; each has its own settings, responses and default objectives.
+          items:
+            $ref: "#/components/schemas/Scenario"
         responses:
           type: array
+          description: The default scenario's responses.
           items:
             $ref: "#/components/schemas/ModelResponse"
         default_objectives:
@@ -1805,6 +1833,49 @@ components:
           type: array
           items:
             $ref: "#/components/schemas/Ratio"
+
+    Scenario:
+      type: object
+      required: [name, description, settings, responses, default_objectives]
+      properties:
+        name:
+          type: string
+          example: road-step
+        description:
+          type: string
+        settings:
+          type: array
+          items:
+            type: object
+            required: [name, description, kind, default]
+            properties:
+              name:
+                type: string
+              unit:
+                type: string
+              description:
+                type: string
+              kind:
+                type: string
+                enum: [number, choice]
+              default:
+                oneOf:
+                  - type: number
+                  - type: string
+              min_allowed:
+                type: number
+              max_allowed:
+                type: number
+              options:
+                type: array
+                items:
+                  type: string
+        responses:
+          type: array
+          items:
+            $ref: "#/components/schemas/ModelResponse"
+        default_objectives:
+          $ref: "#/components/schemas/Objectives"
 
     ModelList:
       type: object

@@ -18,7 +18,7 @@
 //! let model = find_model("ev-cornering").unwrap();
 //! let vehicle: Vec<f64> = model.info().vehicle.iter().map(|v| v.default).collect();
 //! let responses = model.evaluate(&[35_000.0, 35_000.0, 1_500.0, 1_500.0], &vehicle).unwrap();
-//! assert_eq!(responses.len(), model.info().responses.len());
+//! assert_eq!(responses.len(), model.info().default_scenario().responses.len());
 //! ```
 
 pub mod app;

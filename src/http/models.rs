@@ -8,11 +8,43 @@ use serde_json::{Value, json};
 
 use super::{ApiError, AppState, blocking};
 use crate::core::score::{Sense, Term};
-use crate::core::sim::{ModelInfo, find_model, models};
+use crate::core::sim::{ModelInfo, ScenarioInfo, SettingKind, find_model, models};
 use crate::core::study::paper_ratios;
 
 fn terms(t: &[Term]) -> Value {
     Value::Array(t.iter().map(|t| json!({"response": t.response, "weight": t.weight, "sense": if t.sense == Sense::Maximize { "maximize" } else { "minimize" }})).collect())
+}
+
+fn responses_json(s: &ScenarioInfo) -> Value {
+    Value::Array(
+        s.responses
+            .iter()
+            .map(|r| json!({"name": r.name, "unit": r.unit, "description": r.description}))
+            .collect(),
+    )
+}
+
+fn objectives_json(s: &ScenarioInfo) -> Value {
+    json!({"handling": terms(&s.default_objectives.handling), "comfort": terms(&s.default_objectives.comfort)})
+}
+
+fn scenario_json(s: &ScenarioInfo) -> Value {
+    json!({
+        "name": s.name,
+        "description": s.description,
+        "settings": s.settings.iter().map(|x| match &x.kind {
+            SettingKind::Number { default, min_allowed, max_allowed } => json!({
+                "name": x.name, "unit": x.unit, "description": x.description, "kind": "number",
+                "default": default, "min_allowed": min_allowed, "max_allowed": max_allowed,
+            }),
+            SettingKind::Choice { options, default } => json!({
+                "name": x.name, "description": x.description, "kind": "choice",
+                "options": options, "default": options[*default],
+            }),
+        }).collect::<Vec<_>>(),
+        "responses": responses_json(s),
+        "default_objectives": objectives_json(s),
+    })
 }
 
 fn model_json(m: &ModelInfo) -> Value {
@@ -29,8 +61,10 @@ fn model_json(m: &ModelInfo) -> Value {
             "name": v.name, "unit": v.unit, "description": v.description, "default": v.default,
             "min_allowed": v.min_allowed, "max_allowed": v.max_allowed,
         })).collect::<Vec<_>>(),
-        "responses": m.responses.iter().map(|r| json!({"name": r.name, "unit": r.unit, "description": r.description})).collect::<Vec<_>>(),
-        "default_objectives": {"handling": terms(&m.default_objectives.handling), "comfort": terms(&m.default_objectives.comfort)},
+        "scenarios": m.scenarios.iter().map(scenario_json).collect::<Vec<_>>(),
+        // The default scenario's responses and objectives, as before scenarios existed.
+        "responses": responses_json(m.default_scenario()),
+        "default_objectives": objectives_json(m.default_scenario()),
         "default_ratios": paper_ratios().iter().map(|r| json!({"handling": r.handling, "comfort": r.comfort})).collect::<Vec<_>>(),
     })
 }

@@ -203,8 +203,7 @@ pub fn execute_job(
         let cancelled = AtomicBool::new(false);
         let failure: std::sync::Mutex<Option<StoreError>> = std::sync::Mutex::new(None);
         let names: Vec<(&str, &str)> = spec
-            .model()
-            .info()
+            .scenario_info()
             .responses
             .iter()
             .map(|r| (r.name, r.unit))

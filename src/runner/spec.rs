@@ -9,7 +9,9 @@ use serde::{Deserialize, Serialize};
 use crate::core::doe::{Dimension, LhsCriterion, MAX_LEVELS, Scale, Space};
 use crate::core::gp::{Kernel, MeanFunction, Noise};
 use crate::core::score::{Objectives, Sense, Term};
-use crate::core::sim::{Model, find_model, models};
+use crate::core::sim::{
+    Model, ScenarioInfo, ScenarioRun, SettingKind, SettingValue, find_model, models,
+};
 use crate::core::study::{Ratio, Scalarisation, SurrogateMode, paper_ratios};
 
 /// Default most samples a job may plan (`--max-samples`). The GP fit is O(n³) per likelihood
@@ -71,6 +73,7 @@ const OBJECT_PATHS: &[&str] = &[
     "/objectives",
     "/vehicle",
     "/external",
+    "/scenario_settings",
 ];
 /// Where a request must have an array of objects.
 const OBJECT_ARRAY_PATHS: &[&str] = &[
@@ -273,6 +276,8 @@ struct ModelPart {
     responses: Vec<ResponseSpec>,
     default_objectives: Option<ObjectivesSpec>,
     external: Option<ExternalSpec>,
+    scenario: Option<String>,
+    scenario_settings: BTreeMap<String, SettingSpec>,
 }
 
 fn check_name(field: &str, name: &str) -> Result<(), FieldError> {
@@ -333,6 +338,20 @@ pub struct JobRequest {
     pub reference_point: Option<ScoresSpec>,
     /// The declaration of model `external`: its parameters and responses.
     pub external: Option<ExternalRequest>,
+    /// The model's scenario (default: its first).
+    pub scenario: Option<String>,
+    /// Settings of the scenario by name: numbers, or option names for choices.
+    pub scenario_settings: Option<BTreeMap<String, SettingSpec>>,
+}
+
+/// A scenario setting's value as sent and stored: a number, or an option's name.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(untagged)]
+pub enum SettingSpec {
+    /// A number setting.
+    Number(f64),
+    /// A choice setting's option.
+    Choice(String),
 }
 
 /// A `(handling, comfort)` pair of scores, as sent and stored.
@@ -435,6 +454,13 @@ pub struct JobSpec {
     /// The declared responses of model `external` (absent for built-in models).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub external: Option<ExternalSpec>,
+    /// The built-in model's scenario (absent in jobs stored before scenarios existed: the
+    /// model's first).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub scenario: Option<String>,
+    /// Every setting of the scenario, defaults filled in.
+    #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
+    pub scenario_settings: BTreeMap<String, SettingSpec>,
 }
 
 fn default_noise() -> String {
@@ -882,6 +908,8 @@ impl JobRequest {
             fixed: part.fixed,
             vehicle: part.vehicle,
             external: part.external,
+            scenario: part.scenario,
+            scenario_settings: part.scenario_settings,
             samples,
             criterion,
             iterations,
@@ -914,6 +942,15 @@ impl JobRequest {
         }
         if self.vehicle.is_some() {
             return err("vehicle", "an external model has no vehicle data");
+        }
+        if self.scenario.is_some() {
+            return err("scenario", "an external model has no built-in scenarios");
+        }
+        if self.scenario_settings.is_some() {
+            return err(
+                "scenario_settings",
+                "an external model has no built-in scenarios",
+            );
         }
         if ext.parameters.is_empty() {
             return err("external.parameters", "declare at least one parameter");
@@ -978,6 +1015,8 @@ impl JobRequest {
             responses: responses.clone(),
             default_objectives: None,
             external: Some(ExternalSpec { responses }),
+            scenario: None,
+            scenario_settings: BTreeMap::new(),
         })
     }
 
@@ -1119,12 +1158,28 @@ impl JobRequest {
             check_range(&f, *value, vi.min_allowed, vi.max_allowed)?;
             vehicle.insert(name.clone(), *value);
         }
+        let (index, scenario) = match &self.scenario {
+            None => (0, info.default_scenario()),
+            Some(name) => info.scenario(name).ok_or_else(|| FieldError {
+                field: "scenario".into(),
+                message: format!(
+                    "unknown scenario '{name}' of {}; known: {}",
+                    info.name,
+                    info.scenarios
+                        .iter()
+                        .map(|s| s.name)
+                        .collect::<Vec<_>>()
+                        .join(", ")
+                ),
+            })?,
+        };
+        let scenario_settings = scenario_settings(scenario, self.scenario_settings.as_ref())?;
         Ok(ModelPart {
             model: info.name.into(),
             parameters,
             fixed,
             vehicle,
-            responses: info
+            responses: scenario
                 .responses
                 .iter()
                 .map(|r| ResponseSpec {
@@ -1132,13 +1187,106 @@ impl JobRequest {
                     unit: r.unit.into(),
                 })
                 .collect(),
-            default_objectives: Some(objectives_to_spec(&info.default_objectives)),
+            default_objectives: Some(objectives_to_spec(&scenario.default_objectives)),
             external: None,
+            scenario: (index > 0 || self.scenario.is_some()).then(|| scenario.name.to_string()),
+            scenario_settings,
         })
     }
 }
 
+/// Every setting of `scenario`: the given ones checked, the others at their defaults.
+fn scenario_settings(
+    scenario: &ScenarioInfo,
+    given: Option<&BTreeMap<String, SettingSpec>>,
+) -> Result<BTreeMap<String, SettingSpec>, FieldError> {
+    let mut out = BTreeMap::new();
+    for (name, value) in given.into_iter().flatten() {
+        let f = format!("scenario_settings.{name}");
+        let Some(s) = scenario.settings.iter().find(|s| s.name == name) else {
+            return err(
+                f,
+                if scenario.settings.is_empty() {
+                    format!("scenario '{}' takes no settings", scenario.name)
+                } else {
+                    format!(
+                        "unknown setting of scenario '{}'; known: {}",
+                        scenario.name,
+                        scenario
+                            .settings
+                            .iter()
+                            .map(|s| s.name)
+                            .collect::<Vec<_>>()
+                            .join(", ")
+                    )
+                },
+            );
+        };
+        match (&s.kind, value) {
+            (
+                SettingKind::Number {
+                    min_allowed,
+                    max_allowed,
+                    ..
+                },
+                SettingSpec::Number(x),
+            ) => check_range(&f, *x, *min_allowed, *max_allowed)?,
+            (SettingKind::Choice { options, .. }, SettingSpec::Choice(c)) => {
+                if !options.contains(&c.as_str()) {
+                    return err(f, format!("'{c}' is not one of: {}", options.join(", ")));
+                }
+            }
+            (SettingKind::Number { .. }, SettingSpec::Choice(_)) => {
+                return err(f, format!("must be a number ({})", s.unit));
+            }
+            (SettingKind::Choice { options, .. }, SettingSpec::Number(_)) => {
+                return err(f, format!("must be one of: {}", options.join(", ")));
+            }
+        }
+        out.insert(name.clone(), value.clone());
+    }
+    for s in &scenario.settings {
+        out.entry(s.name.to_string())
+            .or_insert_with(|| match &s.kind {
+                SettingKind::Number { default, .. } => SettingSpec::Number(*default),
+                SettingKind::Choice { options, default } => {
+                    SettingSpec::Choice(options[*default].to_string())
+                }
+            });
+    }
+    Ok(out)
+}
+
 impl JobSpec {
+    /// The model's scenario run of this job (built-in jobs only).
+    pub fn run(&self) -> ScenarioRun {
+        let info = self.model().info();
+        let index = self
+            .scenario
+            .as_deref()
+            .and_then(|n| info.scenario(n))
+            .map_or(0, |(i, _)| i);
+        let mut run = info.default_run(index);
+        for (s, v) in info.scenarios[index].settings.iter().zip(&mut run.settings) {
+            match (self.scenario_settings.get(s.name), &s.kind) {
+                (Some(SettingSpec::Number(x)), _) => *v = SettingValue::Number(*x),
+                (Some(SettingSpec::Choice(c)), SettingKind::Choice { options, .. }) => {
+                    if let Some(i) = options.iter().position(|o| o == c) {
+                        *v = SettingValue::Choice(i);
+                    }
+                }
+                _ => {}
+            }
+        }
+        run
+    }
+
+    /// The built-in model's scenario of this job.
+    pub fn scenario_info(&self) -> &'static ScenarioInfo {
+        let info = self.model().info();
+        &info.scenarios[self.run().scenario]
+    }
+
     /// The model (built-in jobs only; see [`JobSpec::is_external`]).
     pub fn model(&self) -> &'static dyn Model {
         find_model(&self.model).expect("validated model")
@@ -1154,8 +1302,7 @@ impl JobSpec {
         match &self.external {
             Some(e) => e.responses.clone(),
             None => self
-                .model()
-                .info()
+                .scenario_info()
                 .responses
                 .iter()
                 .map(|r| ResponseSpec {
@@ -1263,7 +1410,10 @@ impl JobSpec {
 
     /// Runs the model at a point of the varied parameters.
     pub fn evaluate(&self, varied: &[f64]) -> Result<Vec<f64>, crate::core::sim::SimError> {
-        self.model()
-            .evaluate(&self.full_params(varied), &self.vehicle_vector())
+        self.model().simulate(
+            &self.run(),
+            &self.full_params(varied),
+            &self.vehicle_vector(),
+        )
     }
 }

@@ -134,6 +134,18 @@ async fn bad_reference_points_and_surrogate_modes_name_their_field() {
             json!({"model": "ev-cornering", "surrogate": {"mean": "quadratic"}}),
             "surrogate.mean",
         ),
+        (
+            json!({"model": "ev-cornering", "scenario": "figure-eight"}),
+            "scenario",
+        ),
+        (
+            json!({"model": "ev-cornering", "scenario_settings": {"speed_m_per_s": 3}}),
+            "scenario_settings.speed_m_per_s",
+        ),
+        (
+            json!({"model": "ev-cornering", "scenario_settings": [1]}),
+            "scenario_settings",
+        ),
     ] {
         expect_problem(&app, body.to_string().into(), 422, Some(field)).await;
     }

@@ -6,5 +6,6 @@ pub mod registry;
 pub mod signal;
 
 pub use registry::{
-    Model, ModelInfo, ParamInfo, ResponseInfo, SimError, VehicleDatum, find_model, models,
+    Model, ModelInfo, ParamInfo, ResponseInfo, ScenarioInfo, ScenarioRun, SettingInfo, SettingKind,
+    SettingValue, SimError, Trace, VehicleDatum, find_model, models,
 };

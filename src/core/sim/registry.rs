@@ -51,6 +51,106 @@ pub struct ResponseInfo {
     pub description: &'static str,
 }
 
+/// What a scenario setting takes: a number in a range, or one of named options.
+#[derive(Debug, Clone, PartialEq)]
+pub enum SettingKind {
+    /// A number.
+    Number {
+        /// Default value.
+        default: f64,
+        /// Smallest accepted value.
+        min_allowed: f64,
+        /// Largest accepted value.
+        max_allowed: f64,
+    },
+    /// One of a fixed list of options (e.g. a road class or a load case).
+    Choice {
+        /// The options, in order; a [`SettingValue::Choice`] is an index into them.
+        options: Vec<&'static str>,
+        /// Index of the default option.
+        default: usize,
+    },
+}
+
+/// A setting of a scenario: speed, road class, load case, configuration...
+#[derive(Debug, Clone, PartialEq)]
+pub struct SettingInfo {
+    /// Name with its unit where it has one, e.g. `speed_m_per_s`.
+    pub name: &'static str,
+    /// Unit symbol (empty for a choice).
+    pub unit: &'static str,
+    /// What it is and where the default comes from.
+    pub description: &'static str,
+    /// Number or choice, with the default.
+    pub kind: SettingKind,
+}
+
+/// The value of one scenario setting.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum SettingValue {
+    /// A number setting's value.
+    Number(f64),
+    /// Index of the chosen option of a choice setting.
+    Choice(usize),
+}
+
+impl SettingValue {
+    /// The number (a choice reads as its index).
+    pub fn number(self) -> f64 {
+        match self {
+            Self::Number(v) => v,
+            Self::Choice(i) => i as f64,
+        }
+    }
+
+    /// The option index (a number reads as its rounded value).
+    pub fn choice(self) -> usize {
+        match self {
+            Self::Choice(i) => i,
+            Self::Number(v) => v.max(0.0).round() as usize,
+        }
+    }
+}
+
+/// A scenario of a model: a manoeuvre or road input, its settings, and the responses it yields.
+#[derive(Debug, Clone)]
+pub struct ScenarioInfo {
+    /// Identifier used in jobs, e.g. `road-step`.
+    pub name: &'static str,
+    /// What is simulated.
+    pub description: &'static str,
+    /// Settings, in the order [`ScenarioRun::settings`] holds them.
+    pub settings: Vec<SettingInfo>,
+    /// Responses, in the order the model returns them for this scenario.
+    pub responses: Vec<ResponseInfo>,
+    /// The paper's handling and comfort objectives for this scenario.
+    pub default_objectives: Objectives,
+}
+
+/// A scenario chosen for a run, with a value for each of its settings.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ScenarioRun {
+    /// Index into [`ModelInfo::scenarios`].
+    pub scenario: usize,
+    /// One value per setting of that scenario, in its order.
+    pub settings: Vec<SettingValue>,
+}
+
+/// A time series or curve from a run (e.g. a force-displacement loop), for plots.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Trace {
+    /// Name, e.g. `rod_force_vs_displacement`.
+    pub name: String,
+    /// Name and unit of the abscissa, e.g. `displacement [m]`.
+    pub x_label: String,
+    /// Name and unit of the ordinate, e.g. `rod force [N]`.
+    pub y_label: String,
+    /// Abscissa values.
+    pub x: Vec<f64>,
+    /// Ordinate values, as many as `x`.
+    pub y: Vec<f64>,
+}
+
 /// Everything a client needs to set up a job on a model.
 #[derive(Debug, Clone)]
 pub struct ModelInfo {
@@ -64,10 +164,38 @@ pub struct ModelInfo {
     pub parameters: Vec<ParamInfo>,
     /// Vehicle and scenario data, in the order `evaluate` takes them.
     pub vehicle: Vec<VehicleDatum>,
-    /// Responses, in the order `evaluate` returns them.
-    pub responses: Vec<ResponseInfo>,
-    /// The paper's handling and comfort objectives.
-    pub default_objectives: Objectives,
+    /// Scenarios (at least one); the first is the default.
+    pub scenarios: Vec<ScenarioInfo>,
+}
+
+impl ModelInfo {
+    /// The scenario with this name and its index.
+    pub fn scenario(&self, name: &str) -> Option<(usize, &ScenarioInfo)> {
+        self.scenarios
+            .iter()
+            .enumerate()
+            .find(|(_, s)| s.name == name)
+    }
+
+    /// The default scenario (the first).
+    pub fn default_scenario(&self) -> &ScenarioInfo {
+        &self.scenarios[0]
+    }
+
+    /// Scenario `index` with every setting at its default.
+    pub fn default_run(&self, index: usize) -> ScenarioRun {
+        ScenarioRun {
+            scenario: index,
+            settings: self.scenarios[index]
+                .settings
+                .iter()
+                .map(|s| match &s.kind {
+                    SettingKind::Number { default, .. } => SettingValue::Number(*default),
+                    SettingKind::Choice { default, .. } => SettingValue::Choice(*default),
+                })
+                .collect(),
+        }
+    }
 }
 
 /// Why a simulation failed.
@@ -108,9 +236,75 @@ pub enum SimError {
 pub trait Model: Send + Sync {
     /// The catalogue entry.
     fn info(&self) -> &ModelInfo;
-    /// Runs one simulation: `params` and `vehicle` in the order of `info()`; returns the
-    /// responses in the order of `info().responses`.
-    fn evaluate(&self, params: &[f64], vehicle: &[f64]) -> Result<Vec<f64>, SimError>;
+
+    /// Runs one simulation of a scenario: `params` and `vehicle` in the order of `info()`;
+    /// returns the responses in the order of that scenario's `responses`.
+    fn simulate(
+        &self,
+        run: &ScenarioRun,
+        params: &[f64],
+        vehicle: &[f64],
+    ) -> Result<Vec<f64>, SimError>;
+
+    /// Runs the default scenario with default settings.
+    fn evaluate(&self, params: &[f64], vehicle: &[f64]) -> Result<Vec<f64>, SimError> {
+        self.simulate(&self.info().default_run(0), params, vehicle)
+    }
+
+    /// Time series or curves of one run for plots (none unless the model provides them).
+    fn traces(
+        &self,
+        _run: &ScenarioRun,
+        _params: &[f64],
+        _vehicle: &[f64],
+    ) -> Result<Vec<Trace>, SimError> {
+        Ok(Vec::new())
+    }
+}
+
+/// Checks a scenario run against the model: a known scenario, one value per setting, each of
+/// the right kind and in range.
+pub fn check_run(info: &ModelInfo, run: &ScenarioRun) -> Result<(), SimError> {
+    let Some(sc) = info.scenarios.get(run.scenario) else {
+        return Err(SimError::OutOfRange {
+            name: "scenario".into(),
+            value: run.scenario as f64,
+            min: 0.0,
+            max: info.scenarios.len().saturating_sub(1) as f64,
+        });
+    };
+    if run.settings.len() != sc.settings.len() {
+        return Err(SimError::Arity {
+            what: "scenario settings",
+            expected: sc.settings.len(),
+            got: run.settings.len(),
+        });
+    }
+    for (s, v) in sc.settings.iter().zip(&run.settings) {
+        let (value, min, max) = match (&s.kind, v) {
+            (
+                SettingKind::Number {
+                    min_allowed,
+                    max_allowed,
+                    ..
+                },
+                SettingValue::Number(x),
+            ) => (*x, *min_allowed, *max_allowed),
+            (SettingKind::Choice { options, .. }, SettingValue::Choice(i)) => {
+                (*i as f64, 0.0, options.len().saturating_sub(1) as f64)
+            }
+            (_, other) => (other.number(), f64::NAN, f64::NAN),
+        };
+        if !(value.is_finite() && value >= min && value <= max) {
+            return Err(SimError::OutOfRange {
+                name: s.name.to_string(),
+                value,
+                min,
+                max,
+            });
+        }
+    }
+    Ok(())
 }
 
 /// Checks arity and ranges of a model's inputs.

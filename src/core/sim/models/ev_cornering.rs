@@ -19,7 +19,8 @@
 use crate::core::score::{Objectives, Sense, Term};
 use crate::core::sim::ode::{rk4_scratch, rk4_step};
 use crate::core::sim::registry::{
-    Model, ModelInfo, ParamInfo, ResponseInfo, SimError, VehicleDatum, check_inputs,
+    Model, ModelInfo, ParamInfo, ResponseInfo, ScenarioInfo, ScenarioRun, SimError, VehicleDatum,
+    check_inputs, check_run,
 };
 use crate::core::sim::signal::rms_time;
 
@@ -435,40 +436,45 @@ impl EvCornering {
                     0.01,
                 ),
             ],
-            responses: vec![
-                r(
-                    "pitch_angle_rms",
-                    "rad",
-                    "RMS of the pitch angle θ over the run",
-                ),
-                r(
-                    "pitch_acceleration_rms",
-                    "rad/s^2",
-                    "RMS of the pitch angular acceleration θ''",
-                ),
-                r("roll_angle_rms", "rad", "RMS of the roll angle φ"),
-                r(
-                    "roll_acceleration_rms",
-                    "rad/s^2",
-                    "RMS of the roll angular acceleration φ''",
-                ),
-                r(
-                    "heave_acceleration_rms",
-                    "m/s^2",
-                    "RMS of the heave acceleration z''",
-                ),
-                r(
-                    "lateral_acceleration_rms",
-                    "m/s^2",
-                    "RMS of the lateral sway acceleration y''",
-                ),
-                r(
-                    "yaw_rate_gain_rms",
-                    "1/s",
-                    "RMS of the yaw-rate gain r/δ (yaw rate over the constant road-wheel angle δ = atan(L/R))",
-                ),
-            ],
-            default_objectives: paper_objectives(),
+            scenarios: vec![ScenarioInfo {
+                name: "circle",
+                description: "accelerate, cruise and decelerate on the circle of radius track_radius_m (paper 003 section 2.2.3); the scenario's data are in the vehicle list",
+                settings: Vec::new(),
+                responses: vec![
+                    r(
+                        "pitch_angle_rms",
+                        "rad",
+                        "RMS of the pitch angle θ over the run",
+                    ),
+                    r(
+                        "pitch_acceleration_rms",
+                        "rad/s^2",
+                        "RMS of the pitch angular acceleration θ''",
+                    ),
+                    r("roll_angle_rms", "rad", "RMS of the roll angle φ"),
+                    r(
+                        "roll_acceleration_rms",
+                        "rad/s^2",
+                        "RMS of the roll angular acceleration φ''",
+                    ),
+                    r(
+                        "heave_acceleration_rms",
+                        "m/s^2",
+                        "RMS of the heave acceleration z''",
+                    ),
+                    r(
+                        "lateral_acceleration_rms",
+                        "m/s^2",
+                        "RMS of the lateral sway acceleration y''",
+                    ),
+                    r(
+                        "yaw_rate_gain_rms",
+                        "1/s",
+                        "RMS of the yaw-rate gain r/δ (yaw rate over the constant road-wheel angle δ = atan(L/R))",
+                    ),
+                ],
+                default_objectives: paper_objectives(),
+            }],
         };
         Self { info }
     }
@@ -539,7 +545,13 @@ impl Model for EvCornering {
         &self.info
     }
 
-    fn evaluate(&self, params: &[f64], vehicle: &[f64]) -> Result<Vec<f64>, SimError> {
+    fn simulate(
+        &self,
+        run: &ScenarioRun,
+        params: &[f64],
+        vehicle: &[f64],
+    ) -> Result<Vec<f64>, SimError> {
+        check_run(&self.info, run)?;
         check_inputs(&self.info, params, vehicle)?;
         let v = Vehicle::from_slice(vehicle);
         let phase_order = |name: &str, value, min, max| {
