@@ -1074,6 +1074,23 @@ components:
           description: The built-in model's scenario (see `scenarios` of GET /v1/models/{name}); default its first. 422 for an unknown one or with model `external`.
           type: [string, "null"]
           maxLength: 64
+        constraints:
+          description: Bounds on responses that recommendations and the front must respect (paper 000 minimises vibration subject to a maximum roll angle). Each constrained response gets its own surrogate unless the objectives already model it. 422 names an unknown response, an entry with neither max nor min, min >= max, a response listed twice, or more than 8 entries.
+          type: [array, "null"]
+          maxItems: 8
+          items:
+            type: object
+            additionalProperties: false
+            required: [response]
+            properties:
+              response:
+                type: string
+              max:
+                type: number
+                description: Largest allowed value, in the response's unit.
+              min:
+                type: number
+                description: Smallest allowed value, in the response's unit.
         scenario_settings:
           description: The scenario's settings by name, each a number in the setting's range or the name of one of its options; the others take their defaults. 422 names an unknown setting, a value of the wrong kind or out of range.
           type: [object, "null"]
@@ -1581,6 +1598,19 @@ components:
         scenario:
           type: string
           description: The built-in model's scenario (absent when the job took the default, the model's first).
+        constraints:
+          type: array
+          description: The job's constraints on responses (absent when none).
+          items:
+            type: object
+            required: [response]
+            properties:
+              response:
+                type: string
+              max:
+                type: number
+              min:
+                type: number
         scenario_settings:
           type: object
           description: Every setting of the scenario, defaults filled in (absent when it has none).
@@ -2225,6 +2255,41 @@ components:
           minimum: 0
           maximum: 1
           description: Probability under the surrogates that the weighted total at the recommended point exceeds the nominal point's, from each process's posterior covariance between the two points (handling and comfort processes taken as independent).
+        constraints:
+          type: array
+          description: The job's constraints at the recommended point (empty without constraints). The point meets each on the surrogate mean (a quadratic-penalty continuation); a point on a bound holds it with probability about 0.5, so read `probability_satisfied` and `verified_violated`.
+          items:
+            type: object
+            required: [response, unit, bound, value, predicted, predicted_margin, probability_satisfied, verified_value, verified_violated]
+            properties:
+              response:
+                type: string
+              unit:
+                type: string
+              bound:
+                type: string
+                enum: [max, min]
+              value:
+                type: number
+                description: The bound, in the response's unit.
+              predicted:
+                $ref: "#/components/schemas/Prediction"
+              predicted_margin:
+                type: number
+                description: bound - mean (max) or mean - bound (min), in the response's unit; positive when it holds.
+              probability_satisfied:
+                type: number
+                minimum: 0
+                maximum: 1
+              verified_value:
+                type: [number, "null"]
+                description: The verification run's value (null for external models).
+              verified_violated:
+                type: [boolean, "null"]
+                description: True when the verification run broke the constraint.
+        feasible_on_surrogate:
+          type: boolean
+          description: False when no point of the space meets the constraints on the surrogate; the point is then the least infeasible found.
         baseline:
           description: Null when the baseline simulation failed.
           anyOf:

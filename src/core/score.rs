@@ -48,6 +48,7 @@ impl Objectives {
         Ok(ResolvedObjectives {
             handling: resolve(&self.handling)?,
             comfort: resolve(&self.comfort)?,
+            constraints: Vec::new(),
         })
     }
 }
@@ -57,6 +58,30 @@ impl Objectives {
 pub struct ResolvedObjectives {
     handling: Vec<(usize, f64, Sense)>,
     comfort: Vec<(usize, f64, Sense)>,
+    constraints: Vec<Constraint>,
+}
+
+/// A bound on one raw response that a recommendation must respect (paper 000: maximum roll
+/// angle of 8 or 4 degrees).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Constraint {
+    /// Index of the response.
+    pub response: usize,
+    /// The bound, in the response's unit.
+    pub bound: f64,
+    /// Whether the response must stay at or below (`true`) or at or above the bound.
+    pub upper: bool,
+}
+
+impl Constraint {
+    /// Signed margin of a response value: positive when the constraint holds.
+    pub fn margin(&self, value: f64) -> f64 {
+        if self.upper {
+            self.bound - value
+        } else {
+            value - self.bound
+        }
+    }
 }
 
 /// `offset + Σ coef · x[index]`.
@@ -112,6 +137,24 @@ impl Normalisation {
 }
 
 impl ResolvedObjectives {
+    /// The same objectives subject to `constraints`.
+    pub fn with_constraints(mut self, constraints: Vec<Constraint>) -> Self {
+        self.constraints = constraints;
+        self
+    }
+
+    /// The constraints on responses.
+    pub fn constraints(&self) -> &[Constraint] {
+        &self.constraints
+    }
+
+    /// Whether a row of raw responses meets every constraint.
+    pub fn feasible(&self, row: &[f64]) -> bool {
+        self.constraints
+            .iter()
+            .all(|c| c.margin(row[c.response]) >= 0.0)
+    }
+
     fn score(terms: &[(usize, f64, Sense)], norm: &Normalisation, row: &[f64]) -> f64 {
         terms
             .iter()

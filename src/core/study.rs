@@ -4,7 +4,7 @@
 use crate::core::doe::{LhsCriterion, LhsSettings, Space, latin_hypercube};
 use crate::core::gp::{Gp, GpError, GpSettings, Hyperparameters, Prediction};
 use crate::core::optim::{minimize_box, non_dominated};
-use crate::core::score::{Affine, Normalisation, ResolvedObjectives};
+use crate::core::score::{Affine, Constraint, Normalisation, ResolvedObjectives};
 
 /// A handling:comfort weight pair, summing to 1.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -101,6 +101,55 @@ pub struct Surrogates {
     pub scores: Vec<(f64, f64)>,
     /// Each score as an affine map of the process outputs.
     maps: (Affine, Affine),
+    /// Each constraint with the index of the process of its response and the scale its
+    /// violation is measured in (the response's span over the samples).
+    constraints: Vec<(Constraint, usize, f64)>,
+}
+
+/// A constrained response predicted at a point.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ConstraintPrediction {
+    /// The constraint.
+    pub constraint: Constraint,
+    /// Posterior mean and sd of the response, in its unit.
+    pub value: Prediction,
+    /// Predicted margin `bound - mean` (upper) or `mean - bound` (lower): positive when it holds.
+    pub margin: f64,
+    /// Posterior probability that the constraint holds, `Φ(margin / sd)`.
+    pub probability_feasible: f64,
+}
+
+/// How far (relative to a response's span over the samples) the surrogate mean may cross a
+/// bound and still count as feasible: the last penalty weight leaves violations of order
+/// 1/(2·[`PENALTY_WEIGHTS`] last) in these units, far below this.
+pub const CONSTRAINT_TOLERANCE: f64 = 1e-4;
+
+/// Quadratic-penalty weights on the squared relative violation, applied in turn, each
+/// optimisation warm-started from the previous optimum (a penalty continuation: the first is
+/// mild enough to keep the landscape smooth, the last pins the point to the boundary).
+pub const PENALTY_WEIGHTS: [f64; 3] = [1e1, 1e3, 1e5];
+
+fn constraint_processes(
+    obj: &ResolvedObjectives,
+    targets: &[Target],
+    normalisation: &Normalisation,
+) -> Vec<(Constraint, usize, f64)> {
+    obj.constraints()
+        .iter()
+        .map(|c| {
+            let k = targets
+                .iter()
+                .position(|t| *t == Target::Response(c.response))
+                .expect("every constrained response has a process");
+            let span = normalisation.max[c.response] - normalisation.min[c.response];
+            let scale = if span > 0.0 {
+                span
+            } else {
+                c.bound.abs().max(1e-12)
+            };
+            (*c, k, scale)
+        })
+        .collect()
 }
 
 /// Normalisation over the samples and each sample's `(handling, comfort)`.
@@ -120,15 +169,23 @@ fn training_scores(
 
 /// The processes a mode fits, in the order [`fit_surrogates`] returns (and
 /// [`rebuild_surrogates`] expects) them.
+/// A constrained response gets its own process unless the objectives already model it.
 pub fn process_targets(mode: SurrogateMode, obj: &ResolvedObjectives) -> Vec<Target> {
-    match mode {
+    let mut list: Vec<Target> = match mode {
         SurrogateMode::PerScore => vec![Target::Handling, Target::Comfort],
         SurrogateMode::PerResponse => obj
             .responses_used()
             .into_iter()
             .map(Target::Response)
             .collect(),
+    };
+    for c in obj.constraints() {
+        let t = Target::Response(c.response);
+        if !list.contains(&t) {
+            list.push(t);
+        }
     }
+    list
 }
 
 impl Target {
@@ -193,6 +250,11 @@ pub fn fit_surrogates(
 ) -> Result<Surrogates, GpError> {
     let (normalisation, scores) = training_scores(ev, obj)?;
     let (targets, maps) = targets(mode, ev, obj, &normalisation, &scores);
+    let constraints = constraint_processes(
+        obj,
+        &targets.iter().map(|t| t.0).collect::<Vec<_>>(),
+        &normalisation,
+    );
     let processes = targets
         .into_iter()
         .enumerate()
@@ -214,6 +276,7 @@ pub fn fit_surrogates(
         normalisation,
         scores,
         maps,
+        constraints,
     })
 }
 
@@ -227,6 +290,11 @@ pub fn rebuild_surrogates(
 ) -> Result<Surrogates, GpError> {
     let (normalisation, scores) = training_scores(ev, obj)?;
     let (targets, maps) = targets(mode, ev, obj, &normalisation, &scores);
+    let constraints = constraint_processes(
+        obj,
+        &targets.iter().map(|t| t.0).collect::<Vec<_>>(),
+        &normalisation,
+    );
     if targets.len() != hyper.len() {
         return Err(GpError::InvalidData(format!(
             "{} stored processes for {} targets",
@@ -250,6 +318,7 @@ pub fn rebuild_surrogates(
         normalisation,
         scores,
         maps,
+        constraints,
     })
 }
 
@@ -373,6 +442,61 @@ impl Surrogates {
         (mean, grad)
     }
 
+    /// Whether the job has constraints on responses.
+    pub fn is_constrained(&self) -> bool {
+        !self.constraints.is_empty()
+    }
+
+    /// Each constrained response predicted at a unit-box point.
+    pub fn constraint_predictions(&self, u: &[f64]) -> Vec<ConstraintPrediction> {
+        self.constraints
+            .iter()
+            .map(|&(c, k, _)| {
+                let value = self.processes[k].gp.predict(u);
+                let margin = c.margin(value.mean);
+                let probability_feasible = if value.sd > 0.0 {
+                    normal_cdf(margin / value.sd)
+                } else if margin >= 0.0 {
+                    1.0
+                } else {
+                    0.0
+                };
+                ConstraintPrediction {
+                    constraint: c,
+                    value,
+                    margin,
+                    probability_feasible,
+                }
+            })
+            .collect()
+    }
+
+    /// Whether the surrogate means meet every constraint at `u` (within
+    /// [`CONSTRAINT_TOLERANCE`] of each response's span).
+    pub fn feasible_on_surrogate(&self, u: &[f64]) -> bool {
+        self.constraints.iter().all(|&(c, k, scale)| {
+            c.margin(self.processes[k].gp.predict(u).mean) >= -CONSTRAINT_TOLERANCE * scale
+        })
+    }
+
+    /// `weight · Σ max(0, -margin/scale)²` of the surrogate means at `u`, with its gradient.
+    fn penalty(&self, u: &[f64], weight: f64) -> (f64, Vec<f64>) {
+        let (mut value, mut grad) = (0.0, vec![0.0; u.len()]);
+        for &(c, k, scale) in &self.constraints {
+            let (m, g) = self.processes[k].gp.mean_and_gradient(u);
+            let violation = -c.margin(m) / scale;
+            if violation > 0.0 {
+                value += weight * violation * violation;
+                // d(-margin)/dm is +1 for an upper bound, -1 for a lower one.
+                let sign = if c.upper { 1.0 } else { -1.0 };
+                for (gi, gv) in grad.iter_mut().zip(g) {
+                    *gi += weight * 2.0 * violation * sign * gv / scale;
+                }
+            }
+        }
+        (value, grad)
+    }
+
     /// Predicted scores at a unit-box point for a ratio.
     pub fn predict(&self, u: &[f64], ratio: Ratio) -> PredictedScores {
         PredictedScores {
@@ -451,7 +575,16 @@ impl Surrogates {
         let d = train_x[0].len();
         let mut ranked: Vec<usize> = (0..train_x.len()).collect();
         let total = |i: usize| ratio.handling * self.scores[i].0 + ratio.comfort * self.scores[i].1;
-        ranked.sort_by(|&a, &b| total(b).total_cmp(&total(a)));
+        // Samples the surrogates call feasible first, then by total.
+        let feasible: Vec<bool> = train_x
+            .iter()
+            .map(|x| self.feasible_on_surrogate(x))
+            .collect();
+        ranked.sort_by(|&a, &b| {
+            feasible[b]
+                .cmp(&feasible[a])
+                .then(total(b).total_cmp(&total(a)))
+        });
         let mut starts: Vec<Vec<f64>> =
             ranked.iter().take(3).map(|&i| train_x[i].clone()).collect();
         starts.extend(latin_hypercube(&LhsSettings {
@@ -462,7 +595,7 @@ impl Surrogates {
             seed,
         }));
         let (zh, zc) = reference.unwrap_or((0.0, 0.0));
-        let f = |u: &[f64]| {
+        let objective = |u: &[f64]| {
             let (mh, gh) = self.score_mean_and_gradient(ScoreOf::Handling, u);
             let (mc, gc) = self.score_mean_and_gradient(ScoreOf::Comfort, u);
             match method {
@@ -503,11 +636,44 @@ impl Surrogates {
             }
         };
         let (lo, hi) = (vec![0.0; d], vec![1.0; d]);
+        if !self.is_constrained() {
+            let relaxed = starts
+                .iter()
+                .filter_map(|s| minimize_box(objective, s, &lo, &hi, 500, 1e-9))
+                .min_by(|a, b| a.value.total_cmp(&b.value))
+                .map(|r| r.x)
+                .unwrap_or_else(|| starts[0].clone());
+            if !space.has_levels() {
+                return relaxed;
+            }
+            return round_to_levels(
+                space,
+                &relaxed,
+                |u| objective(u).map_or(f64::INFINITY, |v| v.0),
+                |u, lo, hi| minimize_box(objective, u, lo, hi, 500, 1e-9).map(|r| r.x),
+            );
+        }
+        // Constrained: a penalty continuation from every start, warm-started weight by weight.
+        let penalised = |weight: f64| {
+            move |u: &[f64]| {
+                let (v, g) = objective(u)?;
+                let (pv, pg) = self.penalty(u, weight);
+                Some((v + pv, g.iter().zip(pg).map(|(a, b)| a + b).collect()))
+            }
+        };
+        let last = *PENALTY_WEIGHTS.last().expect("weights");
+        let f = penalised(last);
         let relaxed = starts
             .iter()
-            .filter_map(|s| minimize_box(f, s, &lo, &hi, 500, 1e-9))
-            .min_by(|a, b| a.value.total_cmp(&b.value))
-            .map(|r| r.x)
+            .filter_map(|s| {
+                let mut x = s.clone();
+                for w in PENALTY_WEIGHTS {
+                    x = minimize_box(penalised(w), &x, &lo, &hi, 500, 1e-9)?.x;
+                }
+                f(&x).map(|(v, _)| (v, x))
+            })
+            .min_by(|a, b| a.0.total_cmp(&b.0))
+            .map(|r| r.1)
             .unwrap_or_else(|| starts[0].clone());
         if !space.has_levels() {
             return relaxed;
@@ -632,6 +798,28 @@ pub struct Recommendation {
     pub verified: Option<(f64, f64)>,
     /// Probability under the surrogates that the total beats the nominal point's.
     pub probability_better_than_baseline: f64,
+    /// Each constraint at the recommended point: predicted, and the verification run's value.
+    pub constraints: Vec<ConstraintOutcome>,
+    /// Whether the surrogate means meet every constraint there (false when no point of the
+    /// space does: then the point is the least infeasible one found).
+    pub feasible_on_surrogate: bool,
+}
+
+/// A constraint at a recommended point.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ConstraintOutcome {
+    /// The surrogate's prediction of the constrained response.
+    pub predicted: ConstraintPrediction,
+    /// The verification run's value of the response, when there was one.
+    pub verified_value: Option<f64>,
+}
+
+impl ConstraintOutcome {
+    /// Whether the verification run broke the constraint (`None` without a run).
+    pub fn verified_violated(&self) -> Option<bool> {
+        self.verified_value
+            .map(|v| self.predicted.constraint.margin(v) < 0.0)
+    }
 }
 
 /// Scores of one run with the samples' normalisation.
@@ -699,7 +887,10 @@ pub fn recommend(
                 seed.wrapping_add(k as u64),
             );
             let params = space.to_real(&u);
+            // The best sample that meets the constraints (any sample when none does).
+            let any_feasible = (0..ev.unit_x.len()).any(|i| obj.feasible(&ev.responses[i]));
             let (bi, bs) = (0..ev.unit_x.len())
+                .filter(|&i| !any_feasible || obj.feasible(&ev.responses[i]))
                 .map(|i| (i, sur.scores[i]))
                 .max_by(|a, b| {
                     let ta = ratio.handling * a.1.0 + ratio.comfort * a.1.1;
@@ -707,9 +898,16 @@ pub fn recommend(
                     ta.total_cmp(&tb)
                 })
                 .expect("at least one sample");
-            let verified = evaluate
-                .and_then(|f| f(&params))
-                .map(|r| verified_scores(sur, obj, &r));
+            let raw = evaluate.and_then(|f| f(&params));
+            let verified = raw.as_ref().map(|r| verified_scores(sur, obj, r));
+            let constraints = sur
+                .constraint_predictions(&u)
+                .into_iter()
+                .map(|predicted| ConstraintOutcome {
+                    predicted,
+                    verified_value: raw.as_ref().map(|r| r[predicted.constraint.response]),
+                })
+                .collect();
             // The nominal point (the paper's baseline): the centre of each range.
             let probability_better_than_baseline = sur.probability_better(&u, &baseline, ratio);
             Recommendation {
@@ -721,6 +919,8 @@ pub fn recommend(
                 best_sample: (ev.index[bi], bs),
                 verified,
                 probability_better_than_baseline,
+                constraints,
+                feasible_on_surrogate: sur.feasible_on_surrogate(&u),
             }
         })
         .collect()
@@ -787,8 +987,18 @@ pub const CHORD_TOLERANCE: f64 = 2e-3;
 /// sweep of handling weights 0, 0.02, ..., 1 by both the weighted sum and Tchebycheff, with
 /// the stretches of the front that the weighted sum jumps over.
 pub fn pareto_front(sur: &Surrogates, space: &Space, ev: &Evaluated, seed: u64) -> Front {
-    let mut out: Vec<FrontPoint> = non_dominated(&sur.scores)
+    // Only samples that meet the constraints (as measured) can be on the front.
+    let feasible: Vec<usize> = (0..ev.unit_x.len())
+        .filter(|&i| {
+            sur.constraints
+                .iter()
+                .all(|(c, _, _)| c.margin(ev.responses[i][c.response]) >= 0.0)
+        })
+        .collect();
+    let feasible_scores: Vec<(f64, f64)> = feasible.iter().map(|&i| sur.scores[i]).collect();
+    let mut out: Vec<FrontPoint> = non_dominated(&feasible_scores)
         .into_iter()
+        .map(|j| feasible[j])
         .map(|i| FrontPoint {
             source: FrontSource::Evaluated,
             sample_index: Some(ev.index[i]),
@@ -822,6 +1032,8 @@ pub fn pareto_front(sur: &Surrogates, space: &Space, ev: &Evaluated, seed: u64) 
                 );
                 (w, u, p)
             })
+            // A sweep optimum the surrogates call infeasible (no feasible point) is left out.
+            .filter(|(_, u, _)| sur.feasible_on_surrogate(u))
             .collect()
     };
     let ws = sweep(Scalarisation::WeightedSum);
@@ -1013,6 +1225,129 @@ mod tests {
                 assert!((a.mean - b.mean).abs() < 1e-12 && (a.sd - b.sd).abs() < 1e-12);
             }
         }
+    }
+
+    #[test]
+    fn a_constrained_recommendation_sits_on_the_bound_where_the_analytic_optimum_is() {
+        // Responses a = u0, b = u1, s = u0 + u1 on a 5 x 5 grid of the unit square. Handling
+        // maximises a, comfort maximises b; subject to s <= 1.2 the 0.8:0.2 weighted sum is
+        // maximised at (1, 0.2) (the larger weight takes all of its budget), and subject to
+        // s >= 0.5 the 0.2:0.8 sum stays at its unconstrained optimum (1, 1). The responses
+        // are linear, so the processes reproduce them closely; 0.02 allows for the GP's
+        // error between grid points and the penalty's residual violation.
+        use crate::core::doe::Dimension;
+        use crate::core::score::{Objectives, Sense, Term};
+        let unit_x: Vec<Vec<f64>> = (0..25)
+            .map(|i| vec![(i % 5) as f64 / 4.0, (i / 5) as f64 / 4.0])
+            .collect();
+        let responses: Vec<Vec<f64>> = unit_x
+            .iter()
+            .map(|u| vec![u[0], u[1], u[0] + u[1]])
+            .collect();
+        let ev = Evaluated {
+            index: (0..25).collect(),
+            unit_x,
+            responses,
+        };
+        let t = |r: &str| {
+            vec![Term {
+                response: r.into(),
+                weight: 1.0,
+                sense: Sense::Maximize,
+            }]
+        };
+        let obj = Objectives {
+            handling: t("a"),
+            comfort: t("b"),
+        }
+        .resolve(&["a", "b", "s"])
+        .unwrap()
+        .with_constraints(vec![Constraint {
+            response: 2,
+            bound: 1.2,
+            upper: true,
+        }]);
+        let space = Space::new(vec![
+            Dimension::linear("u0", 0.0, 1.0),
+            Dimension::linear("u1", 0.0, 1.0),
+        ])
+        .unwrap();
+        for mode in [SurrogateMode::PerScore, SurrogateMode::PerResponse] {
+            let sur = fit_surrogates(&ev, &obj, &GpSettings::default(), mode).unwrap();
+            assert!(sur.is_constrained());
+            let simulate = |x: &[f64]| Some(vec![x[0], x[1], x[0] + x[1]]);
+            let recs = recommend(
+                &sur,
+                &obj,
+                &space,
+                &ev,
+                &[Ratio {
+                    handling: 0.8,
+                    comfort: 0.2,
+                }],
+                RecommendOptions {
+                    seed: 7,
+                    method: Scalarisation::WeightedSum,
+                    reference: None,
+                },
+                Some(&simulate),
+            );
+            let r = &recs[0];
+            assert!(
+                (r.params[0] - 1.0).abs() < 0.02 && (r.params[1] - 0.2).abs() < 0.02,
+                "{mode:?}: {:?}",
+                r.params
+            );
+            let c = r.constraints[0];
+            assert!(
+                c.predicted.margin > -0.02 && c.predicted.margin < 0.02,
+                "{c:?}"
+            );
+            assert!((c.verified_value.unwrap() - (r.params[0] + r.params[1])).abs() < 1e-12);
+            // The best sample is the best feasible one: (1, 0) (total 0.8), not (1, 1).
+            assert_eq!(r.best_sample.0, 4, "{:?}", r.best_sample);
+            // Every front point meets the constraint: samples as measured, predicted points
+            // on the surrogate within its tolerance.
+            let front = pareto_front(&sur, &space, &ev, 3);
+            assert!(
+                front
+                    .points
+                    .iter()
+                    .any(|p| p.source == FrontSource::Predicted)
+            );
+            for p in &front.points {
+                assert!(p.params[0] + p.params[1] <= 1.2 + 0.02, "{p:?}");
+            }
+        }
+        // A lower bound that the unconstrained optimum already meets changes nothing.
+        let loose = Objectives {
+            handling: t("a"),
+            comfort: t("b"),
+        }
+        .resolve(&["a", "b", "s"])
+        .unwrap()
+        .with_constraints(vec![Constraint {
+            response: 2,
+            bound: 0.5,
+            upper: false,
+        }]);
+        let sur =
+            fit_surrogates(&ev, &loose, &GpSettings::default(), SurrogateMode::PerScore).unwrap();
+        let u = sur.optimise(
+            &space,
+            Scalarisation::WeightedSum,
+            None,
+            Ratio {
+                handling: 0.2,
+                comfort: 0.8,
+            },
+            &ev.unit_x,
+            4,
+            1,
+        );
+        assert!(u[0] > 0.98 && u[1] > 0.98, "{u:?}");
+        let p = sur.constraint_predictions(&u)[0];
+        assert!(p.margin > 1.4 && p.probability_feasible > 0.99, "{p:?}");
     }
 
     #[test]

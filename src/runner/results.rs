@@ -58,10 +58,14 @@ fn load(db: &Db, id: i64, spec: &JobSpec) -> Result<(Evaluated, ResolvedObjectiv
             spec.parameters.len()
         )));
     }
+    let constraints = spec
+        .core_constraints(&names)
+        .map_err(|r| RunError::BadSpec(format!("unknown constrained response {r}")))?;
     let obj = spec
         .objectives()
         .resolve(&names)
-        .map_err(|r| RunError::BadSpec(format!("unknown response {r}")))?;
+        .map_err(|r| RunError::BadSpec(format!("unknown response {r}")))?
+        .with_constraints(constraints);
     Ok((ev, obj))
 }
 
@@ -209,6 +213,32 @@ fn baseline(
     Some((centre, study::verified_scores(sur, obj, &responses)))
 }
 
+/// Each constraint at a recommendation: bound, predicted value with its sd and margin, the
+/// probability it holds, and what the verification run measured.
+fn constraints_json(spec: &JobSpec, r: &Recommendation) -> Value {
+    let responses = spec.responses();
+    Value::Array(
+        r.constraints
+            .iter()
+            .map(|c| {
+                let p = c.predicted;
+                let name = &responses[p.constraint.response];
+                json!({
+                    "response": name.name,
+                    "unit": name.unit,
+                    "bound": if p.constraint.upper { "max" } else { "min" },
+                    "value": p.constraint.bound,
+                    "predicted": {"mean": p.value.mean, "sd": p.value.sd},
+                    "predicted_margin": p.margin,
+                    "probability_satisfied": p.probability_feasible,
+                    "verified_value": c.verified_value,
+                    "verified_violated": c.verified_violated(),
+                })
+            })
+            .collect(),
+    )
+}
+
 fn recommendation_json(
     spec: &JobSpec,
     r: &Recommendation,
@@ -260,6 +290,8 @@ fn recommendation_json(
         },
         "n_samples": n_samples,
         "probability_better_than_baseline": r.probability_better_than_baseline,
+        "constraints": constraints_json(spec, r),
+        "feasible_on_surrogate": r.feasible_on_surrogate,
         "baseline": base_json,
         "improvement_over_baseline": improvement,
         "score_unit": SCORE_UNIT,

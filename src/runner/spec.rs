@@ -8,7 +8,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::core::doe::{Dimension, LhsCriterion, MAX_LEVELS, Scale, Space};
 use crate::core::gp::{Kernel, MeanFunction, Noise};
-use crate::core::score::{Objectives, Sense, Term};
+use crate::core::score::{Constraint, Objectives, Sense, Term};
 use crate::core::sim::{
     Model, ScenarioInfo, ScenarioRun, SettingKind, SettingValue, find_model, models,
 };
@@ -81,6 +81,7 @@ const OBJECT_ARRAY_PATHS: &[&str] = &[
     "/ratios",
     "/objectives/handling",
     "/objectives/comfort",
+    "/constraints",
     "/external/parameters",
     "/external/responses",
 ];
@@ -167,6 +168,26 @@ pub struct ObjectivesSpec {
     pub handling: Vec<TermSpec>,
     /// Comfort terms.
     pub comfort: Vec<TermSpec>,
+}
+
+/// Largest magnitude of a constraint bound.
+pub const MAX_CONSTRAINT_BOUND: f64 = 1e12;
+
+/// Most constraints a job may state.
+pub const MAX_CONSTRAINTS: usize = 8;
+
+/// A bound on a response that recommendations must respect, as sent and stored.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ConstraintSpec {
+    /// Response name.
+    pub response: String,
+    /// Largest allowed value, in the response's unit.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub max: Option<f64>,
+    /// Smallest allowed value, in the response's unit.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub min: Option<f64>,
 }
 
 /// A ratio, as sent and stored.
@@ -342,6 +363,8 @@ pub struct JobRequest {
     pub scenario: Option<String>,
     /// Settings of the scenario by name: numbers, or option names for choices.
     pub scenario_settings: Option<BTreeMap<String, SettingSpec>>,
+    /// Bounds on responses that recommendations must respect.
+    pub constraints: Option<Vec<ConstraintSpec>>,
 }
 
 /// A scenario setting's value as sent and stored: a number, or an option's name.
@@ -461,6 +484,9 @@ pub struct JobSpec {
     /// Every setting of the scenario, defaults filled in.
     #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
     pub scenario_settings: BTreeMap<String, SettingSpec>,
+    /// Bounds on responses that recommendations must respect.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub constraints: Vec<ConstraintSpec>,
 }
 
 fn default_noise() -> String {
@@ -820,6 +846,61 @@ impl JobRequest {
                 o.clone()
             }
         };
+        let constraints = self.constraints.clone().unwrap_or_default();
+        if constraints.len() > MAX_CONSTRAINTS {
+            return err(
+                "constraints",
+                format!(
+                    "{} constraints; at most {MAX_CONSTRAINTS}",
+                    constraints.len()
+                ),
+            );
+        }
+        for (i, c) in constraints.iter().enumerate() {
+            let f = format!("constraints[{i}]");
+            if !part.responses.iter().any(|r| r.name == c.response) {
+                return err(
+                    format!("{f}.response"),
+                    format!(
+                        "unknown response '{}'; known: {}",
+                        c.response,
+                        part.responses
+                            .iter()
+                            .map(|r| r.name.as_str())
+                            .collect::<Vec<_>>()
+                            .join(", ")
+                    ),
+                );
+            }
+            let m = MAX_CONSTRAINT_BOUND;
+            match (c.min, c.max) {
+                (None, None) => {
+                    return err(f, "give max, min or both (in the response's unit)");
+                }
+                (lo, hi) => {
+                    if let Some(v) = lo {
+                        check_range(&format!("{f}.min"), v, -m, m)?;
+                    }
+                    if let Some(v) = hi {
+                        check_range(&format!("{f}.max"), v, -m, m)?;
+                    }
+                    if let (Some(a), Some(b)) = (lo, hi)
+                        && a >= b
+                    {
+                        return err(format!("{f}.min"), format!("{a} is not below max {b}"));
+                    }
+                }
+            }
+            if constraints[..i].iter().any(|d| d.response == c.response) {
+                return err(
+                    format!("{f}.response"),
+                    format!(
+                        "'{}' is constrained twice; give min and max in one entry",
+                        c.response
+                    ),
+                );
+            }
+        }
         let ratios = match &self.ratios {
             None => paper_ratios()
                 .into_iter()
@@ -910,6 +991,7 @@ impl JobRequest {
             external: part.external,
             scenario: part.scenario,
             scenario_settings: part.scenario_settings,
+            constraints,
             samples,
             criterion,
             iterations,
@@ -1354,6 +1436,33 @@ impl JobSpec {
     /// How the processes choose their nugget.
     pub fn noise(&self) -> Noise {
         Noise::from_name(&self.noise).unwrap_or(Noise::Fixed)
+    }
+
+    /// The constraints in core form, against the responses `names` (in the fit's order);
+    /// an unknown response (a stored job edited by hand) is `Err(name)`.
+    pub fn core_constraints(&self, names: &[&str]) -> Result<Vec<Constraint>, String> {
+        let mut out = Vec::new();
+        for c in &self.constraints {
+            let k = names
+                .iter()
+                .position(|n| *n == c.response)
+                .ok_or_else(|| c.response.clone())?;
+            if let Some(b) = c.max {
+                out.push(Constraint {
+                    response: k,
+                    bound: b,
+                    upper: true,
+                });
+            }
+            if let Some(b) = c.min {
+                out.push(Constraint {
+                    response: k,
+                    bound: b,
+                    upper: false,
+                });
+            }
+        }
+        Ok(out)
     }
 
     /// The processes' regression part.

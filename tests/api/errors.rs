@@ -146,6 +146,27 @@ async fn bad_reference_points_and_surrogate_modes_name_their_field() {
             json!({"model": "ev-cornering", "scenario_settings": [1]}),
             "scenario_settings",
         ),
+        (
+            json!({"model": "ev-cornering", "constraints": [{"response": "roll_rate", "max": 1}]}),
+            "constraints[0].response",
+        ),
+        (
+            json!({"model": "ev-cornering", "constraints": [{"response": "roll_angle_rms"}]}),
+            "constraints[0]",
+        ),
+        (
+            json!({"model": "ev-cornering", "constraints": [{"response": "roll_angle_rms", "min": 2, "max": 1}]}),
+            "constraints[0].min",
+        ),
+        (
+            json!({"model": "ev-cornering", "constraints": [
+                {"response": "roll_angle_rms", "max": 1}, {"response": "roll_angle_rms", "min": 0}]}),
+            "constraints[1].response",
+        ),
+        (
+            json!({"model": "ev-cornering", "constraints": [{"response": "roll_angle_rms", "max": 1e300}]}),
+            "constraints[0].max",
+        ),
     ] {
         expect_problem(&app, body.to_string().into(), 422, Some(field)).await;
     }

@@ -61,7 +61,14 @@ impl Track {
         let info = model.info();
         let vehicle: Vec<f64> = info.vehicle.iter().map(|v| v.default).collect();
         let r = model.evaluate(&[k, k, c_f, c_r], &vehicle).unwrap();
-        let at = |name: &str| r[info.default_scenario().responses.iter().position(|x| x.name == name).unwrap()];
+        let at = |name: &str| {
+            r[info
+                .default_scenario()
+                .responses
+                .iter()
+                .position(|x| x.name == name)
+                .unwrap()]
+        };
         let noisy = |v: f64, rng: &mut ChaCha8Rng| {
             // Box-Muller: a standard normal from two uniforms.
             let (u1, u2): (f64, f64) = (rng.random::<f64>().max(1e-12), rng.random());

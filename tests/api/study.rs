@@ -467,3 +467,74 @@ async fn samples_export_as_csv_with_units_in_the_header() {
     assert_eq!(s, 400, "{v}");
     assert_eq!(v["field"], "format");
 }
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_constrained_job_recommends_settings_that_meet_the_bound_when_verified() {
+    // Paper 000 optimises comfort subject to a maximum roll angle; here the same mechanism on
+    // paper 003's model: the handling-heavy ratios trade heave comfort away, so a cap on the
+    // heave acceleration at the samples' lower quartile binds for them.
+    let (app, _dir) = spawn_app().await;
+    let mut job = example_job();
+    job["plan"]["samples"] = serde_json::json!(24);
+    let id = crate::helpers::submit_job(&app.client, &app.base, &job).await;
+    app.wait_done(id, Duration::from_secs(120)).await;
+    let (_, samples) = app.get(&format!("/v1/jobs/{id}/samples")).await;
+    let mut heave: Vec<f64> = samples["samples"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|s| {
+            s["responses"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .find(|r| r["name"] == "yaw_rate_gain_rms")
+                .unwrap()["value"]
+                .as_f64()
+                .unwrap()
+        })
+        .collect();
+    heave.sort_by(f64::total_cmp);
+    let span = heave[heave.len() - 1] - heave[0];
+    let cap = heave[heave.len() / 2];
+    job["constraints"] = serde_json::json!([{"response": "yaw_rate_gain_rms", "max": cap}]);
+    let id = crate::helpers::submit_job(&app.client, &app.base, &job).await;
+    assert_eq!(
+        app.wait_done(id, Duration::from_secs(180)).await["status"],
+        "done"
+    );
+    let (_, recs) = app.get(&format!("/v1/jobs/{id}/recommendations")).await;
+    let recs = recs["recommendations"].as_array().unwrap();
+    assert_eq!(recs.len(), 9);
+    let (mut binding, mut violated) = (0, 0);
+    for r in recs {
+        assert_eq!(r["feasible_on_surrogate"], true, "{r}");
+        let c = &r["constraints"][0];
+        assert_eq!(c["response"], "yaw_rate_gain_rms");
+        assert_eq!(c["unit"], "1/s");
+        assert_eq!(c["bound"], "max");
+        assert!(
+            c["predicted_margin"].as_f64().unwrap() >= -1e-4 * span,
+            "{c}"
+        );
+        let v = c["verified_value"].as_f64().unwrap();
+        let sd = c["predicted"]["sd"].as_f64().unwrap();
+        assert_eq!(c["verified_violated"], v > cap, "{c}");
+        if v > cap {
+            violated += 1;
+            // A point on the bound of the surrogate mean breaks it about half the time, but
+            // only within the surrogate's own uncertainty there.
+            assert!(v - cap <= 3.0 * sd, "{c}");
+        }
+        if c["predicted_margin"].as_f64().unwrap().abs() < 0.02 * span {
+            binding += 1;
+            assert!((c["probability_satisfied"].as_f64().unwrap() - 0.5).abs() < 0.1);
+        }
+    }
+    // The cap binds for the handling-heavy ratios (the yaw-rate gain is a handling term that
+    // the unconstrained optimum maximises), and leaves the comfort-heavy ones alone.
+    assert!(binding >= 3, "the cap binds for {binding} of 9 ratios");
+    assert!(binding < 9, "the cap binds for every ratio");
+    assert!(violated <= binding);
+    app.stop().await;
+}
