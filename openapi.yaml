@@ -151,6 +151,112 @@ paths:
         "429":
           $ref: "#/components/responses/TooManyRequests"
 
+  /v1/models/{name}/simulate:
+    post:
+      tags: [models]
+      operationId: simulateModel
+      summary: One run of a built-in model
+      description: |
+        Runs the model once at the given parameters (the others at their nominal values) in a
+        scenario, and returns its responses in their units and, with `"traces": true`, its
+        curves for plots (e.g. a strut's force-displacement loop). Nothing is stored.
+      parameters:
+        - name: name
+          in: path
+          required: true
+          schema:
+            type: string
+          example: ev-cornering
+      requestBody:
+        required: true
+        content:
+          application/json:
+            schema:
+              type: object
+              additionalProperties: false
+              properties:
+                scenario:
+                  type: [string, "null"]
+                  maxLength: 64
+                scenario_settings:
+                  type: [object, "null"]
+                  additionalProperties:
+                    oneOf:
+                      - type: number
+                      - type: string
+                        maxLength: 64
+                parameters:
+                  type: [object, "null"]
+                  description: Parameter values by name, each within the parameter's allowed range.
+                  additionalProperties:
+                    type: number
+                vehicle:
+                  type: [object, "null"]
+                  description: Vehicle-data overrides by name.
+                  additionalProperties:
+                    type: number
+                traces:
+                  type: [boolean, "null"]
+            example:
+              parameters: {front_spring_stiffness_n_per_m: 30000}
+      responses:
+        "200":
+          description: The run's responses.
+          content:
+            application/json:
+              schema:
+                type: object
+                required: [model, scenario, parameters, responses, traces, elapsed_ms]
+                properties:
+                  model:
+                    type: string
+                  scenario:
+                    type: string
+                  parameters:
+                    type: array
+                    items:
+                      $ref: "#/components/schemas/ResponseValue"
+                  responses:
+                    type: array
+                    items:
+                      $ref: "#/components/schemas/ResponseValue"
+                  traces:
+                    type: array
+                    items:
+                      type: object
+                      required: [name, x_label, y_label, x, y]
+                      properties:
+                        name:
+                          type: string
+                        x_label:
+                          type: string
+                        y_label:
+                          type: string
+                        x:
+                          type: array
+                          items:
+                            type: number
+                        y:
+                          type: array
+                          items:
+                            type: number
+                  elapsed_ms:
+                    type: number
+        "400":
+          $ref: "#/components/responses/BadRequest"
+        "401":
+          $ref: "#/components/responses/Unauthorized"
+        "404":
+          $ref: "#/components/responses/NotFound"
+        "408":
+          $ref: "#/components/responses/Timeout"
+        "413":
+          $ref: "#/components/responses/PayloadTooLarge"
+        "422":
+          $ref: "#/components/responses/Unprocessable"
+        "429":
+          $ref: "#/components/responses/TooManyRequests"
+
   /v1/jobs:
     get:
       tags: [jobs]

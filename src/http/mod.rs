@@ -67,6 +67,7 @@ pub const ROUTES: &[(&str, &str)] = &[
     ("get", "/readyz"),
     ("get", "/v1/models"),
     ("get", "/v1/models/{name}"),
+    ("post", "/v1/models/{name}/simulate"),
     ("get", "/v1/jobs"),
     ("post", "/v1/jobs"),
     ("get", "/v1/jobs/{id}"),
@@ -92,6 +93,7 @@ pub fn router(state: AppState, settings: &HttpSettings) -> Router {
         .route("/readyz", get(models::readyz))
         .route("/v1/models", get(models::list))
         .route("/v1/models/{name}", get(models::one))
+        .route("/v1/models/{name}/simulate", post(models::simulate))
         .route("/v1/jobs", get(jobs::list).post(jobs::create))
         .route("/v1/jobs/{id}", get(jobs::get_one).delete(jobs::delete))
         .route("/v1/jobs/{id}/cancel", post(jobs::cancel))

@@ -6,10 +6,11 @@ use axum::http::StatusCode;
 use axum::response::{IntoResponse, Response};
 use serde_json::{Value, json};
 
-use super::{ApiError, AppState, blocking};
+use super::{ApiError, AppState, RawBody, blocking, from_value, parse_value};
 use crate::core::score::{Sense, Term};
 use crate::core::sim::{ModelInfo, ScenarioInfo, SettingKind, find_model, models};
 use crate::core::study::paper_ratios;
+use crate::runner::spec::{FieldError, SimulateRequest};
 
 fn terms(t: &[Term]) -> Value {
     Value::Array(t.iter().map(|t| json!({"response": t.response, "weight": t.weight, "sense": if t.sense == Sense::Maximize { "maximize" } else { "minimize" }})).collect())
@@ -77,6 +78,60 @@ pub async fn one(Path(name): Path<String>) -> Result<Json<Value>, ApiError> {
     find_model(&name)
         .map(|m| Json(model_json(m.info())))
         .ok_or_else(|| ApiError::NotFound(format!("no model named '{name}'")))
+}
+
+/// `POST /v1/models/{name}/simulate`: one run of a built-in model at given parameters, with
+/// its responses in their units and, when asked, its traces.
+pub async fn simulate(
+    Path(name): Path<String>,
+    RawBody(body): RawBody,
+) -> Result<Json<Value>, ApiError> {
+    let model =
+        find_model(&name).ok_or_else(|| ApiError::NotFound(format!("no model named '{name}'")))?;
+    let value = parse_value(&body)?;
+    for p in ["/scenario_settings", "/parameters", "/vehicle"] {
+        match value.pointer(p) {
+            None | Some(Value::Null) | Some(Value::Object(_)) => {}
+            Some(_) => {
+                return Err(ApiError::field(FieldError {
+                    field: p.trim_start_matches('/').into(),
+                    message: "must be a JSON object".into(),
+                }));
+            }
+        }
+    }
+    let req: SimulateRequest = from_value(value)?;
+    let input = req.validate(model).map_err(ApiError::field)?;
+    blocking(move || {
+        let started = std::time::Instant::now();
+        let info = input.model.info();
+        let scenario = &info.scenarios[input.run.scenario];
+        let failed = |e: crate::core::sim::SimError| ApiError::Unprocessable {
+            detail: format!("the simulation failed: {e}"),
+            field: None,
+        };
+        let values = input
+            .model
+            .simulate(&input.run, &input.params, &input.vehicle)
+            .map_err(failed)?;
+        let traces = if input.traces {
+            input
+                .model
+                .traces(&input.run, &input.params, &input.vehicle)
+                .map_err(failed)?
+        } else {
+            Vec::new()
+        };
+        Ok(Json(json!({
+            "model": info.name,
+            "scenario": scenario.name,
+            "parameters": info.parameters.iter().zip(&input.params).map(|(p, v)| json!({"name": p.name, "unit": p.unit, "value": v})).collect::<Vec<_>>(),
+            "responses": scenario.responses.iter().zip(&values).map(|(r, v)| json!({"name": r.name, "unit": r.unit, "value": v})).collect::<Vec<_>>(),
+            "traces": traces.iter().map(|t| json!({"name": t.name, "x_label": t.x_label, "y_label": t.y_label, "x": t.x, "y": t.y})).collect::<Vec<_>>(),
+            "elapsed_ms": started.elapsed().as_secs_f64() * 1e3,
+        })))
+    })
+    .await
 }
 
 pub async fn readyz(State(st): State<AppState>) -> Response {

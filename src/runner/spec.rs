@@ -10,7 +10,7 @@ use crate::core::doe::{Dimension, LhsCriterion, MAX_LEVELS, Scale, Space};
 use crate::core::gp::{Kernel, MeanFunction, Noise};
 use crate::core::score::{Constraint, Objectives, Sense, Term};
 use crate::core::sim::{
-    Model, ScenarioInfo, ScenarioRun, SettingKind, SettingValue, find_model, models,
+    Model, ModelInfo, ScenarioInfo, ScenarioRun, SettingKind, SettingValue, find_model, models,
 };
 use crate::core::study::{Ratio, Scalarisation, SurrogateMode, paper_ratios};
 
@@ -1217,44 +1217,8 @@ impl JobRequest {
                 (p.name.to_string(), v)
             })
             .collect();
-        let mut vehicle: BTreeMap<String, f64> = info
-            .vehicle
-            .iter()
-            .map(|v| (v.name.to_string(), v.default))
-            .collect();
-        for (name, value) in self.vehicle.iter().flatten() {
-            let f = format!("vehicle.{name}");
-            let Some(vi) = info.vehicle.iter().find(|v| v.name == name) else {
-                return err(
-                    f,
-                    format!(
-                        "unknown vehicle datum; known: {}",
-                        info.vehicle
-                            .iter()
-                            .map(|v| v.name)
-                            .collect::<Vec<_>>()
-                            .join(", ")
-                    ),
-                );
-            };
-            check_range(&f, *value, vi.min_allowed, vi.max_allowed)?;
-            vehicle.insert(name.clone(), *value);
-        }
-        let (index, scenario) = match &self.scenario {
-            None => (0, info.default_scenario()),
-            Some(name) => info.scenario(name).ok_or_else(|| FieldError {
-                field: "scenario".into(),
-                message: format!(
-                    "unknown scenario '{name}' of {}; known: {}",
-                    info.name,
-                    info.scenarios
-                        .iter()
-                        .map(|s| s.name)
-                        .collect::<Vec<_>>()
-                        .join(", ")
-                ),
-            })?,
-        };
+        let vehicle = vehicle_data(info, self.vehicle.as_ref())?;
+        let (index, scenario) = find_scenario(info, self.scenario.as_deref())?;
         let scenario_settings = scenario_settings(scenario, self.scenario_settings.as_ref())?;
         Ok(ModelPart {
             model: info.name.into(),
@@ -1273,6 +1237,150 @@ impl JobRequest {
             external: None,
             scenario: (index > 0 || self.scenario.is_some()).then(|| scenario.name.to_string()),
             scenario_settings,
+        })
+    }
+}
+
+/// The model's vehicle data: defaults with the given overrides, each checked.
+fn vehicle_data(
+    info: &ModelInfo,
+    given: Option<&BTreeMap<String, f64>>,
+) -> Result<BTreeMap<String, f64>, FieldError> {
+    let mut vehicle: BTreeMap<String, f64> = info
+        .vehicle
+        .iter()
+        .map(|v| (v.name.to_string(), v.default))
+        .collect();
+    for (name, value) in given.into_iter().flatten() {
+        let f = format!("vehicle.{name}");
+        let Some(vi) = info.vehicle.iter().find(|v| v.name == name) else {
+            return err(
+                f,
+                format!(
+                    "unknown vehicle datum; known: {}",
+                    info.vehicle
+                        .iter()
+                        .map(|v| v.name)
+                        .collect::<Vec<_>>()
+                        .join(", ")
+                ),
+            );
+        };
+        check_range(&f, *value, vi.min_allowed, vi.max_allowed)?;
+        vehicle.insert(name.clone(), *value);
+    }
+    Ok(vehicle)
+}
+
+/// The named scenario (default: the first) and its index.
+fn find_scenario<'a>(
+    info: &'a ModelInfo,
+    name: Option<&str>,
+) -> Result<(usize, &'a ScenarioInfo), FieldError> {
+    match name {
+        None => Ok((0, info.default_scenario())),
+        Some(name) => info.scenario(name).ok_or_else(|| FieldError {
+            field: "scenario".into(),
+            message: format!(
+                "unknown scenario '{name}' of {}; known: {}",
+                info.name,
+                info.scenarios
+                    .iter()
+                    .map(|s| s.name)
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            ),
+        }),
+    }
+}
+
+/// The run of scenario `index` with these (checked) settings; missing ones at their defaults.
+fn scenario_run(
+    info: &ModelInfo,
+    index: usize,
+    settings: &BTreeMap<String, SettingSpec>,
+) -> ScenarioRun {
+    let mut run = info.default_run(index);
+    for (s, v) in info.scenarios[index].settings.iter().zip(&mut run.settings) {
+        match (settings.get(s.name), &s.kind) {
+            (Some(SettingSpec::Number(x)), _) => *v = SettingValue::Number(*x),
+            (Some(SettingSpec::Choice(c)), SettingKind::Choice { options, .. }) => {
+                if let Some(i) = options.iter().position(|o| o == c) {
+                    *v = SettingValue::Choice(i);
+                }
+            }
+            _ => {}
+        }
+    }
+    run
+}
+
+/// `POST /v1/models/{name}/simulate` body: one run of a built-in model.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SimulateRequest {
+    /// Scenario (default: the model's first).
+    pub scenario: Option<String>,
+    /// Scenario settings by name.
+    pub scenario_settings: Option<BTreeMap<String, SettingSpec>>,
+    /// Parameter values by name (the others at their nominal values).
+    pub parameters: Option<BTreeMap<String, f64>>,
+    /// Vehicle-data overrides by name.
+    pub vehicle: Option<BTreeMap<String, f64>>,
+    /// Whether to return the model's traces (curves for plots).
+    pub traces: Option<bool>,
+}
+
+/// A validated single run.
+pub struct SimulateInput {
+    /// The model.
+    pub model: &'static dyn Model,
+    /// The scenario and its settings.
+    pub run: ScenarioRun,
+    /// The full parameter vector, in the model's order.
+    pub params: Vec<f64>,
+    /// The full vehicle vector, in the model's order.
+    pub vehicle: Vec<f64>,
+    /// Whether traces were asked for.
+    pub traces: bool,
+}
+
+impl SimulateRequest {
+    /// Checks the request against the model, naming the field at fault.
+    pub fn validate(&self, model: &'static dyn Model) -> Result<SimulateInput, FieldError> {
+        let info = model.info();
+        let vehicle = vehicle_data(info, self.vehicle.as_ref())?;
+        let (index, scenario) = find_scenario(info, self.scenario.as_deref())?;
+        let settings = scenario_settings(scenario, self.scenario_settings.as_ref())?;
+        let given = self.parameters.clone().unwrap_or_default();
+        for (name, value) in &given {
+            let f = format!("parameters.{name}");
+            let Some(p) = info.parameters.iter().find(|p| p.name == name) else {
+                return err(
+                    f,
+                    format!(
+                        "unknown parameter of {}; known: {}",
+                        info.name,
+                        info.parameters
+                            .iter()
+                            .map(|p| p.name)
+                            .collect::<Vec<_>>()
+                            .join(", ")
+                    ),
+                );
+            };
+            check_range(&f, *value, p.min_allowed, p.max_allowed)?;
+        }
+        Ok(SimulateInput {
+            model,
+            run: scenario_run(info, index, &settings),
+            params: info
+                .parameters
+                .iter()
+                .map(|p| given.get(p.name).copied().unwrap_or(p.nominal))
+                .collect(),
+            vehicle: info.vehicle.iter().map(|v| vehicle[v.name]).collect(),
+            traces: self.traces.unwrap_or(false),
         })
     }
 }
@@ -1348,19 +1456,7 @@ impl JobSpec {
             .as_deref()
             .and_then(|n| info.scenario(n))
             .map_or(0, |(i, _)| i);
-        let mut run = info.default_run(index);
-        for (s, v) in info.scenarios[index].settings.iter().zip(&mut run.settings) {
-            match (self.scenario_settings.get(s.name), &s.kind) {
-                (Some(SettingSpec::Number(x)), _) => *v = SettingValue::Number(*x),
-                (Some(SettingSpec::Choice(c)), SettingKind::Choice { options, .. }) => {
-                    if let Some(i) = options.iter().position(|o| o == c) {
-                        *v = SettingValue::Choice(i);
-                    }
-                }
-                _ => {}
-            }
-        }
-        run
+        scenario_run(info, index, &self.scenario_settings)
     }
 
     /// The built-in model's scenario of this job.

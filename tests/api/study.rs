@@ -538,3 +538,71 @@ async fn a_constrained_job_recommends_settings_that_meet_the_bound_when_verified
     assert!(violated <= binding);
     app.stop().await;
 }
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn one_simulation_through_http_equals_the_library_call_and_bad_inputs_name_their_field() {
+    let (app, _dir) = spawn_app().await;
+    let (s, v) = app
+        .post_json(
+            "/v1/models/ev-cornering/simulate",
+            &serde_json::json!({"parameters": {"front_spring_stiffness_n_per_m": 30000.0}}),
+        )
+        .await;
+    assert_eq!(s, 200, "{v}");
+    let model = sprung::core::sim::find_model("ev-cornering").unwrap();
+    let info = model.info();
+    let params: Vec<f64> = info
+        .parameters
+        .iter()
+        .map(|p| {
+            if p.name == "front_spring_stiffness_n_per_m" {
+                30000.0
+            } else {
+                p.nominal
+            }
+        })
+        .collect();
+    let vehicle: Vec<f64> = info.vehicle.iter().map(|d| d.default).collect();
+    let expected = model.evaluate(&params, &vehicle).unwrap();
+    let got = v["responses"].as_array().unwrap();
+    assert_eq!(got.len(), expected.len());
+    for (g, (e, r)) in got
+        .iter()
+        .zip(expected.iter().zip(&info.default_scenario().responses))
+    {
+        assert_eq!(g["name"], r.name);
+        assert_eq!(g["unit"], r.unit);
+        // Exact up to serde_json's float parsing, which without its `float_roundtrip`
+        // feature may land one ulp away.
+        let g = g["value"].as_f64().unwrap();
+        assert!((g - e).abs() <= 2.0 * f64::EPSILON * e.abs(), "{g} vs {e}");
+    }
+    assert_eq!(v["scenario"], "circle");
+    for (body, field) in [
+        (
+            serde_json::json!({"parameters": {"wing_angle": 1}}),
+            "parameters.wing_angle",
+        ),
+        (
+            serde_json::json!({"parameters": {"front_spring_stiffness_n_per_m": 1e9}}),
+            "parameters.front_spring_stiffness_n_per_m",
+        ),
+        (serde_json::json!({"scenario": "figure-eight"}), "scenario"),
+        (
+            serde_json::json!({"vehicle": {"sprung_mass_kg": -1}}),
+            "vehicle.sprung_mass_kg",
+        ),
+        (serde_json::json!({"parameters": [1]}), "parameters"),
+    ] {
+        let (s, v) = app
+            .post_json("/v1/models/ev-cornering/simulate", &body)
+            .await;
+        assert_eq!(s, 422, "{body}: {v}");
+        assert_eq!(v["field"], field, "{v}");
+    }
+    let (s, _) = app
+        .post_json("/v1/models/hovercraft/simulate", &serde_json::json!({}))
+        .await;
+    assert_eq!(s, 404);
+    app.stop().await;
+}
