@@ -533,6 +533,24 @@ fn f(v: &Value) -> f64 {
     v.as_f64().unwrap_or(f64::NAN)
 }
 
+/// Five significant digits, in exponent form outside [1e-3, 1e6): a stiffness in N/m and an
+/// orifice diameter in m both stay readable.
+fn significant(v: f64) -> String {
+    if !v.is_finite() {
+        return "-".into();
+    }
+    let a = v.abs();
+    if a != 0.0 && !(1e-3..1e6).contains(&a) {
+        return format!("{v:.4e}");
+    }
+    let digits = if a == 0.0 {
+        0
+    } else {
+        (4 - a.log10().floor() as i32).max(0) as usize
+    };
+    format!("{v:.digits$}")
+}
+
 /// The recommendations as a table shaped like paper 003's Table 2, and the diagnostics.
 pub fn table(recs: &[Value], surrogates: &[(String, Value)]) -> String {
     use std::fmt::Write;
@@ -573,7 +591,7 @@ pub fn table(recs: &[Value], surrogates: &[(String, Value)]) -> String {
             )
         );
         for p in r["parameters"].as_array().into_iter().flatten() {
-            let _ = write!(line, " {:>24.1}", f(&p["value"]));
+            let _ = write!(line, " {:>24}", significant(f(&p["value"])));
         }
         let pr = &r["predicted"];
         let v = &r["verification"];
@@ -596,6 +614,23 @@ pub fn table(recs: &[Value], surrogates: &[(String, Value)]) -> String {
             f(&v["total"]),
             f(&r["improvement_over_baseline"]["verified_total_percent"]),
         );
+        for c in r["constraints"].as_array().into_iter().flatten() {
+            let op = if c["bound"] == "max" { "<=" } else { ">=" };
+            let verdict = match c["verified_violated"].as_bool() {
+                Some(true) => "BROKEN",
+                Some(false) => "ok",
+                None => "unverified",
+            };
+            let _ = write!(
+                line,
+                "  {} {op} {}: predicted {}±{}, verified {} {verdict}",
+                short(c["response"].as_str().unwrap_or("")),
+                significant(f(&c["value"])),
+                significant(f(&c["predicted"]["mean"])),
+                significant(f(&c["predicted"]["sd"])),
+                significant(f(&c["verified_value"])),
+            );
+        }
         let _ = writeln!(out, "{line}");
     }
     if let Some(b) = first["baseline"].as_object() {
@@ -871,4 +906,20 @@ fn diagnostics_text(d: &Value) -> String {
         f(&d["loo_coverage_95"]),
         f(&d["variance_adequacy"]),
     )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::significant;
+
+    #[test]
+    fn significant_keeps_five_digits_whatever_the_magnitude() {
+        assert_eq!(significant(35_000.0), "35000");
+        assert_eq!(significant(1_234.567), "1234.6");
+        assert_eq!(significant(0.004_321), "0.0043210");
+        assert_eq!(significant(2.5e-5), "2.5000e-5");
+        assert_eq!(significant(3.2e7), "3.2000e7");
+        assert_eq!(significant(0.0), "0");
+        assert_eq!(significant(f64::NAN), "-");
+    }
 }
