@@ -11,6 +11,7 @@ use sprung::core::gp::{
     Gp, GpSettings, Hyperparameters, Kernel, MeanFunction, Noise, lml_with_gradient,
 };
 use sprung::core::sim::find_model;
+use sprung::core::sim::integrate::{Method, integrate};
 use sprung::core::study::{
     Evaluated, RecommendOptions, Scalarisation, SurrogateMode, fit_surrogates, paper_ratios,
     pareto_front, recommend,
@@ -231,5 +232,41 @@ fn bench_gp_scale(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, bench, bench_gp_scale);
+/// DP54 against the stiff Rosenbrock method on two stiff problems: the linear system with
+/// eigenvalues -1 and -1e6 over 0.05 s (DP54 is held to |hλ| ≲ 3.3 by stability) and
+/// Robertson's chemical kinetics to t = 40. Same tolerances for both methods.
+fn bench_integrators(c: &mut Criterion) {
+    let mut group = c.benchmark_group("integrate");
+    group.sample_size(10);
+    let linear = |_t: f64, y: &[f64], d: &mut [f64]| {
+        d[0] = -y[0];
+        d[1] = -1e6 * (y[1] - y[0]) - y[0];
+    };
+    let robertson = |_t: f64, y: &[f64], d: &mut [f64]| {
+        d[0] = -0.04 * y[0] + 1e4 * y[1] * y[2];
+        d[1] = 0.04 * y[0] - 1e4 * y[1] * y[2] - 3e7 * y[1] * y[1];
+        d[2] = 3e7 * y[1] * y[1];
+    };
+    let dp = Method::DormandPrince54 {
+        rtol: 1e-6,
+        atol: 1e-10,
+        max_step_s: 100.0,
+    };
+    let stiff = Method::Stiff {
+        rtol: 1e-6,
+        atol: 1e-10,
+        max_step_s: 100.0,
+    };
+    for (name, m) in [("dp54", &dp), ("stiff", &stiff)] {
+        group.bench_function(format!("stiff_linear_0.05s_{name}"), |b| {
+            b.iter(|| integrate(m, linear, 0.0, black_box(&[1.0, 2.0]), 0.05, 0.01).unwrap())
+        });
+        group.bench_function(format!("robertson_40s_{name}"), |b| {
+            b.iter(|| integrate(m, robertson, 0.0, black_box(&[1.0, 0.0, 0.0]), 40.0, 1.0).unwrap())
+        });
+    }
+    group.finish();
+}
+
+criterion_group!(benches, bench, bench_gp_scale, bench_integrators);
 criterion_main!(benches);

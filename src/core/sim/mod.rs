@@ -1,9 +1,13 @@
 //! The simulation core: integrators, signal metrics and the vehicle models.
 
+pub mod analysis;
+pub mod integrate;
+pub mod manoeuvre;
 pub mod models;
 pub mod ode;
 pub mod registry;
 pub mod signal;
+pub mod tyre;
 
 pub use registry::{
     Model, ModelInfo, ParamInfo, ResponseInfo, SimError, VehicleDatum, find_model, models,

@@ -102,6 +102,27 @@ pub enum SimError {
         /// Time of the first non-finite state.
         t_s: f64,
     },
+    /// An adaptive integrator needed a step below its floor (16 ulp of t): the problem is
+    /// singular there, or too stiff for the method.
+    #[error("the step size fell below its floor at t = {t_s} s")]
+    StepSizeTooSmall {
+        /// Time where the step collapsed.
+        t_s: f64,
+    },
+    /// An adaptive integrator used up its step budget.
+    #[error("the integrator exceeded its step budget at t = {t_s} s")]
+    TooManySteps {
+        /// Time reached.
+        t_s: f64,
+    },
+    /// Solver or manoeuvre settings that cannot be used.
+    #[error("{name}: {reason}")]
+    InvalidSettings {
+        /// The setting, e.g. `rtol` or `steering.speed_m_per_s`.
+        name: String,
+        /// What is wrong and what is allowed.
+        reason: String,
+    },
 }
 
 /// A simulation model.
