@@ -36,9 +36,9 @@ pub enum Method {
     /// finite-difference Jacobian, nalgebra LU. For the stiff hydraulics (oil compressibility).
     ///
     /// Implemented as the Shampine-Reichelt (2,3) pair of `ode23s` (SIAM J. Sci. Comput. 18(1),
-    /// 1997): an L-stable second-order W-free Rosenbrock step with a third-order error
-    /// estimate, a forward-difference Jacobian and time derivative every step, one LU of
-    /// `I - h·d·J` per step.
+    /// 1997): an L-stable second-order Rosenbrock step with a third-order error estimate, a
+    /// forward-difference Jacobian and time derivative every step, one LU of `I - h·d·J` per
+    /// step (d = 1/(2 + √2)).
     Stiff {
         /// Relative tolerance per component.
         rtol: f64,
