@@ -220,6 +220,10 @@ paths:
 
         A team with `--max-queued-jobs` (default 20) jobs queued, running or fitting is
         refused with 429 until some finish.
+
+        A job of model `external` may be created from data the team already has (`data`: CSV
+        text or JSON rows of parameters and responses, no plan): its rows are stored as done
+        samples in the creating transaction and the job is fitted at once.
       parameters:
         - $ref: "#/components/parameters/IdempotencyKey"
       requestBody:
@@ -641,6 +645,13 @@ paths:
       summary: The fitted Gaussian-process surrogates (handling and comfort)
       parameters:
         - $ref: "#/components/parameters/JobId"
+        - name: format
+          in: query
+          required: false
+          description: "`json` (default) or `csv`. Without it, an `Accept` header naming `text/csv` and not `application/json` asks for CSV."
+          schema:
+            type: string
+            enum: [json, csv]
       description: 409 unless the job is `done`, or is an external job waiting for results whose first fit is stored (refitted as results arrive; `n_samples` says how many samples a fit used).
       responses:
         "200":
@@ -649,6 +660,12 @@ paths:
             application/json:
               schema:
                 $ref: "#/components/schemas/SurrogateList"
+            text/csv:
+              schema:
+                type: string
+                description: "One row per process: `objective,target,kernel,mean_function,noise,output_unit,n_samples`, `length_scale_<parameter> [1]` per parameter (unit box), `nugget [1]`, `process_variance [output_unit^2]`, `noise_variance [output_unit^2]`, `mean_constant [output_unit]`, `loo_q2 [1]`, `loo_rmse [output_unit]`, `loo_max_abs_error [output_unit]`, `loo_coverage_95 [1]`, `variance_adequacy [1]`, `log_marginal_likelihood [1]`, `supported`, `warnings` (joined by `; `). `output_unit` names the row's unit (scores are dimensionless, a per-response process is in its response's unit). The per-sample leave-one-out table is JSON only."
+        "400":
+          $ref: "#/components/responses/BadRequest"
         "401":
           $ref: "#/components/responses/Unauthorized"
         "404":
@@ -686,6 +703,13 @@ paths:
           schema:
             type: string
           example: "0.8:0.2,0.5:0.5"
+        - name: format
+          in: query
+          required: false
+          description: "`json` (default) or `csv`. Without it, an `Accept` header naming `text/csv` and not `application/json` asks for CSV."
+          schema:
+            type: string
+            enum: [json, csv]
       responses:
         "200":
           description: Recommendations.
@@ -693,6 +717,11 @@ paths:
             application/json:
               schema:
                 $ref: "#/components/schemas/RecommendationList"
+            text/csv:
+              schema:
+                type: string
+                description: "One row per ratio, in the JSON's order: `ratio_handling [1],ratio_comfort [1],method,surrogate_mode`, each varied parameter as `name [unit]`, `predicted_<score> [1]` and `predicted_<score>_sd [1]` for handling, comfort and total, `best_sample_index` and `best_sample_<score> [1]`, `verified_<score> [1]` (the simulator's verification run), `baseline_<score> [1]`, `improvement_predicted_total [%]`, `improvement_verified_total [%]`, `probability_better_than_baseline [1]`, `n_samples` (of the fit). Scores are dimensionless (`[1]`). Empty cells where the JSON has null (no verification or baseline for external jobs). Numbers are written in their shortest round-trip form, so they parse back to the JSON values exactly."
+              example: "ratio_handling [1],ratio_comfort [1],method,surrogate_mode,front_spring_stiffness_n_per_m [N/m],...,n_samples\n0.8,0.2,weighted_sum,per_score,35000,...,20\n"
         "400":
           $ref: "#/components/responses/BadRequest"
         "401":
@@ -719,6 +748,13 @@ paths:
       summary: The handling/comfort Pareto front
       parameters:
         - $ref: "#/components/parameters/JobId"
+        - name: format
+          in: query
+          required: false
+          description: "`json` (default) or `csv`. Without it, an `Accept` header naming `text/csv` and not `application/json` asks for CSV."
+          schema:
+            type: string
+            enum: [json, csv]
       description: 409 unless the job is `done`, or is an external job waiting for results whose first fit is stored (refitted as results arrive; `n_samples` says how many samples a fit used).
       responses:
         "200":
@@ -727,6 +763,13 @@ paths:
             application/json:
               schema:
                 $ref: "#/components/schemas/ParetoFront"
+            text/csv:
+              schema:
+                type: string
+                description: "One row per point: `source,sample_index,ratio_handling [1],method`, each varied parameter as `name [unit]`, `handling [1],comfort [1],n_samples` (of the fit, on every row). Empty cells where the JSON has null. The weighted-sum gaps are JSON only."
+              example: "source,sample_index,ratio_handling [1],method,front_spring_stiffness_n_per_m [N/m],...,handling [1],comfort [1],n_samples\nevaluated,4,,,33725,...,0.91,0.35,20\n"
+        "400":
+          $ref: "#/components/responses/BadRequest"
         "401":
           $ref: "#/components/responses/Unauthorized"
         "404":
@@ -1070,6 +1113,40 @@ components:
           anyOf:
             - $ref: "#/components/schemas/ExternalModel"
             - type: "null"
+        data:
+          description: |
+            Data the team already has, for model `external` only (422 `data` with any other
+            model): the job is created from it instead of a plan. Either CSV text with a
+            header row naming each declared parameter and response once (as `name` or `name
+            [unit]`; a unit must match the declared one; columns in any order), then one row
+            per measurement; or an array of objects with a number for each declared parameter
+            and response. Rows with the same parameter values are repeats of one sample (the
+            fit uses their mean). Every value must be finite, within its parameter's bounds, a
+            whole number for scale `integer` and one of the levels for `levels`. A parameter
+            that declares neither `low` nor `high` (nor levels) takes its bounds from the
+            data's smallest and largest value (listed in the job's `request.data.inferred_bounds`).
+            Errors answer 422 naming the cell: `data.line[n].<column>` (n the 1-based line of
+            the text), `data.header[k]` (unknown, repeated or wrong-unit column), `data.header`
+            (missing column), `data[i].<name>` for JSON rows, or `data` (no rows, more distinct
+            settings than `--max-samples`, fewer than max(3, parameters + 1)). A body above
+            `--max-body-bytes` answers 413. Such a job takes no `plan` beyond `plan.seed`
+            (`plan.samples` absent or 0): it is stored `running` with its samples done in the
+            creating transaction, fitted at once, and `done` after the fit. It takes no later
+            results (409): a new job from all of the data gives the answer for more rows.
+          anyOf:
+            - type: string
+              example: |
+                compression_knob [1],spring_index [1],roll_angle_rms [rad],heave_acceleration_rms [m/s^2]
+                3,1,0.0121,0.84
+                3,1,0.0125,0.86
+                9,2,0.0102,0.93
+            - type: array
+              minItems: 1
+              items:
+                type: object
+                additionalProperties:
+                  type: number
+            - type: "null"
 
     ExternalModel:
       type: object
@@ -1101,7 +1178,7 @@ components:
       type: object
       additionalProperties: false
       required: [name, unit]
-      description: Either `low` and `high` (with an optional `scale`) or `levels`; bounds and levels within ±1e12.
+      description: Either `low` and `high` (with an optional `scale`) or `levels`; bounds and levels within ±1e12. In a job created from `data`, missing bounds are the data's smallest and largest value.
       properties:
         name:
           type: string
@@ -1295,12 +1372,13 @@ components:
       properties:
         samples:
           type: [integer, "null"]
-          minimum: 3
+          minimum: 0
           maximum: 1000
           default: 20
           description: |
-            Number of samples to plan and simulate. The server's maximum is configurable
-            (`--max-samples`, default 200, never above 1000); more answer 422.
+            Number of samples to plan and simulate, at least 3. The server's maximum is configurable
+            (`--max-samples`, default 200, never above 1000); more answer 422. A job created
+            from `data` has no plan: leave it out or give 0.
         criterion:
           type: [string, "null"]
           enum: [maximin, correlation, discrepancy, random, centered, null]
@@ -1542,7 +1620,8 @@ components:
           maximum: 1000
         criterion:
           type: string
-          enum: [maximin, correlation, discrepancy, random, centered]
+          enum: [maximin, correlation, discrepancy, random, centered, data]
+          description: The plan criterion; `data` for a job created from data (no plan, `iterations` 0).
         iterations:
           type: integer
           minimum: 0
@@ -1566,6 +1645,30 @@ components:
           type: integer
           minimum: 1
           maximum: 64
+        data:
+          type: object
+          description: What the data of a job created from data held (absent for planned jobs).
+          required: [format, rows, samples, repeated_rows, inferred_bounds]
+          properties:
+            format:
+              type: string
+              enum: [csv, rows]
+            rows:
+              type: integer
+              minimum: 1
+            samples:
+              type: integer
+              minimum: 1
+              description: Distinct parameter settings, the job's samples.
+            repeated_rows:
+              type: integer
+              minimum: 0
+              description: Rows that repeat an earlier row's parameter values, stored as repeated measurements.
+            inferred_bounds:
+              type: array
+              description: Parameters that declared no bounds and took the smallest and largest value of the data.
+              items:
+                type: string
         external:
           type: object
           description: The declared responses of an external job (absent for built-in models); its parameters are in `parameters`.

@@ -52,7 +52,7 @@ pub fn job_json(j: &JobRow) -> Value {
         "status": j.status,
         "model": j.model,
         "progress": {"samples_pending": pending, "samples_done": j.samples_done, "samples_failed": j.samples_failed, "samples_total": j.samples_total, "fraction": fraction},
-        "awaiting_results": external && j.status == JobStatus::Running,
+        "awaiting_results": external && j.status == JobStatus::Running && pending > 0,
         "seed": j.seed,
         "request": j.request,
         "sprung_version": j.sprung_version,
@@ -243,21 +243,7 @@ pub async fn samples(
     headers: axum::http::HeaderMap,
 ) -> Result<Response, ApiError> {
     check_query(&q, &["status", "format"])?;
-    let csv = match q.get("format").map(String::as_str) {
-        Some("csv") => true,
-        Some("json") => false,
-        Some(f) => {
-            return Err(ApiError::BadRequest {
-                detail: format!("'{f}' is not one of: json, csv"),
-                field: Some("format".into()),
-            });
-        }
-        // Without `format`, an Accept header that names text/csv (and not JSON) asks for CSV.
-        None => headers
-            .get(header::ACCEPT)
-            .and_then(|v| v.to_str().ok())
-            .is_some_and(|a| a.contains("text/csv") && !a.contains("application/json")),
-    };
+    let csv = wants_csv(&q, &headers)?;
     let status = match q.get("status").map(String::as_str) {
         None => None,
         Some(s @ ("pending" | "done" | "failed")) => Some(s.to_string()),
@@ -290,28 +276,225 @@ pub async fn samples(
             .map(|s| s.responses())
             .unwrap_or_default();
         let body = samples_csv(&job.request, &responses, &rows);
-        return Ok((
-            [
-                (header::CONTENT_TYPE, "text/csv; charset=utf-8".to_string()),
-                (
-                    header::CONTENT_DISPOSITION,
-                    format!("attachment; filename=\"job-{}-samples.csv\"", job.id),
-                ),
-            ],
-            body,
-        )
-            .into_response());
+        return Ok(csv_response(job.id, "samples", body));
     }
     Ok(Json(json!({"job_id": job.id, "parameter_units": units, "samples": rows})).into_response())
 }
 
-/// A CSV cell: quoted (RFC 4180) when it holds a comma, a quote or a line break.
-fn csv_cell(s: &str) -> String {
-    if s.contains([',', '"', '\n', '\r']) {
-        format!("\"{}\"", s.replace('"', "\"\""))
-    } else {
-        s.to_string()
+use crate::runner::csv::quote as csv_cell;
+
+/// Whether a result is asked for as CSV: `format=csv` (or `json`), else an `Accept` header
+/// that names text/csv and not JSON.
+fn wants_csv(
+    q: &HashMap<String, String>,
+    headers: &axum::http::HeaderMap,
+) -> Result<bool, ApiError> {
+    match q.get("format").map(String::as_str) {
+        Some("csv") => Ok(true),
+        Some("json") => Ok(false),
+        Some(f) => Err(ApiError::BadRequest {
+            detail: format!("'{f}' is not one of: json, csv"),
+            field: Some("format".into()),
+        }),
+        None => Ok(headers
+            .get(header::ACCEPT)
+            .and_then(|v| v.to_str().ok())
+            .is_some_and(|a| a.contains("text/csv") && !a.contains("application/json"))),
     }
+}
+
+fn csv_response(job_id: i64, what: &str, body: String) -> Response {
+    (
+        [
+            (header::CONTENT_TYPE, "text/csv; charset=utf-8".to_string()),
+            (
+                header::CONTENT_DISPOSITION,
+                format!("attachment; filename=\"job-{job_id}-{what}.csv\""),
+            ),
+        ],
+        body,
+    )
+        .into_response()
+}
+
+/// A JSON value as a CSV cell: numbers as JSON writes them (shortest round-trip form), text
+/// quoted where needed, lists joined by "; ", null and missing values empty.
+fn json_cell(v: Option<&Value>) -> String {
+    match v {
+        None | Some(Value::Null) => String::new(),
+        Some(Value::String(s)) => csv_cell(s),
+        Some(Value::Array(items)) => csv_cell(
+            &items
+                .iter()
+                .map(|x| x.as_str().map_or_else(|| x.to_string(), str::to_string))
+                .collect::<Vec<_>>()
+                .join("; "),
+        ),
+        Some(other) => other.to_string(),
+    }
+}
+
+/// One CSV column of a JSON result: its header (`name [unit]`) and the JSON pointer of its
+/// value in each row.
+pub type CsvColumn = (String, String);
+
+/// Rows of JSON values as CSV with the given columns.
+fn json_csv(columns: &[CsvColumn], rows: &[Value]) -> String {
+    let mut out = columns
+        .iter()
+        .map(|(h, _)| csv_cell(h))
+        .collect::<Vec<_>>()
+        .join(",");
+    out.push('\n');
+    for row in rows {
+        out.push_str(
+            &columns
+                .iter()
+                .map(|(_, p)| json_cell(row.pointer(p)))
+                .collect::<Vec<_>>()
+                .join(","),
+        );
+        out.push('\n');
+    }
+    out
+}
+
+/// The varied parameters of a stored request: `(name, unit)`.
+fn request_params(request: &Value) -> Vec<(String, String)> {
+    request["parameters"]
+        .as_array()
+        .into_iter()
+        .flatten()
+        .map(|p| {
+            (
+                p["name"].as_str().unwrap_or_default().to_string(),
+                p["unit"].as_str().unwrap_or_default().to_string(),
+            )
+        })
+        .collect()
+}
+
+fn col(header: &str, pointer: &str) -> CsvColumn {
+    (header.to_string(), pointer.to_string())
+}
+
+/// Columns of the recommendations' CSV: one row per ratio. Scores, ratios and probabilities
+/// are dimensionless (`[1]`); parameters carry their units.
+pub fn recommendation_columns(request: &Value) -> Vec<CsvColumn> {
+    let mut c = vec![
+        col("ratio_handling [1]", "/ratio/handling"),
+        col("ratio_comfort [1]", "/ratio/comfort"),
+        col("method", "/method"),
+        col("surrogate_mode", "/surrogate_mode"),
+    ];
+    for (i, (name, unit)) in request_params(request).iter().enumerate() {
+        c.push((format!("{name} [{unit}]"), format!("/parameters/{i}/value")));
+    }
+    for score in ["handling", "comfort", "total"] {
+        c.push((
+            format!("predicted_{score} [1]"),
+            format!("/predicted/{score}/mean"),
+        ));
+        c.push((
+            format!("predicted_{score}_sd [1]"),
+            format!("/predicted/{score}/sd"),
+        ));
+    }
+    c.push(col("best_sample_index", "/best_sample/sample_index"));
+    for score in ["handling", "comfort", "total"] {
+        c.push((
+            format!("best_sample_{score} [1]"),
+            format!("/best_sample/{score}"),
+        ));
+    }
+    for score in ["handling", "comfort", "total"] {
+        c.push((
+            format!("verified_{score} [1]"),
+            format!("/verification/{score}"),
+        ));
+    }
+    for score in ["handling", "comfort", "total"] {
+        c.push((
+            format!("baseline_{score} [1]"),
+            format!("/baseline/{score}"),
+        ));
+    }
+    c.extend([
+        col(
+            "improvement_predicted_total [%]",
+            "/improvement_over_baseline/predicted_total_percent",
+        ),
+        col(
+            "improvement_verified_total [%]",
+            "/improvement_over_baseline/verified_total_percent",
+        ),
+        col(
+            "probability_better_than_baseline [1]",
+            "/probability_better_than_baseline",
+        ),
+        col("n_samples", "/n_samples"),
+    ]);
+    c
+}
+
+/// Columns of the front's CSV: one row per point (`n_samples` is the fit's, on every row).
+pub fn front_columns(request: &Value) -> Vec<CsvColumn> {
+    let mut c = vec![
+        col("source", "/source"),
+        col("sample_index", "/sample_index"),
+        col("ratio_handling [1]", "/ratio_handling"),
+        col("method", "/method"),
+    ];
+    for (i, (name, unit)) in request_params(request).iter().enumerate() {
+        c.push((format!("{name} [{unit}]"), format!("/parameters/{i}/value")));
+    }
+    c.extend([
+        col("handling [1]", "/handling"),
+        col("comfort [1]", "/comfort"),
+        col("n_samples", "/n_samples"),
+    ]);
+    c
+}
+
+/// Columns of the surrogates' CSV: one row per process. Units that differ between rows (a
+/// per-response process is in its response's unit) are named by the row's `output_unit`.
+pub fn surrogate_columns(request: &Value) -> Vec<CsvColumn> {
+    let mut c = vec![
+        col("objective", "/objective"),
+        col("target", "/target"),
+        col("kernel", "/kernel"),
+        col("mean_function", "/mean_function"),
+        col("noise", "/noise"),
+        col("output_unit", "/output_unit"),
+        col("n_samples", "/n_samples"),
+    ];
+    for (i, (name, _)) in request_params(request).iter().enumerate() {
+        c.push((
+            format!("length_scale_{name} [1]"),
+            format!("/length_scales_unit_box/{i}"),
+        ));
+    }
+    c.extend([
+        col("nugget [1]", "/nugget"),
+        col("process_variance [output_unit^2]", "/process_variance"),
+        col("noise_variance [output_unit^2]", "/noise_variance"),
+        col("mean_constant [output_unit]", "/mean_constant"),
+        col("loo_q2 [1]", "/diagnostics/loo_q2"),
+        col("loo_rmse [output_unit]", "/diagnostics/loo_rmse"),
+        col(
+            "loo_max_abs_error [output_unit]",
+            "/diagnostics/loo_max_abs_error",
+        ),
+        col("loo_coverage_95 [1]", "/diagnostics/loo_coverage_95"),
+        col("variance_adequacy [1]", "/diagnostics/variance_adequacy"),
+        col(
+            "log_marginal_likelihood [1]",
+            "/diagnostics/log_marginal_likelihood",
+        ),
+        col("supported", "/diagnostics/supported"),
+        col("warnings", "/diagnostics/warnings"),
+    ]);
+    c
 }
 
 /// The samples as CSV: `sample_index,status`, each varied parameter and each response as
@@ -378,6 +561,12 @@ async fn require_results(st: &AppState, job: &JobRow, what: &str) -> Result<(), 
         {
             return Ok(());
         }
+        if job.samples_done + job.samples_failed >= job.samples_total {
+            return Err(ApiError::Conflict(format!(
+                "job {} has all its samples and its {what} are being fitted; retry in a moment",
+                job.id
+            )));
+        }
         let d = job.request["parameters"].as_array().map_or(0, Vec::len);
         return Err(ApiError::Conflict(format!(
             "job {} has {} samples done; {what} are fitted once {} are done",
@@ -397,14 +586,24 @@ pub async fn surrogates(
     State(st): State<AppState>,
     Extension(caller): Extension<Caller>,
     Path(id): Path<String>,
-) -> Result<Json<Value>, ApiError> {
+    Query(q): Query<HashMap<String, String>>,
+    headers: axum::http::HeaderMap,
+) -> Result<Response, ApiError> {
+    check_query(&q, &["format"])?;
+    let csv = wants_csv(&q, &headers)?;
     let job = load_job(&st, caller, &id).await?;
     require_results(&st, &job, "surrogates").await?;
     let db = st.db.clone();
-    let rows = blocking(move || Ok(db.surrogates(job.id)?)).await?;
-    Ok(Json(
-        json!({"job_id": job.id, "surrogates": rows.into_iter().map(|(_, b)| b).collect::<Vec<_>>()}),
-    ))
+    let rows: Vec<Value> = blocking(move || Ok(db.surrogates(job.id)?))
+        .await?
+        .into_iter()
+        .map(|(_, b)| b)
+        .collect();
+    if csv {
+        let body = json_csv(&surrogate_columns(&job.request), &rows);
+        return Ok(csv_response(job.id, "surrogates", body));
+    }
+    Ok(Json(json!({"job_id": job.id, "surrogates": rows})).into_response())
 }
 
 pub async fn recommendations(
@@ -412,8 +611,10 @@ pub async fn recommendations(
     Extension(caller): Extension<Caller>,
     Path(id): Path<String>,
     Query(q): Query<HashMap<String, String>>,
-) -> Result<Json<Value>, ApiError> {
-    check_query(&q, &["ratios"])?;
+    headers: axum::http::HeaderMap,
+) -> Result<Response, ApiError> {
+    check_query(&q, &["ratios", "format"])?;
+    let csv = wants_csv(&q, &headers)?;
     let ratios = match q.get("ratios") {
         None => None,
         Some(s) => Some(
@@ -426,19 +627,28 @@ pub async fn recommendations(
     let job = load_job(&st, caller, &id).await?;
     require_results(&st, &job, "recommendations").await?;
     let db = st.db.clone();
+    let request = job.request.clone();
     let recs = blocking(move || match ratios {
         None => Ok(db.recommendations(job.id)?),
         Some(r) => Ok(recommend_more(&db, job.id, &r)?),
     })
     .await?;
-    Ok(Json(json!({"job_id": job.id, "recommendations": recs})))
+    if csv {
+        let body = json_csv(&recommendation_columns(&request), &recs);
+        return Ok(csv_response(job.id, "recommendations", body));
+    }
+    Ok(Json(json!({"job_id": job.id, "recommendations": recs})).into_response())
 }
 
 pub async fn pareto(
     State(st): State<AppState>,
     Extension(caller): Extension<Caller>,
     Path(id): Path<String>,
-) -> Result<Json<Value>, ApiError> {
+    Query(q): Query<HashMap<String, String>>,
+    headers: axum::http::HeaderMap,
+) -> Result<Response, ApiError> {
+    check_query(&q, &["format"])?;
+    let csv = wants_csv(&q, &headers)?;
     let job = load_job(&st, caller, &id).await?;
     require_results(&st, &job, "the Pareto front").await?;
     let db = st.db.clone();
@@ -447,7 +657,21 @@ pub async fn pareto(
             .ok_or_else(|| ApiError::Internal("done job without a stored front".into()))
     })
     .await?;
+    if csv {
+        let points: Vec<Value> = front["points"]
+            .as_array()
+            .into_iter()
+            .flatten()
+            .map(|p| {
+                let mut p = p.clone();
+                p["n_samples"] = front["n_samples"].clone();
+                p
+            })
+            .collect();
+        let body = json_csv(&front_columns(&job.request), &points);
+        return Ok(csv_response(job.id, "pareto", body));
+    }
     let mut v = front;
     v["job_id"] = json!(job.id);
-    Ok(Json(v))
+    Ok(Json(v).into_response())
 }

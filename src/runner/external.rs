@@ -161,33 +161,13 @@ pub fn row_from_json(index: i64, v: &Value, declared: &[ResponseSpec]) -> Result
 /// order; every declared response needs one. Errors name `header[k]` or `line[n].column`, with
 /// `n` the 1-based line of the file.
 pub fn rows_from_csv(text: &str, declared: &[ResponseSpec]) -> Result<Vec<Row>, RunError> {
-    let text = text.strip_prefix('\u{feff}').unwrap_or(text);
-    let mut lines = text
-        .lines()
-        .enumerate()
-        .map(|(i, l)| (i + 1, l.trim_end_matches('\r')))
-        .filter(|(_, l)| !l.trim().is_empty());
-    let Some((_, header)) = lines.next() else {
-        return Err(field_err("body", "empty CSV: expected a header row"));
-    };
-    let cell = |c: &str| c.trim().trim_matches('"').trim().to_string();
+    let table = super::csv::read(text, "", "body")?;
     let mut columns: Vec<Option<usize>> = Vec::new(); // declared index per column, None = sample_index
     let mut seen = vec![false; declared.len()];
     let mut has_index = false;
-    for (k, h) in header.split(',').map(cell).enumerate() {
+    for (k, c) in table.columns.iter().enumerate() {
         let f = format!("header[{k}]");
-        let (name, unit) = match h.split_once('[') {
-            Some((n, rest)) => {
-                let Some(u) = rest.strip_suffix(']') else {
-                    return Err(field_err(
-                        f,
-                        format!("'{h}' is not 'name' or 'name [unit]'"),
-                    ));
-                };
-                (n.trim().to_string(), Some(u.trim().to_string()))
-            }
-            None => (h.clone(), None),
-        };
+        let name = &c.name;
         if name == "sample_index" {
             if has_index {
                 return Err(field_err(f, "sample_index appears twice"));
@@ -196,7 +176,7 @@ pub fn rows_from_csv(text: &str, declared: &[ResponseSpec]) -> Result<Vec<Row>, 
             columns.push(None);
             continue;
         }
-        let Some(j) = declared.iter().position(|r| r.name == name) else {
+        let Some(j) = declared.iter().position(|r| &r.name == name) else {
             return Err(field_err(
                 f,
                 format!("unknown response '{name}'; declared: {}", known(declared)),
@@ -205,8 +185,8 @@ pub fn rows_from_csv(text: &str, declared: &[ResponseSpec]) -> Result<Vec<Row>, 
         if seen[j] {
             return Err(field_err(f, format!("response '{name}' appears twice")));
         }
-        if let Some(u) = unit
-            && u != declared[j].unit
+        if let Some(u) = &c.unit
+            && u != &declared[j].unit
         {
             return Err(field_err(
                 f,
@@ -229,15 +209,8 @@ pub fn rows_from_csv(text: &str, declared: &[ResponseSpec]) -> Result<Vec<Row>, 
         ));
     }
     let mut rows = Vec::new();
-    for (n, line) in lines {
+    for (n, cells) in &table.rows {
         let f = format!("line[{n}]");
-        let cells: Vec<String> = line.split(',').map(cell).collect();
-        if cells.len() != columns.len() {
-            return Err(field_err(
-                f,
-                format!("{} cells; the header has {}", cells.len(), columns.len()),
-            ));
-        }
         let mut index = None;
         let mut values: Vec<Option<f64>> = vec![None; declared.len()];
         for (c, col) in cells.iter().zip(&columns) {
@@ -251,17 +224,7 @@ pub fn rows_from_csv(text: &str, declared: &[ResponseSpec]) -> Result<Vec<Row>, 
                     })?)
                 }
                 Some(j) => {
-                    let v = c
-                        .parse::<f64>()
-                        .ok()
-                        .filter(|v| v.is_finite())
-                        .ok_or_else(|| {
-                            field_err(
-                                format!("{f}.{}", declared[*j].name),
-                                format!("'{c}' is not a finite number"),
-                            )
-                        })?;
-                    values[*j] = Some(v);
+                    values[*j] = Some(super::csv::number(format!("{f}.{}", declared[*j].name), c)?);
                 }
             }
         }
@@ -281,9 +244,6 @@ pub fn rows_from_csv(text: &str, declared: &[ResponseSpec]) -> Result<Vec<Row>, 
             },
         });
     }
-    if rows.is_empty() {
-        return Err(field_err("body", "the CSV has a header but no rows"));
-    }
     Ok(rows)
 }
 
@@ -295,6 +255,17 @@ pub fn waiting_spec(job: &JobRow) -> Result<JobSpec, RunError> {
             detail: format!(
                 "job {} runs the built-in model '{}'; only jobs of model 'external' take results",
                 job.id, job.model
+            ),
+            field: None,
+        });
+    }
+    // Its data is the whole study: the job is fitted once and done. Taking rows later would
+    // reopen a finished job; a new job from all the data gives the same answer.
+    if spec.data.is_some() {
+        return Err(RunError::Conflict {
+            detail: format!(
+                "job {} was created from data and takes no results; to add rows, create a new job from all of the data",
+                job.id
             ),
             field: None,
         });
@@ -403,7 +374,10 @@ pub fn fail(
 /// samples are done and the stored fit is older than the measurements, and end the job `done`
 /// (or `failed`, with too few samples) once no sample is pending.
 pub fn step(db: &Db, id: i64, spec: &JobSpec) -> Result<Outcome, RunError> {
-    db.start_job(id, &plan(spec))?;
+    // A job created from data was stored with its samples; there is no plan to draw.
+    if spec.data.is_none() {
+        db.start_job(id, &plan(spec))?;
+    }
     let min = min_fit_samples(spec.parameters.len()) as i64;
     loop {
         let c = db.sample_counts(id)?;

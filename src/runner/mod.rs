@@ -7,6 +7,8 @@
 //! pending samples are evaluated, stored ones are not, and the fit reads the stored responses,
 //! so the results equal those of an uninterrupted run with the same seed.
 
+pub mod csv;
+pub mod data;
 pub mod external;
 pub mod results;
 pub mod spec;
@@ -84,14 +86,21 @@ pub struct Submission<'a> {
 /// Stores a validated job as queued (its spec is the stored request). Returns the job and
 /// whether it was created (`false`: an idempotent replay of an earlier one).
 /// An external job is stored with its plan and starts `running`: its samples are pending at
-/// once, waiting for the client's results.
+/// once, waiting for the client's results. A job created from data is stored with its data's
+/// samples done and their measurements, in the same transaction.
 pub fn create_job(
     db: &Db,
     spec: &JobSpec,
     sub: Submission<'_>,
 ) -> Result<(JobRow, bool), RunError> {
     let request = serde_json::to_value(spec).map_err(|e| RunError::BadSpec(e.to_string()))?;
-    let external_plan = spec.is_external().then(|| plan(spec));
+    let (external_plan, measurements) = match &spec.imported {
+        Some(samples) => {
+            let (p, m) = imported_samples(spec, samples);
+            (Some(p), Some(m))
+        }
+        None => (spec.is_external().then(|| plan(spec)), None),
+    };
     Ok(db.create_job(&NewJob {
         team_id: sub.team_id,
         model: &spec.model,
@@ -106,7 +115,47 @@ pub fn create_job(
             sub.max_unfinished
         },
         plan: external_plan.as_deref(),
+        measurements: measurements.as_deref(),
     })?)
+}
+
+/// The samples read from a job's data as planned samples (real parameters and their unit-box
+/// coordinates) and one measurement per row.
+fn imported_samples(
+    spec: &JobSpec,
+    samples: &[spec::ImportedSample],
+) -> (Vec<PlannedSample>, Vec<crate::store::external::Measurement>) {
+    let space = spec.space();
+    let declared = spec.responses();
+    let mut plan = Vec::with_capacity(samples.len());
+    let mut measurements = Vec::new();
+    for (i, s) in samples.iter().enumerate() {
+        let params: serde_json::Map<String, Value> = spec
+            .parameters
+            .iter()
+            .zip(&s.params)
+            .map(|(p, v)| (p.name.clone(), json!(v)))
+            .collect();
+        plan.push(PlannedSample {
+            params: Value::Object(params),
+            unit: space.to_unit(&s.params),
+        });
+        for m in &s.measurements {
+            measurements.push(crate::store::external::Measurement {
+                index: i as i64,
+                responses: declared
+                    .iter()
+                    .zip(m)
+                    .map(|(r, v)| ResponseValue {
+                        name: r.name.clone(),
+                        value: *v,
+                        unit: r.unit.clone(),
+                    })
+                    .collect(),
+            });
+        }
+    }
+    (plan, measurements)
 }
 
 /// Reads a job's stored spec, checking that its model still exists and its bounds still hold,

@@ -12,6 +12,8 @@ use crate::core::score::{Objectives, Sense, Term};
 use crate::core::sim::{Model, find_model, models};
 use crate::core::study::{Ratio, Scalarisation, SurrogateMode, paper_ratios};
 
+pub use super::data::ImportedSample;
+
 /// Default most samples a job may plan (`--max-samples`). The GP fit is O(n³) per likelihood
 /// evaluation; at 200 points a job still fits in seconds on two cores.
 pub const MAX_SAMPLES: u64 = 200;
@@ -273,6 +275,8 @@ struct ModelPart {
     responses: Vec<ResponseSpec>,
     default_objectives: Option<ObjectivesSpec>,
     external: Option<ExternalSpec>,
+    /// The rows of the request's data and the parameters whose bounds they gave.
+    data: Option<(super::data::DataTable, Vec<String>)>,
 }
 
 fn check_name(field: &str, name: &str) -> Result<(), FieldError> {
@@ -333,6 +337,9 @@ pub struct JobRequest {
     pub reference_point: Option<ScoresSpec>,
     /// The declaration of model `external`: its parameters and responses.
     pub external: Option<ExternalRequest>,
+    /// Data the team already has (model `external` only): CSV text with a header row, or an
+    /// array of row objects; its rows become the job's samples instead of a plan.
+    pub data: Option<serde_json::Value>,
 }
 
 /// A `(handling, comfort)` pair of scores, as sent and stored.
@@ -435,6 +442,32 @@ pub struct JobSpec {
     /// The declared responses of model `external` (absent for built-in models).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub external: Option<ExternalSpec>,
+    /// What the job's data held, for a job created from data (absent for planned jobs).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub data: Option<DataSummary>,
+    /// The samples read from the data, carried from validation to the job's creation; never
+    /// stored in the request (they are the job's samples).
+    #[serde(skip)]
+    pub imported: Option<Vec<ImportedSample>>,
+}
+
+/// The plan criterion stored for a job created from data: its samples were not planned.
+pub const DATA_CRITERION: &str = "data";
+
+/// What a job's data held, as stored with the job.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct DataSummary {
+    /// `csv` or `rows`.
+    pub format: String,
+    /// Rows given.
+    pub rows: u64,
+    /// Distinct parameter settings (the job's samples).
+    pub samples: u64,
+    /// Rows that repeat an earlier row's parameter values (stored as repeats).
+    pub repeated_rows: u64,
+    /// Parameters that declared no bounds and took them from the data's smallest and largest
+    /// values.
+    pub inferred_bounds: Vec<String>,
 }
 
 fn default_noise() -> String {
@@ -692,7 +725,16 @@ impl JobRequest {
         limits: &Limits,
         fresh_seed: impl FnOnce() -> u64,
     ) -> Result<JobSpec, FieldError> {
-        let part = if self.model == EXTERNAL_MODEL {
+        if self.data.is_some() && self.model != EXTERNAL_MODEL {
+            return err(
+                "data",
+                format!(
+                    "only model '{EXTERNAL_MODEL}' is created from data (declare its parameters and responses in 'external'); '{}' is simulated by sprung",
+                    self.model
+                ),
+            );
+        }
+        let mut part = if self.model == EXTERNAL_MODEL {
             self.external_part()?
         } else {
             self.builtin_part()?
@@ -709,15 +751,70 @@ impl JobRequest {
             );
         }
         let plan = self.plan.clone().unwrap_or_default();
-        let samples = plan.samples.unwrap_or(20);
         let max_samples = limits.max_samples;
+        let min_fit = min_fit_samples(part.parameters.len()) as u64;
+        let imported = match part.data.take() {
+            None => None,
+            Some((table, inferred)) => {
+                if plan.samples.is_some_and(|n| n != 0) {
+                    return err(
+                        "plan.samples",
+                        "a job created from data has no plan: its samples are the data's rows; leave plan.samples out (or 0)",
+                    );
+                }
+                if plan.criterion.is_some() || plan.iterations.is_some() {
+                    return err(
+                        if plan.criterion.is_some() {
+                            "plan.criterion"
+                        } else {
+                            "plan.iterations"
+                        },
+                        "a job created from data has no plan; only plan.seed (for the surrogate and recommendation optimisers) applies",
+                    );
+                }
+                let samples = table.samples(&part.parameters)?;
+                let n = samples.len() as u64;
+                if n > max_samples {
+                    return err(
+                        "data",
+                        format!(
+                            "{n} distinct parameter settings in {} rows; this server allows at most {max_samples} samples per job",
+                            table.rows.len()
+                        ),
+                    );
+                }
+                if n < min_fit {
+                    return err(
+                        "data",
+                        format!(
+                            "{n} distinct parameter settings cannot support surrogates over {} parameters; give at least {min_fit}",
+                            part.parameters.len()
+                        ),
+                    );
+                }
+                let rows = table.rows.len() as u64;
+                Some((
+                    DataSummary {
+                        format: table.format.into(),
+                        rows,
+                        samples: n,
+                        repeated_rows: rows - n,
+                        inferred_bounds: inferred,
+                    },
+                    samples,
+                ))
+            }
+        };
+        let samples = match &imported {
+            Some((summary, _)) => summary.samples,
+            None => plan.samples.unwrap_or(20),
+        };
         if !(MIN_SAMPLES..=max_samples).contains(&samples) {
             return err(
                 "plan.samples",
                 format!("{samples} is outside the allowed range [{MIN_SAMPLES}, {max_samples}]"),
             );
         }
-        let min_fit = min_fit_samples(part.parameters.len()) as u64;
         if part.external.is_some() && samples < min_fit {
             return err(
                 "plan.samples",
@@ -727,14 +824,20 @@ impl JobRequest {
                 ),
             );
         }
-        let criterion = plan.criterion.unwrap_or_else(|| "maximin".into());
-        if LhsCriterion::from_name(&criterion).is_none() {
+        let criterion = match &imported {
+            Some(_) => DATA_CRITERION.to_string(),
+            None => plan.criterion.unwrap_or_else(|| "maximin".into()),
+        };
+        if imported.is_none() && LhsCriterion::from_name(&criterion).is_none() {
             return err(
                 "plan.criterion",
                 format!("'{criterion}' is not one of: {}", LhsCriterion::NAMES),
             );
         }
-        let iterations = plan.iterations.unwrap_or(10_000);
+        let iterations = match &imported {
+            Some(_) => 0,
+            None => plan.iterations.unwrap_or(10_000),
+        };
         if iterations > MAX_PLAN_ITERATIONS {
             return err(
                 "plan.iterations",
@@ -895,6 +998,8 @@ impl JobRequest {
             mean_function,
             recommendation_method,
             reference_point: self.reference_point,
+            data: imported.as_ref().map(|(s, _)| s.clone()),
+            imported: imported.map(|(_, samples)| samples),
         })
     }
 
@@ -918,11 +1023,11 @@ impl JobRequest {
         if ext.parameters.is_empty() {
             return err("external.parameters", "declare at least one parameter");
         }
-        let mut parameters: Vec<ParamSpec> = Vec::new();
+        let mut declared: Vec<(String, String, ParamRequest)> = Vec::new();
         for (i, p) in ext.parameters.iter().enumerate() {
             let f = format!("external.parameters[{i}]");
             check_name(&format!("{f}.name"), &p.name)?;
-            if parameters.iter().any(|q| q.name == p.name) {
+            if declared.iter().any(|q| q.0 == p.name) {
                 return err(
                     format!("{f}.name"),
                     format!("parameter '{}' is declared twice", p.name),
@@ -937,13 +1042,7 @@ impl JobRequest {
                 levels: p.levels.clone(),
                 value: None,
             };
-            parameters.push(param_spec(
-                &f,
-                &req,
-                &unit,
-                None,
-                (-MAX_EXTERNAL_VALUE, MAX_EXTERNAL_VALUE),
-            )?);
+            declared.push((p.name.clone(), unit, req));
         }
         if !(1..=MAX_EXTERNAL_RESPONSES).contains(&ext.responses.len()) {
             return err(
@@ -970,6 +1069,59 @@ impl JobRequest {
                 unit,
             });
         }
+        let data = match &self.data {
+            None => None,
+            Some(v) => {
+                if let Some((i, r)) = responses
+                    .iter()
+                    .enumerate()
+                    .find(|(_, r)| declared.iter().any(|q| q.0 == r.name))
+                {
+                    return err(
+                        format!("external.responses[{i}].name"),
+                        format!(
+                            "'{}' names both a parameter and a response; the data's columns must tell them apart",
+                            r.name
+                        ),
+                    );
+                }
+                let names: Vec<(String, String)> = declared
+                    .iter()
+                    .map(|(n, u, _)| (n.clone(), u.clone()))
+                    .collect();
+                Some(super::data::read(v, &names, &responses)?)
+            }
+        };
+        let ranges = data.as_ref().map(|t| t.ranges(declared.len()));
+        let mut parameters: Vec<ParamSpec> = Vec::new();
+        let mut inferred = Vec::new();
+        for (i, (name, unit, req)) in declared.iter().enumerate() {
+            let f = format!("external.parameters[{i}]");
+            let range = ranges.as_ref().map(|r| r[i]);
+            // Without a plan, bounds a parameter does not declare come from its data.
+            if let Some((lo, hi)) = range
+                && req.levels.is_none()
+                && req.scale.as_deref() != Some("levels")
+                && (req.low.is_none() || req.high.is_none())
+            {
+                if req.low.is_none() && req.high.is_none() && lo >= hi {
+                    return err(
+                        format!("{f}.low"),
+                        format!(
+                            "declares no bounds and every row of data has {name} = {lo}; declare low and high"
+                        ),
+                    );
+                }
+                inferred.push(name.clone());
+            }
+            parameters.push(param_spec(
+                &f,
+                req,
+                unit,
+                range,
+                (-MAX_EXTERNAL_VALUE, MAX_EXTERNAL_VALUE),
+            )?);
+        }
         Ok(ModelPart {
             model: EXTERNAL_MODEL.into(),
             parameters,
@@ -978,6 +1130,7 @@ impl JobRequest {
             responses: responses.clone(),
             default_objectives: None,
             external: Some(ExternalSpec { responses }),
+            data: data.map(|t| (t, inferred)),
         })
     }
 
@@ -1134,6 +1287,7 @@ impl JobRequest {
                 .collect(),
             default_objectives: Some(objectives_to_spec(&info.default_objectives)),
             external: None,
+            data: None,
         })
     }
 }

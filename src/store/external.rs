@@ -68,6 +68,41 @@ fn remember(
     Ok(())
 }
 
+/// Stores one measurement as the next repeat of its (existing) sample, makes the sample's
+/// responses the means of its repeats and marks it done. Returns the repeat number.
+pub(super) fn add_measurement(
+    tx: &rusqlite::Transaction<'_>,
+    job_id: i64,
+    m: &Measurement,
+) -> Result<i64, StoreError> {
+    let repeat: i64 = tx.query_row(
+        "SELECT COALESCE(MAX(repeat), 0) + 1 FROM measurements WHERE job_id = ?1 AND sample_idx = ?2",
+        params![job_id, m.index],
+        |r| r.get(0),
+    )?;
+    {
+        let mut ins = tx.prepare_cached(&format!("INSERT INTO measurements (job_id, sample_idx, repeat, name, value, unit, created_at) VALUES (?1, ?2, ?3, ?4, ?5, ?6, {NOW})"))?;
+        for r in &m.responses {
+            ins.execute(params![job_id, m.index, repeat, r.name, r.value, r.unit])?;
+        }
+    }
+    tx.execute(
+        "DELETE FROM responses WHERE job_id = ?1 AND sample_idx = ?2",
+        params![job_id, m.index],
+    )?;
+    tx.execute(
+        "INSERT INTO responses (job_id, sample_idx, name, value, unit)
+         SELECT job_id, sample_idx, name, AVG(value), MIN(unit) FROM measurements
+         WHERE job_id = ?1 AND sample_idx = ?2 GROUP BY name ORDER BY MIN(rowid)",
+        params![job_id, m.index],
+    )?;
+    tx.execute(
+        &format!("UPDATE samples SET status = 'done', error = NULL, evaluated_at = {NOW} WHERE job_id = ?1 AND idx = ?2"),
+        params![job_id, m.index],
+    )?;
+    Ok(repeat)
+}
+
 fn require_waiting(tx: &rusqlite::Transaction<'_>, job_id: i64) -> Result<(), StoreError> {
     let row: Option<(String, bool)> = tx
         .query_row(
@@ -153,31 +188,7 @@ impl Db {
                 }
                 Some(_) => {}
             }
-            let repeat: i64 = tx.query_row(
-                "SELECT COALESCE(MAX(repeat), 0) + 1 FROM measurements WHERE job_id = ?1 AND sample_idx = ?2",
-                params![job_id, m.index],
-                |r| r.get(0),
-            )?;
-            {
-                let mut ins = tx.prepare_cached(&format!("INSERT INTO measurements (job_id, sample_idx, repeat, name, value, unit, created_at) VALUES (?1, ?2, ?3, ?4, ?5, ?6, {NOW})"))?;
-                for r in &m.responses {
-                    ins.execute(params![job_id, m.index, repeat, r.name, r.value, r.unit])?;
-                }
-            }
-            tx.execute(
-                "DELETE FROM responses WHERE job_id = ?1 AND sample_idx = ?2",
-                params![job_id, m.index],
-            )?;
-            tx.execute(
-                "INSERT INTO responses (job_id, sample_idx, name, value, unit)
-                 SELECT job_id, sample_idx, name, AVG(value), MIN(unit) FROM measurements
-                 WHERE job_id = ?1 AND sample_idx = ?2 GROUP BY name ORDER BY MIN(rowid)",
-                params![job_id, m.index],
-            )?;
-            tx.execute(
-                &format!("UPDATE samples SET status = 'done', error = NULL, evaluated_at = {NOW} WHERE job_id = ?1 AND idx = ?2"),
-                params![job_id, m.index],
-            )?;
+            let repeat = add_measurement(&tx, job_id, m)?;
             recorded.push(serde_json::json!({"sample_index": m.index, "repeat": repeat}));
         }
         let answer = Value::Array(recorded);
@@ -323,6 +334,7 @@ mod tests {
             idempotency: None,
             max_unfinished: None,
             plan: Some(&plan),
+            measurements: None,
         })
         .unwrap()
         .0

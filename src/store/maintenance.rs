@@ -118,6 +118,7 @@ mod tests {
                 idempotency: None,
                 max_unfinished: None,
                 plan: None,
+                measurements: None,
             })
             .unwrap();
         let plan = vec![

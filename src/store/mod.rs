@@ -191,6 +191,9 @@ pub struct NewJob<'a> {
     /// A plan stored with the job, which then starts `running` (external jobs: their samples
     /// are pending from the start).
     pub plan: Option<&'a [PlannedSample]>,
+    /// Measurements of the plan's samples stored with it (a job created from data): each
+    /// sample measured becomes done, its responses the mean of its measurements.
+    pub measurements: Option<&'a [external::Measurement]>,
 }
 
 /// A planned sample to insert.
@@ -321,6 +324,9 @@ impl Db {
                     let id = tx.last_insert_rowid();
                     if let Some(plan) = new.plan {
                         insert_plan(&tx, id, plan)?;
+                        for m in new.measurements.unwrap_or_default() {
+                            external::add_measurement(&tx, id, m)?;
+                        }
                         tx.execute(&format!("UPDATE jobs SET status = 'running', started_at = {NOW} WHERE id = ?1"), [id])?;
                     }
                     if let Some((key, hash)) = new.idempotency {
@@ -769,6 +775,7 @@ mod tests {
             idempotency: key,
             max_unfinished: Some(3),
             plan: None,
+            measurements: None,
         })
     }
 

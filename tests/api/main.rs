@@ -3,6 +3,7 @@
 mod access;
 mod cli;
 mod crash;
+mod data;
 mod errors;
 mod external;
 mod helpers;
