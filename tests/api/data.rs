@@ -21,6 +21,7 @@ const SAMPLES: usize = 14;
 /// L-BFGS) and the recommendation optimiser (SPG) stop on relative tolerances near 1e-8 to
 /// 1e-10, so the fits and optima agree far tighter than this; 1e-6 of a value's scale (the
 /// parameter range, or 1 for the dimensionless scores) leaves room for that and nothing else.
+/// Measured: the length scales of the two jobs differ by about 1e-11 relative.
 const SAME_FIT_TOL: f64 = 1e-6;
 
 fn builtin_job() -> Value {
