@@ -1,8 +1,12 @@
 //! The simulation core: integrators, signal metrics and the vehicle models.
 
+/// ISO 2631-1 frequency weightings (analytic and digital) and ride metrics.
+pub mod iso2631;
 pub mod models;
 pub mod ode;
 pub mod registry;
+/// ISO 8608 random roads and deterministic road profiles.
+pub mod road;
 pub mod signal;
 
 pub use registry::{

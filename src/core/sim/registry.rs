@@ -102,6 +102,15 @@ pub enum SimError {
         /// Time of the first non-finite state.
         t_s: f64,
     },
+    /// An input that no range describes (a too-low sample rate, an unsorted road table), with
+    /// the reason.
+    #[error("{name}: {reason}")]
+    InvalidInput {
+        /// Input name, e.g. `sample_rate_hz` or `road.x_m`.
+        name: String,
+        /// What is wrong and what is accepted.
+        reason: String,
+    },
 }
 
 /// A simulation model.
