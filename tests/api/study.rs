@@ -467,3 +467,142 @@ async fn samples_export_as_csv_with_units_in_the_header() {
     assert_eq!(s, 400, "{v}");
     assert_eq!(v["field"], "format");
 }
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_constrained_job_recommends_settings_that_meet_the_bound_when_verified() {
+    // Paper 000 optimises comfort subject to a maximum roll angle; here the same mechanism on
+    // paper 003's model: the handling-heavy ratios trade heave comfort away, so a cap on the
+    // heave acceleration at the samples' lower quartile binds for them.
+    let (app, _dir) = spawn_app().await;
+    let mut job = example_job();
+    job["plan"]["samples"] = serde_json::json!(24);
+    let id = crate::helpers::submit_job(&app.client, &app.base, &job).await;
+    app.wait_done(id, Duration::from_secs(120)).await;
+    let (_, samples) = app.get(&format!("/v1/jobs/{id}/samples")).await;
+    let mut heave: Vec<f64> = samples["samples"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|s| {
+            s["responses"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .find(|r| r["name"] == "yaw_rate_gain_rms")
+                .unwrap()["value"]
+                .as_f64()
+                .unwrap()
+        })
+        .collect();
+    heave.sort_by(f64::total_cmp);
+    let span = heave[heave.len() - 1] - heave[0];
+    let cap = heave[heave.len() / 2];
+    job["constraints"] = serde_json::json!([{"response": "yaw_rate_gain_rms", "max": cap}]);
+    let id = crate::helpers::submit_job(&app.client, &app.base, &job).await;
+    assert_eq!(
+        app.wait_done(id, Duration::from_secs(180)).await["status"],
+        "done"
+    );
+    let (_, recs) = app.get(&format!("/v1/jobs/{id}/recommendations")).await;
+    let recs = recs["recommendations"].as_array().unwrap();
+    assert_eq!(recs.len(), 9);
+    let (mut binding, mut violated) = (0, 0);
+    for r in recs {
+        assert_eq!(r["feasible_on_surrogate"], true, "{r}");
+        let c = &r["constraints"][0];
+        assert_eq!(c["response"], "yaw_rate_gain_rms");
+        assert_eq!(c["unit"], "1/s");
+        assert_eq!(c["bound"], "max");
+        assert!(
+            c["predicted_margin"].as_f64().unwrap() >= -1e-4 * span,
+            "{c}"
+        );
+        let v = c["verified_value"].as_f64().unwrap();
+        let sd = c["predicted"]["sd"].as_f64().unwrap();
+        assert_eq!(c["verified_violated"], v > cap, "{c}");
+        if v > cap {
+            violated += 1;
+            // A point on the bound of the surrogate mean breaks it about half the time, but
+            // only within the surrogate's own uncertainty there.
+            assert!(v - cap <= 3.0 * sd, "{c}");
+        }
+        if c["predicted_margin"].as_f64().unwrap().abs() < 0.02 * span {
+            binding += 1;
+            assert!((c["probability_satisfied"].as_f64().unwrap() - 0.5).abs() < 0.1);
+        }
+    }
+    // The cap binds for the handling-heavy ratios (the yaw-rate gain is a handling term that
+    // the unconstrained optimum maximises), and leaves the comfort-heavy ones alone.
+    assert!(binding >= 3, "the cap binds for {binding} of 9 ratios");
+    assert!(binding < 9, "the cap binds for every ratio");
+    assert!(violated <= binding);
+    app.stop().await;
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn one_simulation_through_http_equals_the_library_call_and_bad_inputs_name_their_field() {
+    let (app, _dir) = spawn_app().await;
+    let (s, v) = app
+        .post_json(
+            "/v1/models/ev-cornering/simulate",
+            &serde_json::json!({"parameters": {"front_spring_stiffness_n_per_m": 30000.0}}),
+        )
+        .await;
+    assert_eq!(s, 200, "{v}");
+    let model = sprung::core::sim::find_model("ev-cornering").unwrap();
+    let info = model.info();
+    let params: Vec<f64> = info
+        .parameters
+        .iter()
+        .map(|p| {
+            if p.name == "front_spring_stiffness_n_per_m" {
+                30000.0
+            } else {
+                p.nominal
+            }
+        })
+        .collect();
+    let vehicle: Vec<f64> = info.vehicle.iter().map(|d| d.default).collect();
+    let expected = model.evaluate(&params, &vehicle).unwrap();
+    let got = v["responses"].as_array().unwrap();
+    assert_eq!(got.len(), expected.len());
+    for (g, (e, r)) in got
+        .iter()
+        .zip(expected.iter().zip(&info.default_scenario().responses))
+    {
+        assert_eq!(g["name"], r.name);
+        assert_eq!(g["unit"], r.unit);
+        // Exact up to serde_json's float parsing, which without its `float_roundtrip`
+        // feature may land one ulp away.
+        let g = g["value"].as_f64().unwrap();
+        assert!((g - e).abs() <= 2.0 * f64::EPSILON * e.abs(), "{g} vs {e}");
+    }
+    assert_eq!(v["scenario"], "circle");
+    for (body, field) in [
+        (
+            serde_json::json!({"parameters": {"wing_angle": 1}}),
+            "parameters.wing_angle",
+        ),
+        (
+            serde_json::json!({"parameters": {"front_spring_stiffness_n_per_m": 1e9}}),
+            "parameters.front_spring_stiffness_n_per_m",
+        ),
+        (serde_json::json!({"scenario": "figure-eight"}), "scenario"),
+        (
+            serde_json::json!({"vehicle": {"sprung_mass_kg": -1}}),
+            "vehicle.sprung_mass_kg",
+        ),
+        (serde_json::json!({"parameters": [1]}), "parameters"),
+    ] {
+        let (s, v) = app
+            .post_json("/v1/models/ev-cornering/simulate", &body)
+            .await;
+        assert_eq!(s, 422, "{body}: {v}");
+        assert_eq!(v["field"], field, "{v}");
+    }
+    let (s, _) = app
+        .post_json("/v1/models/hovercraft/simulate", &serde_json::json!({}))
+        .await;
+    assert_eq!(s, 404);
+    app.stop().await;
+}

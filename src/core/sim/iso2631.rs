@@ -334,14 +334,14 @@ pub struct WeightingFilter {
 impl WeightingFilter {
     /// The filter of `w` at `sample_rate_hz`.
     ///
-    /// Refuses (as [`SimError::InvalidInput`]) a rate that is not finite or below
+    /// Refuses (as [`SimError::InvalidSettings`]) a rate that is not finite or below
     /// [`Weighting::min_sample_rate_hz`]: the band-limiting low-pass at `f2` needs the Nyquist
     /// frequency well above it, and below that rate the warping error exceeds 1 dB inside the
     /// band.
     pub fn new(w: Weighting, sample_rate_hz: f64) -> Result<Self, SimError> {
         let min = w.min_sample_rate_hz();
         if !(sample_rate_hz.is_finite() && sample_rate_hz >= min) {
-            return Err(SimError::InvalidInput {
+            return Err(SimError::InvalidSettings {
                 name: "sample_rate_hz".into(),
                 reason: format!(
                     "{sample_rate_hz} Hz is too low for {}: its band reaches {} Hz and the \
@@ -403,7 +403,7 @@ impl WeightingFilter {
 /// The weighted signal of `x` sampled every `dt_s` (filter starts at rest).
 pub fn weighted(w: Weighting, x: &[f64], dt_s: f64) -> Result<Vec<f64>, SimError> {
     if !(dt_s.is_finite() && dt_s > 0.0) {
-        return Err(SimError::InvalidInput {
+        return Err(SimError::InvalidSettings {
             name: "dt_s".into(),
             reason: format!("the time step must be finite and positive, got {dt_s}"),
         });
@@ -757,7 +757,7 @@ mod tests {
     #[test]
     fn a_rate_below_four_times_the_band_is_refused_with_the_reason() {
         match WeightingFilter::new(Weighting::Wk, 399.0) {
-            Err(SimError::InvalidInput { name, reason }) => {
+            Err(SimError::InvalidSettings { name, reason }) => {
                 assert_eq!(name, "sample_rate_hz");
                 assert!(reason.contains("400"), "{reason}");
             }

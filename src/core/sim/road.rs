@@ -526,7 +526,7 @@ impl RoadProfile {
             }
             RoadProfile::Table { x_m, z_m } => {
                 if x_m.len() != z_m.len() {
-                    return Err(SimError::InvalidInput {
+                    return Err(SimError::InvalidSettings {
                         name: "z_m".into(),
                         reason: format!(
                             "{} elevations for {} distances: the lengths must be equal",
@@ -536,7 +536,7 @@ impl RoadProfile {
                     });
                 }
                 if x_m.len() < 2 {
-                    return Err(SimError::InvalidInput {
+                    return Err(SimError::InvalidSettings {
                         name: "x_m".into(),
                         reason: format!("{} points: a road table needs at least 2", x_m.len()),
                     });
@@ -545,7 +545,7 @@ impl RoadProfile {
                     finite(&format!("x_m[{i}]"), x)?;
                     finite(&format!("z_m[{i}]"), z)?;
                     if i > 0 && x <= x_m[i - 1] {
-                        return Err(SimError::InvalidInput {
+                        return Err(SimError::InvalidSettings {
                             name: format!("x_m[{i}]"),
                             reason: format!(
                                 "distances must increase strictly: {x} follows {}",
@@ -1039,9 +1039,8 @@ mod tests {
     #[test]
     fn bad_tables_and_profiles_are_refused_naming_the_field() {
         let name = |r: Result<RoadProfile, SimError>| match r {
-            Err(SimError::InvalidInput { name, .. }) | Err(SimError::OutOfRange { name, .. }) => {
-                name
-            }
+            Err(SimError::InvalidSettings { name, .. })
+            | Err(SimError::OutOfRange { name, .. }) => name,
             other => panic!("{other:?}"),
         };
         assert_eq!(name(RoadProfile::table(vec![0.0, 1.0], vec![0.0])), "z_m");
