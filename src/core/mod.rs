@@ -1,5 +1,6 @@
 //! The numerical core: no I/O, no async runtime, no SQL, no HTTP.
 
+pub mod acquire;
 pub mod doe;
 pub mod gp;
 pub mod optim;

@@ -521,6 +521,40 @@ impl Surrogates {
     }
 }
 
+impl Surrogates {
+    /// These surrogates with one more point `u` believed at each process's posterior mean
+    /// there (kriging believer): the means are unchanged, the variances shrink around `u`.
+    /// The normalisation and the score maps stay those of the evaluated samples.
+    pub fn believe(&self, u: &[f64]) -> Result<Surrogates, GpError> {
+        let processes = self
+            .processes
+            .iter()
+            .map(|p| {
+                let m = p.gp.predict(u).mean;
+                Ok(Process {
+                    target: p.target,
+                    gp: p.gp.condition_on(u, m)?,
+                })
+            })
+            .collect::<Result<_, GpError>>()?;
+        Ok(Surrogates {
+            mode: self.mode,
+            processes,
+            normalisation: self.normalisation.clone(),
+            scores: self.scores.clone(),
+            maps: self.maps.clone(),
+        })
+    }
+
+    /// The best weighted total `w_h h + w_c c` among the training samples' scores.
+    pub fn best_total(&self, ratio: Ratio) -> f64 {
+        self.scores
+            .iter()
+            .map(|s| ratio.handling * s.0 + ratio.comfort * s.1)
+            .fold(f64::NEG_INFINITY, f64::max)
+    }
+}
+
 /// Most rounds of the neighbouring-level search (each round tries two levels per discrete
 /// parameter); it stops earlier as soon as a round improves nothing.
 const LEVEL_SEARCH_ROUNDS: usize = 50;

@@ -676,6 +676,21 @@ impl Gp {
         })
     }
 
+    /// This process with one more training point `(p, y)` and the same hyperparameters (no
+    /// optimisation): what a batch acquisition uses to "believe" a chosen point's predicted
+    /// value before choosing the next (kriging believer, Ginsbourger et al. 2010). The
+    /// posterior variance depends on the inputs only (and on the process variance, which is
+    /// re-estimated with the extra point), so it shrinks around `p`.
+    pub fn condition_on(&self, p: &[f64], y: f64) -> Result<Self, GpError> {
+        let mut x: Vec<Vec<f64>> = (0..self.data.n)
+            .map(|i| self.data.row(i).to_vec())
+            .collect();
+        x.push(p.to_vec());
+        let mut ys = self.y.clone();
+        ys.push(y);
+        Self::from_hyperparameters(&x, &ys, &self.hyperparameters())
+    }
+
     /// The kernel.
     pub fn kernel(&self) -> Kernel {
         self.kernel
