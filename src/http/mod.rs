@@ -2,6 +2,7 @@
 //! store or the runner on blocking threads; nothing here computes.
 
 pub mod error;
+mod extend;
 mod external;
 pub mod guard;
 mod jobs;
@@ -72,6 +73,7 @@ pub const ROUTES: &[(&str, &str)] = &[
     ("get", "/v1/jobs/{id}"),
     ("delete", "/v1/jobs/{id}"),
     ("post", "/v1/jobs/{id}/cancel"),
+    ("post", "/v1/jobs/{id}/extend"),
     ("get", "/v1/jobs/{id}/samples"),
     ("post", "/v1/jobs/{id}/samples/{idx}/responses"),
     ("post", "/v1/jobs/{id}/samples/{idx}/fail"),
@@ -95,6 +97,7 @@ pub fn router(state: AppState, settings: &HttpSettings) -> Router {
         .route("/v1/jobs", get(jobs::list).post(jobs::create))
         .route("/v1/jobs/{id}", get(jobs::get_one).delete(jobs::delete))
         .route("/v1/jobs/{id}/cancel", post(jobs::cancel))
+        .route("/v1/jobs/{id}/extend", post(extend::extend_job))
         .route("/v1/jobs/{id}/samples", get(jobs::samples))
         .route(
             "/v1/jobs/{id}/samples/{idx}/responses",

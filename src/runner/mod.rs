@@ -7,6 +7,7 @@
 //! pending samples are evaluated, stored ones are not, and the fit reads the stored responses,
 //! so the results equal those of an uninterrupted run with the same seed.
 
+pub mod extend;
 pub mod external;
 pub mod results;
 pub mod spec;
@@ -144,20 +145,27 @@ pub fn plan(spec: &JobSpec) -> Vec<PlannedSample> {
             seed: spec.seed,
         }))
         .into_iter()
-        .map(|unit| {
-            let real = space.to_real(&unit);
-            let params: serde_json::Map<String, Value> = spec
-                .parameters
-                .iter()
-                .zip(&real)
-                .map(|(p, v)| (p.name.clone(), json!(v)))
-                .collect();
-            PlannedSample {
-                params: Value::Object(params),
-                unit,
-            }
-        })
+        .map(|unit| planned_sample(spec, &space, unit))
         .collect()
+}
+
+/// A unit-box point of a spec's space as a sample to store, with its real-unit parameters.
+pub fn planned_sample(
+    spec: &JobSpec,
+    space: &crate::core::doe::Space,
+    unit: Vec<f64>,
+) -> PlannedSample {
+    let real = space.to_real(&unit);
+    let params: serde_json::Map<String, Value> = spec
+        .parameters
+        .iter()
+        .zip(&real)
+        .map(|(p, v)| (p.name.clone(), json!(v)))
+        .collect();
+    PlannedSample {
+        params: Value::Object(params),
+        unit,
+    }
 }
 
 /// Runs one job to its end (or to the next sample boundary after `stop` is set), on the

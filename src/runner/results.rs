@@ -361,6 +361,24 @@ pub fn recommend_from_stored(
     spec: &JobSpec,
     ratios: &[RatioSpec],
 ) -> Result<Vec<RatioBody>, RunError> {
+    let (ev, obj, sur) = stored_surrogates(db, id, spec)?;
+    let ratios: Vec<Ratio> = ratios
+        .iter()
+        .map(|r| Ratio {
+            handling: r.handling,
+            comfort: r.comfort,
+        })
+        .collect();
+    Ok(assemble(spec, &ev, &obj, &sur, &ratios, false).recommendations)
+}
+
+/// The stored surrogates' hyperparameters rebuilt on the job's done samples (no
+/// optimisation). `NotReady` when too few samples are done or no fit is stored.
+pub fn stored_surrogates(
+    db: &Db,
+    id: i64,
+    spec: &JobSpec,
+) -> Result<(Evaluated, ResolvedObjectives, Surrogates), RunError> {
     let (ev, obj) = load(db, id, spec)?;
     let stored = db.surrogates(id)?;
     let kernel = Kernel::from_name(&spec.kernel).unwrap_or(Kernel::Matern52);
@@ -393,14 +411,7 @@ pub fn recommend_from_stored(
         .collect::<Result<Vec<_>, _>>()?;
     let sur = study::rebuild_surrogates(&ev, &obj, mode, &hyper)
         .map_err(|e| RunError::NotReady(format!("rebuilding the surrogates failed: {e}")))?;
-    let ratios: Vec<Ratio> = ratios
-        .iter()
-        .map(|r| Ratio {
-            handling: r.handling,
-            comfort: r.comfort,
-        })
-        .collect();
-    Ok(assemble(spec, &ev, &obj, &sur, &ratios, false).recommendations)
+    Ok((ev, obj, sur))
 }
 
 #[cfg(test)]

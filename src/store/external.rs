@@ -32,7 +32,7 @@ pub struct Measurement {
     pub responses: Vec<ResponseValue>,
 }
 
-fn replayed(
+pub(super) fn replayed(
     tx: &rusqlite::Transaction<'_>,
     key: Option<PostKey<'_>>,
 ) -> Result<Option<Value>, StoreError> {
@@ -53,7 +53,7 @@ fn replayed(
     }
 }
 
-fn remember(
+pub(super) fn remember(
     tx: &rusqlite::Transaction<'_>,
     key: Option<PostKey<'_>>,
     job_id: i64,

@@ -22,6 +22,11 @@ pub const MIGRATIONS: &[(i64, &str, &str)] = &[
         "0003_external_measurements",
         include_str!("../../migrations/0003_external_measurements.sql"),
     ),
+    (
+        4,
+        "0004_extensions",
+        include_str!("../../migrations/0004_extensions.sql"),
+    ),
 ];
 
 /// The schema version this build knows.

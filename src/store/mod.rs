@@ -2,6 +2,7 @@
 //! there is exactly one writer and "database is locked" cannot arise inside the process.
 //! Every method is blocking; async callers use `spawn_blocking`.
 
+pub mod extend;
 pub mod external;
 pub mod maintenance;
 pub mod migrations;
@@ -807,6 +808,7 @@ mod tests {
         assert_eq!(
             names,
             [
+                "extensions",
                 "fronts",
                 "idempotency_keys",
                 "jobs",

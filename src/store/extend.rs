@@ -1,0 +1,143 @@
+//! Sequential sampling: an extension appends samples to a job with the next indices, records
+//! the round, raises the planned count and re-queues the job, all in one transaction.
+
+use rusqlite::{OptionalExtension, params};
+use serde_json::{Value, json};
+
+use super::external::{PostKey, remember, replayed};
+use super::{Db, NOW, PlannedSample, StoreError};
+
+/// An extension to store.
+#[derive(Debug, Clone, Copy)]
+pub struct NewExtension<'a> {
+    /// `space_filling`, `max_variance` or `expected_improvement`.
+    pub method: &'a str,
+    /// `(handling, comfort)` of expected improvement.
+    pub ratio: Option<(f64, f64)>,
+    /// Seed the points were chosen with.
+    pub seed: i64,
+    /// The round this extension is (the job's extensions so far + 1), as read when the
+    /// points were chosen.
+    pub round: i64,
+    /// The job's sample count when the points were chosen: the first new index.
+    pub first_idx: i64,
+    /// The new samples.
+    pub samples: &'a [PlannedSample],
+    /// Whether the job is external (it then waits `running` for results instead of being
+    /// queued for evaluation).
+    pub external: bool,
+}
+
+impl Db {
+    /// `(extensions so far, samples stored)` of a job.
+    pub fn extension_state(&self, job_id: i64) -> Result<(i64, i64), StoreError> {
+        let conn = self.lock();
+        let rounds: i64 = conn.query_row(
+            "SELECT COUNT(*) FROM extensions WHERE job_id = ?1",
+            [job_id],
+            |r| r.get(0),
+        )?;
+        let samples: i64 = conn.query_row(
+            "SELECT COUNT(*) FROM samples WHERE job_id = ?1",
+            [job_id],
+            |r| r.get(0),
+        )?;
+        Ok((rounds, samples))
+    }
+
+    /// The answer of an earlier extension posted with this key and request hash.
+    pub fn extension_replay(&self, key: PostKey<'_>) -> Result<Option<Value>, StoreError> {
+        let mut conn = self.lock();
+        let tx = conn.transaction()?;
+        replayed(&tx, Some(key))
+    }
+
+    /// Stores an extension atomically: the new pending samples with the next indices, the
+    /// round, `samples_total` raised, and the job `queued` (built-in) or `running` (external,
+    /// awaiting results). Refused as a conflict when the job is not in a state to extend
+    /// (built-in: done; external: waiting for results or done) or changed since the points
+    /// were chosen. Returns the answer and whether it was stored now (`false`: replayed).
+    pub fn extend_job(
+        &self,
+        job_id: i64,
+        new: &NewExtension<'_>,
+        key: Option<PostKey<'_>>,
+    ) -> Result<(Value, bool), StoreError> {
+        let mut conn = self.lock();
+        let tx = conn.transaction()?;
+        if let Some(v) = replayed(&tx, key)? {
+            return Ok((v, false));
+        }
+        let row: Option<(String, bool)> = tx
+            .query_row(
+                "SELECT status, cancel_requested FROM jobs WHERE id = ?1",
+                [job_id],
+                |r| Ok((r.get(0)?, r.get(1)?)),
+            )
+            .optional()?;
+        let (status, cancel) = row.ok_or(StoreError::NotFound)?;
+        let ok = if new.external {
+            !cancel && (status == "running" || status == "done")
+        } else {
+            status == "done"
+        };
+        if !ok {
+            return Err(StoreError::Conflict(format!(
+                "job {job_id} is {status}; it cannot be extended now"
+            )));
+        }
+        let (rounds, samples): (i64, i64) = tx.query_row(
+            "SELECT (SELECT COUNT(*) FROM extensions WHERE job_id = ?1), (SELECT COUNT(*) FROM samples WHERE job_id = ?1)",
+            [job_id],
+            |r| Ok((r.get(0)?, r.get(1)?)),
+        )?;
+        if rounds + 1 != new.round || samples != new.first_idx {
+            return Err(StoreError::Conflict(format!(
+                "job {job_id} changed while the new samples were chosen (another extension?); try again"
+            )));
+        }
+        {
+            let mut ins = tx.prepare_cached("INSERT INTO samples (job_id, idx, params_json, unit_json, status) VALUES (?1, ?2, ?3, ?4, 'pending')")?;
+            for (i, s) in new.samples.iter().enumerate() {
+                ins.execute(params![
+                    job_id,
+                    new.first_idx + i as i64,
+                    s.params.to_string(),
+                    serde_json::to_string(&s.unit).expect("floats serialise")
+                ])?;
+            }
+        }
+        let k = new.samples.len() as i64;
+        let created_at: String = tx.query_row(&format!("SELECT {NOW}"), [], |r| r.get(0))?;
+        let answer = json!({
+            "round": new.round,
+            "method": new.method,
+            "ratio": new.ratio.map(|(h, c)| json!({"handling": h, "comfort": c})),
+            "samples": k,
+            "seed": new.seed,
+            "sample_indices": (new.first_idx..new.first_idx + k).collect::<Vec<_>>(),
+            "created_at": created_at,
+        });
+        tx.execute(
+            "INSERT INTO extensions (job_id, round, method, ratio_handling, ratio_comfort, k, seed, first_idx, body_json, created_at) VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10)",
+            params![job_id, new.round, new.method, new.ratio.map(|r| r.0), new.ratio.map(|r| r.1), k, new.seed, new.first_idx, answer.to_string(), created_at],
+        )?;
+        let next = if new.external { "running" } else { "queued" };
+        tx.execute(
+            &format!("UPDATE jobs SET samples_total = samples_total + ?2, status = ?3, error = NULL, finished_at = NULL, updated_at = {NOW} WHERE id = ?1"),
+            params![job_id, k, next],
+        )?;
+        remember(&tx, key, job_id, &answer)?;
+        tx.commit()?;
+        Ok((answer, true))
+    }
+
+    /// A job's extensions, oldest first (their stored answers).
+    pub fn extensions(&self, job_id: i64) -> Result<Vec<Value>, StoreError> {
+        let conn = self.lock();
+        let mut stmt = conn
+            .prepare_cached("SELECT body_json FROM extensions WHERE job_id = ?1 ORDER BY round")?;
+        let rows = stmt.query_map([job_id], |r| r.get::<_, String>(0))?;
+        rows.map(|r| super::json_col(r?)).collect()
+    }
+}
