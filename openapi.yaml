@@ -394,6 +394,82 @@ paths:
         "507":
           $ref: "#/components/responses/InsufficientStorage"
 
+  /v1/jobs/{id}/extend:
+    post:
+      tags: [jobs]
+      operationId: extendJob
+      summary: Add samples to a job (sequential sampling)
+      parameters:
+        - $ref: "#/components/parameters/JobId"
+        - $ref: "#/components/parameters/ResultsIdempotencyKey"
+      description: |
+        Appends `samples` new samples with the next indices, placed by `method`:
+        `space_filling` (new points in the free strata of the finer Latin-hypercube grid around
+        the existing design, pairing optimised for maximin; needs no surrogate),
+        `max_variance` (largest posterior variance of the surrogates, summed over the processes
+        relative to each one's process variance) or `expected_improvement` (largest expected
+        improvement of the weighted total `handling * w_h + comfort * w_c` for `ratio` over the
+        best sample's). The two model-based methods choose a batch one point at a time by the
+        kriging believer rule (each chosen point is believed at its predicted mean before the
+        next is chosen), from the stored surrogates' hyperparameters on the done samples; every
+        point is a value each parameter can take (levels, integers) and lies at least 0.01
+        (unit box) from every existing sample. A built-in job must be `done` (409 while it is
+        queued, running or fitting, or when failed or cancelled); it is queued again, the new
+        samples are simulated, and surrogates, recommendations and the front are refitted (their
+        `n_samples` counts the new samples). An external job must be `running` (waiting for
+        results) or `done`; it then waits `running` with `awaiting_results` for the new
+        samples' results. `max_variance` and `expected_improvement` answer 409 (field `method`)
+        while a job has no fitted surrogates. `samples` beyond the samples-per-job limit
+        (`--max-samples`, counting the job's existing samples) answers 422 naming `samples`,
+        as does a discrete space with fewer untried settings than asked for. The seed defaults
+        to one derived from the job's seed and the round, and is returned.
+      requestBody:
+        required: true
+        content:
+          application/json:
+            schema:
+              $ref: "#/components/schemas/ExtendRequest"
+            example: {samples: 4, method: expected_improvement, ratio: "0.8:0.2"}
+      responses:
+        "202":
+          description: Stored; the extension and the job after the change. A replay under the same `Idempotency-Key` answers the first extension with `idempotent-replayed` true.
+          headers:
+            Location:
+              description: The job.
+              schema:
+                type: string
+            idempotent-replayed:
+              description: "`true` when the answer is a replay of an earlier extension with the same key and body."
+              schema:
+                type: string
+                enum: ["true"]
+          content:
+            application/json:
+              schema:
+                $ref: "#/components/schemas/ExtensionCreated"
+        "400":
+          $ref: "#/components/responses/BadRequest"
+        "401":
+          $ref: "#/components/responses/Unauthorized"
+        "404":
+          $ref: "#/components/responses/NotFound"
+        "408":
+          $ref: "#/components/responses/Timeout"
+        "409":
+          $ref: "#/components/responses/Conflict"
+        "413":
+          $ref: "#/components/responses/PayloadTooLarge"
+        "422":
+          $ref: "#/components/responses/Unprocessable"
+        "429":
+          $ref: "#/components/responses/TooManyRequests"
+        "500":
+          $ref: "#/components/responses/InternalError"
+        "503":
+          $ref: "#/components/responses/Unavailable"
+        "507":
+          $ref: "#/components/responses/InsufficientStorage"
+
   /v1/jobs/{id}/samples:
     get:
       tags: [results]
@@ -1228,6 +1304,73 @@ components:
               enum: [failed]
             error:
               type: string
+        job:
+          $ref: "#/components/schemas/Job"
+
+    ExtendRequest:
+      type: object
+      additionalProperties: false
+      required: [samples, method]
+      properties:
+        samples:
+          type: integer
+          minimum: 1
+          description: How many samples to add; with the job's existing samples at most the samples-per-job limit (default 200).
+        method:
+          type: string
+          enum: [space_filling, max_variance, expected_improvement]
+        ratio:
+          description: Required with (and only with) expected_improvement. Both weights strictly between 0 and 1, summing to 1.
+          oneOf:
+            - type: string
+              pattern: "^\\s*[0-9.eE+-]+\\s*:\\s*[0-9.eE+-]+\\s*$"
+              example: "0.8:0.2"
+            - $ref: "#/components/schemas/Ratio"
+        seed:
+          type: integer
+          minimum: 0
+          maximum: 9007199254740991
+          description: Seed of the candidates and the pairing (default derived from the job's seed and the round).
+
+    Extension:
+      type: object
+      required: [round, method, ratio, samples, seed, sample_indices, created_at]
+      properties:
+        round:
+          type: integer
+          minimum: 1
+          description: 1 for the job's first extension, 2 for the next, ...
+        method:
+          type: string
+          enum: [space_filling, max_variance, expected_improvement]
+        ratio:
+          oneOf:
+            - $ref: "#/components/schemas/Ratio"
+            - type: "null"
+        samples:
+          type: integer
+          minimum: 1
+        seed:
+          type: integer
+          minimum: 0
+        sample_indices:
+          type: array
+          items:
+            type: integer
+            minimum: 0
+        created_at:
+          type: string
+          format: date-time
+
+    ExtensionCreated:
+      type: object
+      required: [job_id, extension, job]
+      properties:
+        job_id:
+          type: integer
+          format: int64
+        extension:
+          $ref: "#/components/schemas/Extension"
         job:
           $ref: "#/components/schemas/Job"
 

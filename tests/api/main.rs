@@ -4,6 +4,7 @@ mod access;
 mod cli;
 mod crash;
 mod errors;
+mod extend;
 mod external;
 mod helpers;
 mod openapi;
