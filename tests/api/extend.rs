@@ -78,7 +78,12 @@ async fn a_built_in_job_is_extended_by_each_method_and_refitted_on_the_new_sampl
         assert_eq!(ext["extension"]["method"], method["method"]);
         assert_eq!(indices(&ext), (total..total + k).collect::<Vec<_>>());
         assert_eq!(ext["job"]["progress"]["samples_total"], total + k);
-        assert_eq!(ext["job"]["status"], "queued");
+        // Queued again; the runner may already have started it.
+        let status = ext["job"]["status"].as_str().unwrap();
+        assert!(
+            ["queued", "running", "fitting", "done"].contains(&status),
+            "{ext}"
+        );
         total += k;
         let job = app.wait_done(id, WAIT).await;
         assert_eq!(job["status"], "done", "{job}");
