@@ -302,9 +302,10 @@ async fn a_retried_post_with_the_same_idempotency_key_creates_nothing_new() {
 async fn a_full_database_gives_507_keeps_reads_working_and_recovers_cleanly() {
     let dir = tempfile::tempdir().unwrap();
     let db = dir.path().join("full.db");
-    // Room for the schema (migration 0003 added four 4 KiB pages) and about one small job,
-    // not for 200 samples of responses.
-    let app = spawn_with(db.clone(), |c| c.max_db_bytes = 176 * 1024).await;
+    // Room for the schema (migration 0003 added four 4 KiB pages, 0004 two: the extensions
+    // table and its primary-key index) and about one small job, not for 200 samples of
+    // responses.
+    let app = spawn_with(db.clone(), |c| c.max_db_bytes = 184 * 1024).await;
     let (s, _, job) = send(&app, "POST", "/v1/jobs", None, Some(&json!({"model": "ev-cornering", "plan": {"samples": 200, "seed": 5, "iterations": 100}, "surrogate": {"starts": 1}}))).await;
     assert_eq!(s, 202, "{job}");
     let id = job["id"].as_i64().unwrap();
