@@ -151,6 +151,112 @@ paths:
         "429":
           $ref: "#/components/responses/TooManyRequests"
 
+  /v1/models/{name}/simulate:
+    post:
+      tags: [models]
+      operationId: simulateModel
+      summary: One run of a built-in model
+      description: |
+        Runs the model once at the given parameters (the others at their nominal values) in a
+        scenario, and returns its responses in their units and, with `"traces": true`, its
+        curves for plots (e.g. a strut's force-displacement loop). Nothing is stored.
+      parameters:
+        - name: name
+          in: path
+          required: true
+          schema:
+            type: string
+          example: ev-cornering
+      requestBody:
+        required: true
+        content:
+          application/json:
+            schema:
+              type: object
+              additionalProperties: false
+              properties:
+                scenario:
+                  type: [string, "null"]
+                  maxLength: 64
+                scenario_settings:
+                  type: [object, "null"]
+                  additionalProperties:
+                    oneOf:
+                      - type: number
+                      - type: string
+                        maxLength: 64
+                parameters:
+                  type: [object, "null"]
+                  description: Parameter values by name, each within the parameter's allowed range.
+                  additionalProperties:
+                    type: number
+                vehicle:
+                  type: [object, "null"]
+                  description: Vehicle-data overrides by name.
+                  additionalProperties:
+                    type: number
+                traces:
+                  type: [boolean, "null"]
+            example:
+              parameters: {front_spring_stiffness_n_per_m: 30000}
+      responses:
+        "200":
+          description: The run's responses.
+          content:
+            application/json:
+              schema:
+                type: object
+                required: [model, scenario, parameters, responses, traces, elapsed_ms]
+                properties:
+                  model:
+                    type: string
+                  scenario:
+                    type: string
+                  parameters:
+                    type: array
+                    items:
+                      $ref: "#/components/schemas/ResponseValue"
+                  responses:
+                    type: array
+                    items:
+                      $ref: "#/components/schemas/ResponseValue"
+                  traces:
+                    type: array
+                    items:
+                      type: object
+                      required: [name, x_label, y_label, x, y]
+                      properties:
+                        name:
+                          type: string
+                        x_label:
+                          type: string
+                        y_label:
+                          type: string
+                        x:
+                          type: array
+                          items:
+                            type: number
+                        y:
+                          type: array
+                          items:
+                            type: number
+                  elapsed_ms:
+                    type: number
+        "400":
+          $ref: "#/components/responses/BadRequest"
+        "401":
+          $ref: "#/components/responses/Unauthorized"
+        "404":
+          $ref: "#/components/responses/NotFound"
+        "408":
+          $ref: "#/components/responses/Timeout"
+        "413":
+          $ref: "#/components/responses/PayloadTooLarge"
+        "422":
+          $ref: "#/components/responses/Unprocessable"
+        "429":
+          $ref: "#/components/responses/TooManyRequests"
+
   /v1/jobs:
     get:
       tags: [jobs]
@@ -1146,6 +1252,35 @@ components:
           anyOf:
             - $ref: "#/components/schemas/ExternalModel"
             - type: "null"
+        scenario:
+          description: The built-in model's scenario (see `scenarios` of GET /v1/models/{name}); default its first. 422 for an unknown one or with model `external`.
+          type: [string, "null"]
+          maxLength: 64
+        constraints:
+          description: Bounds on responses that recommendations and the front must respect (paper 000 minimises vibration subject to a maximum roll angle). Each constrained response gets its own surrogate unless the objectives already model it. 422 names an unknown response, an entry with neither max nor min, min >= max, a response listed twice, or more than 8 entries.
+          type: [array, "null"]
+          maxItems: 8
+          items:
+            type: object
+            additionalProperties: false
+            required: [response]
+            properties:
+              response:
+                type: string
+              max:
+                type: number
+                description: Largest allowed value, in the response's unit.
+              min:
+                type: number
+                description: Smallest allowed value, in the response's unit.
+        scenario_settings:
+          description: The scenario's settings by name, each a number in the setting's range or the name of one of its options; the others take their defaults. 422 names an unknown setting, a value of the wrong kind or out of range.
+          type: [object, "null"]
+          additionalProperties:
+            oneOf:
+              - type: number
+              - type: string
+                maxLength: 64
 
     ExternalModel:
       type: object
@@ -1709,6 +1844,29 @@ components:
           type: integer
           minimum: 1
           maximum: 64
+        scenario:
+          type: string
+          description: The built-in model's scenario (absent when the job took the default, the model's first).
+        constraints:
+          type: array
+          description: The job's constraints on responses (absent when none).
+          items:
+            type: object
+            required: [response]
+            properties:
+              response:
+                type: string
+              max:
+                type: number
+              min:
+                type: number
+        scenario_settings:
+          type: object
+          description: Every setting of the scenario, defaults filled in (absent when it has none).
+          additionalProperties:
+            oneOf:
+              - type: number
+              - type: string
         external:
           type: object
           description: The declared responses of an external job (absent for built-in models); its parameters are in `parameters`.
@@ -1920,7 +2078,7 @@ components:
 
     Model:
       type: object
-      required: [name, title, source, parameters, vehicle, responses, default_objectives, default_ratios]
+      required: [name, title, source, parameters, vehicle, scenarios, responses, default_objectives, default_ratios]
       properties:
         name:
           type: string
@@ -1938,8 +2096,14 @@ components:
           type: array
           items:
             $ref: "#/components/schemas/VehicleDatum"
+        scenarios:
+          type: array
+          description: The model's scenarios (manoeuvres, road inputs), the first being the default; each has its own settings, responses and default objectives.
+          items:
+            $ref: "#/components/schemas/Scenario"
         responses:
           type: array
+          description: The default scenario's responses.
           items:
             $ref: "#/components/schemas/ModelResponse"
         default_objectives:
@@ -1948,6 +2112,49 @@ components:
           type: array
           items:
             $ref: "#/components/schemas/Ratio"
+
+    Scenario:
+      type: object
+      required: [name, description, settings, responses, default_objectives]
+      properties:
+        name:
+          type: string
+          example: road-step
+        description:
+          type: string
+        settings:
+          type: array
+          items:
+            type: object
+            required: [name, description, kind, default]
+            properties:
+              name:
+                type: string
+              unit:
+                type: string
+              description:
+                type: string
+              kind:
+                type: string
+                enum: [number, choice]
+              default:
+                oneOf:
+                  - type: number
+                  - type: string
+              min_allowed:
+                type: number
+              max_allowed:
+                type: number
+              options:
+                type: array
+                items:
+                  type: string
+        responses:
+          type: array
+          items:
+            $ref: "#/components/schemas/ModelResponse"
+        default_objectives:
+          $ref: "#/components/schemas/Objectives"
 
     ModelList:
       type: object
@@ -2297,6 +2504,41 @@ components:
           minimum: 0
           maximum: 1
           description: Probability under the surrogates that the weighted total at the recommended point exceeds the nominal point's, from each process's posterior covariance between the two points (handling and comfort processes taken as independent).
+        constraints:
+          type: array
+          description: The job's constraints at the recommended point (empty without constraints). The point meets each on the surrogate mean (a quadratic-penalty continuation); a point on a bound holds it with probability about 0.5, so read `probability_satisfied` and `verified_violated`.
+          items:
+            type: object
+            required: [response, unit, bound, value, predicted, predicted_margin, probability_satisfied, verified_value, verified_violated]
+            properties:
+              response:
+                type: string
+              unit:
+                type: string
+              bound:
+                type: string
+                enum: [max, min]
+              value:
+                type: number
+                description: The bound, in the response's unit.
+              predicted:
+                $ref: "#/components/schemas/Prediction"
+              predicted_margin:
+                type: number
+                description: bound - mean (max) or mean - bound (min), in the response's unit; positive when it holds.
+              probability_satisfied:
+                type: number
+                minimum: 0
+                maximum: 1
+              verified_value:
+                type: [number, "null"]
+                description: The verification run's value (null for external models).
+              verified_violated:
+                type: [boolean, "null"]
+                description: True when the verification run broke the constraint.
+        feasible_on_surrogate:
+          type: boolean
+          description: False when no point of the space meets the constraints on the surrogate; the point is then the least infeasible found.
         baseline:
           description: Null when the baseline simulation failed.
           anyOf:

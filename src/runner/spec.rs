@@ -8,8 +8,10 @@ use serde::{Deserialize, Serialize};
 
 use crate::core::doe::{Dimension, LhsCriterion, MAX_LEVELS, Scale, Space};
 use crate::core::gp::{Kernel, MeanFunction, Noise};
-use crate::core::score::{Objectives, Sense, Term};
-use crate::core::sim::{Model, find_model, models};
+use crate::core::score::{Constraint, Objectives, Sense, Term};
+use crate::core::sim::{
+    Model, ModelInfo, ScenarioInfo, ScenarioRun, SettingKind, SettingValue, find_model, models,
+};
 use crate::core::study::{Ratio, Scalarisation, SurrogateMode, paper_ratios};
 
 /// Default most samples a job may plan (`--max-samples`). The GP fit is O(n³) per likelihood
@@ -71,6 +73,7 @@ const OBJECT_PATHS: &[&str] = &[
     "/objectives",
     "/vehicle",
     "/external",
+    "/scenario_settings",
 ];
 /// Where a request must have an array of objects.
 const OBJECT_ARRAY_PATHS: &[&str] = &[
@@ -78,6 +81,7 @@ const OBJECT_ARRAY_PATHS: &[&str] = &[
     "/ratios",
     "/objectives/handling",
     "/objectives/comfort",
+    "/constraints",
     "/external/parameters",
     "/external/responses",
 ];
@@ -164,6 +168,26 @@ pub struct ObjectivesSpec {
     pub handling: Vec<TermSpec>,
     /// Comfort terms.
     pub comfort: Vec<TermSpec>,
+}
+
+/// Largest magnitude of a constraint bound.
+pub const MAX_CONSTRAINT_BOUND: f64 = 1e12;
+
+/// Most constraints a job may state.
+pub const MAX_CONSTRAINTS: usize = 8;
+
+/// A bound on a response that recommendations must respect, as sent and stored.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ConstraintSpec {
+    /// Response name.
+    pub response: String,
+    /// Largest allowed value, in the response's unit.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub max: Option<f64>,
+    /// Smallest allowed value, in the response's unit.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub min: Option<f64>,
 }
 
 /// A ratio, as sent and stored.
@@ -273,6 +297,8 @@ struct ModelPart {
     responses: Vec<ResponseSpec>,
     default_objectives: Option<ObjectivesSpec>,
     external: Option<ExternalSpec>,
+    scenario: Option<String>,
+    scenario_settings: BTreeMap<String, SettingSpec>,
 }
 
 fn check_name(field: &str, name: &str) -> Result<(), FieldError> {
@@ -333,6 +359,22 @@ pub struct JobRequest {
     pub reference_point: Option<ScoresSpec>,
     /// The declaration of model `external`: its parameters and responses.
     pub external: Option<ExternalRequest>,
+    /// The model's scenario (default: its first).
+    pub scenario: Option<String>,
+    /// Settings of the scenario by name: numbers, or option names for choices.
+    pub scenario_settings: Option<BTreeMap<String, SettingSpec>>,
+    /// Bounds on responses that recommendations must respect.
+    pub constraints: Option<Vec<ConstraintSpec>>,
+}
+
+/// A scenario setting's value as sent and stored: a number, or an option's name.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(untagged)]
+pub enum SettingSpec {
+    /// A number setting.
+    Number(f64),
+    /// A choice setting's option.
+    Choice(String),
 }
 
 /// A `(handling, comfort)` pair of scores, as sent and stored.
@@ -435,6 +477,16 @@ pub struct JobSpec {
     /// The declared responses of model `external` (absent for built-in models).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub external: Option<ExternalSpec>,
+    /// The built-in model's scenario (absent in jobs stored before scenarios existed: the
+    /// model's first).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub scenario: Option<String>,
+    /// Every setting of the scenario, defaults filled in.
+    #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
+    pub scenario_settings: BTreeMap<String, SettingSpec>,
+    /// Bounds on responses that recommendations must respect.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub constraints: Vec<ConstraintSpec>,
 }
 
 fn default_noise() -> String {
@@ -794,6 +846,61 @@ impl JobRequest {
                 o.clone()
             }
         };
+        let constraints = self.constraints.clone().unwrap_or_default();
+        if constraints.len() > MAX_CONSTRAINTS {
+            return err(
+                "constraints",
+                format!(
+                    "{} constraints; at most {MAX_CONSTRAINTS}",
+                    constraints.len()
+                ),
+            );
+        }
+        for (i, c) in constraints.iter().enumerate() {
+            let f = format!("constraints[{i}]");
+            if !part.responses.iter().any(|r| r.name == c.response) {
+                return err(
+                    format!("{f}.response"),
+                    format!(
+                        "unknown response '{}'; known: {}",
+                        c.response,
+                        part.responses
+                            .iter()
+                            .map(|r| r.name.as_str())
+                            .collect::<Vec<_>>()
+                            .join(", ")
+                    ),
+                );
+            }
+            let m = MAX_CONSTRAINT_BOUND;
+            match (c.min, c.max) {
+                (None, None) => {
+                    return err(f, "give max, min or both (in the response's unit)");
+                }
+                (lo, hi) => {
+                    if let Some(v) = lo {
+                        check_range(&format!("{f}.min"), v, -m, m)?;
+                    }
+                    if let Some(v) = hi {
+                        check_range(&format!("{f}.max"), v, -m, m)?;
+                    }
+                    if let (Some(a), Some(b)) = (lo, hi)
+                        && a >= b
+                    {
+                        return err(format!("{f}.min"), format!("{a} is not below max {b}"));
+                    }
+                }
+            }
+            if constraints[..i].iter().any(|d| d.response == c.response) {
+                return err(
+                    format!("{f}.response"),
+                    format!(
+                        "'{}' is constrained twice; give min and max in one entry",
+                        c.response
+                    ),
+                );
+            }
+        }
         let ratios = match &self.ratios {
             None => paper_ratios()
                 .into_iter()
@@ -882,6 +989,9 @@ impl JobRequest {
             fixed: part.fixed,
             vehicle: part.vehicle,
             external: part.external,
+            scenario: part.scenario,
+            scenario_settings: part.scenario_settings,
+            constraints,
             samples,
             criterion,
             iterations,
@@ -914,6 +1024,15 @@ impl JobRequest {
         }
         if self.vehicle.is_some() {
             return err("vehicle", "an external model has no vehicle data");
+        }
+        if self.scenario.is_some() {
+            return err("scenario", "an external model has no built-in scenarios");
+        }
+        if self.scenario_settings.is_some() {
+            return err(
+                "scenario_settings",
+                "an external model has no built-in scenarios",
+            );
         }
         if ext.parameters.is_empty() {
             return err("external.parameters", "declare at least one parameter");
@@ -978,6 +1097,8 @@ impl JobRequest {
             responses: responses.clone(),
             default_objectives: None,
             external: Some(ExternalSpec { responses }),
+            scenario: None,
+            scenario_settings: BTreeMap::new(),
         })
     }
 
@@ -1096,35 +1217,15 @@ impl JobRequest {
                 (p.name.to_string(), v)
             })
             .collect();
-        let mut vehicle: BTreeMap<String, f64> = info
-            .vehicle
-            .iter()
-            .map(|v| (v.name.to_string(), v.default))
-            .collect();
-        for (name, value) in self.vehicle.iter().flatten() {
-            let f = format!("vehicle.{name}");
-            let Some(vi) = info.vehicle.iter().find(|v| v.name == name) else {
-                return err(
-                    f,
-                    format!(
-                        "unknown vehicle datum; known: {}",
-                        info.vehicle
-                            .iter()
-                            .map(|v| v.name)
-                            .collect::<Vec<_>>()
-                            .join(", ")
-                    ),
-                );
-            };
-            check_range(&f, *value, vi.min_allowed, vi.max_allowed)?;
-            vehicle.insert(name.clone(), *value);
-        }
+        let vehicle = vehicle_data(info, self.vehicle.as_ref())?;
+        let (index, scenario) = find_scenario(info, self.scenario.as_deref())?;
+        let scenario_settings = scenario_settings(scenario, self.scenario_settings.as_ref())?;
         Ok(ModelPart {
             model: info.name.into(),
             parameters,
             fixed,
             vehicle,
-            responses: info
+            responses: scenario
                 .responses
                 .iter()
                 .map(|r| ResponseSpec {
@@ -1132,13 +1233,238 @@ impl JobRequest {
                     unit: r.unit.into(),
                 })
                 .collect(),
-            default_objectives: Some(objectives_to_spec(&info.default_objectives)),
+            default_objectives: Some(objectives_to_spec(&scenario.default_objectives)),
             external: None,
+            scenario: (index > 0 || self.scenario.is_some()).then(|| scenario.name.to_string()),
+            scenario_settings,
         })
     }
 }
 
+/// The model's vehicle data: defaults with the given overrides, each checked.
+fn vehicle_data(
+    info: &ModelInfo,
+    given: Option<&BTreeMap<String, f64>>,
+) -> Result<BTreeMap<String, f64>, FieldError> {
+    let mut vehicle: BTreeMap<String, f64> = info
+        .vehicle
+        .iter()
+        .map(|v| (v.name.to_string(), v.default))
+        .collect();
+    for (name, value) in given.into_iter().flatten() {
+        let f = format!("vehicle.{name}");
+        let Some(vi) = info.vehicle.iter().find(|v| v.name == name) else {
+            return err(
+                f,
+                format!(
+                    "unknown vehicle datum; known: {}",
+                    info.vehicle
+                        .iter()
+                        .map(|v| v.name)
+                        .collect::<Vec<_>>()
+                        .join(", ")
+                ),
+            );
+        };
+        check_range(&f, *value, vi.min_allowed, vi.max_allowed)?;
+        vehicle.insert(name.clone(), *value);
+    }
+    Ok(vehicle)
+}
+
+/// The named scenario (default: the first) and its index.
+fn find_scenario<'a>(
+    info: &'a ModelInfo,
+    name: Option<&str>,
+) -> Result<(usize, &'a ScenarioInfo), FieldError> {
+    match name {
+        None => Ok((0, info.default_scenario())),
+        Some(name) => info.scenario(name).ok_or_else(|| FieldError {
+            field: "scenario".into(),
+            message: format!(
+                "unknown scenario '{name}' of {}; known: {}",
+                info.name,
+                info.scenarios
+                    .iter()
+                    .map(|s| s.name)
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            ),
+        }),
+    }
+}
+
+/// The run of scenario `index` with these (checked) settings; missing ones at their defaults.
+fn scenario_run(
+    info: &ModelInfo,
+    index: usize,
+    settings: &BTreeMap<String, SettingSpec>,
+) -> ScenarioRun {
+    let mut run = info.default_run(index);
+    for (s, v) in info.scenarios[index].settings.iter().zip(&mut run.settings) {
+        match (settings.get(s.name), &s.kind) {
+            (Some(SettingSpec::Number(x)), _) => *v = SettingValue::Number(*x),
+            (Some(SettingSpec::Choice(c)), SettingKind::Choice { options, .. }) => {
+                if let Some(i) = options.iter().position(|o| o == c) {
+                    *v = SettingValue::Choice(i);
+                }
+            }
+            _ => {}
+        }
+    }
+    run
+}
+
+/// `POST /v1/models/{name}/simulate` body: one run of a built-in model.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SimulateRequest {
+    /// Scenario (default: the model's first).
+    pub scenario: Option<String>,
+    /// Scenario settings by name.
+    pub scenario_settings: Option<BTreeMap<String, SettingSpec>>,
+    /// Parameter values by name (the others at their nominal values).
+    pub parameters: Option<BTreeMap<String, f64>>,
+    /// Vehicle-data overrides by name.
+    pub vehicle: Option<BTreeMap<String, f64>>,
+    /// Whether to return the model's traces (curves for plots).
+    pub traces: Option<bool>,
+}
+
+/// A validated single run.
+pub struct SimulateInput {
+    /// The model.
+    pub model: &'static dyn Model,
+    /// The scenario and its settings.
+    pub run: ScenarioRun,
+    /// The full parameter vector, in the model's order.
+    pub params: Vec<f64>,
+    /// The full vehicle vector, in the model's order.
+    pub vehicle: Vec<f64>,
+    /// Whether traces were asked for.
+    pub traces: bool,
+}
+
+impl SimulateRequest {
+    /// Checks the request against the model, naming the field at fault.
+    pub fn validate(&self, model: &'static dyn Model) -> Result<SimulateInput, FieldError> {
+        let info = model.info();
+        let vehicle = vehicle_data(info, self.vehicle.as_ref())?;
+        let (index, scenario) = find_scenario(info, self.scenario.as_deref())?;
+        let settings = scenario_settings(scenario, self.scenario_settings.as_ref())?;
+        let given = self.parameters.clone().unwrap_or_default();
+        for (name, value) in &given {
+            let f = format!("parameters.{name}");
+            let Some(p) = info.parameters.iter().find(|p| p.name == name) else {
+                return err(
+                    f,
+                    format!(
+                        "unknown parameter of {}; known: {}",
+                        info.name,
+                        info.parameters
+                            .iter()
+                            .map(|p| p.name)
+                            .collect::<Vec<_>>()
+                            .join(", ")
+                    ),
+                );
+            };
+            check_range(&f, *value, p.min_allowed, p.max_allowed)?;
+        }
+        Ok(SimulateInput {
+            model,
+            run: scenario_run(info, index, &settings),
+            params: info
+                .parameters
+                .iter()
+                .map(|p| given.get(p.name).copied().unwrap_or(p.nominal))
+                .collect(),
+            vehicle: info.vehicle.iter().map(|v| vehicle[v.name]).collect(),
+            traces: self.traces.unwrap_or(false),
+        })
+    }
+}
+
+/// Every setting of `scenario`: the given ones checked, the others at their defaults.
+fn scenario_settings(
+    scenario: &ScenarioInfo,
+    given: Option<&BTreeMap<String, SettingSpec>>,
+) -> Result<BTreeMap<String, SettingSpec>, FieldError> {
+    let mut out = BTreeMap::new();
+    for (name, value) in given.into_iter().flatten() {
+        let f = format!("scenario_settings.{name}");
+        let Some(s) = scenario.settings.iter().find(|s| s.name == name) else {
+            return err(
+                f,
+                if scenario.settings.is_empty() {
+                    format!("scenario '{}' takes no settings", scenario.name)
+                } else {
+                    format!(
+                        "unknown setting of scenario '{}'; known: {}",
+                        scenario.name,
+                        scenario
+                            .settings
+                            .iter()
+                            .map(|s| s.name)
+                            .collect::<Vec<_>>()
+                            .join(", ")
+                    )
+                },
+            );
+        };
+        match (&s.kind, value) {
+            (
+                SettingKind::Number {
+                    min_allowed,
+                    max_allowed,
+                    ..
+                },
+                SettingSpec::Number(x),
+            ) => check_range(&f, *x, *min_allowed, *max_allowed)?,
+            (SettingKind::Choice { options, .. }, SettingSpec::Choice(c)) => {
+                if !options.contains(&c.as_str()) {
+                    return err(f, format!("'{c}' is not one of: {}", options.join(", ")));
+                }
+            }
+            (SettingKind::Number { .. }, SettingSpec::Choice(_)) => {
+                return err(f, format!("must be a number ({})", s.unit));
+            }
+            (SettingKind::Choice { options, .. }, SettingSpec::Number(_)) => {
+                return err(f, format!("must be one of: {}", options.join(", ")));
+            }
+        }
+        out.insert(name.clone(), value.clone());
+    }
+    for s in &scenario.settings {
+        out.entry(s.name.to_string())
+            .or_insert_with(|| match &s.kind {
+                SettingKind::Number { default, .. } => SettingSpec::Number(*default),
+                SettingKind::Choice { options, default } => {
+                    SettingSpec::Choice(options[*default].to_string())
+                }
+            });
+    }
+    Ok(out)
+}
+
 impl JobSpec {
+    /// The model's scenario run of this job (built-in jobs only).
+    pub fn run(&self) -> ScenarioRun {
+        let info = self.model().info();
+        let index = self
+            .scenario
+            .as_deref()
+            .and_then(|n| info.scenario(n))
+            .map_or(0, |(i, _)| i);
+        scenario_run(info, index, &self.scenario_settings)
+    }
+
+    /// The built-in model's scenario of this job.
+    pub fn scenario_info(&self) -> &'static ScenarioInfo {
+        let info = self.model().info();
+        &info.scenarios[self.run().scenario]
+    }
+
     /// The model (built-in jobs only; see [`JobSpec::is_external`]).
     pub fn model(&self) -> &'static dyn Model {
         find_model(&self.model).expect("validated model")
@@ -1154,8 +1480,7 @@ impl JobSpec {
         match &self.external {
             Some(e) => e.responses.clone(),
             None => self
-                .model()
-                .info()
+                .scenario_info()
                 .responses
                 .iter()
                 .map(|r| ResponseSpec {
@@ -1207,6 +1532,33 @@ impl JobSpec {
     /// How the processes choose their nugget.
     pub fn noise(&self) -> Noise {
         Noise::from_name(&self.noise).unwrap_or(Noise::Fixed)
+    }
+
+    /// The constraints in core form, against the responses `names` (in the fit's order);
+    /// an unknown response (a stored job edited by hand) is `Err(name)`.
+    pub fn core_constraints(&self, names: &[&str]) -> Result<Vec<Constraint>, String> {
+        let mut out = Vec::new();
+        for c in &self.constraints {
+            let k = names
+                .iter()
+                .position(|n| *n == c.response)
+                .ok_or_else(|| c.response.clone())?;
+            if let Some(b) = c.max {
+                out.push(Constraint {
+                    response: k,
+                    bound: b,
+                    upper: true,
+                });
+            }
+            if let Some(b) = c.min {
+                out.push(Constraint {
+                    response: k,
+                    bound: b,
+                    upper: false,
+                });
+            }
+        }
+        Ok(out)
     }
 
     /// The processes' regression part.
@@ -1263,7 +1615,10 @@ impl JobSpec {
 
     /// Runs the model at a point of the varied parameters.
     pub fn evaluate(&self, varied: &[f64]) -> Result<Vec<f64>, crate::core::sim::SimError> {
-        self.model()
-            .evaluate(&self.full_params(varied), &self.vehicle_vector())
+        self.model().simulate(
+            &self.run(),
+            &self.full_params(varied),
+            &self.vehicle_vector(),
+        )
     }
 }
