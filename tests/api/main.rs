@@ -5,6 +5,7 @@ mod cli;
 mod crash;
 mod data;
 mod errors;
+mod extend;
 mod external;
 mod helpers;
 mod openapi;
