@@ -107,10 +107,10 @@ paths:
     get:
       tags: [models]
       operationId: listModels
-      summary: List the built-in models
+      summary: List the models (built in, and simulator commands of the configuration file)
       responses:
         "200":
-          description: Every built-in model with its parameters, vehicle data, responses and default objectives.
+          description: Every built-in model, then every simulator command of the server's configuration file (`kind`), with its parameters, vehicle data, responses and default objectives.
           content:
             application/json:
               schema:
@@ -126,7 +126,7 @@ paths:
     get:
       tags: [models]
       operationId: getModel
-      summary: One built-in model
+      summary: One model (built in or a configured simulator command)
       parameters:
         - name: name
           in: path
@@ -1001,8 +1001,13 @@ components:
       properties:
         model:
           type: string
-          description: Model name, as listed by `GET /v1/models`, or `external` for a model the team runs itself (a car on a track, its own simulator), declared in `external`.
-          enum: [ev-cornering, external]
+          description: |
+            Model name, as listed by `GET /v1/models`: a built-in model (`ev-cornering`), a
+            simulator command of the server's configuration file (its `name`, kind `command`;
+            none unless the operator registered one), or `external` for a model the team runs
+            itself (a car on a track, its own simulator), declared in `external`. An unknown
+            name is refused (422) with the known ones listed.
+          examples: [ev-cornering, external]
         parameters:
           description: |
             Parameters to vary (at least one, each at most once, and at most the server's
@@ -1581,6 +1586,24 @@ components:
                     type: string
                   unit:
                     type: string
+        simulator:
+          type: object
+          description: Jobs on a simulator command of the server's configuration file (absent otherwise). The command line is never stored with the job nor shown.
+          required: [kind, responses]
+          properties:
+            kind:
+              type: string
+              enum: [command]
+            responses:
+              type: array
+              items:
+                type: object
+                required: [name, unit]
+                properties:
+                  name:
+                    type: string
+                  unit:
+                    type: string
 
     Progress:
       type: object
@@ -1738,6 +1761,15 @@ components:
         max_allowed:
           type: number
           description: Largest accepted bound, in `unit`.
+        scale:
+          type: string
+          enum: [linear, log, integer, levels]
+          description: Simulator commands only; the configured scale, used when a job does not give one.
+        levels:
+          type: array
+          items:
+            type: number
+          description: Simulator commands with scale `levels` only; the configured levels.
 
     VehicleDatum:
       type: object
@@ -1777,11 +1809,31 @@ components:
 
     Model:
       type: object
-      required: [name, title, source, parameters, vehicle, responses, default_objectives, default_ratios]
+      required: [name, kind, title, source, parameters, vehicle, responses, default_objectives, default_ratios]
       properties:
         name:
           type: string
           example: ev-cornering
+        kind:
+          type: string
+          enum: [builtin, command]
+          description: |
+            `builtin`: compiled into sprung. `command`: a simulator command registered by the
+            operator in the server's configuration file (`[[simulator]]`), run once per sample
+            with the parameters as JSON on stdin and the responses read as JSON from stdout;
+            its command line is never shown. A command's sample fails, with the reason in the
+            sample's `error`, on a non-zero exit ("the simulator exited with status N; stderr:
+            ..."), a timeout ("timed out after T s: the simulator was killed"), or unreadable
+            output ("unreadable simulator output: ..."); such a model has no vehicle data, its
+            parameters' allowed range is the configured one, and its `default_objectives` are
+            null when the configuration gives none (jobs must then give objectives).
+        timeout_s:
+          type: number
+          description: Commands only; seconds one run may take before it is killed.
+        concurrency:
+          type: integer
+          minimum: 1
+          description: Commands only; most runs at once across all jobs.
         title:
           type: string
         source:
@@ -1800,7 +1852,9 @@ components:
           items:
             $ref: "#/components/schemas/ModelResponse"
         default_objectives:
-          $ref: "#/components/schemas/Objectives"
+          anyOf:
+            - $ref: "#/components/schemas/Objectives"
+            - type: "null"
         default_ratios:
           type: array
           items:
@@ -2144,7 +2198,7 @@ components:
             - type: "null"
         verification_note:
           type: [string, "null"]
-          description: External jobs; why there is no verification, baseline or improvement (sprung cannot run the model).
+          description: External jobs and jobs on a simulator command; why there is no verification, baseline or improvement (sprung cannot run an external model, and does not run a command at recommended settings).
         n_samples:
           type: integer
           minimum: 3

@@ -11,6 +11,7 @@ use tokio::net::TcpListener;
 use crate::config::Config;
 use crate::http::{AppState, HttpSettings, RateLimiter, router};
 use crate::runner::Runner;
+use crate::runner::command::Simulators;
 use crate::store::Db;
 
 /// A bound, migrated, running-runner application, ready to serve.
@@ -60,8 +61,12 @@ impl App {
         if teams == 0 {
             tracing::warn!(%addr, "no team is defined: the API is open to anyone who can reach this address (add a team with `sprung team add NAME`)");
         }
-        let runner =
-            Runner::start(db.clone(), config.worker_count()).context("starting the job runner")?;
+        let simulators = Simulators::new(config.simulators.clone());
+        for d in simulators.defs() {
+            tracing::info!(simulator = %d.name, timeout_s = d.timeout_s, concurrency = d.concurrency, "simulator command registered");
+        }
+        let runner = Runner::start_with(db.clone(), config.worker_count(), simulators.clone())
+            .context("starting the job runner")?;
         let listener = TcpListener::bind(addr)
             .await
             .with_context(|| format!("binding {addr}"))?;
@@ -74,6 +79,7 @@ impl App {
             max_queued_jobs: config.max_queued_jobs,
             open_mode_allowed,
             rate: Arc::new(RateLimiter::new(config.rate_limit_per_s)),
+            simulators,
         };
         let settings = HttpSettings {
             max_body_bytes: config.max_body_bytes,

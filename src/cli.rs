@@ -160,10 +160,17 @@ enum TeamAction {
 
 /// Parses the command line and runs it.
 pub fn run() -> anyhow::Result<()> {
-    let cli = Cli::parse();
+    use clap::{CommandFactory, FromArgMatches};
+    let matches = Cli::command().get_matches();
+    let cli = Cli::from_arg_matches(&matches).unwrap_or_else(|e| e.exit());
     match cli.command {
-        None => serve(Config::parse_default()),
-        Some(Command::Serve(c)) => serve(c),
+        None => serve(Config::parse_default()?),
+        Some(Command::Serve(c)) => {
+            let sub = matches
+                .subcommand_matches("serve")
+                .expect("serve was parsed");
+            serve(c.with_file_from(sub)?)
+        }
         Some(Command::Run {
             job,
             db_path,
@@ -239,14 +246,33 @@ pub fn run() -> anyhow::Result<()> {
 }
 
 impl Config {
-    /// Defaults and environment only (for `sprung` without arguments).
-    fn parse_default() -> Self {
+    /// Defaults, environment and configuration file only (for `sprung` without arguments).
+    fn parse_default() -> anyhow::Result<Self> {
+        use clap::{CommandFactory, FromArgMatches};
         #[derive(Parser)]
         struct Only {
             #[command(flatten)]
             c: Config,
         }
-        Only::parse_from(["sprung"]).c
+        let matches = Only::command().get_matches_from(["sprung"]);
+        let c = Only::from_arg_matches(&matches)?.c;
+        c.with_file_from(&matches)
+    }
+
+    /// Applies `--config` / `SPRUNG_CONFIG` if given: a file value is used where neither the
+    /// flag nor its environment variable was given.
+    fn with_file_from(mut self, matches: &clap::ArgMatches) -> anyhow::Result<Self> {
+        let Some(path) = self.config_file.clone() else {
+            return Ok(self);
+        };
+        let file = crate::config::load_file(&path)?;
+        let explicit = |id: &str| {
+            matches
+                .value_source(id)
+                .is_some_and(|s| s != clap::parser::ValueSource::DefaultValue)
+        };
+        self.apply_file(file, &explicit);
+        Ok(self)
     }
 }
 

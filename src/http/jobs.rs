@@ -95,7 +95,7 @@ pub async fn create(
     let req: JobRequest = from_value(value)?;
     let seed = st.fresh_seed.clone();
     let spec = req
-        .validate(&st.limits, || seed())
+        .validate_with(&st.limits, &st.simulators, || seed())
         .map_err(ApiError::field)?;
     let body_hash = sha256_hex(&body);
     let db = st.db.clone();

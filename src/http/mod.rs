@@ -49,6 +49,8 @@ pub struct AppState {
     pub open_mode_allowed: bool,
     /// Per-key rate limiter.
     pub rate: Arc<RateLimiter>,
+    /// Simulator commands of the configuration file.
+    pub simulators: crate::runner::command::Simulators,
 }
 
 /// HTTP settings that shape the router.

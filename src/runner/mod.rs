@@ -7,6 +7,7 @@
 //! pending samples are evaluated, stored ones are not, and the fit reads the stored responses,
 //! so the results equal those of an uninterrupted run with the same seed.
 
+pub mod command;
 pub mod external;
 pub mod results;
 pub mod spec;
@@ -19,6 +20,7 @@ use serde_json::{Value, json};
 
 use crate::core::doe::{LhsSettings, latin_hypercube};
 use crate::store::{Db, JobRow, JobStatus, NewJob, PlannedSample, ResponseValue, StoreError};
+use command::Simulators;
 use spec::JobSpec;
 
 /// Why a job could not be run.
@@ -119,7 +121,10 @@ pub fn job_spec(request: &Value) -> Result<JobSpec, RunError> {
             "only model 'external' has declared responses".into(),
         ));
     }
-    if !spec.is_external() && crate::core::sim::find_model(&spec.model).is_none() {
+    if !spec.is_external()
+        && !spec.is_command()
+        && crate::core::sim::find_model(&spec.model).is_none()
+    {
         return Err(RunError::BadSpec(format!(
             "model '{}' is not built into this sprung",
             spec.model
@@ -161,14 +166,37 @@ pub fn plan(spec: &JobSpec) -> Vec<PlannedSample> {
 }
 
 /// Runs one job to its end (or to the next sample boundary after `stop` is set), on the
-/// calling thread plus `workers` scoped worker threads.
-#[tracing::instrument(skip_all, fields(job_id = id))]
+/// calling thread plus `workers` scoped worker threads. No simulator commands are configured
+/// (see [`execute_job_with`]).
 pub fn execute_job(
     db: &Db,
     id: i64,
     workers: usize,
     stop: &AtomicBool,
     progress: ProgressFn<'_>,
+) -> Result<Outcome, RunError> {
+    execute_job_with(db, id, workers, stop, progress, &Simulators::default())
+}
+
+/// How one sample's evaluation ended.
+enum Evaluation {
+    Responses(Vec<f64>),
+    Failed(String),
+    /// Cancelled or stopped while a simulator command ran: the sample stays pending.
+    Aborted,
+}
+
+/// [`execute_job`] on a server with these simulator commands: a job on one of them runs the
+/// command once per sample, at most its `concurrency` processes at once across all jobs; a
+/// cancel or shutdown kills the running processes and leaves their samples pending.
+#[tracing::instrument(skip_all, fields(job_id = id))]
+pub fn execute_job_with(
+    db: &Db,
+    id: i64,
+    workers: usize,
+    stop: &AtomicBool,
+    progress: ProgressFn<'_>,
+    simulators: &Simulators,
 ) -> Result<Outcome, RunError> {
     let job = match db.job(id) {
         Ok(j) => j,
@@ -193,6 +221,20 @@ pub fn execute_job(
     if spec.is_external() {
         return external::step(db, id, &spec);
     }
+    let simulator = match spec.is_command() {
+        false => None,
+        true => match simulators.find(&spec.model) {
+            Some(s) => Some(s),
+            None => {
+                let msg = format!(
+                    "simulator '{}' is not in this server's configuration file any more",
+                    spec.model
+                );
+                db.set_status(id, JobStatus::Failed, Some(&msg))?;
+                return Ok(Outcome::Failed(msg));
+            }
+        },
+    };
     if matches!(job.status, JobStatus::Queued | JobStatus::Running) {
         db.start_job(id, &plan(&spec))?;
         let pending = db.samples(id, Some("pending"))?;
@@ -202,13 +244,7 @@ pub fn execute_job(
         let next = AtomicUsize::new(0);
         let cancelled = AtomicBool::new(false);
         let failure: std::sync::Mutex<Option<StoreError>> = std::sync::Mutex::new(None);
-        let names: Vec<(&str, &str)> = spec
-            .model()
-            .info()
-            .responses
-            .iter()
-            .map(|r| (r.name, r.unit))
-            .collect();
+        let names = spec.responses();
         std::thread::scope(|s| {
             for _ in 0..workers.max(1) {
                 s.spawn(|| {
@@ -235,20 +271,51 @@ pub fn execute_job(
                             .iter()
                             .map(|p| sample.params[&p.name].as_f64().unwrap_or(f64::NAN))
                             .collect();
-                        let stored = match spec.evaluate(&varied) {
-                            Ok(values) => {
+                        let evaluation = match simulator {
+                            None => match spec.evaluate(&varied) {
+                                Ok(v) => Evaluation::Responses(v),
+                                Err(e) => Evaluation::Failed(e.to_string()),
+                            },
+                            Some(sim) => {
+                                let input = sim.input_json(id, sample.index, &spec.all_params(&varied));
+                                // Polled while the process runs: shutdown or a cancel kills it.
+                                let abort = || {
+                                    if stop.load(Ordering::Relaxed)
+                                        || cancelled.load(Ordering::Relaxed)
+                                    {
+                                        return true;
+                                    }
+                                    let c = db.cancel_requested(id).unwrap_or(false);
+                                    if c {
+                                        cancelled.store(true, Ordering::Relaxed);
+                                    }
+                                    c
+                                };
+                                match sim.run(&input, &abort) {
+                                    command::RunOutcome::Responses(v) => Evaluation::Responses(v),
+                                    command::RunOutcome::Failed(r) => Evaluation::Failed(r),
+                                    command::RunOutcome::Aborted => Evaluation::Aborted,
+                                }
+                            }
+                        };
+                        let stored = match evaluation {
+                            Evaluation::Responses(values) => {
                                 let rv: Vec<ResponseValue> = names
                                     .iter()
                                     .zip(values)
-                                    .map(|((n, u), v)| ResponseValue {
-                                        name: (*n).into(),
+                                    .map(|(r, v)| ResponseValue {
+                                        name: r.name.clone(),
                                         value: v,
-                                        unit: (*u).into(),
+                                        unit: r.unit.clone(),
                                     })
                                     .collect();
                                 db.store_sample(id, sample.index, &rv)
                             }
-                            Err(e) => db.fail_sample(id, sample.index, &e.to_string()),
+                            Evaluation::Failed(reason) => {
+                                tracing::warn!(job_id = id, sample = sample.index, %reason, "sample failed");
+                                db.fail_sample(id, sample.index, &reason)
+                            }
+                            Evaluation::Aborted => return,
                         };
                         if let Err(e) = stored {
                             *failure.lock().unwrap_or_else(|p| p.into_inner()) = Some(e);
@@ -327,6 +394,11 @@ const WAKE: i64 = -1;
 impl Runner {
     /// Starts the runner and enqueues every unfinished job found in the store (resume).
     pub fn start(db: Db, workers: usize) -> Result<Self, StoreError> {
+        Self::start_with(db, workers, Simulators::default())
+    }
+
+    /// [`Runner::start`] with the simulator commands of the configuration file.
+    pub fn start_with(db: Db, workers: usize, simulators: Simulators) -> Result<Self, StoreError> {
         let (tx, rx) = mpsc::channel::<i64>();
         let stop = Arc::new(AtomicBool::new(false));
         let alive = Arc::new(AtomicBool::new(true));
@@ -346,7 +418,7 @@ impl Runner {
                         continue;
                     }
                     // A panic in one job (a bug) must not take the runner down with it.
-                    let run = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| execute_job(&db, id, workers, &stop2, &|_, _| {})));
+                    let run = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| execute_job_with(&db, id, workers, &stop2, &|_, _| {}, &simulators)));
                     let run = run.unwrap_or_else(|p| {
                         let msg = p.downcast_ref::<&str>().map(|s| s.to_string()).or_else(|| p.downcast_ref::<String>().cloned()).unwrap_or_default();
                         Err(RunError::BadSpec(format!("internal error while running the job: {msg}")))

@@ -65,10 +65,14 @@ fn load(db: &Db, id: i64, spec: &JobSpec) -> Result<(Evaluated, ResolvedObjectiv
     Ok((ev, obj))
 }
 
-/// Runs the built-in model at a point, for verification; external jobs cannot be run.
+/// Runs the built-in model at a point, for verification; external jobs cannot be run, and
+/// simulator commands are not (see [`COMMAND_VERIFICATION_NOTE`]).
 fn evaluator(spec: &JobSpec) -> Option<impl Fn(&[f64]) -> Option<Vec<f64>> + '_> {
-    (!spec.is_external()).then_some(move |p: &[f64]| spec.evaluate(p).ok())
+    (!spec.is_external() && !spec.is_command()).then_some(move |p: &[f64]| spec.evaluate(p).ok())
 }
+
+/// Why recommendations of a simulator-command job carry no verification run.
+pub const COMMAND_VERIFICATION_NOTE: &str = "simulator command: sprung does not run the command at recommended settings (each run may take up to the configured timeout, and recommendations for new ratios are computed while an HTTP request waits); run the recommended setting with the simulator before trusting it (baseline and improvement are null for the same reason)";
 
 /// The one place that chooses the Gaussian-process settings of a job.
 ///
@@ -201,7 +205,7 @@ fn baseline(
     sur: &Surrogates,
     obj: &ResolvedObjectives,
 ) -> Option<(Vec<f64>, (f64, f64))> {
-    if spec.is_external() {
+    if spec.is_external() || spec.is_command() {
         return None;
     }
     let centre = spec.space().centre();
@@ -255,6 +259,8 @@ fn recommendation_json(
         "verification": verified,
         "verification_note": if spec.is_external() {
             Value::from("external model: sprung cannot run the recommended setting; measure it on your car or simulator before trusting it (baseline and improvement are null for the same reason)")
+        } else if spec.is_command() {
+            Value::from(COMMAND_VERIFICATION_NOTE)
         } else {
             Value::Null
         },

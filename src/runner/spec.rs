@@ -12,6 +12,8 @@ use crate::core::score::{Objectives, Sense, Term};
 use crate::core::sim::{Model, find_model, models};
 use crate::core::study::{Ratio, Scalarisation, SurrogateMode, paper_ratios};
 
+use super::command::{SimulatorDef, Simulators};
+
 /// Default most samples a job may plan (`--max-samples`). The GP fit is O(n³) per likelihood
 /// evaluation; at 200 points a job still fits in seconds on two cores.
 pub const MAX_SAMPLES: u64 = 200;
@@ -273,9 +275,10 @@ struct ModelPart {
     responses: Vec<ResponseSpec>,
     default_objectives: Option<ObjectivesSpec>,
     external: Option<ExternalSpec>,
+    simulator: Option<SimulatorSpec>,
 }
 
-fn check_name(field: &str, name: &str) -> Result<(), FieldError> {
+pub(crate) fn check_name(field: &str, name: &str) -> Result<(), FieldError> {
     if name.is_empty()
         || name.len() > MAX_NAME_LEN
         || !name
@@ -307,6 +310,116 @@ fn check_unit(field: &str, unit: &Option<String>) -> Result<String, FieldError> 
         );
     }
     Ok(u.clone())
+}
+
+/// Validates declared parameters (of an external model or a configured simulator command):
+/// names, units, bounds, scales and levels; fields are named `{prefix}[i].field`.
+pub fn declared_parameters(
+    prefix: &str,
+    params: &[ExternalParamRequest],
+) -> Result<Vec<ParamSpec>, FieldError> {
+    let mut parameters: Vec<ParamSpec> = Vec::new();
+    for (i, p) in params.iter().enumerate() {
+        let f = format!("{prefix}[{i}]");
+        check_name(&format!("{f}.name"), &p.name)?;
+        if parameters.iter().any(|q| q.name == p.name) {
+            return err(
+                format!("{f}.name"),
+                format!("parameter '{}' is declared twice", p.name),
+            );
+        }
+        let unit = check_unit(&format!("{f}.unit"), &p.unit)?;
+        let req = ParamRequest {
+            name: p.name.clone(),
+            low: p.low,
+            high: p.high,
+            scale: p.scale.clone(),
+            levels: p.levels.clone(),
+            value: None,
+        };
+        parameters.push(param_spec(
+            &f,
+            &req,
+            &unit,
+            None,
+            (-MAX_EXTERNAL_VALUE, MAX_EXTERNAL_VALUE),
+        )?);
+    }
+    Ok(parameters)
+}
+
+/// Validates declared responses: between 1 and [`MAX_EXTERNAL_RESPONSES`], named, with units,
+/// none twice and none called `sample_index`.
+pub fn declared_responses(
+    prefix: &str,
+    list: &[ExternalResponseRequest],
+) -> Result<Vec<ResponseSpec>, FieldError> {
+    if !(1..=MAX_EXTERNAL_RESPONSES).contains(&list.len()) {
+        return err(
+            prefix,
+            format!(
+                "declare between 1 and {MAX_EXTERNAL_RESPONSES} responses, got {}",
+                list.len()
+            ),
+        );
+    }
+    let mut responses: Vec<ResponseSpec> = Vec::new();
+    for (i, r) in list.iter().enumerate() {
+        let f = format!("{prefix}[{i}]");
+        check_name(&format!("{f}.name"), &r.name)?;
+        if responses.iter().any(|q| q.name == r.name) || r.name == "sample_index" {
+            return err(
+                format!("{f}.name"),
+                format!("response '{}' is declared twice or reserved", r.name),
+            );
+        }
+        let unit = check_unit(&format!("{f}.unit"), &r.unit)?;
+        responses.push(ResponseSpec {
+            name: r.name.clone(),
+            unit,
+        });
+    }
+    Ok(responses)
+}
+
+/// Checks objectives against the responses they may use: at least one term per score, known
+/// responses, weights in [0, 1e6], senses `maximize` or `minimize`.
+pub fn check_objectives(
+    prefix: &str,
+    o: &ObjectivesSpec,
+    responses: &[ResponseSpec],
+) -> Result<(), FieldError> {
+    let part_responses = responses;
+    for (which, terms) in [("handling", &o.handling), ("comfort", &o.comfort)] {
+        if terms.is_empty() {
+            return err(format!("{prefix}.{which}"), "needs at least one term");
+        }
+        for (i, t) in terms.iter().enumerate() {
+            let f = format!("{prefix}.{which}[{i}]");
+            if !part_responses.iter().any(|r| r.name == t.response) {
+                return err(
+                    format!("{f}.response"),
+                    format!(
+                        "unknown response '{}'; known: {}",
+                        t.response,
+                        part_responses
+                            .iter()
+                            .map(|r| r.name.as_str())
+                            .collect::<Vec<_>>()
+                            .join(", ")
+                    ),
+                );
+            }
+            check_range(&format!("{f}.weight"), t.weight, 0.0, 1e6)?;
+            if t.sense != "maximize" && t.sense != "minimize" {
+                return err(
+                    format!("{f}.sense"),
+                    format!("'{}' is not one of: maximize, minimize", t.sense),
+                );
+            }
+        }
+    }
+    Ok(())
 }
 
 /// `POST /v1/jobs` body.
@@ -435,6 +548,19 @@ pub struct JobSpec {
     /// The declared responses of model `external` (absent for built-in models).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub external: Option<ExternalSpec>,
+    /// The responses of a simulator command from the configuration file (absent otherwise).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub simulator: Option<SimulatorSpec>,
+}
+
+/// What a job on a configured simulator command stores beyond its parameters: the command's
+/// responses (never the command line, which stays in the configuration file).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SimulatorSpec {
+    /// Always `command`.
+    pub kind: String,
+    /// The responses, in the configured order.
+    pub responses: Vec<ResponseSpec>,
 }
 
 fn default_noise() -> String {
@@ -692,10 +818,22 @@ impl JobRequest {
         limits: &Limits,
         fresh_seed: impl FnOnce() -> u64,
     ) -> Result<JobSpec, FieldError> {
+        self.validate_with(limits, &Simulators::default(), fresh_seed)
+    }
+
+    /// [`JobRequest::validate`] on a server with these simulator commands configured.
+    pub fn validate_with(
+        &self,
+        limits: &Limits,
+        simulators: &Simulators,
+        fresh_seed: impl FnOnce() -> u64,
+    ) -> Result<JobSpec, FieldError> {
         let part = if self.model == EXTERNAL_MODEL {
             self.external_part()?
+        } else if let Some(sim) = simulators.find(&self.model) {
+            self.command_part(&sim.def)?
         } else {
-            self.builtin_part()?
+            self.builtin_part(simulators)?
         };
         let parameters = &part.parameters;
         if parameters.len() > limits.max_parameters {
@@ -754,6 +892,15 @@ impl JobRequest {
         let objectives = match &self.objectives {
             None => match &part.default_objectives {
                 Some(o) => o.clone(),
+                None if part.simulator.is_some() => {
+                    return err(
+                        "objectives",
+                        format!(
+                            "simulator '{}' has no default objectives in the server's configuration file: give handling and comfort terms over its responses",
+                            part.model
+                        ),
+                    );
+                }
                 None => {
                     return err(
                         "objectives",
@@ -762,35 +909,7 @@ impl JobRequest {
                 }
             },
             Some(o) => {
-                for (which, terms) in [("handling", &o.handling), ("comfort", &o.comfort)] {
-                    if terms.is_empty() {
-                        return err(format!("objectives.{which}"), "needs at least one term");
-                    }
-                    for (i, t) in terms.iter().enumerate() {
-                        let f = format!("objectives.{which}[{i}]");
-                        if !part.responses.iter().any(|r| r.name == t.response) {
-                            return err(
-                                format!("{f}.response"),
-                                format!(
-                                    "unknown response '{}'; known: {}",
-                                    t.response,
-                                    part.responses
-                                        .iter()
-                                        .map(|r| r.name.as_str())
-                                        .collect::<Vec<_>>()
-                                        .join(", ")
-                                ),
-                            );
-                        }
-                        check_range(&format!("{f}.weight"), t.weight, 0.0, 1e6)?;
-                        if t.sense != "maximize" && t.sense != "minimize" {
-                            return err(
-                                format!("{f}.sense"),
-                                format!("'{}' is not one of: maximize, minimize", t.sense),
-                            );
-                        }
-                    }
-                }
+                check_objectives("objectives", o, &part.responses)?;
                 o.clone()
             }
         };
@@ -882,6 +1001,7 @@ impl JobRequest {
             fixed: part.fixed,
             vehicle: part.vehicle,
             external: part.external,
+            simulator: part.simulator,
             samples,
             criterion,
             iterations,
@@ -918,58 +1038,8 @@ impl JobRequest {
         if ext.parameters.is_empty() {
             return err("external.parameters", "declare at least one parameter");
         }
-        let mut parameters: Vec<ParamSpec> = Vec::new();
-        for (i, p) in ext.parameters.iter().enumerate() {
-            let f = format!("external.parameters[{i}]");
-            check_name(&format!("{f}.name"), &p.name)?;
-            if parameters.iter().any(|q| q.name == p.name) {
-                return err(
-                    format!("{f}.name"),
-                    format!("parameter '{}' is declared twice", p.name),
-                );
-            }
-            let unit = check_unit(&format!("{f}.unit"), &p.unit)?;
-            let req = ParamRequest {
-                name: p.name.clone(),
-                low: p.low,
-                high: p.high,
-                scale: p.scale.clone(),
-                levels: p.levels.clone(),
-                value: None,
-            };
-            parameters.push(param_spec(
-                &f,
-                &req,
-                &unit,
-                None,
-                (-MAX_EXTERNAL_VALUE, MAX_EXTERNAL_VALUE),
-            )?);
-        }
-        if !(1..=MAX_EXTERNAL_RESPONSES).contains(&ext.responses.len()) {
-            return err(
-                "external.responses",
-                format!(
-                    "declare between 1 and {MAX_EXTERNAL_RESPONSES} responses, got {}",
-                    ext.responses.len()
-                ),
-            );
-        }
-        let mut responses: Vec<ResponseSpec> = Vec::new();
-        for (i, r) in ext.responses.iter().enumerate() {
-            let f = format!("external.responses[{i}]");
-            check_name(&format!("{f}.name"), &r.name)?;
-            if responses.iter().any(|q| q.name == r.name) || r.name == "sample_index" {
-                return err(
-                    format!("{f}.name"),
-                    format!("response '{}' is declared twice or reserved", r.name),
-                );
-            }
-            let unit = check_unit(&format!("{f}.unit"), &r.unit)?;
-            responses.push(ResponseSpec {
-                name: r.name.clone(),
-                unit,
-            });
-        }
+        let parameters = declared_parameters("external.parameters", &ext.parameters)?;
+        let responses = declared_responses("external.responses", &ext.responses)?;
         Ok(ModelPart {
             model: EXTERNAL_MODEL.into(),
             parameters,
@@ -978,11 +1048,136 @@ impl JobRequest {
             responses: responses.clone(),
             default_objectives: None,
             external: Some(ExternalSpec { responses }),
+            simulator: None,
+        })
+    }
+
+    /// A configured simulator command's part of the spec: its parameters (all by default, or
+    /// the listed ones, optionally narrowed or held at a value; the others at their nominal)
+    /// and its responses.
+    fn command_part(&self, def: &SimulatorDef) -> Result<ModelPart, FieldError> {
+        if self.external.is_some() {
+            return err(
+                "external",
+                format!(
+                    "only model '{EXTERNAL_MODEL}' declares its own parameters and responses; '{}' is a configured simulator",
+                    def.name
+                ),
+            );
+        }
+        if self.vehicle.is_some() {
+            return err(
+                "vehicle",
+                format!("simulator '{}' has no vehicle data", def.name),
+            );
+        }
+        let mut parameters: Vec<ParamSpec> = Vec::new();
+        let mut pinned: BTreeMap<String, f64> = BTreeMap::new();
+        match &self.parameters {
+            None => parameters = def.parameters.iter().map(|p| p.spec.clone()).collect(),
+            Some(list) => {
+                if list.is_empty() {
+                    return err(
+                        "parameters",
+                        "give at least one parameter to vary, or leave the field out to vary all",
+                    );
+                }
+                for (i, p) in list.iter().enumerate() {
+                    let f = format!("parameters[{i}]");
+                    let Some(cfg) = def.parameters.iter().find(|c| c.spec.name == p.name) else {
+                        return err(
+                            format!("{f}.name"),
+                            format!(
+                                "unknown parameter '{}' of {}; known: {}",
+                                p.name,
+                                def.name,
+                                def.parameters
+                                    .iter()
+                                    .map(|c| c.spec.name.as_str())
+                                    .collect::<Vec<_>>()
+                                    .join(", ")
+                            ),
+                        );
+                    };
+                    if parameters.iter().any(|q| q.name == p.name) || pinned.contains_key(&p.name) {
+                        return err(
+                            format!("{f}.name"),
+                            format!("parameter '{}' is listed twice", p.name),
+                        );
+                    }
+                    let c = &cfg.spec;
+                    if let Some(v) = p.value {
+                        if p.low.is_some()
+                            || p.high.is_some()
+                            || p.scale.is_some()
+                            || p.levels.is_some()
+                        {
+                            return err(
+                                format!("{f}.value"),
+                                "a parameter held at a value takes no low, high, scale or levels",
+                            );
+                        }
+                        check_range(&format!("{f}.value"), v, c.low, c.high)?;
+                        pinned.insert(p.name.clone(), v);
+                        continue;
+                    }
+                    if p.low.is_none()
+                        && p.high.is_none()
+                        && p.scale.is_none()
+                        && p.levels.is_none()
+                    {
+                        parameters.push(c.clone());
+                        continue;
+                    }
+                    // Narrowed bounds keep the configured scale unless the job names one.
+                    let req = ParamRequest {
+                        scale: p.scale.clone().or_else(|| {
+                            (p.levels.is_none() && c.scale != "levels").then(|| c.scale.clone())
+                        }),
+                        ..p.clone()
+                    };
+                    parameters.push(param_spec(
+                        &f,
+                        &req,
+                        &c.unit,
+                        Some((c.low, c.high)),
+                        (c.low, c.high),
+                    )?);
+                }
+            }
+        }
+        if parameters.is_empty() {
+            return err(
+                "parameters",
+                "every listed parameter is held at a value; at least one must vary",
+            );
+        }
+        let fixed = def
+            .parameters
+            .iter()
+            .filter(|c| !parameters.iter().any(|q| q.name == c.spec.name))
+            .map(|c| {
+                let v = pinned.get(&c.spec.name).copied().unwrap_or(c.nominal);
+                (c.spec.name.clone(), v)
+            })
+            .collect();
+        Ok(ModelPart {
+            model: def.name.clone(),
+            parameters,
+            fixed,
+            vehicle: BTreeMap::new(),
+            responses: def.responses.clone(),
+            default_objectives: def.default_objectives.clone(),
+            external: None,
+            simulator: Some(SimulatorSpec {
+                kind: "command".into(),
+                responses: def.responses.clone(),
+            }),
         })
     }
 
     /// The built-in model's part of the spec: its parameters, vehicle data and responses.
-    fn builtin_part(&self) -> Result<ModelPart, FieldError> {
+    fn builtin_part(&self, simulators: &Simulators) -> Result<ModelPart, FieldError> {
         if self.external.is_some() {
             return err(
                 "external",
@@ -1000,6 +1195,7 @@ impl JobRequest {
                 models()
                     .iter()
                     .map(|m| m.info().name)
+                    .chain(simulators.defs().iter().map(|d| d.name.as_str()))
                     .collect::<Vec<_>>()
                     .join(", ")
             ),
@@ -1134,6 +1330,7 @@ impl JobRequest {
                 .collect(),
             default_objectives: Some(objectives_to_spec(&info.default_objectives)),
             external: None,
+            simulator: None,
         })
     }
 }
@@ -1149,8 +1346,26 @@ impl JobSpec {
         self.external.is_some()
     }
 
+    /// Whether the samples are evaluated by a simulator command of the configuration file.
+    pub fn is_command(&self) -> bool {
+        self.simulator.is_some()
+    }
+
+    /// Every parameter's value at a point of the varied ones (real units): the varied values
+    /// and the fixed ones, by name. Used for simulator commands, which take all of them.
+    pub fn all_params(&self, varied: &[f64]) -> BTreeMap<String, f64> {
+        let mut all = self.fixed.clone();
+        for (p, v) in self.parameters.iter().zip(varied) {
+            all.insert(p.name.clone(), *v);
+        }
+        all
+    }
+
     /// The responses with their units: the built-in model's or the declared ones.
     pub fn responses(&self) -> Vec<ResponseSpec> {
+        if let Some(s) = &self.simulator {
+            return s.responses.clone();
+        }
         match &self.external {
             Some(e) => e.responses.clone(),
             None => self

@@ -2,6 +2,7 @@
 
 mod access;
 mod cli;
+mod command;
 mod crash;
 mod errors;
 mod external;
