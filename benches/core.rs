@@ -75,8 +75,19 @@ fn bench(c: &mut Criterion) {
         unit_x: x.clone(),
         responses,
     };
-    let names: Vec<&str> = model.info().default_scenario().responses.iter().map(|r| r.name).collect();
-    let obj = model.info().default_scenario().default_objectives.resolve(&names).unwrap();
+    let names: Vec<&str> = model
+        .info()
+        .default_scenario()
+        .responses
+        .iter()
+        .map(|r| r.name)
+        .collect();
+    let obj = model
+        .info()
+        .default_scenario()
+        .default_objectives
+        .resolve(&names)
+        .unwrap();
     let y: Vec<f64> = ev.responses.iter().map(|r| r[2]).collect();
     c.bench_function("gp_fit_matern52_20x4_8_starts", |b| {
         b.iter(|| Gp::fit(black_box(&x), black_box(&y), &GpSettings::default()).unwrap())
@@ -231,5 +242,20 @@ fn bench_gp_scale(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, bench, bench_gp_scale);
+/// One evaluation of each `quarter-car-hp` scenario at its default settings (the road step
+/// includes the five reference runs of eq. 17's normalisation).
+fn bench_quarter_car_hp(c: &mut Criterion) {
+    let model = find_model("quarter-car-hp").unwrap();
+    let info = model.info();
+    let vehicle: Vec<f64> = info.vehicle.iter().map(|v| v.default).collect();
+    let params: Vec<f64> = info.parameters.iter().map(|p| p.nominal).collect();
+    for (index, scenario) in info.scenarios.iter().enumerate() {
+        let run = info.default_run(index);
+        c.bench_function(&format!("quarter_car_hp_{}", scenario.name), |b| {
+            b.iter(|| model.simulate(&run, black_box(&params), &vehicle).unwrap())
+        });
+    }
+}
+
+criterion_group!(benches, bench, bench_gp_scale, bench_quarter_car_hp);
 criterion_main!(benches);

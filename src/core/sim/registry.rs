@@ -351,7 +351,9 @@ pub fn models() -> &'static [&'static dyn Model] {
     static MODELS: LazyLock<Vec<&'static dyn Model>> = LazyLock::new(|| {
         let ev: &'static super::models::ev_cornering::EvCornering =
             Box::leak(Box::new(super::models::ev_cornering::EvCornering::new()));
-        vec![ev]
+        let quarter: &'static super::models::quarter_car_hp::QuarterCarHp =
+            Box::leak(Box::new(super::models::quarter_car_hp::QuarterCarHp::new()));
+        vec![ev, quarter]
     });
     &MODELS
 }

@@ -1,0 +1,1549 @@
+//! `quarter-car-hp`: the single-chamber hydro-pneumatic strut of a 90 t mining truck (paper 004)
+//! on a quarter-car, and the same strut on the paper's displacement test bench.
+//!
+//! Strut (x = compression from the static position, ẋ > 0 compressing; pressures absolute):
+//!
+//! ```text
+//! A1 = π D²/4 (bore), A_r = π d²/4 (rod), A2 = A1 - A_r (annulus, chamber II)
+//! static (isothermal charge):  p_s = p_atm + m g / A_r,   V_s = V_acc p_pre/p_s,
+//!                              x_s = (V_acc - V_s + c (p_s - p_pre)) / A_r            (eq. 12)
+//! gas (adiabatic, eqs. 8-10):  p1 = p_s (V_s / V_g)^γ,  V_g = V_s - A_r x + c (p1 - p_s),
+//!                              c = V10/K + 7.8 δ V_s   (oil compression, dissolved gas)
+//! orifices (eqs. 4, 7):        Q = A2 ẋ (chamber II incompressible: the stiffness removed),
+//!                              Δp = p1 - p2 = ρ Q|Q| / (2 n² (C A_z + C A_d [Q > 0])²),
+//!                              p2 ≥ p_vap (cavitation)
+//! friction (eq. 2):            F_f = [1 - (F_j - F_d)/F_j · min(|ẋ|, v_s)/v_s] F_j · tanh(ẋ/v_r) + c_v ẋ
+//! rod force (eq. 3):           F = p1 A1 - p2 A2 - p_atm A_r + F_f + F_stop(x)
+//! stiffness (eq. 15):          k = dF_k/dx = A_r² / (V_g/(γ p1) + c)
+//! quarter car:                 m_s z̈_s = F - m_s g,
+//!                              m_u z̈_u = -F + max(0, k_t (z_r - z_u) + c_t (ż_r - ż_u) + F_t0) - m_u g,
+//!                              x = z_u - z_s (from static)
+//! ```
+//!
+//! The paper's AMESim model integrates the compressible chambers; the annulus pressure then
+//! relaxes with a rate `(K/V2)·dQ/dΔp` that grows without bound as Δp → 0 (the orifice
+//! conductance is infinite there), which makes the strut stiff. This module uses the paper's own
+//! reduced form instead (eq. 7 with the annulus incompressible, eq. 10's oil compression of
+//! chamber I in series with the gas, solved by Newton for p1 at each evaluation), leaving four
+//! smooth mechanical states that fixed-step RK4 at the paper's 1 ms step integrates (its error
+//! on halving the step is checked in the tests). The tests also integrate the full
+//! compressible-annulus model with a 10 µs RK4 step and show the reduced form's rod force
+//! agrees with it. Every assumption is listed in `docs/models/quarter-car-hp.md`.
+
+use crate::core::score::{Objectives, Sense, Term};
+use crate::core::sim::ode::{rk4_scratch, rk4_step};
+use crate::core::sim::registry::{
+    Model, ModelInfo, ParamInfo, ResponseInfo, ScenarioInfo, ScenarioRun, SettingInfo, SettingKind,
+    SimError, Trace, VehicleDatum, check_inputs, check_run,
+};
+use std::f64::consts::PI;
+
+/// Standard gravity.
+pub const GRAVITY_M_PER_S2: f64 = 9.80665;
+/// Atmospheric pressure (absolute), added to the paper's gauge pressures for the gas law.
+pub const ATMOSPHERIC_PA: f64 = 101_325.0;
+/// Vapour (cavitation) pressure floor of chamber II, absolute.
+pub const VAPOUR_PA: f64 = 1_000.0;
+/// Default road-step height (the paper gives none; 20 mm puts the full-load peak accelerations
+/// at 1.97-2.09 m/s², Table 5's 1.74-1.99).
+pub const DEFAULT_STEP_M: f64 = 0.02;
+/// Stiffness of the end stops beyond the stroke (an assumption: the paper has none).
+pub const END_STOP_N_PER_M: f64 = 5.0e6;
+
+/// The design parameters (paper 004 section 4 varies the hole; the rest are the strut's charge).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Design {
+    /// Damping-hole diameter d_z (Table 1: 5.3 mm; Tables 4-5: 4.5-6.7 mm).
+    pub damping_hole_diameter_m: f64,
+    /// Accumulator (gas) volume at precharge (Table 1: 8 L).
+    pub accumulator_volume_m3: f64,
+    /// Accumulator precharge pressure, gauge (Table 1: 1.8 MPa).
+    pub precharge_pressure_pa: f64,
+    /// Number of holes, each with a check valve beside it (Table 1: 2).
+    pub number_of_holes: f64,
+}
+
+/// Strut and quarter-car data (Table 1 and the estimates of physics.md §5.3-5.4).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Vehicle {
+    /// Quarter front sprung mass, no load (Table 1: 4430 kg).
+    pub no_load_sprung_mass_kg: f64,
+    /// Quarter front sprung mass, full load (Table 1: 9430 kg).
+    pub full_load_sprung_mass_kg: f64,
+    /// Unsprung mass: wheel, tyre, hub and cylinder (estimate).
+    pub unsprung_mass_kg: f64,
+    /// Tyre radial stiffness (physics.md §5.3 estimate).
+    pub tyre_stiffness_n_per_m: f64,
+    /// Tyre damping (ζ ≈ 0.05 on the unsprung mass, physics.md §5.3).
+    pub tyre_damping_n_s_per_m: f64,
+    /// Cylinder bore (Table 1: 180 mm).
+    pub cylinder_bore_m: f64,
+    /// Rod diameter (Table 1: 150 mm).
+    pub rod_diameter_m: f64,
+    /// Cylinder stroke (Table 1: 800 mm).
+    pub cylinder_stroke_m: f64,
+    /// Oil density (Table 1: 850 kg/m³).
+    pub oil_density_kg_per_m3: f64,
+    /// Oil bulk modulus (Table 1: 1000 MPa).
+    pub oil_bulk_modulus_pa: f64,
+    /// Flow coefficient of holes and check valves (Table 1: 0.62).
+    pub flow_coefficient: f64,
+    /// Flow diameter of each check valve (not in the paper; assumed equal to Table 1's hole).
+    pub check_valve_diameter_m: f64,
+    /// Kinetic friction F_d (Table 1: 1800 N).
+    pub kinetic_friction_n: f64,
+    /// Static friction F_j (not in the paper; equal to F_d, so eq. 2 is Coulomb friction).
+    pub static_friction_n: f64,
+    /// Speed v_s at which kinetic friction is reached (eq. 2; not in the paper).
+    pub friction_transition_speed_m_per_s: f64,
+    /// Regularisation speed of sign(ẋ) (numerical: friction grows linearly below it).
+    pub friction_regularisation_speed_m_per_s: f64,
+    /// Viscous coefficient c of eq. 2 (not in the paper; 0).
+    pub viscous_friction_n_s_per_m: f64,
+    /// Polytropic index of the dynamic gas process (paper: adiabatic, 1.4).
+    pub polytropic_index: f64,
+    /// Gas solubility δ of eq. 8 (not in the paper; 0, dissolution being slow).
+    pub gas_solubility_per_pa: f64,
+    /// Integration and output step (paper section 4.1: 1 ms).
+    pub time_step_s: f64,
+    /// Simulated time after the step.
+    pub duration_s: f64,
+}
+
+/// Default vehicle: Table 1 and the estimates named in [`Vehicle`]'s fields.
+pub const PAPER_VEHICLE: Vehicle = Vehicle {
+    no_load_sprung_mass_kg: 4430.0,
+    full_load_sprung_mass_kg: 9430.0,
+    unsprung_mass_kg: 1500.0,
+    tyre_stiffness_n_per_m: 1.8e6,
+    tyre_damping_n_s_per_m: 5200.0,
+    cylinder_bore_m: 0.180,
+    rod_diameter_m: 0.150,
+    cylinder_stroke_m: 0.800,
+    oil_density_kg_per_m3: 850.0,
+    oil_bulk_modulus_pa: 1.0e9,
+    flow_coefficient: 0.62,
+    check_valve_diameter_m: 0.0053,
+    kinetic_friction_n: 1800.0,
+    static_friction_n: 1800.0,
+    friction_transition_speed_m_per_s: 0.01,
+    friction_regularisation_speed_m_per_s: 0.005,
+    viscous_friction_n_s_per_m: 0.0,
+    polytropic_index: 1.4,
+    gas_solubility_per_pa: 0.0,
+    time_step_s: 0.001,
+    duration_s: 10.0,
+};
+
+/// Table 1's charge and hole.
+pub const PAPER_DESIGN: Design = Design {
+    damping_hole_diameter_m: 0.0053,
+    accumulator_volume_m3: 0.008,
+    precharge_pressure_pa: 1.8e6,
+    number_of_holes: 2.0,
+};
+
+/// The strut at one static load: geometry, the static state and the reduced pressure law.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Strut {
+    /// Bore area A1.
+    pub bore_area_m2: f64,
+    /// Rod area A_r = A1 - A2.
+    pub rod_area_m2: f64,
+    /// Annulus area A2.
+    pub annulus_area_m2: f64,
+    /// Static absolute pressure p_s.
+    pub static_pressure_pa: f64,
+    /// Static gas volume V_s.
+    pub static_gas_volume_m3: f64,
+    /// Static compression from full extension x_s.
+    pub static_compression_m: f64,
+    /// Series volume compliance c = V10/K + 7.8 δ V_s.
+    pub oil_compliance_m3_per_pa: f64,
+    /// Polytropic index γ.
+    pub gamma: f64,
+    /// Stroke.
+    pub stroke_m: f64,
+    /// Extension (rebound) flow term n C A_z.
+    pub rebound_flow_area_m2: f64,
+    /// Compression flow term n (C A_z + C A_d).
+    pub compression_flow_area_m2: f64,
+    /// Oil density.
+    pub rho_kg_per_m3: f64,
+    /// Friction data (F_j, F_d, v_s, v_r, c).
+    pub friction: [f64; 5],
+}
+
+impl Strut {
+    /// The strut carrying `load_n` statically (the rod load, i.e. m g of the sprung mass).
+    pub fn new(v: &Vehicle, d: &Design, load_n: f64) -> Result<Self, SimError> {
+        let a1 = PI / 4.0 * v.cylinder_bore_m.powi(2);
+        let ar = PI / 4.0 * v.rod_diameter_m.powi(2);
+        if ar >= a1 {
+            return Err(SimError::OutOfRange {
+                name: "rod_diameter_m".into(),
+                value: v.rod_diameter_m,
+                min: 0.0,
+                max: v.cylinder_bore_m,
+            });
+        }
+        let a2 = a1 - ar;
+        let p_s = ATMOSPHERIC_PA + load_n / ar;
+        let p_pre = ATMOSPHERIC_PA + d.precharge_pressure_pa;
+        if p_pre >= p_s {
+            // The charge lifts the load: the strut sits on its extension stop.
+            return Err(SimError::OutOfRange {
+                name: "precharge_pressure_pa".into(),
+                value: d.precharge_pressure_pa,
+                min: 0.0,
+                max: p_s - ATMOSPHERIC_PA,
+            });
+        }
+        let v_s = d.accumulator_volume_m3 * p_pre / p_s;
+        let oil_volume = a1 * v.cylinder_stroke_m;
+        let c = oil_volume / v.oil_bulk_modulus_pa + 7.8 * v.gas_solubility_per_pa * v_s;
+        let x_s = (d.accumulator_volume_m3 - v_s + c * (p_s - p_pre)) / ar;
+        if x_s >= v.cylinder_stroke_m {
+            return Err(SimError::OutOfRange {
+                name: "accumulator_volume_m3".into(),
+                value: d.accumulator_volume_m3,
+                min: d.accumulator_volume_m3 * x_s / v.cylinder_stroke_m,
+                max: f64::INFINITY,
+            });
+        }
+        let n = d.number_of_holes.round().max(1.0);
+        let az = PI / 4.0 * d.damping_hole_diameter_m.powi(2);
+        let ad = PI / 4.0 * v.check_valve_diameter_m.powi(2);
+        let cf = v.flow_coefficient;
+        Ok(Self {
+            bore_area_m2: a1,
+            rod_area_m2: ar,
+            annulus_area_m2: a2,
+            static_pressure_pa: p_s,
+            static_gas_volume_m3: v_s,
+            static_compression_m: x_s,
+            oil_compliance_m3_per_pa: c,
+            gamma: v.polytropic_index,
+            stroke_m: v.cylinder_stroke_m,
+            rebound_flow_area_m2: n * cf * az,
+            compression_flow_area_m2: n * cf * (az + ad),
+            rho_kg_per_m3: v.oil_density_kg_per_m3,
+            friction: [
+                v.static_friction_n,
+                v.kinetic_friction_n,
+                v.friction_transition_speed_m_per_s,
+                v.friction_regularisation_speed_m_per_s,
+                v.viscous_friction_n_s_per_m,
+            ],
+        })
+    }
+
+    /// Chamber I (gas) pressure at compression `x_m` from static: eqs. 9-10 solved by Newton
+    /// from `guess_pa`. `None` when the gas would be squeezed to nothing.
+    pub fn gas_pressure_pa(&self, x_m: f64, guess_pa: f64) -> Option<f64> {
+        let (ps, vs, c, g) = (
+            self.static_pressure_pa,
+            self.static_gas_volume_m3,
+            self.oil_compliance_m3_per_pa,
+            self.gamma,
+        );
+        // h(p) = V_s (p_s/p)^{1/γ} - (V_s - A_r x + c (p - p_s)), decreasing and convex in p,
+        // so Newton from the left of the root (or any point) converges monotonically after one step.
+        let base = vs - self.rod_area_m2 * x_m;
+        let mut p = if guess_pa.is_finite() && guess_pa > 0.0 {
+            guess_pa
+        } else {
+            ps
+        };
+        for _ in 0..50 {
+            let vg = vs * (ps / p).powf(1.0 / g);
+            let h = vg - base - c * (p - ps);
+            let dh = -vg / (g * p) - c;
+            let next = p - h / dh;
+            let next = if next <= 0.0 { 0.5 * p } else { next };
+            if (next - p).abs() <= 1e-12 * p {
+                return Some(next);
+            }
+            p = next;
+        }
+        (p.is_finite() && p > 0.0).then_some(p)
+    }
+
+    /// Gas-spring stiffness dF_k/dx at compression `x_m` (eq. 15 in closed form).
+    pub fn gas_stiffness_n_per_m(&self, x_m: f64) -> f64 {
+        let p = self
+            .gas_pressure_pa(x_m, self.static_pressure_pa)
+            .unwrap_or(f64::NAN);
+        let vg = self.static_gas_volume_m3 * (self.static_pressure_pa / p).powf(1.0 / self.gamma);
+        self.rod_area_m2.powi(2) / (vg / (self.gamma * p) + self.oil_compliance_m3_per_pa)
+    }
+
+    /// Orifice pressure drop p1 - p2 for the flow `q` from chamber I to II (eqs. 4, 7).
+    pub fn orifice_drop_pa(&self, q_m3_per_s: f64) -> f64 {
+        let area = if q_m3_per_s > 0.0 {
+            self.compression_flow_area_m2
+        } else {
+            self.rebound_flow_area_m2
+        };
+        self.rho_kg_per_m3 * q_m3_per_s * q_m3_per_s.abs() / (2.0 * area * area)
+    }
+
+    /// Flow through the orifices for a drop `dp` (inverse of [`Self::orifice_drop_pa`]).
+    pub fn orifice_flow_m3_per_s(&self, dp_pa: f64) -> f64 {
+        let area = if dp_pa > 0.0 {
+            self.compression_flow_area_m2
+        } else {
+            self.rebound_flow_area_m2
+        };
+        dp_pa.signum() * area * (2.0 * dp_pa.abs() / self.rho_kg_per_m3).sqrt()
+    }
+
+    /// Friction force of eq. 2, opposing the compression speed `xd` (positive resists compression).
+    pub fn friction_n(&self, xd: f64) -> f64 {
+        let [fj, fd, vs, vr, cv] = self.friction;
+        let level = if fj > 0.0 {
+            (1.0 - (fj - fd) / fj * xd.abs().min(vs) / vs) * fj
+        } else {
+            0.0
+        };
+        level * (xd / vr).tanh() + cv * xd
+    }
+
+    /// End-stop force beyond full extension or full compression (pushes back into the stroke).
+    pub fn end_stop_n(&self, x_m: f64) -> f64 {
+        let travel = self.static_compression_m + x_m;
+        if travel < 0.0 {
+            END_STOP_N_PER_M * travel
+        } else if travel > self.stroke_m {
+            END_STOP_N_PER_M * (travel - self.stroke_m)
+        } else {
+            0.0
+        }
+    }
+
+    /// Static rod force (the load carried): (p_s - p_atm) A_r.
+    pub fn static_force_n(&self) -> f64 {
+        (self.static_pressure_pa - ATMOSPHERIC_PA) * self.rod_area_m2
+    }
+
+    /// Rod force at compression `x_m` and speed `xd` with the reduced (incompressible-annulus)
+    /// law; `p1_guess` carries the last gas pressure for Newton. Returns (force, p1).
+    pub fn rod_force_n(&self, x_m: f64, xd: f64, p1_guess: f64) -> Option<(f64, f64)> {
+        let p1 = self.gas_pressure_pa(x_m, p1_guess)?;
+        let q = self.annulus_area_m2 * xd;
+        let p2 = (p1 - self.orifice_drop_pa(q)).max(VAPOUR_PA);
+        let f =
+            p1 * self.bore_area_m2 - p2 * self.annulus_area_m2 - ATMOSPHERIC_PA * self.rod_area_m2
+                + self.friction_n(xd)
+                + self.end_stop_n(x_m);
+        Some((f, p1))
+    }
+}
+
+/// Which sprung mass the strut carries.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum LoadCase {
+    /// 4430 kg (Table 1).
+    NoLoad,
+    /// 9430 kg (Table 1).
+    FullLoad,
+}
+
+impl LoadCase {
+    /// The sprung mass of this case.
+    pub fn sprung_mass_kg(self, v: &Vehicle) -> f64 {
+        match self {
+            Self::NoLoad => v.no_load_sprung_mass_kg,
+            Self::FullLoad => v.full_load_sprung_mass_kg,
+        }
+    }
+
+    /// The paper's five hole diameters for this case (Tables 4 and 5), whose means normalise eq. 17.
+    pub fn paper_hole_diameters_m(self) -> [f64; 5] {
+        match self {
+            Self::NoLoad => [0.0067, 0.0065, 0.0062, 0.0060, 0.0056],
+            Self::FullLoad => [0.0062, 0.0056, 0.0053, 0.0050, 0.0045],
+        }
+    }
+}
+
+/// Time histories of a road-step run on the output grid `k·time_step_s`.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct StepRun {
+    /// Sample times.
+    pub times_s: Vec<f64>,
+    /// Sprung-mass vertical speed (from static).
+    pub sprung_speed_m_per_s: Vec<f64>,
+    /// Sprung-mass vertical acceleration.
+    pub sprung_acceleration_m_per_s2: Vec<f64>,
+    /// Strut compression from static.
+    pub compression_m: Vec<f64>,
+    /// Rod force minus its static value.
+    pub rod_force_n: Vec<f64>,
+    /// Unsprung-mass vertical displacement (from static).
+    pub unsprung_displacement_m: Vec<f64>,
+    /// Unsprung-mass vertical speed.
+    pub unsprung_speed_m_per_s: Vec<f64>,
+    /// The strut's static state.
+    pub strut: Option<Strut>,
+}
+
+/// State: z_s, ż_s, z_u, ż_u (from static equilibrium).
+pub const STATES: usize = 4;
+
+/// Quarter car under a road elevation step of `height_m` at t = 0 (ideal step on the tyre
+/// spring; the tyre damper sees ż_r = 0, i.e. the step's impulse on it is dropped).
+pub fn road_step(
+    v: &Vehicle,
+    d: &Design,
+    load: LoadCase,
+    height_m: f64,
+) -> Result<StepRun, SimError> {
+    quarter_car(v, d, load, height_m, [0.0; STATES])
+}
+
+/// Quarter car from `initial` = (z_s, ż_s, z_u, ż_u) relative to static equilibrium, with the
+/// road held at `height_m` from t = 0.
+pub fn quarter_car(
+    v: &Vehicle,
+    d: &Design,
+    load: LoadCase,
+    height_m: f64,
+    initial: [f64; STATES],
+) -> Result<StepRun, SimError> {
+    let ms = load.sprung_mass_kg(v);
+    let mu = v.unsprung_mass_kg;
+    let strut = Strut::new(v, d, ms * GRAVITY_M_PER_S2)?;
+    let f0 = strut.static_force_n();
+    let tyre_static = (ms + mu) * GRAVITY_M_PER_S2;
+    let p1 = std::cell::Cell::new(strut.static_pressure_pa);
+    let failed = std::cell::Cell::new(false);
+    let accel = |y: &[f64], dy: &mut [f64]| -> f64 {
+        let x = y[2] - y[0];
+        let xd = y[3] - y[1];
+        let f = match strut.rod_force_n(x, xd, p1.get()) {
+            Some((f, p)) => {
+                p1.set(p);
+                f
+            }
+            None => {
+                failed.set(true);
+                f0
+            }
+        };
+        let tyre = (v.tyre_stiffness_n_per_m * (height_m - y[2]) - v.tyre_damping_n_s_per_m * y[3]
+            + tyre_static)
+            .max(0.0);
+        dy[0] = y[1];
+        dy[1] = (f - f0) / ms;
+        dy[2] = y[3];
+        dy[3] = (-f + tyre - mu * GRAVITY_M_PER_S2) / mu;
+        f - f0
+    };
+    let rhs = |_t: f64, y: &[f64], dy: &mut [f64]| {
+        accel(y, dy);
+    };
+    let dt = v.time_step_s;
+    let steps = (v.duration_s / dt).round() as usize;
+    let mut run = StepRun {
+        strut: Some(strut),
+        ..StepRun::default()
+    };
+    let mut y = initial;
+    let mut dy = [0.0; STATES];
+    let mut k = rk4_scratch(STATES);
+    for i in 0..=steps {
+        let t = i as f64 * dt;
+        if y.iter().any(|s| !s.is_finite()) || failed.get() {
+            return Err(SimError::Diverged { t_s: t });
+        }
+        let f = accel(&y, &mut dy);
+        run.times_s.push(t);
+        run.sprung_speed_m_per_s.push(y[1]);
+        run.sprung_acceleration_m_per_s2.push(dy[1]);
+        run.compression_m.push(y[2] - y[0]);
+        run.rod_force_n.push(f);
+        run.unsprung_displacement_m.push(y[2]);
+        run.unsprung_speed_m_per_s.push(y[3]);
+        if i < steps {
+            rk4_step(&rhs, t, dt, &mut y, &mut k);
+        }
+    }
+    Ok(run)
+}
+
+/// Paper 004's "setting time": the time from the step after which the speed stays below
+/// `1 - fraction` of its peak magnitude (fraction 0.9: "the piston speed decreases by 90 % from
+/// the peak speed"). `None` if it never falls that far within the record.
+/// Local until the shared `analysis::settling_time_peak_decay` lands on main.
+fn settling_time_peak_decay(times_s: &[f64], speed: &[f64], fraction: f64) -> Option<f64> {
+    let peak = speed.iter().fold(0.0f64, |m, s| m.max(s.abs()));
+    if peak == 0.0 {
+        return Some(0.0);
+    }
+    let limit = (1.0 - fraction) * peak;
+    let last = speed.iter().rposition(|s| s.abs() >= limit)?;
+    if last + 1 >= speed.len() {
+        return None;
+    }
+    Some(times_s[last + 1] - times_s[0])
+}
+
+/// Step-run metrics: setting time, peak |z̈_s|, rms of z̈_s.
+pub fn step_metrics(run: &StepRun, dt_s: f64) -> Result<[f64; 3], SimError> {
+    let settle = settling_time_peak_decay(&run.times_s, &run.sprung_speed_m_per_s, 0.9)
+        .unwrap_or(*run.times_s.last().unwrap_or(&0.0));
+    let peak = run
+        .sprung_acceleration_m_per_s2
+        .iter()
+        .fold(0.0f64, |m, a| m.max(a.abs()));
+    let weighted = acceleration_rms(&run.sprung_acceleration_m_per_s2, dt_s)?;
+    Ok([settle, peak, weighted])
+}
+
+/// RMS over the run (to become the ISO 2631-1 Wk-weighted rms once `iso2631::weighted` lands).
+fn acceleration_rms(a: &[f64], dt_s: f64) -> Result<f64, SimError> {
+    Ok(crate::core::sim::signal::rms_time(a, dt_s))
+}
+
+/// The Table 3 weight pairs (B on setting time, C on peak acceleration).
+pub const WEIGHT_PAIRS: [(f64, f64); 5] =
+    [(0.3, 0.7), (0.4, 0.6), (0.5, 0.5), (0.6, 0.4), (0.7, 0.3)];
+
+/// Eq. 17 for one design: s = B T/T̄ + C a/ā, with T̄, ā the means over the compared designs.
+pub fn comprehensive_index(
+    setting_time_s: f64,
+    peak_acceleration_m_per_s2: f64,
+    mean_setting_time_s: f64,
+    mean_peak_acceleration_m_per_s2: f64,
+    weights: (f64, f64),
+) -> f64 {
+    weights.0 * setting_time_s / mean_setting_time_s
+        + weights.1 * peak_acceleration_m_per_s2 / mean_peak_acceleration_m_per_s2
+}
+
+/// A Table 2 displacement signal: (amplitude, frequency).
+/// Table 2 as extracted shows 2.7 mm only on row 2; the text lists amplitudes 2.7, 6 and 15 mm
+/// and frequencies 1, 2.5 and 4.5 Hz, so rows 1-3 share the merged 2.7 mm cell.
+pub const TABLE2_SIGNALS: [(f64, f64); 5] = [
+    (0.0027, 1.0),
+    (0.0027, 2.5),
+    (0.0027, 4.5),
+    (0.006, 1.0),
+    (0.015, 1.0),
+];
+
+/// Rod force (minus static) and displacement over the last of `cycles` periods of
+/// x = A sin(2π f t) imposed about the static position (the paper's bench, Fig. 6).
+pub fn bench_loop(
+    v: &Vehicle,
+    d: &Design,
+    load: LoadCase,
+    amplitude_m: f64,
+    frequency_hz: f64,
+    cycles: usize,
+) -> Result<(Vec<f64>, Vec<f64>), SimError> {
+    let strut = Strut::new(v, d, load.sprung_mass_kg(v) * GRAVITY_M_PER_S2)?;
+    let f0 = strut.static_force_n();
+    let per_cycle = 1000usize;
+    let w = 2.0 * PI * frequency_hz;
+    let mut p1 = strut.static_pressure_pa;
+    let mut xs = Vec::with_capacity(per_cycle + 1);
+    let mut fs = Vec::with_capacity(per_cycle + 1);
+    for i in 0..=per_cycle {
+        let t = ((cycles.max(1) - 1) as f64 + i as f64 / per_cycle as f64) / frequency_hz;
+        let x = amplitude_m * (w * t).sin();
+        let xd = amplitude_m * w * (w * t).cos();
+        let (f, p) = strut
+            .rod_force_n(x, xd, p1)
+            .ok_or(SimError::Diverged { t_s: t })?;
+        p1 = p;
+        xs.push(x);
+        fs.push(f - f0);
+    }
+    Ok((xs, fs))
+}
+
+/// Loop metrics: max and min force (relative to static) and the energy dissipated per cycle ∮F dx.
+pub fn loop_metrics(x: &[f64], f: &[f64]) -> [f64; 3] {
+    let max = f.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    let min = f.iter().copied().fold(f64::INFINITY, f64::min);
+    let work: f64 = x
+        .windows(2)
+        .zip(f.windows(2))
+        .map(|(xw, fw)| 0.5 * (fw[0] + fw[1]) * (xw[1] - xw[0]))
+        .sum();
+    [max, min, work]
+}
+
+/// The model as the registry serves it.
+#[derive(Debug)]
+pub struct QuarterCarHp {
+    info: ModelInfo,
+}
+
+impl Default for QuarterCarHp {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+const LOAD_OPTIONS: [&str; 2] = ["no-load", "full-load"];
+const SIGNAL_OPTIONS: [&str; 5] = [
+    "1: 2.7 mm, 1 Hz",
+    "2: 2.7 mm, 2.5 Hz",
+    "3: 2.7 mm, 4.5 Hz",
+    "4: 6 mm, 1 Hz",
+    "5: 15 mm, 1 Hz",
+];
+const INDEX_NAMES: [&str; 5] = [
+    "comprehensive_index_b30_c70",
+    "comprehensive_index_b40_c60",
+    "comprehensive_index_b50_c50",
+    "comprehensive_index_b60_c40",
+    "comprehensive_index_b70_c30",
+];
+
+const INDEX_DESCRIPTIONS: [&str; 5] = [
+    "eq. 17 with Table 3 weights B = 0.3 (setting time), C = 0.7 (peak acceleration), each normalised by its mean over the paper's five holes of this load case run with the sample's other parameters",
+    "eq. 17 with B = 0.4, C = 0.6 (normalised as comprehensive_index_b30_c70)",
+    "eq. 17 with B = 0.5, C = 0.5 (normalised as comprehensive_index_b30_c70)",
+    "eq. 17 with B = 0.6, C = 0.4 (normalised as comprehensive_index_b30_c70)",
+    "eq. 17 with B = 0.7, C = 0.3 (normalised as comprehensive_index_b30_c70)",
+];
+
+impl QuarterCarHp {
+    /// Builds the catalogue entry.
+    pub fn new() -> Self {
+        let p = |name, unit, description, lo, nominal, hi, min, max| ParamInfo {
+            name,
+            unit,
+            description,
+            default_low: lo,
+            default_high: hi,
+            nominal,
+            min_allowed: min,
+            max_allowed: max,
+        };
+        let d = |name, unit, description, default, min, max| VehicleDatum {
+            name,
+            unit,
+            description,
+            default,
+            min_allowed: min,
+            max_allowed: max,
+        };
+        let r = |name, unit, description| ResponseInfo {
+            name,
+            unit,
+            description,
+        };
+        let v = PAPER_VEHICLE;
+        let load_setting = SettingInfo {
+            name: "load_case",
+            unit: "",
+            description: "sprung mass carried: no-load 4430 kg or full-load 9430 kg (Table 1)",
+            kind: SettingKind::Choice {
+                options: LOAD_OPTIONS.to_vec(),
+                default: 0,
+            },
+        };
+        let mut step_responses = vec![
+            r(
+                "setting_time_s",
+                "s",
+                "paper 004 'setting time': time from the step until the sprung speed stays below 10 % of its peak",
+            ),
+            r(
+                "peak_vertical_acceleration_m_per_s2",
+                "m/s^2",
+                "peak |sprung vertical acceleration| after the step (paper: peak longitudinal acceleration)",
+            ),
+            r(
+                "rms_vertical_acceleration_m_per_s2",
+                "m/s^2",
+                "rms of the sprung acceleration over the run (unweighted: the ISO 2631-1 Wk filter of the shared iso2631 block is not on main yet)",
+            ),
+        ];
+        for (name, description) in INDEX_NAMES.iter().zip(INDEX_DESCRIPTIONS) {
+            step_responses.push(r(name, "1", description));
+        }
+        step_responses.push(r(
+            "max_strut_compression_m",
+            "m",
+            "largest strut compression from full extension during the run (stroke 0.8 m)",
+        ));
+        step_responses.push(r(
+            "static_strut_compression_m",
+            "m",
+            "strut compression from full extension at static equilibrium (isothermal charge)",
+        ));
+        let t = |response: &str, weight, sense| Term {
+            response: response.into(),
+            weight,
+            sense,
+        };
+        let info = ModelInfo {
+            name: "quarter-car-hp",
+            title: "Quarter of a 90 t mining truck on a single-chamber hydro-pneumatic strut (paper 004)",
+            source: "004_0a3b78b1ee6c9a0d: Research on Damping Hole Optimization of Hydro-Pneumatic Suspension for Mining Trucks under Variable Load Conditions",
+            parameters: vec![
+                p(
+                    "damping_hole_diameter_m",
+                    "m",
+                    "damping-hole diameter d_z (paper: 4.5-6.7 mm, Table 1 5.3 mm)",
+                    0.0045,
+                    0.0053,
+                    0.0067,
+                    0.001,
+                    0.02,
+                ),
+                p(
+                    "accumulator_volume_m3",
+                    "m^3",
+                    "accumulator gas volume at precharge (Table 1: 8 L)",
+                    0.006,
+                    0.008,
+                    0.010,
+                    0.001,
+                    0.05,
+                ),
+                p(
+                    "precharge_pressure_pa",
+                    "Pa",
+                    "accumulator precharge, gauge (Table 1: 1.8 MPa); below the no-load static pressure 2.46 MPa",
+                    1.5e6,
+                    1.8e6,
+                    2.2e6,
+                    1.0e5,
+                    2.0e7,
+                ),
+                p(
+                    "number_of_holes",
+                    "1",
+                    "number of damping holes, each with a check valve (Table 1: 2); rounded to a whole number",
+                    1.0,
+                    2.0,
+                    4.0,
+                    1.0,
+                    8.0,
+                ),
+            ],
+            vehicle: vec![
+                d(
+                    "no_load_sprung_mass_kg",
+                    "kg",
+                    "1/4 front sprung mass, no load (Table 1)",
+                    v.no_load_sprung_mass_kg,
+                    1.0,
+                    1e6,
+                ),
+                d(
+                    "full_load_sprung_mass_kg",
+                    "kg",
+                    "1/4 front sprung mass, full load (Table 1)",
+                    v.full_load_sprung_mass_kg,
+                    1.0,
+                    1e6,
+                ),
+                d(
+                    "unsprung_mass_kg",
+                    "kg",
+                    "unsprung mass: wheel, tyre, hub, cylinder (not in the paper; estimate)",
+                    v.unsprung_mass_kg,
+                    1.0,
+                    1e5,
+                ),
+                d(
+                    "tyre_stiffness_n_per_m",
+                    "N/m",
+                    "tyre radial stiffness (not in the paper; physics.md 5.3: 1.2-2.5 MN/m)",
+                    v.tyre_stiffness_n_per_m,
+                    1e3,
+                    1e9,
+                ),
+                d(
+                    "tyre_damping_n_s_per_m",
+                    "N s/m",
+                    "tyre damping (physics.md 5.3: zeta 0.05 on the unsprung mass)",
+                    v.tyre_damping_n_s_per_m,
+                    0.0,
+                    1e7,
+                ),
+                d(
+                    "cylinder_bore_m",
+                    "m",
+                    "cylinder bore (Table 1: 180 mm)",
+                    v.cylinder_bore_m,
+                    0.01,
+                    1.0,
+                ),
+                d(
+                    "rod_diameter_m",
+                    "m",
+                    "rod diameter (Table 1: 150 mm)",
+                    v.rod_diameter_m,
+                    0.005,
+                    1.0,
+                ),
+                d(
+                    "cylinder_stroke_m",
+                    "m",
+                    "cylinder stroke (Table 1: 800 mm)",
+                    v.cylinder_stroke_m,
+                    0.01,
+                    5.0,
+                ),
+                d(
+                    "oil_density_kg_per_m3",
+                    "kg/m^3",
+                    "oil density (Table 1)",
+                    v.oil_density_kg_per_m3,
+                    500.0,
+                    1500.0,
+                ),
+                d(
+                    "oil_bulk_modulus_pa",
+                    "Pa",
+                    "oil bulk modulus K (Table 1: 1000 MPa)",
+                    v.oil_bulk_modulus_pa,
+                    1e7,
+                    1e11,
+                ),
+                d(
+                    "flow_coefficient",
+                    "1",
+                    "flow coefficient of holes and check valves (Table 1)",
+                    v.flow_coefficient,
+                    0.1,
+                    1.0,
+                ),
+                d(
+                    "check_valve_diameter_m",
+                    "m",
+                    "flow diameter of each check valve (not in the paper; assumed = Table 1's hole)",
+                    v.check_valve_diameter_m,
+                    0.0,
+                    0.05,
+                ),
+                d(
+                    "kinetic_friction_n",
+                    "N",
+                    "kinetic friction F_d (Table 1)",
+                    v.kinetic_friction_n,
+                    0.0,
+                    1e6,
+                ),
+                d(
+                    "static_friction_n",
+                    "N",
+                    "static friction F_j of eq. 2 (not in the paper; = F_d)",
+                    v.static_friction_n,
+                    0.0,
+                    1e6,
+                ),
+                d(
+                    "friction_transition_speed_m_per_s",
+                    "m/s",
+                    "speed v_s of eq. 2 at which kinetic friction is reached (not in the paper)",
+                    v.friction_transition_speed_m_per_s,
+                    1e-5,
+                    10.0,
+                ),
+                d(
+                    "friction_regularisation_speed_m_per_s",
+                    "m/s",
+                    "speed below which sign(x') is linear (numerical regularisation)",
+                    v.friction_regularisation_speed_m_per_s,
+                    1e-4,
+                    1.0,
+                ),
+                d(
+                    "viscous_friction_n_s_per_m",
+                    "N s/m",
+                    "viscous coefficient c of eq. 2 (not in the paper; 0)",
+                    v.viscous_friction_n_s_per_m,
+                    0.0,
+                    1e7,
+                ),
+                d(
+                    "polytropic_index",
+                    "1",
+                    "polytropic index of the dynamic gas process (paper: adiabatic 1.4)",
+                    v.polytropic_index,
+                    1.0,
+                    1.67,
+                ),
+                d(
+                    "gas_solubility_per_pa",
+                    "1/Pa",
+                    "gas solubility delta of eq. 8 (not in the paper; 0)",
+                    v.gas_solubility_per_pa,
+                    0.0,
+                    1e-6,
+                ),
+                d(
+                    "time_step_s",
+                    "s",
+                    "RK4 and output step (paper: 1 ms)",
+                    v.time_step_s,
+                    1e-5,
+                    0.002,
+                ),
+                d(
+                    "duration_s",
+                    "s",
+                    "simulated time after the step",
+                    v.duration_s,
+                    0.5,
+                    60.0,
+                ),
+            ],
+            scenarios: vec![
+                ScenarioInfo {
+                    name: "road-step",
+                    description: "quarter car at static equilibrium, road elevation step at t = 0 (paper 004 section 4); setting time, peak and rms acceleration, eq. 17 for the Table 3 weights",
+                    settings: vec![
+                        load_setting.clone(),
+                        SettingInfo {
+                            name: "step_height_m",
+                            unit: "m",
+                            description: "height of the road step (not in the paper; default 0.02 m, which puts the full-load peak accelerations in Table 5's range)",
+                            kind: SettingKind::Number {
+                                default: DEFAULT_STEP_M,
+                                min_allowed: 0.001,
+                                max_allowed: 0.3,
+                            },
+                        },
+                    ],
+                    responses: step_responses,
+                    default_objectives: Objectives {
+                        handling: vec![t("setting_time_s", 1.0, Sense::Minimize)],
+                        comfort: vec![t(
+                            "peak_vertical_acceleration_m_per_s2",
+                            1.0,
+                            Sense::Minimize,
+                        )],
+                    },
+                },
+                ScenarioInfo {
+                    name: "sine-displacement",
+                    description: "strut on the paper's bench: sinusoidal rod displacement of Table 2 about the static position; force-displacement loop of Fig. 6 (trace rod_force_vs_displacement)",
+                    settings: vec![
+                        SettingInfo {
+                            name: "signal",
+                            unit: "",
+                            description: "Table 2 displacement signal (amplitude, frequency)",
+                            kind: SettingKind::Choice {
+                                options: SIGNAL_OPTIONS.to_vec(),
+                                default: 0,
+                            },
+                        },
+                        load_setting,
+                    ],
+                    responses: vec![
+                        r(
+                            "max_rod_force_n",
+                            "N",
+                            "largest rod force relative to the static force over a cycle (Fig. 6)",
+                        ),
+                        r(
+                            "min_rod_force_n",
+                            "N",
+                            "smallest rod force relative to the static force over a cycle",
+                        ),
+                        r(
+                            "dissipated_energy_per_cycle_j",
+                            "J",
+                            "area of the force-displacement loop (energy dissipated per cycle)",
+                        ),
+                    ],
+                    default_objectives: Objectives {
+                        handling: vec![t("dissipated_energy_per_cycle_j", 1.0, Sense::Maximize)],
+                        comfort: vec![t("max_rod_force_n", 1.0, Sense::Minimize)],
+                    },
+                },
+            ],
+        };
+        Self { info }
+    }
+
+    fn inputs(
+        &self,
+        run: &ScenarioRun,
+        params: &[f64],
+        vehicle: &[f64],
+    ) -> Result<(Vehicle, Design), SimError> {
+        check_run(&self.info, run)?;
+        check_inputs(&self.info, params, vehicle)?;
+        let v = Vehicle::from_slice(vehicle);
+        let d = Design {
+            damping_hole_diameter_m: params[0],
+            accumulator_volume_m3: params[1],
+            precharge_pressure_pa: params[2],
+            number_of_holes: params[3],
+        };
+        if v.rod_diameter_m >= v.cylinder_bore_m {
+            return Err(SimError::OutOfRange {
+                name: "rod_diameter_m".into(),
+                value: v.rod_diameter_m,
+                min: 0.0,
+                max: v.cylinder_bore_m,
+            });
+        }
+        Ok((v, d))
+    }
+}
+
+impl Vehicle {
+    fn from_slice(x: &[f64]) -> Self {
+        Self {
+            no_load_sprung_mass_kg: x[0],
+            full_load_sprung_mass_kg: x[1],
+            unsprung_mass_kg: x[2],
+            tyre_stiffness_n_per_m: x[3],
+            tyre_damping_n_s_per_m: x[4],
+            cylinder_bore_m: x[5],
+            rod_diameter_m: x[6],
+            cylinder_stroke_m: x[7],
+            oil_density_kg_per_m3: x[8],
+            oil_bulk_modulus_pa: x[9],
+            flow_coefficient: x[10],
+            check_valve_diameter_m: x[11],
+            kinetic_friction_n: x[12],
+            static_friction_n: x[13],
+            friction_transition_speed_m_per_s: x[14],
+            friction_regularisation_speed_m_per_s: x[15],
+            viscous_friction_n_s_per_m: x[16],
+            polytropic_index: x[17],
+            gas_solubility_per_pa: x[18],
+            time_step_s: x[19],
+            duration_s: x[20],
+        }
+    }
+}
+
+fn load_case(index: usize) -> LoadCase {
+    if index == 0 {
+        LoadCase::NoLoad
+    } else {
+        LoadCase::FullLoad
+    }
+}
+
+/// The road-step responses, in the scenario's order.
+pub fn road_step_responses(
+    v: &Vehicle,
+    d: &Design,
+    load: LoadCase,
+    height_m: f64,
+) -> Result<Vec<f64>, SimError> {
+    let run = road_step(v, d, load, height_m)?;
+    let [settle, peak, weighted] = step_metrics(&run, v.time_step_s)?;
+    // Eq. 17's normalisation: the means over the designs the paper compares for this load case
+    // (Tables 4, 5), each run with this sample's other parameters.
+    let mut sum_t = 0.0;
+    let mut sum_a = 0.0;
+    for hole in load.paper_hole_diameters_m() {
+        let reference = Design {
+            damping_hole_diameter_m: hole,
+            ..*d
+        };
+        let m = step_metrics(&road_step(v, &reference, load, height_m)?, v.time_step_s)?;
+        sum_t += m[0];
+        sum_a += m[1];
+    }
+    let (mean_t, mean_a) = (sum_t / 5.0, sum_a / 5.0);
+    let mut out = vec![settle, peak, weighted];
+    out.extend(
+        WEIGHT_PAIRS
+            .iter()
+            .map(|&w| comprehensive_index(settle, peak, mean_t, mean_a, w)),
+    );
+    let strut = run.strut.expect("road_step sets the strut");
+    let max_compression = run
+        .compression_m
+        .iter()
+        .fold(f64::NEG_INFINITY, |m, &x| m.max(x));
+    out.push(strut.static_compression_m + max_compression);
+    out.push(strut.static_compression_m);
+    Ok(out)
+}
+
+impl Model for QuarterCarHp {
+    fn info(&self) -> &ModelInfo {
+        &self.info
+    }
+
+    fn simulate(
+        &self,
+        run: &ScenarioRun,
+        params: &[f64],
+        vehicle: &[f64],
+    ) -> Result<Vec<f64>, SimError> {
+        let (v, d) = self.inputs(run, params, vehicle)?;
+        match run.scenario {
+            0 => road_step_responses(
+                &v,
+                &d,
+                load_case(run.settings[0].choice()),
+                run.settings[1].number(),
+            ),
+            _ => {
+                let (a, f) = TABLE2_SIGNALS[run.settings[0].choice()];
+                let (x, force) = bench_loop(&v, &d, load_case(run.settings[1].choice()), a, f, 2)?;
+                Ok(loop_metrics(&x, &force).to_vec())
+            }
+        }
+    }
+
+    fn traces(
+        &self,
+        run: &ScenarioRun,
+        params: &[f64],
+        vehicle: &[f64],
+    ) -> Result<Vec<Trace>, SimError> {
+        let (v, d) = self.inputs(run, params, vehicle)?;
+        match run.scenario {
+            0 => {
+                let r = road_step(
+                    &v,
+                    &d,
+                    load_case(run.settings[0].choice()),
+                    run.settings[1].number(),
+                )?;
+                Ok(vec![
+                    Trace {
+                        name: "sprung_speed".into(),
+                        x_label: "time [s]".into(),
+                        y_label: "sprung vertical speed [m/s]".into(),
+                        x: r.times_s.clone(),
+                        y: r.sprung_speed_m_per_s,
+                    },
+                    Trace {
+                        name: "sprung_acceleration".into(),
+                        x_label: "time [s]".into(),
+                        y_label: "sprung vertical acceleration [m/s^2]".into(),
+                        x: r.times_s,
+                        y: r.sprung_acceleration_m_per_s2,
+                    },
+                ])
+            }
+            _ => {
+                let (a, f) = TABLE2_SIGNALS[run.settings[0].choice()];
+                let (x, y) = bench_loop(&v, &d, load_case(run.settings[1].choice()), a, f, 2)?;
+                Ok(vec![Trace {
+                    name: "rod_force_vs_displacement".into(),
+                    x_label: "rod displacement from static [m]".into(),
+                    y_label: "rod force relative to static [N]".into(),
+                    x,
+                    y,
+                }])
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn strut(load: LoadCase, v: &Vehicle, d: &Design) -> Strut {
+        Strut::new(v, d, load.sprung_mass_kg(v) * GRAVITY_M_PER_S2).unwrap()
+    }
+
+    /// Vehicle without dissipation other than the orifices (for the energy balance).
+    fn frictionless() -> Vehicle {
+        Vehicle {
+            kinetic_friction_n: 0.0,
+            static_friction_n: 0.0,
+            tyre_damping_n_s_per_m: 0.0,
+            ..PAPER_VEHICLE
+        }
+    }
+
+    #[test]
+    fn static_state_carries_the_load_at_the_isothermal_charge_volume() {
+        for load in [LoadCase::NoLoad, LoadCase::FullLoad] {
+            let v = PAPER_VEHICLE;
+            let s = strut(load, &v, &PAPER_DESIGN);
+            let mg = load.sprung_mass_kg(&v) * GRAVITY_M_PER_S2;
+            // (p_s - p_atm) A_r = m g; Boyle: p_s V_s = p_pre V_acc (absolute pressures).
+            assert!((s.static_force_n() / mg - 1.0).abs() < 1e-12);
+            let p_pre = ATMOSPHERIC_PA + PAPER_DESIGN.precharge_pressure_pa;
+            assert!(
+                (s.static_pressure_pa * s.static_gas_volume_m3
+                    / (p_pre * PAPER_DESIGN.accumulator_volume_m3)
+                    - 1.0)
+                    .abs()
+                    < 1e-12
+            );
+            // At rest at x = 0 the rod force is the static force and the gas pressure p_s.
+            let (f, p1) = s.rod_force_n(0.0, 0.0, 2.0 * s.static_pressure_pa).unwrap();
+            assert!((p1 / s.static_pressure_pa - 1.0).abs() < 1e-10);
+            assert!((f / mg - 1.0).abs() < 1e-9);
+        }
+        // No-load static pressure 2.46 MPa gauge (= 4430 kg g / A_r, A_r = π 0.15²/4), compression
+        // ≈ V_acc (1 - p_pre/p_s)/A_r = 116.4 mm plus 0.8 mm of oil compression (by hand).
+        let s = strut(LoadCase::NoLoad, &PAPER_VEHICLE, &PAPER_DESIGN);
+        assert!(((s.static_pressure_pa - ATMOSPHERIC_PA) / 2.4584e6 - 1.0).abs() < 1e-3);
+        assert!(
+            (s.static_compression_m - 0.1172).abs() < 5e-4,
+            "{}",
+            s.static_compression_m
+        );
+    }
+
+    #[test]
+    fn a_quarter_car_left_at_static_equilibrium_stays_there() {
+        let r = quarter_car(
+            &PAPER_VEHICLE,
+            &PAPER_DESIGN,
+            LoadCase::FullLoad,
+            0.0,
+            [0.0; STATES],
+        )
+        .unwrap();
+        let drift = r
+            .compression_m
+            .iter()
+            .chain(&r.sprung_acceleration_m_per_s2)
+            .fold(0.0f64, |m, x| m.max(x.abs()));
+        // Newton solves p1 to 1e-12 relative: forces balance to ~1e-12 of the load.
+        assert!(drift < 1e-8, "drift {drift}");
+    }
+
+    #[test]
+    fn gas_stiffness_matches_eq15_closed_form_and_the_force_derivative() {
+        // Eq. 15 with the oil compliance negligible (K = 1e11, δ = 0):
+        // k(x) = γ p_s V_s^γ A_r² / (V_s - A_r x)^(γ+1).
+        let v = Vehicle {
+            oil_bulk_modulus_pa: 1e11,
+            ..PAPER_VEHICLE
+        };
+        for load in [LoadCase::NoLoad, LoadCase::FullLoad] {
+            let s = strut(load, &v, &PAPER_DESIGN);
+            for x in [-0.05, 0.0, 0.03] {
+                let g = s.gamma;
+                let closed = g
+                    * s.static_pressure_pa
+                    * s.static_gas_volume_m3.powf(g)
+                    * s.rod_area_m2.powi(2)
+                    / (s.static_gas_volume_m3 - s.rod_area_m2 * x).powf(g + 1.0);
+                let k = s.gas_stiffness_n_per_m(x);
+                // The residual oil compliance V10/K = 2e-13 m³/Pa against the gas's V/(γp)
+                // (≥ 2.5e-10 at 30 mm full load): up to 1.3e-3 relative.
+                assert!((k / closed - 1.0).abs() < 3e-3, "x {x}: {k} vs {closed}");
+                let h = 1e-5;
+                let fd = (s.rod_force_n(x + h, 0.0, s.static_pressure_pa).unwrap().0
+                    - s.rod_force_n(x - h, 0.0, s.static_pressure_pa).unwrap().0)
+                    / (2.0 * h);
+                // Central difference: error ~ h² k''/6, below 1e-7 relative here.
+                assert!((fd / k - 1.0).abs() < 1e-6, "x {x}: {fd} vs {k}");
+            }
+        }
+        // With K = 1 GPa the series compliance softens the spring: k = A_r²/(V/(γp) + V10/K).
+        let s = strut(LoadCase::NoLoad, &PAPER_VEHICLE, &PAPER_DESIGN);
+        let gas_only =
+            s.rod_area_m2.powi(2) * s.gamma * s.static_pressure_pa / s.static_gas_volume_m3;
+        let series = 1.0 / (1.0 / gas_only + s.oil_compliance_m3_per_pa / s.rod_area_m2.powi(2));
+        assert!((s.gas_stiffness_n_per_m(0.0) / series - 1.0).abs() < 1e-9);
+    }
+
+    #[test]
+    fn orifice_law_is_quadratic_and_the_check_valve_softens_compression() {
+        let s = strut(LoadCase::NoLoad, &PAPER_VEHICLE, &PAPER_DESIGN);
+        let q = 1e-3;
+        assert!((s.orifice_drop_pa(2.0 * q) / s.orifice_drop_pa(q) - 4.0).abs() < 1e-12);
+        assert!((s.orifice_flow_m3_per_s(s.orifice_drop_pa(-q)) / -q - 1.0).abs() < 1e-12);
+        // Check valve of the hole's diameter: twice the area in compression, a quarter of the drop.
+        assert!((s.orifice_drop_pa(-q) / s.orifice_drop_pa(q) + 4.0).abs() < 1e-12);
+        // Δp = ρ Q² / (2 (n C A)²) by hand: 850 · 1e-6 / (2 · (2 · 0.62 · π 0.0053²/4)²).
+        let a = 2.0 * 0.62 * PI / 4.0 * 0.0053f64.powi(2);
+        assert!((s.orifice_drop_pa(-q) + 850.0 * q * q / (2.0 * a * a)).abs() < 1e-6);
+    }
+
+    #[test]
+    fn free_decay_loses_exactly_the_energy_the_orifices_dissipate() {
+        // No friction, no tyre damping: E = ½m_s ż_s² + ½m_u ż_u² + U_gas(x) + ½k_t z_u², and
+        // E(0) - E(T) = ∫ (F - F_k(x)) ẋ dt, with
+        // U_gas = (p V_g - p_s V_s)/(γ-1) + c (p² - p_s²)/2 - p_s A_r x.
+        let v = Vehicle {
+            time_step_s: 1e-4,
+            duration_s: 3.0,
+            ..frictionless()
+        };
+        let load = LoadCase::NoLoad;
+        let s = strut(load, &v, &PAPER_DESIGN);
+        let ms = load.sprung_mass_kg(&v);
+        let r = quarter_car(&v, &PAPER_DESIGN, load, 0.0, [0.04, 0.0, 0.0, 0.0]).unwrap();
+        let energy = |i: usize| {
+            let x = r.compression_m[i];
+            let p = s.gas_pressure_pa(x, s.static_pressure_pa).unwrap();
+            let vg = s.static_gas_volume_m3 * (s.static_pressure_pa / p).powf(1.0 / s.gamma);
+            let c = s.oil_compliance_m3_per_pa;
+            let u = (p * vg - s.static_pressure_pa * s.static_gas_volume_m3) / (s.gamma - 1.0)
+                + 0.5 * c * (p * p - s.static_pressure_pa.powi(2))
+                - s.static_pressure_pa * s.rod_area_m2 * x;
+            0.5 * ms * r.sprung_speed_m_per_s[i].powi(2)
+                + 0.5 * v.unsprung_mass_kg * r.unsprung_speed_m_per_s[i].powi(2)
+                + u
+                + 0.5 * v.tyre_stiffness_n_per_m * r.unsprung_displacement_m[i].powi(2)
+        };
+        let power: Vec<f64> = (0..r.times_s.len())
+            .map(|i| {
+                let x = r.compression_m[i];
+                let xd = r.unsprung_speed_m_per_s[i] - r.sprung_speed_m_per_s[i];
+                let elastic =
+                    s.rod_force_n(x, 0.0, s.static_pressure_pa).unwrap().0 - s.static_force_n();
+                (r.rod_force_n[i] - elastic) * xd
+            })
+            .collect();
+        let dissipated: f64 = power
+            .windows(2)
+            .map(|w| 0.5 * (w[0] + w[1]) * v.time_step_s)
+            .sum();
+        let e0 = energy(0);
+        let lost = e0 - energy(r.times_s.len() - 1);
+        assert!(
+            lost > 0.5 * e0,
+            "the orifices must take most of it: {lost} of {e0}"
+        );
+        // Trapezoid rule at 0.1 ms on a power with kinks at the check valve's switching.
+        assert!(
+            (dissipated / lost - 1.0).abs() < 1e-3,
+            "{dissipated} vs {lost}"
+        );
+    }
+
+    #[test]
+    fn halving_the_step_from_1ms_barely_moves_the_responses() {
+        let run = |dt: f64| {
+            road_step_responses(
+                &Vehicle {
+                    time_step_s: dt,
+                    ..PAPER_VEHICLE
+                },
+                &PAPER_DESIGN,
+                LoadCase::FullLoad,
+                DEFAULT_STEP_M,
+            )
+            .unwrap()
+        };
+        let (r1, r2) = (run(1e-3), run(5e-4));
+        // Setting time is read on the output grid: it can move by about one step (1 ms).
+        assert!((r1[0] - r2[0]).abs() <= 2.5e-3, "{} vs {}", r1[0], r2[0]);
+        for k in 1..r1.len() {
+            let rel = (r1[k] - r2[k]).abs() / r2[k].abs();
+            assert!(rel < 1e-2, "response {k}: {} vs {} ({rel})", r1[k], r2[k]);
+        }
+    }
+
+    #[test]
+    fn the_trajectory_converges_as_the_step_shrinks() {
+        let at = |dt: f64| {
+            let v = Vehicle {
+                time_step_s: dt,
+                duration_s: 2.0,
+                ..PAPER_VEHICLE
+            };
+            let r = road_step(&v, &PAPER_DESIGN, LoadCase::FullLoad, DEFAULT_STEP_M).unwrap();
+            *r.sprung_speed_m_per_s.last().unwrap()
+        };
+        let (a, b, c) = (at(2e-3), at(1e-3), at(5e-4));
+        let ratio = (a - b).abs() / (b - c).abs();
+        println!("ratio {ratio}: {a} {b} {c}");
+        // RK4 gives 16 on smooth problems; the switches of the right-hand side (check valve
+        // opening, cavitation floor) lower the observed order, so ask only that the
+        // difference shrinks on halving and is small at the paper's 1 ms.
+        assert!(ratio > 1.3, "ratio {ratio}: {a} {b} {c}");
+        assert!((b - c).abs() < 5e-3 * c.abs().max(1e-3), "{b} vs {c}");
+    }
+
+    /// Rod force on the bench with the annulus compressible: p2 a state,
+    /// dp2/dt = K/V2 (Q(p1 - p2) - A2 ẋ), V2 = A2 (x_s + x + 20 mm), laminar below 1 kPa.
+    fn compressible_bench(s: &Strut, k_oil: f64, amplitude: f64, freq: f64) -> Vec<(f64, f64)> {
+        let w = 2.0 * PI * freq;
+        let dt = 1e-5;
+        let period = 1.0 / freq;
+        let steps = (2.0 * period / dt).round() as usize;
+        let p_cr = 1e3;
+        let flow = |dp: f64| {
+            if dp.abs() < p_cr {
+                s.orifice_flow_m3_per_s(p_cr.copysign(dp)) * dp.abs() / p_cr
+            } else {
+                s.orifice_flow_m3_per_s(dp)
+            }
+        };
+        let p1_at = |t: f64| {
+            s.gas_pressure_pa(amplitude * (w * t).sin(), s.static_pressure_pa)
+                .unwrap()
+        };
+        let f = |t: f64, y: &[f64], d: &mut [f64]| {
+            let x = amplitude * (w * t).sin();
+            let xd = amplitude * w * (w * t).cos();
+            let v2 = s.annulus_area_m2 * (s.static_compression_m + x + 0.02);
+            let p2 = y[0].max(VAPOUR_PA);
+            d[0] = k_oil / v2 * (flow(p1_at(t) - p2) - s.annulus_area_m2 * xd);
+        };
+        let mut y = [s.static_pressure_pa];
+        let mut k = rk4_scratch(1);
+        let mut out = Vec::new();
+        for i in 0..=steps {
+            let t = i as f64 * dt;
+            if t >= period {
+                let x = amplitude * (w * t).sin();
+                let xd = amplitude * w * (w * t).cos();
+                let p2 = y[0].max(VAPOUR_PA);
+                let force = p1_at(t) * s.bore_area_m2
+                    - p2 * s.annulus_area_m2
+                    - ATMOSPHERIC_PA * s.rod_area_m2
+                    + s.friction_n(xd)
+                    - s.static_force_n();
+                out.push((x, force));
+            }
+            if i < steps {
+                rk4_step(&f, t, dt, &mut y, &mut k);
+            }
+        }
+        out
+    }
+
+    #[test]
+    fn the_reduced_strut_matches_the_compressible_annulus_model_on_the_bench() {
+        let s = strut(LoadCase::NoLoad, &PAPER_VEHICLE, &PAPER_DESIGN);
+        for (a, f) in [TABLE2_SIGNALS[2], TABLE2_SIGNALS[4]] {
+            let full = compressible_bench(&s, PAPER_VEHICLE.oil_bulk_modulus_pa, a, f);
+            let (x, reduced) =
+                bench_loop(&PAPER_VEHICLE, &PAPER_DESIGN, LoadCase::NoLoad, a, f, 2).unwrap();
+            let full_max = full.iter().map(|p| p.1).fold(f64::NEG_INFINITY, f64::max);
+            let full_min = full.iter().map(|p| p.1).fold(f64::INFINITY, f64::min);
+            let [max, min, _] = loop_metrics(&x, &reduced);
+            println!("{a} {f}: full {full_max} {full_min} reduced {max} {min}");
+            // The annulus's hydraulic lag V2/(K dQ/dΔp) is a fraction of a millisecond against
+            // periods of 0.2-1 s: its effect on the loop's extremes is well under 5 %.
+            assert!(
+                (max / full_max - 1.0).abs() < 0.05,
+                "max {max} vs {full_max}"
+            );
+            assert!(
+                (min / full_min - 1.0).abs() < 0.05,
+                "min {min} vs {full_min}"
+            );
+        }
+    }
+
+    #[test]
+    fn eq17_with_mean_normalisation_reproduces_table5_complete_review() {
+        // Table 5 (full load): setting time, peak acceleration, complete review; B = 0.7, C = 0.3.
+        let rows = [
+            (4.318, 1.742, 1.071),
+            (3.898, 1.846, 1.013),
+            (3.828, 1.854, 1.002),
+            (3.528, 1.866, 0.949),
+            (3.481, 1.991, 0.960),
+        ];
+        let mt = rows.iter().map(|r| r.0).sum::<f64>() / 5.0;
+        let ma = rows.iter().map(|r| r.1).sum::<f64>() / 5.0;
+        for (t, a, s) in rows {
+            let ours = comprehensive_index(t, a, mt, ma, WEIGHT_PAIRS[4]);
+            // Four rows agree to the paper's rounding (±0.0005 plus its inputs' rounding, 1e-3);
+            // the 6.2 mm row gives 1.0742 against the printed 1.071.
+            assert!((ours - s).abs() < 4e-3, "{ours} vs {s}");
+        }
+        // Table 4 (no load) with B = 0.3, C = 0.7: its column sums to 4.953, not k(B + C) = 5,
+        // so the paper's sums were over other values; agreement within 0.015.
+        let rows = [
+            (3.831, 1.197, 0.952),
+            (3.617, 1.210, 0.939),
+            (3.443, 1.396, 1.013),
+            (3.121, 1.454, 1.017),
+            (2.354, 1.625, 1.032),
+        ];
+        let mt = rows.iter().map(|r| r.0).sum::<f64>() / 5.0;
+        let ma = rows.iter().map(|r| r.1).sum::<f64>() / 5.0;
+        for (t, a, s) in rows {
+            let ours = comprehensive_index(t, a, mt, ma, WEIGHT_PAIRS[0]);
+            assert!((ours - s).abs() < 0.015, "{ours} vs {s}");
+        }
+    }
+
+    #[test]
+    fn larger_holes_settle_slower_and_peak_lower_as_tables_4_and_5() {
+        for load in [LoadCase::NoLoad, LoadCase::FullLoad] {
+            let mut holes = load.paper_hole_diameters_m();
+            holes.sort_by(f64::total_cmp);
+            let r: Vec<Vec<f64>> = holes
+                .iter()
+                .map(|&h| {
+                    let d = Design {
+                        damping_hole_diameter_m: h,
+                        ..PAPER_DESIGN
+                    };
+                    road_step_responses(&PAPER_VEHICLE, &d, load, DEFAULT_STEP_M).unwrap()
+                })
+                .collect();
+            for w in r.windows(2) {
+                assert!(
+                    w[1][0] > w[0][0],
+                    "{load:?}: setting time {} then {}",
+                    w[0][0],
+                    w[1][0]
+                );
+                assert!(
+                    w[1][1] < w[0][1],
+                    "{load:?}: peak {} then {}",
+                    w[0][1],
+                    w[1][1]
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn rod_force_grows_with_amplitude_and_frequency_as_fig6() {
+        let m = |i: usize| {
+            let (a, f) = TABLE2_SIGNALS[i];
+            let (x, y) =
+                bench_loop(&PAPER_VEHICLE, &PAPER_DESIGN, LoadCase::NoLoad, a, f, 2).unwrap();
+            loop_metrics(&x, &y)
+        };
+        let r: Vec<[f64; 3]> = (0..5).map(m).collect();
+        // Same amplitude 2.7 mm: force and loop area grow with frequency (1, 2.5, 4.5 Hz).
+        assert!(r[0][0] < r[1][0] && r[1][0] < r[2][0]);
+        assert!(r[0][2] < r[1][2] && r[1][2] < r[2][2]);
+        // Same frequency 1 Hz: force grows with amplitude (2.7, 6, 15 mm).
+        assert!(r[0][0] < r[3][0] && r[3][0] < r[4][0]);
+        // Energy is dissipated, never produced.
+        assert!(r.iter().all(|m| m[2] > 0.0));
+    }
+
+    #[test]
+    fn the_model_checks_its_inputs_and_returns_every_response() {
+        let m = QuarterCarHp::new();
+        let info = m.info();
+        let veh: Vec<f64> = info.vehicle.iter().map(|d| d.default).collect();
+        let nominal: Vec<f64> = info.parameters.iter().map(|p| p.nominal).collect();
+        for i in 0..info.scenarios.len() {
+            let out = m.simulate(&info.default_run(i), &nominal, &veh).unwrap();
+            assert_eq!(out.len(), info.scenarios[i].responses.len());
+            assert!(out.iter().all(|x| x.is_finite()));
+            assert!(
+                !m.traces(&info.default_run(i), &nominal, &veh)
+                    .unwrap()
+                    .is_empty()
+            );
+        }
+        // A precharge above the no-load static pressure leaves the strut on its stop.
+        let mut p = nominal.clone();
+        p[2] = 3.0e6;
+        assert!(matches!(
+            m.simulate(&info.default_run(0), &p, &veh),
+            Err(SimError::OutOfRange { ref name, .. }) if name == "precharge_pressure_pa"
+        ));
+        assert!(matches!(
+            m.simulate(&info.default_run(0), &nominal[..3], &veh),
+            Err(SimError::Arity { .. })
+        ));
+    }
+}
