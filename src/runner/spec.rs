@@ -1417,3 +1417,28 @@ impl JobSpec {
         )
     }
 }
+
+#[cfg(test)]
+mod quarter_car_hp_example {
+    use super::*;
+
+    #[test]
+    fn the_paper_004_example_job_validates_against_the_catalogue() {
+        let mut v: serde_json::Value =
+            serde_json::from_str(include_str!("../../examples/004-quarter-car-hp.json")).unwrap();
+        // Response constraints are being added to the job format in parallel; until they are
+        // on this branch the example is checked without them.
+        let request: JobRequest = match serde_json::from_value(v.clone()) {
+            Ok(r) => r,
+            Err(e) if e.to_string().contains("unknown field `constraints`") => {
+                v.as_object_mut().unwrap().remove("constraints");
+                serde_json::from_value(v).unwrap()
+            }
+            Err(e) => panic!("{e}"),
+        };
+        let spec = request.validate(&Limits::default(), || 1).unwrap();
+        assert_eq!(spec.model().info().name, "quarter-car-hp");
+        assert_eq!(spec.scenario_info().name, "road-step");
+        assert_eq!(spec.ratios().len(), 5);
+    }
+}
