@@ -489,7 +489,7 @@ fn settling_time_peak_decay(times_s: &[f64], speed: &[f64], fraction: f64) -> Op
     Some(times_s[last + 1] - times_s[0])
 }
 
-/// Step-run metrics: setting time, peak |z̈_s|, rms of z̈_s.
+/// Step-run metrics: setting time, peak |z̈_s|, Wk-weighted rms of z̈_s.
 pub fn step_metrics(run: &StepRun, dt_s: f64) -> Result<[f64; 3], SimError> {
     let settle = settling_time_peak_decay(&run.times_s, &run.sprung_speed_m_per_s, 0.9)
         .unwrap_or(*run.times_s.last().unwrap_or(&0.0));
@@ -501,9 +501,10 @@ pub fn step_metrics(run: &StepRun, dt_s: f64) -> Result<[f64; 3], SimError> {
     Ok([settle, peak, weighted])
 }
 
-/// RMS over the run (to become the ISO 2631-1 Wk-weighted rms once `iso2631::weighted` lands).
+/// ISO 2631-1 Wk-weighted rms over the run (the shared `iso2631` filter, starting at rest).
 fn acceleration_rms(a: &[f64], dt_s: f64) -> Result<f64, SimError> {
-    Ok(crate::core::sim::signal::rms_time(a, dt_s))
+    let w = crate::core::sim::iso2631::weighted(crate::core::sim::iso2631::Weighting::Wk, a, dt_s)?;
+    Ok(crate::core::sim::signal::rms_time(&w, dt_s))
 }
 
 /// The Table 3 weight pairs (B on setting time, C on peak acceleration).
@@ -660,9 +661,9 @@ impl QuarterCarHp {
                 "peak |sprung vertical acceleration| after the step (paper: peak longitudinal acceleration)",
             ),
             r(
-                "rms_vertical_acceleration_m_per_s2",
+                "weighted_rms_vertical_acceleration_m_per_s2",
                 "m/s^2",
-                "rms of the sprung acceleration over the run (unweighted: the ISO 2631-1 Wk filter of the shared iso2631 block is not on main yet)",
+                "ISO 2631-1 Wk-weighted rms of the sprung acceleration over the run",
             ),
         ];
         for (name, description) in INDEX_NAMES.iter().zip(INDEX_DESCRIPTIONS) {
@@ -902,7 +903,7 @@ impl QuarterCarHp {
             scenarios: vec![
                 ScenarioInfo {
                     name: "road-step",
-                    description: "quarter car at static equilibrium, road elevation step at t = 0 (paper 004 section 4); setting time, peak and rms acceleration, eq. 17 for the Table 3 weights",
+                    description: "quarter car at static equilibrium, road elevation step at t = 0 (paper 004 section 4); setting time, peak and Wk-weighted rms acceleration, eq. 17 for the Table 3 weights",
                     settings: vec![
                         load_setting.clone(),
                         SettingInfo {
