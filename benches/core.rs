@@ -279,5 +279,26 @@ fn bench_integrators(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, bench, bench_gp_scale, bench_integrators);
+/// One evaluation of each `quarter-car-hp` scenario at its default settings (the road step
+/// includes the five reference runs of eq. 17's normalisation).
+fn bench_quarter_car_hp(c: &mut Criterion) {
+    let model = find_model("quarter-car-hp").unwrap();
+    let info = model.info();
+    let vehicle: Vec<f64> = info.vehicle.iter().map(|v| v.default).collect();
+    let params: Vec<f64> = info.parameters.iter().map(|p| p.nominal).collect();
+    for (index, scenario) in info.scenarios.iter().enumerate() {
+        let run = info.default_run(index);
+        c.bench_function(&format!("quarter_car_hp_{}", scenario.name), |b| {
+            b.iter(|| model.simulate(&run, black_box(&params), &vehicle).unwrap())
+        });
+    }
+}
+
+criterion_group!(
+    benches,
+    bench,
+    bench_gp_scale,
+    bench_integrators,
+    bench_quarter_car_hp
+);
 criterion_main!(benches);
