@@ -75,8 +75,19 @@ fn bench(c: &mut Criterion) {
         unit_x: x.clone(),
         responses,
     };
-    let names: Vec<&str> = model.info().default_scenario().responses.iter().map(|r| r.name).collect();
-    let obj = model.info().default_scenario().default_objectives.resolve(&names).unwrap();
+    let names: Vec<&str> = model
+        .info()
+        .default_scenario()
+        .responses
+        .iter()
+        .map(|r| r.name)
+        .collect();
+    let obj = model
+        .info()
+        .default_scenario()
+        .default_objectives
+        .resolve(&names)
+        .unwrap();
     let y: Vec<f64> = ev.responses.iter().map(|r| r[2]).collect();
     c.bench_function("gp_fit_matern52_20x4_8_starts", |b| {
         b.iter(|| Gp::fit(black_box(&x), black_box(&y), &GpSettings::default()).unwrap())
@@ -231,5 +242,23 @@ fn bench_gp_scale(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, bench, bench_gp_scale);
+/// One evaluation of each `three-axle-ihp` scenario at its default settings (5 s random road
+/// at 1 kHz after a 1 s warm-up; lane change of 40 m at 60 km/h plus 3 s).
+fn bench_three_axle(c: &mut Criterion) {
+    let model = find_model("three-axle-ihp").unwrap();
+    let info = model.info();
+    let params: Vec<f64> = info.parameters.iter().map(|p| p.nominal).collect();
+    let vehicle: Vec<f64> = info.vehicle.iter().map(|v| v.default).collect();
+    let mut group = c.benchmark_group("three_axle_ihp");
+    group.sample_size(10);
+    for (i, sc) in info.scenarios.iter().enumerate() {
+        let run = info.default_run(i);
+        group.bench_function(sc.name, |b| {
+            b.iter(|| model.simulate(black_box(&run), &params, &vehicle).unwrap())
+        });
+    }
+    group.finish();
+}
+
+criterion_group!(benches, bench, bench_gp_scale, bench_three_axle);
 criterion_main!(benches);

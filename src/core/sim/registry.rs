@@ -351,7 +351,9 @@ pub fn models() -> &'static [&'static dyn Model] {
     static MODELS: LazyLock<Vec<&'static dyn Model>> = LazyLock::new(|| {
         let ev: &'static super::models::ev_cornering::EvCornering =
             Box::leak(Box::new(super::models::ev_cornering::EvCornering::new()));
-        vec![ev]
+        let three_axle: &'static super::models::three_axle_ihp::ThreeAxleIhp =
+            Box::leak(Box::new(super::models::three_axle_ihp::ThreeAxleIhp::new()));
+        vec![ev, three_axle]
     });
     &MODELS
 }

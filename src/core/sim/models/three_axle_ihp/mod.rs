@@ -1,0 +1,1149 @@
+//! `three-axle-ihp`: the three-axle 9000 kg vehicle of paper 000 with hydro-pneumatic struts at
+//! six stations, unconnected or interconnected in coupled roll and pitch.
+//!
+//! The body has heave, roll, pitch, lateral and yaw motion; each of the six wheels moves
+//! vertically on a linear tyre spring and carries a Magic Formula lateral force (bus/truck set).
+//! The struts ([`dynamics::Plant::strut_forces_n`]) are the paper's eqs. 3-6 reconstructed from
+//! the physics: an adiabatic gas spring per unit whose volume is changed by its own piston and
+//! by the annulus of the unit that feeds it, a quadratic orifice between piston chamber and
+//! accumulator, and a laminar conductor from each annulus to the piston chamber of another unit
+//! (the ring FL→RR, FR→RL, ML→FR, MR→FL, RL→MR, RR→ML of the `R_4` conductor names). Oil is
+//! incompressible, so the strut forces are algebraic in the strut extensions and rates and the
+//! system is not stiff: fixed-step RK4 at `time_step_s` (1 ms) integrates it (convergence on
+//! halving the step is a test).
+//!
+//! ```text
+//! V_i = V_s,i + A_p x_i - A_pr,j x_j                (j feeds i)
+//! F_i = A_p (P_s,i (V_s,i/V_i)^κ - K_i Q_i|Q_i|) - A_pr,i p_a,i
+//! Q_i = A_p x'_i - A_pr,j x'_j,   p_a,i = p_c,k + A_pr,i x'_i / G_i   (i feeds k)
+//! K_i = n_Damp ρ / (2 C_D² A_v²),   A_pr = A_p (1 - n_Ar),   V_s = n_V30 V_30n
+//! ```
+//!
+//! Static equilibrium: the strut loads `W_i` carry `M g` with zero pitch moment (distributed
+//! like the Table 2 pressures); the static pressures solve `A_p P_s,i - A_pr,i P_s,k = W_i`
+//! around the ring, so every design sits at the same ride height. Every reconstruction and
+//! assumption is listed with its reason in `docs/models/three-axle-ihp.md`.
+
+pub mod dynamics;
+#[cfg(test)]
+mod tests;
+
+use crate::core::score::{Objectives, Sense, Term};
+use crate::core::sim::iso2631::{Weighting, ride_metrics, weighted};
+use crate::core::sim::manoeuvre::Steering;
+use crate::core::sim::ode::{rk4_scratch, rk4_step};
+use crate::core::sim::registry::{
+    Model, ModelInfo, ParamInfo, ResponseInfo, ScenarioInfo, ScenarioRun, SettingInfo, SettingKind,
+    SimError, Trace, VehicleDatum, check_inputs, check_run,
+};
+use crate::core::sim::road::{RandomRoad, RandomRoadSpec, RoadClass, Side, TrackCorrelation};
+use crate::core::sim::signal::rms_time;
+use crate::core::sim::tyre::{MfTyre, Tyre};
+use dynamics::{AxleDesign, Configuration, Inputs, PHI, Plant, R, STATES, V, Vehicle};
+
+/// The paper's vehicle (Table 2) and the estimates physics.md §5.1/§5.4 gives for what it lacks.
+pub const PAPER_VEHICLE: Vehicle = Vehicle {
+    sprung_mass_kg: 9000.0,
+    roll_inertia_kg_m2: 4400.0,
+    pitch_inertia_kg_m2: 28_000.0,
+    yaw_inertia_kg_m2: 30_000.0,
+    cg_to_front_axle_m: 2.0,
+    cg_to_intermediate_axle_m: 0.3,
+    cg_to_rear_axle_m: 2.0,
+    track_width_m: 2.0,
+    cg_height_m: 1.4,
+    roll_axis_height_m: 0.5,
+    unsprung_mass_kg: 150.0,
+    tyre_stiffness_n_per_m: 6.0e5,
+    piston_area_m2: 0.007,
+    polytropic_index: 1.4,
+    nominal_gas_volume_m3: 1.9e-3,
+    table_pressure_pa: [23.7e5, 21.9e5, 20.6e5],
+    oil_density_kg_per_m3: 800.0,
+    discharge_coefficient: 0.8,
+    orifice_diameter_m: 8.0e-3,
+    conductance_m3_per_pa_s: [2.92e-8, 5.08e-8, 5.85e-8],
+};
+
+/// Default integration and output step (1 kHz, as the brief asks).
+pub const TIME_STEP_S: f64 = 1.0e-3;
+/// Ride runs start from rest with the road faded in over this time, which is then discarded.
+pub const RIDE_WARM_UP_S: f64 = 1.0;
+/// Random-road band (cycles/m): 50 m to 0.35 m wavelengths (physics.md §2.1's upper limit).
+pub const ROAD_BAND_CYCLES_PER_M: (f64, f64) = (0.02, 2.83);
+/// Harmonics of the random road (a 364 m period, longer than any run at the default settings).
+pub const ROAD_COMPONENTS: usize = 1024;
+/// Left/right coherence cutoff of the `coherent` option (physics.md §2.2 (iii)).
+pub const COHERENCE_CUTOFF_CYCLES_PER_M: f64 = 0.01;
+/// Lane changes start after this settling time and run this long after the manoeuvre ends.
+pub const LANE_CHANGE_START_S: f64 = 0.5;
+/// Time simulated after the steering input ends.
+pub const LANE_CHANGE_TAIL_S: f64 = 3.0;
+
+/// Configuration options, in the order of the `configuration` setting.
+pub const CONFIGURATIONS: [&str; 2] = ["interconnected", "unconnected"];
+/// Left/right options.
+pub const CORRELATIONS: [&str; 3] = ["coherent", "independent", "identical"];
+/// Weighting options: the ISO 2631-1 Annex A cascade, or paper 000's eq. 7.
+pub const WEIGHTINGS: [&str; 2] = ["iso-2631-1", "zuo-nayfeh"];
+/// Lane-change options.
+pub const MANOEUVRES: [&str; 2] = ["single-lane-change", "iso-3888-1-double-lane-change"];
+
+/// Settings of a random-road run.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RideSettings {
+    /// Forward speed.
+    pub speed_m_per_s: f64,
+    /// ISO 8608 class (geometric mean of the class).
+    pub class: RoadClass,
+    /// Evaluated duration (after the warm-up).
+    pub duration_s: f64,
+    /// Road phase seed.
+    pub seed: u64,
+    /// Left/right relation.
+    pub correlation: TrackCorrelation,
+    /// Weighting of the vertical accelerations.
+    pub weighting: Weighting,
+}
+
+/// Settings of a lane-change run.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LaneChangeSettings {
+    /// Forward speed.
+    pub speed_m_per_s: f64,
+    /// Single (1 - cos) lane change, or the ISO 3888-1 double lane change.
+    pub double: bool,
+    /// Lateral offset of the single lane change.
+    pub lateral_offset_m: f64,
+    /// Length of the single lane change.
+    pub length_m: f64,
+}
+
+/// Responses of a ride run.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RideResult {
+    /// Weighted rms vertical acceleration at the six seat points (above the struts).
+    pub point_weighted_rms_m_per_s2: [f64; 6],
+    /// Weighted rms of the sum of the six accelerations (paper 000's objective).
+    pub sum_weighted_rms_m_per_s2: f64,
+    /// Unweighted rms roll acceleration.
+    pub roll_acc_rms_rad_per_s2: f64,
+    /// Unweighted rms pitch acceleration.
+    pub pitch_acc_rms_rad_per_s2: f64,
+    /// rms roll angle.
+    pub roll_rms_rad: f64,
+    /// Largest over the wheels of rms(dynamic tyre load) / static load.
+    pub dynamic_tyre_load_ratio: f64,
+    /// Time series of the summed seat-point acceleration (unweighted), after the warm-up.
+    pub sum_acceleration_m_per_s2: Vec<f64>,
+}
+
+/// Responses of a lane-change run.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LaneChangeResult {
+    /// max |φ|.
+    pub max_roll_rad: f64,
+    /// max |a_y|.
+    pub max_lateral_acc_m_per_s2: f64,
+    /// max |r|.
+    pub max_yaw_rate_rad_per_s: f64,
+    /// max |φ'|.
+    pub max_roll_rate_rad_per_s: f64,
+    /// Smallest tyre load over static load, over all wheels and times.
+    pub min_tyre_load_ratio: f64,
+    /// Times and roll angle, for the trace.
+    pub roll_trace: (Vec<f64>, Vec<f64>),
+}
+
+/// The Magic Formula bus/truck tyre (dyn block), lateral force at slip angle and load.
+fn tyre_law() -> impl Fn(f64, f64) -> f64 {
+    let tyre = Tyre::MagicFormula(MfTyre::bus_truck());
+    move |alpha, fz| tyre.lateral_force_n(alpha, fz)
+}
+
+/// Integrates `plant` from static equilibrium for `steps` steps of `dt`, calling `sample`
+/// with the time, state and derivative at every step (including t = 0).
+fn run<I, S>(plant: &Plant, inputs: I, dt: f64, steps: usize, mut sample: S) -> Result<(), SimError>
+where
+    I: Fn(f64) -> Inputs,
+    S: FnMut(f64, &[f64], &[f64]),
+{
+    let tyre = tyre_law();
+    let f = |t: f64, y: &[f64], dy: &mut [f64]| plant.rhs(&tyre, &inputs(t), y, dy);
+    let mut y = [0.0; STATES];
+    let mut dy = [0.0; STATES];
+    let mut k = rk4_scratch(STATES);
+    for n in 0..=steps {
+        let t = n as f64 * dt;
+        f(t, &y, &mut dy);
+        if y.iter().chain(&dy).any(|x| !x.is_finite()) {
+            return Err(SimError::Diverged { t_s: t });
+        }
+        sample(t, &y, &dy);
+        if n < steps {
+            rk4_step(&f, t, dt, &mut y, &mut k);
+        }
+    }
+    Ok(())
+}
+
+/// Random-road ride run: the road faded in over [`RIDE_WARM_UP_S`], metrics over the
+/// following `duration_s`. Wheel i sees the road at `x = u t - l_i` (l_i behind the front
+/// axle), which gives the axle delays.
+pub fn ride(plant: &Plant, s: &RideSettings, dt: f64) -> Result<RideResult, SimError> {
+    let road = RandomRoad::new(&RandomRoadSpec {
+        class: s.class,
+        n_min_cycles_per_m: ROAD_BAND_CYCLES_PER_M.0,
+        n_max_cycles_per_m: ROAD_BAND_CYCLES_PER_M.1,
+        components: ROAD_COMPONENTS,
+        correlation: s.correlation,
+        seed: s.seed,
+    })?;
+    let u = s.speed_m_per_s;
+    let behind = plant.behind_front_m;
+    let inputs = |t: f64| {
+        let fade = if t < RIDE_WARM_UP_S {
+            0.5 * (1.0 - (std::f64::consts::PI * t / RIDE_WARM_UP_S).cos())
+        } else {
+            1.0
+        };
+        Inputs {
+            speed_m_per_s: u,
+            steer_rad: 0.0,
+            road_m: std::array::from_fn(|i| {
+                let side = if i % 2 == 0 { Side::Left } else { Side::Right };
+                fade * road.elevation_m(side, u * t - behind[i])
+            }),
+        }
+    };
+    let steps = ((RIDE_WARM_UP_S + s.duration_s) / dt).round() as usize;
+    let mut points: [Vec<f64>; 6] = std::array::from_fn(|_| Vec::with_capacity(steps + 1));
+    let mut sum = Vec::with_capacity(steps + 1);
+    let (mut roll_acc, mut pitch_acc, mut roll) = (Vec::new(), Vec::new(), Vec::new());
+    let mut tyre_dyn: [Vec<f64>; 6] = std::array::from_fn(|_| Vec::new());
+    let warm = (RIDE_WARM_UP_S / dt).round() as usize;
+    let mut n = 0usize;
+    run(plant, inputs, dt, steps, |t, y, dy| {
+        let mut total = 0.0;
+        for (i, p) in points.iter_mut().enumerate() {
+            let a = plant.point_acceleration(i, dy);
+            p.push(a);
+            total += a;
+        }
+        sum.push(total);
+        if n >= warm {
+            roll_acc.push(dy[PHI + 1]);
+            pitch_acc.push(dy[dynamics::THETA + 1]);
+            roll.push(y[PHI]);
+            let fz = plant.tyre_loads_n(&inputs(t).road_m, y);
+            for i in 0..6 {
+                tyre_dyn[i].push(fz[i] / plant.static_tyre_load_n[i] - 1.0);
+            }
+        }
+        n += 1;
+    })?;
+    // The weighting filters start at rest at t = 0 and run through the warm-up, so their own
+    // transient (0.4 Hz high-pass: ~0.4 s) has died out when the evaluation starts.
+    let w = match s.weighting {
+        Weighting::WkZuoNayfeh => Weighting::WkZuoNayfeh,
+        _ => Weighting::Wk,
+    };
+    let eval = |x: &[f64]| -> Result<f64, SimError> {
+        let aw = weighted(w, x, dt)?;
+        Ok(ride_metrics(&aw[warm..], dt).rms)
+    };
+    let mut point_rms = [0.0; 6];
+    for (r, p) in point_rms.iter_mut().zip(&points) {
+        *r = eval(p)?;
+    }
+    Ok(RideResult {
+        point_weighted_rms_m_per_s2: point_rms,
+        sum_weighted_rms_m_per_s2: eval(&sum)?,
+        roll_acc_rms_rad_per_s2: rms_time(&roll_acc, dt),
+        pitch_acc_rms_rad_per_s2: rms_time(&pitch_acc, dt),
+        roll_rms_rad: rms_time(&roll, dt),
+        dynamic_tyre_load_ratio: tyre_dyn.iter().map(|x| rms_time(x, dt)).fold(0.0, f64::max),
+        sum_acceleration_m_per_s2: sum[warm..].to_vec(),
+    })
+}
+
+/// The steering of a lane change: path-derived road-wheel angle `δ = L κ + K a_y` with the
+/// equivalent wheelbase and understeer gradient of this plant's linear three-axle model.
+pub fn lane_change_steering(plant: &Plant, s: &LaneChangeSettings) -> Result<Steering, SimError> {
+    let tyre = tyre_law();
+    let c_axle: [f64; 3] = std::array::from_fn(|k| {
+        let fz = plant.static_tyre_load_n[2 * k];
+        let h = 1e-5;
+        2.0 * (tyre(-h, fz) - tyre(h, fz)) / (2.0 * h)
+    });
+    let (wheelbase, understeer) = plant.steady_steer_gains(c_axle);
+    let steering = if s.double {
+        Steering::DoubleLaneChange {
+            vehicle_width_m: plant.vehicle.track_width_m + 0.5,
+            speed_m_per_s: s.speed_m_per_s,
+            wheelbase_m: wheelbase,
+            understeer_rad_per_m_s2: understeer,
+        }
+    } else {
+        Steering::LaneChange {
+            lateral_offset_m: s.lateral_offset_m,
+            length_m: s.length_m,
+            speed_m_per_s: s.speed_m_per_s,
+            wheelbase_m: wheelbase,
+            understeer_rad_per_m_s2: understeer,
+            start_s: LANE_CHANGE_START_S,
+        }
+    };
+    steering.validate()?;
+    Ok(steering)
+}
+
+/// Lane change on a flat road at constant speed.
+pub fn lane_change(
+    plant: &Plant,
+    s: &LaneChangeSettings,
+    dt: f64,
+) -> Result<LaneChangeResult, SimError> {
+    let steering = lane_change_steering(plant, s)?;
+    let end = steering
+        .duration_s()
+        .unwrap_or(LANE_CHANGE_START_S + s.length_m / s.speed_m_per_s)
+        + LANE_CHANGE_TAIL_S;
+    let u = s.speed_m_per_s;
+    let inputs = |t: f64| Inputs {
+        speed_m_per_s: u,
+        steer_rad: steering.road_wheel_angle_rad(t),
+        road_m: [0.0; 6],
+    };
+    let steps = (end / dt).ceil() as usize;
+    let mut out = LaneChangeResult {
+        max_roll_rad: 0.0,
+        max_lateral_acc_m_per_s2: 0.0,
+        max_yaw_rate_rad_per_s: 0.0,
+        max_roll_rate_rad_per_s: 0.0,
+        min_tyre_load_ratio: 1.0,
+        roll_trace: (Vec::with_capacity(steps + 1), Vec::with_capacity(steps + 1)),
+    };
+    run(plant, inputs, dt, steps, |t, y, dy| {
+        out.max_roll_rad = out.max_roll_rad.max(y[PHI].abs());
+        out.max_roll_rate_rad_per_s = out.max_roll_rate_rad_per_s.max(y[PHI + 1].abs());
+        out.max_lateral_acc_m_per_s2 = out.max_lateral_acc_m_per_s2.max((dy[V] + u * y[R]).abs());
+        out.max_yaw_rate_rad_per_s = out.max_yaw_rate_rad_per_s.max(y[R].abs());
+        let fz = plant.tyre_loads_n(&[0.0; 6], y);
+        for (f, s0) in fz.iter().zip(&plant.static_tyre_load_n) {
+            out.min_tyre_load_ratio = out.min_tyre_load_ratio.min(f / s0);
+        }
+        out.roll_trace.0.push(t);
+        out.roll_trace.1.push(y[PHI]);
+    })?;
+    Ok(out)
+}
+
+/// The model as the registry serves it.
+#[derive(Debug)]
+pub struct ThreeAxleIhp {
+    info: ModelInfo,
+}
+
+impl Default for ThreeAxleIhp {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+const AXLES: [&str; 3] = ["front", "intermediate", "rear"];
+/// Smallest and largest effective (common × per-axle) ratio the model accepts.
+const GAS_EFFECTIVE: (f64, f64) = (0.1, 10.0);
+const DAMPING_EFFECTIVE: (f64, f64) = (0.05, 20.0);
+const ROD_EFFECTIVE: (f64, f64) = (0.05, 1.0);
+
+fn ride_responses() -> Vec<ResponseInfo> {
+    let r = |name, unit, description| ResponseInfo {
+        name,
+        unit,
+        description,
+    };
+    vec![
+        r(
+            "weighted_rms_vertical_acceleration_fl_m_per_s2",
+            "m/s^2",
+            "weighted rms vertical acceleration of the body point above the front-left strut (seat point, paper Fig. 5)",
+        ),
+        r(
+            "weighted_rms_vertical_acceleration_fr_m_per_s2",
+            "m/s^2",
+            "same, front right",
+        ),
+        r(
+            "weighted_rms_vertical_acceleration_ml_m_per_s2",
+            "m/s^2",
+            "same, intermediate left",
+        ),
+        r(
+            "weighted_rms_vertical_acceleration_mr_m_per_s2",
+            "m/s^2",
+            "same, intermediate right",
+        ),
+        r(
+            "weighted_rms_vertical_acceleration_rl_m_per_s2",
+            "m/s^2",
+            "same, rear left",
+        ),
+        r(
+            "weighted_rms_vertical_acceleration_rr_m_per_s2",
+            "m/s^2",
+            "same, rear right",
+        ),
+        r(
+            "weighted_rms_vertical_acceleration_sum_m_per_s2",
+            "m/s^2",
+            "weighted rms of the sum of the six point accelerations: paper 000's objective (its Tables 4 and 6 'Acceleration')",
+        ),
+        r(
+            "rms_roll_acceleration_rad_per_s2",
+            "rad/s^2",
+            "rms body roll acceleration (unweighted, as the paper's Figs. 9, 11, 13)",
+        ),
+        r(
+            "rms_pitch_acceleration_rad_per_s2",
+            "rad/s^2",
+            "rms body pitch acceleration (unweighted)",
+        ),
+        r(
+            "rms_roll_angle_rad",
+            "rad",
+            "rms body roll angle on the random road",
+        ),
+        r(
+            "max_rms_dynamic_tyre_load_ratio",
+            "1",
+            "largest over the six wheels of rms(dynamic tyre load)/static load (road holding)",
+        ),
+    ]
+}
+
+fn lane_change_responses() -> Vec<ResponseInfo> {
+    let r = |name, unit, description| ResponseInfo {
+        name,
+        unit,
+        description,
+    };
+    vec![
+        r(
+            "max_roll_angle_rad",
+            "rad",
+            "maximum |roll angle| in the lane change: paper 000's constraint (8° = 0.1396 rad, 4° = 0.0698 rad)",
+        ),
+        r(
+            "max_lateral_acceleration_m_per_s2",
+            "m/s^2",
+            "maximum |lateral acceleration| v' + u r",
+        ),
+        r("max_yaw_rate_rad_per_s", "rad/s", "maximum |yaw rate|"),
+        r("max_roll_rate_rad_per_s", "rad/s", "maximum |roll rate|"),
+        r(
+            "min_tyre_load_ratio",
+            "1",
+            "smallest tyre load over its static load, over all wheels (0 = a wheel lifts off)",
+        ),
+    ]
+}
+
+fn term(response: &str, weight: f64, sense: Sense) -> Term {
+    Term {
+        response: response.into(),
+        weight,
+        sense,
+    }
+}
+
+fn setting(
+    name: &'static str,
+    unit: &'static str,
+    description: &'static str,
+    kind: SettingKind,
+) -> SettingInfo {
+    SettingInfo {
+        name,
+        unit,
+        description,
+        kind,
+    }
+}
+
+fn number(default: f64, min_allowed: f64, max_allowed: f64) -> SettingKind {
+    SettingKind::Number {
+        default,
+        min_allowed,
+        max_allowed,
+    }
+}
+
+fn choice(options: &[&'static str], default: usize) -> SettingKind {
+    SettingKind::Choice {
+        options: options.to_vec(),
+        default,
+    }
+}
+
+fn configuration_setting() -> SettingInfo {
+    setting(
+        "configuration",
+        "",
+        "interconnected (coupled roll and pitch ring of paper 000 Fig. 2) or unconnected (single-acting units; the piston-rod ratios are then ignored)",
+        choice(&CONFIGURATIONS, 0),
+    )
+}
+
+fn ride_settings(speed_name: &'static str) -> Vec<SettingInfo> {
+    vec![
+        setting(
+            speed_name,
+            "m/s",
+            "forward speed on the random road (default 60 km/h; paper Fig. 6 uses several speeds, not stated)",
+            number(16.67, 1.0, 40.0),
+        ),
+        setting(
+            "road_class",
+            "",
+            "ISO 8608 class, the geometric mean of its band (Gd(0.1 c/m) = 256e-6 m^3 for C)",
+            choice(&["A", "B", "C", "D", "E", "F", "G", "H"], 2),
+        ),
+        setting(
+            "duration_s",
+            "s",
+            "evaluated length of the random-road run, after a 1 s fade-in",
+            number(5.0, 1.0, 60.0),
+        ),
+        setting(
+            "road_seed",
+            "",
+            "seed of the road phases (ChaCha8); rounded to an integer",
+            number(2016.0, 0.0, 9.007_199_254_740_991e15),
+        ),
+        setting(
+            "track_correlation",
+            "",
+            "left/right tracks: coherent (γ = n_c²/(n_c²+n²), n_c = 0.01 c/m, physics.md §2.2), independent or identical",
+            choice(&CORRELATIONS, 0),
+        ),
+        setting(
+            "weighting",
+            "",
+            "ISO 2631-1 Wk cascade (default) or the paper's third-order Zuo-Nayfeh Wk (eq. 7)",
+            choice(&WEIGHTINGS, 0),
+        ),
+    ]
+}
+
+fn lane_change_settings(speed_name: &'static str, length_name: &'static str) -> Vec<SettingInfo> {
+    vec![
+        setting(
+            speed_name,
+            "m/s",
+            "forward speed in the lane change (default 60 km/h; the paper's is not stated)",
+            number(16.67, 2.0, 35.0),
+        ),
+        setting(
+            "manoeuvre",
+            "",
+            "single lane change along y = (Y/2)(1 - cos(π x/X)), or the ISO 3888-1 double lane change",
+            choice(&MANOEUVRES, 0),
+        ),
+        setting(
+            "lateral_offset_m",
+            "m",
+            "lateral offset Y of the single lane change (one lane, 3.5 m)",
+            number(3.5, 0.5, 10.0),
+        ),
+        setting(
+            length_name,
+            "m",
+            "length X of the single lane change",
+            number(40.0, 10.0, 300.0),
+        ),
+    ]
+}
+
+impl ThreeAxleIhp {
+    /// Builds the catalogue entry.
+    pub fn new() -> Self {
+        let p = |name, description, lo, hi, nominal, min, max| ParamInfo {
+            name,
+            unit: "1",
+            description,
+            default_low: lo,
+            default_high: hi,
+            nominal,
+            min_allowed: min,
+            max_allowed: max,
+        };
+        let mut parameters = vec![
+            p(
+                "gas_volume_ratio",
+                "n_V30, all axles: static gas volume over the nominal 1.9 L (eq. 8); multiplies the per-axle ratios",
+                0.4,
+                2.5,
+                1.0,
+                0.1,
+                10.0,
+            ),
+            p(
+                "damping_ratio",
+                "n_Damp, all axles: orifice pressure-drop scale (eq. 9; 1 = the nominal orifice, higher = more damping); multiplies the per-axle ratios",
+                0.4,
+                2.5,
+                1.0,
+                0.05,
+                20.0,
+            ),
+            p(
+                "piston_rod_area_ratio",
+                "n_Ar, all axles: rod area over piston area (eq. 10; 1 = no annulus = unconnected); multiplies the per-axle ratios; ignored when unconnected",
+                0.6,
+                1.0,
+                0.8,
+                0.05,
+                1.0,
+            ),
+        ];
+        const GAS: [&str; 3] = [
+            "front_gas_volume_ratio",
+            "intermediate_gas_volume_ratio",
+            "rear_gas_volume_ratio",
+        ];
+        const DAMP: [&str; 3] = [
+            "front_damping_ratio",
+            "intermediate_damping_ratio",
+            "rear_damping_ratio",
+        ];
+        const ROD: [&str; 3] = [
+            "front_piston_rod_area_ratio",
+            "intermediate_piston_rod_area_ratio",
+            "rear_piston_rod_area_ratio",
+        ];
+        for name in GAS {
+            parameters.push(p(name, "per-axle factor on gas_volume_ratio (Tables 7, 8: hold gas_volume_ratio at 1 and vary these)", 0.4, 2.5, 1.0, 0.1, 10.0));
+        }
+        for name in DAMP {
+            parameters.push(p(
+                name,
+                "per-axle factor on damping_ratio",
+                0.4,
+                2.5,
+                1.0,
+                0.05,
+                20.0,
+            ));
+        }
+        for name in ROD {
+            parameters.push(p(name, "per-axle factor on piston_rod_area_ratio (hold piston_rod_area_ratio at 1 to vary these in 0.6-1)", 0.6, 1.0, 1.0, 0.05, 1.0));
+        }
+        let d = |name, unit, description, default, min, max| VehicleDatum {
+            name,
+            unit,
+            description,
+            default,
+            min_allowed: min,
+            max_allowed: max,
+        };
+        let v = PAPER_VEHICLE;
+        let vehicle = vec![
+            d(
+                "sprung_mass_kg",
+                "kg",
+                "sprung mass M (Table 2)",
+                v.sprung_mass_kg,
+                100.0,
+                100_000.0,
+            ),
+            d(
+                "roll_inertia_kg_m2",
+                "kg m^2",
+                "sprung roll inertia about the CG (not in the paper; physics.md §5.1: MAN 7t scaled, 4-6e3)",
+                v.roll_inertia_kg_m2,
+                10.0,
+                1e6,
+            ),
+            d(
+                "pitch_inertia_kg_m2",
+                "kg m^2",
+                "sprung pitch inertia about the CG (not in the paper; physics.md §5.1: 2.1-3.6e4)",
+                v.pitch_inertia_kg_m2,
+                10.0,
+                1e7,
+            ),
+            d(
+                "yaw_inertia_kg_m2",
+                "kg m^2",
+                "yaw inertia of the vehicle (not in the paper; physics.md §5.1: MAN 7t Izz 3.4e4 for 8.3 t)",
+                v.yaw_inertia_kg_m2,
+                10.0,
+                1e7,
+            ),
+            d(
+                "cg_to_front_axle_m",
+                "m",
+                "a: front axle ahead of the CG (Table 2)",
+                v.cg_to_front_axle_m,
+                0.1,
+                10.0,
+            ),
+            d(
+                "cg_to_intermediate_axle_m",
+                "m",
+                "b: intermediate axle behind the CG (Table 2; 'behind' from the static moment balance of the Table 2 pressures)",
+                v.cg_to_intermediate_axle_m,
+                -5.0,
+                10.0,
+            ),
+            d(
+                "cg_to_rear_axle_m",
+                "m",
+                "c: rear axle behind the CG (Table 2)",
+                v.cg_to_rear_axle_m,
+                0.1,
+                10.0,
+            ),
+            d(
+                "track_width_m",
+                "m",
+                "track width, struts at the wheel stations (Table 2)",
+                v.track_width_m,
+                0.5,
+                5.0,
+            ),
+            d(
+                "cg_height_m",
+                "m",
+                "CG height above ground (not in the paper; physics.md §5.1: 1.2-1.5)",
+                v.cg_height_m,
+                0.1,
+                5.0,
+            ),
+            d(
+                "roll_axis_height_m",
+                "m",
+                "roll-axis height above ground (not in the paper; about axle height)",
+                v.roll_axis_height_m,
+                0.0,
+                5.0,
+            ),
+            d(
+                "unsprung_mass_kg",
+                "kg",
+                "mass per wheel station M_t (Table 2)",
+                v.unsprung_mass_kg,
+                1.0,
+                5_000.0,
+            ),
+            d(
+                "tyre_stiffness_n_per_m",
+                "N/m",
+                "tyre vertical stiffness k_t (Table 2)",
+                v.tyre_stiffness_n_per_m,
+                1e4,
+                1e8,
+            ),
+            d(
+                "piston_area_m2",
+                "m^2",
+                "piston area A_p (Table 2)",
+                v.piston_area_m2,
+                1e-4,
+                0.5,
+            ),
+            d(
+                "polytropic_index",
+                "1",
+                "polytropic gas constant κ (Table 2: 1.4, adiabatic)",
+                v.polytropic_index,
+                1.0,
+                1.67,
+            ),
+            d(
+                "nominal_gas_volume_m3",
+                "m^3",
+                "nominal static gas volume V_30n of every unit (Table 2: 1.9 L)",
+                v.nominal_gas_volume_m3,
+                1e-5,
+                0.1,
+            ),
+            d(
+                "front_static_pressure_pa",
+                "Pa",
+                "Table 2 front static gas pressure (23.7 bar); with the others it sets the static load distribution",
+                v.table_pressure_pa[0],
+                1e4,
+                1e8,
+            ),
+            d(
+                "intermediate_static_pressure_pa",
+                "Pa",
+                "Table 2 intermediate static gas pressure (21.9 bar)",
+                v.table_pressure_pa[1],
+                1e4,
+                1e8,
+            ),
+            d(
+                "rear_static_pressure_pa",
+                "Pa",
+                "Table 2 rear static gas pressure (20.6 bar)",
+                v.table_pressure_pa[2],
+                1e4,
+                1e8,
+            ),
+            d(
+                "oil_density_kg_per_m3",
+                "kg/m^3",
+                "oil density ρ (Table 2)",
+                v.oil_density_kg_per_m3,
+                100.0,
+                2000.0,
+            ),
+            d(
+                "discharge_coefficient",
+                "1",
+                "orifice damping loss factor C_D (Table 2)",
+                v.discharge_coefficient,
+                0.1,
+                1.0,
+            ),
+            d(
+                "orifice_diameter_m",
+                "m",
+                "nominal orifice diameter (not in the paper: chosen for an equivalent heave damping ratio of about 0.3 at 0.1 m/s, see the docs)",
+                v.orifice_diameter_m,
+                1e-4,
+                0.1,
+            ),
+            d(
+                "front_conductance_m3_per_pa_s",
+                "m^3/(Pa s)",
+                "conductor R_4FL1RR = R_4FR1RL (Table 2, a conductance)",
+                v.conductance_m3_per_pa_s[0],
+                1e-12,
+                1e-3,
+            ),
+            d(
+                "intermediate_conductance_m3_per_pa_s",
+                "m^3/(Pa s)",
+                "conductor R_4ML1FR = R_4MR1FL (Table 2)",
+                v.conductance_m3_per_pa_s[1],
+                1e-12,
+                1e-3,
+            ),
+            d(
+                "rear_conductance_m3_per_pa_s",
+                "m^3/(Pa s)",
+                "conductor R_4RL1MR = R_4RR1ML (Table 2)",
+                v.conductance_m3_per_pa_s[2],
+                1e-12,
+                1e-3,
+            ),
+            d(
+                "time_step_s",
+                "s",
+                "RK4 integration and output step (1 kHz)",
+                TIME_STEP_S,
+                1e-4,
+                2e-3,
+            ),
+        ];
+        let mut both_settings = vec![configuration_setting()];
+        both_settings.extend(ride_settings("ride_speed_m_per_s"));
+        both_settings.extend(lane_change_settings(
+            "lane_change_speed_m_per_s",
+            "lane_change_length_m",
+        ));
+        let mut ride_set = vec![configuration_setting()];
+        ride_set.extend(ride_settings("speed_m_per_s"));
+        let mut lane_set = vec![configuration_setting()];
+        lane_set.extend(lane_change_settings(
+            "speed_m_per_s",
+            "lane_change_length_m",
+        ));
+        let mut both_responses = ride_responses();
+        both_responses.extend(lane_change_responses());
+        let info = ModelInfo {
+            name: "three-axle-ihp",
+            title: "Three-axle 9000 kg vehicle with unconnected or interconnected hydro-pneumatic suspension (paper 000)",
+            source: "000_73f58166dcc0efea: Optimization of ride comfort for a three-axle vehicle equipped with interconnected hydro-pneumatic suspension system",
+            parameters,
+            vehicle,
+            scenarios: vec![
+                ScenarioInfo {
+                    name: "ride-and-lane-change",
+                    description: "paper 000's study: the comfort responses on the random road and the maximum roll angle in the lane change, of the same design (constrain max_roll_angle_rad to 0.1396 or 0.0698)",
+                    settings: both_settings,
+                    responses: both_responses,
+                    default_objectives: Objectives {
+                        handling: vec![term("max_roll_angle_rad", 1.0, Sense::Minimize)],
+                        comfort: vec![term(
+                            "weighted_rms_vertical_acceleration_sum_m_per_s2",
+                            1.0,
+                            Sense::Minimize,
+                        )],
+                    },
+                },
+                ScenarioInfo {
+                    name: "random-road",
+                    description: "straight run over an ISO 8608 random road, six wheels with axle delays",
+                    settings: ride_set,
+                    responses: ride_responses(),
+                    default_objectives: Objectives {
+                        handling: vec![term(
+                            "max_rms_dynamic_tyre_load_ratio",
+                            1.0,
+                            Sense::Minimize,
+                        )],
+                        comfort: vec![term(
+                            "weighted_rms_vertical_acceleration_sum_m_per_s2",
+                            1.0,
+                            Sense::Minimize,
+                        )],
+                    },
+                },
+                ScenarioInfo {
+                    name: "lane-change",
+                    description: "lane change on a flat road at constant speed, path-derived open-loop steering",
+                    settings: lane_set,
+                    responses: lane_change_responses(),
+                    default_objectives: Objectives {
+                        handling: vec![term("max_roll_angle_rad", 1.0, Sense::Minimize)],
+                        comfort: vec![term("max_roll_rate_rad_per_s", 1.0, Sense::Minimize)],
+                    },
+                },
+            ],
+        };
+        Self { info }
+    }
+}
+
+/// Effective per-axle designs (common × per-axle) from the twelve parameters; refuses an
+/// effective ratio outside what the model accepts, naming the per-axle parameter.
+pub fn axle_designs(params: &[f64]) -> Result<[AxleDesign; 3], SimError> {
+    let mut out = [AxleDesign {
+        gas_volume_ratio: 1.0,
+        damping_ratio: 1.0,
+        piston_rod_area_ratio: 1.0,
+    }; 3];
+    for (k, axle) in AXLES.iter().enumerate() {
+        let check = |what: &str, value: f64, (min, max): (f64, f64)| {
+            if value >= min && value <= max {
+                Ok(value)
+            } else {
+                Err(SimError::OutOfRange {
+                    name: format!("{axle}_{what} x {what}"),
+                    value,
+                    min,
+                    max,
+                })
+            }
+        };
+        out[k] = AxleDesign {
+            gas_volume_ratio: check("gas_volume_ratio", params[0] * params[3 + k], GAS_EFFECTIVE)?,
+            damping_ratio: check(
+                "damping_ratio",
+                params[1] * params[6 + k],
+                DAMPING_EFFECTIVE,
+            )?,
+            piston_rod_area_ratio: check(
+                "piston_rod_area_ratio",
+                params[2] * params[9 + k],
+                ROD_EFFECTIVE,
+            )?,
+        };
+    }
+    Ok(out)
+}
+
+/// Vehicle data and time step from the catalogue's vehicle list.
+pub fn vehicle_from_slice(x: &[f64]) -> (Vehicle, f64) {
+    (
+        Vehicle {
+            sprung_mass_kg: x[0],
+            roll_inertia_kg_m2: x[1],
+            pitch_inertia_kg_m2: x[2],
+            yaw_inertia_kg_m2: x[3],
+            cg_to_front_axle_m: x[4],
+            cg_to_intermediate_axle_m: x[5],
+            cg_to_rear_axle_m: x[6],
+            track_width_m: x[7],
+            cg_height_m: x[8],
+            roll_axis_height_m: x[9],
+            unsprung_mass_kg: x[10],
+            tyre_stiffness_n_per_m: x[11],
+            piston_area_m2: x[12],
+            polytropic_index: x[13],
+            nominal_gas_volume_m3: x[14],
+            table_pressure_pa: [x[15], x[16], x[17]],
+            oil_density_kg_per_m3: x[18],
+            discharge_coefficient: x[19],
+            orifice_diameter_m: x[20],
+            conductance_m3_per_pa_s: [x[21], x[22], x[23]],
+        },
+        x[24],
+    )
+}
+
+/// What one run asks for, decoded from its settings.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Job {
+    /// Configuration.
+    pub configuration: Configuration,
+    /// Ride settings, when the scenario has a random-road run.
+    pub ride: Option<RideSettings>,
+    /// Lane-change settings, when the scenario has one.
+    pub lane_change: Option<LaneChangeSettings>,
+}
+
+fn decode_ride(s: &[crate::core::sim::SettingValue]) -> RideSettings {
+    RideSettings {
+        speed_m_per_s: s[0].number(),
+        class: RoadClass::ALL[s[1].choice().min(7)],
+        duration_s: s[2].number(),
+        seed: s[3].number().round() as u64,
+        correlation: match s[4].choice() {
+            0 => TrackCorrelation::LowFrequencyCoherent {
+                cutoff_cycles_per_m: COHERENCE_CUTOFF_CYCLES_PER_M,
+            },
+            1 => TrackCorrelation::Independent,
+            _ => TrackCorrelation::Identical,
+        },
+        weighting: if s[5].choice() == 1 {
+            Weighting::WkZuoNayfeh
+        } else {
+            Weighting::Wk
+        },
+    }
+}
+
+fn decode_lane(s: &[crate::core::sim::SettingValue]) -> LaneChangeSettings {
+    LaneChangeSettings {
+        speed_m_per_s: s[0].number(),
+        double: s[1].choice() == 1,
+        lateral_offset_m: s[2].number(),
+        length_m: s[3].number(),
+    }
+}
+
+/// Decodes a checked run: scenario 0 both, 1 ride, 2 lane change.
+pub fn decode(run: &ScenarioRun) -> Job {
+    let s = &run.settings;
+    let configuration = if s[0].choice() == 1 {
+        Configuration::Unconnected
+    } else {
+        Configuration::Interconnected
+    };
+    match run.scenario {
+        0 => Job {
+            configuration,
+            ride: Some(decode_ride(&s[1..7])),
+            lane_change: Some(decode_lane(&s[7..11])),
+        },
+        1 => Job {
+            configuration,
+            ride: Some(decode_ride(&s[1..7])),
+            lane_change: None,
+        },
+        _ => Job {
+            configuration,
+            ride: None,
+            lane_change: Some(decode_lane(&s[1..5])),
+        },
+    }
+}
+
+/// All responses of one run, in the scenario's order, with the results for traces.
+pub fn evaluate(
+    job: &Job,
+    params: &[f64],
+    vehicle: &[f64],
+) -> Result<(Vec<f64>, Option<RideResult>, Option<LaneChangeResult>), SimError> {
+    let designs = axle_designs(params)?;
+    let (v, dt) = vehicle_from_slice(vehicle);
+    let plant = Plant::new(&v, &designs, job.configuration)?;
+    let mut out = Vec::new();
+    let ride_result = match &job.ride {
+        Some(s) => {
+            let r = ride(&plant, s, dt)?;
+            out.extend(r.point_weighted_rms_m_per_s2);
+            out.extend([
+                r.sum_weighted_rms_m_per_s2,
+                r.roll_acc_rms_rad_per_s2,
+                r.pitch_acc_rms_rad_per_s2,
+                r.roll_rms_rad,
+                r.dynamic_tyre_load_ratio,
+            ]);
+            Some(r)
+        }
+        None => None,
+    };
+    let lane_result = match &job.lane_change {
+        Some(s) => {
+            let r = lane_change(&plant, s, dt)?;
+            out.extend([
+                r.max_roll_rad,
+                r.max_lateral_acc_m_per_s2,
+                r.max_yaw_rate_rad_per_s,
+                r.max_roll_rate_rad_per_s,
+                r.min_tyre_load_ratio,
+            ]);
+            Some(r)
+        }
+        None => None,
+    };
+    Ok((out, ride_result, lane_result))
+}
+
+impl Model for ThreeAxleIhp {
+    fn info(&self) -> &ModelInfo {
+        &self.info
+    }
+
+    fn simulate(
+        &self,
+        run: &ScenarioRun,
+        params: &[f64],
+        vehicle: &[f64],
+    ) -> Result<Vec<f64>, SimError> {
+        check_run(&self.info, run)?;
+        check_inputs(&self.info, params, vehicle)?;
+        Ok(evaluate(&decode(run), params, vehicle)?.0)
+    }
+
+    fn traces(
+        &self,
+        run: &ScenarioRun,
+        params: &[f64],
+        vehicle: &[f64],
+    ) -> Result<Vec<Trace>, SimError> {
+        check_run(&self.info, run)?;
+        check_inputs(&self.info, params, vehicle)?;
+        let (_, ride_result, lane_result) = evaluate(&decode(run), params, vehicle)?;
+        let dt = vehicle[24];
+        let mut traces = Vec::new();
+        if let Some(r) = ride_result {
+            traces.push(Trace {
+                name: "summed_seat_acceleration_vs_time".into(),
+                x_label: "time after the warm-up [s]".into(),
+                y_label: "sum of the six vertical accelerations, unweighted [m/s^2]".into(),
+                x: (0..r.sum_acceleration_m_per_s2.len())
+                    .map(|i| i as f64 * dt)
+                    .collect(),
+                y: r.sum_acceleration_m_per_s2,
+            });
+        }
+        if let Some(l) = lane_result {
+            traces.push(Trace {
+                name: "roll_angle_vs_time".into(),
+                x_label: "time [s]".into(),
+                y_label: "roll angle [rad]".into(),
+                x: l.roll_trace.0,
+                y: l.roll_trace.1,
+            });
+        }
+        Ok(traces)
+    }
+}

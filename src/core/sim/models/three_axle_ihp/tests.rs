@@ -1,0 +1,457 @@
+//! Tests of the three-axle model against independent expectations: statics, closed-form gas
+//! and orifice stiffness/damping, the linear heave frequency, step convergence, and the
+//! paper's trends (section 3.1) and Tables 4/6 direction.
+
+use super::dynamics::*;
+use super::*;
+use crate::core::sim::SettingValue;
+
+fn uniform(gas: f64, damp: f64, rod: f64) -> [AxleDesign; 3] {
+    [AxleDesign {
+        gas_volume_ratio: gas,
+        damping_ratio: damp,
+        piston_rod_area_ratio: rod,
+    }; 3]
+}
+
+fn plant(config: Configuration, gas: f64, damp: f64, rod: f64) -> Plant {
+    Plant::new(&PAPER_VEHICLE, &uniform(gas, damp, rod), config).unwrap()
+}
+
+fn nominal_params() -> Vec<f64> {
+    ThreeAxleIhp::new()
+        .info
+        .parameters
+        .iter()
+        .map(|p| p.nominal)
+        .collect()
+}
+
+fn default_vehicle() -> Vec<f64> {
+    ThreeAxleIhp::new()
+        .info
+        .vehicle
+        .iter()
+        .map(|d| d.default)
+        .collect()
+}
+
+/// Runs a scenario (0 both, 1 ride, 2 lane change) with common ratios and a configuration.
+fn responses(scenario: usize, config: usize, gas: f64, damp: f64, rod: f64) -> Vec<f64> {
+    let m = ThreeAxleIhp::new();
+    let mut p = nominal_params();
+    p[0] = gas;
+    p[1] = damp;
+    p[2] = rod;
+    let mut run = m.info.default_run(scenario);
+    run.settings[0] = SettingValue::Choice(config);
+    m.simulate(&run, &p, &default_vehicle()).unwrap()
+}
+
+const INTER: usize = 0;
+const UNCON: usize = 1;
+/// Response indices in the `ride-and-lane-change` scenario.
+const SUM: usize = 6;
+const ROLL_ACC: usize = 7;
+const PITCH_ACC: usize = 8;
+const MAX_ROLL: usize = 11;
+
+#[test]
+fn static_loads_carry_the_weight_with_no_pitch_moment_for_every_rod_ratio() {
+    for (config, rod) in [
+        (Configuration::Unconnected, 1.0),
+        (Configuration::Interconnected, 1.0),
+        (Configuration::Interconnected, 0.8),
+        (Configuration::Interconnected, 0.6),
+    ] {
+        let p = plant(config, 1.0, 1.0, rod);
+        let f = p.strut_forces_n(&[0.0; 6], &[0.0; 6]);
+        let weight = PAPER_VEHICLE.sprung_mass_kg * G_M_PER_S2;
+        let total: f64 = f.iter().sum();
+        let moment: f64 = (0..6).map(|i| p.x_m[i] * f[i]).sum();
+        let roll: f64 = (0..6).map(|i| p.y_m[i] * f[i]).sum();
+        // Exact statics up to the LU solve's round-off on ~1e4 N loads.
+        assert!(
+            (total - weight).abs() < 1e-6 * weight,
+            "{total} vs {weight}"
+        );
+        assert!(moment.abs() < 1e-6 * weight, "pitch moment {moment}");
+        assert!(roll.abs() < 1e-6 * weight, "roll moment {roll}");
+        for i in 0..6 {
+            assert!((f[i] - p.static_strut_load_n[i]).abs() < 1e-6 * weight);
+        }
+        // The load distribution follows Table 2's pressures to within the 0.4 % moment fix.
+        let scale = f[0] / (PAPER_VEHICLE.table_pressure_pa[0] * PAPER_VEHICLE.piston_area_m2);
+        for k in 0..3 {
+            let r = f[2 * k]
+                / (PAPER_VEHICLE.table_pressure_pa[k] * PAPER_VEHICLE.piston_area_m2)
+                / scale;
+            assert!((r - 1.0).abs() < 0.01, "axle {k}: {r}");
+        }
+    }
+}
+
+#[test]
+fn rest_is_an_equilibrium_of_the_equations_of_motion() {
+    let p = plant(Configuration::Interconnected, 1.0, 1.0, 0.7);
+    let tyre = tyre_law();
+    let mut dy = [1.0; STATES];
+    let inputs = Inputs {
+        speed_m_per_s: 16.0,
+        steer_rad: 0.0,
+        road_m: [0.0; 6],
+    };
+    p.rhs(&tyre, &inputs, &[0.0; STATES], &mut dy);
+    // Accelerations of order force round-off / mass: 1e-6 N / 150 kg.
+    assert!(dy.iter().all(|d| d.abs() < 1e-8), "{dy:?}");
+}
+
+fn numeric_stiffness(p: &Plant, shape: [f64; 6], i: usize) -> f64 {
+    let h = 1e-6;
+    let e: [f64; 6] = std::array::from_fn(|k| h * shape[k]);
+    let m: [f64; 6] = std::array::from_fn(|k| -h * shape[k]);
+    -(p.strut_forces_n(&e, &[0.0; 6])[i] - p.strut_forces_n(&m, &[0.0; 6])[i]) / (2.0 * h)
+}
+
+#[test]
+fn heave_and_roll_stiffness_equal_the_adiabatic_closed_forms() {
+    // Uniform extension: V_i = V_s + A_r x, and A_p P_i - A_pr P_k = W_i, so
+    // k_heave,i = κ W_i A_r / V_s. Roll (x_i = ±x by side): every link crosses sides, so
+    // V_i = V_s ± (A_p + A_pr) x and k_roll,i = κ (A_p + A_pr)(A_p P_i + A_pr P_k) / V_s.
+    let v = PAPER_VEHICLE;
+    for rod in [1.0, 0.8, 0.6] {
+        let p = plant(Configuration::Interconnected, 1.3, 1.0, rod);
+        let apr = v.piston_area_m2 * (1.0 - rod);
+        let ar = v.piston_area_m2 - apr;
+        let vs = 1.3 * v.nominal_gas_volume_m3;
+        let roll_shape: [f64; 6] = std::array::from_fn(|i| p.y_m[i].signum());
+        for i in 0..6 {
+            let heave = v.polytropic_index * p.static_strut_load_n[i] * ar / vs;
+            let got = numeric_stiffness(&p, [1.0; 6], i);
+            // Central difference of a smooth power law at h = 1 µm: ~1e-7 relative.
+            assert!(
+                (got / heave - 1.0).abs() < 1e-5,
+                "rod {rod}, {i}: {got} vs {heave}"
+            );
+            let k = FEEDS[i];
+            let roll = v.polytropic_index
+                * (v.piston_area_m2 + apr)
+                * (v.piston_area_m2 * p.struts[i].static_pressure_pa
+                    + apr * p.struts[k].static_pressure_pa)
+                / vs;
+            let got = numeric_stiffness(&p, roll_shape, i) * roll_shape[i];
+            assert!(
+                (got / roll - 1.0).abs() < 1e-5,
+                "rod {rod}, {i}: {got} vs {roll}"
+            );
+        }
+    }
+}
+
+#[test]
+fn lowering_the_rod_ratio_softens_heave_and_stiffens_roll() {
+    // Paper section 2: the interconnection raises roll stiffness without raising the vertical.
+    let ratio = |rod: f64| {
+        let p = plant(Configuration::Interconnected, 1.0, 1.0, rod);
+        let roll_shape: [f64; 6] = std::array::from_fn(|i| p.y_m[i].signum());
+        let heave: f64 = (0..6).map(|i| numeric_stiffness(&p, [1.0; 6], i)).sum();
+        let roll: f64 = (0..6)
+            .map(|i| numeric_stiffness(&p, roll_shape, i) * roll_shape[i])
+            .sum();
+        (heave, roll)
+    };
+    let (h1, r1) = ratio(1.0);
+    let (h6, r6) = ratio(0.6);
+    // Closed forms: heave ∝ n_Ar (0.6x), roll ∝ (2 - n_Ar)² (A_p P_i + A_pr P_k)/... ≈ 1.96/0.6 ... > 2x.
+    assert!((h6 / h1 - 0.6).abs() < 1e-6, "heave ratio {}", h6 / h1);
+    assert!(r6 / r1 > 2.0, "roll ratio {}", r6 / r1);
+    let unconnected = plant(Configuration::Unconnected, 1.0, 1.0, 0.6);
+    let h_u: f64 = (0..6)
+        .map(|i| numeric_stiffness(&unconnected, [1.0; 6], i))
+        .sum();
+    assert!(
+        (h_u / h1 - 1.0).abs() < 1e-9,
+        "n_Ar = 1 is mathematically unconnected"
+    );
+}
+
+#[test]
+fn orifice_and_conductor_forces_equal_their_closed_forms() {
+    // Uniform rate ẋ: Q = A_r ẋ in every unit, so F_i - W_i = -K A_r³ ẋ|ẋ| - A_pr² ẋ / G_i.
+    let v = PAPER_VEHICLE;
+    for (rod, damp) in [(1.0, 1.0), (0.7, 2.0), (0.6, 0.4)] {
+        let p = plant(Configuration::Interconnected, 1.0, damp, rod);
+        let apr = v.piston_area_m2 * (1.0 - rod);
+        let ar = v.piston_area_m2 - apr;
+        let area = 0.25 * std::f64::consts::PI * v.orifice_diameter_m.powi(2);
+        let k = damp * v.oil_density_kg_per_m3 / (2.0 * (v.discharge_coefficient * area).powi(2));
+        for xd in [0.3, -0.1] {
+            let f = p.strut_forces_n(&[0.0; 6], &[xd; 6]);
+            for i in 0..6 {
+                let expected = -k * ar.powi(3) * xd * xd.abs()
+                    - apr * apr * xd / p.struts[i].conductance_m3_per_pa_s;
+                let got = f[i] - p.static_strut_load_n[i];
+                assert!(
+                    (got - expected).abs() < 1e-9 * p.static_strut_load_n[i],
+                    "{got} vs {expected}"
+                );
+            }
+        }
+    }
+}
+
+#[test]
+fn small_free_heave_oscillation_has_the_two_mass_closed_form_frequency() {
+    // Heave does not couple into pitch or roll (k_i ∝ W_i, Σ x_i W_i = 0), so the body mode is
+    // that of M on K_s = κ A_r M g / V_s in series with 6 m_t on 6 k_t:
+    // ω² roots of M·6m_t ω⁴ - (K_s(M + 6m_t) + 6k_t M) ω² + K_s 6 k_t = 0.
+    let v = PAPER_VEHICLE;
+    let p = plant(Configuration::Interconnected, 1.0, 0.05, 0.8);
+    let ar = 0.8 * v.piston_area_m2;
+    let ks = v.polytropic_index * ar * v.sprung_mass_kg * G_M_PER_S2 / v.nominal_gas_volume_m3;
+    let (m, mu, kt) = (
+        v.sprung_mass_kg,
+        6.0 * v.unsprung_mass_kg,
+        6.0 * v.tyre_stiffness_n_per_m,
+    );
+    let b = ks * (m + mu) + kt * m;
+    let w2 = (b - (b * b - 4.0 * m * mu * ks * kt).sqrt()) / (2.0 * m * mu);
+    let expected_period = 2.0 * std::f64::consts::PI / w2.sqrt();
+    // Start in the body mode shape (wheels at z_t = z ks/(ks + kt - mu w²)) with 2 mm.
+    let z0 = 2e-3;
+    let zt0 = z0 * ks / (ks + kt - mu * w2);
+    let tyre = tyre_law();
+    let f = |t: f64, y: &[f64], dy: &mut [f64]| {
+        let _ = t;
+        p.rhs(
+            &tyre,
+            &Inputs {
+                speed_m_per_s: 10.0,
+                steer_rad: 0.0,
+                road_m: [0.0; 6],
+            },
+            y,
+            dy,
+        )
+    };
+    let mut y = [0.0; STATES];
+    y[Z] = z0;
+    for i in 0..6 {
+        y[ZT + i] = zt0;
+    }
+    let dt = 1e-3;
+    let mut k = rk4_scratch(STATES);
+    let mut crossings = Vec::new();
+    let mut prev = y[Z];
+    for n in 0..8000 {
+        rk4_step(&f, n as f64 * dt, dt, &mut y, &mut k);
+        if prev > 0.0 && y[Z] <= 0.0 {
+            // Linear interpolation of the downward zero crossing.
+            crossings.push(n as f64 * dt + dt * prev / (prev - y[Z]));
+        }
+        prev = y[Z];
+    }
+    assert!(crossings.len() >= 4, "{crossings:?}");
+    let period = (crossings[crossings.len() - 1] - crossings[0]) / (crossings.len() - 1) as f64;
+    // The residual quadratic damping (n_Damp = 0.05) and 0.1 % gas nonlinearity shift the
+    // frequency by far less than 0.5 %; interpolated crossings resolve it to ~1e-5 s.
+    assert!(
+        (period / expected_period - 1.0).abs() < 5e-3,
+        "{period} vs {expected_period}"
+    );
+}
+
+#[test]
+fn the_steady_steer_gains_reproduce_the_bicycle_model_steady_state() {
+    // Drive the full model with a constant small steer at 15 m/s until steady; then
+    // δ = L κ + K a_y with the closed-form L and K (tyres linear at 0.2°).
+    let p = plant(Configuration::Interconnected, 1.0, 1.0, 0.8);
+    let tyre = tyre_law();
+    let c_axle: [f64; 3] = std::array::from_fn(|k| {
+        let fz = p.static_tyre_load_n[2 * k];
+        2.0 * (tyre(-1e-5, fz) - tyre(1e-5, fz)) / 2e-5
+    });
+    let (l, k_us) = p.steady_steer_gains(c_axle);
+    let (u, delta) = (15.0, 0.2f64.to_radians());
+    let mut last = (0.0, 0.0);
+    run(
+        &p,
+        |_| Inputs {
+            speed_m_per_s: u,
+            steer_rad: delta,
+            road_m: [0.0; 6],
+        },
+        1e-3,
+        15_000,
+        |_, y, _| last = (y[R], y[PHI]),
+    )
+    .unwrap();
+    let kappa = last.0 / u;
+    let predicted = delta / (l + k_us * u * u);
+    // The MF is 0.3 % below linear at 0.2° and roll/load transfer are second order: 2 %.
+    assert!(
+        (kappa / predicted - 1.0).abs() < 0.02,
+        "{kappa} vs {predicted}"
+    );
+}
+
+#[test]
+fn halving_the_step_changes_the_responses_by_less_than_a_thousandth() {
+    let m = ThreeAxleIhp::new();
+    let p = nominal_params();
+    let run = m.info.default_run(0);
+    let at = |dt: f64| {
+        let mut veh = default_vehicle();
+        veh[24] = dt;
+        m.simulate(&run, &p, &veh).unwrap()
+    };
+    let (r2, r1, r05) = (at(2e-3), at(1e-3), at(5e-4));
+    for k in 0..r1.len() {
+        let d1 = (r2[k] - r1[k]).abs();
+        let d05 = (r1[k] - r05[k]).abs();
+        // RK4 errors fall ~16x per halving; the weighting filter's bilinear warping and the
+        // road's sampling change with the step too, so only the size is checked: at 1 ms the
+        // change on halving is under 1e-3 of the response.
+        assert!(
+            d05 <= 1e-3 * r05[k].abs() + 1e-12,
+            "response {k}: {d1} then {d05}"
+        );
+    }
+}
+
+#[test]
+fn validation_section_3_1_trends_of_the_ride_responses() {
+    // Lower gas volume → stiffer → higher vertical, roll and pitch accelerations.
+    for config in [INTER, UNCON] {
+        let soft = responses(1, config, 2.5, 1.0, 0.8);
+        let mid = responses(1, config, 1.0, 1.0, 0.8);
+        let stiff = responses(1, config, 0.4, 1.0, 0.8);
+        for k in [SUM, ROLL_ACC, PITCH_ACC] {
+            assert!(
+                stiff[k] > mid[k] && mid[k] > soft[k],
+                "config {config} response {k}"
+            );
+        }
+    }
+    // Lower rod ratio → lower vertical acceleration, higher roll and pitch acceleration.
+    let r1 = responses(1, INTER, 1.0, 1.0, 1.0);
+    let r6 = responses(1, INTER, 1.0, 1.0, 0.6);
+    assert!(r6[SUM] < r1[SUM], "sum {} vs {}", r6[SUM], r1[SUM]);
+    assert!(
+        r6[ROLL_ACC] > r1[ROLL_ACC],
+        "roll acc {} vs {}",
+        r6[ROLL_ACC],
+        r1[ROLL_ACC]
+    );
+}
+
+#[test]
+fn validation_section_3_1_trends_of_the_lane_change_roll_angle() {
+    let roll = |gas, damp, rod| responses(2, INTER, gas, damp, rod)[0];
+    let base = roll(1.0, 1.0, 0.8);
+    assert!(roll(0.5, 1.0, 0.8) < base, "lower gas volume, less roll");
+    assert!(roll(1.0, 2.0, 0.8) < base, "more damping, less roll");
+    assert!(roll(1.0, 1.0, 0.6) < base, "lower rod ratio, less roll");
+    // The volume ratio has the stronger influence: over the paper's ranges.
+    let by_gas = roll(2.5, 1.0, 0.8) - roll(0.4, 1.0, 0.8);
+    let by_damp = roll(1.0, 0.4, 0.8) - roll(1.0, 2.5, 0.8);
+    assert!(by_gas > by_damp, "gas {by_gas} vs damping {by_damp}");
+}
+
+/// Best comfort (sum response) on a grid subject to the roll limit, and its roll angle.
+fn best_on_grid(config: usize, limit_rad: f64) -> (f64, f64) {
+    let rods: &[f64] = if config == INTER { &[0.6, 0.8] } else { &[1.0] };
+    let mut best = (f64::INFINITY, 0.0);
+    for &gas in &[0.4, 0.6, 0.9, 1.3, 1.8, 2.5] {
+        for &damp in &[0.4, 1.0, 2.5] {
+            for &rod in rods {
+                let r = responses(0, config, gas, damp, rod);
+                if r[MAX_ROLL] <= limit_rad && r[SUM] < best.0 {
+                    best = (r[SUM], r[MAX_ROLL]);
+                }
+            }
+        }
+    }
+    best
+}
+
+#[test]
+fn validation_tables_4_and_6_interconnected_beats_unconnected_at_the_same_roll_limit() {
+    for limit_deg in [8.0f64, 4.0] {
+        let limit = limit_deg.to_radians();
+        let (uncon, _) = best_on_grid(UNCON, limit);
+        let (inter, _) = best_on_grid(INTER, limit);
+        eprintln!(
+            "{limit_deg}°: unconnected {uncon:.3}, interconnected {inter:.3}, improvement {:.0} %",
+            100.0 * (1.0 - inter / uncon)
+        );
+        assert!(inter < uncon, "{limit_deg}°: {inter} vs {uncon}");
+    }
+}
+
+#[test]
+fn the_model_rejects_bad_inputs_with_named_errors() {
+    let m = ThreeAxleIhp::new();
+    let veh = default_vehicle();
+    let mut p = nominal_params();
+    let run = m.info.default_run(1);
+    p[0] = 0.0;
+    assert!(matches!(
+        m.simulate(&run, &p, &veh),
+        Err(SimError::OutOfRange { .. })
+    ));
+    let mut p = nominal_params();
+    p[0] = 8.0;
+    p[3] = 8.0; // effective 64 > 10
+    match m.simulate(&run, &p, &veh) {
+        Err(SimError::OutOfRange { name, .. }) => assert!(name.contains("front_gas_volume_ratio")),
+        other => panic!("{other:?}"),
+    }
+    assert!(matches!(
+        m.simulate(&run, &p[..5], &veh),
+        Err(SimError::Arity { .. })
+    ));
+}
+
+#[test]
+fn every_scenario_returns_its_declared_responses() {
+    let m = ThreeAxleIhp::new();
+    for (i, sc) in m.info.scenarios.iter().enumerate() {
+        let r = m
+            .simulate(
+                &m.info.default_run(i),
+                &nominal_params(),
+                &default_vehicle(),
+            )
+            .unwrap();
+        assert_eq!(r.len(), sc.responses.len(), "{}", sc.name);
+        assert!(
+            r.iter().all(|x| x.is_finite() && *x >= 0.0),
+            "{}: {r:?}",
+            sc.name
+        );
+        let names: Vec<&str> = sc.responses.iter().map(|r| r.name).collect();
+        assert!(sc.default_objectives.resolve(&names).is_ok());
+    }
+}
+
+#[test]
+fn calibration_print() {
+    for (cfg, rod) in [(UNCON, 1.0), (INTER, 0.8), (INTER, 0.6)] {
+        for gas in [0.5, 1.0, 2.5] {
+            let t0 = std::time::Instant::now();
+            let r = responses(0, cfg, gas, 1.0, rod);
+            eprintln!(
+                "cfg {cfg} rod {rod} gas {gas}: sum {:.3} pt0 {:.3} rollacc {:.3} pitchacc {:.3} maxroll {:.2} deg ay {:.2} minFz {:.2} ({:?})",
+                r[6],
+                r[0],
+                r[7],
+                r[8],
+                r[11].to_degrees(),
+                r[12],
+                r[15],
+                t0.elapsed()
+            );
+        }
+    }
+}
