@@ -434,24 +434,3 @@ fn every_scenario_returns_its_declared_responses() {
         assert!(sc.default_objectives.resolve(&names).is_ok());
     }
 }
-
-#[test]
-fn calibration_print() {
-    for (cfg, rod) in [(UNCON, 1.0), (INTER, 0.8), (INTER, 0.6)] {
-        for gas in [0.5, 1.0, 2.5] {
-            let t0 = std::time::Instant::now();
-            let r = responses(0, cfg, gas, 1.0, rod);
-            eprintln!(
-                "cfg {cfg} rod {rod} gas {gas}: sum {:.3} pt0 {:.3} rollacc {:.3} pitchacc {:.3} maxroll {:.2} deg ay {:.2} minFz {:.2} ({:?})",
-                r[6],
-                r[0],
-                r[7],
-                r[8],
-                r[11].to_degrees(),
-                r[12],
-                r[15],
-                t0.elapsed()
-            );
-        }
-    }
-}
