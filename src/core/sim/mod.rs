@@ -3,9 +3,13 @@
 pub mod analysis;
 pub mod integrate;
 pub mod manoeuvre;
+/// ISO 2631-1 frequency weightings (analytic and digital) and ride metrics.
+pub mod iso2631;
 pub mod models;
 pub mod ode;
 pub mod registry;
+/// ISO 8608 random roads and deterministic road profiles.
+pub mod road;
 pub mod signal;
 pub mod tyre;
 

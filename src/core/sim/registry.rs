@@ -251,6 +251,15 @@ pub enum SimError {
         /// What is wrong and what is allowed.
         reason: String,
     },
+    /// An input that no range describes (a too-low sample rate, an unsorted road table), with
+    /// the reason.
+    #[error("{name}: {reason}")]
+    InvalidInput {
+        /// Input name, e.g. `sample_rate_hz` or `road.x_m`.
+        name: String,
+        /// What is wrong and what is accepted.
+        reason: String,
+    },
 }
 
 /// A simulation model.
