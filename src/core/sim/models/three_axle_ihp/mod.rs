@@ -1055,12 +1055,11 @@ pub fn decode(run: &ScenarioRun) -> Job {
     }
 }
 
+/// The responses of one run and the ride and lane-change results behind them.
+pub type Evaluation = (Vec<f64>, Option<RideResult>, Option<LaneChangeResult>);
+
 /// All responses of one run, in the scenario's order, with the results for traces.
-pub fn evaluate(
-    job: &Job,
-    params: &[f64],
-    vehicle: &[f64],
-) -> Result<(Vec<f64>, Option<RideResult>, Option<LaneChangeResult>), SimError> {
+pub fn evaluate(job: &Job, params: &[f64], vehicle: &[f64]) -> Result<Evaluation, SimError> {
     let designs = axle_designs(params)?;
     let (v, dt) = vehicle_from_slice(vehicle);
     let plant = Plant::new(&v, &designs, job.configuration)?;

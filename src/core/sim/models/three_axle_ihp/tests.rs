@@ -2,6 +2,10 @@
 //! and orifice stiffness/damping, the linear heave frequency, step convergence, and the
 //! paper's trends (section 3.1) and Tables 4/6 direction.
 
+// The six stations index several parallel arrays (forces, positions, struts): index loops
+// read more plainly than zipped iterators here.
+#![allow(clippy::needless_range_loop)]
+
 use super::dynamics::*;
 use super::*;
 use crate::core::sim::SettingValue;
