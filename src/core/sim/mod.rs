@@ -2,9 +2,9 @@
 
 pub mod analysis;
 pub mod integrate;
-pub mod manoeuvre;
 /// ISO 2631-1 frequency weightings (analytic and digital) and ride metrics.
 pub mod iso2631;
+pub mod manoeuvre;
 pub mod models;
 pub mod ode;
 pub mod registry;
