@@ -243,6 +243,24 @@ fn bench_gp_scale(c: &mut Criterion) {
     group.finish();
 }
 
+/// One evaluation of each `three-axle-ihp` scenario at its default settings (5 s random road
+/// at 1 kHz after a 1 s warm-up; lane change of 40 m at 60 km/h plus 3 s).
+fn bench_three_axle(c: &mut Criterion) {
+    let model = find_model("three-axle-ihp").unwrap();
+    let info = model.info();
+    let params: Vec<f64> = info.parameters.iter().map(|p| p.nominal).collect();
+    let vehicle: Vec<f64> = info.vehicle.iter().map(|v| v.default).collect();
+    let mut group = c.benchmark_group("three_axle_ihp");
+    group.sample_size(10);
+    for (i, sc) in info.scenarios.iter().enumerate() {
+        let run = info.default_run(i);
+        group.bench_function(sc.name, |b| {
+            b.iter(|| model.simulate(black_box(&run), &params, &vehicle).unwrap())
+        });
+    }
+    group.finish();
+}
+
 /// DP54 against the stiff Rosenbrock method on two stiff problems: the linear system with
 /// eigenvalues -1 and -1e6 over 0.05 s (DP54 is held to |hλ| ≲ 3.3 by stability) and
 /// Robertson's chemical kinetics to t = 40. Same tolerances for both methods.
@@ -299,6 +317,7 @@ criterion_group!(
     bench,
     bench_gp_scale,
     bench_integrators,
-    bench_quarter_car_hp
+    bench_quarter_car_hp,
+    bench_three_axle
 );
 criterion_main!(benches);

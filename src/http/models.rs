@@ -10,8 +10,8 @@ use super::{ApiError, AppState, RawBody, blocking, from_value, parse_value};
 use crate::core::score::{Sense, Term};
 use crate::core::sim::{ModelInfo, ScenarioInfo, SettingKind, find_model, models};
 use crate::core::study::paper_ratios;
-use crate::runner::spec::{FieldError, SimulateRequest};
 use crate::runner::command::SimulatorDef;
+use crate::runner::spec::{FieldError, SimulateRequest};
 
 fn terms(t: &[Term]) -> Value {
     Value::Array(t.iter().map(|t| json!({"response": t.response, "weight": t.weight, "sense": if t.sense == Sense::Maximize { "maximize" } else { "minimize" }})).collect())

@@ -7,10 +7,10 @@
 //! pending samples are evaluated, stored ones are not, and the fit reads the stored responses,
 //! so the results equal those of an uninterrupted run with the same seed.
 
+pub mod command;
 pub mod csv;
 pub mod data;
 pub mod extend;
-pub mod command;
 pub mod external;
 pub mod results;
 pub mod spec;

@@ -14,8 +14,8 @@ use crate::core::sim::{
 };
 use crate::core::study::{Ratio, Scalarisation, SurrogateMode, paper_ratios};
 
-pub use super::data::ImportedSample;
 use super::command::{SimulatorDef, Simulators};
+pub use super::data::ImportedSample;
 
 /// Default most samples a job may plan (`--max-samples`). The GP fit is O(n³) per likelihood
 /// evaluation; at 200 points a job still fits in seconds on two cores.

@@ -374,7 +374,9 @@ pub fn models() -> &'static [&'static dyn Model] {
             Box::leak(Box::new(super::models::ev_cornering::EvCornering::new()));
         let quarter: &'static super::models::quarter_car_hp::QuarterCarHp =
             Box::leak(Box::new(super::models::quarter_car_hp::QuarterCarHp::new()));
-        vec![ev, quarter]
+        let three_axle: &'static super::models::three_axle_ihp::ThreeAxleIhp =
+            Box::leak(Box::new(super::models::three_axle_ihp::ThreeAxleIhp::new()));
+        vec![ev, quarter, three_axle]
     });
     &MODELS
 }

@@ -4,3 +4,5 @@
 pub mod ev_cornering;
 /// Paper 004: hydro-pneumatic strut of a mining truck on a quarter car.
 pub mod quarter_car_hp;
+/// Paper 000: three-axle vehicle with (un)connected hydro-pneumatic struts.
+pub mod three_axle_ihp;
