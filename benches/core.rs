@@ -231,5 +231,23 @@ fn bench_gp_scale(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, bench, bench_gp_scale);
+/// One evaluation of each `his-full-car` scenario at its default settings (nominal design; the
+/// slalom with paper 002's 40-bar precharge).
+fn bench_his_full_car(c: &mut Criterion) {
+    let model = find_model("his-full-car").unwrap();
+    let info = model.info();
+    let vehicle: Vec<f64> = info.vehicle.iter().map(|v| v.default).collect();
+    let mut params: Vec<f64> = info.parameters.iter().map(|p| p.nominal).collect();
+    for (i, sc) in info.scenarios.iter().enumerate() {
+        if sc.name == "slalom" {
+            params[4] = 4.0e6;
+        }
+        let run = info.default_run(i);
+        c.bench_function(&format!("his_full_car_{}", sc.name), |b| {
+            b.iter(|| model.simulate(black_box(&run), &params, &vehicle).unwrap())
+        });
+    }
+}
+
+criterion_group!(benches, bench, bench_gp_scale, bench_his_full_car);
 criterion_main!(benches);

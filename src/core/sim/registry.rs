@@ -351,7 +351,9 @@ pub fn models() -> &'static [&'static dyn Model] {
     static MODELS: LazyLock<Vec<&'static dyn Model>> = LazyLock::new(|| {
         let ev: &'static super::models::ev_cornering::EvCornering =
             Box::leak(Box::new(super::models::ev_cornering::EvCornering::new()));
-        vec![ev]
+        let his: &'static super::models::his_full_car::HisFullCar =
+            Box::leak(Box::new(super::models::his_full_car::HisFullCar::new()));
+        vec![ev, his]
     });
     &MODELS
 }

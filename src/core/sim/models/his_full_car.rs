@@ -1,0 +1,2083 @@
+//! `his-full-car`: a four-wheel full car (bounce, roll, pitch, four wheel hops, lateral and yaw)
+//! with a roll-resistant hydraulically interconnected suspension (papers 001 and 002).
+//!
+//! Wheels `i = 0..4` are front-left, front-right, rear-left, rear-right (paper 001's cylinders
+//! 1-4). Corner positions `x_i = (a, a, -b, -b)` (forward), `y_i = (t/2, -t/2, t/2, -t/2)` (left).
+//! Body: bounce `z`, roll `φ` (left side up, positive), pitch `θ` (nose up, positive); corner
+//! height `z_bi = z + y_i φ + x_i θ`; strut compression `s_i = z_wi - z_bi`. All forces are
+//! deviations from the static equilibrium at design ride height (the springs' preload carries
+//! whatever the HIS's static pressure does not).
+//!
+//! ```text
+//! strut force on the body   F_i = k_i s_i + c_i ṡ_i + F_arb,i + F_his,i
+//! body                      m_s z̈  = Σ F_i
+//!                           I_x φ̈  = Σ F_i y_i + m_s a_y Δh + m_s g Δh φ      (paper 001 eq. 10, I_x about the roll axis)
+//!                           I_y θ̈  = Σ F_i x_i                                  (constant speed: no a_x term)
+//! wheels                    m_w z̈_wi = -F_i + F_t,i,  F_t,i = max(k_t (z_ri - z_wi) + c_t (ż_ri - ż_wi), -F_z0,i)
+//! lateral (constant u)      m (v̇_y + u r) = Σ F_y,i,  I_z ṙ = a (F_y0 + F_y1) - b (F_y2 + F_y3)
+//!                           α_f = δ - (v_y + a r)/u,  α_r = -(v_y - b r)/u,  F_y = C_α α (linear tyre)
+//! anti-roll bar (per axle)  F_arb,L = k_arb (s_L - s_R),  F_arb,R = -F_arb,L
+//! HIS (paper 001 eqs. 23-43, roll-resistant layout)
+//!   chamber outflows        Q_T,i = A_T ṡ_i,  Q_B,i = -A_B ṡ_i
+//!   circuit a: T0 B1 T2 B3; circuit b: B0 T1 B2 T3                         (eqs. 39-40)
+//!   circuit flow            Q_c = Σ outflows of its chambers  = d/dt D_c(s)
+//!   gas volume              V_c = V_s - D_c(s),  p_c = P_s (V_s / V_c)^n,  V_s = V_0 (p_0/P_s)^(1/n)   (eq. 30 integrated)
+//!   line pressure           P_L,c = p_c + R_acc,c Q_c                      (accumulator valve)
+//!   chamber pressure        P_T,i = P_L,c(T,i) + R_cyl,i Q_T,i             (eqs. 31-38, linear valves)
+//!   force                   F_his,i = A_T (P_T,i - P_s) - A_B (P_B,i - P_s)  (eqs. 23-26)
+//!   valves                  R(o) = R_100 / o²  (linearised orifice: R ∝ 1/area², area ∝ opening o)
+//! ```
+//!
+//! The fluid is taken incompressible between the cylinders and the accumulators, so the gas
+//! volume is an algebraic function of the strut compressions and the hydraulics add no state
+//! (no stiffness: the fixed-step RK4 of `ode.rs` at 1 ms is converged, see the tests). Every
+//! assumption, the vehicle data and the validation table are in `docs/models/his-full-car.md`.
+
+use nalgebra::{Complex, DMatrix};
+
+use crate::core::score::{Objectives, Sense, Term};
+use crate::core::sim::ode::{rk4_scratch, rk4_step};
+use crate::core::sim::registry::{
+    Model, ModelInfo, ParamInfo, ResponseInfo, ScenarioInfo, ScenarioRun, SettingInfo, SettingKind,
+    SimError, Trace, VehicleDatum, check_inputs, check_run,
+};
+
+const G_M_PER_S2: f64 = 9.81;
+
+/// Which roll-control system the car has.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Configuration {
+    /// The roll-resistant HIS, no anti-roll bars.
+    His,
+    /// Conventional anti-roll bars, no HIS.
+    AntiRollBar,
+    /// Springs and dampers only (paper 002's 0-bar HIS).
+    None,
+}
+
+impl Configuration {
+    /// Option names, in the order of the scenario setting.
+    pub const OPTIONS: [&'static str; 3] = ["his", "anti-roll-bar", "none"];
+
+    fn from_index(i: usize) -> Self {
+        match i {
+            0 => Self::His,
+            1 => Self::AntiRollBar,
+            _ => Self::None,
+        }
+    }
+}
+
+/// Design parameters.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Design {
+    /// Opening of the four front cylinders' valves (1 = fully open).
+    pub front_cylinder_valve_opening: f64,
+    /// Opening of the four rear cylinders' valves.
+    pub rear_cylinder_valve_opening: f64,
+    /// Opening of circuit a's accumulator valve.
+    pub accumulator_a_valve_opening: f64,
+    /// Opening of circuit b's accumulator valve.
+    pub accumulator_b_valve_opening: f64,
+    /// Gas precharge pressure of both accumulators (absolute).
+    pub accumulator_precharge_pa: f64,
+    /// Front spring wheel rate.
+    pub front_spring_stiffness_n_per_m: f64,
+    /// Rear spring wheel rate.
+    pub rear_spring_stiffness_n_per_m: f64,
+    /// Front damper coefficient.
+    pub front_damping_n_s_per_m: f64,
+    /// Rear damper coefficient.
+    pub rear_damping_n_s_per_m: f64,
+}
+
+/// Vehicle data (estimates for a Ford Territory-class SUV; sources in the doc).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Vehicle {
+    /// Sprung mass.
+    pub sprung_mass_kg: f64,
+    /// Roll inertia of the sprung mass about the roll axis.
+    pub roll_inertia_kg_m2: f64,
+    /// Pitch inertia of the sprung mass.
+    pub pitch_inertia_kg_m2: f64,
+    /// Yaw inertia of the whole car.
+    pub yaw_inertia_kg_m2: f64,
+    /// CG to front axle.
+    pub cg_to_front_axle_m: f64,
+    /// CG to rear axle.
+    pub cg_to_rear_axle_m: f64,
+    /// Track width (front = rear).
+    pub track_m: f64,
+    /// Height of the sprung CG above the roll axis, Δh.
+    pub cg_above_roll_axis_m: f64,
+    /// Unsprung mass per front wheel.
+    pub front_unsprung_mass_kg: f64,
+    /// Unsprung mass per rear wheel.
+    pub rear_unsprung_mass_kg: f64,
+    /// Tyre vertical stiffness.
+    pub tyre_stiffness_n_per_m: f64,
+    /// Tyre vertical damping.
+    pub tyre_damping_n_s_per_m: f64,
+    /// Cornering stiffness per front tyre.
+    pub front_cornering_stiffness_n_per_rad: f64,
+    /// Cornering stiffness per rear tyre.
+    pub rear_cornering_stiffness_n_per_rad: f64,
+    /// Front anti-roll bar, as a wheel rate on the left-right compression difference.
+    pub front_anti_roll_bar_n_per_m: f64,
+    /// Rear anti-roll bar.
+    pub rear_anti_roll_bar_n_per_m: f64,
+    /// Cylinder full-bore (top chamber) area A_T.
+    pub cylinder_bore_area_m2: f64,
+    /// Cylinder annulus (bottom chamber) area A_B.
+    pub cylinder_annulus_area_m2: f64,
+    /// Linear coefficient of a fully open cylinder valve.
+    pub cylinder_valve_coefficient_pa_s_per_m3: f64,
+    /// Linear coefficient of a fully open accumulator valve.
+    pub accumulator_valve_coefficient_pa_s_per_m3: f64,
+    /// Accumulator total gas volume at precharge, V_0.
+    pub accumulator_volume_m3: f64,
+    /// Polytropic index of the gas.
+    pub polytropic_index: f64,
+    /// RK4 step (and output step).
+    pub time_step_s: f64,
+}
+
+/// The default vehicle (see the doc's data table).
+pub const DEFAULT_VEHICLE: Vehicle = Vehicle {
+    sprung_mass_kg: 1800.0,
+    roll_inertia_kg_m2: 750.0,
+    pitch_inertia_kg_m2: 2800.0,
+    yaw_inertia_kg_m2: 3300.0,
+    cg_to_front_axle_m: 1.30,
+    cg_to_rear_axle_m: 1.557,
+    track_m: 1.56,
+    cg_above_roll_axis_m: 0.55,
+    front_unsprung_mass_kg: 45.0,
+    rear_unsprung_mass_kg: 45.0,
+    tyre_stiffness_n_per_m: 281_000.0,
+    tyre_damping_n_s_per_m: 200.0,
+    front_cornering_stiffness_n_per_rad: 80_000.0,
+    rear_cornering_stiffness_n_per_rad: 95_000.0,
+    front_anti_roll_bar_n_per_m: 20_000.0,
+    rear_anti_roll_bar_n_per_m: 10_000.0,
+    cylinder_bore_area_m2: 7.07e-4,
+    cylinder_annulus_area_m2: 5.06e-4,
+    cylinder_valve_coefficient_pa_s_per_m3: 4.0e8,
+    accumulator_valve_coefficient_pa_s_per_m3: 5.0e8,
+    accumulator_volume_m3: 5.0e-4,
+    polytropic_index: 1.4,
+    time_step_s: 1.0e-3,
+};
+
+/// The paper-001 nominal design: all valves open, 500 kPa precharge.
+pub const NOMINAL_DESIGN: Design = Design {
+    front_cylinder_valve_opening: 1.0,
+    rear_cylinder_valve_opening: 1.0,
+    accumulator_a_valve_opening: 1.0,
+    accumulator_b_valve_opening: 1.0,
+    accumulator_precharge_pa: 500_000.0,
+    front_spring_stiffness_n_per_m: 28_000.0,
+    rear_spring_stiffness_n_per_m: 30_000.0,
+    front_damping_n_s_per_m: 1_500.0,
+    rear_damping_n_s_per_m: 1_500.0,
+};
+
+/// Position (0..7) and velocity (7..14) of bounce, roll, pitch, four wheels; then v_y, r.
+const Z: usize = 0;
+const PHI: usize = 1;
+const THETA: usize = 2;
+const W: usize = 3;
+const NQ: usize = 7;
+const VY: usize = 14;
+const YAW: usize = 15;
+/// Number of states.
+pub const STATES: usize = 16;
+
+/// Chambers of each circuit: `(wheel, top?)`.
+const CIRCUIT_A: [(usize, bool); 4] = [(0, true), (1, false), (2, true), (3, false)];
+const CIRCUIT_B: [(usize, bool); 4] = [(0, false), (1, true), (2, false), (3, true)];
+
+/// Inputs at one instant: road elevation and its rate under each wheel, road-wheel angle.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Inputs {
+    /// Road elevation under wheel i.
+    pub road_m: [f64; 4],
+    /// Its time derivative.
+    pub road_rate_m_per_s: [f64; 4],
+    /// Front road-wheel steering angle.
+    pub steer_rad: f64,
+}
+
+/// The assembled model of one car: geometry, rates and hydraulics.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Car {
+    /// Vehicle data.
+    pub vehicle: Vehicle,
+    /// Design.
+    pub design: Design,
+    /// Roll-control configuration.
+    pub configuration: Configuration,
+    /// Static circuit pressure P_s at design ride height.
+    pub static_pressure_pa: f64,
+    /// Forward speed u.
+    pub speed_m_per_s: f64,
+    x: [f64; 4],
+    y: [f64; 4],
+    k: [f64; 4],
+    c: [f64; 4],
+    m_w: [f64; 4],
+    f_z0: [f64; 4],
+    r_top: [f64; 4],
+    r_bottom: [f64; 4],
+    r_acc: [f64; 2],
+    gas_volume_static_m3: f64,
+}
+
+/// HIS state at one instant.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Hydraulics {
+    /// Gas pressure of circuits a and b.
+    pub gas_pa: [f64; 2],
+    /// Line pressure (between the cylinder valves and the accumulator valve) of a and b.
+    pub line_pa: [f64; 2],
+    /// Strut force deviation on the body, per wheel.
+    pub force_n: [f64; 4],
+    /// Power dissipated in the valves.
+    pub dissipation_w: f64,
+}
+
+impl Car {
+    /// Assembles a car; `static_pressure_pa` must not be below the precharge.
+    pub fn new(
+        vehicle: Vehicle,
+        design: Design,
+        configuration: Configuration,
+        static_pressure_pa: f64,
+        speed_m_per_s: f64,
+    ) -> Self {
+        let v = vehicle;
+        let (a, b, t) = (v.cg_to_front_axle_m, v.cg_to_rear_axle_m, v.track_m);
+        let l = a + b;
+        let m_w = [
+            v.front_unsprung_mass_kg,
+            v.front_unsprung_mass_kg,
+            v.rear_unsprung_mass_kg,
+            v.rear_unsprung_mass_kg,
+        ];
+        let front = v.sprung_mass_kg * G_M_PER_S2 * b / l / 2.0;
+        let rear = v.sprung_mass_kg * G_M_PER_S2 * a / l / 2.0;
+        let f_z0 = [
+            front + m_w[0] * G_M_PER_S2,
+            front + m_w[1] * G_M_PER_S2,
+            rear + m_w[2] * G_M_PER_S2,
+            rear + m_w[3] * G_M_PER_S2,
+        ];
+        let d = design;
+        let rc = |o: f64| v.cylinder_valve_coefficient_pa_s_per_m3 / (o * o);
+        let r_front = rc(d.front_cylinder_valve_opening);
+        let r_rear = rc(d.rear_cylinder_valve_opening);
+        let ra = |o: f64| v.accumulator_valve_coefficient_pa_s_per_m3 / (o * o);
+        let n = v.polytropic_index;
+        Self {
+            vehicle,
+            design,
+            configuration,
+            static_pressure_pa,
+            speed_m_per_s,
+            x: [a, a, -b, -b],
+            y: [t / 2.0, -t / 2.0, t / 2.0, -t / 2.0],
+            k: [
+                d.front_spring_stiffness_n_per_m,
+                d.front_spring_stiffness_n_per_m,
+                d.rear_spring_stiffness_n_per_m,
+                d.rear_spring_stiffness_n_per_m,
+            ],
+            c: [
+                d.front_damping_n_s_per_m,
+                d.front_damping_n_s_per_m,
+                d.rear_damping_n_s_per_m,
+                d.rear_damping_n_s_per_m,
+            ],
+            m_w,
+            f_z0,
+            r_top: [r_front, r_front, r_rear, r_rear],
+            r_bottom: [r_front, r_front, r_rear, r_rear],
+            r_acc: [
+                ra(d.accumulator_a_valve_opening),
+                ra(d.accumulator_b_valve_opening),
+            ],
+            gas_volume_static_m3: v.accumulator_volume_m3
+                * (d.accumulator_precharge_pa / static_pressure_pa).powf(1.0 / n),
+        }
+    }
+
+    /// Strut compressions and their rates.
+    fn struts(&self, q: &[f64], v: &[f64]) -> ([f64; 4], [f64; 4]) {
+        let mut s = [0.0; 4];
+        let mut sd = [0.0; 4];
+        for i in 0..4 {
+            s[i] = q[W + i] - (q[Z] + self.y[i] * q[PHI] + self.x[i] * q[THETA]);
+            sd[i] = v[W + i] - (v[Z] + self.y[i] * v[PHI] + self.x[i] * v[THETA]);
+        }
+        (s, sd)
+    }
+
+    /// Gas pressure of a circuit whose gas volume is `volume_m3` (adiabatic from the static point).
+    fn gas_pressure(&self, volume_m3: f64) -> f64 {
+        // A hard floor at 1 % of the static gas volume stands for the accumulator bottoming out.
+        let vol = volume_m3.max(0.01 * self.gas_volume_static_m3);
+        self.static_pressure_pa
+            * (self.gas_volume_static_m3 / vol).powf(self.vehicle.polytropic_index)
+    }
+
+    /// HIS pressures and forces for strut compressions `s` and rates `sd`.
+    pub fn hydraulics(&self, s: &[f64; 4], sd: &[f64; 4]) -> Hydraulics {
+        let v = &self.vehicle;
+        let (at, ab) = (v.cylinder_bore_area_m2, v.cylinder_annulus_area_m2);
+        let mut h = Hydraulics::default();
+        for (c, circuit) in [CIRCUIT_A, CIRCUIT_B].iter().enumerate() {
+            let mut displaced = 0.0;
+            let mut flow = 0.0;
+            for &(i, top) in circuit {
+                let area = if top { at } else { -ab };
+                displaced += area * s[i];
+                flow += area * sd[i];
+            }
+            h.gas_pa[c] = self.gas_pressure(self.gas_volume_static_m3 - displaced);
+            h.line_pa[c] = h.gas_pa[c] + self.r_acc[c] * flow;
+            h.dissipation_w += self.r_acc[c] * flow * flow;
+        }
+        let ps = self.static_pressure_pa;
+        for i in 0..4 {
+            let (ct, cb) = if i % 2 == 0 { (0, 1) } else { (1, 0) };
+            let q_top = at * sd[i];
+            let q_bottom = -ab * sd[i];
+            let p_top = h.line_pa[ct] + self.r_top[i] * q_top;
+            let p_bottom = h.line_pa[cb] + self.r_bottom[i] * q_bottom;
+            h.force_n[i] = at * (p_top - ps) - ab * (p_bottom - ps);
+            h.dissipation_w +=
+                self.r_top[i] * q_top * q_top + self.r_bottom[i] * q_bottom * q_bottom;
+        }
+        h
+    }
+
+    /// Strut forces on the body (deviation from static), per wheel.
+    pub fn strut_forces(&self, s: &[f64; 4], sd: &[f64; 4]) -> [f64; 4] {
+        let mut f = [0.0; 4];
+        for i in 0..4 {
+            f[i] = self.k[i] * s[i] + self.c[i] * sd[i];
+        }
+        match self.configuration {
+            Configuration::His => {
+                let h = self.hydraulics(s, sd);
+                for i in 0..4 {
+                    f[i] += h.force_n[i];
+                }
+            }
+            Configuration::AntiRollBar => {
+                let v = &self.vehicle;
+                for (l, r, k) in [
+                    (0, 1, v.front_anti_roll_bar_n_per_m),
+                    (2, 3, v.rear_anti_roll_bar_n_per_m),
+                ] {
+                    let fa = k * (s[l] - s[r]);
+                    f[l] += fa;
+                    f[r] -= fa;
+                }
+            }
+            Configuration::None => {}
+        }
+        f
+    }
+
+    /// Tyre vertical force deviation (zero total load on lift-off).
+    fn tyre_force(&self, i: usize, y: &[f64], inp: &Inputs) -> f64 {
+        let v = &self.vehicle;
+        let f = v.tyre_stiffness_n_per_m * (inp.road_m[i] - y[W + i])
+            + v.tyre_damping_n_s_per_m * (inp.road_rate_m_per_s[i] - y[NQ + W + i]);
+        f.max(-self.f_z0[i])
+    }
+
+    /// Lateral tyre forces (front ones in the wheel frame; small steer angles).
+    fn lateral_forces(&self, y: &[f64], inp: &Inputs) -> [f64; 4] {
+        let v = &self.vehicle;
+        let u = self.speed_m_per_s.max(0.1);
+        let (a, b) = (v.cg_to_front_axle_m, v.cg_to_rear_axle_m);
+        let af = inp.steer_rad - (y[VY] + a * y[YAW]) / u;
+        let ar = -(y[VY] - b * y[YAW]) / u;
+        let cf = v.front_cornering_stiffness_n_per_rad;
+        let cr = v.rear_cornering_stiffness_n_per_rad;
+        [cf * af, cf * af, cr * ar, cr * ar]
+    }
+
+    /// Total mass.
+    pub fn total_mass_kg(&self) -> f64 {
+        self.vehicle.sprung_mass_kg + self.m_w.iter().sum::<f64>()
+    }
+
+    /// Lateral acceleration of the car's CG.
+    pub fn lateral_acceleration(&self, y: &[f64], inp: &Inputs) -> f64 {
+        let fy = self.lateral_forces(y, inp);
+        fy.iter().sum::<f64>() / self.total_mass_kg()
+    }
+
+    /// Derivatives of the state.
+    pub fn rhs(&self, y: &[f64], inp: &Inputs, dy: &mut [f64]) {
+        let v = &self.vehicle;
+        let (q, vel) = (&y[..NQ], &y[NQ..2 * NQ]);
+        let (s, sd) = self.struts(q, vel);
+        let f = self.strut_forces(&s, &sd);
+        let fy = self.lateral_forces(y, inp);
+        let m = self.total_mass_kg();
+        let a_y = fy.iter().sum::<f64>() / m;
+        let ms = v.sprung_mass_kg;
+        let dh = v.cg_above_roll_axis_m;
+        dy[..NQ].copy_from_slice(vel);
+        dy[NQ + Z] = f.iter().sum::<f64>() / ms;
+        let roll: f64 = (0..4).map(|i| f[i] * self.y[i]).sum();
+        dy[NQ + PHI] =
+            (roll + ms * a_y * dh + ms * G_M_PER_S2 * dh * y[PHI]) / v.roll_inertia_kg_m2;
+        let pitch: f64 = (0..4).map(|i| f[i] * self.x[i]).sum();
+        dy[NQ + THETA] = pitch / v.pitch_inertia_kg_m2;
+        for i in 0..4 {
+            dy[NQ + W + i] = (self.tyre_force(i, y, inp) - f[i]) / self.m_w[i];
+        }
+        dy[VY] = a_y - self.speed_m_per_s * y[YAW];
+        dy[YAW] = (v.cg_to_front_axle_m * (fy[0] + fy[1]) - v.cg_to_rear_axle_m * (fy[2] + fy[3]))
+            / v.yaw_inertia_kg_m2;
+    }
+
+    /// Understeer gradient K_us = m/L (b/C_f - a/C_r), rad per m/s² (axle cornering stiffnesses).
+    pub fn understeer_rad_per_m_s2(&self) -> f64 {
+        let v = &self.vehicle;
+        let l = v.cg_to_front_axle_m + v.cg_to_rear_axle_m;
+        self.total_mass_kg() / l
+            * (v.cg_to_rear_axle_m / (2.0 * v.front_cornering_stiffness_n_per_rad)
+                - v.cg_to_front_axle_m / (2.0 * v.rear_cornering_stiffness_n_per_rad))
+    }
+
+    /// Mechanical energy relative to static equilibrium (kinetic + springs + tyres + bars + gas
+    /// + the gravity term of the roll axis), for the energy-balance check.
+    pub fn energy_j(&self, y: &[f64]) -> f64 {
+        let v = &self.vehicle;
+        let (q, vel) = (&y[..NQ], &y[NQ..2 * NQ]);
+        let mut e = 0.5
+            * (v.sprung_mass_kg * vel[Z] * vel[Z]
+                + v.roll_inertia_kg_m2 * vel[PHI] * vel[PHI]
+                + v.pitch_inertia_kg_m2 * vel[THETA] * vel[THETA]);
+        for i in 0..4 {
+            e += 0.5 * self.m_w[i] * vel[W + i] * vel[W + i];
+            e += 0.5 * v.tyre_stiffness_n_per_m * q[W + i] * q[W + i];
+        }
+        e -= 0.5 * v.sprung_mass_kg * G_M_PER_S2 * v.cg_above_roll_axis_m * q[PHI] * q[PHI];
+        let (s, _) = self.struts(q, vel);
+        for i in 0..4 {
+            e += 0.5 * self.k[i] * s[i] * s[i];
+        }
+        match self.configuration {
+            Configuration::AntiRollBar => {
+                e += 0.5 * v.front_anti_roll_bar_n_per_m * (s[0] - s[1]).powi(2);
+                e += 0.5 * v.rear_anti_roll_bar_n_per_m * (s[2] - s[3]).powi(2);
+            }
+            Configuration::His => {
+                // Work done on the gas beyond the static pressure: U(V) - U(V_s) + P_s (V - V_s),
+                // U = pV/(n - 1).
+                let n = v.polytropic_index;
+                let (at, ab) = (v.cylinder_bore_area_m2, v.cylinder_annulus_area_m2);
+                let vs = self.gas_volume_static_m3;
+                let ps = self.static_pressure_pa;
+                for circuit in [CIRCUIT_A, CIRCUIT_B] {
+                    let d: f64 = circuit
+                        .iter()
+                        .map(|&(i, top)| if top { at * s[i] } else { -ab * s[i] })
+                        .sum();
+                    let vol = vs - d;
+                    let p = self.gas_pressure(vol);
+                    e += (p * vol - ps * vs) / (n - 1.0) + ps * (vol - vs);
+                }
+            }
+            Configuration::None => {}
+        }
+        e
+    }
+
+    /// Power dissipated in dampers, valves and tyres at state `y` (no road motion).
+    pub fn dissipation_w(&self, y: &[f64]) -> f64 {
+        let (q, vel) = (&y[..NQ], &y[NQ..2 * NQ]);
+        let (s, sd) = self.struts(q, vel);
+        let mut p: f64 = (0..4).map(|i| self.c[i] * sd[i] * sd[i]).sum();
+        p += (0..4)
+            .map(|i| self.vehicle.tyre_damping_n_s_per_m * vel[W + i] * vel[W + i])
+            .sum::<f64>();
+        if self.configuration == Configuration::His {
+            p += self.hydraulics(&s, &sd).dissipation_w;
+        }
+        p
+    }
+}
+
+/// A sampled run.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct Run {
+    /// Sample times.
+    pub time_s: Vec<f64>,
+    /// States, one row per sample.
+    pub states: Vec<[f64; STATES]>,
+    /// Lateral acceleration of the CG.
+    pub lateral_acc_m_per_s2: Vec<f64>,
+    /// Body vertical acceleration z̈.
+    pub vertical_acc_m_per_s2: Vec<f64>,
+    /// Line pressures of circuits a and b (static pressure when there is no HIS).
+    pub line_pa: Vec<[f64; 2]>,
+}
+
+impl Run {
+    /// One state component over time.
+    pub fn component(&self, j: usize) -> Vec<f64> {
+        self.states.iter().map(|s| s[j]).collect()
+    }
+}
+
+/// Integrates the car from `y0` under `inputs(t)` for `duration_s`, RK4 at the vehicle's step.
+pub fn simulate<I>(
+    car: &Car,
+    inputs: I,
+    y0: [f64; STATES],
+    duration_s: f64,
+) -> Result<Run, SimError>
+where
+    I: Fn(f64) -> Inputs,
+{
+    let dt = car.vehicle.time_step_s;
+    let steps = (duration_s / dt).round() as usize;
+    let mut run = Run::default();
+    let mut y = y0;
+    let mut dy = [0.0; STATES];
+    let mut k = rk4_scratch(STATES);
+    let f = |t: f64, y: &[f64], dy: &mut [f64]| car.rhs(y, &inputs(t), dy);
+    for i in 0..=steps {
+        let t = i as f64 * dt;
+        if y.iter().any(|x| !x.is_finite()) {
+            return Err(SimError::Diverged { t_s: t });
+        }
+        let inp = inputs(t);
+        car.rhs(&y, &inp, &mut dy);
+        run.time_s.push(t);
+        run.states.push(y);
+        run.lateral_acc_m_per_s2
+            .push(car.lateral_acceleration(&y, &inp));
+        run.vertical_acc_m_per_s2.push(dy[NQ + Z]);
+        let line = if car.configuration == Configuration::His {
+            let (s, sd) = car.struts(&y[..NQ], &y[NQ..2 * NQ]);
+            car.hydraulics(&s, &sd).line_pa
+        } else {
+            [car.static_pressure_pa; 2]
+        };
+        run.line_pa.push(line);
+        if i < steps {
+            rk4_step(&f, t, dt, &mut y, &mut k);
+        }
+    }
+    Ok(run)
+}
+
+/// Static equilibrium of the vertical degrees of freedom under constant `inputs`: Newton on the
+/// seven accelerations with a central-difference Jacobian (the model is nearly linear; the gas
+/// law is the only non-linearity, three iterations reach round-off).
+pub fn static_equilibrium(car: &Car, inputs: &Inputs) -> [f64; STATES] {
+    let mut y = [0.0; STATES];
+    let acc = |y: &[f64; STATES]| {
+        let mut dy = [0.0; STATES];
+        car.rhs(y, inputs, &mut dy);
+        let mut a = [0.0; NQ];
+        a.copy_from_slice(&dy[NQ..2 * NQ]);
+        a
+    };
+    for _ in 0..6 {
+        let r = acc(&y);
+        let mut j = DMatrix::<f64>::zeros(NQ, NQ);
+        for c in 0..NQ {
+            let h = 1e-6;
+            let mut yp = y;
+            let mut ym = y;
+            yp[c] += h;
+            ym[c] -= h;
+            let (ap, am) = (acc(&yp), acc(&ym));
+            for r_ in 0..NQ {
+                j[(r_, c)] = (ap[r_] - am[r_]) / (2.0 * h);
+            }
+        }
+        let rhs = DMatrix::from_iterator(NQ, 1, r.iter().map(|x| -x));
+        let Some(dx) = j.lu().solve(&rhs) else { break };
+        for c in 0..NQ {
+            y[c] += dx[c];
+        }
+        if dx.norm() < 1e-13 {
+            break;
+        }
+    }
+    y
+}
+
+/// Frequency and damping of a decaying oscillation.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ModeEstimate {
+    /// Damped frequency (peak spacing, or |Im λ|/2π).
+    pub damped_frequency_hz: f64,
+    /// Damping ratio ζ.
+    pub damping_ratio: f64,
+}
+
+impl ModeEstimate {
+    /// What the paper reports for an overdamped response (Table 1: ζ = 1): no frequency.
+    pub const OVERDAMPED: Self = Self {
+        damped_frequency_hz: 0.0,
+        damping_ratio: 1.0,
+    };
+}
+
+/// Logarithmic decrement (paper 001 eqs. 50-51) of `y - about` from `t_from_s` on: successive
+/// same-sign peaks (the sign of the first extremum), δ = ln(x_1/x_{n+1})/n over up to three
+/// periods, ζ = δ/√(4π² + δ²), f_d from the peak spacing; peaks located by a parabola through
+/// three samples. Peaks below 1e-4 of the first are ignored (numerical noise). `None` when fewer
+/// than two peaks: an overdamped response.
+pub fn log_decrement(time_s: &[f64], y: &[f64], about: f64, t_from_s: f64) -> Option<ModeEstimate> {
+    let start = time_s.iter().position(|&t| t >= t_from_s)?.max(1);
+    let e: Vec<f64> = y.iter().map(|v| v - about).collect();
+    let mut sign = 0.0;
+    let mut peaks: Vec<(f64, f64)> = Vec::new();
+    for i in start..e.len().saturating_sub(1) {
+        let (a, b, c) = (e[i - 1], e[i], e[i + 1]);
+        let is_max = b > a && b >= c;
+        let is_min = b < a && b <= c;
+        if !(is_max || is_min) {
+            continue;
+        }
+        if sign == 0.0 {
+            sign = if is_max { 1.0 } else { -1.0 };
+        }
+        if (sign > 0.0 && is_max) || (sign < 0.0 && is_min) {
+            let (sa, sb, sc) = (sign * a, sign * b, sign * c);
+            let den = sa - 2.0 * sb + sc;
+            let off = if den.abs() > 0.0 {
+                0.5 * (sa - sc) / den
+            } else {
+                0.0
+            };
+            let dt = time_s[i + 1] - time_s[i];
+            let value = sb - 0.25 * (sa - sc) * off;
+            if value <= 0.0 {
+                continue;
+            }
+            if let Some(&(_, first)) = peaks.first() {
+                if value < 1e-4 * first {
+                    break;
+                }
+            }
+            peaks.push((time_s[i] + off * dt, value));
+            if peaks.len() == 4 {
+                break;
+            }
+        }
+    }
+    if peaks.len() < 2 {
+        return None;
+    }
+    let n = peaks.len() - 1;
+    let delta = (peaks[0].1 / peaks[n].1).ln() / n as f64;
+    let two_pi = 2.0 * std::f64::consts::PI;
+    Some(ModeEstimate {
+        damped_frequency_hz: n as f64 / (peaks[n].0 - peaks[0].0),
+        damping_ratio: delta / (two_pi * two_pi + delta * delta).sqrt(),
+    })
+}
+
+/// Body modes of the linearised vertical system at static equilibrium: for each complex
+/// eigenvalue pair, the eigenvector's kinetic-energy shares of bounce (m_s|z|²), roll (I_x|φ|²),
+/// pitch (I_y|θ|²) and the wheels; each body mode is the pair with the largest share of its
+/// motion. `OVERDAMPED` when no oscillatory pair has that motion as its largest share.
+pub fn body_modes(car: &Car) -> [ModeEstimate; 3] {
+    let n = 2 * NQ;
+    let y0 = [0.0; STATES];
+    let inp = Inputs::default();
+    let mut jac = DMatrix::<f64>::zeros(n, n);
+    for c in 0..n {
+        let h = if c < NQ { 1e-6 } else { 1e-5 };
+        let (mut yp, mut ym) = (y0, y0);
+        yp[c] += h;
+        ym[c] -= h;
+        let (mut dp, mut dm) = ([0.0; STATES], [0.0; STATES]);
+        car.rhs(&yp, &inp, &mut dp);
+        car.rhs(&ym, &inp, &mut dm);
+        for r in 0..n {
+            jac[(r, c)] = (dp[r] - dm[r]) / (2.0 * h);
+        }
+    }
+    let v = &car.vehicle;
+    let weights = [
+        v.sprung_mass_kg,
+        v.roll_inertia_kg_m2,
+        v.pitch_inertia_kg_m2,
+    ];
+    let mut best: [Option<(f64, ModeEstimate)>; 3] = [None; 3];
+    let jc = jac.map(|x| Complex::new(x, 0.0));
+    for lambda in jac.complex_eigenvalues().iter() {
+        if lambda.im <= 1e-9 {
+            continue;
+        }
+        let shifted = &jc - DMatrix::<Complex<f64>>::identity(n, n) * *lambda;
+        let svd = shifted.svd(false, true);
+        let Some(vt) = svd.v_t else { continue };
+        let smallest = (0..svd.singular_values.len())
+            .min_by(|&a, &b| svd.singular_values[a].total_cmp(&svd.singular_values[b]))
+            .unwrap_or(0);
+        let vec = vt.row(smallest);
+        let mut shares = [0.0; 4];
+        for (k, w) in weights.iter().enumerate() {
+            shares[k] = w * vec[k].norm_sqr();
+        }
+        shares[3] = (0..4).map(|i| car.m_w[i] * vec[W + i].norm_sqr()).sum();
+        let total: f64 = shares.iter().sum();
+        if total <= 0.0 {
+            continue;
+        }
+        let (argmax, _) = shares
+            .iter()
+            .enumerate()
+            .max_by(|a, b| a.1.total_cmp(b.1))
+            .unwrap_or((3, &0.0));
+        if argmax == 3 {
+            continue;
+        }
+        let share = shares[argmax] / total;
+        let wn = lambda.norm();
+        let est = ModeEstimate {
+            damped_frequency_hz: lambda.im / (2.0 * std::f64::consts::PI),
+            damping_ratio: -lambda.re / wn,
+        };
+        if best[argmax].is_none_or(|(s, _)| share > s) {
+            best[argmax] = Some((share, est));
+        }
+    }
+    best.map(|b| b.map_or(ModeEstimate::OVERDAMPED, |(_, m)| m))
+}
+
+/// Half-cosine ramp from 0 to 1 over `[t0, t0 + rise]` and its derivative.
+fn ramp(t: f64, t0: f64, rise: f64) -> (f64, f64) {
+    use std::f64::consts::PI;
+    if t <= t0 {
+        (0.0, 0.0)
+    } else if t >= t0 + rise {
+        (1.0, 0.0)
+    } else {
+        let u = (t - t0) / rise;
+        (
+            0.5 * (1.0 - (PI * u).cos()),
+            0.5 * PI / rise * (PI * u).sin(),
+        )
+    }
+}
+
+/// Start of the road step and of the steering.
+const INPUT_START_S: f64 = 0.1;
+/// Rise time of the left-front step (a true step would give an infinite road rate).
+pub const STEP_RISE_S: f64 = 0.01;
+
+/// The left-front step: the road under the left-front tyre alone rises by `height_m` (a rig
+/// input: the rear wheel never meets it, as paper 001's "left front wheel step input").
+pub fn left_front_step(height_m: f64) -> impl Fn(f64) -> Inputs {
+    move |t| {
+        let (r, rd) = ramp(t, INPUT_START_S, STEP_RISE_S);
+        let mut inp = Inputs::default();
+        inp.road_m[0] = height_m * r;
+        inp.road_rate_m_per_s[0] = height_m * rd;
+        inp
+    }
+}
+
+/// A half-sine bump of `height_m` and `length_m` under the left wheels, met by the front at
+/// x = 1 m and by the rear a wheelbase later (x_i = u t - l_i).
+pub fn left_half_bump(car: &Car, height_m: f64, length_m: f64) -> impl Fn(f64) -> Inputs {
+    use std::f64::consts::PI;
+    let u = car.speed_m_per_s;
+    let l = car.vehicle.cg_to_front_axle_m + car.vehicle.cg_to_rear_axle_m;
+    move |t| {
+        let mut inp = Inputs::default();
+        for (i, lag) in [(0, 0.0), (2, l)] {
+            let x = u * t - lag - 1.0;
+            if x > 0.0 && x < length_m {
+                let w = PI / length_m;
+                inp.road_m[i] = height_m * (w * x).sin();
+                inp.road_rate_m_per_s[i] = height_m * w * u * (w * x).cos();
+            }
+        }
+        inp
+    }
+}
+
+/// Slalom through pylons `spacing_m` apart: path y = A sin(π x/d) over `pylons` half-periods,
+/// kinematic road-wheel angle δ = L κ + K_us u² κ with κ = y'' (small slopes); steering
+/// frequency u/(2d), peak lateral acceleration A (π u/d)² (physics.md §3.3).
+pub fn slalom(
+    car: &Car,
+    spacing_m: f64,
+    amplitude_m: f64,
+    pylons: usize,
+) -> impl Fn(f64) -> Inputs {
+    use std::f64::consts::PI;
+    let u = car.speed_m_per_s;
+    let l = car.vehicle.cg_to_front_axle_m + car.vehicle.cg_to_rear_axle_m;
+    let kus = car.understeer_rad_per_m_s2();
+    let end_m = pylons as f64 * spacing_m;
+    move |t| {
+        let x = u * (t - INPUT_START_S);
+        let mut inp = Inputs::default();
+        if x > 0.0 && x < end_m {
+            let w = PI / spacing_m;
+            let kappa = -amplitude_m * w * w * (w * x).sin();
+            inp.steer_rad = l * kappa + kus * u * u * kappa;
+        }
+        inp
+    }
+}
+
+/// Slalom duration: the pylons plus 1.5 s of run-out.
+pub fn slalom_duration_s(speed_m_per_s: f64, spacing_m: f64, pylons: usize) -> f64 {
+    INPUT_START_S + pylons as f64 * spacing_m / speed_m_per_s + 1.5
+}
+
+/// Scenario indices.
+const STEP: usize = 0;
+const BUMP: usize = 1;
+const SLALOM: usize = 2;
+
+/// Modal and peak responses of the left-front step: log decrement of roll, pitch and bounce about
+/// the new static equilibrium from the end of the ramp, the eigenvalue cross-check, peaks; in the
+/// order of the `left-front-step` scenario's responses.
+pub fn step_responses(car: &Car, height_m: f64, duration_s: f64) -> Result<Vec<f64>, SimError> {
+    let input = left_front_step(height_m);
+    let run = simulate(car, &input, [0.0; STATES], duration_s)?;
+    let eq = static_equilibrium(car, &input(duration_s + 1.0));
+    let t_from = INPUT_START_S + STEP_RISE_S;
+    let decay = |j: usize| {
+        log_decrement(&run.time_s, &run.component(j), eq[j], t_from)
+            .unwrap_or(ModeEstimate::OVERDAMPED)
+    };
+    let (roll, pitch, bounce) = (decay(PHI), decay(THETA), decay(Z));
+    let [eb, er, ep] = body_modes(car);
+    let (p_max, p_min) = pressure_extremes(&run);
+    Ok(vec![
+        roll.damped_frequency_hz,
+        roll.damping_ratio,
+        pitch.damped_frequency_hz,
+        pitch.damping_ratio,
+        bounce.damped_frequency_hz,
+        bounce.damping_ratio,
+        peak_abs(&run, PHI),
+        peak_abs(&run, THETA),
+        peak_abs(&run, Z),
+        p_max,
+        p_min,
+        er.damped_frequency_hz,
+        er.damping_ratio,
+        ep.damped_frequency_hz,
+        ep.damping_ratio,
+        eb.damped_frequency_hz,
+        eb.damping_ratio,
+    ])
+}
+
+fn peak_abs(run: &Run, j: usize) -> f64 {
+    run.states.iter().map(|s| s[j].abs()).fold(0.0, f64::max)
+}
+
+fn peak_abs_of(x: &[f64]) -> f64 {
+    x.iter().map(|v| v.abs()).fold(0.0, f64::max)
+}
+
+fn pressure_extremes(run: &Run) -> (f64, f64) {
+    let all = || run.line_pa.iter().flat_map(|p| p.iter()).copied();
+    (
+        all().fold(f64::NEG_INFINITY, f64::max),
+        all().fold(f64::INFINITY, f64::min),
+    )
+}
+
+/// Peak responses of the left half-bump, in the `half-bump` scenario's order.
+pub fn bump_responses(
+    car: &Car,
+    height_m: f64,
+    length_m: f64,
+    duration_s: f64,
+) -> Result<Vec<f64>, SimError> {
+    let run = simulate(
+        car,
+        left_half_bump(car, height_m, length_m),
+        [0.0; STATES],
+        duration_s,
+    )?;
+    let (p_max, p_min) = pressure_extremes(&run);
+    Ok(vec![
+        peak_abs(&run, PHI),
+        peak_abs(&run, THETA),
+        peak_abs(&run, Z),
+        peak_abs_of(&run.vertical_acc_m_per_s2),
+        p_max,
+        p_min,
+    ])
+}
+
+/// Responses of the slalom, in the `slalom` scenario's order.
+pub fn slalom_responses(
+    car: &Car,
+    spacing_m: f64,
+    amplitude_m: f64,
+    pylons: usize,
+) -> Result<Vec<f64>, SimError> {
+    let duration = slalom_duration_s(car.speed_m_per_s, spacing_m, pylons);
+    let run = simulate(
+        car,
+        slalom(car, spacing_m, amplitude_m, pylons),
+        [0.0; STATES],
+        duration,
+    )?;
+    let roll = run.component(PHI);
+    let dt = car.vehicle.time_step_s;
+    let rms = crate::core::sim::signal::rms_time(&roll, dt);
+    let (p_max, p_min) = pressure_extremes(&run);
+    let dp = run
+        .line_pa
+        .iter()
+        .map(|p| (p[0] - p[1]).abs())
+        .fold(0.0, f64::max);
+    Ok(vec![
+        peak_abs_of(&roll),
+        rms,
+        peak_abs_of(&run.lateral_acc_m_per_s2),
+        peak_abs(&run, YAW),
+        p_max,
+        p_min,
+        dp,
+    ])
+}
+
+/// The model as the registry serves it.
+#[derive(Debug)]
+pub struct HisFullCar {
+    info: ModelInfo,
+}
+
+impl Default for HisFullCar {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+fn configuration_setting() -> SettingInfo {
+    SettingInfo {
+        name: "configuration",
+        unit: "",
+        description: "roll control: the roll-resistant HIS (no bars), anti-roll bars (no HIS), or neither (paper 002's 0-bar HIS)",
+        kind: SettingKind::Choice {
+            options: Configuration::OPTIONS.to_vec(),
+            default: 0,
+        },
+    }
+}
+
+fn number(
+    name: &'static str,
+    unit: &'static str,
+    description: &'static str,
+    default: f64,
+    min_allowed: f64,
+    max_allowed: f64,
+) -> SettingInfo {
+    SettingInfo {
+        name,
+        unit,
+        description,
+        kind: SettingKind::Number {
+            default,
+            min_allowed,
+            max_allowed,
+        },
+    }
+}
+
+fn static_pressure_setting(default: f64, source: &'static str) -> SettingInfo {
+    number(
+        "static_circuit_pressure_pa",
+        "Pa",
+        source,
+        default,
+        1.0e4,
+        2.0e7,
+    )
+}
+
+fn term(response: &str, weight: f64, sense: Sense) -> Term {
+    Term {
+        response: response.into(),
+        weight,
+        sense,
+    }
+}
+
+impl HisFullCar {
+    /// Builds the catalogue entry.
+    pub fn new() -> Self {
+        let p = |name, unit, description, lo, hi, nominal, min, max| ParamInfo {
+            name,
+            unit,
+            description,
+            default_low: lo,
+            default_high: hi,
+            nominal,
+            min_allowed: min,
+            max_allowed: max,
+        };
+        let n = NOMINAL_DESIGN;
+        let opening = "valve opening as a fraction of fully open (paper 001: 60-100 %); coefficient R = R_100/opening²";
+        let parameters = vec![
+            p(
+                "front_cylinder_valve_opening_fraction",
+                "1",
+                opening,
+                0.6,
+                1.0,
+                n.front_cylinder_valve_opening,
+                0.05,
+                1.0,
+            ),
+            p(
+                "rear_cylinder_valve_opening_fraction",
+                "1",
+                opening,
+                0.6,
+                1.0,
+                n.rear_cylinder_valve_opening,
+                0.05,
+                1.0,
+            ),
+            p(
+                "accumulator_a_valve_opening_fraction",
+                "1",
+                opening,
+                0.6,
+                1.0,
+                n.accumulator_a_valve_opening,
+                0.05,
+                1.0,
+            ),
+            p(
+                "accumulator_b_valve_opening_fraction",
+                "1",
+                opening,
+                0.6,
+                1.0,
+                n.accumulator_b_valve_opening,
+                0.05,
+                1.0,
+            ),
+            p(
+                "accumulator_precharge_pa",
+                "Pa",
+                "gas precharge of both accumulators, absolute (paper 001: 50-500 kPa; paper 002: 40 bar); at most the scenario's static circuit pressure",
+                50_000.0,
+                500_000.0,
+                n.accumulator_precharge_pa,
+                10_000.0,
+                2.0e7,
+            ),
+            p(
+                "front_spring_stiffness_n_per_m",
+                "N/m",
+                "front spring wheel rate (estimate: 1.1-1.2 Hz bounce for the SUV)",
+                20_000.0,
+                40_000.0,
+                n.front_spring_stiffness_n_per_m,
+                1_000.0,
+                500_000.0,
+            ),
+            p(
+                "rear_spring_stiffness_n_per_m",
+                "N/m",
+                "rear spring wheel rate (estimate)",
+                20_000.0,
+                40_000.0,
+                n.rear_spring_stiffness_n_per_m,
+                1_000.0,
+                500_000.0,
+            ),
+            p(
+                "front_damping_n_s_per_m",
+                "N s/m",
+                "front damper coefficient (estimate: bounce ζ ≈ 0.17, paper 001 Table 1 conventional)",
+                1_000.0,
+                3_000.0,
+                n.front_damping_n_s_per_m,
+                10.0,
+                50_000.0,
+            ),
+            p(
+                "rear_damping_n_s_per_m",
+                "N s/m",
+                "rear damper coefficient (estimate)",
+                1_000.0,
+                3_000.0,
+                n.rear_damping_n_s_per_m,
+                10.0,
+                50_000.0,
+            ),
+        ];
+        let d = |name, unit, description, default, min, max| VehicleDatum {
+            name,
+            unit,
+            description,
+            default,
+            min_allowed: min,
+            max_allowed: max,
+        };
+        let v = DEFAULT_VEHICLE;
+        let vehicle = vec![
+            d(
+                "sprung_mass_kg",
+                "kg",
+                "sprung mass (estimate: 2004 Ford Territory, paper 002's car, ~1980 kg kerb)",
+                v.sprung_mass_kg,
+                50.0,
+                50_000.0,
+            ),
+            d(
+                "roll_inertia_kg_m2",
+                "kg m^2",
+                "sprung roll inertia about the roll axis (estimate: 1.4 Hz conventional roll, paper 001 Table 1)",
+                v.roll_inertia_kg_m2,
+                1.0,
+                1e6,
+            ),
+            d(
+                "pitch_inertia_kg_m2",
+                "kg m^2",
+                "sprung pitch inertia (estimate: radius of gyration 1.25 m)",
+                v.pitch_inertia_kg_m2,
+                1.0,
+                1e6,
+            ),
+            d(
+                "yaw_inertia_kg_m2",
+                "kg m^2",
+                "yaw inertia (estimate: radius of gyration 1.29 m)",
+                v.yaw_inertia_kg_m2,
+                1.0,
+                1e6,
+            ),
+            d(
+                "cg_to_front_axle_m",
+                "m",
+                "CG to front axle (estimate; wheelbase 2.857 m as physics.md 3.3 for the Territory)",
+                v.cg_to_front_axle_m,
+                0.1,
+                10.0,
+            ),
+            d(
+                "cg_to_rear_axle_m",
+                "m",
+                "CG to rear axle (estimate)",
+                v.cg_to_rear_axle_m,
+                0.1,
+                10.0,
+            ),
+            d(
+                "track_m",
+                "m",
+                "track width, front = rear (estimate)",
+                v.track_m,
+                0.3,
+                5.0,
+            ),
+            d(
+                "cg_above_roll_axis_m",
+                "m",
+                "sprung CG height above the roll axis Δh (estimate: SUV CG 0.70 m, roll centres ~0.15 m)",
+                v.cg_above_roll_axis_m,
+                0.0,
+                3.0,
+            ),
+            d(
+                "front_unsprung_mass_kg",
+                "kg",
+                "unsprung mass per front wheel (estimate)",
+                v.front_unsprung_mass_kg,
+                1.0,
+                2_000.0,
+            ),
+            d(
+                "rear_unsprung_mass_kg",
+                "kg",
+                "unsprung mass per rear wheel (estimate)",
+                v.rear_unsprung_mass_kg,
+                1.0,
+                2_000.0,
+            ),
+            d(
+                "tyre_stiffness_n_per_m",
+                "N/m",
+                "tyre vertical stiffness (physics.md 4.1: Chrono sedan PAC2002 Cz)",
+                v.tyre_stiffness_n_per_m,
+                1e4,
+                1e7,
+            ),
+            d(
+                "tyre_damping_n_s_per_m",
+                "N s/m",
+                "tyre vertical damping (estimate, small)",
+                v.tyre_damping_n_s_per_m,
+                0.0,
+                1e5,
+            ),
+            d(
+                "front_cornering_stiffness_n_per_rad",
+                "N/rad",
+                "cornering stiffness per front tyre (physics.md 4.1/4.3: 15-18 Fz; lowered front for understeer)",
+                v.front_cornering_stiffness_n_per_rad,
+                1e3,
+                1e6,
+            ),
+            d(
+                "rear_cornering_stiffness_n_per_rad",
+                "N/rad",
+                "cornering stiffness per rear tyre (estimate, as the front)",
+                v.rear_cornering_stiffness_n_per_rad,
+                1e3,
+                1e6,
+            ),
+            d(
+                "front_anti_roll_bar_n_per_m",
+                "N/m",
+                "front anti-roll bar rate on the left-right compression difference (estimate: bars double the roll stiffness)",
+                v.front_anti_roll_bar_n_per_m,
+                0.0,
+                1e6,
+            ),
+            d(
+                "rear_anti_roll_bar_n_per_m",
+                "N/m",
+                "rear anti-roll bar rate (estimate)",
+                v.rear_anti_roll_bar_n_per_m,
+                0.0,
+                1e6,
+            ),
+            d(
+                "cylinder_bore_area_m2",
+                "m^2",
+                "HIS cylinder full-bore area A_T (estimate: 30 mm bore)",
+                v.cylinder_bore_area_m2,
+                1e-6,
+                0.1,
+            ),
+            d(
+                "cylinder_annulus_area_m2",
+                "m^2",
+                "HIS cylinder annulus area A_B (estimate: 16 mm rod)",
+                v.cylinder_annulus_area_m2,
+                1e-6,
+                0.1,
+            ),
+            d(
+                "cylinder_valve_coefficient_pa_s_per_m3",
+                "Pa s/m^3",
+                "linear coefficient R_100 of a fully open cylinder valve (estimate: ~300 N s/m per strut)",
+                v.cylinder_valve_coefficient_pa_s_per_m3,
+                0.0,
+                1e12,
+            ),
+            d(
+                "accumulator_valve_coefficient_pa_s_per_m3",
+                "Pa s/m^3",
+                "linear coefficient R_100 of a fully open accumulator valve (estimate)",
+                v.accumulator_valve_coefficient_pa_s_per_m3,
+                0.0,
+                1e12,
+            ),
+            d(
+                "accumulator_volume_m3",
+                "m^3",
+                "accumulator gas volume at precharge V_0 (estimate: 0.5 L)",
+                v.accumulator_volume_m3,
+                1e-6,
+                0.1,
+            ),
+            d(
+                "polytropic_index",
+                "1",
+                "gas polytropic index n (physics.md 5.4: 1.4 adiabatic nitrogen)",
+                v.polytropic_index,
+                1.0,
+                1.7,
+            ),
+            d(
+                "time_step_s",
+                "s",
+                "RK4 step and output step",
+                v.time_step_s,
+                1e-5,
+                2e-3,
+            ),
+        ];
+        let r = |name, unit, description| ResponseInfo {
+            name,
+            unit,
+            description,
+        };
+        let step_responses = vec![
+            r(
+                "roll_frequency_hz",
+                "Hz",
+                "roll damped frequency by peak spacing after the step (0 if overdamped)",
+            ),
+            r(
+                "roll_damping_ratio",
+                "1",
+                "roll damping ratio by logarithmic decrement, paper 001 eqs. 50-51 (1 if overdamped)",
+            ),
+            r(
+                "pitch_frequency_hz",
+                "Hz",
+                "pitch damped frequency by peak spacing",
+            ),
+            r(
+                "pitch_damping_ratio",
+                "1",
+                "pitch damping ratio by logarithmic decrement",
+            ),
+            r(
+                "bounce_frequency_hz",
+                "Hz",
+                "bounce damped frequency by peak spacing",
+            ),
+            r(
+                "bounce_damping_ratio",
+                "1",
+                "bounce damping ratio by logarithmic decrement",
+            ),
+            r("max_roll_angle_rad", "rad", "peak |roll angle|"),
+            r("max_pitch_angle_rad", "rad", "peak |pitch angle|"),
+            r("max_bounce_m", "m", "peak |bounce|"),
+            r(
+                "max_circuit_pressure_pa",
+                "Pa",
+                "highest line pressure of the two circuits (static pressure without HIS)",
+            ),
+            r(
+                "min_circuit_pressure_pa",
+                "Pa",
+                "lowest line pressure (below vapour pressure means cavitation, not modelled)",
+            ),
+            r(
+                "roll_eigen_frequency_hz",
+                "Hz",
+                "cross-check: damped frequency of the linearised roll mode",
+            ),
+            r(
+                "roll_eigen_damping_ratio",
+                "1",
+                "cross-check: damping ratio of the linearised roll mode",
+            ),
+            r(
+                "pitch_eigen_frequency_hz",
+                "Hz",
+                "cross-check: linearised pitch mode frequency",
+            ),
+            r(
+                "pitch_eigen_damping_ratio",
+                "1",
+                "cross-check: linearised pitch mode damping ratio",
+            ),
+            r(
+                "bounce_eigen_frequency_hz",
+                "Hz",
+                "cross-check: linearised bounce mode frequency",
+            ),
+            r(
+                "bounce_eigen_damping_ratio",
+                "1",
+                "cross-check: linearised bounce mode damping ratio",
+            ),
+        ];
+        let bump_responses = vec![
+            r("max_roll_angle_rad", "rad", "peak |roll angle|"),
+            r("max_pitch_angle_rad", "rad", "peak |pitch angle|"),
+            r("max_bounce_m", "m", "peak |bounce|"),
+            r(
+                "max_vertical_acceleration_m_per_s2",
+                "m/s^2",
+                "peak |body vertical acceleration| at the CG",
+            ),
+            r("max_circuit_pressure_pa", "Pa", "highest line pressure"),
+            r("min_circuit_pressure_pa", "Pa", "lowest line pressure"),
+        ];
+        let slalom_responses = vec![
+            r("max_roll_angle_rad", "rad", "peak |roll angle|"),
+            r("rms_roll_angle_rad", "rad", "RMS roll angle over the run"),
+            r(
+                "max_lateral_acceleration_m_per_s2",
+                "m/s^2",
+                "peak |lateral acceleration|",
+            ),
+            r("max_yaw_rate_rad_per_s", "rad/s", "peak |yaw rate|"),
+            r("max_circuit_pressure_pa", "Pa", "highest line pressure"),
+            r("min_circuit_pressure_pa", "Pa", "lowest line pressure"),
+            r(
+                "max_circuit_pressure_difference_pa",
+                "Pa",
+                "peak |p_a - p_b|, the roll-resisting pressure",
+            ),
+        ];
+        let duration = |default| number("duration_s", "s", "simulated time", default, 0.5, 30.0);
+        let scenarios = vec![
+            ScenarioInfo {
+                name: "left-front-step",
+                description: "paper 001 Tables 1-3: a step under the left-front tyre alone (rig input, 10 ms half-cosine rise); roll, pitch and bounce frequency and damping by logarithmic decrement about the new equilibrium, with the linearised modes as a cross-check",
+                settings: vec![
+                    configuration_setting(),
+                    number(
+                        "step_height_m",
+                        "m",
+                        "step height (estimate: paper 001 gives peaks, not the height)",
+                        0.1,
+                        0.001,
+                        0.3,
+                    ),
+                    static_pressure_setting(
+                        1.0e6,
+                        "circuit pressure at design ride height (estimate, above paper 001's largest precharge)",
+                    ),
+                    duration(4.0),
+                ],
+                responses: step_responses,
+                default_objectives: Objectives {
+                    handling: vec![
+                        term("max_roll_angle_rad", 0.4, Sense::Minimize),
+                        term("max_pitch_angle_rad", 0.3, Sense::Minimize),
+                        term("roll_damping_ratio", 0.3, Sense::Maximize),
+                    ],
+                    comfort: vec![
+                        term("max_bounce_m", 0.4, Sense::Minimize),
+                        term("bounce_frequency_hz", 0.3, Sense::Minimize),
+                        term("pitch_frequency_hz", 0.3, Sense::Minimize),
+                    ],
+                },
+            },
+            ScenarioInfo {
+                name: "half-bump",
+                description: "paper 001 Figs. 6-8: a half-sine bump under the left wheels, front then rear a wheelbase later",
+                settings: vec![
+                    configuration_setting(),
+                    number(
+                        "bump_height_m",
+                        "m",
+                        "bump height (estimate)",
+                        0.1,
+                        0.001,
+                        0.3,
+                    ),
+                    number(
+                        "bump_length_m",
+                        "m",
+                        "bump length along the road (estimate)",
+                        1.0,
+                        0.1,
+                        20.0,
+                    ),
+                    number(
+                        "speed_m_per_s",
+                        "m/s",
+                        "forward speed (estimate: 36 km/h)",
+                        10.0,
+                        0.5,
+                        50.0,
+                    ),
+                    static_pressure_setting(
+                        1.0e6,
+                        "circuit pressure at design ride height (estimate)",
+                    ),
+                    duration(4.0),
+                ],
+                responses: bump_responses,
+                default_objectives: Objectives {
+                    handling: vec![
+                        term("max_roll_angle_rad", 0.6, Sense::Minimize),
+                        term("max_pitch_angle_rad", 0.4, Sense::Minimize),
+                    ],
+                    comfort: vec![
+                        term("max_vertical_acceleration_m_per_s2", 0.6, Sense::Minimize),
+                        term("max_bounce_m", 0.4, Sense::Minimize),
+                    ],
+                },
+            },
+            ScenarioInfo {
+                name: "slalom",
+                description: "paper 002: slalom through pylons at constant speed, path-derived open-loop steering (physics.md 3.3)",
+                settings: vec![
+                    configuration_setting(),
+                    number(
+                        "speed_m_per_s",
+                        "m/s",
+                        "forward speed (paper 002: 30 km/h)",
+                        30.0 / 3.6,
+                        1.0,
+                        40.0,
+                    ),
+                    number(
+                        "pylon_spacing_m",
+                        "m",
+                        "pylon spacing (paper 002: 10 m)",
+                        10.0,
+                        2.0,
+                        100.0,
+                    ),
+                    number(
+                        "path_amplitude_m",
+                        "m",
+                        "lateral amplitude of the sinusoidal path (1.15 m gives paper 002's 0.8 g at 30 km/h)",
+                        1.15,
+                        0.01,
+                        10.0,
+                    ),
+                    number(
+                        "pylons",
+                        "1",
+                        "number of pylons passed (half-periods of the path)",
+                        6.0,
+                        1.0,
+                        40.0,
+                    ),
+                    static_pressure_setting(
+                        4.7e6,
+                        "circuit pressure with the car loaded (paper 002: 40 bar precharge rises to 47 bar)",
+                    ),
+                ],
+                responses: slalom_responses,
+                default_objectives: Objectives {
+                    handling: vec![
+                        term("max_roll_angle_rad", 0.5, Sense::Minimize),
+                        term("rms_roll_angle_rad", 0.3, Sense::Minimize),
+                        term("max_yaw_rate_rad_per_s", 0.2, Sense::Maximize),
+                    ],
+                    comfort: vec![term(
+                        "max_lateral_acceleration_m_per_s2",
+                        1.0,
+                        Sense::Minimize,
+                    )],
+                },
+            },
+        ];
+        Self {
+            info: ModelInfo {
+                name: "his-full-car",
+                title: "Full car with a roll-resistant hydraulically interconnected suspension (papers 001 and 002)",
+                source: "001_0a7d11f0e45875b5: effects of HIS parameters on vehicle vibration (Damavandi et al. 2023); 002_94191b5a3db5632f: handling of an SUV fitted with a roll-resistant HIS",
+                parameters,
+                vehicle,
+                scenarios,
+            },
+        }
+    }
+}
+
+impl Design {
+    fn from_slice(p: &[f64]) -> Self {
+        Self {
+            front_cylinder_valve_opening: p[0],
+            rear_cylinder_valve_opening: p[1],
+            accumulator_a_valve_opening: p[2],
+            accumulator_b_valve_opening: p[3],
+            accumulator_precharge_pa: p[4],
+            front_spring_stiffness_n_per_m: p[5],
+            rear_spring_stiffness_n_per_m: p[6],
+            front_damping_n_s_per_m: p[7],
+            rear_damping_n_s_per_m: p[8],
+        }
+    }
+}
+
+impl Vehicle {
+    fn from_slice(x: &[f64]) -> Self {
+        Self {
+            sprung_mass_kg: x[0],
+            roll_inertia_kg_m2: x[1],
+            pitch_inertia_kg_m2: x[2],
+            yaw_inertia_kg_m2: x[3],
+            cg_to_front_axle_m: x[4],
+            cg_to_rear_axle_m: x[5],
+            track_m: x[6],
+            cg_above_roll_axis_m: x[7],
+            front_unsprung_mass_kg: x[8],
+            rear_unsprung_mass_kg: x[9],
+            tyre_stiffness_n_per_m: x[10],
+            tyre_damping_n_s_per_m: x[11],
+            front_cornering_stiffness_n_per_rad: x[12],
+            rear_cornering_stiffness_n_per_rad: x[13],
+            front_anti_roll_bar_n_per_m: x[14],
+            rear_anti_roll_bar_n_per_m: x[15],
+            cylinder_bore_area_m2: x[16],
+            cylinder_annulus_area_m2: x[17],
+            cylinder_valve_coefficient_pa_s_per_m3: x[18],
+            accumulator_valve_coefficient_pa_s_per_m3: x[19],
+            accumulator_volume_m3: x[20],
+            polytropic_index: x[21],
+            time_step_s: x[22],
+        }
+    }
+}
+
+/// A run's car and scenario values, checked.
+struct Setup {
+    car: Car,
+    settings: Vec<f64>,
+}
+
+impl HisFullCar {
+    fn setup(&self, run: &ScenarioRun, params: &[f64], vehicle: &[f64]) -> Result<Setup, SimError> {
+        check_run(&self.info, run)?;
+        check_inputs(&self.info, params, vehicle)?;
+        let design = Design::from_slice(params);
+        let v = Vehicle::from_slice(vehicle);
+        let settings: Vec<f64> = run.settings.iter().map(|s| s.number()).collect();
+        let configuration = Configuration::from_index(run.settings[0].choice());
+        let (speed, ps) = match run.scenario {
+            STEP => (0.0, settings[2]),
+            BUMP => (settings[3], settings[4]),
+            _ => (settings[1], settings[5]),
+        };
+        if design.accumulator_precharge_pa > ps {
+            return Err(SimError::OutOfRange {
+                name: "accumulator_precharge_pa".into(),
+                value: design.accumulator_precharge_pa,
+                min: 10_000.0,
+                max: ps,
+            });
+        }
+        if v.cylinder_annulus_area_m2 >= v.cylinder_bore_area_m2 {
+            return Err(SimError::OutOfRange {
+                name: "cylinder_annulus_area_m2".into(),
+                value: v.cylinder_annulus_area_m2,
+                min: 1e-6,
+                max: v.cylinder_bore_area_m2,
+            });
+        }
+        Ok(Setup {
+            car: Car::new(v, design, configuration, ps, speed),
+            settings,
+        })
+    }
+}
+
+impl Model for HisFullCar {
+    fn info(&self) -> &ModelInfo {
+        &self.info
+    }
+
+    fn simulate(
+        &self,
+        run: &ScenarioRun,
+        params: &[f64],
+        vehicle: &[f64],
+    ) -> Result<Vec<f64>, SimError> {
+        let Setup { car, settings } = self.setup(run, params, vehicle)?;
+        match run.scenario {
+            STEP => step_responses(&car, settings[1], settings[3]),
+            BUMP => bump_responses(&car, settings[1], settings[2], settings[5]),
+            SLALOM => slalom_responses(
+                &car,
+                settings[2],
+                settings[3],
+                settings[4].round().max(1.0) as usize,
+            ),
+            _ => unreachable!("check_run accepted scenario {}", run.scenario),
+        }
+    }
+
+    fn traces(
+        &self,
+        run: &ScenarioRun,
+        params: &[f64],
+        vehicle: &[f64],
+    ) -> Result<Vec<Trace>, SimError> {
+        let Setup { car, settings } = self.setup(run, params, vehicle)?;
+        let sim = match run.scenario {
+            STEP => simulate(
+                &car,
+                left_front_step(settings[1]),
+                [0.0; STATES],
+                settings[3],
+            )?,
+            BUMP => simulate(
+                &car,
+                left_half_bump(&car, settings[1], settings[2]),
+                [0.0; STATES],
+                settings[5],
+            )?,
+            _ => {
+                let pylons = settings[4].round().max(1.0) as usize;
+                simulate(
+                    &car,
+                    slalom(&car, settings[2], settings[3], pylons),
+                    [0.0; STATES],
+                    slalom_duration_s(car.speed_m_per_s, settings[2], pylons),
+                )?
+            }
+        };
+        let trace = |name: &str, y_label: &str, y: Vec<f64>| Trace {
+            name: name.into(),
+            x_label: "time [s]".into(),
+            y_label: y_label.into(),
+            x: sim.time_s.clone(),
+            y,
+        };
+        Ok(vec![
+            trace("roll_angle", "roll angle [rad]", sim.component(PHI)),
+            trace("pitch_angle", "pitch angle [rad]", sim.component(THETA)),
+            trace("bounce", "bounce [m]", sim.component(Z)),
+            trace(
+                "lateral_acceleration",
+                "lateral acceleration [m/s^2]",
+                sim.lateral_acc_m_per_s2.clone(),
+            ),
+            trace(
+                "circuit_a_pressure",
+                "line pressure a [Pa]",
+                sim.line_pa.iter().map(|p| p[0]).collect(),
+            ),
+            trace(
+                "circuit_b_pressure",
+                "line pressure b [Pa]",
+                sim.line_pa.iter().map(|p| p[1]).collect(),
+            ),
+        ])
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::core::sim::registry::SettingValue;
+
+    fn car(design: Design, configuration: Configuration, ps: f64) -> Car {
+        Car::new(DEFAULT_VEHICLE, design, configuration, ps, 0.0)
+    }
+
+    fn open_valves(cyl: f64, acc: f64, precharge_pa: f64) -> Design {
+        Design {
+            front_cylinder_valve_opening: cyl,
+            rear_cylinder_valve_opening: cyl,
+            accumulator_a_valve_opening: acc,
+            accumulator_b_valve_opening: acc,
+            accumulator_precharge_pa: precharge_pa,
+            ..NOMINAL_DESIGN
+        }
+    }
+
+    /// Response indices of the left-front step.
+    const ROLL_F: usize = 0;
+    const ROLL_Z: usize = 1;
+    const PITCH_F: usize = 2;
+    const PITCH_Z: usize = 3;
+    const BOUNCE_F: usize = 4;
+    const BOUNCE_Z: usize = 5;
+    const MAX_ROLL: usize = 6;
+
+    fn step(design: Design, configuration: Configuration) -> Vec<f64> {
+        step_responses(&car(design, configuration, 1.0e6), 0.1, 4.0).unwrap()
+    }
+
+    #[test]
+    fn log_decrement_recovers_an_analytic_damped_oscillator() {
+        // x = e^{-ζωt} cos(ω_d t): successive peaks give ζ and f_d exactly (up to peak location).
+        for zeta in [0.05, 0.2, 0.5] {
+            let wn = 2.0 * std::f64::consts::PI * 1.5;
+            let wd = wn * (1.0f64 - zeta * zeta).sqrt();
+            let dt = 1e-3;
+            let t: Vec<f64> = (0..8000).map(|i| i as f64 * dt).collect();
+            let y: Vec<f64> = t
+                .iter()
+                .map(|&t| 0.3 + (-zeta * wn * t).exp() * (wd * t).cos())
+                .collect();
+            let m = log_decrement(&t, &y, 0.3, 0.0).unwrap();
+            // Parabolic peak location on 1 ms samples of a 0.67 s period: ~1e-4 relative.
+            assert!(
+                (m.damping_ratio / zeta - 1.0).abs() < 2e-3,
+                "ζ {zeta}: {m:?}"
+            );
+            let fd = wd / (2.0 * std::f64::consts::PI);
+            assert!(
+                (m.damped_frequency_hz / fd - 1.0).abs() < 2e-3,
+                "ζ {zeta}: {m:?}"
+            );
+        }
+        // A monotone decay has no second peak: overdamped.
+        let t: Vec<f64> = (0..1000).map(|i| i as f64 * 1e-3).collect();
+        let y: Vec<f64> = t.iter().map(|t| (-3.0 * t).exp()).collect();
+        assert!(log_decrement(&t, &y, 0.0, 0.0).is_none());
+    }
+
+    #[test]
+    fn left_front_step_settles_at_the_closed_form_static_equilibrium() {
+        // Without HIS or bars each corner is the spring in series with the tyre, k_e = k k_t/(k + k_t);
+        // the body balance Σ F = 0, Σ F y + m g Δh φ = 0, Σ F x = 0 with F_i = k_e,i (r_i - z_bi)
+        // is three linear equations, solved here independently of the model's Newton solve.
+        let c = car(NOMINAL_DESIGN, Configuration::None, 1.0e6);
+        let v = DEFAULT_VEHICLE;
+        let h = 0.1;
+        let kt = v.tyre_stiffness_n_per_m;
+        let ke = |k: f64| k * kt / (k + kt);
+        let kef = ke(NOMINAL_DESIGN.front_spring_stiffness_n_per_m);
+        let ker = ke(NOMINAL_DESIGN.rear_spring_stiffness_n_per_m);
+        let ks = [kef, kef, ker, ker];
+        let (a, b, t) = (v.cg_to_front_axle_m, v.cg_to_rear_axle_m, v.track_m);
+        let xs = [a, a, -b, -b];
+        let ys = [t / 2.0, -t / 2.0, t / 2.0, -t / 2.0];
+        let r = [h, 0.0, 0.0, 0.0];
+        // Unknowns (z, φ, θ); z_bi = z + y_i φ + x_i θ.
+        let mut m = nalgebra::Matrix3::<f64>::zeros();
+        let mut f = nalgebra::Vector3::<f64>::zeros();
+        for i in 0..4 {
+            let row = [1.0, ys[i], xs[i]];
+            let weights = [1.0, ys[i], xs[i]];
+            for (eq, w) in weights.iter().enumerate() {
+                for (u, g) in row.iter().enumerate() {
+                    m[(eq, u)] += ks[i] * w * g;
+                }
+                f[eq] += ks[i] * w * r[i];
+            }
+        }
+        m[(1, 1)] -= v.sprung_mass_kg * G_M_PER_S2 * v.cg_above_roll_axis_m;
+        let x = m.lu().solve(&f).unwrap();
+        let run = simulate(&c, left_front_step(h), [0.0; STATES], 12.0).unwrap();
+        let last = run.states.last().unwrap();
+        let eq = static_equilibrium(&c, &left_front_step(h)(20.0));
+        for (k, j) in [Z, PHI, THETA].iter().enumerate() {
+            // Newton on an exactly linear system: round-off only.
+            assert!(
+                (eq[*j] - x[k]).abs() < 1e-9 * x[k].abs().max(1e-3),
+                "{j}: {} vs {}",
+                eq[*j],
+                x[k]
+            );
+            // After 12 s the slowest body mode (ζω ≈ 1.2 1/s) has decayed by e^-14.
+            assert!(
+                (last[*j] - x[k]).abs() < 1e-5 * x[k].abs().max(1e-3),
+                "{j}: {} vs {}",
+                last[*j],
+                x[k]
+            );
+        }
+    }
+
+    #[test]
+    fn his_roll_stiffness_matches_the_closed_form() {
+        // Body rolled by φ over fixed wheels: s_i = -y_i φ; circuit a's gas volume grows by
+        // (A_T + A_B) t φ, so Δp_a = -Δp_b = -(n P_s/V_s)(A_T + A_B) t φ and the moment is
+        // -K φ with K = 2 (A_T + A_B)² t² n P_s / V_s, V_s = V_0 (p_0/P_s)^(1/n).
+        let ps = 1.0e6;
+        let c = car(NOMINAL_DESIGN, Configuration::His, ps);
+        let v = DEFAULT_VEHICLE;
+        let n = v.polytropic_index;
+        let vs =
+            v.accumulator_volume_m3 * (NOMINAL_DESIGN.accumulator_precharge_pa / ps).powf(1.0 / n);
+        let at_ab = v.cylinder_bore_area_m2 + v.cylinder_annulus_area_m2;
+        let k_closed = 2.0 * at_ab * at_ab * v.track_m * v.track_m * n * ps / vs;
+        let phi = 1e-5;
+        let s: [f64; 4] = std::array::from_fn(|i| -c.y[i] * phi);
+        let h = c.hydraulics(&s, &[0.0; 4]);
+        let moment: f64 = (0..4).map(|i| h.force_n[i] * c.y[i]).sum();
+        // Gas law curvature at a 1e-5 rad roll: relative error ~ (n+1)/2 ΔV/V_s ≈ 1e-4.
+        assert!(
+            (-moment / phi / k_closed - 1.0).abs() < 1e-3,
+            "{} vs {k_closed}",
+            -moment / phi
+        );
+        // Bounce displaces only the rod volume: Δp equal in both circuits, no roll moment.
+        let hb = c.hydraulics(&[1e-4; 4], &[0.0; 4]);
+        let roll_moment: f64 = (0..4).map(|i| hb.force_n[i] * c.y[i]).sum();
+        assert!(roll_moment.abs() < 1e-9 * hb.force_n[0].abs());
+        assert!((hb.gas_pa[0] - hb.gas_pa[1]).abs() < 1e-9 * ps);
+    }
+
+    #[test]
+    fn energy_lost_in_a_free_decay_equals_the_energy_dissipated() {
+        // No road input: dE/dt = -P (dampers, valves, tyre damping); E(0) - E(T) = ∫P dt.
+        for configuration in [
+            Configuration::His,
+            Configuration::AntiRollBar,
+            Configuration::None,
+        ] {
+            let c = car(open_valves(0.8, 0.7, 200_000.0), configuration, 1.0e6);
+            let mut y0 = [0.0; STATES];
+            y0[NQ + Z] = 0.2;
+            y0[NQ + PHI] = 0.3;
+            y0[NQ + THETA] = -0.1;
+            y0[NQ + W] = 0.5;
+            let run = simulate(&c, |_| Inputs::default(), y0, 2.0).unwrap();
+            let e0 = c.energy_j(&run.states[0]);
+            let e1 = c.energy_j(run.states.last().unwrap());
+            let dt = DEFAULT_VEHICLE.time_step_s;
+            let p: Vec<f64> = run.states.iter().map(|s| c.dissipation_w(s)).collect();
+            let dissipated: f64 = p.windows(2).map(|w| 0.5 * (w[0] + w[1]) * dt).sum();
+            // Trapezoid error O(dt² P'') over 2 s and RK4's O(dt⁴): well under 1e-4 of E0.
+            let rel = (e0 - e1 - dissipated).abs() / e0;
+            assert!(rel < 1e-4, "{configuration:?}: {e0} {e1} {dissipated}");
+            assert!(e1 < 0.05 * e0, "{configuration:?} decays");
+        }
+    }
+
+    #[test]
+    fn halving_the_step_leaves_the_step_responses_converged() {
+        let run = |dt: f64| {
+            let c = Car::new(
+                Vehicle {
+                    time_step_s: dt,
+                    ..DEFAULT_VEHICLE
+                },
+                open_valves(0.8, 0.8, 250_000.0),
+                Configuration::His,
+                1.0e6,
+                0.0,
+            );
+            step_responses(&c, 0.1, 4.0).unwrap()
+        };
+        let (r1, r2, r4) = (run(1e-3), run(5e-4), run(2.5e-4));
+        for k in 0..r1.len() {
+            let d1 = (r1[k] - r4[k]).abs();
+            let d2 = (r2[k] - r4[k]).abs();
+            // Peaks located by a parabola through samples: O(dt²) error, ~1e-3 relative at 1 ms.
+            let scale = r4[k].abs().max(1e-6);
+            assert!(d1 / scale < 5e-3, "response {k}: {} vs {}", r1[k], r4[k]);
+            assert!(d2 <= d1 + 1e-9 * scale, "response {k}: {d1} then {d2}");
+        }
+    }
+
+    #[test]
+    fn log_decrement_of_roll_agrees_with_the_linearised_roll_mode() {
+        // Left-right symmetry decouples roll from bounce and pitch, so roll's free decay is
+        // nearly a single mode (the antisymmetric wheel hop is 10x faster and damped out).
+        for configuration in [
+            Configuration::None,
+            Configuration::AntiRollBar,
+            Configuration::His,
+        ] {
+            let r = step(NOMINAL_DESIGN, configuration);
+            let (f, z, fe, ze) = (r[ROLL_F], r[ROLL_Z], r[11], r[12]);
+            assert!(
+                (f / fe - 1.0).abs() < 0.05,
+                "{configuration:?}: {f} vs {fe}"
+            );
+            assert!((z - ze).abs() < 0.05, "{configuration:?}: {z} vs {ze}");
+        }
+    }
+
+    #[test]
+    fn table1_accumulator_valves_move_roll_not_pitch_or_bounce() {
+        // Paper 001 Table 1 (cylinder valves at 60 %): pitch and bounce change < 3 % as the
+        // accumulator valves go from 100 % to 60 %.
+        let open = step(open_valves(0.6, 1.0, 500_000.0), Configuration::His);
+        let shut = step(open_valves(0.6, 0.6, 500_000.0), Configuration::His);
+        for k in [PITCH_F, BOUNCE_F] {
+            assert!(
+                (shut[k] / open[k] - 1.0).abs() < 0.03,
+                "{k}: {} vs {}",
+                open[k],
+                shut[k]
+            );
+        }
+        // Roll is the mode they move: its damping changes by more than 10 %.
+        assert!(
+            (shut[ROLL_Z] / open[ROLL_Z] - 1.0).abs() > 0.1,
+            "{open:?} {shut:?}"
+        );
+    }
+
+    #[test]
+    fn table3_lower_precharge_stiffens_roll_and_leaves_pitch_and_bounce() {
+        // Paper 001 Table 3 (valves open): 500 → 50 kPa raises roll frequency (+62 %) and
+        // roll peak, lowers roll damping; pitch and bounce frequencies change < 2 %.
+        let high = step(open_valves(1.0, 1.0, 500_000.0), Configuration::His);
+        let low = step(open_valves(1.0, 1.0, 50_000.0), Configuration::His);
+        assert!(
+            low[ROLL_F] > 1.2 * high[ROLL_F],
+            "{} vs {}",
+            low[ROLL_F],
+            high[ROLL_F]
+        );
+        assert!(low[ROLL_Z] < high[ROLL_Z]);
+        for k in [PITCH_F, BOUNCE_F] {
+            assert!(
+                (low[k] / high[k] - 1.0).abs() < 0.05,
+                "{k}: {} vs {}",
+                high[k],
+                low[k]
+            );
+        }
+    }
+
+    #[test]
+    fn table1_the_conventional_car_rolls_slower_than_the_his_car() {
+        // Paper 001 Table 1 "Con system": roll frequency well below the HIS car's.
+        let his = step(NOMINAL_DESIGN, Configuration::His);
+        let con = step(NOMINAL_DESIGN, Configuration::None);
+        assert!(con[ROLL_F] < his[ROLL_F]);
+        assert!(con[MAX_ROLL] > 0.0);
+    }
+
+    #[test]
+    fn slalom_roll_orders_none_above_anti_roll_bar_above_his() {
+        // Paper 002 Fig. 10: 0-bar HIS (none) rolls most, then anti-roll bars, then 40-bar HIS.
+        let model = HisFullCar::new();
+        let info = model.info();
+        let veh: Vec<f64> = info.vehicle.iter().map(|d| d.default).collect();
+        let mut params: Vec<f64> = info.parameters.iter().map(|p| p.nominal).collect();
+        params[4] = 4.0e6;
+        let (idx, _) = info.scenario("slalom").unwrap();
+        let roll = |config: usize| {
+            let mut run = info.default_run(idx);
+            run.settings[0] = SettingValue::Choice(config);
+            model.simulate(&run, &params, &veh).unwrap()
+        };
+        let (his, arb, none) = (roll(0), roll(1), roll(2));
+        assert!(
+            none[0] > arb[0] && arb[0] > his[0],
+            "{none:?} {arb:?} {his:?}"
+        );
+        // Path-derived steering: peak lateral acceleration A (πu/d)² = 7.88 m/s² (0.8 g);
+        // the open-loop linear car reaches it within 15 % (tyre lag and understeer estimate).
+        let target = 1.15 * (std::f64::consts::PI * (30.0 / 3.6) / 10.0).powi(2);
+        for r in [&his, &arb, &none] {
+            assert!((r[2] / target - 1.0).abs() < 0.15, "{} vs {target}", r[2]);
+        }
+    }
+
+    #[test]
+    fn the_model_rejects_a_precharge_above_the_static_pressure_and_bad_arity() {
+        let m = HisFullCar::new();
+        let info = m.info();
+        let veh: Vec<f64> = info.vehicle.iter().map(|d| d.default).collect();
+        let mut params: Vec<f64> = info.parameters.iter().map(|p| p.nominal).collect();
+        params[4] = 2.0e6; // above the step scenario's 1 MPa
+        assert!(matches!(
+            m.evaluate(&params, &veh),
+            Err(SimError::OutOfRange { ref name, .. }) if name == "accumulator_precharge_pa"
+        ));
+        assert!(matches!(
+            m.evaluate(&params[..8], &veh),
+            Err(SimError::Arity { .. })
+        ));
+        params[4] = 3.0e5;
+        for (i, sc) in info.scenarios.iter().enumerate() {
+            let out = m.simulate(&info.default_run(i), &params, &veh).unwrap();
+            assert_eq!(out.len(), sc.responses.len(), "{}", sc.name);
+            assert!(out.iter().all(|x| x.is_finite()), "{}: {out:?}", sc.name);
+        }
+    }
+}
