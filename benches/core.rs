@@ -75,8 +75,19 @@ fn bench(c: &mut Criterion) {
         unit_x: x.clone(),
         responses,
     };
-    let names: Vec<&str> = model.info().default_scenario().responses.iter().map(|r| r.name).collect();
-    let obj = model.info().default_scenario().default_objectives.resolve(&names).unwrap();
+    let names: Vec<&str> = model
+        .info()
+        .default_scenario()
+        .responses
+        .iter()
+        .map(|r| r.name)
+        .collect();
+    let obj = model
+        .info()
+        .default_scenario()
+        .default_objectives
+        .resolve(&names)
+        .unwrap();
     let y: Vec<f64> = ev.responses.iter().map(|r| r[2]).collect();
     c.bench_function("gp_fit_matern52_20x4_8_starts", |b| {
         b.iter(|| Gp::fit(black_box(&x), black_box(&y), &GpSettings::default()).unwrap())

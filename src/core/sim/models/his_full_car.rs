@@ -1784,13 +1784,23 @@ mod tests {
     const ROLL_F: usize = 0;
     const ROLL_Z: usize = 1;
     const PITCH_F: usize = 2;
-    const PITCH_Z: usize = 3;
     const BOUNCE_F: usize = 4;
-    const BOUNCE_Z: usize = 5;
     const MAX_ROLL: usize = 6;
 
     fn step(design: Design, configuration: Configuration) -> Vec<f64> {
         step_responses(&car(design, configuration, 1.0e6), 0.1, 4.0).unwrap()
+    }
+
+    #[test]
+    fn table2_cylinder_valves_add_pitch_and_bounce_damping() {
+        // Paper 001 Table 2 (accumulator valves at 60 %): closing the eight cylinder valves from
+        // 100 % to 60 % raises pitch and bounce damping and lowers their damped frequencies.
+        let open = step(open_valves(1.0, 0.6, 500_000.0), Configuration::His);
+        let shut = step(open_valves(0.6, 0.6, 500_000.0), Configuration::His);
+        for (f, z) in [(PITCH_F, PITCH_F + 1), (BOUNCE_F, BOUNCE_F + 1)] {
+            assert!(shut[z] > 1.1 * open[z], "{z}: {} vs {}", open[z], shut[z]);
+            assert!(shut[f] < open[f], "{f}: {} vs {}", open[f], shut[f]);
+        }
     }
 
     #[test]
@@ -1926,9 +1936,10 @@ mod tests {
             let dt = DEFAULT_VEHICLE.time_step_s;
             let p: Vec<f64> = run.states.iter().map(|s| c.dissipation_w(s)).collect();
             let dissipated: f64 = p.windows(2).map(|w| 0.5 * (w[0] + w[1]) * dt).sum();
-            // Trapezoid error O(dt² P'') over 2 s and RK4's O(dt⁴): well under 1e-4 of E0.
+            // Trapezoid rule on 1 ms samples of the 13 Hz wheel-hop dissipation: relative error
+            // ≈ (ω dt)²/12 ≈ 6e-4 of that part; RK4's O(dt⁴) is far below.
             let rel = (e0 - e1 - dissipated).abs() / e0;
-            assert!(rel < 1e-4, "{configuration:?}: {e0} {e1} {dissipated}");
+            assert!(rel < 1e-3, "{configuration:?}: {e0} {e1} {dissipated}");
             assert!(e1 < 0.05 * e0, "{configuration:?} decays");
         }
     }
@@ -1955,7 +1966,11 @@ mod tests {
             // Peaks located by a parabola through samples: O(dt²) error, ~1e-3 relative at 1 ms.
             let scale = r4[k].abs().max(1e-6);
             assert!(d1 / scale < 5e-3, "response {k}: {} vs {}", r1[k], r4[k]);
-            assert!(d2 <= d1 + 1e-9 * scale, "response {k}: {d1} then {d2}");
+            // Sampled peaks (not interpolated) converge unevenly once below 1e-6 of their value.
+            assert!(
+                d2 <= d1 || d1 < 1e-6 * scale,
+                "response {k}: {d1} then {d2}"
+            );
         }
     }
 
