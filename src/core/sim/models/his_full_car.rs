@@ -33,6 +33,10 @@
 //! (no stiffness: the fixed-step RK4 of `ode.rs` at 1 ms is converged, see the tests). Every
 //! assumption, the vehicle data and the validation table are in `docs/models/his-full-car.md`.
 
+// Wheel-indexed loops run over several parallel per-wheel arrays (positions, rates, masses);
+// an index reads closer to the equations than zipped iterators.
+#![allow(clippy::needless_range_loop)]
+
 use nalgebra::{Complex, DMatrix};
 
 use crate::core::score::{Objectives, Sense, Term};
@@ -669,10 +673,11 @@ pub fn log_decrement(time_s: &[f64], y: &[f64], about: f64, t_from_s: f64) -> Op
             if value <= 0.0 {
                 continue;
             }
-            if let Some(&(_, first)) = peaks.first() {
-                if value < 1e-4 * first {
-                    break;
-                }
+            if peaks
+                .first()
+                .is_some_and(|&(_, first)| value < 1e-4 * first)
+            {
+                break;
             }
             peaks.push((time_s[i] + off * dt, value));
             if peaks.len() == 4 {
