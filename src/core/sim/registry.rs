@@ -376,7 +376,9 @@ pub fn models() -> &'static [&'static dyn Model] {
             Box::leak(Box::new(super::models::quarter_car_hp::QuarterCarHp::new()));
         let three_axle: &'static super::models::three_axle_ihp::ThreeAxleIhp =
             Box::leak(Box::new(super::models::three_axle_ihp::ThreeAxleIhp::new()));
-        vec![ev, quarter, three_axle]
+        let his: &'static super::models::his_full_car::HisFullCar =
+            Box::leak(Box::new(super::models::his_full_car::HisFullCar::new()));
+        vec![ev, quarter, three_axle, his]
     });
     &MODELS
 }
