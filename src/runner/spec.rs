@@ -2045,26 +2045,41 @@ impl JobSpec {
 }
 
 #[cfg(test)]
-mod quarter_car_hp_example {
+mod example_jobs {
     use super::*;
 
     #[test]
     fn the_paper_004_example_job_validates_against_the_catalogue() {
-        let mut v: serde_json::Value =
+        let request: JobRequest =
             serde_json::from_str(include_str!("../../examples/004-quarter-car-hp.json")).unwrap();
-        // Response constraints are being added to the job format in parallel; until they are
-        // on this branch the example is checked without them.
-        let request: JobRequest = match serde_json::from_value(v.clone()) {
-            Ok(r) => r,
-            Err(e) if e.to_string().contains("unknown field `constraints`") => {
-                v.as_object_mut().unwrap().remove("constraints");
-                serde_json::from_value(v).unwrap()
-            }
-            Err(e) => panic!("{e}"),
-        };
         let spec = request.validate(&Limits::default(), || 1).unwrap();
         assert_eq!(spec.model().info().name, "quarter-car-hp");
         assert_eq!(spec.scenario_info().name, "road-step");
         assert_eq!(spec.ratios().len(), 5);
+        assert_eq!(spec.constraints.len(), 1);
+    }
+
+    #[test]
+    fn every_example_job_on_a_built_in_model_validates() {
+        // examples/quarter-car.json runs on the configured simulator of examples/sprung.toml
+        // and is checked by the simulator-command tests.
+        let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("examples");
+        let mut checked = 0;
+        for entry in std::fs::read_dir(&dir).unwrap() {
+            let path = entry.unwrap().path();
+            let name = path.file_name().unwrap().to_string_lossy().to_string();
+            if !name.ends_with(".json") || name == "quarter-car.json" {
+                continue;
+            }
+            let text = std::fs::read_to_string(&path).unwrap();
+            let request: JobRequest =
+                serde_json::from_str(&text).unwrap_or_else(|e| panic!("{name}: {e}"));
+            let spec = request
+                .validate(&Limits::default(), || 1)
+                .unwrap_or_else(|e| panic!("{name}: {e}"));
+            assert!(find_model(&spec.model).is_some(), "{name}");
+            checked += 1;
+        }
+        assert!(checked >= 10, "{checked} example jobs");
     }
 }
