@@ -139,8 +139,15 @@ fn separated(u: &[f64], taken: &[Vec<f64>]) -> bool {
 /// The criterion of a model-based method at `u` (larger is better).
 fn criterion(sur: &Surrogates, method: Acquisition, best: f64, u: &[f64]) -> f64 {
     match method {
+        // Constrained EI (Schonlau, Welch & Jones 1998): the improvement over the best
+        // feasible sample, weighted by the probability that the point is feasible.
         Acquisition::ExpectedImprovement(r) => {
-            expected_improvement(sur.score(ScoreOf::Total(r), u), best)
+            let ei = expected_improvement(sur.score(ScoreOf::Total(r), u), best);
+            if sur.is_constrained() {
+                ei * sur.probability_feasible(u)
+            } else {
+                ei
+            }
         }
         _ => relative_variance(sur, u),
     }
@@ -291,6 +298,14 @@ mod tests {
 
     /// Surrogates of h = sin(πu), c = u on u in [0, 1] from `xs`.
     fn one_dim(xs: &[f64]) -> Surrogates {
+        one_dim_subject_to(xs, Vec::new())
+    }
+
+    /// The same, subject to constraints on the responses `[h, c]`.
+    fn one_dim_subject_to(
+        xs: &[f64],
+        constraints: Vec<crate::core::score::Constraint>,
+    ) -> Surrogates {
         let unit_x: Vec<Vec<f64>> = xs.iter().map(|x| vec![*x]).collect();
         let ev = Evaluated {
             index: (0..xs.len()).collect(),
@@ -312,7 +327,8 @@ mod tests {
             comfort: t("c"),
         }
         .resolve(&["h", "c"])
-        .unwrap();
+        .unwrap()
+        .with_constraints(constraints);
         fit_surrogates(&ev, &obj, &GpSettings::default(), SurrogateMode::PerScore).unwrap()
     }
 
@@ -335,6 +351,44 @@ mod tests {
         got.sort_by(f64::total_cmp);
         assert!((got[0] - 0.4).abs() < 0.08, "{got:?}");
         assert!((got[1] - 0.8).abs() < 0.08, "{got:?}");
+    }
+
+    #[test]
+    fn constrained_expected_improvement_stays_on_the_feasible_side_of_a_bound() {
+        // As below, but subject to c = u <= 0.3: the best sample (0.4, total 0.88) and the
+        // unconstrained EI optimum near u* = 0.52 are infeasible (the linear response c is
+        // predicted almost exactly, so P(feasible) there is ~0). The best feasible total is the
+        // sample at 0.15, and the total rises with u up to u*, so the first point must fall
+        // between that sample and the bound.
+        let xs = [0.0, 0.15, 0.4, 0.7, 0.9, 1.0];
+        let sur = one_dim_subject_to(
+            &xs,
+            vec![crate::core::score::Constraint {
+                response: 1,
+                bound: 0.3,
+                upper: true,
+            }],
+        );
+        let r = Ratio {
+            handling: 0.8,
+            comfort: 0.2,
+        };
+        // The best total counts only the feasible samples (0 and 0.15).
+        let all = one_dim(&xs).best_total(r);
+        assert!(sur.best_total(r) < all, "{} vs {all}", sur.best_total(r));
+        let existing: Vec<Vec<f64>> = xs.iter().map(|x| vec![*x]).collect();
+        let batch = acquire_batch(
+            &sur,
+            &line(),
+            &existing,
+            Acquisition::ExpectedImprovement(r),
+            1,
+            3,
+        )
+        .unwrap();
+        let u = batch[0][0];
+        assert!(u > 0.15 && u < 0.31, "first constrained EI point {u}");
+        assert!(sur.probability_feasible(&[u]) > 0.5);
     }
 
     #[test]

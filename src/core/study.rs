@@ -101,6 +101,8 @@ pub struct Surrogates {
     pub scores: Vec<(f64, f64)>,
     /// Each score as an affine map of the process outputs.
     maps: (Affine, Affine),
+    /// Whether each sample meets every constraint, as measured.
+    feasible: Vec<bool>,
     /// Each constraint with the index of the process of its response and the scale its
     /// violation is measured in (the response's span over the samples).
     constraints: Vec<(Constraint, usize, f64)>,
@@ -276,6 +278,7 @@ pub fn fit_surrogates(
         normalisation,
         scores,
         maps,
+        feasible: ev.responses.iter().map(|r| obj.feasible(r)).collect(),
         constraints,
     })
 }
@@ -318,6 +321,7 @@ pub fn rebuild_surrogates(
         normalisation,
         scores,
         maps,
+        feasible: ev.responses.iter().map(|r| obj.feasible(r)).collect(),
         constraints,
     })
 }
@@ -709,16 +713,30 @@ impl Surrogates {
             normalisation: self.normalisation.clone(),
             scores: self.scores.clone(),
             maps: self.maps.clone(),
+            feasible: self.feasible.clone(),
             constraints: self.constraints.clone(),
         })
     }
 
-    /// The best weighted total `w_h h + w_c c` among the training samples' scores.
+    /// The best weighted total `w_h h + w_c c` among the training samples' scores: among the
+    /// samples that meet the constraints as measured, or all of them when none does.
     pub fn best_total(&self, ratio: Ratio) -> f64 {
+        let any = self.feasible.iter().any(|&f| f);
         self.scores
             .iter()
-            .map(|s| ratio.handling * s.0 + ratio.comfort * s.1)
+            .zip(&self.feasible)
+            .filter(|(_, f)| !any || **f)
+            .map(|(s, _)| ratio.handling * s.0 + ratio.comfort * s.1)
             .fold(f64::NEG_INFINITY, f64::max)
+    }
+
+    /// Probability under the surrogates that every constraint holds at `u` (the constraint
+    /// processes taken as independent; 1 without constraints).
+    pub fn probability_feasible(&self, u: &[f64]) -> f64 {
+        self.constraint_predictions(u)
+            .iter()
+            .map(|c| c.probability_feasible)
+            .product()
     }
 }
 
