@@ -138,6 +138,8 @@ def main():
         if log_dir:
             with open(os.path.join(log_dir, f"child-{sample}"), "w") as f:
                 f.write(f"{sample} {child.pid}\n")
+            with open(os.path.join(log_dir, f"hang-{sample}-{os.getpid()}"), "w") as f:
+                f.write(f"{sample} {start}\n")
         time.sleep(3600)
     if sample in indices("QUARTER_CAR_FAIL_SAMPLES"):
         print(f"quarter_car: deliberate failure for sample {sample} (QUARTER_CAR_FAIL_SAMPLES)",

@@ -95,12 +95,25 @@ fn child_pids(log: &Path) -> Vec<u32> {
 }
 
 /// The most runs in progress at one instant, from the script's `run-*` files (start, end).
-fn max_overlap(log: &Path) -> (usize, usize) {
+fn max_overlap(log: &Path, timeout_s: f64) -> (usize, usize) {
     let mut events: Vec<(f64, i32)> = Vec::new();
     let mut runs = 0;
     for e in std::fs::read_dir(log).unwrap() {
         let e = e.unwrap();
-        if !e.file_name().to_string_lossy().starts_with("run-") {
+        let name = e.file_name().to_string_lossy().to_string();
+        if name.starts_with("hang-") {
+            // A hanging run holds its slot from its start until it is killed at the timeout,
+            // counted from the spawn, which is before the script's own start time by the
+            // interpreter's start-up (up to seconds on a loaded machine). Counting only the
+            // first half of the timeout under-counts its end, so it can only hide an overlap,
+            // never invent one; the other runs still pass through the other slot meanwhile.
+            let t = std::fs::read_to_string(e.path()).unwrap();
+            let start: f64 = t.split_whitespace().nth(1).unwrap().parse().unwrap();
+            events.push((start, 1));
+            events.push((start + 0.5 * timeout_s, -1));
+            continue;
+        }
+        if !name.starts_with("run-") {
             continue;
         }
         let t = std::fs::read_to_string(e.path()).unwrap();
@@ -301,8 +314,9 @@ async fn a_job_on_the_example_script_finishes_with_a_timed_out_and_a_failed_samp
     assert_eq!(s, 200, "{front}");
     assert!(!front["points"].as_array().unwrap().is_empty());
 
-    // Concurrency: at most two runs at once, and two did overlap (four workers were asking).
-    let (most, runs) = max_overlap(&log);
+    // Concurrency: at most two runs at once, and two did overlap (four workers were asking;
+    // the hanging run holds one slot for most of the 15 s, so the others overlap it).
+    let (most, runs) = max_overlap(&log, 15.0);
     assert_eq!(runs, 10);
     assert!(most <= 2, "{most} runs overlapped with concurrency = 2");
     assert_eq!(
