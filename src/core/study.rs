@@ -579,14 +579,10 @@ impl Surrogates {
         let d = train_x[0].len();
         let mut ranked: Vec<usize> = (0..train_x.len()).collect();
         let total = |i: usize| ratio.handling * self.scores[i].0 + ratio.comfort * self.scores[i].1;
-        // Samples the surrogates call feasible first, then by total.
-        let feasible: Vec<bool> = train_x
-            .iter()
-            .map(|x| self.feasible_on_surrogate(x))
-            .collect();
+        // Samples that meet the constraints first, then by total.
         ranked.sort_by(|&a, &b| {
-            feasible[b]
-                .cmp(&feasible[a])
+            self.feasible[b]
+                .cmp(&self.feasible[a])
                 .then(total(b).total_cmp(&total(a)))
         });
         let mut starts: Vec<Vec<f64>> =
@@ -721,13 +717,16 @@ impl Surrogates {
     /// The best weighted total `w_h h + w_c c` among the training samples' scores: among the
     /// samples that meet the constraints as measured, or all of them when none does.
     pub fn best_total(&self, ratio: Ratio) -> f64 {
-        let any = self.feasible.iter().any(|&f| f);
-        self.scores
-            .iter()
-            .zip(&self.feasible)
-            .filter(|(_, f)| !any || **f)
-            .map(|(s, _)| ratio.handling * s.0 + ratio.comfort * s.1)
+        self.candidate_samples()
+            .map(|i| ratio.handling * self.scores[i].0 + ratio.comfort * self.scores[i].1)
             .fold(f64::NEG_INFINITY, f64::max)
+    }
+
+    /// The samples a "best sample" is chosen from: those that meet the constraints as
+    /// measured, or all of them when none does.
+    fn candidate_samples(&self) -> impl Iterator<Item = usize> + '_ {
+        let any = self.feasible.contains(&true);
+        (0..self.scores.len()).filter(move |&i| !any || self.feasible[i])
     }
 
     /// Probability under the surrogates that every constraint holds at `u` (the constraint
@@ -940,10 +939,8 @@ pub fn recommend(
                 seed.wrapping_add(k as u64),
             );
             let params = space.to_real(&u);
-            // The best sample that meets the constraints (any sample when none does).
-            let any_feasible = (0..ev.unit_x.len()).any(|i| obj.feasible(&ev.responses[i]));
-            let (bi, bs) = (0..ev.unit_x.len())
-                .filter(|&i| !any_feasible || obj.feasible(&ev.responses[i]))
+            let (bi, bs) = sur
+                .candidate_samples()
                 .map(|i| (i, sur.scores[i]))
                 .max_by(|a, b| {
                     let ta = ratio.handling * a.1.0 + ratio.comfort * a.1.1;
@@ -1041,13 +1038,7 @@ pub const CHORD_TOLERANCE: f64 = 2e-3;
 /// the stretches of the front that the weighted sum jumps over.
 pub fn pareto_front(sur: &Surrogates, space: &Space, ev: &Evaluated, seed: u64) -> Front {
     // Only samples that meet the constraints (as measured) can be on the front.
-    let feasible: Vec<usize> = (0..ev.unit_x.len())
-        .filter(|&i| {
-            sur.constraints
-                .iter()
-                .all(|(c, _, _)| c.margin(ev.responses[i][c.response]) >= 0.0)
-        })
-        .collect();
+    let feasible: Vec<usize> = (0..sur.scores.len()).filter(|&i| sur.feasible[i]).collect();
     let feasible_scores: Vec<(f64, f64)> = feasible.iter().map(|&i| sur.scores[i]).collect();
     let mut out: Vec<FrontPoint> = non_dominated(&feasible_scores)
         .into_iter()
