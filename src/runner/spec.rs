@@ -1422,26 +1422,8 @@ impl JobRequest {
                             ),
                         );
                     };
-                    if parameters.iter().any(|q| q.name == p.name) || pinned.contains_key(&p.name) {
-                        return err(
-                            format!("{f}.name"),
-                            format!("parameter '{}' is listed twice", p.name),
-                        );
-                    }
                     let c = &cfg.spec;
-                    if let Some(v) = p.value {
-                        if p.low.is_some()
-                            || p.high.is_some()
-                            || p.scale.is_some()
-                            || p.levels.is_some()
-                        {
-                            return err(
-                                format!("{f}.value"),
-                                "a parameter held at a value takes no low, high, scale or levels",
-                            );
-                        }
-                        check_range(&format!("{f}.value"), v, c.low, c.high)?;
-                        pinned.insert(p.name.clone(), v);
+                    if held_at_value(&f, p, (c.low, c.high), &parameters, &mut pinned)? {
                         continue;
                     }
                     if p.low.is_none()
@@ -1566,31 +1548,8 @@ impl JobRequest {
                             ),
                         );
                     };
-                    if parameters.iter().any(|q: &ParamSpec| q.name == p.name) {
-                        return err(
-                            format!("{f}.name"),
-                            format!("parameter '{}' is listed twice", p.name),
-                        );
-                    }
-                    if pinned.contains_key(&p.name) {
-                        return err(
-                            format!("{f}.name"),
-                            format!("parameter '{}' is listed twice", p.name),
-                        );
-                    }
-                    if let Some(v) = p.value {
-                        if p.low.is_some()
-                            || p.high.is_some()
-                            || p.scale.is_some()
-                            || p.levels.is_some()
-                        {
-                            return err(
-                                format!("{f}.value"),
-                                "a parameter held at a value takes no low, high, scale or levels",
-                            );
-                        }
-                        check_range(&format!("{f}.value"), v, pi.min_allowed, pi.max_allowed)?;
-                        pinned.insert(p.name.clone(), v);
+                    let allowed = (pi.min_allowed, pi.max_allowed);
+                    if held_at_value(&f, p, allowed, &parameters, &mut pinned)? {
                         continue;
                     }
                     parameters.push(param_spec(
@@ -1642,6 +1601,36 @@ impl JobRequest {
             simulator: None,
         })
     }
+}
+
+/// Checks that a listed parameter (field `f`) is not listed twice and, when it is held at a
+/// value, that it takes no bounds, scale or levels and that the value lies in `allowed`;
+/// records it in `pinned` and answers whether it was held.
+fn held_at_value(
+    f: &str,
+    p: &ParamRequest,
+    allowed: (f64, f64),
+    varied: &[ParamSpec],
+    pinned: &mut BTreeMap<String, f64>,
+) -> Result<bool, FieldError> {
+    if varied.iter().any(|q| q.name == p.name) || pinned.contains_key(&p.name) {
+        return err(
+            format!("{f}.name"),
+            format!("parameter '{}' is listed twice", p.name),
+        );
+    }
+    let Some(v) = p.value else {
+        return Ok(false);
+    };
+    if p.low.is_some() || p.high.is_some() || p.scale.is_some() || p.levels.is_some() {
+        return err(
+            format!("{f}.value"),
+            "a parameter held at a value takes no low, high, scale or levels",
+        );
+    }
+    check_range(&format!("{f}.value"), v, allowed.0, allowed.1)?;
+    pinned.insert(p.name.clone(), v);
+    Ok(true)
 }
 
 /// The model's vehicle data: defaults with the given overrides, each checked.
