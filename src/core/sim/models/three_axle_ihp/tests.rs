@@ -225,8 +225,7 @@ fn small_free_heave_oscillation_has_the_two_mass_closed_form_frequency() {
     let z0 = 2e-3;
     let zt0 = z0 * ks / (ks + kt - mu * w2);
     let tyre = tyre_law();
-    let f = |t: f64, y: &[f64], dy: &mut [f64]| {
-        let _ = t;
+    let f = |_t: f64, y: &[f64], dy: &mut [f64]| {
         p.rhs(
             &tyre,
             &Inputs {
