@@ -580,6 +580,35 @@ paths:
         "507":
           $ref: "#/components/responses/InsufficientStorage"
 
+  /v1/jobs/{id}/extensions:
+    get:
+      tags: [jobs]
+      operationId: listExtensions
+      summary: The job's extensions so far (sequential sampling rounds)
+      description: |
+        Every extension of the job, oldest first, each as `POST /v1/jobs/{id}/extend` answered
+        it. `samples_planned_first` is the size of the job's first plan (or of its data), so
+        that `samples_planned_first + sum(extensions[].samples)` is the job's sample count.
+      parameters:
+        - $ref: "#/components/parameters/JobId"
+      responses:
+        "200":
+          description: The extensions (empty for a job never extended).
+          content:
+            application/json:
+              schema:
+                $ref: "#/components/schemas/ExtensionList"
+        "401":
+          $ref: "#/components/responses/Unauthorized"
+        "404":
+          $ref: "#/components/responses/NotFound"
+        "408":
+          $ref: "#/components/responses/Timeout"
+        "429":
+          $ref: "#/components/responses/TooManyRequests"
+        "500":
+          $ref: "#/components/responses/InternalError"
+
   /v1/jobs/{id}/samples:
     get:
       tags: [results]
@@ -1578,6 +1607,22 @@ components:
         created_at:
           type: string
           format: date-time
+
+    ExtensionList:
+      type: object
+      required: [job_id, samples_planned_first, extensions]
+      properties:
+        job_id:
+          type: integer
+          format: int64
+        samples_planned_first:
+          type: integer
+          minimum: 0
+          description: Samples of the job before its first extension.
+        extensions:
+          type: array
+          items:
+            $ref: "#/components/schemas/Extension"
 
     ExtensionCreated:
       type: object

@@ -1,5 +1,6 @@
-//! `POST /v1/jobs/{id}/extend`: sequential sampling. Checking, choosing and storing the new
-//! samples is the runner's; this module reads the body and answers 202.
+//! `POST /v1/jobs/{id}/extend`: sequential sampling, and `GET /v1/jobs/{id}/extensions`: the
+//! rounds so far. Checking, choosing and storing the new samples is the runner's; this module
+//! reads the body and answers 202.
 
 use axum::Extension;
 use axum::Json;
@@ -64,4 +65,26 @@ pub async fn extend_job(
         );
     }
     Ok(resp)
+}
+
+/// `GET /v1/jobs/{id}/extensions`: the job's extensions, oldest first, each as its `POST`
+/// answered it (round, method, ratio, seed, sample indices, time).
+pub async fn list_extensions(
+    State(st): State<AppState>,
+    Extension(caller): Extension<Caller>,
+    Path(id): Path<String>,
+) -> Result<Response, ApiError> {
+    let job = load_job(&st, caller, &id).await?;
+    let db = st.db.clone();
+    let extensions = blocking(move || Ok(db.extensions(job.id)?)).await?;
+    Ok(Json(json!({
+        "job_id": job.id,
+        "samples_planned_first": job.samples_total
+            - extensions
+                .iter()
+                .map(|e| e["samples"].as_i64().unwrap_or(0))
+                .sum::<i64>(),
+        "extensions": extensions,
+    }))
+    .into_response())
 }

@@ -77,6 +77,7 @@ pub const ROUTES: &[(&str, &str)] = &[
     ("delete", "/v1/jobs/{id}"),
     ("post", "/v1/jobs/{id}/cancel"),
     ("post", "/v1/jobs/{id}/extend"),
+    ("get", "/v1/jobs/{id}/extensions"),
     ("get", "/v1/jobs/{id}/samples"),
     ("post", "/v1/jobs/{id}/samples/{idx}/responses"),
     ("post", "/v1/jobs/{id}/samples/{idx}/fail"),
@@ -102,6 +103,7 @@ pub fn router(state: AppState, settings: &HttpSettings) -> Router {
         .route("/v1/jobs/{id}", get(jobs::get_one).delete(jobs::delete))
         .route("/v1/jobs/{id}/cancel", post(jobs::cancel))
         .route("/v1/jobs/{id}/extend", post(extend::extend_job))
+        .route("/v1/jobs/{id}/extensions", get(extend::list_extensions))
         .route("/v1/jobs/{id}/samples", get(jobs::samples))
         .route(
             "/v1/jobs/{id}/samples/{idx}/responses",

@@ -210,6 +210,32 @@ async fn a_built_in_job_is_extended_by_each_method_and_refitted_on_the_new_sampl
         app.get(&format!("/v1/jobs/{id}")).await.1["progress"]["samples_total"],
         total
     );
+
+    // The list holds the four stored rounds (the replay and the refusals added none), in
+    // order, each as its POST answered it, and they account for every sample.
+    let (s, list) = app.get(&format!("/v1/jobs/{id}/extensions")).await;
+    assert_eq!(s, 200, "{list}");
+    let rounds = list["extensions"].as_array().unwrap();
+    let methods: Vec<&str> = rounds
+        .iter()
+        .map(|e| e["method"].as_str().unwrap())
+        .collect();
+    assert_eq!(
+        methods,
+        [
+            "space_filling",
+            "max_variance",
+            "expected_improvement",
+            "space_filling"
+        ]
+    );
+    assert_eq!(rounds[3], first["extension"]);
+    assert_eq!(rounds[2]["ratio"], json!({"handling": 0.8, "comfort": 0.2}));
+    assert_eq!(list["samples_planned_first"], 12);
+    let added: i64 = rounds.iter().map(|e| e["samples"].as_i64().unwrap()).sum();
+    assert_eq!(12 + added, total);
+    let (s, _) = app.get("/v1/jobs/9999/extensions").await;
+    assert_eq!(s, 404);
 }
 
 #[tokio::test]
@@ -259,6 +285,11 @@ async fn a_built_in_job_is_not_extended_while_it_is_evaluated_or_after_a_cancel(
     let (s, p) = extend(&app, id, &json!({"samples": 2, "method": "space_filling"})).await;
     assert_eq!(s, 409, "{p}");
     assert!(p["detail"].as_str().unwrap().contains("cancelled"), "{p}");
+    // A refused extension stores no round.
+    let (s, list) = app.get(&format!("/v1/jobs/{id}/extensions")).await;
+    assert_eq!(s, 200, "{list}");
+    assert_eq!(list["extensions"], json!([]), "{list}");
+    assert_eq!(list["samples_planned_first"], 40, "{list}");
 }
 
 /// Knob positions of paper 003's Table 3 (compression 1-12, rebound 1-22, three springs).
