@@ -532,7 +532,9 @@ paths:
         while a job has no fitted surrogates. `samples` beyond the samples-per-job limit
         (`--max-samples`, counting the job's existing samples) answers 422 naming `samples`,
         as does a discrete space with fewer untried settings than asked for. The seed defaults
-        to one derived from the job's seed and the round, and is returned.
+        to one derived from the job's seed and the round, and is returned. Queuing a built-in
+        job again counts as a new job against `--max-queued-jobs`: 429 when the team already
+        has that many unfinished built-in jobs.
       requestBody:
         required: true
         content:

@@ -31,6 +31,7 @@ pub async fn extend_job(
     let hash = sha256_hex(&hashed);
     let team = caller.team().unwrap_or(0);
     let (db, runner, limits) = (st.db.clone(), st.runner.clone(), st.limits);
+    let max_unfinished = st.max_queued_jobs;
     // One blocking task: it runs to the end even if the client hangs up, so stored samples
     // are always followed by the runner's evaluation or refit.
     let (extension, created, job) = blocking(move || {
@@ -42,7 +43,7 @@ pub async fn extend_job(
         }
         let req =
             extend::parse_request(&value, &limits, job.samples_total).map_err(ApiError::field)?;
-        let (extension, created) = extend::extend(&db, &job, &req, k)?;
+        let (extension, created) = extend::extend(&db, &job, &req, k, Some(max_unfinished))?;
         if created {
             runner.submit(job.id);
         }

@@ -245,6 +245,7 @@ pub fn extend(
     job: &JobRow,
     req: &ExtendRequest,
     key: Option<PostKey<'_>>,
+    max_unfinished: Option<i64>,
 ) -> Result<(Value, bool), RunError> {
     if let Some(k) = key
         && let Some(v) = db.extension_replay(k)?
@@ -305,6 +306,7 @@ pub fn extend(
             first_idx: n,
             samples: &planned,
             external: spec.is_external(),
+            max_unfinished,
         },
         key,
     )?)

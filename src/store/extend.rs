@@ -26,6 +26,9 @@ pub struct NewExtension<'a> {
     /// Whether the job is external (it then waits `running` for results instead of being
     /// queued for evaluation).
     pub external: bool,
+    /// The most unfinished built-in jobs the job's team may have (`--max-queued-jobs`): a
+    /// built-in job queued again by its extension counts as a new one. `None`: no limit.
+    pub max_unfinished: Option<i64>,
 }
 
 impl Db {
@@ -68,14 +71,14 @@ impl Db {
         if let Some(v) = replayed(&tx, key)? {
             return Ok((v, false));
         }
-        let row: Option<(String, bool)> = tx
+        let row: Option<(String, bool, Option<i64>)> = tx
             .query_row(
-                "SELECT status, cancel_requested FROM jobs WHERE id = ?1",
+                "SELECT status, cancel_requested, team_id FROM jobs WHERE id = ?1",
                 [job_id],
-                |r| Ok((r.get(0)?, r.get(1)?)),
+                |r| Ok((r.get(0)?, r.get(1)?, r.get(2)?)),
             )
             .optional()?;
-        let (status, cancel) = row.ok_or(StoreError::NotFound)?;
+        let (status, cancel, team_id) = row.ok_or(StoreError::NotFound)?;
         let ok = if new.external {
             !cancel && (status == "running" || status == "done")
         } else {
@@ -91,6 +94,15 @@ impl Db {
             [job_id],
             |r| Ok((r.get(0)?, r.get(1)?)),
         )?;
+        if let Some(max) = new.max_unfinished
+            && !new.external
+        {
+            // The same count as job creation's (external jobs wait at no cost).
+            let n: i64 = tx.query_row("SELECT COUNT(*) FROM jobs WHERE team_id IS ?1 AND status IN ('queued', 'running', 'fitting') AND model <> 'external'", [team_id], |r| r.get(0))?;
+            if n >= max {
+                return Err(StoreError::QueueFull(n));
+            }
+        }
         if rounds + 1 != new.round || samples != new.first_idx {
             return Err(StoreError::Conflict(format!(
                 "job {job_id} changed while the new samples were chosen (another extension?); try again"
@@ -139,5 +151,75 @@ impl Db {
             .prepare_cached("SELECT body_json FROM extensions WHERE job_id = ?1 ORDER BY round")?;
         let rows = stmt.query_map([job_id], |r| r.get::<_, String>(0))?;
         rows.map(|r| super::json_col(r?)).collect()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::store::{JobStatus, NewJob, in_memory};
+
+    fn done_job(db: &Db, team_id: Option<i64>) -> i64 {
+        let req = json!({});
+        let job = db
+            .create_job(&NewJob {
+                team_id,
+                model: "ev-cornering",
+                request: &req,
+                seed: 1,
+                samples_total: 1,
+                idempotency: None,
+                max_unfinished: None,
+                plan: None,
+                measurements: None,
+            })
+            .unwrap()
+            .0;
+        db.set_status(job.id, JobStatus::Done, None).unwrap();
+        job.id
+    }
+
+    fn extension<'a>(samples: &'a [PlannedSample], max: Option<i64>) -> NewExtension<'a> {
+        NewExtension {
+            method: "space_filling",
+            ratio: None,
+            seed: 3,
+            round: 1,
+            first_idx: 0,
+            samples,
+            external: false,
+            max_unfinished: max,
+        }
+    }
+
+    #[test]
+    fn an_extension_that_requeues_a_built_in_job_counts_against_the_unfinished_limit() {
+        let db = in_memory().unwrap();
+        let samples = [PlannedSample {
+            params: json!({"k": 1.0}),
+            unit: vec![0.5],
+        }];
+        let (a, b) = (done_job(&db, None), done_job(&db, None));
+        let other_team = db.add_team("t", "hash-t").unwrap().id;
+        let c = done_job(&db, Some(other_team));
+        // Limit 1: the first re-queue fits, the second would make two unfinished jobs.
+        let (_, created) = db
+            .extend_job(a, &extension(&samples, Some(1)), None)
+            .unwrap();
+        assert!(created);
+        assert_eq!(db.job(a).unwrap().status, JobStatus::Queued);
+        assert!(matches!(
+            db.extend_job(b, &extension(&samples, Some(1)), None),
+            Err(StoreError::QueueFull(1))
+        ));
+        // The refusal stored nothing; another team has its own count; no limit, no refusal.
+        assert!(db.extensions(b).unwrap().is_empty());
+        assert_eq!(db.job(b).unwrap().status, JobStatus::Done);
+        assert!(
+            db.extend_job(c, &extension(&samples, Some(1)), None)
+                .is_ok()
+        );
+        assert!(db.extend_job(b, &extension(&samples, None), None).is_ok());
+        assert_eq!(db.extensions(b).unwrap().len(), 1);
     }
 }
