@@ -12,7 +12,7 @@ use crate::app::{App, fresh_seed, shutdown_signal};
 use crate::config::Config;
 use crate::core::gp::{Gp, Kernel, MeanFunction, Noise};
 use crate::runner::spec::JobRequest;
-use crate::runner::{Outcome, execute_job};
+use crate::runner::{Outcome, execute_job_with};
 use crate::store::Db;
 
 /// sprung: find good suspension settings with few simulations.
@@ -40,6 +40,10 @@ enum Command {
         /// Print the stored recommendations as JSON instead of the table.
         #[arg(long)]
         json: bool,
+        /// Server configuration file (TOML, as for `serve`): its `[[simulator]]` commands can
+        /// be the job's model, and its `[server]` limits and workers apply.
+        #[arg(long = "config", env = "SPRUNG_CONFIG")]
+        config_file: Option<PathBuf>,
     },
     /// Print a Latin-hypercube design as CSV (header x1..xD), in the unit cube unless bounds
     /// are given.
@@ -176,7 +180,8 @@ pub fn run() -> anyhow::Result<()> {
             db_path,
             workers,
             json,
-        }) => run_job(&job, db_path, workers, json),
+            config_file,
+        }) => run_job(&job, db_path, workers, json, config_file.as_deref()),
         Some(Command::Team { action, db_path }) => team(action, &db_path),
         Some(Command::Backup { dest, db_path }) => {
             let db = open_existing(&db_path)?;
@@ -498,14 +503,25 @@ fn run_job(
     db_path: Option<PathBuf>,
     workers: Option<usize>,
     json: bool,
+    config_file: Option<&std::path::Path>,
 ) -> anyhow::Result<()> {
+    let mut config = Config::with("", PathBuf::new());
+    if let Some(file) = config_file {
+        config.apply_file(crate::config::load_file(file)?, &|id| {
+            id == "workers" && workers.is_some()
+        });
+    }
+    if workers.is_some() {
+        config.workers = workers;
+    }
+    let simulators = crate::runner::command::Simulators::new(config.simulators.clone());
     let text =
         std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
     let de = &mut serde_json::Deserializer::from_str(&text);
     let req: JobRequest = serde_path_to_error::deserialize(de)
         .map_err(|e| anyhow::anyhow!("{}: {}: {}", path.display(), e.path(), e.inner()))?;
     let spec = req
-        .validate(&crate::runner::spec::Limits::default(), fresh_seed)
+        .validate_with(&config.limits(), &simulators, fresh_seed)
         .map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
     if spec.is_external() {
         anyhow::bail!(
@@ -518,18 +534,21 @@ fn run_job(
         None => crate::store::in_memory()?,
     };
     let (job, _) = crate::runner::create_job(&db, &spec, crate::runner::Submission::default())?;
-    let workers = Config {
-        workers,
-        ..Config::with("", PathBuf::new())
-    }
-    .worker_count();
+    let workers = config.worker_count();
     eprintln!(
         "job {} on {}: {} samples, seed {}, {} workers",
         job.id, spec.model, spec.samples, spec.seed, workers
     );
     let started = std::time::Instant::now();
     let progress = |done: i64, total: i64| eprint!("\revaluating samples: {done}/{total}");
-    let outcome = execute_job(&db, job.id, workers, &AtomicBool::new(false), &progress)?;
+    let outcome = execute_job_with(
+        &db,
+        job.id,
+        workers,
+        &AtomicBool::new(false),
+        &progress,
+        &simulators,
+    )?;
     eprintln!(
         "\n{:?} in {:.2} s",
         outcome,

@@ -169,6 +169,61 @@ fn frequency_response_rms(ks: f64, cs: f64, freqs_hz: &[f64], amps_m: &[f64]) ->
     sums.map(f64::sqrt)
 }
 
+/// Checks every done sample's stored responses against the closed form and returns how many
+/// were checked.
+fn assert_closed_form(samples: &[Value]) -> usize {
+    // Every stored response is the script's time integration, which must match the closed-form
+    // frequency response within 1 % (RK4 at w dt <= 0.38 errs ~1e-4; the transient left after
+    // the 5 s settling is below e^-8 of the start).
+    let road = std::process::Command::new("python3")
+        .arg(script())
+        .arg("--describe-road")
+        .output()
+        .unwrap();
+    let road: Value = serde_json::from_slice(&road.stdout).unwrap();
+    let nums = |k: &str| -> Vec<f64> {
+        road[k]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|v| v.as_f64().unwrap())
+            .collect()
+    };
+    let (freqs, amps) = (nums("frequencies_hz"), nums("amplitudes_m"));
+    let mut checked = 0;
+    for s in samples.iter().filter(|s| s["status"] == "done") {
+        let ks = s["params"]["spring_stiffness_n_per_m"].as_f64().unwrap();
+        let cs = s["params"]["damping_n_s_per_m"].as_f64().unwrap();
+        let expected = frequency_response_rms(ks, cs, &freqs, &amps);
+        for (k, name) in [
+            "sprung_acceleration_rms",
+            "suspension_travel_rms",
+            "tyre_load_rms",
+        ]
+        .iter()
+        .enumerate()
+        {
+            let got = s["responses"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .find(|r| r["name"] == *name)
+                .unwrap()["value"]
+                .as_f64()
+                .unwrap();
+            let rel = (got - expected[k]).abs() / expected[k];
+            assert!(
+                rel < 0.01,
+                "sample {}: {name} {got} vs {} ({rel})",
+                s["index"],
+                expected[k]
+            );
+        }
+        checked += 1;
+    }
+    checked
+}
+
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn a_job_on_the_example_script_finishes_with_a_timed_out_and_a_failed_sample() {
     let dir = tempfile::tempdir().unwrap();
@@ -240,56 +295,7 @@ async fn a_job_on_the_example_script_finishes_with_a_timed_out_and_a_failed_samp
         children[0]
     );
 
-    // Every stored response is the script's time integration, which must match the closed-form
-    // frequency response within 1 % (RK4 at w dt <= 0.38 errs ~1e-4; the transient left after
-    // the 5 s settling is below e^-8 of the start).
-    let road = std::process::Command::new("python3")
-        .arg(script())
-        .arg("--describe-road")
-        .output()
-        .unwrap();
-    let road: Value = serde_json::from_slice(&road.stdout).unwrap();
-    let nums = |k: &str| -> Vec<f64> {
-        road[k]
-            .as_array()
-            .unwrap()
-            .iter()
-            .map(|v| v.as_f64().unwrap())
-            .collect()
-    };
-    let (freqs, amps) = (nums("frequencies_hz"), nums("amplitudes_m"));
-    let mut checked = 0;
-    for s in samples.iter().filter(|s| s["status"] == "done") {
-        let ks = s["params"]["spring_stiffness_n_per_m"].as_f64().unwrap();
-        let cs = s["params"]["damping_n_s_per_m"].as_f64().unwrap();
-        let expected = frequency_response_rms(ks, cs, &freqs, &amps);
-        for (k, name) in [
-            "sprung_acceleration_rms",
-            "suspension_travel_rms",
-            "tyre_load_rms",
-        ]
-        .iter()
-        .enumerate()
-        {
-            let got = s["responses"]
-                .as_array()
-                .unwrap()
-                .iter()
-                .find(|r| r["name"] == *name)
-                .unwrap()["value"]
-                .as_f64()
-                .unwrap();
-            let rel = (got - expected[k]).abs() / expected[k];
-            assert!(
-                rel < 0.01,
-                "sample {}: {name} {got} vs {} ({rel})",
-                s["index"],
-                expected[k]
-            );
-        }
-        checked += 1;
-    }
-    assert_eq!(checked, 10);
+    assert_eq!(assert_closed_form(&samples), 10);
 
     // Surrogates, recommendations and the front, from the ten successful samples.
     let (s, sur) = app.get(&format!("/v1/jobs/{id}/surrogates")).await;
@@ -469,4 +475,43 @@ fn the_server_refuses_to_start_with_a_bad_configuration_file_and_names_the_field
         err.contains("simulator[0] 'q': timeout_s: -1 is outside"),
         "{err}"
     );
+}
+
+#[test]
+fn sprung_run_takes_the_simulators_of_a_configuration_file() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let job = root.join("examples/quarter-car.json");
+    let config = root.join("examples/sprung.toml");
+    // Without the file the model is unknown, and the error says which models there are.
+    let (ok, _, err) = run_cli(&["run", job.to_str().unwrap()]);
+    assert!(!ok);
+    assert!(err.contains("model"), "{err}");
+    assert!(err.contains("quarter-car"), "{err}");
+    // With it, the newcomer's example runs to the end: every sample the script's closed form,
+    // a recommendation per ratio, the config's `[server]` limits applied.
+    let dir = tempfile::tempdir().unwrap();
+    let db_path = dir.path().join("run.db");
+    let (ok, out, err) = run_cli(&[
+        "run",
+        job.to_str().unwrap(),
+        "--config",
+        config.to_str().unwrap(),
+        "--db",
+        db_path.to_str().unwrap(),
+        "--json",
+    ]);
+    assert!(ok, "{err}");
+    let out: Value = serde_json::from_str(&out).unwrap();
+    let recs = out["recommendations"].as_array().unwrap();
+    assert_eq!(recs.len(), 3, "{out}");
+    let db = sprung::store::Db::open(&db_path).unwrap();
+    let job_id = out["job"].as_i64().unwrap();
+    let samples: Vec<Value> = db
+        .samples(job_id, None)
+        .unwrap()
+        .iter()
+        .map(|s| serde_json::to_value(s).unwrap())
+        .collect();
+    assert_eq!(assert_closed_form(&samples), 12);
+    assert!(err.contains("12 samples"), "{err}");
 }
