@@ -1352,6 +1352,11 @@ components:
               min:
                 type: number
                 description: Smallest allowed value, in the response's unit.
+              confidence:
+                type: number
+                minimum: 0.5
+                maximum: 0.999
+                description: Posterior probability with which recommendations and predicted front points must meet the bounds (default 0.5, the surrogate mean meets them; 0.95 keeps the mean 1.645 sd inside). Outside [0.5, 0.999] answers 422 naming `constraints[i].confidence`.
         scenario_settings:
           description: The scenario's settings by name, each a number in the setting's range or the name of one of its options; the others take their defaults. 422 names an unknown setting, a value of the wrong kind or out of range.
           type: [object, "null"]
@@ -1990,6 +1995,8 @@ components:
               max:
                 type: number
               min:
+                type: number
+              confidence:
                 type: number
         scenario_settings:
           type: object
@@ -2710,10 +2717,10 @@ components:
           description: Probability under the surrogates that the weighted total at the recommended point exceeds the nominal point's, from each process's posterior covariance between the two points (handling and comfort processes taken as independent).
         constraints:
           type: array
-          description: The job's constraints at the recommended point (empty without constraints). The point meets each on the surrogate mean (a quadratic-penalty continuation); a point on a bound holds it with probability about 0.5, so read `probability_satisfied` and `verified_violated`.
+          description: The job's constraints at the recommended point (empty without constraints). The point meets each with the constraint's confidence on the surrogate (a quadratic-penalty continuation on mean + Φ⁻¹(confidence)·sd); with the default 0.5 a point on a bound holds it with probability about 0.5, so read `probability_satisfied` and `verified_violated`, or ask for a higher `confidence`.
           items:
             type: object
-            required: [response, unit, bound, value, predicted, predicted_margin, probability_satisfied, verified_value, verified_violated]
+            required: [response, unit, bound, value, predicted, predicted_margin, probability_satisfied, confidence, margin_at_confidence, verified_value, verified_violated]
             properties:
               response:
                 type: string
@@ -2734,6 +2741,14 @@ components:
                 type: number
                 minimum: 0
                 maximum: 1
+              confidence:
+                type: number
+                minimum: 0.5
+                maximum: 1
+                description: The constraint's required probability (0.5 unless the job set it).
+              margin_at_confidence:
+                type: number
+                description: predicted_margin - Φ⁻¹(confidence)·sd, in the response's unit; the point meets the constraint on the surrogate when it is not negative (within 1e-4 of the response's span over the samples).
               verified_value:
                 type: [number, "null"]
                 description: The verification run's value (null for external models).

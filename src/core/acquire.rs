@@ -367,6 +367,7 @@ mod tests {
                 response: 1,
                 bound: 0.3,
                 upper: true,
+                confidence: 0.5,
             }],
         );
         let r = Ratio {

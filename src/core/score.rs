@@ -71,6 +71,9 @@ pub struct Constraint {
     pub bound: f64,
     /// Whether the response must stay at or below (`true`) or at or above the bound.
     pub upper: bool,
+    /// Posterior probability with which a recommendation must meet the bound, in
+    /// [0.5, 1): 0.5 bounds the surrogate mean, 0.95 the mean plus 1.645 sd (upper bound).
+    pub confidence: f64,
 }
 
 impl Constraint {

@@ -103,9 +103,10 @@ pub struct Surrogates {
     maps: (Affine, Affine),
     /// Whether each sample meets every constraint, as measured.
     feasible: Vec<bool>,
-    /// Each constraint with the index of the process of its response and the scale its
-    /// violation is measured in (the response's span over the samples).
-    constraints: Vec<(Constraint, usize, f64)>,
+    /// Each constraint with the index of the process of its response, the scale its
+    /// violation is measured in (the response's span over the samples) and the number of
+    /// posterior sd its mean must keep from the bound (`Φ⁻¹(confidence)`).
+    constraints: Vec<(Constraint, usize, f64, f64)>,
 }
 
 /// A constrained response predicted at a point.
@@ -119,6 +120,9 @@ pub struct ConstraintPrediction {
     pub margin: f64,
     /// Posterior probability that the constraint holds, `Φ(margin / sd)`.
     pub probability_feasible: f64,
+    /// The margin left at the required confidence, `margin - Φ⁻¹(confidence)·sd`: the
+    /// recommendation meets the constraint on the surrogate when it is not negative.
+    pub margin_at_confidence: f64,
 }
 
 /// How far (relative to a response's span over the samples) the surrogate mean may cross a
@@ -131,11 +135,17 @@ pub const CONSTRAINT_TOLERANCE: f64 = 1e-4;
 /// mild enough to keep the landscape smooth, the last pins the point to the boundary).
 pub const PENALTY_WEIGHTS: [f64; 3] = [1e1, 1e3, 1e5];
 
+/// Finite-difference step (unit box) of the posterior sd's gradient in the penalty of a
+/// constraint with a confidence above ½: about the cube root of machine epsilon times the
+/// unit length scale, the usual choice for central differences (truncation and round-off
+/// errors balanced).
+pub const SD_GRADIENT_STEP: f64 = 6e-6;
+
 fn constraint_processes(
     obj: &ResolvedObjectives,
     targets: &[Target],
     normalisation: &Normalisation,
-) -> Vec<(Constraint, usize, f64)> {
+) -> Vec<(Constraint, usize, f64, f64)> {
     obj.constraints()
         .iter()
         .map(|c| {
@@ -149,7 +159,7 @@ fn constraint_processes(
             } else {
                 c.bound.abs().max(1e-12)
             };
-            (*c, k, scale)
+            (*c, k, scale, normal_quantile(c.confidence))
         })
         .collect()
 }
@@ -455,7 +465,7 @@ impl Surrogates {
     pub fn constraint_predictions(&self, u: &[f64]) -> Vec<ConstraintPrediction> {
         self.constraints
             .iter()
-            .map(|&(c, k, _)| {
+            .map(|&(c, k, _, z)| {
                 let value = self.processes[k].gp.predict(u);
                 let margin = c.margin(value.mean);
                 let probability_feasible = if value.sd > 0.0 {
@@ -470,29 +480,66 @@ impl Surrogates {
                     value,
                     margin,
                     probability_feasible,
+                    margin_at_confidence: margin - z * value.sd,
                 }
             })
             .collect()
     }
 
-    /// Whether the surrogate means meet every constraint at `u` (within
-    /// [`CONSTRAINT_TOLERANCE`] of each response's span).
+    /// Whether the surrogates meet every constraint at `u` with its confidence (the mean
+    /// kept `Φ⁻¹(confidence)` sd inside the bound), within [`CONSTRAINT_TOLERANCE`] of each
+    /// response's span.
     pub fn feasible_on_surrogate(&self, u: &[f64]) -> bool {
-        self.constraints.iter().all(|&(c, k, scale)| {
-            c.margin(self.processes[k].gp.predict(u).mean) >= -CONSTRAINT_TOLERANCE * scale
+        self.constraints.iter().all(|&(c, k, scale, z)| {
+            let p = self.processes[k].gp.predict(u);
+            c.margin(p.mean) - z * p.sd >= -CONSTRAINT_TOLERANCE * scale
         })
     }
 
-    /// `weight · Σ max(0, -margin/scale)²` of the surrogate means at `u`, with its gradient.
+    /// Posterior sd of process `k` at `u` and its gradient, by central differences of step
+    /// [`SD_GRADIENT_STEP`] (one-sided at the box faces): the GP offers the mean's gradient
+    /// in closed form, not the variance's.
+    fn sd_and_gradient(&self, k: usize, u: &[f64]) -> (f64, Vec<f64>) {
+        let gp = &self.processes[k].gp;
+        let sd = gp.predict(u).sd;
+        let mut x = u.to_vec();
+        let grad = (0..u.len())
+            .map(|i| {
+                let (lo, hi) = (
+                    (u[i] - SD_GRADIENT_STEP).max(0.0),
+                    (u[i] + SD_GRADIENT_STEP).min(1.0),
+                );
+                x[i] = hi;
+                let up = gp.predict(&x).sd;
+                x[i] = lo;
+                let down = gp.predict(&x).sd;
+                x[i] = u[i];
+                (up - down) / (hi - lo)
+            })
+            .collect();
+        (sd, grad)
+    }
+
+    /// `weight · Σ max(0, -(margin - z·sd)/scale)²` of the surrogates at `u` (`z` =
+    /// `Φ⁻¹(confidence)`, 0 for a bound on the mean), with its gradient.
     fn penalty(&self, u: &[f64], weight: f64) -> (f64, Vec<f64>) {
         let (mut value, mut grad) = (0.0, vec![0.0; u.len()]);
-        for &(c, k, scale) in &self.constraints {
-            let (m, g) = self.processes[k].gp.mean_and_gradient(u);
-            let violation = -c.margin(m) / scale;
+        for &(c, k, scale, z) in &self.constraints {
+            let (m, mut g) = self.processes[k].gp.mean_and_gradient(u);
+            // d(-margin)/dm is +1 for an upper bound, -1 for a lower one.
+            let sign = if c.upper { 1.0 } else { -1.0 };
+            let mut shortfall = -c.margin(m);
+            if z != 0.0 {
+                let (sd, gs) = self.sd_and_gradient(k, u);
+                shortfall += z * sd;
+                // In the sign convention of the mean's gradient: z·∇sd·sign.
+                for (gi, gsi) in g.iter_mut().zip(gs) {
+                    *gi += sign * z * gsi;
+                }
+            }
+            let violation = shortfall / scale;
             if violation > 0.0 {
                 value += weight * violation * violation;
-                // d(-margin)/dm is +1 for an upper bound, -1 for a lower one.
-                let sign = if c.upper { 1.0 } else { -1.0 };
                 for (gi, gv) in grad.iter_mut().zip(g) {
                     *gi += weight * 2.0 * violation * sign * gv / scale;
                 }
@@ -784,6 +831,64 @@ fn round_to_levels(
     match polish(&u, &lo, &hi) {
         Some(p) if value(&p) <= best => p,
         _ => u,
+    }
+}
+
+/// Inverse of the standard normal CDF, `Φ⁻¹(p)` (`-∞` at 0, `+∞` at 1): the number of sd a
+/// constraint's mean keeps from its bound for confidence `p`.
+pub fn normal_quantile(p: f64) -> f64 {
+    // P. J. Acklam's rational approximation of the inverse normal CDF (relative error below
+    // 1.15e-9 on (0, 1)): a central rational function on [0.02425, 0.97575], tail ones
+    // in sqrt(-2 ln p) outside.
+    const A: [f64; 6] = [
+        -3.969_683_028_665_376e1,
+        2.209_460_984_245_205e2,
+        -2.759_285_104_469_687e2,
+        1.383_577_518_672_69e2,
+        -3.066_479_806_614_716e1,
+        2.506_628_277_459_239,
+    ];
+    const B: [f64; 5] = [
+        -5.447_609_879_822_406e1,
+        1.615_858_368_580_409e2,
+        -1.556_989_798_598_866e2,
+        6.680_131_188_771_972e1,
+        -1.328_068_155_288_572e1,
+    ];
+    const C: [f64; 6] = [
+        -7.784_894_002_430_293e-3,
+        -3.223_964_580_411_365e-1,
+        -2.400_758_277_161_838,
+        -2.549_732_539_343_734,
+        4.374_664_141_464_968,
+        2.938_163_982_698_783,
+    ];
+    const D: [f64; 4] = [
+        7.784_695_709_041_462e-3,
+        3.224_671_290_700_398e-1,
+        2.445_134_137_142_996,
+        3.754_408_661_907_416,
+    ];
+    const LOW: f64 = 0.024_25;
+    if p <= 0.0 {
+        return f64::NEG_INFINITY;
+    }
+    if p >= 1.0 {
+        return f64::INFINITY;
+    }
+    let tail = |q: f64| {
+        (((((C[0] * q + C[1]) * q + C[2]) * q + C[3]) * q + C[4]) * q + C[5])
+            / ((((D[0] * q + D[1]) * q + D[2]) * q + D[3]) * q + 1.0)
+    };
+    if p < LOW {
+        tail((-2.0 * p.ln()).sqrt())
+    } else if p > 1.0 - LOW {
+        -tail((-2.0 * (1.0 - p).ln()).sqrt())
+    } else {
+        let q = p - 0.5;
+        let r = q * q;
+        (((((A[0] * r + A[1]) * r + A[2]) * r + A[3]) * r + A[4]) * r + A[5]) * q
+            / (((((B[0] * r + B[1]) * r + B[2]) * r + B[3]) * r + B[4]) * r + 1.0)
     }
 }
 
@@ -1139,6 +1244,119 @@ mod tests {
     use super::*;
 
     #[test]
+    fn normal_quantile_inverts_the_tabulated_normal_cdf() {
+        // Φ⁻¹ at the points of any statistics table (Abramowitz & Stegun 26.2.23 ff.; values to
+        // 7 decimals), below Acklam's 1.15e-9 relative error plus the 7-decimal rounding.
+        for (p, z) in [
+            (0.5, 0.0),
+            (0.8, 0.841_621_2),
+            (0.9, 1.281_551_6),
+            (0.95, 1.644_853_6),
+            (0.975, 1.959_964_0),
+            (0.99, 2.326_347_9),
+            (0.999, 3.090_232_3),
+            (0.01, -2.326_347_9),
+            (0.001, -3.090_232_3),
+        ] {
+            assert!(
+                (normal_quantile(p) - z).abs() < 1e-6,
+                "{p}: {}",
+                normal_quantile(p)
+            );
+        }
+        // A round trip through Φ across both tails and the centre, within Φ's own 1.2e-7.
+        for i in 1..1000 {
+            let p = i as f64 / 1000.0;
+            let back = normal_cdf(normal_quantile(p));
+            assert!((back - p).abs() < 3e-7, "{p}: {back}");
+        }
+        assert_eq!(normal_quantile(0.0), f64::NEG_INFINITY);
+        assert_eq!(normal_quantile(1.0), f64::INFINITY);
+    }
+
+    #[test]
+    fn a_confident_constraint_keeps_its_sd_multiple_inside_the_bound_and_costs_objective() {
+        // One parameter u; both scores maximise u, so without the constraint the optimum is
+        // u = 1. The constraint s = u + 0.25 sin(6u) <= 0.5 is sampled only at 0, 0.35, 0.7
+        // and 1, so the process is unsure between them. A bound on the mean puts the point
+        // where the mean reaches 0.5 (probability about ½); at 0.95 the point must keep
+        // 1.645 sd from it: probability at least 0.95, a smaller u and a lower total.
+        use crate::core::doe::Dimension;
+        use crate::core::score::{Objectives, Sense, Term};
+        let xs = [0.0, 0.35, 0.7, 1.0];
+        let s = |u: f64| u + 0.25 * (6.0 * u).sin();
+        let ev = Evaluated {
+            index: (0..xs.len()).collect(),
+            unit_x: xs.iter().map(|x| vec![*x]).collect(),
+            responses: xs.iter().map(|&x| vec![x, x, s(x)]).collect(),
+        };
+        let t = |r: &str| {
+            vec![Term {
+                response: r.into(),
+                weight: 1.0,
+                sense: Sense::Maximize,
+            }]
+        };
+        let space = Space::new(vec![Dimension::linear("u", 0.0, 1.0)]).unwrap();
+        let ratio = Ratio {
+            handling: 0.5,
+            comfort: 0.5,
+        };
+        let solve = |confidence: f64| {
+            let obj = Objectives {
+                handling: t("a"),
+                comfort: t("b"),
+            }
+            .resolve(&["a", "b", "s"])
+            .unwrap()
+            .with_constraints(vec![Constraint {
+                response: 2,
+                bound: 0.5,
+                upper: true,
+                confidence,
+            }]);
+            let sur = fit_surrogates(
+                &ev,
+                &obj,
+                &GpSettings::default(),
+                SurrogateMode::PerResponse,
+            )
+            .unwrap();
+            let u = sur.optimise(
+                &space,
+                Scalarisation::WeightedSum,
+                None,
+                ratio,
+                &ev.unit_x,
+                4,
+                3,
+            );
+            let p = sur.constraint_predictions(&u)[0];
+            assert!(sur.feasible_on_surrogate(&u), "{confidence}: {u:?} {p:?}");
+            (u[0], p, sur.predict(&u, ratio).total.mean)
+        };
+        let (u_mean, p_mean, total_mean) = solve(0.5);
+        let (u_95, p_95, total_95) = solve(0.95);
+        // The mean bound: on it (the 1e-4-of-span tolerance; span of s is about 1).
+        assert!(p_mean.margin.abs() < 2e-3, "{p_mean:?}");
+        assert!(
+            (p_mean.probability_feasible - 0.5).abs() < 0.05,
+            "{p_mean:?}"
+        );
+        // The process is unsure there, or the test would not test anything.
+        assert!(p_mean.value.sd > 5e-3, "{p_mean:?}");
+        // 0.95: mean + 1.645 sd on the bound, hence P >= 0.95 (within the tolerance).
+        assert!(p_95.margin_at_confidence > -2e-3, "{p_95:?}");
+        assert!(p_95.probability_feasible > 0.94, "{p_95:?}");
+        assert!(
+            (p_95.margin - 1.644_853_6 * p_95.value.sd - p_95.margin_at_confidence).abs() < 1e-9
+        );
+        // Confidence costs objective: a smaller u and a lower predicted total.
+        assert!(u_95 < u_mean - 1e-3, "{u_95} vs {u_mean}");
+        assert!(total_95 < total_mean, "{total_95} vs {total_mean}");
+    }
+
+    #[test]
     fn normal_cdf_matches_tabulated_values() {
         // Φ(0) = 0.5, Φ(1) = 0.841344746, Φ(1.96) = 0.975002105, Φ(-3) = 0.001349898
         // (standard normal table, e.g. Abramowitz & Stegun 26.2); the fit is good to 1.2e-7.
@@ -1310,6 +1528,7 @@ mod tests {
             response: 2,
             bound: 1.2,
             upper: true,
+            confidence: 0.5,
         }]);
         let space = Space::new(vec![
             Dimension::linear("u0", 0.0, 1.0),
@@ -1374,6 +1593,7 @@ mod tests {
             response: 2,
             bound: 0.5,
             upper: false,
+            confidence: 0.5,
         }]);
         let sur =
             fit_surrogates(&ev, &loose, &GpSettings::default(), SurrogateMode::PerScore).unwrap();

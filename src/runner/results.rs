@@ -235,6 +235,8 @@ fn constraints_json(spec: &JobSpec, r: &Recommendation) -> Value {
                     "predicted": {"mean": p.value.mean, "sd": p.value.sd},
                     "predicted_margin": p.margin,
                     "probability_satisfied": p.probability_feasible,
+                    "confidence": p.constraint.confidence,
+                    "margin_at_confidence": p.margin_at_confidence,
                     "verified_value": c.verified_value,
                     "verified_violated": c.verified_violated(),
                 })

@@ -176,6 +176,13 @@ pub struct ObjectivesSpec {
 /// Largest magnitude of a constraint bound.
 pub const MAX_CONSTRAINT_BOUND: f64 = 1e12;
 
+/// Smallest constraint confidence: 0.5 bounds the surrogate mean.
+pub const MIN_CONSTRAINT_CONFIDENCE: f64 = 0.5;
+
+/// Largest constraint confidence: Φ⁻¹(0.999) = 3.09 sd; beyond it the bound rests on the
+/// Gaussian tail of a surrogate fitted to tens of points.
+pub const MAX_CONSTRAINT_CONFIDENCE: f64 = 0.999;
+
 /// Most constraints a job may state.
 pub const MAX_CONSTRAINTS: usize = 8;
 
@@ -191,6 +198,11 @@ pub struct ConstraintSpec {
     /// Smallest allowed value, in the response's unit.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub min: Option<f64>,
+    /// Posterior probability with which recommendations must meet the bounds, in
+    /// [`MIN_CONSTRAINT_CONFIDENCE`, `MAX_CONSTRAINT_CONFIDENCE`] (default 0.5: the surrogate
+    /// mean meets them).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub confidence: Option<f64>,
 }
 
 /// A ratio, as sent and stored.
@@ -1112,6 +1124,14 @@ impl JobRequest {
                     }
                 }
             }
+            if let Some(p) = c.confidence {
+                check_range(
+                    &format!("{f}.confidence"),
+                    p,
+                    MIN_CONSTRAINT_CONFIDENCE,
+                    MAX_CONSTRAINT_CONFIDENCE,
+                )?;
+            }
             if constraints[..i].iter().any(|d| d.response == c.response) {
                 return err(
                     format!("{f}.response"),
@@ -1958,6 +1978,7 @@ impl JobSpec {
                     response: k,
                     bound: b,
                     upper: true,
+                    confidence: c.confidence.unwrap_or(MIN_CONSTRAINT_CONFIDENCE),
                 });
             }
             if let Some(b) = c.min {
@@ -1965,6 +1986,7 @@ impl JobSpec {
                     response: k,
                     bound: b,
                     upper: false,
+                    confidence: c.confidence.unwrap_or(MIN_CONSTRAINT_CONFIDENCE),
                 });
             }
         }

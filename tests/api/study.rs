@@ -536,6 +536,42 @@ async fn a_constrained_job_recommends_settings_that_meet_the_bound_when_verified
     assert!(binding >= 3, "the cap binds for {binding} of 9 ratios");
     assert!(binding < 9, "the cap binds for every ratio");
     assert!(violated <= binding);
+
+    // With a confidence of 0.9 every recommendation keeps Φ⁻¹(0.9) = 1.28 sd inside the cap:
+    // P(holds) at least 0.9 on the surrogate (less the 1e-4-of-span tolerance).
+    job["constraints"] =
+        serde_json::json!([{"response": "yaw_rate_gain_rms", "max": cap, "confidence": 0.9}]);
+    let confident = crate::helpers::submit_job(&app.client, &app.base, &job).await;
+    let done = app.wait_done(confident, Duration::from_secs(180)).await;
+    assert_eq!(done["status"], "done");
+    assert_eq!(done["request"]["constraints"][0]["confidence"], 0.9);
+    let (_, recs) = app
+        .get(&format!("/v1/jobs/{confident}/recommendations"))
+        .await;
+    for r in recs["recommendations"].as_array().unwrap() {
+        assert_eq!(r["feasible_on_surrogate"], true, "{r}");
+        let c = &r["constraints"][0];
+        assert_eq!(c["confidence"], 0.9);
+        let (m, sd) = (
+            c["predicted_margin"].as_f64().unwrap(),
+            c["predicted"]["sd"].as_f64().unwrap(),
+        );
+        let at = c["margin_at_confidence"].as_f64().unwrap();
+        assert!((at - (m - 1.281_551_6 * sd)).abs() <= 1e-6 * span, "{c}");
+        assert!(at >= -1e-4 * span, "{c}");
+        assert!(c["probability_satisfied"].as_f64().unwrap() > 0.89, "{c}");
+    }
+    for bad in [0.4, 1.0] {
+        job["constraints"] =
+            serde_json::json!([{"response": "yaw_rate_gain_rms", "max": cap, "confidence": bad}]);
+        let (s, p) = app.post_json("/v1/jobs", &job).await;
+        assert_eq!(s, 422, "{p}");
+        assert_eq!(p["field"], "constraints[0].confidence", "{p}");
+        assert!(
+            p["detail"].as_str().unwrap().contains("[0.5, 0.999]"),
+            "{p}"
+        );
+    }
     app.stop().await;
 }
 
