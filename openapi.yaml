@@ -159,7 +159,9 @@ paths:
       description: |
         Runs the model once at the given parameters (the others at their nominal values) in a
         scenario, and returns its responses in their units and, with `"traces": true`, its
-        curves for plots (e.g. a strut's force-displacement loop). Nothing is stored.
+        curves for plots (e.g. a strut's force-displacement loop). Nothing is stored. A
+        simulator command of the server's configuration answers 404 saying so: it runs inside
+        jobs only (a run may take its whole timeout and holds one of the jobs' process slots).
       parameters:
         - name: name
           in: path

@@ -132,9 +132,17 @@ pub async fn one(
 /// `POST /v1/models/{name}/simulate`: one run of a built-in model at given parameters, with
 /// its responses in their units and, when asked, its traces.
 pub async fn simulate(
+    State(st): State<AppState>,
     Path(name): Path<String>,
     RawBody(body): RawBody,
 ) -> Result<Json<Value>, ApiError> {
+    if st.simulators.find(&name).is_some() {
+        // A command may take its whole timeout and holds a process slot of the jobs; it runs
+        // inside jobs only.
+        return Err(ApiError::NotFound(format!(
+            "'{name}' is a simulator command: single runs are for built-in models; submit a job with \"model\": \"{name}\" to run it"
+        )));
+    }
     let model =
         find_model(&name).ok_or_else(|| ApiError::NotFound(format!("no model named '{name}'")))?;
     let value = parse_value(&body)?;

@@ -447,6 +447,15 @@ async fn jobs_on_a_command_are_validated_against_its_configured_parameters() {
     assert_eq!(s, 202, "{job}");
     assert_eq!(job["request"]["fixed"]["spring_stiffness_n_per_m"], 25000.0);
     assert_eq!(job["request"]["simulator"]["kind"], "command");
+    // Single runs are for built-in models: the refusal says so instead of "no model".
+    let (s, p) = app
+        .post_json("/v1/models/quarter-car/simulate", &json!({}))
+        .await;
+    assert_eq!(s, 404, "{p}");
+    assert!(
+        p["detail"].as_str().unwrap().contains("simulator command"),
+        "{p}"
+    );
     app.stop().await;
 }
 
