@@ -1243,6 +1243,26 @@ pub fn pareto_front(sur: &Surrogates, space: &Space, ev: &Evaluated, seed: u64) 
 mod tests {
     use super::*;
 
+    /// Objectives that maximise responses `a` (handling) and `b` (comfort) of `[a, b, s]`,
+    /// subject to one constraint on `s`.
+    fn maximise_a_and_b_subject_to(c: Constraint) -> ResolvedObjectives {
+        use crate::core::score::{Objectives, Sense, Term};
+        let t = |r: &str| {
+            vec![Term {
+                response: r.into(),
+                weight: 1.0,
+                sense: Sense::Maximize,
+            }]
+        };
+        Objectives {
+            handling: t("a"),
+            comfort: t("b"),
+        }
+        .resolve(&["a", "b", "s"])
+        .unwrap()
+        .with_constraints(vec![c])
+    }
+
     #[test]
     fn normal_quantile_inverts_the_tabulated_normal_cdf() {
         // Φ⁻¹ at the points of any statistics table (Abramowitz & Stegun 26.2.23 ff.; values to
@@ -1282,7 +1302,6 @@ mod tests {
         // where the mean reaches 0.5 (probability about ½); at 0.95 the point must keep
         // 1.645 sd from it: probability at least 0.95, a smaller u and a lower total.
         use crate::core::doe::Dimension;
-        use crate::core::score::{Objectives, Sense, Term};
         let xs = [0.0, 0.35, 0.7, 1.0];
         let s = |u: f64| u + 0.25 * (6.0 * u).sin();
         let ev = Evaluated {
@@ -1290,31 +1309,18 @@ mod tests {
             unit_x: xs.iter().map(|x| vec![*x]).collect(),
             responses: xs.iter().map(|&x| vec![x, x, s(x)]).collect(),
         };
-        let t = |r: &str| {
-            vec![Term {
-                response: r.into(),
-                weight: 1.0,
-                sense: Sense::Maximize,
-            }]
-        };
         let space = Space::new(vec![Dimension::linear("u", 0.0, 1.0)]).unwrap();
         let ratio = Ratio {
             handling: 0.5,
             comfort: 0.5,
         };
         let solve = |confidence: f64| {
-            let obj = Objectives {
-                handling: t("a"),
-                comfort: t("b"),
-            }
-            .resolve(&["a", "b", "s"])
-            .unwrap()
-            .with_constraints(vec![Constraint {
+            let obj = maximise_a_and_b_subject_to(Constraint {
                 response: 2,
                 bound: 0.5,
                 upper: true,
                 confidence,
-            }]);
+            });
             let sur = fit_surrogates(
                 &ev,
                 &obj,
@@ -1498,7 +1504,6 @@ mod tests {
         // are linear, so the processes reproduce them closely; 0.02 allows for the GP's
         // error between grid points and the penalty's residual violation.
         use crate::core::doe::Dimension;
-        use crate::core::score::{Objectives, Sense, Term};
         let unit_x: Vec<Vec<f64>> = (0..25)
             .map(|i| vec![(i % 5) as f64 / 4.0, (i / 5) as f64 / 4.0])
             .collect();
@@ -1511,25 +1516,12 @@ mod tests {
             unit_x,
             responses,
         };
-        let t = |r: &str| {
-            vec![Term {
-                response: r.into(),
-                weight: 1.0,
-                sense: Sense::Maximize,
-            }]
-        };
-        let obj = Objectives {
-            handling: t("a"),
-            comfort: t("b"),
-        }
-        .resolve(&["a", "b", "s"])
-        .unwrap()
-        .with_constraints(vec![Constraint {
+        let obj = maximise_a_and_b_subject_to(Constraint {
             response: 2,
             bound: 1.2,
             upper: true,
             confidence: 0.5,
-        }]);
+        });
         let space = Space::new(vec![
             Dimension::linear("u0", 0.0, 1.0),
             Dimension::linear("u1", 0.0, 1.0),
@@ -1583,18 +1575,12 @@ mod tests {
             }
         }
         // A lower bound that the unconstrained optimum already meets changes nothing.
-        let loose = Objectives {
-            handling: t("a"),
-            comfort: t("b"),
-        }
-        .resolve(&["a", "b", "s"])
-        .unwrap()
-        .with_constraints(vec![Constraint {
+        let loose = maximise_a_and_b_subject_to(Constraint {
             response: 2,
             bound: 0.5,
             upper: false,
             confidence: 0.5,
-        }]);
+        });
         let sur =
             fit_surrogates(&ev, &loose, &GpSettings::default(), SurrogateMode::PerScore).unwrap();
         let u = sur.optimise(
