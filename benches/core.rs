@@ -131,6 +131,57 @@ fn bench(c: &mut Criterion) {
         },
     );
 
+    // Recommendations for the nine ratios on fitted surrogates (no verification runs):
+    // unconstrained, then with a cap on the yaw-rate gain at the samples' median bounding
+    // the mean (confidence 0.5) or mean + 1.645 sd (0.95, whose penalty takes the sd's
+    // gradient by central differences: 2 d more predictions per evaluation).
+    let yaw = names
+        .iter()
+        .position(|n| *n == "yaw_rate_gain_rms")
+        .unwrap();
+    let mut yaws: Vec<f64> = ev.responses.iter().map(|r| r[yaw]).collect();
+    yaws.sort_by(f64::total_cmp);
+    let mut group = c.benchmark_group("recommend_9_ratios_ev_20_samples");
+    group.sample_size(20);
+    for (label, confidence) in [
+        ("unconstrained", None),
+        ("cap_mean", Some(0.5)),
+        ("cap_0.95", Some(0.95)),
+    ] {
+        let obj = match confidence {
+            None => obj.clone(),
+            Some(confidence) => {
+                obj.clone()
+                    .with_constraints(vec![sprung::core::score::Constraint {
+                        response: yaw,
+                        bound: yaws[10],
+                        upper: true,
+                        confidence,
+                    }])
+            }
+        };
+        let sur =
+            fit_surrogates(&ev, &obj, &GpSettings::default(), SurrogateMode::PerScore).unwrap();
+        group.bench_function(label, |b| {
+            b.iter(|| {
+                recommend(
+                    &sur,
+                    &obj,
+                    &space,
+                    &ev,
+                    &paper_ratios(),
+                    RecommendOptions {
+                        seed: 1,
+                        method: Scalarisation::WeightedSum,
+                        reference: None,
+                    },
+                    None,
+                )
+            })
+        });
+    }
+    group.finish();
+
     let req: JobRequest =
         serde_json::from_str(include_str!("../examples/ev-cornering.json")).unwrap();
     let spec = req
