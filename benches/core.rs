@@ -133,8 +133,8 @@ fn bench(c: &mut Criterion) {
 
     // Recommendations for the nine ratios on fitted surrogates (no verification runs):
     // unconstrained, then with a cap on the yaw-rate gain at the samples' median bounding
-    // the mean (confidence 0.5) or mean + 1.645 sd (0.95, whose penalty takes the sd's
-    // gradient by central differences: 2 d more predictions per evaluation).
+    // the mean (confidence 0.5) or mean + 1.645 sd (0.95, whose penalty also needs the sd
+    // and its gradient: one more n × n solve per evaluation).
     let yaw = names
         .iter()
         .position(|n| *n == "yaw_rate_gain_rms")

@@ -135,12 +135,6 @@ pub const CONSTRAINT_TOLERANCE: f64 = 1e-4;
 /// mild enough to keep the landscape smooth, the last pins the point to the boundary).
 pub const PENALTY_WEIGHTS: [f64; 3] = [1e1, 1e3, 1e5];
 
-/// Finite-difference step (unit box) of the posterior sd's gradient in the penalty of a
-/// constraint with a confidence above ½: about the cube root of machine epsilon times the
-/// unit length scale, the usual choice for central differences (truncation and round-off
-/// errors balanced).
-pub const SD_GRADIENT_STEP: f64 = 6e-6;
-
 fn constraint_processes(
     obj: &ResolvedObjectives,
     targets: &[Target],
@@ -496,30 +490,6 @@ impl Surrogates {
         })
     }
 
-    /// Posterior sd of process `k` at `u` and its gradient, by central differences of step
-    /// [`SD_GRADIENT_STEP`] (one-sided at the box faces): the GP offers the mean's gradient
-    /// in closed form, not the variance's.
-    fn sd_and_gradient(&self, k: usize, u: &[f64]) -> (f64, Vec<f64>) {
-        let gp = &self.processes[k].gp;
-        let sd = gp.predict(u).sd;
-        let mut x = u.to_vec();
-        let grad = (0..u.len())
-            .map(|i| {
-                let (lo, hi) = (
-                    (u[i] - SD_GRADIENT_STEP).max(0.0),
-                    (u[i] + SD_GRADIENT_STEP).min(1.0),
-                );
-                x[i] = hi;
-                let up = gp.predict(&x).sd;
-                x[i] = lo;
-                let down = gp.predict(&x).sd;
-                x[i] = u[i];
-                (up - down) / (hi - lo)
-            })
-            .collect();
-        (sd, grad)
-    }
-
     /// `weight · Σ max(0, -(margin - z·sd)/scale)²` of the surrogates at `u` (`z` =
     /// `Φ⁻¹(confidence)`, 0 for a bound on the mean), with its gradient.
     fn penalty(&self, u: &[f64], weight: f64) -> (f64, Vec<f64>) {
@@ -530,7 +500,7 @@ impl Surrogates {
             let sign = if c.upper { 1.0 } else { -1.0 };
             let mut shortfall = -c.margin(m);
             if z != 0.0 {
-                let (sd, gs) = self.sd_and_gradient(k, u);
+                let (sd, gs) = self.processes[k].gp.sd_and_gradient(u);
                 shortfall += z * sd;
                 // In the sign convention of the mean's gradient: z·∇sd·sign.
                 for (gi, gsi) in g.iter_mut().zip(gs) {

@@ -905,6 +905,58 @@ impl Gp {
         )
     }
 
+    /// Posterior standard deviation (as [`Gp::predict`]'s) and its gradient with respect to
+    /// the unit-box coordinates. With `r` the correlations to the data, `w = R⁻¹r`, `u = f -
+    /// FᵀR⁻¹r` and `G = FᵀR⁻¹F`, the variance `σ²(1 - rᵀw + uᵀG⁻¹u)` has the partial
+    /// derivatives `σ²(-2 ∂rᵀw + 2 (G⁻¹u)ᵀ(∂f - FᵀR⁻¹∂r))`, and `∂sd = ∂var / (2 sd)`
+    /// (zero where the sd is).
+    pub fn sd_and_gradient(&self, p: &[f64]) -> (f64, Vec<f64>) {
+        let (n, d) = (self.data.n, p.len());
+        let l = &self.length_scales;
+        let r = self.cross(p);
+        // ∂r_i/∂p_k, row-major n × d, by the formulas of `mean_and_gradient`.
+        let mut dr = vec![0.0; n * d];
+        for i in 0..n {
+            let xi = self.data.row(i);
+            let radial = (!self.kernel.is_product())
+                .then(|| self.kernel.dcorr_over_r(Kernel::scaled_distance(p, xi, l)));
+            for k in 0..d {
+                dr[i * d + k] = match radial {
+                    Some(w) => w * (p[k] - xi[k]) / (l[k] * l[k]),
+                    None => r[i] * self.kernel.factor_dlog((p[k] - xi[k]) / l[k]) / l[k],
+                };
+            }
+        }
+        let f = self.basis(p);
+        let u = self.mean_residual(&f, &r);
+        let gu = self.core.gram_solve(&u);
+        let w = self.core.factor.solve(&r);
+        let var_s = self.core.sigma2
+            * (1.0 - r.iter().zip(&w).map(|(a, b)| a * b).sum::<f64>() + self.core.gram_form(&u));
+        let sd = self.y_std * var_s.max(0.0).sqrt();
+        if var_s <= 0.0 {
+            return (sd, vec![0.0; d]);
+        }
+        let grad = (0..d)
+            .map(|k| {
+                let drw: f64 = (0..n).map(|i| dr[i * d + k] * w[i]).sum();
+                let trend: f64 = (0..self.data.p)
+                    .map(|a| {
+                        // ∂f_a/∂p_k: 1 for the linear mean's own coordinate, else 0.
+                        let df = if a == k + 1 { 1.0 } else { 0.0 };
+                        let fr: f64 = (0..n)
+                            .map(|i| self.core.rinv_f[a * n + i] * dr[i * d + k])
+                            .sum();
+                        gu[a] * (df - fr)
+                    })
+                    .sum();
+                let dvar = self.core.sigma2 * (-2.0 * drw + 2.0 * trend);
+                self.y_std * self.y_std * dvar / (2.0 * sd)
+            })
+            .collect();
+        (sd, grad)
+    }
+
     /// Closed-form leave-one-out residuals (Dubrule 1983, with the GLS mean re-estimated):
     /// `e_i = α_i / Q_ii`, `var_i = σ² / Q_ii`, `Q = R⁻¹ - R⁻¹F (FᵀR⁻¹F)⁻¹ FᵀR⁻¹` (so that
     /// `Q y = α`). Returns `(residual, sd)` per point in output units, residual = observed -
@@ -1392,6 +1444,55 @@ mod tests {
                     "{kernel:?} {mean:?} k={k}: {fd} vs {}",
                     g[k]
                 );
+            }
+        }
+    }
+
+    #[test]
+    fn sd_gradient_matches_central_differences_and_the_sd_matches_predict() {
+        // Every kernel and mean function (the linear mean adds the universal-kriging trend
+        // term), at points between the data. The sd is the root of 1 minus a number near 1
+        // (times σ²), so its round-off is about 1e-16 σ²/sd; differences of step 1e-4 keep
+        // that below 1e-9 of the slope, and their O(h²) truncation near 1e-8: 1e-4 relative
+        // tolerance, far below what a wrong term would give.
+        let (x, y) = data(15, 4);
+        for (kernel, mean) in KERNELS
+            .into_iter()
+            .flat_map(|k| MEANS.into_iter().map(move |m| (k, m)))
+        {
+            let gp = Gp::fit(
+                &x,
+                &y,
+                &GpSettings {
+                    kernel,
+                    mean,
+                    ..GpSettings::default()
+                },
+            )
+            .unwrap();
+            for p in [[0.3, 0.6, 0.45], [0.05, 0.9, 0.7]] {
+                let (sd, g) = gp.sd_and_gradient(&p);
+                let want = gp.predict(&p).sd;
+                // The same variance by a full solve instead of a triangular one: both subtract
+                // a number near 1 from 1, so they agree to round-off of the process variance.
+                assert!(
+                    (sd * sd - want * want).abs() <= 1e-12 * gp.process_variance(),
+                    "{sd} vs {want}"
+                );
+                assert!(sd > 0.0);
+                for k in 0..3 {
+                    let h = 1e-4;
+                    let mut a = p;
+                    a[k] += h;
+                    let mut b = p;
+                    b[k] -= h;
+                    let fd = (gp.predict(&a).sd - gp.predict(&b).sd) / (2.0 * h);
+                    assert!(
+                        (fd - g[k]).abs() < 1e-4 * (sd + g[k].abs()),
+                        "{kernel:?} {mean:?} {p:?} k={k}: {fd} vs {}",
+                        g[k]
+                    );
+                }
             }
         }
     }
