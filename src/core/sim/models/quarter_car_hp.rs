@@ -12,7 +12,8 @@
 //! orifices (eqs. 4, 7):        Q = A2 ẋ (chamber II incompressible: the stiffness removed),
 //!                              Δp = p1 - p2 = ρ Q|Q| / (2 n² (C A_z + C A_d [Q > 0])²),
 //!                              p2 ≥ p_vap (cavitation)
-//! friction (eq. 2):            F_f = [1 - (F_j - F_d)/F_j · min(|ẋ|, v_s)/v_s] F_j · tanh(ẋ/v_r) + c_v ẋ
+//! friction (eq. 2):            F_f = F_j (1 - r) tanh(ẋ/v_r) + F_d r sign(ẋ) + c_v ẋ, r = min(|ẋ|, v_s)/v_s
+//!                              (= [1 - (F_j - F_d)/F_j · r] F_j sign(ẋ); F_j = 0: continuous at ẋ = 0)
 //! rod force (eq. 3):           F = p1 A1 - p2 A2 - p_atm A_r + F_f + F_stop(x)
 //! stiffness (eq. 15):          k = dF_k/dx = A_r² / (V_g/(γ p1) + c)
 //! quarter car:                 m_s z̈_s = F - m_s g,
@@ -31,6 +32,7 @@
 //! agrees with it. Every assumption is listed in `docs/models/quarter-car-hp.md`.
 
 use crate::core::score::{Objectives, Sense, Term};
+use crate::core::sim::analysis;
 use crate::core::sim::ode::{rk4_scratch, rk4_step};
 use crate::core::sim::registry::{
     Model, ModelInfo, ParamInfo, ResponseInfo, ScenarioInfo, ScenarioRun, SettingInfo, SettingKind,
@@ -47,6 +49,13 @@ pub const VAPOUR_PA: f64 = 1_000.0;
 /// Default road-step height (the paper gives none; 20 mm puts the full-load peak accelerations
 /// at 1.97-2.09 m/s², Table 5's 1.74-1.99).
 pub const DEFAULT_STEP_M: f64 = 0.02;
+/// Default rise time of the road step (the paper gives none; see `docs/models/quarter-car-hp.md`).
+pub const DEFAULT_RISE_S: f64 = 0.0;
+/// The default road step.
+pub const DEFAULT_STEP: RoadStep = RoadStep {
+    height_m: DEFAULT_STEP_M,
+    rise_time_s: DEFAULT_RISE_S,
+};
 /// Stiffness of the end stops beyond the stroke (an assumption: the paper has none).
 pub const END_STOP_N_PER_M: f64 = 5.0e6;
 
@@ -92,9 +101,10 @@ pub struct Vehicle {
     pub check_valve_diameter_m: f64,
     /// Kinetic friction F_d (Table 1: 1800 N).
     pub kinetic_friction_n: f64,
-    /// Static friction F_j (not in the paper; equal to F_d, so eq. 2 is Coulomb friction).
+    /// Static friction F_j (not in the paper; 0, so eq. 2 rises continuously from 0 to F_d at v_s).
     pub static_friction_n: f64,
-    /// Speed v_s at which kinetic friction is reached (eq. 2; not in the paper).
+    /// Speed v_s at which kinetic friction is reached (eq. 2; not in the paper: 0.1 m/s, fitted
+    /// to Table 5's setting times).
     pub friction_transition_speed_m_per_s: f64,
     /// Regularisation speed of sign(ẋ) (numerical: friction grows linearly below it).
     pub friction_regularisation_speed_m_per_s: f64,
@@ -125,8 +135,8 @@ pub const PAPER_VEHICLE: Vehicle = Vehicle {
     flow_coefficient: 0.62,
     check_valve_diameter_m: 0.0053,
     kinetic_friction_n: 1800.0,
-    static_friction_n: 1800.0,
-    friction_transition_speed_m_per_s: 0.01,
+    static_friction_n: 0.0,
+    friction_transition_speed_m_per_s: 0.1,
     friction_regularisation_speed_m_per_s: 0.005,
     viscous_friction_n_s_per_m: 0.0,
     polytropic_index: 1.4,
@@ -299,14 +309,24 @@ impl Strut {
     }
 
     /// Friction force of eq. 2, opposing the compression speed `xd` (positive resists compression).
+    ///
+    /// Eq. 2 expanded: `[1 - (F_j - F_d)/F_j · r] F_j = F_j (1 - r) + F_d r`, r = min(|ẋ|, v_s)/v_s:
+    /// the straight line from F_j at rest to F_d at v_s (the same law, and defined for F_j = 0).
+    /// The kinetic part `F_d r sign(ẋ)` is continuous through zero speed (a viscous band of
+    /// slope F_d/v_s); only the static part's sign needs regularising, by tanh(ẋ/v_r).
     pub fn friction_n(&self, xd: f64) -> f64 {
         let [fj, fd, vs, vr, cv] = self.friction;
-        let level = if fj > 0.0 {
-            (1.0 - (fj - fd) / fj * xd.abs().min(vs) / vs) * fj
+        let r = if vs > 0.0 {
+            (xd.abs() / vs).min(1.0)
         } else {
-            0.0
+            1.0
         };
-        level * (xd / vr).tanh() + cv * xd
+        let sign = if vr > 0.0 {
+            (xd / vr).tanh()
+        } else {
+            xd.signum()
+        };
+        fj * (1.0 - r) * sign + fd * r * xd.signum() + cv * xd
     }
 
     /// End-stop force beyond full extension or full compression (pushes back into the stroke).
@@ -391,24 +411,58 @@ pub struct StepRun {
 /// State: z_s, ż_s, z_u, ż_u (from static equilibrium).
 pub const STATES: usize = 4;
 
-/// Quarter car under a road elevation step of `height_m` at t = 0 (ideal step on the tyre
-/// spring; the tyre damper sees ż_r = 0, i.e. the step's impulse on it is dropped).
+/// A road elevation step under the tyre: `height_m` reached over `rise_time_s` along a
+/// half-cosine, z_r = h (1 - cos(π t/τ))/2 for 0 ≤ t < τ; τ = 0 is the ideal step, whose
+/// impulse on the tyre damper is dropped (ż_r = 0).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RoadStep {
+    /// Final road elevation.
+    pub height_m: f64,
+    /// Time to reach it (0: ideal step).
+    pub rise_time_s: f64,
+}
+
+impl RoadStep {
+    /// A flat road (no step).
+    pub const FLAT: Self = Self {
+        height_m: 0.0,
+        rise_time_s: 0.0,
+    };
+
+    /// Road elevation and its rate at time `t_s` after the step starts.
+    pub fn at(&self, t_s: f64) -> (f64, f64) {
+        let tau = self.rise_time_s;
+        if tau <= 0.0 || t_s >= tau {
+            (self.height_m, 0.0)
+        } else if t_s <= 0.0 {
+            (0.0, 0.0)
+        } else {
+            let phase = PI * t_s / tau;
+            (
+                0.5 * self.height_m * (1.0 - phase.cos()),
+                0.5 * self.height_m * PI / tau * phase.sin(),
+            )
+        }
+    }
+}
+
+/// Quarter car at static equilibrium under a road step at t = 0.
 pub fn road_step(
     v: &Vehicle,
     d: &Design,
     load: LoadCase,
-    height_m: f64,
+    step: RoadStep,
 ) -> Result<StepRun, SimError> {
-    quarter_car(v, d, load, height_m, [0.0; STATES])
+    quarter_car(v, d, load, step, [0.0; STATES])
 }
 
 /// Quarter car from `initial` = (z_s, ż_s, z_u, ż_u) relative to static equilibrium, with the
-/// road held at `height_m` from t = 0.
+/// road following `step` from t = 0.
 pub fn quarter_car(
     v: &Vehicle,
     d: &Design,
     load: LoadCase,
-    height_m: f64,
+    step: RoadStep,
     initial: [f64; STATES],
 ) -> Result<StepRun, SimError> {
     let ms = load.sprung_mass_kg(v);
@@ -418,7 +472,8 @@ pub fn quarter_car(
     let tyre_static = (ms + mu) * GRAVITY_M_PER_S2;
     let p1 = std::cell::Cell::new(strut.static_pressure_pa);
     let failed = std::cell::Cell::new(false);
-    let accel = |y: &[f64], dy: &mut [f64]| -> f64 {
+    let accel = |t: f64, y: &[f64], dy: &mut [f64]| -> f64 {
+        let (zr, zr_dot) = step.at(t);
         let x = y[2] - y[0];
         let xd = y[3] - y[1];
         let f = match strut.rod_force_n(x, xd, p1.get()) {
@@ -431,7 +486,8 @@ pub fn quarter_car(
                 f0
             }
         };
-        let tyre = (v.tyre_stiffness_n_per_m * (height_m - y[2]) - v.tyre_damping_n_s_per_m * y[3]
+        let tyre = (v.tyre_stiffness_n_per_m * (zr - y[2])
+            + v.tyre_damping_n_s_per_m * (zr_dot - y[3])
             + tyre_static)
             .max(0.0);
         dy[0] = y[1];
@@ -440,8 +496,8 @@ pub fn quarter_car(
         dy[3] = (-f + tyre - mu * GRAVITY_M_PER_S2) / mu;
         f - f0
     };
-    let rhs = |_t: f64, y: &[f64], dy: &mut [f64]| {
-        accel(y, dy);
+    let rhs = |t: f64, y: &[f64], dy: &mut [f64]| {
+        accel(t, y, dy);
     };
     let dt = v.time_step_s;
     let steps = (v.duration_s / dt).round() as usize;
@@ -457,7 +513,7 @@ pub fn quarter_car(
         if y.iter().any(|s| !s.is_finite()) || failed.get() {
             return Err(SimError::Diverged { t_s: t });
         }
-        let f = accel(&y, &mut dy);
+        let f = accel(t, &y, &mut dy);
         run.times_s.push(t);
         run.sprung_speed_m_per_s.push(y[1]);
         run.sprung_acceleration_m_per_s2.push(dy[1]);
@@ -472,26 +528,14 @@ pub fn quarter_car(
     Ok(run)
 }
 
-/// Paper 004's "setting time": the time from the step after which the speed stays below
-/// `1 - fraction` of its peak magnitude (fraction 0.9: "the piston speed decreases by 90 % from
-/// the peak speed"). `None` if it never falls that far within the record.
-/// Local until the shared `analysis::settling_time_peak_decay` lands on main.
-fn settling_time_peak_decay(times_s: &[f64], speed: &[f64], fraction: f64) -> Option<f64> {
-    let peak = speed.iter().fold(0.0f64, |m, s| m.max(s.abs()));
-    if peak == 0.0 {
-        return Some(0.0);
-    }
-    let limit = (1.0 - fraction) * peak;
-    let last = speed.iter().rposition(|s| s.abs() >= limit)?;
-    if last + 1 >= speed.len() {
-        return None;
-    }
-    Some(times_s[last + 1] - times_s[0])
-}
-
 /// Step-run metrics: setting time, peak |z̈_s|, Wk-weighted rms of z̈_s.
+///
+/// The setting time is paper 004's (section 4.1): the time from the peak sprung speed until
+/// the speed has fallen by 90 % of it for good (the shared
+/// [`analysis::settling_time_peak_decay`]); a run that has not settled by its end reports its
+/// whole duration.
 pub fn step_metrics(run: &StepRun, dt_s: f64) -> Result<[f64; 3], SimError> {
-    let settle = settling_time_peak_decay(&run.times_s, &run.sprung_speed_m_per_s, 0.9)
+    let settle = analysis::settling_time_peak_decay(&run.times_s, &run.sprung_speed_m_per_s, 0.9)
         .unwrap_or(*run.times_s.last().unwrap_or(&0.0));
     let peak = run
         .sprung_acceleration_m_per_s2
@@ -653,7 +697,7 @@ impl QuarterCarHp {
             r(
                 "setting_time_s",
                 "s",
-                "paper 004 'setting time': time from the step until the sprung speed stays below 10 % of its peak",
+                "paper 004 'setting time': time from the peak sprung speed until the speed stays below 10 % of that peak",
             ),
             r(
                 "peak_vertical_acceleration_m_per_s2",
@@ -838,7 +882,7 @@ impl QuarterCarHp {
                 d(
                     "static_friction_n",
                     "N",
-                    "static friction F_j of eq. 2 (not in the paper; = F_d)",
+                    "static friction F_j of eq. 2 (not in the paper; 0: friction continuous through zero speed)",
                     v.static_friction_n,
                     0.0,
                     1e6,
@@ -846,7 +890,7 @@ impl QuarterCarHp {
                 d(
                     "friction_transition_speed_m_per_s",
                     "m/s",
-                    "speed v_s of eq. 2 at which kinetic friction is reached (not in the paper)",
+                    "speed v_s of eq. 2 at which kinetic friction is reached (not in the paper; 0.1 m/s fits Table 5's setting times)",
                     v.friction_transition_speed_m_per_s,
                     1e-5,
                     10.0,
@@ -854,7 +898,7 @@ impl QuarterCarHp {
                 d(
                     "friction_regularisation_speed_m_per_s",
                     "m/s",
-                    "speed below which sign(x') is linear (numerical regularisation)",
+                    "speed below which the static friction's sign(x') is linear (numerical regularisation)",
                     v.friction_regularisation_speed_m_per_s,
                     1e-4,
                     1.0,
@@ -914,6 +958,16 @@ impl QuarterCarHp {
                                 default: DEFAULT_STEP_M,
                                 min_allowed: 0.001,
                                 max_allowed: 0.3,
+                            },
+                        },
+                        SettingInfo {
+                            name: "step_rise_time_s",
+                            unit: "s",
+                            description: "time the road takes to reach the step height, half-cosine (not in the paper; 0 = ideal step)",
+                            kind: SettingKind::Number {
+                                default: DEFAULT_RISE_S,
+                                min_allowed: 0.0,
+                                max_allowed: 2.0,
                             },
                         },
                     ],
@@ -1024,6 +1078,14 @@ impl Vehicle {
     }
 }
 
+/// The road step of a `road-step` run's settings.
+fn step_of(run: &ScenarioRun) -> RoadStep {
+    RoadStep {
+        height_m: run.settings[1].number(),
+        rise_time_s: run.settings[2].number(),
+    }
+}
+
 fn load_case(index: usize) -> LoadCase {
     if index == 0 {
         LoadCase::NoLoad
@@ -1037,9 +1099,9 @@ pub fn road_step_responses(
     v: &Vehicle,
     d: &Design,
     load: LoadCase,
-    height_m: f64,
+    step: RoadStep,
 ) -> Result<Vec<f64>, SimError> {
-    let run = road_step(v, d, load, height_m)?;
+    let run = road_step(v, d, load, step)?;
     let [settle, peak, weighted] = step_metrics(&run, v.time_step_s)?;
     // Eq. 17's normalisation: the means over the designs the paper compares for this load case
     // (Tables 4, 5), each run with this sample's other parameters.
@@ -1050,7 +1112,7 @@ pub fn road_step_responses(
             damping_hole_diameter_m: hole,
             ..*d
         };
-        let m = step_metrics(&road_step(v, &reference, load, height_m)?, v.time_step_s)?;
+        let m = step_metrics(&road_step(v, &reference, load, step)?, v.time_step_s)?;
         sum_t += m[0];
         sum_a += m[1];
     }
@@ -1084,12 +1146,7 @@ impl Model for QuarterCarHp {
     ) -> Result<Vec<f64>, SimError> {
         let (v, d) = self.inputs(run, params, vehicle)?;
         match run.scenario {
-            0 => road_step_responses(
-                &v,
-                &d,
-                load_case(run.settings[0].choice()),
-                run.settings[1].number(),
-            ),
+            0 => road_step_responses(&v, &d, load_case(run.settings[0].choice()), step_of(run)),
             _ => {
                 let (a, f) = TABLE2_SIGNALS[run.settings[0].choice()];
                 let (x, force) = bench_loop(&v, &d, load_case(run.settings[1].choice()), a, f, 2)?;
@@ -1107,12 +1164,7 @@ impl Model for QuarterCarHp {
         let (v, d) = self.inputs(run, params, vehicle)?;
         match run.scenario {
             0 => {
-                let r = road_step(
-                    &v,
-                    &d,
-                    load_case(run.settings[0].choice()),
-                    run.settings[1].number(),
-                )?;
+                let r = road_step(&v, &d, load_case(run.settings[0].choice()), step_of(run))?;
                 Ok(vec![
                     Trace {
                         name: "sprung_speed".into(),
@@ -1201,7 +1253,7 @@ mod tests {
             &PAPER_VEHICLE,
             &PAPER_DESIGN,
             LoadCase::FullLoad,
-            0.0,
+            RoadStep::FLAT,
             [0.0; STATES],
         )
         .unwrap();
@@ -1277,7 +1329,14 @@ mod tests {
         let load = LoadCase::NoLoad;
         let s = strut(load, &v, &PAPER_DESIGN);
         let ms = load.sprung_mass_kg(&v);
-        let r = quarter_car(&v, &PAPER_DESIGN, load, 0.0, [0.04, 0.0, 0.0, 0.0]).unwrap();
+        let r = quarter_car(
+            &v,
+            &PAPER_DESIGN,
+            load,
+            RoadStep::FLAT,
+            [0.04, 0.0, 0.0, 0.0],
+        )
+        .unwrap();
         let energy = |i: usize| {
             let x = r.compression_m[i];
             let p = s.gas_pressure_pa(x, s.static_pressure_pa).unwrap();
@@ -1327,7 +1386,7 @@ mod tests {
                 },
                 &PAPER_DESIGN,
                 LoadCase::FullLoad,
-                DEFAULT_STEP_M,
+                DEFAULT_STEP,
             )
             .unwrap()
         };
@@ -1348,7 +1407,7 @@ mod tests {
                 duration_s: 2.0,
                 ..PAPER_VEHICLE
             };
-            let r = road_step(&v, &PAPER_DESIGN, LoadCase::FullLoad, DEFAULT_STEP_M).unwrap();
+            let r = road_step(&v, &PAPER_DESIGN, LoadCase::FullLoad, DEFAULT_STEP).unwrap();
             *r.sprung_speed_m_per_s.last().unwrap()
         };
         let (a, b, c) = (at(2e-3), at(1e-3), at(5e-4));
@@ -1481,7 +1540,7 @@ mod tests {
                         damping_hole_diameter_m: h,
                         ..PAPER_DESIGN
                     };
-                    road_step_responses(&PAPER_VEHICLE, &d, load, DEFAULT_STEP_M).unwrap()
+                    road_step_responses(&PAPER_VEHICLE, &d, load, DEFAULT_STEP).unwrap()
                 })
                 .collect();
             for w in r.windows(2) {
@@ -1546,5 +1605,144 @@ mod tests {
             m.simulate(&info.default_run(0), &nominal[..3], &veh),
             Err(SimError::Arity { .. })
         ));
+    }
+
+    #[test]
+    fn friction_is_eq2_expanded_and_continuous_through_zero_speed() {
+        // With static friction: the printed eq. 2, [1 - (F_j - F_d)/F_j · min(|v|, v_s)/v_s] F_j,
+        // evaluated by hand, against the expanded form (v_r tiny so tanh is the sign).
+        let (fj, fd, vs) = (2500.0, 1800.0, 0.1);
+        let v = Vehicle {
+            static_friction_n: fj,
+            friction_regularisation_speed_m_per_s: 1e-12,
+            ..PAPER_VEHICLE
+        };
+        let s = strut(LoadCase::NoLoad, &v, &PAPER_DESIGN);
+        for speed in [0.01, 0.05, 0.1, 0.3] {
+            let printed = (1.0 - (fj - fd) / fj * f64::min(speed, vs) / vs) * fj;
+            // The two forms are algebraically equal: rounding only.
+            assert!(
+                (s.friction_n(speed) / printed - 1.0).abs() < 1e-12,
+                "{speed}"
+            );
+            assert!(
+                (s.friction_n(-speed) / -printed - 1.0).abs() < 1e-12,
+                "{speed}"
+            );
+        }
+        // Defaults (Table 1 gives only F_d; F_j = 0): a viscous band of slope F_d/v_s up to v_s,
+        // then F_d, and no jump at zero speed.
+        let s = strut(LoadCase::NoLoad, &PAPER_VEHICLE, &PAPER_DESIGN);
+        let slope =
+            PAPER_VEHICLE.kinetic_friction_n / PAPER_VEHICLE.friction_transition_speed_m_per_s;
+        for speed in [1e-6, 1e-3, 0.05] {
+            assert!((s.friction_n(speed) / (slope * speed) - 1.0).abs() < 1e-12);
+            assert!((s.friction_n(-speed) / (-slope * speed) - 1.0).abs() < 1e-12);
+        }
+        assert_eq!(s.friction_n(0.0), 0.0);
+        assert_eq!(s.friction_n(0.5), PAPER_VEHICLE.kinetic_friction_n);
+    }
+
+    #[test]
+    fn step_metrics_read_the_setting_time_from_the_peak_speed() {
+        // Speed rising to 2 m/s at 0.1 s, then 2 e^-(t - 0.1): it falls by 90 % of the peak
+        // ln 10 s after the peak (paper 004 section 4.1), not after the step.
+        let dt = 1e-3;
+        let times_s: Vec<f64> = (0..=8000).map(|i| i as f64 * dt).collect();
+        let speed: Vec<f64> = times_s
+            .iter()
+            .map(|&t| {
+                if t < 0.1 {
+                    20.0 * t
+                } else {
+                    2.0 * (-(t - 0.1)).exp()
+                }
+            })
+            .collect();
+        let run = StepRun {
+            sprung_acceleration_m_per_s2: vec![0.0; times_s.len()],
+            sprung_speed_m_per_s: speed,
+            times_s,
+            ..StepRun::default()
+        };
+        let [settle, peak, _] = step_metrics(&run, dt).unwrap();
+        // Linear interpolation of an exponential over 1 ms: error ~ dt²/8 ≈ 1e-7 s.
+        assert!((settle - 10f64.ln()).abs() < 1e-5, "{settle}");
+        assert_eq!(peak, 0.0);
+    }
+
+    /// Setting times of the paper's full-load holes (Table 5 order) for vehicle `v`.
+    fn full_load_setting_times(v: &Vehicle) -> Vec<f64> {
+        LoadCase::FullLoad
+            .paper_hole_diameters_m()
+            .iter()
+            .map(|&h| {
+                let d = Design {
+                    damping_hole_diameter_m: h,
+                    ..PAPER_DESIGN
+                };
+                let r = road_step(v, &d, LoadCase::FullLoad, DEFAULT_STEP).unwrap();
+                step_metrics(&r, v.time_step_s).unwrap()[0]
+            })
+            .collect()
+    }
+
+    #[test]
+    fn full_load_setting_times_match_table5_with_the_continuous_friction_law() {
+        let table5 = [4.318, 3.898, 3.828, 3.528, 3.481];
+        let ours = full_load_setting_times(&PAPER_VEHICLE);
+        for (t, paper) in ours.iter().zip(table5) {
+            // The last fall below 10 % of the peak happens at a half-period of the 1.4 Hz
+            // body mode (0.35 s, 8-10 % of these times), so a row can move by one half-period:
+            // tolerance 15 % (measured: within 3 % on four rows, -12 % on 4.5 mm).
+            assert!((t / paper - 1.0).abs() < 0.15, "{t} vs {paper} ({ours:?})");
+        }
+        // The sensitivity that motivated the law: a friction band F_j = F_d = 1800 N reached
+        // at 10 mm/s stops the body after a few cycles (measured 0.98-1.37 s), a third of Table 5.
+        let coulomb = Vehicle {
+            static_friction_n: 1800.0,
+            friction_transition_speed_m_per_s: 0.01,
+            ..PAPER_VEHICLE
+        };
+        assert!(full_load_setting_times(&coulomb).iter().all(|&t| t < 1.5));
+    }
+
+    #[test]
+    fn fig6_forces_need_a_static_friction_that_would_stop_the_road_ringing() {
+        // Fig. 6 (text): about 3.8, 5.1 and 8 kN at 2.7, 6 and 15 mm. The defaults (no-load
+        // charge, F_j = 0) give far less; a static load of 6500 kg and F_j = 2.8 kN (both
+        // fitted: the paper gives neither) come within 12 % of all three ...
+        let bench = Vehicle {
+            no_load_sprung_mass_kg: 6500.0,
+            static_friction_n: 2800.0,
+            ..PAPER_VEHICLE
+        };
+        let max_force = |v: &Vehicle, signals: &[usize]| {
+            signals
+                .iter()
+                .map(|&i| {
+                    let (a, f) = TABLE2_SIGNALS[i];
+                    let (x, y) = bench_loop(v, &PAPER_DESIGN, LoadCase::NoLoad, a, f, 2).unwrap();
+                    loop_metrics(&x, &y)[0]
+                })
+                .fold(f64::NEG_INFINITY, f64::max)
+        };
+        for (signals, paper) in [
+            (&[0, 1, 2][..], 3800.0),
+            (&[3][..], 5100.0),
+            (&[4][..], 8000.0),
+        ] {
+            let fitted = max_force(&bench, signals);
+            // "approximately" values read off a plot, two fitted unknowns: 12 %.
+            assert!((fitted / paper - 1.0).abs() < 0.12, "{fitted} vs {paper}");
+            assert!(max_force(&PAPER_VEHICLE, signals) < 0.75 * paper);
+        }
+        // ... but the same static friction on the road step stops the full-load body within
+        // 1.5 s (measured 0.88-1.23 s), against Table 5's 3.5-4.3 s.
+        let road = Vehicle {
+            static_friction_n: 2800.0,
+            ..PAPER_VEHICLE
+        };
+        assert!(full_load_setting_times(&road).iter().all(|&t| t < 1.5));
     }
 }
