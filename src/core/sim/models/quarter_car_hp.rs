@@ -1745,4 +1745,30 @@ mod tests {
         };
         assert!(full_load_setting_times(&road).iter().all(|&t| t < 1.5));
     }
+
+    #[test]
+    fn the_road_step_rises_along_a_half_cosine_and_its_rate_is_the_derivative() {
+        let step = RoadStep {
+            height_m: 0.02,
+            rise_time_s: 0.1,
+        };
+        assert_eq!(step.at(-0.01), (0.0, 0.0));
+        assert_eq!(step.at(0.1), (0.02, 0.0));
+        // Midway: half the height at the peak rate h π/(2τ).
+        let (z, zd) = step.at(0.05);
+        assert!((z - 0.01).abs() < 1e-15 && (zd - 0.02 * PI / 0.2).abs() < 1e-12);
+        for t in [0.01, 0.033, 0.07, 0.099] {
+            let h = 1e-6;
+            let fd = (step.at(t + h).0 - step.at(t - h).0) / (2.0 * h);
+            // Central difference: truncation h² times the third derivative / 6 (about 1e-10
+            // here) plus rounding 1e-16 · 0.02 / h (about 2e-12): 1e-8 is ample.
+            assert!((fd - step.at(t).1).abs() < 1e-8, "{t}");
+        }
+        // τ = 0 is the ideal step with no rate.
+        let ideal = RoadStep {
+            rise_time_s: 0.0,
+            ..step
+        };
+        assert_eq!(ideal.at(0.0), (0.02, 0.0));
+    }
 }
