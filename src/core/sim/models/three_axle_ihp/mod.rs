@@ -61,10 +61,23 @@ pub const PAPER_VEHICLE: Vehicle = Vehicle {
     table_pressure_pa: [23.7e5, 21.9e5, 20.6e5],
     oil_density_kg_per_m3: 800.0,
     discharge_coefficient: 0.8,
-    orifice_diameter_m: 8.0e-3,
+    orifice_diameter_m: ORIFICE_DIAMETER_M,
     conductance_m3_per_pa_s: [2.92e-8, 5.08e-8, 5.85e-8],
 };
 
+/// Nominal orifice diameter (not in the paper). Chosen from paper 000 §3.1, which says the
+/// vertical acceleration has a minimum inside the damping range 0.4-2.5: with this orifice the
+/// unconnected vehicle at the nominal gas volume on the default road has its minimum at
+/// `n_Damp` = 1, the geometric centre of that range (an 8 mm orifice put it below 0.1).
+pub const ORIFICE_DIAMETER_M: f64 = 15.0e-3;
+/// Default ISO 8608 class (index into `RoadClass::ALL`): B. The paper's class is not stated;
+/// class B reproduces its Table 4 accelerations at its Table 5 optimum sets within 10 %
+/// (class C, twice the amplitude, gave twice the accelerations).
+pub const DEFAULT_ROAD_CLASS: usize = 1;
+/// Default length of the single lane change: with it the paper's unconnected ride optimum
+/// (Table 5: n_V30 1.47, n_Damp 0.83) rolls 7.9° as in Table 4 (the paper's Fig. 7 steering
+/// trace is not recoverable, so its severity is calibrated on that roll angle).
+pub const DEFAULT_LANE_CHANGE_LENGTH_M: f64 = 27.0;
 /// Default integration and output step (1 kHz, as the brief asks).
 pub const TIME_STEP_S: f64 = 1.0e-3;
 /// Ride runs start from rest with the road faded in over this time, which is then discarded.
@@ -506,8 +519,11 @@ fn ride_settings(speed_name: &'static str) -> Vec<SettingInfo> {
         setting(
             "road_class",
             "",
-            "ISO 8608 class, the geometric mean of its band (Gd(0.1 c/m) = 256e-6 m^3 for C)",
-            choice(&["A", "B", "C", "D", "E", "F", "G", "H"], 2),
+            "ISO 8608 class, the geometric mean of its band (Gd(0.1 c/m) = 64e-6 m^3 for B, 256e-6 for C); default B, which reproduces the paper's Table 4 accelerations",
+            choice(
+                &["A", "B", "C", "D", "E", "F", "G", "H"],
+                DEFAULT_ROAD_CLASS,
+            ),
         ),
         setting(
             "duration_s",
@@ -559,8 +575,8 @@ fn lane_change_settings(speed_name: &'static str, length_name: &'static str) -> 
         setting(
             length_name,
             "m",
-            "length X of the single lane change",
-            number(40.0, 10.0, 300.0),
+            "length X of the single lane change (default 27 m: the paper's unconnected ride optimum then rolls 7.9°, its Table 4)",
+            number(DEFAULT_LANE_CHANGE_LENGTH_M, 10.0, 300.0),
         ),
     ]
 }
@@ -812,7 +828,7 @@ impl ThreeAxleIhp {
             d(
                 "orifice_diameter_m",
                 "m",
-                "nominal orifice diameter (not in the paper: chosen for an equivalent heave damping ratio of about 0.3 at 0.1 m/s, see the docs)",
+                "nominal orifice diameter (not in the paper: 15 mm puts the unconnected ride minimum at n_Damp = 1, inside the range as the paper's section 3.1 says; see the docs)",
                 v.orifice_diameter_m,
                 1e-4,
                 0.1,

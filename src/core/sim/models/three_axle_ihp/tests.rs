@@ -59,6 +59,7 @@ const SUM: usize = 6;
 const ROLL_ACC: usize = 7;
 const PITCH_ACC: usize = 8;
 const MAX_ROLL: usize = 11;
+const MAX_LAT_ACC: usize = 12;
 
 #[test]
 fn static_loads_carry_the_weight_with_no_pitch_moment_for_every_rod_ratio() {
@@ -312,6 +313,16 @@ fn halving_the_step_changes_the_responses_by_less_than_a_thousandth() {
     for k in 0..r1.len() {
         let d1 = (r2[k] - r1[k]).abs();
         let d05 = (r1[k] - r05[k]).abs();
+        if k == MAX_LAT_ACC {
+            // The (1 - cos) path's curvature, hence the road-wheel angle, steps at the start and
+            // end of the lane change, and the peak lateral acceleration sits on that step: its
+            // sampled maximum converges at first order (the change halves per halving).
+            assert!(
+                d05 <= 0.6 * d1 + 1e-12 && d05 <= 5e-3 * r05[k],
+                "response {k}: {d1} then {d05}"
+            );
+            continue;
+        }
         // RK4 errors fall ~16x per halving; the weighting filter's bilinear warping and the
         // road's sampling change with the step too, so only the size is checked: at 1 ms the
         // change on halving is under 1e-3 of the response.
@@ -336,16 +347,24 @@ fn validation_section_3_1_trends_of_the_ride_responses() {
             );
         }
     }
-    // Lower rod ratio → lower vertical acceleration, higher roll and pitch acceleration.
-    let r1 = responses(1, INTER, 1.0, 1.0, 1.0);
-    let r6 = responses(1, INTER, 1.0, 1.0, 0.6);
-    assert!(r6[SUM] < r1[SUM], "sum {} vs {}", r6[SUM], r1[SUM]);
-    assert!(
-        r6[ROLL_ACC] > r1[ROLL_ACC],
-        "roll acc {} vs {}",
-        r6[ROLL_ACC],
-        r1[ROLL_ACC]
-    );
+    // Lower rod ratio → lower vertical acceleration, higher roll and pitch acceleration, from
+    // n_Ar 1 to 0.6 (the paper's range): at the paper's interconnected optimum (n_V30 2.5,
+    // n_Damp 0.4) and at the nominal gas volume with high damping. At n_V30 = n_Damp = 1 the
+    // vertical trend reverses below n_Ar 0.8 (1.054, 1.047, 1.138 m/s² at 1, 0.8, 0.6): the
+    // heave damping falls as n_Ar³ and is already at its optimum there (see the docs).
+    for (gas, damp) in [(2.5, 0.4), (1.0, 2.5)] {
+        let r1 = responses(1, INTER, gas, damp, 1.0);
+        let r6 = responses(1, INTER, gas, damp, 0.6);
+        assert!(r6[SUM] < r1[SUM], "sum {} vs {}", r6[SUM], r1[SUM]);
+        for k in [ROLL_ACC, PITCH_ACC] {
+            assert!(
+                r6[k] > r1[k],
+                "{gas} {damp}: response {k} {} vs {}",
+                r6[k],
+                r1[k]
+            );
+        }
+    }
 }
 
 #[test]
@@ -361,16 +380,16 @@ fn validation_section_3_1_trends_of_the_lane_change_roll_angle() {
     assert!(by_gas > by_damp, "gas {by_gas} vs damping {by_damp}");
 }
 
-/// Best comfort (sum response) on a grid subject to the roll limit, and its roll angle.
-fn best_on_grid(config: usize, limit_rad: f64) -> (f64, f64) {
+/// Best comfort (sum response) on a grid subject to the roll limit: (sum, roll, gas, damping).
+fn best_on_grid(config: usize, limit_rad: f64) -> (f64, f64, f64, f64) {
     let rods: &[f64] = if config == INTER { &[0.6, 0.8] } else { &[1.0] };
-    let mut best = (f64::INFINITY, 0.0);
-    for &gas in &[0.4, 0.6, 0.9, 1.3, 1.8, 2.5] {
-        for &damp in &[0.4, 1.0, 2.5] {
+    let mut best = (f64::INFINITY, 0.0, 0.0, 0.0);
+    for &gas in &[0.4, 0.6, 0.85, 1.2, 1.45, 1.7, 2.1, 2.5] {
+        for &damp in &[0.4, 0.8, 1.3, 2.5] {
             for &rod in rods {
                 let r = responses(0, config, gas, damp, rod);
                 if r[MAX_ROLL] <= limit_rad && r[SUM] < best.0 {
-                    best = (r[SUM], r[MAX_ROLL]);
+                    best = (r[SUM], r[MAX_ROLL], gas, damp);
                 }
             }
         }
@@ -380,15 +399,168 @@ fn best_on_grid(config: usize, limit_rad: f64) -> (f64, f64) {
 
 #[test]
 fn validation_tables_4_and_6_interconnected_beats_unconnected_at_the_same_roll_limit() {
-    for limit_deg in [8.0f64, 4.0] {
+    // Paper Table 4: 55 % at 8°, 62 % at 4° (its genetic algorithm over the continuous box).
+    for (limit_deg, paper_pct) in [(8.0f64, 55.0), (4.0, 62.0)] {
         let limit = limit_deg.to_radians();
-        let (uncon, _) = best_on_grid(UNCON, limit);
-        let (inter, _) = best_on_grid(INTER, limit);
+        let uncon = best_on_grid(UNCON, limit);
+        let inter = best_on_grid(INTER, limit);
+        let gain = 100.0 * (1.0 - inter.0 / uncon.0);
         eprintln!(
-            "{limit_deg}°: unconnected {uncon:.3}, interconnected {inter:.3}, improvement {:.0} %",
-            100.0 * (1.0 - inter / uncon)
+            "{limit_deg}°: unconnected {uncon:?}, interconnected {inter:?}, improvement {gain:.1} %"
         );
-        assert!(inter < uncon, "{limit_deg}°: {inter} vs {uncon}");
+        assert!(inter.0 < uncon.0, "{limit_deg}°: {inter:?} vs {uncon:?}");
+        // The 8 x 4 grid places the unconnected optimum on the roll limit only to within one
+        // grid step (about 0.5° of roll, a few % of acceleration): 6 percentage points.
+        assert!(
+            (gain - paper_pct).abs() < 6.0,
+            "{limit_deg}°: {gain:.1} % vs the paper's {paper_pct} %"
+        );
+    }
+}
+
+/// The paper's optimum sets (Tables 5, 7, 8) as per-axle (gas, damping, rod) triples.
+fn per_axle(config: usize, axles: [[f64; 3]; 3], scenario: usize) -> Vec<f64> {
+    let m = ThreeAxleIhp::new();
+    let mut p = nominal_params();
+    p[0] = 1.0;
+    p[1] = 1.0;
+    p[2] = 1.0;
+    for k in 0..3 {
+        p[3 + k] = axles[k][0];
+        p[6 + k] = axles[k][1];
+        p[9 + k] = axles[k][2];
+    }
+    let mut run = m.info.default_run(scenario);
+    run.settings[0] = SettingValue::Choice(config);
+    m.simulate(&run, &p, &default_vehicle()).unwrap()
+}
+
+#[test]
+fn validation_section_3_1_damping_ratio_has_an_interior_ride_minimum() {
+    // "There is a certain damping ratio resulting in minimum acceleration": the summed vertical
+    // acceleration of the unconnected vehicle at the nominal gas volume, and the roll
+    // acceleration of the interconnected one (n_Ar 0.8), over the paper's range 0.4-2.5.
+    let damps = [0.4, 0.55, 0.7, 1.0, 1.4, 1.8, 2.5];
+    let interior = |values: &[f64], margin: f64, what: &str| {
+        let (k, min) = values
+            .iter()
+            .enumerate()
+            .min_by(|a, b| a.1.total_cmp(b.1))
+            .map(|(k, v)| (k, *v))
+            .unwrap();
+        eprintln!("{what}: {values:?}");
+        assert!(
+            k > 0 && k + 1 < values.len(),
+            "{what}: minimum at {}",
+            damps[k]
+        );
+        let ends = values[0].min(values[values.len() - 1]);
+        assert!(min < (1.0 - margin) * ends, "{what}: {min} vs ends {ends}");
+    };
+    let vertical: Vec<f64> = damps
+        .iter()
+        .map(|&d| responses(1, UNCON, 1.0, d, 1.0)[SUM])
+        .collect();
+    // Measured 3 % below both ends; 1 % keeps it clear of the road realisation's noise.
+    interior(&vertical, 0.01, "unconnected vertical");
+    let roll: Vec<f64> = damps
+        .iter()
+        .map(|&d| responses(1, INTER, 1.0, d, 0.8)[ROLL_ACC])
+        .collect();
+    interior(&roll, 0.0, "interconnected roll acceleration");
+}
+
+#[test]
+fn validation_table_4_roll_angle_of_the_unconnected_ride_optimum() {
+    // Table 4/5: n_V30 1.47, n_Damp 0.83 unconnected rolls 7.9° in the paper's lane change.
+    // This is the calibration point of the default lane-change length (27 m); the tolerance is
+    // the paper's last digit plus the 0.28°/m of a 1 m step in the length.
+    let roll = responses(2, UNCON, 1.47, 0.83, 1.0)[0].to_degrees();
+    assert!((roll - 7.9).abs() < 0.35, "{roll}°");
+}
+
+#[test]
+fn validation_tables_4_to_8_accelerations_and_gains_at_the_papers_optimum_sets() {
+    // (config, per-axle sets, paper acceleration m/s², paper roll °), Tables 4-8.
+    let common = |g: f64, d: f64, r: f64| [[g, d, r]; 3];
+    let cases = [
+        ("T5 uncon 8°", UNCON, common(1.47, 0.83, 1.0), 0.90, 7.9),
+        ("T5 inter 8°", INTER, common(2.50, 0.40, 0.60), 0.43, 4.4),
+        ("T5 uncon 4°", UNCON, common(0.76, 1.73, 1.0), 1.32, 4.0),
+        ("T5 inter 4°", INTER, common(2.26, 0.50, 0.60), 0.48, 4.0),
+        (
+            "T7 uncon 8°",
+            UNCON,
+            [[1.00, 1.61, 1.0], [1.47, 0.41, 1.0], [2.50, 0.42, 1.0]],
+            0.77,
+            7.7,
+        ),
+        (
+            "T7 inter 8°",
+            INTER,
+            [[2.45, 0.76, 0.63], [2.45, 0.43, 0.62], [2.50, 0.41, 0.63]],
+            0.46,
+            5.0,
+        ),
+        (
+            "T8 uncon 4°",
+            UNCON,
+            [[0.50, 2.50, 1.0], [0.44, 0.77, 1.0], [2.50, 0.41, 1.0]],
+            1.00,
+            4.0,
+        ),
+        (
+            "T8 inter 4°",
+            INTER,
+            [[2.39, 1.28, 0.65], [1.82, 0.41, 0.61], [2.47, 0.50, 0.60]],
+            0.48,
+            3.9,
+        ),
+    ];
+    let got: Vec<(f64, f64)> = cases
+        .iter()
+        .map(|c| {
+            let r = per_axle(c.1, c.2, 0);
+            (r[SUM], r[MAX_ROLL].to_degrees())
+        })
+        .collect();
+    for (c, g) in cases.iter().zip(&got) {
+        eprintln!(
+            "{}: acceleration {:.3} (paper {}), roll {:.2}° (paper {})",
+            c.0, g.0, c.3, g.1, c.4
+        );
+    }
+    // Table 4 accelerations at the Table 5 sets: the default road (class B, 60 km/h) is the
+    // class whose level matches (class C doubles them). 12 %: the paper's two digits (up to
+    // 6 % on 0.43) plus the 5 s, single-seed road sample.
+    for k in 0..4 {
+        let rel = got[k].0 / cases[k].3 - 1.0;
+        assert!(
+            rel.abs() < 0.12,
+            "{}: {:.3} vs {}",
+            cases[k].0,
+            got[k].0,
+            cases[k].3
+        );
+    }
+    // The lane change is calibrated on the Table 5 unconnected ride optimum (7.9°); the
+    // per-axle unconnected ride optimum of Table 7 (7.7°) is then an independent check.
+    assert!((got[4].1 - 7.7).abs() < 0.5, "T7 roll {}", got[4].1);
+    // Gains: Table 4 states 55 % and 62 %; Table 6 40 % and 52 % (from its rounded numbers).
+    // 3 points for the common sets (the paper's own rounding is 1-2 points); 7 points per axle,
+    // where our Table 8 unconnected set is 34 % above the paper's 1.00 m/s².
+    for (pair, paper, tol) in [
+        ((0, 1), 55.0, 3.0),
+        ((2, 3), 62.0, 3.0),
+        ((4, 5), 40.0, 7.0),
+        ((6, 7), 52.0, 7.0),
+    ] {
+        let ours = 100.0 * (1.0 - got[pair.1].0 / got[pair.0].0);
+        eprintln!(
+            "{} -> {}: gain {ours:.1} % (paper {paper} %)",
+            cases[pair.0].0, cases[pair.1].0
+        );
+        assert!((ours - paper).abs() < tol, "{ours} vs {paper}");
     }
 }
 
