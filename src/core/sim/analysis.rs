@@ -51,7 +51,75 @@ fn positive_peaks(times_s: &[f64], y: &[f64], about: f64) -> Vec<(f64, f64)> {
 /// first (physics.md §6). None also when the peaks do not decay (ζ ≤ 0 is returned as Some,
 /// negative for growth).
 pub fn log_decrement(times_s: &[f64], y: &[f64], about: f64) -> Option<Mode> {
-    let peaks = positive_peaks(times_s, y, about);
+    decrement_of_peaks(&positive_peaks(times_s, y, about))
+}
+
+/// Where [`log_decrement_with`] looks for peaks and which it keeps.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct DecrementOptions {
+    /// Only samples at or after this time are searched (e.g. the end of an input ramp).
+    pub from_s: f64,
+    /// Use the peaks on the side of the first extremum after `from_s` (troughs when the first
+    /// swing is below `about`); false: the positive peaks, as [`log_decrement`].
+    pub follow_first_extremum: bool,
+    /// Keep at most this many peaks, the first ones (None: all).
+    pub max_peaks: Option<usize>,
+    /// The series ends at the first peak below this fraction of the first (numerical noise
+    /// of a decayed response); 0 keeps every peak.
+    pub min_peak_fraction: f64,
+}
+
+impl Default for DecrementOptions {
+    /// The behaviour of [`log_decrement`]: every positive peak of the whole series.
+    fn default() -> Self {
+        Self {
+            from_s: f64::NEG_INFINITY,
+            follow_first_extremum: false,
+            max_peaks: None,
+            min_peak_fraction: 0.0,
+        }
+    }
+}
+
+/// [`log_decrement`] with the choices of [`DecrementOptions`]: a start time, the side of the
+/// first extremum, the first few peaks only, a noise floor. Same definition (paper 001 eqs.
+/// 50-51, parabolic peaks, x1 the first and x_{n+1} the last peak kept). None when fewer than
+/// two peaks remain (overdamped) or no sample is at or after `from_s`.
+pub fn log_decrement_with(
+    times_s: &[f64],
+    y: &[f64],
+    about: f64,
+    options: &DecrementOptions,
+) -> Option<Mode> {
+    let n = times_s.len().min(y.len());
+    let start = times_s[..n].iter().position(|&t| t >= options.from_s)?;
+    let (t, y) = (&times_s[start..n], &y[start..n]);
+    let sign = if options.follow_first_extremum {
+        // The first sample that is a strict local maximum or minimum of y.
+        let i = (1..y.len().saturating_sub(1)).find(|&i| {
+            (y[i] > y[i - 1] && y[i] >= y[i + 1]) || (y[i] < y[i - 1] && y[i] <= y[i + 1])
+        })?;
+        if y[i] > y[i - 1] { 1.0 } else { -1.0 }
+    } else {
+        1.0
+    };
+    let d: Vec<f64> = y.iter().map(|v| sign * (v - about)).collect();
+    let mut peaks = positive_peaks(t, &d, 0.0);
+    let first = peaks.first().map_or(0.0, |&(_, x)| x);
+    if let Some(k) = peaks
+        .iter()
+        .position(|&(_, x)| x < options.min_peak_fraction * first)
+    {
+        peaks.truncate(k);
+    }
+    if let Some(m) = options.max_peaks {
+        peaks.truncate(m);
+    }
+    decrement_of_peaks(&peaks)
+}
+
+/// δ, ζ and f_d from a decaying series of (time, positive amplitude) peaks.
+fn decrement_of_peaks(peaks: &[(f64, f64)]) -> Option<Mode> {
     if peaks.len() < 2 {
         return None;
     }
@@ -264,6 +332,52 @@ mod tests {
             let fd = 1.5 * (1.0 - zeta * zeta).sqrt();
             assert!((m.damped_frequency_hz - fd).abs() < 1e-4 * fd, "{m:?}");
         }
+    }
+
+    #[test]
+    fn log_decrement_with_options_starts_late_follows_the_first_swing_and_keeps_few_peaks() {
+        // An analytic decay mirrored about 0.3 (y = 0.3 - x(τ), τ = t - 0.7: troughs at τ = k T_d),
+        // preceded by a large positive hump that must be skipped. From t = 1 s (τ = 0.3, just
+        // after the crest at T_d/2 ≈ 0.25 s) the first extremum is a trough, so the troughs are
+        // used, the first four. Their spacing and ratio are the analytic T_d and e^{ζω T_d}:
+        // same 1e-4 tolerance as the plain decrement's test.
+        let (zeta, fn_hz) = (0.1, 2.0);
+        let (t, x) = free_decay(zeta, fn_hz, 8.0, 1e-3);
+        let y: Vec<f64> = (0..t.len())
+            .map(|i| {
+                if t[i] < 0.7 {
+                    0.3 + 5.0 * (PI * t[i] / 0.7).sin()
+                } else {
+                    0.3 - (x[i - 700] - 0.3)
+                }
+            })
+            .collect();
+        let options = DecrementOptions {
+            from_s: 1.0,
+            follow_first_extremum: true,
+            max_peaks: Some(4),
+            min_peak_fraction: 1e-4,
+        };
+        let m = log_decrement_with(&t, &y, 0.3, &options).expect("oscillates");
+        assert!((m.damping_ratio - zeta).abs() < 1e-4 * 0.1, "{m:?}");
+        let fd = fn_hz * (1.0 - zeta * zeta).sqrt();
+        assert!((m.damped_frequency_hz - fd).abs() < 1e-4 * fd, "{m:?}");
+        // Without the start time the hump's peak is the first positive one: ζ is off by > 5 %
+        // (13 % here, the hump's ln(5/0.53) spread over every later period).
+        let plain = log_decrement(&t, &y, 0.3).expect("peaks");
+        assert!((plain.damping_ratio / zeta - 1.0).abs() > 0.05, "{plain:?}");
+        // A noise floor above the second trough leaves one peak: no decrement.
+        let floor = DecrementOptions {
+            min_peak_fraction: 0.9,
+            ..options
+        };
+        assert!(log_decrement_with(&t, &y, 0.3, &floor).is_none());
+        // Defaults reproduce the plain decrement.
+        let (t2, y2) = free_decay(0.2, 1.5, 6.0, 1e-3);
+        assert_eq!(
+            log_decrement_with(&t2, &y2, 0.3, &DecrementOptions::default()),
+            log_decrement(&t2, &y2, 0.3)
+        );
     }
 
     #[test]
