@@ -2048,21 +2048,22 @@ mod tests {
     }
 
     #[test]
-    #[ignore = "exploration: prints the step responses over compliances"]
+    #[ignore = "exploration: prints the step responses over compliances and valve coefficients"]
     fn explore_compliance() {
-        for (vol, beta) in [
-            (0.0, 5e8),
+        for (vol, r_acc) in [
+            (1e-3, 2e9),
+            (0.0, 2e9),
+            (2e-3, 2e9),
+            (4e-3, 2e9),
             (1e-3, 5e8),
-            (1e-3, 2.5e8),
-            (2e-3, 2.5e8),
-            (0.5e-3, 5e8),
+            (4e-3, 5e8),
         ] {
             let v = Vehicle {
                 line_volume_m3: vol,
-                oil_bulk_modulus_pa: beta,
+                accumulator_valve_coefficient_pa_s_per_m3: r_acc,
                 ..DEFAULT_VEHICLE
             };
-            println!("C_L {:.1e}", vol / beta);
+            println!("C_L {:.1e} R_acc {r_acc:.0e}", vol / v.oil_bulk_modulus_pa);
             for (cyl, acc, p0) in [
                 (1.0, 1.0, 5e5),
                 (0.6, 1.0, 5e5),
@@ -2072,13 +2073,32 @@ mod tests {
             ] {
                 let c = Car::new(v, open_valves(cyl, acc, p0), Configuration::His, 1e6, 0.0);
                 let r = step_responses(&c, 0.1, 4.0).unwrap();
-                println!("  {cyl}/{acc}/{p0:.0e}: {:.3?}", &r[..9]);
+                println!(
+                    "  {cyl}/{acc}/{p0:.0e}: {:.4?} p {:.3e} {:.3e}",
+                    &r[..9],
+                    r[9],
+                    r[10]
+                );
                 println!("      eigen {:.3?}", &r[11..]);
             }
         }
         for cf in [Configuration::None, Configuration::AntiRollBar] {
             let r = step(NOMINAL_DESIGN, cf);
-            println!("  {cf:?}: {:.3?} eigen {:.3?}", &r[..9], &r[11..]);
+            println!("  {cf:?}: {:.4?} eigen {:.3?}", &r[..9], &r[11..]);
+        }
+        let model = HisFullCar::new();
+        let info = model.info();
+        let veh: Vec<f64> = info.vehicle.iter().map(|d| d.default).collect();
+        let mut params: Vec<f64> = info.parameters.iter().map(|p| p.nominal).collect();
+        params[4] = 4.0e6;
+        let (idx, _) = info.scenario("slalom").unwrap();
+        for config in 0..3 {
+            let mut run = info.default_run(idx);
+            run.settings[0] = crate::core::sim::registry::SettingValue::Choice(config);
+            println!(
+                "slalom {config}: {:.4?}",
+                model.simulate(&run, &params, &veh).unwrap()
+            );
         }
     }
 
