@@ -21,17 +21,20 @@
 //!   chamber outflows        Q_T,i = A_T ṡ_i,  Q_B,i = -A_B ṡ_i
 //!   circuit a: T0 B1 T2 B3; circuit b: B0 T1 B2 T3                         (eqs. 39-40)
 //!   circuit flow            Q_c = Σ outflows of its chambers  = d/dt D_c(s)
-//!   gas volume              V_c = V_s - D_c(s),  p_c = P_s (V_s / V_c)^n,  V_s = V_0 (p_0/P_s)^(1/n)   (eq. 30 integrated)
-//!   line pressure           P_L,c = p_c + R_acc,c Q_c                      (accumulator valve)
+//!   line volume             C_L dP_L,c/dt = Q_c - Q_acc,c,  C_L = V_L/β   (oil between cylinder and accumulator valves)
+//!   accumulator valve       Q_acc,c = (P_L,c - p_c)/R_acc,c,  dV_acc,c/dt = Q_acc,c
+//!   gas                     p_c = P_s (V_s / (V_s - V_acc,c))^n,  V_s = V_0 (p_0/P_s)^(1/n)   (eq. 30 integrated)
+//!   incompressible (V_L = 0) V_acc,c = D_c(s),  P_L,c = p_c + R_acc,c Q_c  (algebraic)
 //!   chamber pressure        P_T,i = P_L,c(T,i) + R_cyl,i Q_T,i             (eqs. 31-38, linear valves)
 //!   force                   F_his,i = A_T (P_T,i - P_s) - A_B (P_B,i - P_s)  (eqs. 23-26)
 //!   valves                  R(o) = R_100 / o²  (linearised orifice: R ∝ 1/area², area ∝ opening o)
 //! ```
 //!
-//! The fluid is taken incompressible between the cylinders and the accumulators, so the gas
-//! volume is an algebraic function of the strut compressions and the hydraulics add no state
-//! (no stiffness: the fixed-step RK4 of `ode.rs` at 1 ms is converged, see the tests). Every
-//! assumption, the vehicle data and the validation table are in `docs/models/his-full-car.md`.
+//! The line oil is compressible (default 1 L at 0.5 GPa per circuit): four hydraulic states
+//! (line pressures, accumulator volumes). At those values the model is not stiff and runs on
+//! DP54; a stiff bulk modulus or small line volume switches to the Rosenbrock `Stiff` method
+//! (`Car::method`). Every assumption, the vehicle data, the integrator measurements and the
+//! validation table are in `docs/models/his-full-car.md`.
 
 // Wheel-indexed loops run over several parallel per-wheel arrays (positions, rates, masses);
 // an index reads closer to the equations than zipped iterators.
