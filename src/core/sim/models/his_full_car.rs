@@ -633,10 +633,11 @@ pub const RELATIVE_TOLERANCE: f64 = 1e-6;
 /// (m/s, rad/s) and 1 (MPa), so 1e-9 is a micrometre and a millipascal-second scale.
 pub const ABSOLUTE_TOLERANCE: f64 = 1e-9;
 
-/// Fastest rate (1/s) above which the car is integrated with the stiff method: DP54's
-/// stability boundary is |hλ| ≈ 3.3, so at this rate its steps would be held below ~3 ms,
-/// shorter than the body modes need at the module's tolerance.
-pub const STIFF_ABOVE_RATE_PER_S: f64 = 1000.0;
+/// Fastest rate (1/s) above which the car is integrated with the stiff method. DP54's
+/// stability boundary is |hλ| ≈ 3.3, so its steps grow as rate × T/3.3 (measured: 2 200 steps
+/// for 4 s at 1 800 1/s), 6 right-hand sides each; the stiff method takes ≈ 2 400 steps
+/// whatever the rate, 22 right-hand sides each (finite-difference Jacobian). Break-even ≈ 7 000 1/s.
+pub const STIFF_ABOVE_RATE_PER_S: f64 = 5000.0;
 
 impl Car {
     /// Fastest rate of the hydraulics, 1/s (0 when incompressible or without HIS): the larger of
@@ -2354,7 +2355,7 @@ mod tests {
 
     #[test]
     fn the_integrator_is_chosen_by_the_hydraulic_rate_and_each_choice_takes_fewer_steps() {
-        // At the default 1 L and 0.5 GPa the hydraulics are slow (rate below 1000 1/s) and DP54
+        // At the default 1 L and 0.5 GPa the hydraulics are slow (rate 250 1/s) and DP54
         // takes fewer steps than the stiff method; with a 1e12 Pa bulk modulus (the
         // incompressible limit) the line node relaxes in ~1e-6 s, DP54 is held by stability and
         // the L-stable stiff method takes far fewer steps.
