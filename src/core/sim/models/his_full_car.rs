@@ -365,9 +365,14 @@ impl Car {
             * (self.gas_volume_static_m3 / vol).powf(self.vehicle.polytropic_index)
     }
 
-    /// Whether the line oil is compressible (a line volume with a finite bulk modulus).
+    /// Whether the line oil is compressible: a line compliance of at least 1e-6 of the gas's
+    /// static compliance `C_g = V_s/(n P_s)`. Below that its effect on any response is ~1e-6
+    /// while its time constant `R C_L` falls below ~1e-6 s, so the incompressible limit is
+    /// used (the stiff method's interpolated output of so fast a node is the worse error).
     pub fn compressible(&self) -> bool {
-        self.line_compliance_m3_per_pa > 0.0
+        let gas =
+            self.gas_volume_static_m3 / (self.vehicle.polytropic_index * self.static_pressure_pa);
+        self.line_compliance_m3_per_pa >= 1e-6 * gas
     }
 
     /// Net outflow of each circuit's chambers into its line, and the volume they have displaced.
@@ -2399,6 +2404,36 @@ mod tests {
         let (_, hard_stiff) = steps(1e12, &tol(true));
         assert!(matches!(hard_choice, Method::Stiff { .. }));
         assert!(10 * hard_stiff < hard_dp, "{hard_stiff} vs {hard_dp}");
+    }
+
+    #[test]
+    fn the_stiffest_allowed_lines_still_integrate() {
+        // Near the corner of the allowed vehicle data: C_L = 3e-16 m³/Pa, just above 1e-6 of the
+        // gas's 2.2e-10 (line time constant ~1e-6 s), is integrated by the L-stable method and
+        // lands within 1e-3 of the incompressible responses (as the limit test); 1e-9 m³ at
+        // 1e12 Pa (C_L = 1e-21) is below the threshold and is the incompressible model itself.
+        let design = open_valves(0.6, 0.6, 500_000.0);
+        let rigid = step_responses(&rigid_car(design, Configuration::His, 1e6), 0.1, 4.0).unwrap();
+        for (volume, compressible) in [(3e-4, true), (1e-9, false)] {
+            let v = Vehicle {
+                line_volume_m3: volume,
+                oil_bulk_modulus_pa: 1e12,
+                ..DEFAULT_VEHICLE
+            };
+            let c = Car::new(v, design, Configuration::His, 1e6, 0.0);
+            assert_eq!(c.compressible(), compressible);
+            assert_eq!(matches!(c.method(), Method::Stiff { .. }), compressible);
+            let a = step_responses(&c, 0.1, 4.0).unwrap();
+            for k in 0..a.len() {
+                let scale = rigid[k].abs().max(1e-6);
+                assert!(
+                    (a[k] - rigid[k]).abs() / scale < 1e-3,
+                    "{volume}: response {k}: {} vs {}",
+                    a[k],
+                    rigid[k]
+                );
+            }
+        }
     }
 
     #[test]
