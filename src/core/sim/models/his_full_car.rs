@@ -2059,20 +2059,34 @@ mod tests {
     #[test]
     #[ignore = "exploration: prints the step responses over compliances and valve coefficients"]
     fn explore_compliance() {
-        for (vol, r_acc) in [
-            (1e-3, 2e9),
-            (0.0, 2e9),
-            (2e-3, 2e9),
-            (4e-3, 2e9),
-            (1e-3, 5e8),
-            (4e-3, 5e8),
-        ] {
+        // HIS_EXPLORE_CYL set: sweep the cylinder-valve coefficient instead.
+        let r_cyl0 = DEFAULT_VEHICLE.cylinder_valve_coefficient_pa_s_per_m3;
+        let cases: Vec<(f64, f64, f64)> = if std::env::var("HIS_EXPLORE_CYL").is_ok() {
+            vec![(1e-3, 2e9, 1e9), (1e-3, 2e9, 2e9), (1e-3, 2e9, 5e9)]
+        } else {
+            [
+                (1e-3, 2e9),
+                (0.0, 2e9),
+                (2e-3, 2e9),
+                (4e-3, 2e9),
+                (1e-3, 5e8),
+                (4e-3, 5e8),
+            ]
+            .iter()
+            .map(|&(a, b)| (a, b, r_cyl0))
+            .collect()
+        };
+        for (vol, r_acc, r_cyl) in cases {
             let v = Vehicle {
                 line_volume_m3: vol,
                 accumulator_valve_coefficient_pa_s_per_m3: r_acc,
+                cylinder_valve_coefficient_pa_s_per_m3: r_cyl,
                 ..DEFAULT_VEHICLE
             };
-            println!("C_L {:.1e} R_acc {r_acc:.0e}", vol / v.oil_bulk_modulus_pa);
+            println!(
+                "C_L {:.1e} R_acc {r_acc:.0e} R_cyl {r_cyl:.0e}",
+                vol / v.oil_bulk_modulus_pa
+            );
             for (cyl, acc, p0) in [
                 (1.0, 1.0, 5e5),
                 (0.6, 1.0, 5e5),
