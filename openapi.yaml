@@ -331,7 +331,8 @@ paths:
 
         A job of model `external` may be created from data the team already has (`data`: CSV
         text or JSON rows of parameters and responses, no plan): its rows are stored as done
-        samples in the creating transaction and the job is fitted at once.
+        samples in the creating transaction and the job is fitted at once. Once done it takes
+        results again only for the samples an extension adds (`POST /v1/jobs/{id}/extend`).
       parameters:
         - $ref: "#/components/parameters/IdempotencyKey"
       requestBody:

@@ -259,13 +259,13 @@ pub fn waiting_spec(job: &JobRow) -> Result<JobSpec, RunError> {
             field: None,
         });
     }
-    // Its data is the whole study: the job is fitted once and done. Taking rows later would
-    // reopen a finished job; a new job from all the data gives the same answer.
-    if spec.data.is_some() {
+    // Its data is the whole study until it is extended: the job is fitted once and done, and
+    // takes results again only for the samples an extension adds (it then waits `running`).
+    if spec.data.is_some() && job.status == JobStatus::Done {
         return Err(RunError::Conflict {
             detail: format!(
-                "job {} was created from data and takes no results; to add rows, create a new job from all of the data",
-                job.id
+                "job {} was created from data and is done; to measure new settings, extend it (POST /v1/jobs/{}/extend) and post their results, or create a new job from all of the data",
+                job.id, job.id
             ),
             field: None,
         });

@@ -495,6 +495,48 @@ async fn a_job_from_existing_data_recommends_what_the_built_in_job_on_the_same_p
         v["detail"].as_str().unwrap().contains("created from data"),
         "{v}"
     );
+    assert!(v["detail"].as_str().unwrap().contains("extend"), "{v}");
+
+    // Extended like any external job, it waits for the new samples' results (here the
+    // model's own numbers at the new settings) and refits on the data plus them.
+    let (s, ext) = app
+        .post_json(
+            &format!("/v1/jobs/{id}/extend"),
+            &json!({"samples": 2, "method": "space_filling"}),
+        )
+        .await;
+    assert_eq!(s, 202, "{ext}");
+    assert_eq!(ext["job"]["status"], "running", "{ext}");
+    let (_, pending) = app
+        .get(&format!("/v1/jobs/{id}/samples?status=pending"))
+        .await;
+    let pending = pending["samples"].as_array().unwrap().clone();
+    assert_eq!(pending.len(), 2, "{pending:?}");
+    for p in &pending {
+        let full: Vec<f64> = info
+            .parameters
+            .iter()
+            .map(|q| p["params"][q.name].as_f64().unwrap())
+            .collect();
+        let values = sim.evaluate(&full, &vehicle).unwrap();
+        let body: serde_json::Map<String, Value> = responses
+            .iter()
+            .zip(&values)
+            .map(|(r, v)| (r["name"].as_str().unwrap().to_string(), json!(v)))
+            .collect();
+        let idx = p["index"].as_i64().unwrap();
+        let (s, v) = app
+            .post_json(
+                &format!("/v1/jobs/{id}/samples/{idx}/responses"),
+                &json!({ "responses": body }),
+            )
+            .await;
+        assert!(s == 200 || s == 201, "{s} {v}");
+    }
+    let job = app.wait_done(id, Duration::from_secs(120)).await;
+    assert_eq!(job["status"], "done", "{job}");
+    let (_, sur) = app.get(&format!("/v1/jobs/{id}/surrogates")).await;
+    assert_eq!(sur["surrogates"][0]["n_samples"], SAMPLES + 2, "{sur}");
     app.stop().await;
 }
 
