@@ -43,6 +43,13 @@ fn scenario_json(s: &ScenarioInfo) -> Value {
                 "name": x.name, "description": x.description, "kind": "choice",
                 "options": options, "default": options[*default],
             }),
+            SettingKind::Series { x: xs, y: ys, x_allowed, y_allowed, max_points, default } => json!({
+                "name": x.name, "description": x.description, "kind": "series",
+                "x": {"name": xs.0, "unit": xs.1, "min_allowed": x_allowed.0, "max_allowed": x_allowed.1},
+                "y": {"name": ys.0, "unit": ys.1, "min_allowed": y_allowed.0, "max_allowed": y_allowed.1},
+                "max_points": max_points,
+                "default": {"x": default.0, "y": default.1},
+            }),
         }).collect::<Vec<_>>(),
         "responses": responses_json(s),
         "default_objectives": objectives_json(s),

@@ -10,7 +10,8 @@ use crate::core::doe::{Dimension, LhsCriterion, MAX_LEVELS, Scale, Space};
 use crate::core::gp::{Kernel, MeanFunction, Noise};
 use crate::core::score::{Constraint, Objectives, Sense, Term};
 use crate::core::sim::{
-    Model, ModelInfo, ScenarioInfo, ScenarioRun, SettingKind, SettingValue, find_model, models,
+    Model, ModelInfo, ScenarioInfo, ScenarioRun, Series, SettingKind, SettingValue, find_model,
+    models,
 };
 use crate::core::study::{Ratio, Scalarisation, SurrogateMode, paper_ratios};
 
@@ -498,7 +499,7 @@ pub struct JobRequest {
     pub constraints: Option<Vec<ConstraintSpec>>,
 }
 
-/// A scenario setting's value as sent and stored: a number, or an option's name.
+/// A scenario setting's value as sent and stored: a number, an option's name, or a curve.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(untagged)]
 pub enum SettingSpec {
@@ -506,6 +507,18 @@ pub enum SettingSpec {
     Number(f64),
     /// A choice setting's option.
     Choice(String),
+    /// A series setting's curve: `{"x": [...], "y": [...]}` in the setting's units.
+    Series(SeriesSpec),
+}
+
+/// A curve as sent and stored.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SeriesSpec {
+    /// Abscissae, strictly increasing.
+    pub x: Vec<f64>,
+    /// Values, one per abscissa.
+    pub y: Vec<f64>,
 }
 
 /// A `(handling, comfort)` pair of scores, as sent and stored.
@@ -1716,6 +1729,12 @@ fn scenario_run(
     for (s, v) in info.scenarios[index].settings.iter().zip(&mut run.settings) {
         match (settings.get(s.name), &s.kind) {
             (Some(SettingSpec::Number(x)), _) => *v = SettingValue::Number(*x),
+            (Some(SettingSpec::Series(c)), SettingKind::Series { .. }) => {
+                *v = SettingValue::Series(Series {
+                    x: c.x.clone(),
+                    y: c.y.clone(),
+                });
+            }
             (Some(SettingSpec::Choice(c)), SettingKind::Choice { options, .. }) => {
                 if let Some(i) = options.iter().position(|o| o == c) {
                     *v = SettingValue::Choice(i);
@@ -1838,10 +1857,39 @@ fn scenario_settings(
                     return err(f, format!("'{c}' is not one of: {}", options.join(", ")));
                 }
             }
-            (SettingKind::Number { .. }, SettingSpec::Choice(_)) => {
+            (
+                SettingKind::Series {
+                    x: (xn, xu),
+                    y: (yn, yu),
+                    x_allowed,
+                    y_allowed,
+                    max_points,
+                    ..
+                },
+                SettingSpec::Series(c),
+            ) => {
+                if let Some((at, why)) =
+                    Series::problem(&c.x, &c.y, *x_allowed, *y_allowed, *max_points)
+                {
+                    return err(
+                        format!("{f}.{at}"),
+                        format!("{why} (x: {xn} in {xu}, y: {yn} in {yu})"),
+                    );
+                }
+            }
+            (SettingKind::Series { x, y, .. }, _) => {
+                return err(
+                    f,
+                    format!(
+                        "must be a curve {{\"x\": [...], \"y\": [...]}} ({} in {}, {} in {})",
+                        x.0, x.1, y.0, y.1
+                    ),
+                );
+            }
+            (SettingKind::Number { .. }, _) => {
                 return err(f, format!("must be a number ({})", s.unit));
             }
-            (SettingKind::Choice { options, .. }, SettingSpec::Number(_)) => {
+            (SettingKind::Choice { options, .. }, _) => {
                 return err(f, format!("must be one of: {}", options.join(", ")));
             }
         }
@@ -1854,6 +1902,10 @@ fn scenario_settings(
                 SettingKind::Choice { options, default } => {
                     SettingSpec::Choice(options[*default].to_string())
                 }
+                SettingKind::Series { default, .. } => SettingSpec::Series(SeriesSpec {
+                    x: default.0.to_vec(),
+                    y: default.1.to_vec(),
+                }),
             });
     }
     Ok(out)

@@ -14,6 +14,6 @@ pub mod signal;
 pub mod tyre;
 
 pub use registry::{
-    Model, ModelInfo, ParamInfo, ResponseInfo, ScenarioInfo, ScenarioRun, SettingInfo, SettingKind,
-    SettingValue, SimError, Trace, VehicleDatum, find_model, models,
+    Model, ModelInfo, ParamInfo, ResponseInfo, ScenarioInfo, ScenarioRun, Series, SettingInfo,
+    SettingKind, SettingValue, SimError, Trace, VehicleDatum, find_model, models,
 };

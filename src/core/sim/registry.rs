@@ -70,6 +70,91 @@ pub enum SettingKind {
         /// Index of the default option.
         default: usize,
     },
+    /// A curve given by the user, `y(x)` at strictly increasing `x`, linear between points
+    /// (a measured road profile, a steering-angle time series).
+    Series {
+        /// Name and unit of the abscissa, e.g. `("distance", "m")` or `("time", "s")`.
+        x: (&'static str, &'static str),
+        /// Name and unit of the values, e.g. `("height", "m")`.
+        y: (&'static str, &'static str),
+        /// Smallest and largest accepted abscissa.
+        x_allowed: (f64, f64),
+        /// Smallest and largest accepted value.
+        y_allowed: (f64, f64),
+        /// Most points (at least 2 are needed).
+        max_points: usize,
+        /// The curve used when the job gives none.
+        default: (&'static [f64], &'static [f64]),
+    },
+}
+
+/// A curve `y(x)`: the value of a [`SettingKind::Series`] setting.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Series {
+    /// Abscissae, strictly increasing.
+    pub x: Vec<f64>,
+    /// Values, one per abscissa.
+    pub y: Vec<f64>,
+}
+
+impl Series {
+    /// Why these points are not a curve within the allowed ranges (`None`: they are): fewer
+    /// than two or more than `max_points`, lengths that differ, a non-finite number, an
+    /// abscissa not above the one before, or a number outside its range. The message names
+    /// the index, e.g. `x[3]`.
+    pub fn problem(
+        x: &[f64],
+        y: &[f64],
+        x_allowed: (f64, f64),
+        y_allowed: (f64, f64),
+        max_points: usize,
+    ) -> Option<(String, String)> {
+        if x.len() != y.len() {
+            return Some((
+                "y".into(),
+                format!("has {} values for {} abscissae", y.len(), x.len()),
+            ));
+        }
+        if x.len() < 2 || x.len() > max_points {
+            return Some((
+                "x".into(),
+                format!("has {} points; from 2 to {max_points}", x.len()),
+            ));
+        }
+        for (name, values, (lo, hi)) in [("x", x, x_allowed), ("y", y, y_allowed)] {
+            for (i, v) in values.iter().enumerate() {
+                if !v.is_finite() || *v < lo || *v > hi {
+                    return Some((
+                        format!("{name}[{i}]"),
+                        format!("{v} is outside the allowed range [{lo}, {hi}]"),
+                    ));
+                }
+            }
+        }
+        for i in 1..x.len() {
+            if x[i] <= x[i - 1] {
+                return Some((
+                    format!("x[{i}]"),
+                    format!("{} is not above x[{}] = {}", x[i], i - 1, x[i - 1]),
+                ));
+            }
+        }
+        None
+    }
+
+    /// The value at `x`, linear between points and held at the end values outside them.
+    pub fn at(&self, x: f64) -> f64 {
+        let n = self.x.len();
+        if x <= self.x[0] {
+            return self.y[0];
+        }
+        if x >= self.x[n - 1] {
+            return self.y[n - 1];
+        }
+        let j = self.x.partition_point(|&xi| xi <= x);
+        let (x0, x1, y0, y1) = (self.x[j - 1], self.x[j], self.y[j - 1], self.y[j]);
+        y0 + (y1 - y0) * (x - x0) / (x1 - x0)
+    }
 }
 
 /// A setting of a scenario: speed, road class, load case, configuration...
@@ -86,28 +171,40 @@ pub struct SettingInfo {
 }
 
 /// The value of one scenario setting.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, PartialEq)]
 pub enum SettingValue {
     /// A number setting's value.
     Number(f64),
     /// Index of the chosen option of a choice setting.
     Choice(usize),
+    /// A series setting's curve.
+    Series(Series),
 }
 
 impl SettingValue {
-    /// The number (a choice reads as its index).
-    pub fn number(self) -> f64 {
+    /// The number (a choice reads as its index, a series as NaN).
+    pub fn number(&self) -> f64 {
         match self {
-            Self::Number(v) => v,
-            Self::Choice(i) => i as f64,
+            Self::Number(v) => *v,
+            Self::Choice(i) => *i as f64,
+            Self::Series(_) => f64::NAN,
         }
     }
 
-    /// The option index (a number reads as its rounded value).
-    pub fn choice(self) -> usize {
+    /// The option index (a number reads as its rounded value, a series as 0).
+    pub fn choice(&self) -> usize {
         match self {
-            Self::Choice(i) => i,
+            Self::Choice(i) => *i,
             Self::Number(v) => v.max(0.0).round() as usize,
+            Self::Series(_) => 0,
+        }
+    }
+
+    /// The curve of a series setting (`None` for a number or a choice).
+    pub fn series(&self) -> Option<&Series> {
+        match self {
+            Self::Series(s) => Some(s),
+            _ => None,
         }
     }
 }
@@ -192,6 +289,10 @@ impl ModelInfo {
                 .map(|s| match &s.kind {
                     SettingKind::Number { default, .. } => SettingValue::Number(*default),
                     SettingKind::Choice { default, .. } => SettingValue::Choice(*default),
+                    SettingKind::Series { default, .. } => SettingValue::Series(Series {
+                        x: default.0.to_vec(),
+                        y: default.1.to_vec(),
+                    }),
                 })
                 .collect(),
         }
@@ -313,6 +414,25 @@ pub fn check_run(info: &ModelInfo, run: &ScenarioRun) -> Result<(), SimError> {
             ) => (*x, *min_allowed, *max_allowed),
             (SettingKind::Choice { options, .. }, SettingValue::Choice(i)) => {
                 (*i as f64, 0.0, options.len().saturating_sub(1) as f64)
+            }
+            (
+                SettingKind::Series {
+                    x_allowed,
+                    y_allowed,
+                    max_points,
+                    ..
+                },
+                SettingValue::Series(c),
+            ) => {
+                if let Some((at, why)) =
+                    Series::problem(&c.x, &c.y, *x_allowed, *y_allowed, *max_points)
+                {
+                    return Err(SimError::InvalidSettings {
+                        name: format!("{}.{at}", s.name),
+                        reason: why,
+                    });
+                }
+                continue;
             }
             (_, other) => (other.number(), f64::NAN, f64::NAN),
         };
