@@ -187,6 +187,7 @@ paths:
                       - type: number
                       - type: string
                         maxLength: 64
+                      - $ref: "#/components/schemas/Curve"
                 parameters:
                   type: [object, "null"]
                   description: Parameter values by name, each within the parameter's allowed range.
@@ -1361,13 +1362,19 @@ components:
                 maximum: 0.999
                 description: Posterior probability with which recommendations and predicted front points must meet the bounds (default 0.5, the surrogate mean meets them; 0.95 keeps the mean 1.645 sd inside). Outside [0.5, 0.999] answers 422 naming `constraints[i].confidence`.
         scenario_settings:
-          description: The scenario's settings by name, each a number in the setting's range or the name of one of its options; the others take their defaults. 422 names an unknown setting, a value of the wrong kind or out of range.
+          description: |
+            The scenario's settings by name, each a number in the setting's range, the name of one of
+            its options, or for a `series` setting a curve `{"x": [...], "y": [...]}` (x strictly
+            increasing; both within the setting's allowed ranges; 2 to `max_points` points); the
+            others take their defaults. 422 names an unknown setting, a value of the wrong kind or out
+            of range, and for a curve the point (`scenario_settings.road_profile.x[3]`).
           type: [object, "null"]
           additionalProperties:
             oneOf:
               - type: number
               - type: string
                 maxLength: 64
+              - $ref: "#/components/schemas/Curve"
         data:
           description: |
             Data the team already has, for model `external` only (422 `data` with any other
@@ -2008,6 +2015,7 @@ components:
             oneOf:
               - type: number
               - type: string
+              - $ref: "#/components/schemas/Curve"
         data:
           type: object
           description: What the data of a job created from data held (absent for planned jobs).
@@ -2350,11 +2358,19 @@ components:
                 type: string
               kind:
                 type: string
-                enum: [number, choice]
+                enum: [number, choice, series]
               default:
                 oneOf:
                   - type: number
                   - type: string
+                  - $ref: "#/components/schemas/Curve"
+              x:
+                $ref: "#/components/schemas/CurveAxis"
+              y:
+                $ref: "#/components/schemas/CurveAxis"
+              max_points:
+                type: integer
+                minimum: 2
               min_allowed:
                 type: number
               max_allowed:
@@ -2369,6 +2385,38 @@ components:
             $ref: "#/components/schemas/ModelResponse"
         default_objectives:
           $ref: "#/components/schemas/Objectives"
+
+    Curve:
+      type: object
+      description: A curve y(x) for a `series` setting (a road profile, a steering-angle time series), linear between points and held at its end values outside them; units as the setting lists.
+      additionalProperties: false
+      required: [x, y]
+      properties:
+        x:
+          type: array
+          description: Abscissae, strictly increasing.
+          items:
+            type: number
+        y:
+          type: array
+          description: One value per abscissa.
+          items:
+            type: number
+
+    CurveAxis:
+      type: object
+      required: [name, unit, min_allowed, max_allowed]
+      properties:
+        name:
+          type: string
+          example: distance
+        unit:
+          type: string
+          example: m
+        min_allowed:
+          type: number
+        max_allowed:
+          type: number
 
     ModelList:
       type: object

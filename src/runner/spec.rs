@@ -2146,3 +2146,94 @@ mod example_jobs {
         assert!(checked >= 10, "{checked} example jobs");
     }
 }
+
+#[cfg(test)]
+mod series_tests {
+    use super::*;
+    use crate::core::score::Objectives;
+    use crate::core::sim::SettingInfo;
+
+    fn profile_scenario() -> ScenarioInfo {
+        static X: [f64; 3] = [0.0, 1.0, 2.0];
+        static Y: [f64; 3] = [0.0, 0.1, 0.0];
+        ScenarioInfo {
+            name: "road-profile",
+            description: "test",
+            settings: vec![SettingInfo {
+                name: "road_profile",
+                unit: "",
+                description: "test",
+                kind: SettingKind::Series {
+                    x: ("distance", "m"),
+                    y: ("height", "m"),
+                    x_allowed: (0.0, 100.0),
+                    y_allowed: (-1.0, 1.0),
+                    max_points: 5,
+                    default: (&X, &Y),
+                },
+            }],
+            responses: Vec::new(),
+            default_objectives: Objectives {
+                handling: Vec::new(),
+                comfort: Vec::new(),
+            },
+        }
+    }
+
+    fn given(v: serde_json::Value) -> BTreeMap<String, SettingSpec> {
+        serde_json::from_value(v).unwrap()
+    }
+
+    #[test]
+    fn a_series_setting_is_checked_naming_the_point_and_filled_with_its_default() {
+        let sc = profile_scenario();
+        // Default filled in when absent.
+        let out = scenario_settings(&sc, None).unwrap();
+        assert_eq!(
+            out["road_profile"],
+            SettingSpec::Series(SeriesSpec {
+                x: vec![0.0, 1.0, 2.0],
+                y: vec![0.0, 0.1, 0.0]
+            })
+        );
+        // A good curve is kept as given.
+        let ok = given(serde_json::json!({"road_profile": {"x": [0, 5], "y": [0, 0.2]}}));
+        assert_eq!(
+            scenario_settings(&sc, Some(&ok)).unwrap()["road_profile"],
+            ok["road_profile"]
+        );
+        for (v, field, words) in [
+            (
+                serde_json::json!({"road_profile": {"x": [0, 5, 4], "y": [0, 0, 0]}}),
+                "scenario_settings.road_profile.x[2]",
+                "not above",
+            ),
+            (
+                serde_json::json!({"road_profile": {"x": [0, 5], "y": [0, 2]}}),
+                "scenario_settings.road_profile.y[1]",
+                "[-1, 1]",
+            ),
+            (
+                serde_json::json!({"road_profile": {"x": [0, 1, 2, 3, 4, 5], "y": [0, 0, 0, 0, 0, 0]}}),
+                "scenario_settings.road_profile.x",
+                "from 2 to 5",
+            ),
+            (
+                serde_json::json!({"road_profile": 3}),
+                "scenario_settings.road_profile",
+                "must be a curve",
+            ),
+        ] {
+            let e = scenario_settings(&sc, Some(&given(v.clone()))).unwrap_err();
+            assert_eq!(e.field, field, "{v}");
+            assert!(e.message.contains(words), "{v}: {}", e.message);
+        }
+        // A curve with an unknown key is not a curve (serde's untagged enum refuses it).
+        assert!(
+            serde_json::from_value::<BTreeMap<String, SettingSpec>>(
+                serde_json::json!({"road_profile": {"x": [0, 1], "y": [0, 0], "z": [1]}})
+            )
+            .is_err()
+        );
+    }
+}

@@ -507,3 +507,55 @@ pub fn models() -> &'static [&'static dyn Model] {
 pub fn find_model(name: &str) -> Option<&'static dyn Model> {
     models().iter().copied().find(|m| m.info().name == name)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const WIDE: (f64, f64) = (-1e3, 1e3);
+
+    #[test]
+    fn a_series_interpolates_linearly_and_holds_its_end_values() {
+        let s = Series {
+            x: vec![0.0, 1.0, 3.0],
+            y: vec![0.0, 2.0, -2.0],
+        };
+        // At the nodes, between them on each segment's line, and beyond the ends.
+        for (x, want) in [
+            (0.0, 0.0),
+            (1.0, 2.0),
+            (3.0, -2.0),
+            (0.25, 0.5),
+            (2.0, 0.0),
+            (2.5, -1.0),
+            (-5.0, 0.0),
+            (9.0, -2.0),
+        ] {
+            assert!((s.at(x) - want).abs() < 1e-15, "{x}: {}", s.at(x));
+        }
+    }
+
+    #[test]
+    fn a_bad_series_is_named_by_its_first_offending_index() {
+        let problem =
+            |x: &[f64], y: &[f64]| Series::problem(x, y, (0.0, 10.0), WIDE, 4).map(|p| p.0);
+        assert_eq!(problem(&[0.0, 1.0], &[0.0, 1.0]), None);
+        assert_eq!(problem(&[0.0, 1.0], &[0.0]), Some("y".into()));
+        assert_eq!(problem(&[0.0], &[0.0]), Some("x".into()));
+        assert_eq!(
+            problem(&[0.0, 1.0, 2.0, 3.0, 4.0], &[0.0; 5]),
+            Some("x".into())
+        );
+        assert_eq!(problem(&[0.0, 1.0, 1.0], &[0.0; 3]), Some("x[2]".into()));
+        assert_eq!(problem(&[0.0, 2.0, 1.0], &[0.0; 3]), Some("x[2]".into()));
+        assert_eq!(problem(&[0.0, 11.0], &[0.0; 2]), Some("x[1]".into()));
+        assert_eq!(problem(&[0.0, 1.0], &[0.0, f64::NAN]), Some("y[1]".into()));
+        assert_eq!(
+            problem(&[-1.0, 1.0], &[0.0, 0.0]),
+            Some("x[0]".into()),
+            "below the allowed range"
+        );
+        let (_, why) = Series::problem(&[0.0, 2.0, 1.0], &[0.0; 3], (0.0, 10.0), WIDE, 4).unwrap();
+        assert!(why.contains("not above x[1] = 2"), "{why}");
+    }
+}
