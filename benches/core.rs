@@ -295,7 +295,8 @@ fn bench_gp_scale(c: &mut Criterion) {
 }
 
 /// One evaluation of each `three-axle-ihp` scenario at its default settings (5 s random road
-/// at 1 kHz after a 1 s warm-up; lane change of 40 m at 60 km/h plus 3 s).
+/// at 1 kHz after a 1 s warm-up; lane change of 27 m at 60 km/h plus 3 s; the default
+/// 2.5 s steering series plus 3 s). The loop takes every scenario, so new ones are benched.
 fn bench_three_axle(c: &mut Criterion) {
     let model = find_model("three-axle-ihp").unwrap();
     let info = model.info();

@@ -33,8 +33,8 @@ use crate::core::sim::iso2631::{Weighting, ride_metrics, weighted};
 use crate::core::sim::manoeuvre::Steering;
 use crate::core::sim::ode::{rk4_scratch, rk4_step};
 use crate::core::sim::registry::{
-    Model, ModelInfo, ParamInfo, ResponseInfo, ScenarioInfo, ScenarioRun, SettingInfo, SettingKind,
-    SimError, Trace, VehicleDatum, check_inputs, check_run,
+    Model, ModelInfo, ParamInfo, ResponseInfo, ScenarioInfo, ScenarioRun, Series, SettingInfo,
+    SettingKind, SimError, Trace, VehicleDatum, check_inputs, check_run,
 };
 use crate::core::sim::road::{RandomRoad, RandomRoadSpec, RoadClass, Side, TrackCorrelation};
 use crate::core::sim::signal::rms_time;
@@ -93,6 +93,25 @@ pub const LANE_CHANGE_START_S: f64 = 0.5;
 /// Time simulated after the steering input ends.
 pub const LANE_CHANGE_TAIL_S: f64 = 3.0;
 
+/// Most points of a user's steering series (the registry's series limit).
+pub const STEERING_SERIES_MAX_POINTS: usize = 20_000;
+/// Accepted times of a steering series: a run of at most 120 s plus the tail.
+pub const STEERING_SERIES_TIME_S: (f64, f64) = (0.0, 120.0);
+/// Accepted road-wheel angles of a steering series (about 34°, beyond any truck's lock).
+pub const STEERING_SERIES_ANGLE_RAD: (f64, f64) = (-0.6, 0.6);
+/// Default steering series, times: held at 0 to 0.5 s, then one 2 s sine period sampled at 0.1 s.
+pub static DEFAULT_STEERING_TIMES_S: [f64; 22] = [
+    0.0, 0.5, 0.6, 0.7, 0.8, 0.9, 1.0, 1.1, 1.2, 1.3, 1.4, 1.5, 1.6, 1.7, 1.8, 1.9, 2.0, 2.1, 2.2,
+    2.3, 2.4, 2.5,
+];
+/// Default steering series, road-wheel angles: `0.03 sin(π (t - 0.5))` rad (left, then right:
+/// a lane-change-like steer; 6 decimals).
+pub static DEFAULT_STEERING_ANGLES_RAD: [f64; 22] = [
+    0.0, 0.0, 0.009271, 0.017634, 0.024271, 0.028532, 0.03, 0.028532, 0.024271, 0.017634, 0.009271,
+    0.0, -0.009271, -0.017634, -0.024271, -0.028532, -0.03, -0.028532, -0.024271, -0.017634,
+    -0.009271, 0.0,
+];
+
 /// Configuration options, in the order of the `configuration` setting.
 pub const CONFIGURATIONS: [&str; 2] = ["interconnected", "unconnected"];
 /// Left/right options.
@@ -130,6 +149,16 @@ pub struct LaneChangeSettings {
     pub lateral_offset_m: f64,
     /// Length of the single lane change.
     pub length_m: f64,
+}
+
+/// Settings of a run steered by a user's road-wheel angle series.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SteeringSeriesSettings {
+    /// Forward speed.
+    pub speed_m_per_s: f64,
+    /// Road-wheel angle (rad, positive left) against time (s from the start of the run),
+    /// linear between points and held beyond the last.
+    pub steering: Series,
 }
 
 /// Responses of a ride run.
@@ -318,11 +347,37 @@ pub fn lane_change(
     dt: f64,
 ) -> Result<LaneChangeResult, SimError> {
     let steering = lane_change_steering(plant, s)?;
+    steered(plant, &steering, s.speed_m_per_s, dt)
+}
+
+/// A run steered by the user's road-wheel angle series (time from the start of the run), on a
+/// flat road at constant speed: the lane-change run with this steer in place of the path's.
+pub fn steering_series(
+    plant: &Plant,
+    s: &SteeringSeriesSettings,
+    dt: f64,
+) -> Result<LaneChangeResult, SimError> {
+    let steering = Steering::Series {
+        times_s: s.steering.x.clone(),
+        angles_rad: s.steering.y.clone(),
+    };
+    steering.validate()?;
+    steered(plant, &steering, s.speed_m_per_s, dt)
+}
+
+/// Runs `steering` at speed `u` on a flat road from rest until [`LANE_CHANGE_TAIL_S`] after
+/// the steering input ends, and takes the lane-change responses.
+pub fn steered(
+    plant: &Plant,
+    steering: &Steering,
+    u: f64,
+    dt: f64,
+) -> Result<LaneChangeResult, SimError> {
     let end = steering
         .duration_s()
-        .unwrap_or(LANE_CHANGE_START_S + s.length_m / s.speed_m_per_s)
+        .unwrap_or(LANE_CHANGE_START_S)
+        .max(0.0)
         + LANE_CHANGE_TAIL_S;
-    let u = s.speed_m_per_s;
     let inputs = |t: f64| Inputs {
         speed_m_per_s: u,
         steer_rad: steering.road_wheel_angle_rad(t),
@@ -577,6 +632,30 @@ fn lane_change_settings(speed_name: &'static str, length_name: &'static str) -> 
             "m",
             "length X of the single lane change (default 27 m: the paper's unconnected ride optimum then rolls 7.9°, its Table 4)",
             number(DEFAULT_LANE_CHANGE_LENGTH_M, 10.0, 300.0),
+        ),
+    ]
+}
+
+fn steering_series_settings() -> Vec<SettingInfo> {
+    vec![
+        setting(
+            "speed_m_per_s",
+            "m/s",
+            "forward speed, constant through the run (default 60 km/h, as the lane change)",
+            number(16.67, 2.0, 35.0),
+        ),
+        setting(
+            "steering_angle",
+            "rad",
+            "road-wheel steering angle of the front axle (positive left) against time from the start of the run, linear between points and held at the last value; the run lasts 3 s beyond the last time. Default: one 2 s sine period of 0.03 rad from 0.5 s, a lane-change-like steer",
+            SettingKind::Series {
+                x: ("time", "s"),
+                y: ("road-wheel steering angle", "rad"),
+                x_allowed: STEERING_SERIES_TIME_S,
+                y_allowed: STEERING_SERIES_ANGLE_RAD,
+                max_points: STEERING_SERIES_MAX_POINTS,
+                default: (&DEFAULT_STEERING_TIMES_S, &DEFAULT_STEERING_ANGLES_RAD),
+            },
         ),
     ]
 }
@@ -879,6 +958,8 @@ impl ThreeAxleIhp {
             "speed_m_per_s",
             "lane_change_length_m",
         ));
+        let mut series_set = vec![configuration_setting()];
+        series_set.extend(steering_series_settings());
         let mut both_responses = ride_responses();
         both_responses.extend(lane_change_responses());
         let info = ModelInfo {
@@ -924,6 +1005,16 @@ impl ThreeAxleIhp {
                     name: "lane-change",
                     description: "lane change on a flat road at constant speed, path-derived open-loop steering",
                     settings: lane_set,
+                    responses: lane_change_responses(),
+                    default_objectives: Objectives {
+                        handling: vec![term("max_roll_angle_rad", 1.0, Sense::Minimize)],
+                        comfort: vec![term("max_roll_rate_rad_per_s", 1.0, Sense::Minimize)],
+                    },
+                },
+                ScenarioInfo {
+                    name: "steering-series",
+                    description: "the lane-change run on a flat road at constant speed, steered by the user's road-wheel angle time series instead of the built-in lane change; runs 3 s beyond the series' last time",
+                    settings: series_set,
                     responses: lane_change_responses(),
                     default_objectives: Objectives {
                         handling: vec![term("max_roll_angle_rad", 1.0, Sense::Minimize)],
@@ -1004,7 +1095,7 @@ pub fn vehicle_from_slice(x: &[f64]) -> (Vehicle, f64) {
 }
 
 /// What one run asks for, decoded from its settings.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct Job {
     /// Configuration.
     pub configuration: Configuration,
@@ -1012,6 +1103,8 @@ pub struct Job {
     pub ride: Option<RideSettings>,
     /// Lane-change settings, when the scenario has one.
     pub lane_change: Option<LaneChangeSettings>,
+    /// Steering-series settings, when the scenario is steered by the user's series.
+    pub steering_series: Option<SteeringSeriesSettings>,
 }
 
 fn decode_ride(s: &[crate::core::sim::SettingValue]) -> RideSettings {
@@ -1044,7 +1137,7 @@ fn decode_lane(s: &[crate::core::sim::SettingValue]) -> LaneChangeSettings {
     }
 }
 
-/// Decodes a checked run: scenario 0 both, 1 ride, 2 lane change.
+/// Decodes a checked run: scenario 0 both, 1 ride, 2 lane change, 3 steering series.
 pub fn decode(run: &ScenarioRun) -> Job {
     let s = &run.settings;
     let configuration = if s[0].choice() == 1 {
@@ -1057,16 +1150,31 @@ pub fn decode(run: &ScenarioRun) -> Job {
             configuration,
             ride: Some(decode_ride(&s[1..7])),
             lane_change: Some(decode_lane(&s[7..11])),
+            steering_series: None,
         },
         1 => Job {
             configuration,
             ride: Some(decode_ride(&s[1..7])),
             lane_change: None,
+            steering_series: None,
+        },
+        3 => Job {
+            configuration,
+            ride: None,
+            lane_change: None,
+            steering_series: Some(SteeringSeriesSettings {
+                speed_m_per_s: s[1].number(),
+                steering: s[2].series().cloned().unwrap_or_else(|| Series {
+                    x: DEFAULT_STEERING_TIMES_S.to_vec(),
+                    y: DEFAULT_STEERING_ANGLES_RAD.to_vec(),
+                }),
+            }),
         },
         _ => Job {
             configuration,
             ride: None,
             lane_change: Some(decode_lane(&s[1..5])),
+            steering_series: None,
         },
     }
 }
@@ -1095,9 +1203,13 @@ pub fn evaluate(job: &Job, params: &[f64], vehicle: &[f64]) -> Result<Evaluation
         }
         None => None,
     };
-    let lane_result = match &job.lane_change {
-        Some(s) => {
-            let r = lane_change(&plant, s, dt)?;
+    let lane_run = match (&job.lane_change, &job.steering_series) {
+        (Some(s), _) => Some(lane_change(&plant, s, dt)?),
+        (None, Some(s)) => Some(steering_series(&plant, s, dt)?),
+        (None, None) => None,
+    };
+    let lane_result = match lane_run {
+        Some(r) => {
             out.extend([
                 r.max_roll_rad,
                 r.max_lateral_acc_m_per_s2,

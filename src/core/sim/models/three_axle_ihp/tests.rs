@@ -609,3 +609,157 @@ fn every_scenario_returns_its_declared_responses() {
         assert!(sc.default_objectives.resolve(&names).is_ok());
     }
 }
+
+/// Index of the `steering-series` scenario and of its responses (the lane-change ones).
+const SERIES: usize = 3;
+const LANE: usize = 2;
+const LC_MAX_ROLL: usize = 0;
+const LC_MAX_LAT_ACC: usize = 1;
+const LC_MIN_TYRE: usize = 4;
+
+/// Runs `steering-series` unconnected at the nominal design with this curve at 60 km/h.
+fn series_evaluation(x: Vec<f64>, y: Vec<f64>) -> (Vec<f64>, LaneChangeResult) {
+    let m = ThreeAxleIhp::new();
+    let mut run = m.info.default_run(SERIES);
+    run.settings[0] = SettingValue::Choice(UNCON);
+    run.settings[2] = SettingValue::Series(Series { x, y });
+    check_run(&m.info, &run).unwrap();
+    let (r, _, lane) = evaluate(&decode(&run), &nominal_params(), &default_vehicle()).unwrap();
+    (r, lane.unwrap())
+}
+
+/// The default single lane change (unconnected, nominal design) sampled every `h_s` from 0 to
+/// its end, ending on 0 (the steer after the path ends); with `capture_steps` the curvature
+/// steps at the start and end are kept by extra points 1 µs inside the path.
+fn sampled_lane_change(h_s: f64, capture_steps: bool) -> (Vec<f64>, Vec<f64>) {
+    let m = ThreeAxleIhp::new();
+    let mut run = m.info.default_run(LANE);
+    run.settings[0] = SettingValue::Choice(UNCON);
+    let s = decode(&run).lane_change.unwrap();
+    let (v, _) = vehicle_from_slice(&default_vehicle());
+    let designs = axle_designs(&nominal_params()).unwrap();
+    let plant = Plant::new(&v, &designs, Configuration::Unconnected).unwrap();
+    let steering = lane_change_steering(&plant, &s).unwrap();
+    let end = steering.duration_s().unwrap();
+    let mut x: Vec<f64> = (0..)
+        .map(|k| k as f64 * h_s)
+        .take_while(|t| *t < end - 1e-9)
+        .collect();
+    if capture_steps {
+        let eps = 1e-6;
+        for t in [LANE_CHANGE_START_S + eps, end - eps] {
+            let i = x.partition_point(|&xi| xi < t);
+            if x[i - 1] < t && x.get(i).is_none_or(|&xi| xi > t) {
+                x.insert(i, t);
+            }
+        }
+    }
+    let mut y: Vec<f64> = x
+        .iter()
+        .map(|&t| steering.road_wheel_angle_rad(t))
+        .collect();
+    x.push(end);
+    y.push(0.0);
+    (x, y)
+}
+
+#[test]
+fn steering_series_of_the_sampled_lane_change_reproduces_the_lane_change() {
+    let reference = responses(LANE, UNCON, 1.0, 1.0, 1.0);
+    // With the steps kept, the series differs from the path steer only by linear
+    // interpolation of δ = δ_0 cos(π u (t - t_0)/X) between 10 ms samples: at most
+    // δ_0 (π u h/X)² / 8 = 4.7e-5 δ_0 (u = 16.67 m/s, X = 27 m), plus two 1 µs ramps (impulse
+    // 1e-6 δ_0 s against the half period's 0.5 δ_0 s). A peak response moves by at most the
+    // steer error times the steer-to-response gain (≲ 2 / peak response per peak steer for
+    // this non-resonant manoeuvre), and min tyre load ratio by that share of its drop from 1:
+    // 1e-4 relative bounds all of them.
+    let (x, y) = sampled_lane_change(0.01, true);
+    let (r, _) = series_evaluation(x, y);
+    for k in 0..reference.len() {
+        let scale = if k == LC_MIN_TYRE {
+            1.0 - reference[k]
+        } else {
+            reference[k]
+        };
+        let d = (r[k] - reference[k]).abs();
+        assert!(
+            d <= 1e-4 * scale,
+            "response {k}: {} vs {}",
+            r[k],
+            reference[k]
+        );
+    }
+    // Plain sampling ramps each curvature step over one interval: a missing triangle of
+    // δ_0 h/2 at the start and end, against the half period's δ_0 X/(π u): π u h/(2 X) = 1 % of
+    // the manoeuvre's steer impulse at 10 ms per step, so the roll angle (an integral of the
+    // steer) is within 2 %. The peak lateral acceleration sits on the first step (the tyre
+    // force follows the steer directly, before yaw builds up), so the ramp cuts it at first
+    // order in h: halving the interval halves its error.
+    let plain = |h: f64| {
+        let (x, y) = sampled_lane_change(h, false);
+        series_evaluation(x, y).0
+    };
+    let (r10, r5) = (plain(0.01), plain(0.005));
+    let roll = (r10[LC_MAX_ROLL] - reference[LC_MAX_ROLL]).abs();
+    assert!(
+        roll <= 0.02 * reference[LC_MAX_ROLL],
+        "max roll {} vs {}",
+        r10[LC_MAX_ROLL],
+        reference[LC_MAX_ROLL]
+    );
+    let (d10, d5) = (
+        (r10[LC_MAX_LAT_ACC] - reference[LC_MAX_LAT_ACC]).abs(),
+        (r5[LC_MAX_LAT_ACC] - reference[LC_MAX_LAT_ACC]).abs(),
+    );
+    assert!(
+        d5 <= 0.6 * d10 && d10 <= 0.05 * reference[LC_MAX_LAT_ACC],
+        "{d10} then {d5}"
+    );
+}
+
+#[test]
+fn a_zero_steering_series_keeps_the_truck_straight() {
+    let (r, lane) = series_evaluation(vec![0.0, 2.0], vec![0.0, 0.0]);
+    // No steer: the slip angles are zero and the Magic Formula (no shifts) gives no lateral
+    // force, and the vehicle is left/right symmetric, so roll comes only from round-off in
+    // summing mirror strut forces (~1e-12 of ~1e4 N loads); rest residual accelerations
+    // are < 1e-8 (the equilibrium test), so over 5 s angles and rates stay below 1e-7.
+    for (k, v) in r[..4].iter().enumerate() {
+        assert!(v.abs() < 1e-7, "response {k}: {v}");
+    }
+    assert!((r[LC_MIN_TYRE] - 1.0).abs() < 1e-7, "{}", r[LC_MIN_TYRE]);
+    // Run length: the series' end (2 s) plus the 3 s tail, at 1 ms.
+    assert_eq!(lane.roll_trace.0.len(), 5001);
+}
+
+#[test]
+fn negating_the_steering_series_mirrors_the_roll_response() {
+    let (x, y): (Vec<f64>, Vec<f64>) = DEFAULT_STEERING_TIMES_S
+        .iter()
+        .zip(&DEFAULT_STEERING_ANGLES_RAD)
+        .map(|(t, a)| (*t, 3.0 * a))
+        .unzip();
+    let neg: Vec<f64> = y.iter().map(|a| -a).collect();
+    let (r, lane) = series_evaluation(x.clone(), y);
+    let (rn, lane_n) = series_evaluation(x, neg);
+    assert!(
+        r[LC_MAX_ROLL] > 1e-3,
+        "the steer rolls the body: {}",
+        r[LC_MAX_ROLL]
+    );
+    // The vehicle, its struts' ring (FL→RR mirrors FR→RL, ML→FR mirrors MR→FL, RL→MR mirrors
+    // RR→ML) and the odd tyre law are mirror symmetric: the mirrored run is the same run with
+    // y → -y, up to round-off in sums taken in a different order (1e-9 of the peaks).
+    for k in 0..r.len() {
+        assert!(
+            (r[k] - rn[k]).abs() <= 1e-9 * r[k].abs(),
+            "response {k}: {} vs {}",
+            r[k],
+            rn[k]
+        );
+    }
+    let peak = r[LC_MAX_ROLL];
+    for (a, b) in lane.roll_trace.1.iter().zip(&lane_n.roll_trace.1) {
+        assert!((a + b).abs() <= 1e-9 * peak, "{a} vs {b}");
+    }
+}
