@@ -669,10 +669,11 @@ fn steering_series_of_the_sampled_lane_change_reproduces_the_lane_change() {
     // With the steps kept, the series differs from the path steer only by linear
     // interpolation of δ = δ_0 cos(π u (t - t_0)/X) between 10 ms samples: at most
     // δ_0 (π u h/X)² / 8 = 4.7e-5 δ_0 (u = 16.67 m/s, X = 27 m), plus two 1 µs ramps (impulse
-    // 1e-6 δ_0 s against the half period's 0.5 δ_0 s). A peak response moves by at most the
-    // steer error times the steer-to-response gain (≲ 2 / peak response per peak steer for
-    // this non-resonant manoeuvre), and min tyre load ratio by that share of its drop from 1:
-    // 1e-4 relative bounds all of them.
+    // 1e-6 δ_0 s against the half period's 0.5 δ_0 s). A peak response then moves by at most
+    // that relative steer error times the ratio of the steer-to-response gain (L1 norm of the
+    // impulse response) to the nominal peak per δ_0; for this non-resonant manoeuvre that
+    // ratio is below 2, so 1e-4 relative (2 × 4.7e-5) bounds every response (the tyre-load
+    // ratio relative to its drop from 1). Measured: at most 3.8e-5 (the roll rate).
     let (x, y) = sampled_lane_change(0.01, true);
     let (r, _) = series_evaluation(x, y);
     for k in 0..reference.len() {
