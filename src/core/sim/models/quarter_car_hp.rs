@@ -38,6 +38,7 @@ use crate::core::sim::registry::{
     Model, ModelInfo, ParamInfo, ResponseInfo, ScenarioInfo, ScenarioRun, SettingInfo, SettingKind,
     SimError, Trace, VehicleDatum, check_inputs, check_run,
 };
+use crate::core::sim::road::{RoadProfile, Side};
 use std::f64::consts::PI;
 
 /// Standard gravity.
@@ -465,6 +466,58 @@ pub fn quarter_car(
     step: RoadStep,
     initial: [f64; STATES],
 ) -> Result<StepRun, SimError> {
+    let mut run = StepRun::default();
+    let strut = quarter_car_on(
+        v,
+        d,
+        load,
+        |t| step.at(t),
+        initial,
+        v.duration_s,
+        |s| {
+            run.times_s.push(s.t_s);
+            run.sprung_speed_m_per_s.push(s.state[1]);
+            run.sprung_acceleration_m_per_s2
+                .push(s.sprung_acceleration_m_per_s2);
+            run.compression_m.push(s.state[2] - s.state[0]);
+            run.rod_force_n.push(s.rod_force_n);
+            run.unsprung_displacement_m.push(s.state[2]);
+            run.unsprung_speed_m_per_s.push(s.state[3]);
+        },
+    )?;
+    run.strut = Some(strut);
+    Ok(run)
+}
+
+/// One output sample of a quarter-car run (every `time_step_s`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Sample {
+    /// Time from the start.
+    pub t_s: f64,
+    /// z_s, ż_s, z_u, ż_u from static equilibrium.
+    pub state: [f64; STATES],
+    /// Sprung-mass vertical acceleration z̈_s.
+    pub sprung_acceleration_m_per_s2: f64,
+    /// Rod force minus its static value.
+    pub rod_force_n: f64,
+    /// Tyre force on the ground (absolute; 0 when the wheel has lifted off).
+    pub tyre_force_n: f64,
+    /// Road elevation under the tyre (from its value at t = 0).
+    pub road_m: f64,
+}
+
+/// The quarter-car integration: RK4 at `v.time_step_s` over `duration_s` from `initial`, the road
+/// elevation and its rate `(z_r, ż_r)` given by `road(t)` (relative to the static state), each
+/// output sample handed to `observe`. Returns the strut's static state.
+pub fn quarter_car_on(
+    v: &Vehicle,
+    d: &Design,
+    load: LoadCase,
+    road: impl Fn(f64) -> (f64, f64),
+    initial: [f64; STATES],
+    duration_s: f64,
+    mut observe: impl FnMut(&Sample),
+) -> Result<Strut, SimError> {
     let ms = load.sprung_mass_kg(v);
     let mu = v.unsprung_mass_kg;
     let strut = Strut::new(v, d, ms * GRAVITY_M_PER_S2)?;
@@ -472,8 +525,9 @@ pub fn quarter_car(
     let tyre_static = (ms + mu) * GRAVITY_M_PER_S2;
     let p1 = std::cell::Cell::new(strut.static_pressure_pa);
     let failed = std::cell::Cell::new(false);
-    let accel = |t: f64, y: &[f64], dy: &mut [f64]| -> f64 {
-        let (zr, zr_dot) = step.at(t);
+    // Returns (rod force minus static, tyre force, road elevation).
+    let accel = |t: f64, y: &[f64], dy: &mut [f64]| -> (f64, f64, f64) {
+        let (zr, zr_dot) = road(t);
         let x = y[2] - y[0];
         let xd = y[3] - y[1];
         let f = match strut.rod_force_n(x, xd, p1.get()) {
@@ -494,17 +548,13 @@ pub fn quarter_car(
         dy[1] = (f - f0) / ms;
         dy[2] = y[3];
         dy[3] = (-f + tyre - mu * GRAVITY_M_PER_S2) / mu;
-        f - f0
+        (f - f0, tyre, zr)
     };
     let rhs = |t: f64, y: &[f64], dy: &mut [f64]| {
         accel(t, y, dy);
     };
     let dt = v.time_step_s;
-    let steps = (v.duration_s / dt).round() as usize;
-    let mut run = StepRun {
-        strut: Some(strut),
-        ..StepRun::default()
-    };
+    let steps = (duration_s / dt).round() as usize;
     let mut y = initial;
     let mut dy = [0.0; STATES];
     let mut k = rk4_scratch(STATES);
@@ -513,19 +563,20 @@ pub fn quarter_car(
         if y.iter().any(|s| !s.is_finite()) || failed.get() {
             return Err(SimError::Diverged { t_s: t });
         }
-        let f = accel(t, &y, &mut dy);
-        run.times_s.push(t);
-        run.sprung_speed_m_per_s.push(y[1]);
-        run.sprung_acceleration_m_per_s2.push(dy[1]);
-        run.compression_m.push(y[2] - y[0]);
-        run.rod_force_n.push(f);
-        run.unsprung_displacement_m.push(y[2]);
-        run.unsprung_speed_m_per_s.push(y[3]);
+        let (f, tyre, zr) = accel(t, &y, &mut dy);
+        observe(&Sample {
+            t_s: t,
+            state: y,
+            sprung_acceleration_m_per_s2: dy[1],
+            rod_force_n: f,
+            tyre_force_n: tyre,
+            road_m: zr,
+        });
         if i < steps {
             rk4_step(&rhs, t, dt, &mut y, &mut k);
         }
     }
-    Ok(run)
+    Ok(strut)
 }
 
 /// Step-run metrics: setting time, peak |z̈_s|, Wk-weighted rms of z̈_s.
@@ -549,6 +600,197 @@ pub fn step_metrics(run: &StepRun, dt_s: f64) -> Result<[f64; 3], SimError> {
 fn acceleration_rms(a: &[f64], dt_s: f64) -> Result<f64, SimError> {
     let w = crate::core::sim::iso2631::weighted(crate::core::sim::iso2631::Weighting::Wk, a, dt_s)?;
     Ok(crate::core::sim::signal::rms_time(&w, dt_s))
+}
+
+/// Default `road-profile` curve, distances: 5 m flat, a 2 m half-cosine bump sampled every
+/// 0.1 m, flat to 10 m.
+pub static DEFAULT_PROFILE_X_M: [f64; 23] = [
+    0.0, 5.0, 5.1, 5.2, 5.3, 5.4, 5.5, 5.6, 5.7, 5.8, 5.9, 6.0, 6.1, 6.2, 6.3, 6.4, 6.5, 6.6, 6.7,
+    6.8, 6.9, 7.0, 10.0,
+];
+/// Default `road-profile` curve, heights: h (1 - cos(2π (x - 5 m)/2 m))/2 with h = 0.1 m on the
+/// bump (rounded to the µm), a haul-road bump or spilled-rock ridge.
+pub static DEFAULT_PROFILE_Z_M: [f64; 23] = [
+    0.0, 0.0, 0.002447, 0.009549, 0.020611, 0.034549, 0.05, 0.065451, 0.079389, 0.090451, 0.097553,
+    0.1, 0.097553, 0.090451, 0.079389, 0.065451, 0.05, 0.034549, 0.020611, 0.009549, 0.002447, 0.0,
+    0.0,
+];
+/// Default driving speed over the profile (a loaded haul truck on a bench road: 18 km/h).
+pub const DEFAULT_SPEED_M_PER_S: f64 = 5.0;
+/// Default time simulated after the tyre leaves the profile's last point: the full-load body
+/// mode (1.4 Hz) rings down within the paper's largest setting time, 4.3 s.
+pub const DEFAULT_TAIL_S: f64 = 5.0;
+/// Most output steps of a `road-profile` run (an hour at 1 ms): the run keeps the acceleration
+/// and tyre-force histories (8 bytes a step each) for the ISO 2631 filter and the rms.
+pub const MAX_PROFILE_STEPS: usize = 3_600_000;
+
+/// A drive at constant speed over a road profile given by the user (`road-profile`).
+///
+/// The tyre starts on the profile's first point at t = 0, with the truck at rest in static
+/// equilibrium there; z_r(t) = P(x_0 + v t) - P(x_0), P the piecewise-linear profile
+/// ([`RoadProfile::Table`], held flat beyond its last point), and the tyre damper's road rate
+/// ż_r = P'(x_0 + v t) · v, the derivative of the linear interpolation (piecewise constant,
+/// the slope of the segment ahead at a node), so ∫ ż_r dt = z_r exactly. The elevation offset
+/// P(x_0) changes nothing: the equations see z_r only through z_r - z_u.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ProfileDrive {
+    road: RoadProfile,
+    start_m: f64,
+    end_m: f64,
+    start_elevation_m: f64,
+    speed_m_per_s: f64,
+    tail_s: f64,
+}
+
+impl ProfileDrive {
+    /// The drive over the curve (`x_m` strictly increasing, checked) at `speed_m_per_s` (> 0),
+    /// simulated until `tail_s` (≥ 0) after the last point.
+    pub fn new(
+        x_m: &[f64],
+        z_m: &[f64],
+        speed_m_per_s: f64,
+        tail_s: f64,
+    ) -> Result<Self, SimError> {
+        let road = RoadProfile::table(x_m.to_vec(), z_m.to_vec())?;
+        if !(speed_m_per_s.is_finite() && speed_m_per_s > 0.0) {
+            return Err(SimError::OutOfRange {
+                name: "speed_m_per_s".into(),
+                value: speed_m_per_s,
+                min: f64::MIN_POSITIVE,
+                max: f64::MAX,
+            });
+        }
+        if !(tail_s.is_finite() && tail_s >= 0.0) {
+            return Err(SimError::OutOfRange {
+                name: "settling_tail_s".into(),
+                value: tail_s,
+                min: 0.0,
+                max: f64::MAX,
+            });
+        }
+        Ok(Self {
+            road,
+            start_m: x_m[0],
+            end_m: x_m[x_m.len() - 1],
+            start_elevation_m: z_m[0],
+            speed_m_per_s,
+            tail_s,
+        })
+    }
+
+    /// Simulated time: the profile's length covered at the speed, plus the tail.
+    pub fn duration_s(&self) -> f64 {
+        (self.end_m - self.start_m) / self.speed_m_per_s + self.tail_s
+    }
+
+    /// Road elevation (from the first point's) and its rate under the tyre at `t_s`.
+    pub fn at(&self, t_s: f64) -> (f64, f64) {
+        let x = self.start_m + self.speed_m_per_s * t_s;
+        (
+            self.road.elevation_m(Side::Left, x) - self.start_elevation_m,
+            self.road
+                .velocity_m_per_s(Side::Left, x, self.speed_m_per_s),
+        )
+    }
+}
+
+/// A `road-profile` run: the histories its responses need and the extremes of the rest.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ProfileRun {
+    /// Sprung vertical acceleration on the output grid `k·time_step_s`.
+    pub sprung_acceleration_m_per_s2: Vec<f64>,
+    /// Tyre force minus its static value (m_s + m_u) g.
+    pub dynamic_tyre_force_n: Vec<f64>,
+    /// Smallest and largest strut compression from static.
+    pub compression_range_m: (f64, f64),
+    /// Smallest and largest rod force relative to static.
+    pub rod_force_range_n: (f64, f64),
+    /// Smallest and largest tyre force (absolute).
+    pub tyre_force_range_n: (f64, f64),
+    /// The strut's static state.
+    pub strut: Strut,
+}
+
+/// The quarter car driven over `drive` from rest at static equilibrium.
+pub fn road_profile(
+    v: &Vehicle,
+    d: &Design,
+    load: LoadCase,
+    drive: &ProfileDrive,
+) -> Result<ProfileRun, SimError> {
+    let duration_s = drive.duration_s();
+    let steps = duration_s / v.time_step_s;
+    if steps > MAX_PROFILE_STEPS as f64 {
+        return Err(SimError::InvalidSettings {
+            name: "road_profile".into(),
+            reason: format!(
+                "covering the profile at {} m/s plus the {} s tail takes {duration_s} s, {steps:.0} \
+                 steps of {} s; at most {MAX_PROFILE_STEPS}: raise the speed or shorten the \
+                 profile or the tail",
+                drive.speed_m_per_s, drive.tail_s, v.time_step_s
+            ),
+        });
+    }
+    let tyre_static = (load.sprung_mass_kg(v) + v.unsprung_mass_kg) * GRAVITY_M_PER_S2;
+    let n = steps.round() as usize + 1;
+    let mut accel = Vec::with_capacity(n);
+    let mut tyre = Vec::with_capacity(n);
+    let widen = |r: &mut (f64, f64), x: f64| *r = (r.0.min(x), r.1.max(x));
+    let empty = (f64::INFINITY, f64::NEG_INFINITY);
+    let (mut compression, mut rod, mut tyre_range) = (empty, empty, empty);
+    let strut = quarter_car_on(
+        v,
+        d,
+        load,
+        |t| drive.at(t),
+        [0.0; STATES],
+        duration_s,
+        |s| {
+            accel.push(s.sprung_acceleration_m_per_s2);
+            tyre.push(s.tyre_force_n - tyre_static);
+            widen(&mut compression, s.state[2] - s.state[0]);
+            widen(&mut rod, s.rod_force_n);
+            widen(&mut tyre_range, s.tyre_force_n);
+        },
+    )?;
+    Ok(ProfileRun {
+        sprung_acceleration_m_per_s2: accel,
+        dynamic_tyre_force_n: tyre,
+        compression_range_m: compression,
+        rod_force_range_n: rod,
+        tyre_force_range_n: tyre_range,
+        strut,
+    })
+}
+
+/// The `road-profile` responses, in the scenario's order.
+pub fn road_profile_responses(
+    v: &Vehicle,
+    d: &Design,
+    load: LoadCase,
+    drive: &ProfileDrive,
+) -> Result<Vec<f64>, SimError> {
+    let r = road_profile(v, d, load, drive)?;
+    let dt = v.time_step_s;
+    let peak = r
+        .sprung_acceleration_m_per_s2
+        .iter()
+        .fold(0.0f64, |m, a| m.max(a.abs()));
+    let weighted = acceleration_rms(&r.sprung_acceleration_m_per_s2, dt)?;
+    let (x_min, x_max) = r.compression_range_m;
+    let x_s = r.strut.static_compression_m;
+    Ok(vec![
+        peak,
+        weighted,
+        x_max.max(-x_min),
+        x_s + x_max,
+        x_s + x_min,
+        r.rod_force_range_n.1,
+        r.rod_force_range_n.0,
+        r.tyre_force_range_n.1,
+        r.tyre_force_range_n.0,
+        crate::core::sim::signal::rms_time(&r.dynamic_tyre_force_n, dt),
+    ])
 }
 
 /// The Table 3 weight pairs (B on setting time, C on peak acceleration).
@@ -994,7 +1236,7 @@ impl QuarterCarHp {
                                 default: 0,
                             },
                         },
-                        load_setting,
+                        load_setting.clone(),
                     ],
                     responses: vec![
                         r(
@@ -1016,6 +1258,106 @@ impl QuarterCarHp {
                     default_objectives: Objectives {
                         handling: vec![t("dissipated_energy_per_cycle_j", 1.0, Sense::Maximize)],
                         comfort: vec![t("max_rod_force_n", 1.0, Sense::Minimize)],
+                    },
+                },
+                ScenarioInfo {
+                    name: "road-profile",
+                    description: "quarter car at static equilibrium driven at a constant speed over a road profile given by the user (distance, height; linear between points, flat after the last); peak and Wk-weighted rms acceleration, strut travel, rod and tyre forces",
+                    settings: vec![
+                        load_setting,
+                        SettingInfo {
+                            name: "speed_m_per_s",
+                            unit: "m/s",
+                            description: "driving speed over the profile (default 5 m/s, 18 km/h)",
+                            kind: SettingKind::Number {
+                                default: DEFAULT_SPEED_M_PER_S,
+                                min_allowed: 1.0,
+                                max_allowed: 20.0,
+                            },
+                        },
+                        SettingInfo {
+                            name: "road_profile",
+                            unit: "m",
+                            description: "road height against distance under the tyre, linear between points; the tyre starts on the first point at rest, heights count from the first one (default: 5 m flat, a 0.1 m high 2 m long half-cosine bump sampled every 0.1 m, flat to 10 m)",
+                            kind: SettingKind::Series {
+                                x: ("distance", "m"),
+                                y: ("height", "m"),
+                                x_allowed: (0.0, 10_000.0),
+                                y_allowed: (-1.0, 1.0),
+                                max_points: 20_000,
+                                default: (&DEFAULT_PROFILE_X_M, &DEFAULT_PROFILE_Z_M),
+                            },
+                        },
+                        SettingInfo {
+                            name: "settling_tail_s",
+                            unit: "s",
+                            description: "time simulated after the tyre passes the profile's last point (run length = profile length / speed + this)",
+                            kind: SettingKind::Number {
+                                default: DEFAULT_TAIL_S,
+                                min_allowed: 0.0,
+                                max_allowed: 60.0,
+                            },
+                        },
+                    ],
+                    responses: vec![
+                        r(
+                            "peak_vertical_acceleration_m_per_s2",
+                            "m/s^2",
+                            "peak |sprung vertical acceleration| over the run",
+                        ),
+                        r(
+                            "weighted_rms_vertical_acceleration_m_per_s2",
+                            "m/s^2",
+                            "ISO 2631-1 Wk-weighted rms of the sprung acceleration over the whole run (profile time plus tail)",
+                        ),
+                        r(
+                            "max_suspension_travel_m",
+                            "m",
+                            "largest strut travel from the static position, compression or extension",
+                        ),
+                        r(
+                            "max_strut_compression_m",
+                            "m",
+                            "largest strut compression from full extension (stroke 0.8 m)",
+                        ),
+                        r(
+                            "min_strut_compression_m",
+                            "m",
+                            "smallest strut compression from full extension (below 0: on the extension stop)",
+                        ),
+                        r(
+                            "max_rod_force_n",
+                            "N",
+                            "largest rod force relative to the static force",
+                        ),
+                        r(
+                            "min_rod_force_n",
+                            "N",
+                            "smallest rod force relative to the static force",
+                        ),
+                        r(
+                            "max_tyre_force_n",
+                            "N",
+                            "largest tyre force on the ground (static: (m_s + m_u) g)",
+                        ),
+                        r(
+                            "min_tyre_force_n",
+                            "N",
+                            "smallest tyre force on the ground (0: the wheel lifted off)",
+                        ),
+                        r(
+                            "rms_dynamic_tyre_force_n",
+                            "N",
+                            "rms over the run of the tyre force minus its static value (road holding)",
+                        ),
+                    ],
+                    default_objectives: Objectives {
+                        handling: vec![t("rms_dynamic_tyre_force_n", 1.0, Sense::Minimize)],
+                        comfort: vec![t(
+                            "weighted_rms_vertical_acceleration_m_per_s2",
+                            1.0,
+                            Sense::Minimize,
+                        )],
                     },
                 },
             ],
@@ -1086,6 +1428,22 @@ fn step_of(run: &ScenarioRun) -> RoadStep {
     }
 }
 
+/// The drive of a `road-profile` run's settings (load, speed, profile, tail).
+fn drive_of(run: &ScenarioRun) -> Result<ProfileDrive, SimError> {
+    let profile = run.settings[2]
+        .series()
+        .ok_or_else(|| SimError::InvalidSettings {
+            name: "road_profile".into(),
+            reason: "a curve {\"x\": [...], \"y\": [...]} is needed".into(),
+        })?;
+    ProfileDrive::new(
+        &profile.x,
+        &profile.y,
+        run.settings[1].number(),
+        run.settings[3].number(),
+    )
+}
+
 fn load_case(index: usize) -> LoadCase {
     if index == 0 {
         LoadCase::NoLoad
@@ -1147,10 +1505,13 @@ impl Model for QuarterCarHp {
         let (v, d) = self.inputs(run, params, vehicle)?;
         match run.scenario {
             0 => road_step_responses(&v, &d, load_case(run.settings[0].choice()), step_of(run)),
-            _ => {
+            1 => {
                 let (a, f) = TABLE2_SIGNALS[run.settings[0].choice()];
                 let (x, force) = bench_loop(&v, &d, load_case(run.settings[1].choice()), a, f, 2)?;
                 Ok(loop_metrics(&x, &force).to_vec())
+            }
+            _ => {
+                road_profile_responses(&v, &d, load_case(run.settings[0].choice()), &drive_of(run)?)
             }
         }
     }
@@ -1179,6 +1540,30 @@ impl Model for QuarterCarHp {
                         y_label: "sprung vertical acceleration [m/s^2]".into(),
                         x: r.times_s,
                         y: r.sprung_acceleration_m_per_s2,
+                    },
+                ])
+            }
+            2 => {
+                let drive = drive_of(run)?;
+                let r = road_profile(&v, &d, load_case(run.settings[0].choice()), &drive)?;
+                let times_s: Vec<f64> = (0..r.sprung_acceleration_m_per_s2.len())
+                    .map(|i| i as f64 * v.time_step_s)
+                    .collect();
+                let road_m = times_s.iter().map(|&t| drive.at(t).0).collect();
+                Ok(vec![
+                    Trace {
+                        name: "sprung_acceleration".into(),
+                        x_label: "time [s]".into(),
+                        y_label: "sprung vertical acceleration [m/s^2]".into(),
+                        x: times_s.clone(),
+                        y: r.sprung_acceleration_m_per_s2,
+                    },
+                    Trace {
+                        name: "road_elevation".into(),
+                        x_label: "time [s]".into(),
+                        y_label: "road height under the tyre, from the first point [m]".into(),
+                        x: times_s,
+                        y: road_m,
                     },
                 ])
             }
@@ -1770,5 +2155,184 @@ mod tests {
             ..step
         };
         assert_eq!(ideal.at(0.0), (0.02, 0.0));
+    }
+}
+
+#[cfg(test)]
+mod road_profile_tests {
+    use super::*;
+
+    fn default_drive(speed_m_per_s: f64) -> ProfileDrive {
+        ProfileDrive::new(
+            &DEFAULT_PROFILE_X_M,
+            &DEFAULT_PROFILE_Z_M,
+            speed_m_per_s,
+            DEFAULT_TAIL_S,
+        )
+        .unwrap()
+    }
+
+    fn responses(load: LoadCase, drive: &ProfileDrive) -> Vec<f64> {
+        road_profile_responses(&PAPER_VEHICLE, &PAPER_DESIGN, load, drive).unwrap()
+    }
+
+    #[test]
+    fn a_flat_profile_leaves_the_truck_at_rest() {
+        // Flat at 0.3 m: the offset from zero must not matter (heights count from the first point).
+        let drive = ProfileDrive::new(&[0.0, 40.0], &[0.3, 0.3], 8.0, 2.0).unwrap();
+        for load in [LoadCase::NoLoad, LoadCase::FullLoad] {
+            let r = responses(load, &drive);
+            let static_tyre = (load.sprung_mass_kg(&PAPER_VEHICLE)
+                + PAPER_VEHICLE.unsprung_mass_kg)
+                * GRAVITY_M_PER_S2;
+            // As a_quarter_car_left_at_static_equilibrium_stays_there: Newton balances the
+            // forces to ~1e-12 of the load, so accelerations stay below 1e-8 m/s², forces
+            // (loads of 5e4-1e5 N) within 1e-4 N.
+            assert!(r[0] < 1e-8 && r[1] < 1e-8, "{r:?}");
+            assert!(r[2] < 1e-9, "travel {}", r[2]);
+            assert!(r[5].abs() < 1e-4 && r[6].abs() < 1e-4, "rod {r:?}");
+            assert!((r[7] - static_tyre).abs() < 1e-4 && (r[8] - static_tyre).abs() < 1e-4);
+            assert!(r[9] < 1e-4, "tyre rms {}", r[9]);
+        }
+    }
+
+    #[test]
+    fn a_finely_sampled_half_cosine_ramp_reproduces_the_road_step() {
+        // road-step with rise τ: z_r = h (1 - cos(π t/τ))/2. The same rise as a profile at speed
+        // v over L = v τ, sampled at n segments, then flat; tail 10 s - τ so both runs last the
+        // road-step's 10 s on the same 1 ms grid.
+        let (h, tau, speed, n) = (0.02, 0.1, 5.0, 200);
+        let length = speed * tau;
+        let x: Vec<f64> = (0..=n).map(|i| length * i as f64 / n as f64).collect();
+        let z: Vec<f64> = x
+            .iter()
+            .map(|&x| 0.5 * h * (1.0 - (PI * x / length).cos()))
+            .collect();
+        let drive = ProfileDrive::new(&x, &z, speed, PAPER_VEHICLE.duration_s - tau).unwrap();
+        let step = RoadStep {
+            height_m: h,
+            rise_time_s: tau,
+        };
+        // The chords miss the height by at most h π²/(16 n²) (3e-7 m) and the rate by at most
+        // π/(2n) = 0.8 % of its peak, with zero mean over each 0.5 ms segment: the sprung mass
+        // sees far less. Tolerance 0.5 % (measured: 0.03-0.075 %).
+        let tol = 5e-3;
+        for load in [LoadCase::NoLoad, LoadCase::FullLoad] {
+            let a = road_step(&PAPER_VEHICLE, &PAPER_DESIGN, load, step).unwrap();
+            let b = road_profile(&PAPER_VEHICLE, &PAPER_DESIGN, load, &drive).unwrap();
+            let (qa, qb) = (
+                &a.sprung_acceleration_m_per_s2,
+                &b.sprung_acceleration_m_per_s2,
+            );
+            assert_eq!(qa.len(), qb.len());
+            let [_, peak, rms] = step_metrics(&a, PAPER_VEHICLE.time_step_s).unwrap();
+            let diff = qa
+                .iter()
+                .zip(qb)
+                .fold(0.0f64, |m, (p, q)| m.max((p - q).abs()));
+            assert!(diff < tol * peak, "{load:?}: {diff} of {peak}");
+            let r = responses(load, &drive);
+            assert!((r[0] / peak - 1.0).abs() < tol, "{} vs {peak}", r[0]);
+            assert!((r[1] / rms - 1.0).abs() < tol, "{} vs {rms}", r[1]);
+            let travel = a.compression_m.iter().fold(0.0f64, |m, &x| m.max(x.abs()));
+            assert!((r[2] / travel - 1.0).abs() < tol, "{} vs {travel}", r[2]);
+        }
+    }
+
+    #[test]
+    fn inserting_midpoints_in_the_profile_changes_nothing_but_rounding() {
+        // The same piecewise-linear road with every segment split in two: z_r and its rate
+        // agree to rounding (the midpoint's slope is its segment's), measured within 4e-14.
+        let (x, z) = (DEFAULT_PROFILE_X_M.to_vec(), DEFAULT_PROFILE_Z_M.to_vec());
+        let mut xm = vec![x[0]];
+        let mut zm = vec![z[0]];
+        for i in 1..x.len() {
+            xm.push(0.5 * (x[i - 1] + x[i]));
+            zm.push(0.5 * (z[i - 1] + z[i]));
+            xm.push(x[i]);
+            zm.push(z[i]);
+        }
+        let fine = ProfileDrive::new(&xm, &zm, DEFAULT_SPEED_M_PER_S, DEFAULT_TAIL_S).unwrap();
+        for load in [LoadCase::NoLoad, LoadCase::FullLoad] {
+            let a = responses(load, &default_drive(DEFAULT_SPEED_M_PER_S));
+            let b = responses(load, &fine);
+            for (k, (p, q)) in a.iter().zip(&b).enumerate() {
+                assert!(
+                    (p - q).abs() <= 1e-12 * q.abs().max(1.0),
+                    "{load:?} response {k}: {p} vs {q}"
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn a_faster_pass_over_the_bump_peaks_higher() {
+        // Measured peaks (m/s²) at 2.5 / 5 / 10 m/s: no load 4.59 / 10.6 / 12.0, full load
+        // 5.65 / 9.97 / 10.1. From 5 m/s the wheel leaves the ground on the bump's far side
+        // (min tyre force 0), which flattens the growth.
+        for load in [LoadCase::NoLoad, LoadCase::FullLoad] {
+            let r: Vec<Vec<f64>> = [2.5, 5.0, 10.0]
+                .iter()
+                .map(|&v| responses(load, &default_drive(v)))
+                .collect();
+            assert!(
+                r[1][0] > 1.5 * r[0][0],
+                "{load:?}: {} then {}",
+                r[0][0],
+                r[1][0]
+            );
+            assert!(r[2][0] > r[1][0], "{load:?}: {} then {}", r[1][0], r[2][0]);
+            assert!(
+                r[0][8] > 0.0 && r[1][8] == 0.0,
+                "{load:?}: contact {:?}",
+                [r[0][8], r[1][8]]
+            );
+            // The comfort measure grows with speed too.
+            assert!(r[0][1] < r[1][1] && r[1][1] < r[2][1]);
+        }
+    }
+
+    #[test]
+    fn the_drive_covers_the_profile_then_the_tail_and_refuses_an_endless_run() {
+        let d = default_drive(5.0);
+        assert!((d.duration_s() - (10.0 / 5.0 + DEFAULT_TAIL_S)).abs() < 1e-12);
+        // At x = 6 m (t = 1.2 s) the tyre is on the bump's top node; the rate is the slope of
+        // the segment ahead (falling 0.002447 m over 0.1 m) times the speed.
+        let (z, zd) = d.at(1.2);
+        assert!((z - 0.1).abs() < 1e-12 && (zd - (0.097553 - 0.1) / 0.1 * 5.0).abs() < 1e-9);
+        assert_eq!(d.at(100.0), (0.0, 0.0));
+        let long = ProfileDrive::new(&[0.0, 10_000.0], &[0.0, 0.0], 1.0, 60.0).unwrap();
+        assert!(matches!(
+            road_profile(&PAPER_VEHICLE, &PAPER_DESIGN, LoadCase::NoLoad, &long),
+            Err(SimError::InvalidSettings { ref name, .. }) if name == "road_profile"
+        ));
+        assert!(ProfileDrive::new(&[0.0, 1.0], &[0.0, 0.0], 0.0, 1.0).is_err());
+        assert!(ProfileDrive::new(&[1.0, 1.0], &[0.0, 0.0], 5.0, 1.0).is_err());
+    }
+
+    #[test]
+    fn the_model_reads_the_profile_setting() {
+        let m = QuarterCarHp::new();
+        let info = m.info();
+        let (index, _) = info.scenario("road-profile").unwrap();
+        assert_eq!(index, 2, "road-profile comes after the existing scenarios");
+        let veh: Vec<f64> = info.vehicle.iter().map(|d| d.default).collect();
+        let nominal: Vec<f64> = info.parameters.iter().map(|p| p.nominal).collect();
+        let mut run = info.default_run(index);
+        assert_eq!(
+            m.simulate(&run, &nominal, &veh).unwrap(),
+            responses(LoadCase::NoLoad, &default_drive(DEFAULT_SPEED_M_PER_S))
+        );
+        run.settings[2] =
+            crate::core::sim::registry::SettingValue::Series(crate::core::sim::registry::Series {
+                x: vec![0.0, 30.0],
+                y: vec![0.0, 0.0],
+            });
+        let flat = m.simulate(&run, &nominal, &veh).unwrap();
+        assert!(flat[0] < 1e-8);
+        let traces = m.traces(&run, &nominal, &veh).unwrap();
+        assert_eq!(traces[0].name, "sprung_acceleration");
+        // 30 m at 5 m/s plus the 5 s tail at 1 ms.
+        assert_eq!(traces[0].x.len(), 11_001);
     }
 }
