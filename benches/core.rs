@@ -349,7 +349,8 @@ fn bench_integrators(c: &mut Criterion) {
 }
 
 /// One evaluation of each `quarter-car-hp` scenario at its default settings (the road step
-/// includes the five reference runs of eq. 17's normalisation).
+/// includes the five reference runs of eq. 17's normalisation; road-profile is one 7 s run over
+/// the default bump at 5 m/s).
 fn bench_quarter_car_hp(c: &mut Criterion) {
     let model = find_model("quarter-car-hp").unwrap();
     let info = model.info();

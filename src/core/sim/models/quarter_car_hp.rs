@@ -1,5 +1,8 @@
 //! `quarter-car-hp`: the single-chamber hydro-pneumatic strut of a 90 t mining truck (paper 004)
-//! on a quarter-car, and the same strut on the paper's displacement test bench.
+//! on a quarter-car, and the same strut on the paper's displacement test bench. Scenarios:
+//! `road-step` (the paper's), `sine-displacement` (its bench) and `road-profile` (not in the
+//! paper: the quarter car at a constant speed over a road profile given by the user,
+//! z_r(t) = P(x_0 + v t) − P(x_0) with P linear between the points, see [`ProfileDrive`]).
 //!
 //! Strut (x = compression from the static position, ẋ > 0 compressing; pressures absolute):
 //!
