@@ -642,3 +642,78 @@ async fn one_simulation_through_http_equals_the_library_call_and_bad_inputs_name
     assert_eq!(s, 404);
     app.stop().await;
 }
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_road_profile_of_the_users_own_runs_through_http_and_a_bad_point_is_named() {
+    let (app, _dir) = spawn_app().await;
+    let (_, model) = app.get("/v1/models/quarter-car-hp").await;
+    let scenario = model["scenarios"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|s| s["name"] == "road-profile")
+        .expect("listed")
+        .clone();
+    let setting = scenario["settings"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|s| s["kind"] == "series")
+        .expect("a series setting")
+        .clone();
+    assert_eq!(setting["x"]["unit"], "m", "{setting}");
+    assert_eq!(setting["y"]["unit"], "m", "{setting}");
+    let name = setting["name"].as_str().unwrap().to_string();
+    let run = |profile: Value, speed: f64| {
+        serde_json::json!({"scenario": "road-profile",
+            "scenario_settings": {name.clone(): profile, "speed_m_per_s": speed}})
+    };
+    let peak = |v: &Value| {
+        v["responses"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|r| r["name"] == "peak_vertical_acceleration_m_per_s2")
+            .unwrap()["value"]
+            .as_f64()
+            .unwrap()
+    };
+    // A level road at any height leaves the truck at rest on its static equilibrium.
+    let (s, flat) = app
+        .post_json(
+            "/v1/models/quarter-car-hp/simulate",
+            &run(serde_json::json!({"x": [0, 50], "y": [0.2, 0.2]}), 5.0),
+        )
+        .await;
+    assert_eq!(s, 200, "{flat}");
+    assert!(peak(&flat) < 1e-8, "{flat}");
+    // A 40 mm ramp over 2 m, taken faster, shakes the body harder (the ramp's rate grows).
+    let ramp = serde_json::json!({"x": [0, 5, 7, 30], "y": [0, 0, 0.04, 0.04]});
+    let (_, slow) = app
+        .post_json(
+            "/v1/models/quarter-car-hp/simulate",
+            &run(ramp.clone(), 2.0),
+        )
+        .await;
+    let (_, fast) = app
+        .post_json("/v1/models/quarter-car-hp/simulate", &run(ramp, 8.0))
+        .await;
+    assert!(
+        peak(&fast) > peak(&slow) && peak(&slow) > 0.0,
+        "{slow} {fast}"
+    );
+    // The bad point is named, with the units.
+    let (s, p) = app
+        .post_json(
+            "/v1/models/quarter-car-hp/simulate",
+            &run(serde_json::json!({"x": [0, 5, 4], "y": [0, 0, 0]}), 5.0),
+        )
+        .await;
+    assert_eq!(s, 422, "{p}");
+    assert_eq!(p["field"], format!("scenario_settings.{name}.x[2]"), "{p}");
+    assert!(
+        p["detail"].as_str().unwrap().contains("distance in m"),
+        "{p}"
+    );
+    app.stop().await;
+}
