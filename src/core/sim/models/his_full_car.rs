@@ -2338,6 +2338,21 @@ mod tests {
         }
     }
 
+    /// Every response of `a` within `tol` of `b`'s, relative to `b` (floored at 1e-6 for the
+    /// responses that are zero by symmetry).
+    fn assert_responses_close(a: &[f64], b: &[f64], tol: f64, what: &str) {
+        assert_eq!(a.len(), b.len());
+        for k in 0..a.len() {
+            let scale = b[k].abs().max(1e-6);
+            assert!(
+                (a[k] - b[k]).abs() / scale < tol,
+                "{what}: response {k}: {} vs {}",
+                a[k],
+                b[k]
+            );
+        }
+    }
+
     #[test]
     fn tightening_the_tolerance_leaves_the_step_responses_converged() {
         // The default method (DP54 at rtol 1e-6) against DP54 at 1e-9 and the stiff method at
@@ -2360,15 +2375,7 @@ mod tests {
             },
         ] {
             let fine = step_responses_with(&c, &m, 0.1, 4.0).unwrap();
-            for k in 0..base.len() {
-                let scale = fine[k].abs().max(1e-6);
-                assert!(
-                    (base[k] - fine[k]).abs() / scale < 2e-3,
-                    "{m:?} response {k}: {} vs {}",
-                    base[k],
-                    fine[k]
-                );
-            }
+            assert_responses_close(&base, &fine, 2e-3, &format!("{m:?}"));
         }
     }
 
@@ -2438,15 +2445,7 @@ mod tests {
             assert_eq!(c.compressible(), compressible);
             assert_eq!(matches!(c.method(), Method::Stiff { .. }), compressible);
             let a = step_responses(&c, 0.1, 4.0).unwrap();
-            for k in 0..a.len() {
-                let scale = rigid[k].abs().max(1e-6);
-                assert!(
-                    (a[k] - rigid[k]).abs() / scale < 1e-3,
-                    "{volume}: response {k}: {} vs {}",
-                    a[k],
-                    rigid[k]
-                );
-            }
+            assert_responses_close(&a, &rigid, 1e-3, &format!("{volume}"));
         }
     }
 
@@ -2469,15 +2468,7 @@ mod tests {
         let rigid = rigid_car(design, Configuration::His, 1e6);
         let a = step_responses(&stiff_oil, 0.1, 4.0).unwrap();
         let b = step_responses(&rigid, 0.1, 4.0).unwrap();
-        for k in 0..a.len() {
-            let scale = b[k].abs().max(1e-6);
-            assert!(
-                (a[k] - b[k]).abs() / scale < 1e-3,
-                "response {k}: {} vs {}",
-                a[k],
-                b[k]
-            );
-        }
+        assert_responses_close(&a, &b, 1e-3, "beta 1e12");
     }
 
     #[test]
