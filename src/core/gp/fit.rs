@@ -1413,23 +1413,29 @@ mod tests {
         }
     }
 
-    #[test]
-    fn mean_gradient_matches_central_differences() {
-        let (x, y) = data(15, 4);
-        for (kernel, mean) in KERNELS
+    /// A fit with default settings for every kernel and mean function.
+    fn fitted_for_each_kernel_and_mean(
+        x: &[Vec<f64>],
+        y: &[f64],
+    ) -> Vec<(Kernel, MeanFunction, Gp)> {
+        KERNELS
             .into_iter()
             .flat_map(|k| MEANS.into_iter().map(move |m| (k, m)))
-        {
-            let gp = Gp::fit(
-                &x,
-                &y,
-                &GpSettings {
+            .map(|(kernel, mean)| {
+                let settings = GpSettings {
                     kernel,
                     mean,
                     ..GpSettings::default()
-                },
-            )
-            .unwrap();
+                };
+                (kernel, mean, Gp::fit(x, y, &settings).unwrap())
+            })
+            .collect()
+    }
+
+    #[test]
+    fn mean_gradient_matches_central_differences() {
+        let (x, y) = data(15, 4);
+        for (kernel, mean, gp) in fitted_for_each_kernel_and_mean(&x, &y) {
             let p = [0.3, 0.6, 0.45];
             let (_, g) = gp.mean_and_gradient(&p);
             for k in 0..3 {
@@ -1456,20 +1462,7 @@ mod tests {
         // that below 1e-9 of the slope, and their O(h²) truncation near 1e-8: 1e-4 relative
         // tolerance, far below what a wrong term would give.
         let (x, y) = data(15, 4);
-        for (kernel, mean) in KERNELS
-            .into_iter()
-            .flat_map(|k| MEANS.into_iter().map(move |m| (k, m)))
-        {
-            let gp = Gp::fit(
-                &x,
-                &y,
-                &GpSettings {
-                    kernel,
-                    mean,
-                    ..GpSettings::default()
-                },
-            )
-            .unwrap();
+        for (kernel, mean, gp) in fitted_for_each_kernel_and_mean(&x, &y) {
             for p in [[0.3, 0.6, 0.45], [0.05, 0.9, 0.7]] {
                 let (sd, g) = gp.sd_and_gradient(&p);
                 let want = gp.predict(&p).sd;
