@@ -507,10 +507,9 @@ fn run_job(
 ) -> anyhow::Result<()> {
     let mut config = Config::with("", PathBuf::new());
     if let Some(file) = config_file {
-        config.apply_file(crate::config::load_file(file)?, &|id| {
-            id == "workers" && workers.is_some()
-        });
+        config.apply_file(crate::config::load_file(file)?, &|_| false);
     }
+    // The flag wins over the file.
     if workers.is_some() {
         config.workers = workers;
     }

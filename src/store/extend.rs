@@ -97,11 +97,8 @@ impl Db {
         if let Some(max) = new.max_unfinished
             && !new.external
         {
-            // The same count as job creation's (external jobs wait at no cost).
-            let n: i64 = tx.query_row("SELECT COUNT(*) FROM jobs WHERE team_id IS ?1 AND status IN ('queued', 'running', 'fitting') AND model <> 'external'", [team_id], |r| r.get(0))?;
-            if n >= max {
-                return Err(StoreError::QueueFull(n));
-            }
+            // Queued again, the job counts like a new one.
+            super::check_queue(&tx, team_id, max)?;
         }
         if rounds + 1 != new.round || samples != new.first_idx {
             return Err(StoreError::Conflict(format!(

@@ -243,6 +243,20 @@ impl StoreError {
     }
 }
 
+/// [`StoreError::QueueFull`] when the team already has `max` unfinished (queued, running or
+/// fitting) built-in jobs; external jobs wait for their results at no cost and are not counted.
+fn check_queue(tx: &Connection, team_id: Option<i64>, max: i64) -> Result<(), StoreError> {
+    let n: i64 = tx.query_row(
+        "SELECT COUNT(*) FROM jobs WHERE team_id IS ?1 AND status IN ('queued', 'running', 'fitting') AND model <> 'external'",
+        [team_id],
+        |r| r.get(0),
+    )?;
+    if n >= max {
+        return Err(StoreError::QueueFull(n));
+    }
+    Ok(())
+}
+
 fn json_col(s: String) -> Result<Value, StoreError> {
     serde_json::from_str(&s).map_err(|e| StoreError::Corrupt(e.to_string()))
 }
@@ -309,11 +323,7 @@ impl Db {
                 }
                 _ => {
                     if let Some(max) = new.max_unfinished {
-                        // External jobs wait for their results at no cost and are not counted.
-                        let n: i64 = tx.query_row("SELECT COUNT(*) FROM jobs WHERE team_id IS ?1 AND status IN ('queued', 'running', 'fitting') AND model <> 'external'", [new.team_id], |r| r.get(0))?;
-                        if n >= max {
-                            return Err(StoreError::QueueFull(n));
-                        }
+                        check_queue(&tx, new.team_id, max)?;
                     }
                     tx.execute(
                         &format!(
