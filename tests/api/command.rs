@@ -494,8 +494,8 @@ fn sprung_run_takes_the_simulators_of_a_configuration_file() {
     // Without the file the model is unknown, and the error says which models there are.
     let (ok, _, err) = run_cli(&["run", job.to_str().unwrap()]);
     assert!(!ok);
-    assert!(err.contains("model"), "{err}");
-    assert!(err.contains("quarter-car"), "{err}");
+    assert!(err.contains("model: unknown model 'quarter-car'"), "{err}");
+    assert!(err.contains("known: ev-cornering"), "{err}");
     // With it, the newcomer's example runs to the end: every sample the script's closed form,
     // a recommendation per ratio, the config's `[server]` limits applied.
     let dir = tempfile::tempdir().unwrap();
