@@ -276,7 +276,7 @@ mod tests {
     use super::*;
     use crate::core::doe::Dimension;
     use crate::core::gp::GpSettings;
-    use crate::core::score::{Objectives, Sense, Term};
+    use crate::core::score::Objectives;
     use crate::core::study::{Evaluated, SurrogateMode, fit_surrogates};
 
     #[test]
@@ -315,20 +315,7 @@ mod tests {
                 .collect(),
             unit_x,
         };
-        let t = |r: &str| {
-            vec![Term {
-                response: r.into(),
-                weight: 1.0,
-                sense: Sense::Maximize,
-            }]
-        };
-        let obj = Objectives {
-            handling: t("h"),
-            comfort: t("c"),
-        }
-        .resolve(&["h", "c"])
-        .unwrap()
-        .with_constraints(constraints);
+        let obj = Objectives::maximising("h", "c", &["h", "c"]).with_constraints(constraints);
         fit_surrogates(&ev, &obj, &GpSettings::default(), SurrogateMode::PerScore).unwrap()
     }
 
@@ -448,19 +435,7 @@ mod tests {
                 .collect(),
             unit_x: existing.clone(),
         };
-        let t = |r: &str| {
-            vec![Term {
-                response: r.into(),
-                weight: 1.0,
-                sense: Sense::Maximize,
-            }]
-        };
-        let obj = Objectives {
-            handling: t("h"),
-            comfort: t("c"),
-        }
-        .resolve(&["h", "c"])
-        .unwrap();
+        let obj = Objectives::maximising("h", "c", &["h", "c"]);
         let sur =
             fit_surrogates(&ev, &obj, &GpSettings::default(), SurrogateMode::PerScore).unwrap();
         let batch = acquire_batch(&sur, &space, &existing, Acquisition::MaxVariance, 4, 1).unwrap();

@@ -31,6 +31,25 @@ pub struct Objectives {
 }
 
 impl Objectives {
+    /// Handling maximises response `handling` and comfort response `comfort` (weight 1
+    /// each), resolved against `names`: the fixture of the core's tests.
+    #[cfg(test)]
+    pub(crate) fn maximising(handling: &str, comfort: &str, names: &[&str]) -> ResolvedObjectives {
+        let t = |r: &str| {
+            vec![Term {
+                response: r.into(),
+                weight: 1.0,
+                sense: Sense::Maximize,
+            }]
+        };
+        Objectives {
+            handling: t(handling),
+            comfort: t(comfort),
+        }
+        .resolve(names)
+        .unwrap()
+    }
+
     /// Resolves response names to indices into `response_names`; `Err(name)` for an unknown one.
     pub fn resolve(&self, response_names: &[&str]) -> Result<ResolvedObjectives, String> {
         let resolve = |terms: &[Term]| -> Result<Vec<(usize, f64, Sense)>, String> {

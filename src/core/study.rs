@@ -1216,21 +1216,8 @@ mod tests {
     /// Objectives that maximise responses `a` (handling) and `b` (comfort) of `[a, b, s]`,
     /// subject to one constraint on `s`.
     fn maximise_a_and_b_subject_to(c: Constraint) -> ResolvedObjectives {
-        use crate::core::score::{Objectives, Sense, Term};
-        let t = |r: &str| {
-            vec![Term {
-                response: r.into(),
-                weight: 1.0,
-                sense: Sense::Maximize,
-            }]
-        };
-        Objectives {
-            handling: t("a"),
-            comfort: t("b"),
-        }
-        .resolve(&["a", "b", "s"])
-        .unwrap()
-        .with_constraints(vec![c])
+        use crate::core::score::Objectives;
+        Objectives::maximising("a", "b", &["a", "b", "s"]).with_constraints(vec![c])
     }
 
     #[test]
@@ -1368,21 +1355,9 @@ mod tests {
     /// towards the origin, so a weighted sum reaches only its two ends.
     fn concave_front() -> (Surrogates, ResolvedObjectives, Space, Evaluated) {
         use crate::core::doe::Dimension;
-        use crate::core::score::{Objectives, Sense, Term};
+        use crate::core::score::Objectives;
         let ev = u_and_square_samples();
-        let t = |r: &str| {
-            vec![Term {
-                response: r.into(),
-                weight: 1.0,
-                sense: Sense::Maximize,
-            }]
-        };
-        let obj = Objectives {
-            handling: t("h"),
-            comfort: t("c"),
-        }
-        .resolve(&["h", "c"])
-        .unwrap();
+        let obj = Objectives::maximising("h", "c", &["h", "c"]);
         let sur =
             fit_surrogates(&ev, &obj, &GpSettings::default(), SurrogateMode::PerScore).unwrap();
         let space = Space::new(vec![Dimension::linear("u", 0.0, 1.0)]).unwrap();
