@@ -292,29 +292,15 @@ async fn a_built_in_job_is_not_extended_while_it_is_evaluated_or_after_a_cancel(
     assert_eq!(list["samples_planned_first"], 40, "{list}");
 }
 
-/// Knob positions of paper 003's Table 3 (compression 1-12, rebound 1-22, three springs).
+/// The knob job of paper 003's Table 3 (`external::external_job`) with `samples`, one ratio
+/// and a fixed nugget.
 fn external_job(samples: u64) -> Value {
-    json!({
-        "model": "external",
-        "external": {
-            "parameters": [
-                {"name": "compression_knob", "unit": "1", "scale": "integer", "low": 1, "high": 12},
-                {"name": "rebound_knob", "unit": "1", "scale": "integer", "low": 1, "high": 22},
-                {"name": "spring_index", "unit": "1", "levels": [1, 2, 3]}
-            ],
-            "responses": [
-                {"name": "roll_angle_rms", "unit": "rad"},
-                {"name": "heave_acceleration_rms", "unit": "m/s^2"}
-            ]
-        },
-        "objectives": {
-            "handling": [{"response": "roll_angle_rms", "weight": 1.0, "sense": "minimize"}],
-            "comfort": [{"response": "heave_acceleration_rms", "weight": 1.0, "sense": "minimize"}]
-        },
-        "plan": {"samples": samples, "seed": 5, "iterations": 2000},
-        "ratios": [{"handling": 0.8, "comfort": 0.2}],
-        "surrogate": {"starts": 2, "noise": "fixed"}
-    })
+    let mut job = crate::external::external_job();
+    job["plan"]["samples"] = json!(samples);
+    job["plan"]["seed"] = json!(5);
+    job["ratios"] = json!([{"handling": 0.8, "comfort": 0.2}]);
+    job["surrogate"] = json!({"starts": 2, "noise": "fixed"});
+    job
 }
 
 /// A smooth stand-in for the track (no noise): stiffer springs and more damping cut the roll

@@ -17,7 +17,8 @@ use crate::helpers::{TestApp, spawn_app, submit_job};
 
 const SAMPLES: usize = 12;
 
-fn external_job() -> Value {
+/// Knob positions of paper 003's Table 3 (compression 1-12, rebound 1-22, three springs).
+pub(crate) fn external_job() -> Value {
     json!({
         "model": "external",
         "external": {
