@@ -464,11 +464,8 @@ mod tests {
 
     #[test]
     fn paper_004_setting_time_is_the_last_fall_below_ten_percent_of_the_peak_speed() {
-        // Speed v = e^(-at)·sin(ωt)·(1/0.9...) has a known envelope; use a signal with a known
-        // answer instead: a triangle pulse up to 2 m/s at 0.1 s, then e^(-t) decay with a
-        // ripple that crosses zero early (first crossing would be wrong):
-        // v = 2 e^-(t - 0.1) cos(...) crossings — here simply v = 2 e^-(t-0.1) for t ≥ 0.1.
-        // 10 % of the peak is reached for good at t - 0.1 = ln 10.
+        // A speed with a known answer: a ramp up to its 2 m/s peak at 0.1 s, then
+        // v = 2 e^-(t - 0.1). It falls to 10 % of the peak for good at t - 0.1 = ln 10.
         let dt = 1e-3;
         let t: Vec<f64> = (0..=8000).map(|i| i as f64 * dt).collect();
         let v: Vec<f64> = t
