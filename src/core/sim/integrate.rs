@@ -12,7 +12,7 @@
 
 use nalgebra::{DMatrix, DVector};
 
-use super::registry::SimError;
+use super::error::SimError;
 
 /// An integration method and its settings.
 #[derive(Debug, Clone, PartialEq)]

@@ -25,7 +25,7 @@
 //! Metrics ([`ride_metrics`]) follow ISO 2631-1 §6: weighted rms, VDV, MTVV by the *linear*
 //! running rms over τ = 1 s (ISO 2631-1 eq. 2), crest factor and peak.
 
-use super::registry::SimError;
+use super::error::SimError;
 use nalgebra::Complex;
 use std::f64::consts::{PI, SQRT_2};
 

@@ -11,7 +11,7 @@
 
 use std::f64::consts::PI;
 
-use super::registry::SimError;
+use super::error::SimError;
 
 /// ISO 3888-1 section lengths (physics.md §3.1): entry, transition, offset lane, transition,
 /// exit (15 m + 15 m).

@@ -1,6 +1,8 @@
 //! The simulation core: integrators, signal metrics and the vehicle models.
 
 pub mod analysis;
+/// Why a simulation failed.
+pub mod error;
 pub mod integrate;
 /// ISO 2631-1 frequency weightings (analytic and digital) and ride metrics.
 pub mod iso2631;
@@ -13,7 +15,9 @@ pub mod road;
 pub mod signal;
 pub mod tyre;
 
+pub use error::SimError;
+pub use models::{all as models, find as find_model};
 pub use registry::{
     Model, ModelInfo, ParamInfo, ResponseInfo, ScenarioInfo, ScenarioRun, Series, SettingInfo,
-    SettingKind, SettingValue, SimError, Trace, VehicleDatum, find_model, models,
+    SettingKind, SettingValue, Trace, VehicleDatum,
 };

@@ -1,5 +1,6 @@
 //! The model catalogue: what each built-in model takes and returns.
 
+use super::error::SimError;
 use crate::core::score::Objectives;
 
 /// A design parameter of a model.
@@ -299,61 +300,6 @@ impl ModelInfo {
     }
 }
 
-/// Why a simulation failed.
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
-#[non_exhaustive]
-pub enum SimError {
-    /// Wrong number of parameters or vehicle data.
-    #[error("expected {expected} {what}, got {got}")]
-    Arity {
-        /// `parameters` or `vehicle data`.
-        what: &'static str,
-        /// Expected count.
-        expected: usize,
-        /// Given count.
-        got: usize,
-    },
-    /// An input outside what the model accepts.
-    #[error("{name} = {value} is outside [{min}, {max}]")]
-    OutOfRange {
-        /// Input name.
-        name: String,
-        /// Given value.
-        value: f64,
-        /// Smallest accepted.
-        min: f64,
-        /// Largest accepted.
-        max: f64,
-    },
-    /// The solution blew up.
-    #[error("the simulation diverged at t = {t_s} s")]
-    Diverged {
-        /// Time of the first non-finite state.
-        t_s: f64,
-    },
-    /// An adaptive integrator needed a step below its floor (16 ulp of t): the problem is
-    /// singular there, or too stiff for the method.
-    #[error("the step size fell below its floor at t = {t_s} s")]
-    StepSizeTooSmall {
-        /// Time where the step collapsed.
-        t_s: f64,
-    },
-    /// An adaptive integrator used up its step budget.
-    #[error("the integrator exceeded its step budget at t = {t_s} s")]
-    TooManySteps {
-        /// Time reached.
-        t_s: f64,
-    },
-    /// Solver or manoeuvre settings that cannot be used.
-    #[error("{name}: {reason}")]
-    InvalidSettings {
-        /// The setting, e.g. `rtol` or `steering.speed_m_per_s`.
-        name: String,
-        /// What is wrong and what is allowed.
-        reason: String,
-    },
-}
-
 /// A simulation model.
 pub trait Model: Send + Sync {
     /// The catalogue entry.
@@ -484,28 +430,6 @@ pub fn check_inputs(info: &ModelInfo, params: &[f64], vehicle: &[f64]) -> Result
         }
     }
     Ok(())
-}
-
-/// All built-in models.
-pub fn models() -> &'static [&'static dyn Model] {
-    use std::sync::LazyLock;
-    static MODELS: LazyLock<Vec<&'static dyn Model>> = LazyLock::new(|| {
-        let ev: &'static super::models::ev_cornering::EvCornering =
-            Box::leak(Box::new(super::models::ev_cornering::EvCornering::new()));
-        let quarter: &'static super::models::quarter_car_hp::QuarterCarHp =
-            Box::leak(Box::new(super::models::quarter_car_hp::QuarterCarHp::new()));
-        let three_axle: &'static super::models::three_axle_ihp::ThreeAxleIhp =
-            Box::leak(Box::new(super::models::three_axle_ihp::ThreeAxleIhp::new()));
-        let his: &'static super::models::his_full_car::HisFullCar =
-            Box::leak(Box::new(super::models::his_full_car::HisFullCar::new()));
-        vec![ev, quarter, three_axle, his]
-    });
-    &MODELS
-}
-
-/// The built-in model with this name.
-pub fn find_model(name: &str) -> Option<&'static dyn Model> {
-    models().iter().copied().find(|m| m.info().name == name)
 }
 
 #[cfg(test)]

@@ -33,7 +33,7 @@
 //! The interpolation error is of order `(2π/16)⁴/384 ≈ 6·10⁻⁵` of the amplitude of the fastest
 //! terms ([`RandomRoad::elevation_direct_m`] is the plain sum, for checks).
 
-use super::registry::SimError;
+use super::error::SimError;
 use nalgebra::Complex;
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;

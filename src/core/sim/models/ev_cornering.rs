@@ -17,9 +17,10 @@
 //! Every assumption the paper leaves open is listed in `docs/models/ev-cornering.md`.
 
 use crate::core::score::{Objectives, Sense, Term};
+use crate::core::sim::error::SimError;
 use crate::core::sim::ode::{rk4_scratch, rk4_step};
 use crate::core::sim::registry::{
-    Model, ModelInfo, ParamInfo, ResponseInfo, ScenarioInfo, ScenarioRun, SimError, VehicleDatum,
+    Model, ModelInfo, ParamInfo, ResponseInfo, ScenarioInfo, ScenarioRun, VehicleDatum,
     check_inputs, check_run,
 };
 use crate::core::sim::signal::rms_time;

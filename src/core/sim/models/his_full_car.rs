@@ -44,11 +44,12 @@ use nalgebra::{Complex, DMatrix};
 
 use crate::core::score::{Objectives, Sense, Term};
 use crate::core::sim::analysis::{DecrementOptions, log_decrement_with};
+use crate::core::sim::error::SimError;
 use crate::core::sim::integrate::{Method, SolverStats, integrate};
 use crate::core::sim::manoeuvre::Steering;
 use crate::core::sim::registry::{
     Model, ModelInfo, ParamInfo, ResponseInfo, ScenarioInfo, ScenarioRun, SettingInfo, SettingKind,
-    SimError, Trace, VehicleDatum, check_inputs, check_run,
+    Trace, VehicleDatum, check_inputs, check_run,
 };
 
 const G_M_PER_S2: f64 = 9.81;

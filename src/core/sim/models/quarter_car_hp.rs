@@ -36,10 +36,11 @@
 
 use crate::core::score::{Objectives, Sense, Term};
 use crate::core::sim::analysis;
+use crate::core::sim::error::SimError;
 use crate::core::sim::ode::{rk4_scratch, rk4_step};
 use crate::core::sim::registry::{
     Model, ModelInfo, ParamInfo, ResponseInfo, ScenarioInfo, ScenarioRun, SettingInfo, SettingKind,
-    SimError, Trace, VehicleDatum, check_inputs, check_run,
+    Trace, VehicleDatum, check_inputs, check_run,
 };
 use crate::core::sim::road::{RoadProfile, Side};
 use std::f64::consts::PI;

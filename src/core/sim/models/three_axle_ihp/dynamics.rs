@@ -5,7 +5,7 @@
 //! wheels. All positions are measured from static equilibrium; the equations are written out
 //! in `docs/models/three-axle-ihp.md` and in the doc comments below.
 
-use crate::core::sim::registry::SimError;
+use crate::core::sim::error::SimError;
 
 /// Front left, front right, intermediate left, intermediate right, rear left, rear right.
 pub const STATION_NAMES: [&str; 6] = ["fl", "fr", "ml", "mr", "rl", "rr"];

@@ -29,12 +29,13 @@ pub mod dynamics;
 mod tests;
 
 use crate::core::score::{Objectives, Sense, Term};
+use crate::core::sim::error::SimError;
 use crate::core::sim::iso2631::{Weighting, ride_metrics, weighted};
 use crate::core::sim::manoeuvre::Steering;
 use crate::core::sim::ode::{rk4_scratch, rk4_step};
 use crate::core::sim::registry::{
     Model, ModelInfo, ParamInfo, ResponseInfo, ScenarioInfo, ScenarioRun, Series, SettingInfo,
-    SettingKind, SimError, Trace, VehicleDatum, check_inputs, check_run,
+    SettingKind, Trace, VehicleDatum, check_inputs, check_run,
 };
 use crate::core::sim::road::{RandomRoad, RandomRoadSpec, RoadClass, Side, TrackCorrelation};
 use crate::core::sim::signal::rms_time;
