@@ -41,7 +41,7 @@ impl Db {
 
     /// SQLite's integrity and foreign-key checks plus sprung's invariants: every started job
     /// has exactly its planned samples, numbered 0..n; every done sample has responses and
-    /// every pending one none; every done job has two surrogates and a front.
+    /// every pending one none; every done job has two surrogates (per score) or at least one (per response) and a front.
     pub fn check(&self) -> Result<CheckReport, StoreError> {
         let conn = self.lock();
         let mut r = CheckReport::default();
@@ -83,7 +83,10 @@ impl Db {
             (
                 "SELECT 'job ' || j.id || ' is done but has ' || (SELECT COUNT(*) FROM surrogates s WHERE s.job_id = j.id) || ' surrogates and '
                  || (SELECT COUNT(*) FROM fronts f WHERE f.job_id = j.id) || ' fronts' FROM jobs j WHERE j.status = 'done'
-                 AND ((SELECT COUNT(*) FROM surrogates s WHERE s.job_id = j.id) <> 2 OR (SELECT COUNT(*) FROM fronts f WHERE f.job_id = j.id) <> 1)",
+                 AND (NOT (CASE WHEN json_extract(j.request_json, '$.surrogate_mode') = 'per_response'
+                                THEN (SELECT COUNT(*) FROM surrogates s WHERE s.job_id = j.id) >= 1
+                                ELSE (SELECT COUNT(*) FROM surrogates s WHERE s.job_id = j.id) = 2 END)
+                      OR (SELECT COUNT(*) FROM fronts f WHERE f.job_id = j.id) <> 1)",
                 "results of done jobs",
             ),
         ];

@@ -8,6 +8,7 @@ mod data;
 mod errors;
 mod extend;
 mod external;
+mod fixture;
 mod helpers;
 mod openapi;
 mod study;
