@@ -2316,6 +2316,25 @@ components:
           type: array
           items:
             $ref: "#/components/schemas/VehicleDatum"
+        studies:
+          type: array
+          description: |
+            Built-in models: the papers' studies as `POST /v1/jobs` bodies (the files of
+            `examples/`), the model's main one first. The browser's study form starts from the
+            first, so that submitting it unchanged runs the paper's study.
+          items:
+            type: object
+            required: [name, title, job]
+            properties:
+              name:
+                type: string
+                description: The example's name, e.g. `004-quarter-car-hp`.
+              title:
+                type: string
+                description: What the study reproduces.
+              job:
+                type: object
+                description: The job body.
         scenarios:
           type: array
           description: The model's scenarios (manoeuvres, road inputs), the first being the default; each has its own settings, responses and default objectives.
@@ -2483,6 +2502,25 @@ components:
           type: integer
           minimum: 1
           description: External jobs, once measured; how many measurements were posted. `responses` are their means.
+        scores:
+          description: |
+            A done sample's handling and comfort scores under the job's objectives (dimensionless:
+            weighted sums of responses min-max normalised over the job's done samples, 1 = best
+            sample on every term); the scores the fit is trained on. Null for pending and failed
+            samples, and when the list is filtered by a status other than `done` (the
+            normalisation needs every done sample).
+          anyOf:
+            - type: object
+              required: [handling, comfort]
+              properties:
+                handling:
+                  type: number
+                comfort:
+                  type: number
+            - type: "null"
+        feasible:
+          type: [boolean, "null"]
+          description: Whether a done sample's responses meet every constraint of the job (true when it has none); null when `scores` is.
 
     SampleList:
       type: object

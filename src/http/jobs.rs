@@ -256,7 +256,8 @@ pub async fn samples(
     };
     let job = load_job(&st, caller, &id).await?;
     let db = st.db.clone();
-    let rows = blocking(move || Ok(db.samples(job.id, status.as_deref())?)).await?;
+    let filter = status.clone();
+    let rows = blocking(move || Ok(db.samples(job.id, filter.as_deref())?)).await?;
     let units: Value = job.request["parameters"]
         .as_array()
         .map(|ps| {
@@ -278,7 +279,31 @@ pub async fn samples(
         let body = samples_csv(&job.request, &responses, &rows);
         return Ok(csv_response(job.id, "samples", body));
     }
-    Ok(Json(json!({"job_id": job.id, "parameter_units": units, "samples": rows})).into_response())
+    // Each done sample's scores under the job's objectives (an addition: the browser's front
+    // plot draws every sample beside the front). Normalised over the done samples, so only
+    // when all of them are listed: no status filter, or `done`.
+    let scores = match status.as_deref() {
+        None | Some("done") => crate::runner::sample_scores::sample_scores(&job.request, &rows),
+        _ => None,
+    };
+    let samples: Vec<Value> = rows
+        .iter()
+        .enumerate()
+        .map(|(i, r)| {
+            let mut v = serde_json::to_value(r).unwrap_or(Value::Null);
+            let s = scores.as_ref().and_then(|s| s[i]);
+            v["scores"] = s.map_or(
+                Value::Null,
+                |s| json!({"handling": s.handling, "comfort": s.comfort}),
+            );
+            v["feasible"] = s.map_or(Value::Null, |s| json!(s.feasible));
+            v
+        })
+        .collect();
+    Ok(
+        Json(json!({"job_id": job.id, "parameter_units": units, "samples": samples}))
+            .into_response(),
+    )
 }
 
 use crate::runner::csv::quote as csv_cell;

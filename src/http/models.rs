@@ -12,6 +12,7 @@ use crate::core::sim::{ModelInfo, ScenarioInfo, SettingKind, find_model, models}
 use crate::core::study::paper_ratios;
 use crate::runner::command::SimulatorDef;
 use crate::runner::spec::{FieldError, SimulateRequest};
+use crate::runner::studies::paper_studies;
 
 fn terms(t: &[Term]) -> Value {
     Value::Array(t.iter().map(|t| json!({"response": t.response, "weight": t.weight, "sense": if t.sense == Sense::Maximize { "maximize" } else { "minimize" }})).collect())
@@ -76,6 +77,12 @@ fn model_json(m: &ModelInfo) -> Value {
         "responses": responses_json(m.default_scenario()),
         "default_objectives": objectives_json(m.default_scenario()),
         "default_ratios": paper_ratios().iter().map(|r| json!({"handling": r.handling, "comfort": r.comfort})).collect::<Vec<_>>(),
+        // The papers' studies as job bodies (the browser's study form starts from the first).
+        "studies": paper_studies(m.name).map(|s| json!({
+            "name": s.name,
+            "title": s.title,
+            "job": serde_json::from_str::<Value>(s.job).unwrap_or(Value::Null),
+        })).collect::<Vec<_>>(),
     })
 }
 

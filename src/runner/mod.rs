@@ -13,7 +13,9 @@ pub mod data;
 pub mod extend;
 pub mod external;
 pub mod results;
+pub mod sample_scores;
 pub mod spec;
+pub mod studies;
 
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::sync::{Arc, mpsc};
