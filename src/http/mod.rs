@@ -7,6 +7,7 @@ mod external;
 pub mod guard;
 mod jobs;
 mod models;
+pub mod ui;
 
 use std::collections::HashMap;
 use std::sync::Arc;
@@ -160,7 +161,11 @@ pub fn router(state: AppState, settings: &HttpSettings) -> Router {
                 ]),
         );
     }
-    app.layer(axum::middleware::from_fn(guard::security_headers))
+    // The browser pages and their assets sit beside the API, outside authentication (the
+    // page asks for a key when the API answers 401); JSON is compressed when asked.
+    app.merge(ui::router())
+        .layer(tower_http::compression::CompressionLayer::new().gzip(true))
+        .layer(axum::middleware::from_fn(guard::security_headers))
         .layer(TraceLayer::new_for_http())
         .with_state(state)
 }
