@@ -429,13 +429,19 @@ paths:
       summary: One job with its progress
       parameters:
         - $ref: "#/components/parameters/JobId"
+        - $ref: "#/components/parameters/IfNoneMatch"
       responses:
         "200":
           description: The job.
+          headers:
+            ETag:
+              $ref: "#/components/headers/ETag"
           content:
             application/json:
               schema:
                 $ref: "#/components/schemas/Job"
+        "304":
+          $ref: "#/components/responses/NotModified"
         "401":
           $ref: "#/components/responses/Unauthorized"
         "404":
@@ -623,6 +629,7 @@ paths:
       description: Available in every job state; samples are planned when the job starts running.
       parameters:
         - $ref: "#/components/parameters/JobId"
+        - $ref: "#/components/parameters/IfNoneMatch"
         - name: status
           in: query
           required: false
@@ -639,6 +646,9 @@ paths:
       responses:
         "200":
           description: Samples by plan index.
+          headers:
+            ETag:
+              $ref: "#/components/headers/ETag"
           content:
             application/json:
               schema:
@@ -648,6 +658,8 @@ paths:
                 type: string
                 description: "A header row `sample_index,status,<parameter> [unit],...,<response> [unit],...,repeats,error`, then one row per sample; empty cells where a value does not exist yet (responses of pending samples, repeats of built-in jobs). Cells with commas or quotes are quoted (RFC 4180)."
               example: "sample_index,status,front_spring_stiffness_n_per_m [N/m],roll_angle_rms [rad],repeats,error\n0,done,26500,0.0123,,\n"
+        "304":
+          $ref: "#/components/responses/NotModified"
         "400":
           $ref: "#/components/responses/BadRequest"
         "401":
@@ -862,6 +874,7 @@ paths:
       summary: The fitted Gaussian-process surrogates (handling and comfort)
       parameters:
         - $ref: "#/components/parameters/JobId"
+        - $ref: "#/components/parameters/IfNoneMatch"
         - name: format
           in: query
           required: false
@@ -873,6 +886,9 @@ paths:
       responses:
         "200":
           description: One surrogate per objective.
+          headers:
+            ETag:
+              $ref: "#/components/headers/ETag"
           content:
             application/json:
               schema:
@@ -881,6 +897,8 @@ paths:
               schema:
                 type: string
                 description: "One row per process: `objective,target,kernel,mean_function,noise,output_unit,n_samples`, `length_scale_<parameter> [1]` per parameter (unit box), `nugget [1]`, `process_variance [output_unit^2]`, `noise_variance [output_unit^2]`, `mean_constant [output_unit]`, `loo_q2 [1]`, `loo_rmse [output_unit]`, `loo_max_abs_error [output_unit]`, `loo_coverage_95 [1]`, `variance_adequacy [1]`, `log_marginal_likelihood [1]`, `supported`, `warnings` (joined by `; `). `output_unit` names the row's unit (scores are dimensionless, a per-response process is in its response's unit). The per-sample leave-one-out table is JSON only."
+        "304":
+          $ref: "#/components/responses/NotModified"
         "400":
           $ref: "#/components/responses/BadRequest"
         "401":
@@ -910,6 +928,7 @@ paths:
         database cannot be written or is full.
       parameters:
         - $ref: "#/components/parameters/JobId"
+        - $ref: "#/components/parameters/IfNoneMatch"
         - name: ratios
           in: query
           required: false
@@ -930,6 +949,9 @@ paths:
       responses:
         "200":
           description: Recommendations.
+          headers:
+            ETag:
+              $ref: "#/components/headers/ETag"
           content:
             application/json:
               schema:
@@ -939,6 +961,8 @@ paths:
                 type: string
                 description: "One row per ratio, in the JSON's order: `ratio_handling [1],ratio_comfort [1],method,surrogate_mode`, each varied parameter as `name [unit]`, `predicted_<score> [1]` and `predicted_<score>_sd [1]` for handling, comfort and total, `best_sample_index` and `best_sample_<score> [1]`, `verified_<score> [1]` (the simulator's verification run), `baseline_<score> [1]`, `improvement_predicted_total [%]`, `improvement_verified_total [%]`, `probability_better_than_baseline [1]`, `n_samples` (of the fit). Scores are dimensionless (`[1]`). Empty cells where the JSON has null (no verification or baseline for external jobs). Numbers are written in their shortest round-trip form, so they parse back to the JSON values exactly."
               example: "ratio_handling [1],ratio_comfort [1],method,surrogate_mode,front_spring_stiffness_n_per_m [N/m],...,n_samples\n0.8,0.2,weighted_sum,per_score,35000,...,20\n"
+        "304":
+          $ref: "#/components/responses/NotModified"
         "400":
           $ref: "#/components/responses/BadRequest"
         "401":
@@ -965,6 +989,7 @@ paths:
       summary: The handling/comfort Pareto front
       parameters:
         - $ref: "#/components/parameters/JobId"
+        - $ref: "#/components/parameters/IfNoneMatch"
         - name: format
           in: query
           required: false
@@ -976,6 +1001,9 @@ paths:
       responses:
         "200":
           description: Non-dominated evaluated samples and non-dominated surrogate optima of a 51-ratio sweep.
+          headers:
+            ETag:
+              $ref: "#/components/headers/ETag"
           content:
             application/json:
               schema:
@@ -985,6 +1013,8 @@ paths:
                 type: string
                 description: "One row per point: `source,sample_index,ratio_handling [1],method`, each varied parameter as `name [unit]`, `handling [1],comfort [1],n_samples` (of the fit, on every row). Empty cells where the JSON has null. The weighted-sum gaps are JSON only."
               example: "source,sample_index,ratio_handling [1],method,front_spring_stiffness_n_per_m [N/m],...,handling [1],comfort [1],n_samples\nevaluated,4,,,33725,...,0.91,0.35,20\n"
+        "304":
+          $ref: "#/components/responses/NotModified"
         "400":
           $ref: "#/components/responses/BadRequest"
         "401":
@@ -1012,6 +1042,16 @@ components:
         loopback address runs open and needs no key.
 
   parameters:
+    IfNoneMatch:
+      name: If-None-Match
+      in: header
+      required: false
+      description: |
+        Entity tags the client holds (from `ETag`), or `*`. When one matches the current body
+        (weak comparison, RFC 9110 §13.1.2) the answer is 304 with no body.
+      schema:
+        type: string
+        maxLength: 1024
     JobId:
       name: id
       in: path
@@ -1065,6 +1105,16 @@ components:
         pattern: "^[!-~]+$"
 
   headers:
+    ETag:
+      description: |
+        Weak entity tag of the JSON body (the first 128 bits of its SHA-256): it changes exactly
+        when the body does. Weak because a gzip-compressed body carries the same tag. Send it
+        back in `If-None-Match` to get 304 while the body is unchanged.
+      required: true
+      schema:
+        type: string
+        pattern: '^W/"[0-9a-f]{32}"$'
+      example: 'W/"3f1c9a0e2b7d4c5a8e6f0b1d2c3a4b5c"'
     RetryAfter:
       description: Seconds to wait before retrying.
       required: true
@@ -1110,13 +1160,21 @@ components:
         type: string
         example: same-origin
     CacheControl:
-      description: Security header on every response; API responses are never cached.
+      description: |
+        On every response. `no-store` (never cached), except on bodies with an `ETag` (a job,
+        its samples and its results): `private, no-cache`, stored by the client only and
+        revalidated with `If-None-Match` before each use.
       required: false
       schema:
         type: string
         example: no-store
 
   responses:
+    NotModified:
+      description: The body the client holds (named by `If-None-Match`) is still current; no body.
+      headers:
+        ETag:
+          $ref: "#/components/headers/ETag"
     BadRequest:
       description: Malformed request (bad JSON syntax, unknown or invalid query parameter).
       content:

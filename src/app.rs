@@ -80,6 +80,7 @@ impl App {
             open_mode_allowed,
             rate: Arc::new(RateLimiter::new(config.rate_limit_per_s)),
             simulators,
+            results: Default::default(),
         };
         let settings = HttpSettings {
             max_body_bytes: config.max_body_bytes,

@@ -4,18 +4,21 @@ use std::collections::HashMap;
 
 use axum::Extension;
 use axum::Json;
+use axum::body::Bytes;
 use axum::extract::{Path, Query, State};
 use axum::http::{StatusCode, header};
 use axum::response::{IntoResponse, Response};
 use serde_json::{Value, json};
 
+use super::cache::Cached;
+use super::etag::{etag_of, json_with_etag, tagged_as};
 use super::{ApiError, AppState, Caller, RawBody, blocking, check_query, from_value, parse_value};
 use crate::auth::sha256_hex;
 use crate::runner::spec::{
     EXTERNAL_MODEL, JobRequest, check_shapes, min_fit_samples, parse_ratio_list,
 };
 use crate::runner::{Submission, recommend_more};
-use crate::store::{JobRow, JobStatus, StoreError};
+use crate::store::{JobRow, JobStatus, ResultPart, StoreError};
 
 /// Largest page of `GET /v1/jobs`.
 pub const MAX_PAGE: i64 = 100;
@@ -201,8 +204,77 @@ pub async fn get_one(
     State(st): State<AppState>,
     Extension(caller): Extension<Caller>,
     Path(id): Path<String>,
-) -> Result<Json<Value>, ApiError> {
-    Ok(Json(job_json(&load_job(&st, caller, &id).await?)))
+    headers: axum::http::HeaderMap,
+) -> Result<Response, ApiError> {
+    let job = job_json(&load_job(&st, caller, &id).await?);
+    Ok(json_with_etag(&headers, job.to_string().into_bytes()))
+}
+
+/// The caller's job and its stored result bodies of one kind, read together.
+async fn load_with_bodies(
+    st: &AppState,
+    caller: Caller,
+    id: &str,
+    part: ResultPart,
+) -> Result<(JobRow, Vec<String>), ApiError> {
+    let id = parse_id(id)?;
+    let db = st.db.clone();
+    let not_found = move || ApiError::NotFound(format!("no job with id '{id}'"));
+    let (job, bodies) = blocking(move || {
+        db.job_with_bodies(id, part).map_err(|e| match e {
+            StoreError::NotFound => not_found(),
+            e => e.into(),
+        })
+    })
+    .await?;
+    if job.team_id == caller.team() {
+        Ok((job, bodies))
+    } else {
+        Err(not_found())
+    }
+}
+
+/// `{"job_id":N,"<key>":[row,row,...]}` with the stored rows as they are: the bytes serde
+/// would write for the parsed rows, since the rows were written by serde (keys in order).
+fn list_body(job_id: i64, key: &str, rows: &[String]) -> Vec<u8> {
+    let mut out = Vec::with_capacity(rows.iter().map(|r| r.len() + 1).sum::<usize>() + 64);
+    out.extend_from_slice(format!("{{\"job_id\":{job_id},\"{key}\":[").as_bytes());
+    for (i, r) in rows.iter().enumerate() {
+        if i > 0 {
+            out.push(b',');
+        }
+        out.extend_from_slice(r.as_bytes());
+    }
+    out.extend_from_slice(b"]}");
+    out
+}
+
+/// The stored object with `"job_id":N` as its first key (where serde's sorted keys put it
+/// too for the front: `job_id` sorts before all of the front's keys).
+fn object_body(job_id: i64, stored: &str) -> Result<Vec<u8>, ApiError> {
+    let rest = stored
+        .strip_prefix('{')
+        .ok_or_else(|| ApiError::Internal(format!("job {job_id}: stored body is not an object")))?;
+    let sep: &[u8] = if rest.trim_start().starts_with('}') {
+        b""
+    } else {
+        b","
+    };
+    let mut out = Vec::with_capacity(rest.len() + 32);
+    out.extend_from_slice(format!("{{\"job_id\":{job_id}").as_bytes());
+    out.extend_from_slice(sep);
+    out.extend_from_slice(rest.as_bytes());
+    Ok(out)
+}
+
+/// Parses stored rows for the CSV exports.
+fn parse_rows(rows: &[String]) -> Result<Vec<Value>, ApiError> {
+    rows.iter()
+        .map(|r| {
+            serde_json::from_str(r)
+                .map_err(|e| ApiError::Internal(format!("stored body is corrupt: {e}")))
+        })
+        .collect()
 }
 
 pub async fn cancel(
@@ -277,7 +349,7 @@ pub async fn samples(
             .map(|s| s.responses())
             .unwrap_or_default();
         let body = samples_csv(&job.request, &responses, &rows);
-        return Ok(csv_response(job.id, "samples", body));
+        return Ok(csv_response(&headers, job.id, "samples", body));
     }
     // Each done sample's scores under the job's objectives (an addition: the browser's front
     // plot draws every sample beside the front). Normalised over the done samples, so only
@@ -300,10 +372,8 @@ pub async fn samples(
             v
         })
         .collect();
-    Ok(
-        Json(json!({"job_id": job.id, "parameter_units": units, "samples": samples}))
-            .into_response(),
-    )
+    let body = json!({"job_id": job.id, "parameter_units": units, "samples": samples});
+    Ok(json_with_etag(&headers, body.to_string().into_bytes()))
 }
 
 use crate::runner::csv::quote as csv_cell;
@@ -328,18 +398,26 @@ fn wants_csv(
     }
 }
 
-fn csv_response(job_id: i64, what: &str, body: String) -> Response {
-    (
-        [
-            (header::CONTENT_TYPE, "text/csv; charset=utf-8".to_string()),
-            (
-                header::CONTENT_DISPOSITION,
-                format!("attachment; filename=\"job-{job_id}-{what}.csv\""),
-            ),
-        ],
-        body,
-    )
-        .into_response()
+fn csv_response(
+    headers: &axum::http::HeaderMap,
+    job_id: i64,
+    what: &str,
+    body: String,
+) -> Response {
+    let mut resp = super::etag::tagged(
+        headers,
+        axum::http::HeaderValue::from_static("text/csv; charset=utf-8"),
+        body.into_bytes(),
+    );
+    if resp.status() == StatusCode::OK {
+        resp.headers_mut().insert(
+            header::CONTENT_DISPOSITION,
+            format!("attachment; filename=\"job-{job_id}-{what}.csv\"")
+                .parse()
+                .expect("ascii"),
+        );
+    }
+    resp
 }
 
 /// A JSON value as a CSV cell: numbers as JSON writes them (shortest round-trip form), text
@@ -615,20 +693,13 @@ pub async fn surrogates(
     headers: axum::http::HeaderMap,
 ) -> Result<Response, ApiError> {
     check_query(&q, &["format"])?;
-    let csv = wants_csv(&q, &headers)?;
-    let job = load_job(&st, caller, &id).await?;
-    require_results(&st, &job, "surrogates").await?;
-    let db = st.db.clone();
-    let rows: Vec<Value> = blocking(move || Ok(db.surrogates(job.id)?))
-        .await?
-        .into_iter()
-        .map(|(_, b)| b)
-        .collect();
-    if csv {
-        let body = json_csv(&surrogate_columns(&job.request), &rows);
-        return Ok(csv_response(job.id, "surrogates", body));
+    if !wants_csv(&q, &headers)? {
+        return stored_json(&st, caller, &id, ResultPart::Surrogates, &headers).await;
     }
-    Ok(Json(json!({"job_id": job.id, "surrogates": rows})).into_response())
+    let (job, rows) = load_with_bodies(&st, caller, &id, ResultPart::Surrogates).await?;
+    require_results(&st, &job, "surrogates").await?;
+    let body = json_csv(&surrogate_columns(&job.request), &parse_rows(&rows)?);
+    Ok(csv_response(&headers, job.id, "surrogates", body))
 }
 
 pub async fn recommendations(
@@ -649,20 +720,25 @@ pub async fn recommendations(
             })?,
         ),
     };
-    let job = load_job(&st, caller, &id).await?;
-    require_results(&st, &job, "recommendations").await?;
-    let db = st.db.clone();
-    let request = job.request.clone();
-    let recs = blocking(move || match ratios {
-        None => Ok(db.recommendations(job.id)?),
-        Some(r) => Ok(recommend_more(&db, job.id, &r)?),
-    })
-    .await?;
-    if csv {
-        let body = json_csv(&recommendation_columns(&request), &recs);
-        return Ok(csv_response(job.id, "recommendations", body));
+    if ratios.is_none() && !csv {
+        return stored_json(&st, caller, &id, ResultPart::Recommendations, &headers).await;
     }
-    Ok(Json(json!({"job_id": job.id, "recommendations": recs})).into_response())
+    let (job, stored) = load_with_bodies(&st, caller, &id, ResultPart::Recommendations).await?;
+    require_results(&st, &job, "recommendations").await?;
+    let recs = match ratios {
+        None => parse_rows(&stored)?,
+        Some(ratios) => {
+            let db = st.db.clone();
+            let id = job.id;
+            blocking(move || Ok(recommend_more(&db, id, &ratios)?)).await?
+        }
+    };
+    if csv {
+        let body = json_csv(&recommendation_columns(&job.request), &recs);
+        return Ok(csv_response(&headers, job.id, "recommendations", body));
+    }
+    let body = json!({"job_id": job.id, "recommendations": recs});
+    Ok(json_with_etag(&headers, body.to_string().into_bytes()))
 }
 
 pub async fn pareto(
@@ -673,30 +749,113 @@ pub async fn pareto(
     headers: axum::http::HeaderMap,
 ) -> Result<Response, ApiError> {
     check_query(&q, &["format"])?;
-    let csv = wants_csv(&q, &headers)?;
-    let job = load_job(&st, caller, &id).await?;
-    require_results(&st, &job, "the Pareto front").await?;
-    let db = st.db.clone();
-    let front = blocking(move || {
-        db.front(job.id)?
-            .ok_or_else(|| ApiError::Internal("done job without a stored front".into()))
-    })
-    .await?;
-    if csv {
-        let points: Vec<Value> = front["points"]
-            .as_array()
-            .into_iter()
-            .flatten()
-            .map(|p| {
-                let mut p = p.clone();
-                p["n_samples"] = front["n_samples"].clone();
-                p
-            })
-            .collect();
-        let body = json_csv(&front_columns(&job.request), &points);
-        return Ok(csv_response(job.id, "pareto", body));
+    if !wants_csv(&q, &headers)? {
+        return stored_json(&st, caller, &id, ResultPart::Front, &headers).await;
     }
-    let mut v = front;
-    v["job_id"] = json!(job.id);
-    Ok(Json(v).into_response())
+    let (job, stored) = load_with_bodies(&st, caller, &id, ResultPart::Front).await?;
+    require_results(&st, &job, "the Pareto front").await?;
+    let front = parse_rows(&stored)?.pop().ok_or_else(|| no_front(job.id))?;
+    let points: Vec<Value> = front["points"]
+        .as_array()
+        .into_iter()
+        .flatten()
+        .map(|p| {
+            let mut p = p.clone();
+            p["n_samples"] = front["n_samples"].clone();
+            p
+        })
+        .collect();
+    let body = json_csv(&front_columns(&job.request), &points);
+    Ok(csv_response(&headers, job.id, "pareto", body))
+}
+
+fn no_front(job_id: i64) -> ApiError {
+    ApiError::Internal(format!("job {job_id} has results but no stored front"))
+}
+
+/// A stored result as JSON, as stored: from the cache while nothing was written since it was
+/// read, else read (the job and its bodies in one snapshot), checked and wrapped, and kept
+/// for a done job.
+async fn stored_json(
+    st: &AppState,
+    caller: Caller,
+    id: &str,
+    part: ResultPart,
+    headers: &axum::http::HeaderMap,
+) -> Result<Response, ApiError> {
+    let json = || axum::http::HeaderValue::from_static("application/json");
+    let job_id = parse_id(id)?;
+    // Read before the store is read: an entry is only as current as this generation.
+    let generation = st.db.write_generation();
+    if let Some(hit) = st.results.get(job_id, part, generation) {
+        if hit.team_id != caller.team() {
+            return Err(ApiError::NotFound(format!("no job with id '{job_id}'")));
+        }
+        return Ok(tagged_as(headers, json(), hit.etag, hit.body));
+    }
+    let (job, rows) = load_with_bodies(st, caller, id, part).await?;
+    let body = match part {
+        ResultPart::Surrogates => {
+            require_results(st, &job, "surrogates").await?;
+            list_body(job.id, "surrogates", &rows)
+        }
+        ResultPart::Recommendations => {
+            require_results(st, &job, "recommendations").await?;
+            list_body(job.id, "recommendations", &rows)
+        }
+        ResultPart::Front => {
+            require_results(st, &job, "the Pareto front").await?;
+            object_body(job.id, rows.first().ok_or_else(|| no_front(job.id))?)?
+        }
+    };
+    let etag = axum::http::HeaderValue::from_str(&etag_of(&body)).expect("hex in quotes");
+    let body = Bytes::from(body);
+    if job.status == JobStatus::Done {
+        st.results.put(
+            job.id,
+            part,
+            Cached {
+                generation,
+                team_id: job.team_id,
+                body: body.clone(),
+                etag: etag.clone(),
+            },
+        );
+    }
+    Ok(tagged_as(headers, json(), etag, body))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn stored_rows_are_served_as_serde_would_write_them_parsed() {
+        let rows = [
+            json!({"b": 1.5e-7, "a": [1, 2], "c": {"z": null, "y": "ü\"x"}}),
+            json!({"a": 0.1}),
+        ];
+        let stored: Vec<String> = rows.iter().map(Value::to_string).collect();
+        assert_eq!(
+            list_body(7, "recommendations", &stored),
+            json!({"job_id": 7, "recommendations": rows})
+                .to_string()
+                .into_bytes()
+        );
+        assert_eq!(
+            list_body(7, "surrogates", &[]),
+            json!({"job_id": 7, "surrogates": []})
+                .to_string()
+                .into_bytes()
+        );
+        let front = json!({"n_samples": 20, "points": [{"handling": 0.5}], "score_unit": "1"});
+        let mut expected = front.clone();
+        expected["job_id"] = json!(3);
+        assert_eq!(
+            object_body(3, &front.to_string()).unwrap(),
+            expected.to_string().into_bytes()
+        );
+        assert_eq!(object_body(3, "{}").unwrap(), b"{\"job_id\":3}");
+        assert!(object_body(3, "[]").is_err());
+    }
 }

@@ -1,7 +1,9 @@
 //! The HTTP layer: routes, JSON shapes and status codes. Handlers validate, then call the
 //! store or the runner on blocking threads; nothing here computes.
 
+mod cache;
 pub mod error;
+mod etag;
 mod extend;
 mod external;
 pub mod guard;
@@ -53,6 +55,8 @@ pub struct AppState {
     pub rate: Arc<RateLimiter>,
     /// Simulator commands of the configuration file.
     pub simulators: crate::runner::command::Simulators,
+    /// Served bodies of stored results while nothing is written.
+    pub results: Arc<cache::ResultCache>,
 }
 
 /// HTTP settings that shape the router.

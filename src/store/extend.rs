@@ -143,7 +143,7 @@ impl Db {
 
     /// A job's extensions, oldest first (their stored answers).
     pub fn extensions(&self, job_id: i64) -> Result<Vec<Value>, StoreError> {
-        let conn = self.lock();
+        let conn = self.read()?;
         let mut stmt = conn
             .prepare_cached("SELECT body_json FROM extensions WHERE job_id = ?1 ORDER BY round")?;
         let rows = stmt.query_map([job_id], |r| r.get::<_, String>(0))?;

@@ -237,7 +237,7 @@ impl Db {
 
     /// How many measurements the stored fit used (`None`: no fit stored, or not an external one).
     pub fn fit_measurements(&self, job_id: i64) -> Result<Option<i64>, StoreError> {
-        let conn = self.lock();
+        let conn = self.read()?;
         Ok(conn
             .query_row(
                 "SELECT n_measurements FROM fronts WHERE job_id = ?1",

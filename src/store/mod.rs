@@ -1,19 +1,25 @@
 //! The store: the only module with SQL. One SQLite connection in WAL mode behind a mutex, so
-//! there is exactly one writer and "database is locked" cannot arise inside the process.
-//! Every method is blocking; async callers use `spawn_blocking`.
+//! there is exactly one writer and "database is locked" cannot arise inside the process, and
+//! beside it a few read-only connections (`readers.rs`) for the reads that need no transaction
+//! with a write. Every method is blocking; async callers use `spawn_blocking`.
 
 pub mod extend;
 pub mod external;
 pub mod maintenance;
 pub mod migrations;
+mod readers;
 pub mod teams;
 
+use std::ops::{Deref, DerefMut};
 use std::path::Path;
+use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::{Arc, Mutex, MutexGuard};
 
 use rusqlite::{Connection, OptionalExtension, params};
 use serde::{Deserialize, Serialize};
 use serde_json::Value;
+
+pub use readers::MAX_READERS;
 
 /// Store failures.
 #[derive(Debug, thiserror::Error)]
@@ -226,6 +232,70 @@ const NOW: &str = "strftime('%Y-%m-%dT%H:%M:%fZ', 'now')";
 #[derive(Clone)]
 pub struct Db {
     conn: Arc<Mutex<Connection>>,
+    readers: Arc<readers::Readers>,
+    generation: Arc<AtomicU64>,
+}
+
+/// The writer, held. Dropping it counts one more write generation, after any transaction
+/// taken from it has ended (a transaction borrows it, so it ends first).
+pub(crate) struct Writer<'a> {
+    guard: MutexGuard<'a, Connection>,
+    generation: &'a AtomicU64,
+}
+
+impl Deref for Writer<'_> {
+    type Target = Connection;
+    fn deref(&self) -> &Connection {
+        &self.guard
+    }
+}
+
+impl DerefMut for Writer<'_> {
+    fn deref_mut(&mut self) -> &mut Connection {
+        &mut self.guard
+    }
+}
+
+impl Drop for Writer<'_> {
+    fn drop(&mut self) {
+        self.generation.fetch_add(1, Ordering::Release);
+    }
+}
+
+/// A connection for reading: a pooled read-only one, or the writer for an in-memory database.
+pub(crate) enum ReadConn<'a> {
+    Reader(readers::Reader<'a>),
+    Writer(Writer<'a>),
+}
+
+impl Deref for ReadConn<'_> {
+    type Target = Connection;
+    fn deref(&self) -> &Connection {
+        match self {
+            ReadConn::Reader(r) => r,
+            ReadConn::Writer(w) => w,
+        }
+    }
+}
+
+impl DerefMut for ReadConn<'_> {
+    fn deref_mut(&mut self) -> &mut Connection {
+        match self {
+            ReadConn::Reader(r) => r,
+            ReadConn::Writer(w) => w,
+        }
+    }
+}
+
+/// Which stored result bodies [`Db::job_with_bodies`] reads.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum ResultPart {
+    /// One body per process, in the order they were stored.
+    Surrogates,
+    /// One body per ratio, by handling weight.
+    Recommendations,
+    /// The front: at most one body.
+    Front,
 }
 
 impl std::fmt::Debug for Db {
@@ -286,13 +356,37 @@ impl Db {
         }
         Ok(Self {
             conn: Arc::new(Mutex::new(conn)),
+            readers: Arc::new(readers::Readers::new(path)),
+            generation: Arc::new(AtomicU64::new(0)),
         })
     }
 
-    fn lock(&self) -> MutexGuard<'_, Connection> {
+    /// A connection to read with, outside any write transaction: it sees the last committed
+    /// state.
+    pub(crate) fn read(&self) -> Result<ReadConn<'_>, StoreError> {
+        Ok(if self.readers.enabled() {
+            ReadConn::Reader(self.readers.get()?)
+        } else {
+            ReadConn::Writer(self.lock())
+        })
+    }
+
+    fn lock(&self) -> Writer<'_> {
         // A panic while holding the lock cannot leave a half-applied transaction behind
         // (rusqlite rolls back on drop), so the connection is still usable.
-        self.conn.lock().unwrap_or_else(|e| e.into_inner())
+        Writer {
+            guard: self.conn.lock().unwrap_or_else(|e| e.into_inner()),
+            generation: &self.generation,
+        }
+    }
+
+    /// The write generation: it grows each time the writer is released, after its changes
+    /// are committed. Read before a read and found unchanged later, it proves this process
+    /// wrote nothing since, so the read is still current for everything only this process
+    /// writes (jobs, samples and results; other processes write only teams, with `sprung
+    /// team`).
+    pub fn write_generation(&self) -> u64 {
+        self.generation.load(Ordering::Acquire)
     }
 
     /// Whether the database answers.
@@ -353,7 +447,7 @@ impl Db {
 
     /// One job.
     pub fn job(&self, id: i64) -> Result<JobRow, StoreError> {
-        let conn = self.lock();
+        let conn = self.read()?;
         let mut stmt = conn.prepare_cached(&format!("{JOB_SELECT} WHERE j.id = ?1"))?;
         let row = stmt.query_row([id], job_from_row).optional()?;
         row.ok_or(StoreError::NotFound)?
@@ -368,7 +462,7 @@ impl Db {
         limit: i64,
         offset: i64,
     ) -> Result<(Vec<JobRow>, i64), StoreError> {
-        let conn = self.lock();
+        let conn = self.read()?;
         let st = status.map(JobStatus::as_str);
         let total: i64 = conn.query_row(
             "SELECT COUNT(*) FROM jobs WHERE team_id IS ?1 AND (?2 IS NULL OR status = ?2)",
@@ -462,7 +556,7 @@ impl Db {
 
     /// All samples of a job with their responses, by index; optionally only one status.
     pub fn samples(&self, job_id: i64, status: Option<&str>) -> Result<Vec<SampleRow>, StoreError> {
-        let conn = self.lock();
+        let conn = self.read()?;
         let mut stmt = conn.prepare_cached(
             "SELECT idx, status, params_json, unit_json, error, evaluated_at FROM samples WHERE job_id = ?1 AND (?2 IS NULL OR status = ?2) ORDER BY idx",
         )?;
@@ -556,7 +650,7 @@ impl Db {
 
     /// The job's surrogates: (objective, body).
     pub fn surrogates(&self, id: i64) -> Result<Vec<(String, Value)>, StoreError> {
-        let conn = self.lock();
+        let conn = self.read()?;
         let mut stmt = conn.prepare_cached(
             "SELECT objective, body_json FROM surrogates WHERE job_id = ?1 ORDER BY id",
         )?;
@@ -572,7 +666,7 @@ impl Db {
 
     /// The job's recommendations, by handling weight.
     pub fn recommendations(&self, id: i64) -> Result<Vec<Value>, StoreError> {
-        let conn = self.lock();
+        let conn = self.read()?;
         let mut stmt = conn.prepare_cached(
             "SELECT body_json FROM recommendations WHERE job_id = ?1 ORDER BY ratio_handling, id",
         )?;
@@ -582,7 +676,7 @@ impl Db {
 
     /// The job's front.
     pub fn front(&self, id: i64) -> Result<Option<Value>, StoreError> {
-        let conn = self.lock();
+        let conn = self.read()?;
         let body: Option<String> = conn
             .query_row(
                 "SELECT body_json FROM fronts WHERE job_id = ?1",
@@ -591,6 +685,37 @@ impl Db {
             )
             .optional()?;
         body.map(json_col).transpose()
+    }
+
+    /// A job and its stored result bodies of one kind, exactly as stored (JSON text), read in
+    /// one snapshot: the bodies belong to the fit the job's status describes.
+    pub fn job_with_bodies(
+        &self,
+        id: i64,
+        part: ResultPart,
+    ) -> Result<(JobRow, Vec<String>), StoreError> {
+        let mut conn = self.read()?;
+        let tx = conn.transaction()?;
+        let job = tx
+            .prepare_cached(&format!("{JOB_SELECT} WHERE j.id = ?1"))?
+            .query_row([id], job_from_row)
+            .optional()?
+            .ok_or(StoreError::NotFound)??;
+        let sql = match part {
+            ResultPart::Surrogates => {
+                "SELECT body_json FROM surrogates WHERE job_id = ?1 ORDER BY id"
+            }
+            ResultPart::Recommendations => {
+                "SELECT body_json FROM recommendations WHERE job_id = ?1 ORDER BY ratio_handling, id"
+            }
+            ResultPart::Front => "SELECT body_json FROM fronts WHERE job_id = ?1",
+        };
+        let bodies = tx
+            .prepare_cached(sql)?
+            .query_map([id], |r| r.get::<_, String>(0))?
+            .collect::<Result<Vec<_>, _>>()?;
+        tx.commit()?;
+        Ok((job, bodies))
     }
 
     /// Asks a running job to stop at the next sample boundary; a queued one is cancelled now.

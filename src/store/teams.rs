@@ -103,7 +103,7 @@ impl Db {
 
     /// The active team whose key has this hash.
     pub fn team_by_key_hash(&self, key_hash: &str) -> Result<Option<i64>, StoreError> {
-        let conn = self.lock();
+        let conn = self.read()?;
         Ok(conn
             .query_row(
                 "SELECT id FROM teams WHERE key_hash = ?1 AND revoked_at IS NULL",
@@ -115,7 +115,7 @@ impl Db {
 
     /// Number of teams whose keys work.
     pub fn active_teams(&self) -> Result<i64, StoreError> {
-        let conn = self.lock();
+        let conn = self.read()?;
         Ok(conn.query_row(
             "SELECT COUNT(*) FROM teams WHERE revoked_at IS NULL",
             [],

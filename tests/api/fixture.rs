@@ -136,3 +136,137 @@ fn the_containment_check_refuses_a_changed_or_missing_value() {
     assert!(csv_contains("h,k\n1,2\n", "h,n,k\n1,9,2\n").is_ok());
     assert!(csv_contains("h,k\n1,2\n", "h,k\n1,3\n").is_err());
 }
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn stored_results_are_served_as_stored_with_a_weak_etag_and_304_when_unchanged() {
+    let dir = tempfile::tempdir().unwrap();
+    let db = dir.path().join("v0.db");
+    std::fs::copy(Path::new(FIXTURES).join("v0-sprung.db"), &db).unwrap();
+    let app = spawn_on(db.clone()).await;
+    for part in ["pareto", "recommendations", "surrogates", "samples"] {
+        let path = format!("/v1/jobs/1/{part}");
+        let r = app.client.get(app.url(&path)).send().await.unwrap();
+        assert_eq!(r.status().as_u16(), 200, "{path}");
+        let tag = r.headers()["etag"].to_str().unwrap().to_string();
+        assert!(tag.starts_with("W/\"") && tag.len() == 36, "{path}: {tag}");
+        assert_eq!(r.headers()["cache-control"], "private, no-cache");
+        let body = r.bytes().await.unwrap();
+        if part != "samples" {
+            // The stored text itself, not a parse and re-serialisation of it (which is not
+            // always exact: the previous release served 0.9871672623267717 for a stored
+            // 0.9871672623267715, serde_json's default float parsing being off by one ulp).
+            let conn = rusqlite::Connection::open(&db).unwrap();
+            let (table, order) = match part {
+                "pareto" => ("fronts", "id"),
+                "recommendations" => ("recommendations", "ratio_handling, id"),
+                _ => ("surrogates", "id"),
+            };
+            let rows: Vec<String> = conn
+                .prepare(&format!(
+                    "SELECT body_json FROM {table} WHERE job_id = 1 ORDER BY {order}"
+                ))
+                .unwrap()
+                .query_map([], |r| r.get(0))
+                .unwrap()
+                .collect::<Result<_, _>>()
+                .unwrap();
+            let expected = if part == "pareto" {
+                format!("{{\"job_id\":1,{}", &rows[0][1..])
+            } else {
+                format!("{{\"job_id\":1,\"{part}\":[{}]}}", rows.join(","))
+            };
+            assert!(
+                body[..] == *expected.as_bytes(),
+                "{path} is not the stored text"
+            );
+        }
+        for (inm, status) in [
+            (tag.clone(), 304),
+            (tag.trim_start_matches("W/").to_string(), 304),
+            (format!("\"other\", {tag}"), 304),
+            ("W/\"other\"".to_string(), 200),
+        ] {
+            let r = app
+                .client
+                .get(app.url(&path))
+                .header("if-none-match", &inm)
+                .send()
+                .await
+                .unwrap();
+            assert_eq!(r.status().as_u16(), status, "{path} If-None-Match: {inm}");
+            assert_eq!(r.headers()["etag"].to_str().unwrap(), tag);
+            let b = r.bytes().await.unwrap();
+            assert_eq!(b.is_empty(), status == 304, "{path}");
+        }
+    }
+    // Compressed when asked, under the same (weak) tag.
+    let plain = app
+        .client
+        .get(app.url("/v1/jobs/1/pareto"))
+        .send()
+        .await
+        .unwrap();
+    let gz = app
+        .client
+        .get(app.url("/v1/jobs/1/pareto"))
+        .header("accept-encoding", "gzip")
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(gz.headers()["content-encoding"], "gzip");
+    assert_eq!(gz.headers()["etag"], plain.headers()["etag"]);
+    let (plain_len, gz_len) = (
+        plain.bytes().await.unwrap().len(),
+        gz.bytes().await.unwrap().len(),
+    );
+    assert!(gz_len * 3 < plain_len, "gzip {gz_len} of {plain_len} bytes");
+    // Another job's result has another tag.
+    let a = app
+        .client
+        .get(app.url("/v1/jobs/1/pareto"))
+        .send()
+        .await
+        .unwrap();
+    let b = app
+        .client
+        .get(app.url("/v1/jobs/2/pareto"))
+        .send()
+        .await
+        .unwrap();
+    assert_ne!(a.headers()["etag"], b.headers()["etag"]);
+    app.stop().await;
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_served_result_changes_as_soon_as_the_store_is_written() {
+    let dir = tempfile::tempdir().unwrap();
+    let db = dir.path().join("v0.db");
+    std::fs::copy(Path::new(FIXTURES).join("v0-sprung.db"), &db).unwrap();
+    let app = spawn_on(db).await;
+    let path = "/v1/jobs/1/recommendations";
+    let get = || async {
+        let r = app.client.get(app.url(path)).send().await.unwrap();
+        let tag = r.headers()["etag"].to_str().unwrap().to_string();
+        let v: Value = r.json().await.unwrap();
+        (tag, v["recommendations"].as_array().unwrap().len())
+    };
+    let (first, n) = get().await;
+    assert_eq!(n, 9);
+    assert_eq!(
+        get().await,
+        (first.clone(), 9),
+        "unchanged while nothing is written"
+    );
+    // A new ratio is computed and stored: the next plain read must include it.
+    let r = app
+        .client
+        .get(app.url(&format!("{path}?ratios=0.55:0.45")))
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(r.status().as_u16(), 200);
+    let (second, n) = get().await;
+    assert_eq!(n, 10);
+    assert_ne!(second, first);
+    app.stop().await;
+}
