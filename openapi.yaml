@@ -2526,7 +2526,7 @@ components:
 
     Sample:
       type: object
-      required: [index, status, params, unit, responses, error, evaluated_at]
+      required: [index, status, params, parameters, unit, responses, error, evaluated_at]
       properties:
         index:
           type: integer
@@ -2539,6 +2539,13 @@ components:
           description: Varied parameters by name, each in its unit (see `parameter_units`).
           additionalProperties:
             type: number
+        parameters:
+          type: array
+          description: |
+            The same setting as `params`, as a list of `{name, unit, value}` in the job's
+            parameter order: the shape recommendations and the front use.
+          items:
+            $ref: "#/components/schemas/ParameterValue"
         unit:
           type: array
           description: Unit-box coordinates as planned (dimensionless, one per varied parameter).

@@ -358,11 +358,13 @@ pub async fn samples(
         None | Some("done") => crate::runner::sample_scores::sample_scores(&job.request, &rows),
         _ => None,
     };
+    let declared = request_params(&job.request);
     let samples: Vec<Value> = rows
         .iter()
         .enumerate()
         .map(|(i, r)| {
             let mut v = serde_json::to_value(r).unwrap_or(Value::Null);
+            v["parameters"] = parameter_list(&declared, &r.params);
             let s = scores.as_ref().and_then(|s| s[i]);
             v["scores"] = s.map_or(
                 Value::Null,
@@ -475,6 +477,17 @@ fn request_params(request: &Value) -> Vec<(String, String)> {
             )
         })
         .collect()
+}
+
+/// A setting as a list of `{name, unit, value}` in the job's parameter order: the shape of
+/// the parameters of recommendations and of the front, so one client helper reads all three.
+fn parameter_list(declared: &[(String, String)], params: &Value) -> Value {
+    Value::Array(
+        declared
+            .iter()
+            .map(|(name, unit)| json!({"name": name, "unit": unit, "value": params[name.as_str()]}))
+            .collect(),
+    )
 }
 
 fn col(header: &str, pointer: &str) -> CsvColumn {

@@ -270,3 +270,48 @@ async fn a_served_result_changes_as_soon_as_the_store_is_written() {
     assert_ne!(second, first);
     app.stop().await;
 }
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn samples_list_their_setting_in_the_shape_of_recommendations() {
+    let dir = tempfile::tempdir().unwrap();
+    let db = dir.path().join("v0.db");
+    std::fs::copy(Path::new(FIXTURES).join("v0-sprung.db"), &db).unwrap();
+    let app = spawn_on(db).await;
+    for job in 1..=4 {
+        let (_, samples) = app.get(&format!("/v1/jobs/{job}/samples")).await;
+        let (_, recs) = app.get(&format!("/v1/jobs/{job}/recommendations")).await;
+        let names = |list: &Value| -> Vec<(String, String)> {
+            list.as_array()
+                .unwrap()
+                .iter()
+                .map(|p| {
+                    (
+                        p["name"].as_str().unwrap().into(),
+                        p["unit"].as_str().unwrap().into(),
+                    )
+                })
+                .collect()
+        };
+        let rec_names = names(&recs["recommendations"][0]["parameters"]);
+        for s in samples["samples"].as_array().unwrap() {
+            let list = &s["parameters"];
+            assert_eq!(
+                names(list),
+                rec_names,
+                "job {job}: names and units in the same order"
+            );
+            for p in list.as_array().unwrap() {
+                assert_eq!(
+                    p["value"],
+                    s["params"][p["name"].as_str().unwrap()],
+                    "job {job}"
+                );
+            }
+            assert_eq!(
+                list.as_array().unwrap().len(),
+                s["params"].as_object().unwrap().len()
+            );
+        }
+    }
+    app.stop().await;
+}
