@@ -27,6 +27,8 @@ pub enum ApiError {
     ConflictAt { detail: String, field: String },
     /// 413: body too large.
     PayloadTooLarge(String),
+    /// 405: the path exists, the method does not.
+    MethodNotAllowed,
     /// 415: a body in a format the route does not read.
     UnsupportedMediaType(String),
     /// 422: well-formed but invalid values.
@@ -36,6 +38,9 @@ pub enum ApiError {
     },
     /// 429 with `Retry-After` seconds.
     TooManyRequests { detail: String, retry_after_s: u64 },
+    /// 503 from `/readyz`: which part is down, as the `Readiness` body (not problem+json:
+    /// probes read the two flags).
+    NotReady { database: bool, runner: bool },
     /// 503 with `Retry-After`: the database cannot be written now (read-only, I/O error).
     Unavailable(String),
     /// 507: the database cannot grow (disk or configured limit full).
@@ -67,10 +72,8 @@ impl From<StoreError> for ApiError {
                 detail: e.to_string(),
                 retry_after_s: 10,
             },
-            StoreError::Sqlite(ref s)
-                if s.sqlite_error_code() == Some(rusqlite::ErrorCode::DiskFull) =>
-            {
-                tracing::error!(error = %e, "database full");
+            ref full if full.is_full() => {
+                tracing::error!(error = %full, "database full");
                 ApiError::InsufficientStorage(
                     "the database is full (disk or --max-db-bytes); nothing was stored".into(),
                 )
@@ -123,6 +126,19 @@ impl IntoResponse for ApiError {
             ApiError::Conflict(d) => (StatusCode::CONFLICT, "Conflict", d, None),
             ApiError::ConflictAt { detail, field } => {
                 (StatusCode::CONFLICT, "Conflict", detail, Some(field))
+            }
+            ApiError::MethodNotAllowed => (
+                StatusCode::METHOD_NOT_ALLOWED,
+                "Method not allowed",
+                "method not allowed on this path; see openapi.yaml".to_string(),
+                None,
+            ),
+            ApiError::NotReady { database, runner } => {
+                return (
+                    StatusCode::SERVICE_UNAVAILABLE,
+                    axum::Json(json!({"database": database, "runner": runner})),
+                )
+                    .into_response();
             }
             ApiError::UnsupportedMediaType(d) => (
                 StatusCode::UNSUPPORTED_MEDIA_TYPE,
@@ -188,7 +204,7 @@ impl IntoResponse for ApiError {
 }
 
 /// A problem+json response.
-pub fn problem(
+fn problem(
     status: StatusCode,
     title: &str,
     detail: &str,

@@ -123,16 +123,7 @@ pub fn router(state: AppState, settings: &HttpSettings) -> Router {
         .route("/v1/jobs/{id}/recommendations", get(jobs::recommendations))
         .route("/v1/jobs/{id}/pareto", get(jobs::pareto))
         .fallback(|| async { ApiError::NotFound("no such route; see openapi.yaml".into()) })
-        .method_not_allowed_fallback(|| async {
-            error::problem(
-                StatusCode::METHOD_NOT_ALLOWED,
-                "Method not allowed",
-                "method not allowed on this path; see openapi.yaml",
-                None,
-                None,
-                false,
-            )
-        })
+        .method_not_allowed_fallback(|| async { ApiError::MethodNotAllowed })
         .layer(axum::middleware::from_fn_with_state(
             state.clone(),
             guard::authenticate,
@@ -255,4 +246,33 @@ where
     tokio::task::spawn_blocking(f)
         .await
         .map_err(|e| ApiError::Internal(format!("blocking task failed: {e}")))?
+}
+
+#[cfg(test)]
+mod tests {
+    /// ARCHITECTURE.md: http reaches the numerics and the database only through runner and
+    /// store (a tidy check in the manner of rust-analyzer's `tidy.rs`).
+    #[test]
+    fn http_imports_neither_core_nor_rusqlite() {
+        let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("src/http");
+        let mut checked = 0;
+        for entry in std::fs::read_dir(&dir).unwrap() {
+            let path = entry.unwrap().path();
+            if path.extension().is_none_or(|e| e != "rs") {
+                continue;
+            }
+            let text = std::fs::read_to_string(&path).unwrap();
+            for (n, line) in text.lines().enumerate() {
+                let code = line.split("//").next().unwrap_or("");
+                assert!(
+                    !code.contains("crate::core") && !code.contains("rusqlite"),
+                    "{}:{}: {line}",
+                    path.display(),
+                    n + 1
+                );
+            }
+            checked += 1;
+        }
+        assert!(checked >= 8, "{checked} files");
+    }
 }

@@ -305,6 +305,12 @@ impl std::fmt::Debug for Db {
 }
 
 impl StoreError {
+    /// Whether the database or its disk is full (SQLite's `SQLITE_FULL`, also past
+    /// `--max-db-bytes`).
+    pub fn is_full(&self) -> bool {
+        matches!(self, StoreError::Sqlite(e) if e.sqlite_error_code() == Some(rusqlite::ErrorCode::DiskFull))
+    }
+
     /// Whether the failure is the storage's (full, read-only, I/O) rather than the request's:
     /// such writes may succeed later and are retried.
     pub fn is_storage(&self) -> bool {
