@@ -11,7 +11,7 @@ use serde::Deserialize;
 use crate::runner::command::{SimulatorDef, SimulatorEntry};
 use crate::runner::spec::Limits;
 
-/// Server configuration. Every limit is documented in README.md.
+/// Server configuration. Every limit is documented in docs/guide/configuration.md.
 #[derive(Debug, Clone, PartialEq, clap::Args)]
 pub struct Config {
     /// Address to listen on (host:port; port 0 picks a free one).

@@ -2,7 +2,7 @@
 //! never through the API): one process per sample, the parameters as JSON on its stdin, the
 //! responses read as JSON from its stdout, a timeout and a concurrency limit per simulator.
 //!
-//! Protocol (README.md, "Simulator commands"): sprung writes
+//! Protocol (docs/guide/simulators.md): sprung writes
 //! `{"job": ID, "sample": INDEX, "parameters": {NAME: VALUE}, "units": {NAME: UNIT}}` and closes
 //! stdin; the command prints `{"responses": {NAME: VALUE}}` and exits 0. A non-zero exit (with
 //! the tail of its stderr), a timeout (the process group is killed), output that is not that
