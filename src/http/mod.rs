@@ -253,7 +253,7 @@ mod tests {
     /// ARCHITECTURE.md: http reaches the numerics and the database only through runner and
     /// store (a tidy check in the manner of rust-analyzer's `tidy.rs`).
     #[test]
-    fn http_imports_neither_core_nor_rusqlite() {
+    fn http_reaches_numerics_and_sql_only_through_runner_and_store() {
         let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("src/http");
         let mut checked = 0;
         for entry in std::fs::read_dir(&dir).unwrap() {
@@ -264,8 +264,10 @@ mod tests {
             let text = std::fs::read_to_string(&path).unwrap();
             for (n, line) in text.lines().enumerate() {
                 let code = line.split("//").next().unwrap_or("");
+                // Split so that this file does not name them.
+                let banned = [concat!("crate::", "core"), concat!("rus", "qlite")];
                 assert!(
-                    !code.contains("crate::core") && !code.contains("rusqlite"),
+                    !banned.iter().any(|b| code.contains(b)),
                     "{}:{}: {line}",
                     path.display(),
                     n + 1
