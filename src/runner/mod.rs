@@ -185,7 +185,73 @@ pub fn job_spec(request: &Value) -> Result<JobSpec, RunError> {
     }
     spec.checked_space()
         .map_err(|e| RunError::BadSpec(e.to_string()))?;
+    check_stored_options(&spec)?;
     Ok(spec)
+}
+
+/// Every stored option must still name one this sprung knows: the accessors of [`JobSpec`]
+/// would otherwise run an unknown value with the default (issue 16), so such a job fails,
+/// naming the field and the value.
+fn check_stored_options(spec: &JobSpec) -> Result<(), RunError> {
+    use crate::core::doe::LhsCriterion;
+    use crate::core::gp::{MeanFunction, Noise};
+    use crate::core::study::{Scalarisation, SurrogateMode};
+    let known = |field: &str, value: &str, ok: bool| {
+        if ok {
+            Ok(())
+        } else {
+            Err(RunError::BadSpec(format!(
+                "{field} '{value}' is not an option of this sprung"
+            )))
+        }
+    };
+    if spec.criterion != spec::DATA_CRITERION {
+        known(
+            "criterion",
+            &spec.criterion,
+            LhsCriterion::from_name(&spec.criterion).is_some(),
+        )?;
+    }
+    known(
+        "noise",
+        &spec.noise,
+        Noise::from_name(&spec.noise).is_some(),
+    )?;
+    known(
+        "mean_function",
+        &spec.mean_function,
+        MeanFunction::from_name(&spec.mean_function).is_some(),
+    )?;
+    known(
+        "surrogate_mode",
+        &spec.surrogate_mode,
+        SurrogateMode::from_name(&spec.surrogate_mode).is_some(),
+    )?;
+    known(
+        "recommendation_method",
+        &spec.recommendation_method,
+        Scalarisation::from_name(&spec.recommendation_method).is_some(),
+    )?;
+    for (i, p) in spec.parameters.iter().enumerate() {
+        known(
+            &format!("parameters[{i}].scale"),
+            &p.scale,
+            matches!(p.scale.as_str(), "linear" | "log" | "integer" | "levels"),
+        )?;
+    }
+    for (which, terms) in [
+        ("handling", &spec.objectives.handling),
+        ("comfort", &spec.objectives.comfort),
+    ] {
+        for (i, t) in terms.iter().enumerate() {
+            known(
+                &format!("objectives.{which}[{i}].sense"),
+                &t.sense,
+                t.sense == "maximize" || t.sense == "minimize",
+            )?;
+        }
+    }
+    Ok(())
 }
 
 /// The plan of a spec: unit-box points and their real-unit parameters.
@@ -270,6 +336,7 @@ pub fn execute_job_with(
     let spec = match job_spec(&job.request) {
         Ok(s) => s,
         Err(e) => {
+            tracing::error!(job_id = id, error = %e, "stored job cannot be run");
             db.set_status(id, JobStatus::Failed, Some(&e.to_string()))?;
             return Ok(Outcome::Failed(e.to_string()));
         }
@@ -560,4 +627,36 @@ pub fn recommend_more(
                 .cloned()
         })
         .collect())
+}
+
+#[cfg(test)]
+mod stored_spec_tests {
+    use super::*;
+
+    /// Job 3 of the fixture database spells out every option (README of tests/fixtures).
+    fn stored_request() -> Value {
+        let job: Value =
+            serde_json::from_str(include_str!("../../tests/fixtures/v0-sprung/job-3.json"))
+                .unwrap();
+        job["request"].clone()
+    }
+
+    #[test]
+    fn a_stored_option_that_no_longer_parses_fails_naming_it_instead_of_a_default() {
+        assert!(job_spec(&stored_request()).is_ok());
+        for (pointer, field) in [
+            ("/noise", "noise"),
+            ("/mean_function", "mean_function"),
+            ("/surrogate_mode", "surrogate_mode"),
+            ("/recommendation_method", "recommendation_method"),
+            ("/criterion", "criterion"),
+            ("/parameters/0/scale", "parameters[0].scale"),
+            ("/objectives/comfort/0/sense", "objectives.comfort[0].sense"),
+        ] {
+            let mut r = stored_request();
+            *r.pointer_mut(pointer).unwrap() = json!("white");
+            let e = job_spec(&r).unwrap_err().to_string();
+            assert!(e.contains(&format!("{field} 'white'")), "{pointer}: {e}");
+        }
+    }
 }
