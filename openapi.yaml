@@ -1108,7 +1108,7 @@ components:
     ETag:
       description: |
         Weak entity tag of the JSON body (the first 128 bits of its SHA-256): it changes exactly
-        when the body does. Weak because a gzip-compressed body carries the same tag. Send it
+        when the body does. Weak because a compressed body (gzip or brotli, when `Accept-Encoding` asks) carries the same tag. Send it
         back in `If-None-Match` to get 304 while the body is unchanged.
       required: true
       schema:

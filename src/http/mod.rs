@@ -159,7 +159,11 @@ pub fn router(state: AppState, settings: &HttpSettings) -> Router {
     // The browser pages and their assets sit beside the API, outside authentication (the
     // page asks for a key when the API answers 401); JSON is compressed when asked.
     app.merge(ui::router())
-        .layer(tower_http::compression::CompressionLayer::new().gzip(true))
+        .layer(
+            tower_http::compression::CompressionLayer::new()
+                .gzip(true)
+                .br(true),
+        )
         .layer(axum::middleware::from_fn(guard::security_headers))
         .layer(TraceLayer::new_for_http())
         .with_state(state)

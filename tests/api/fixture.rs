@@ -215,6 +215,15 @@ async fn stored_results_are_served_as_stored_with_a_weak_etag_and_304_when_uncha
         .unwrap();
     assert_eq!(gz.headers()["content-encoding"], "gzip");
     assert_eq!(gz.headers()["etag"], plain.headers()["etag"]);
+    let br = app
+        .client
+        .get(app.url("/v1/jobs/1/pareto"))
+        .header("accept-encoding", "br")
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(br.headers()["content-encoding"], "br");
+    assert_eq!(br.headers()["etag"], plain.headers()["etag"]);
     let (plain_len, gz_len) = (
         plain.bytes().await.unwrap().len(),
         gz.bytes().await.unwrap().len(),
