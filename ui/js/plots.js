@@ -63,17 +63,62 @@ export function label(title, sections) {
   return out.join("<br>");
 }
 
-/** Points that fall on one another become one marker whose label lists them all, so that no
- * point is hidden under another. `pts`: [{x, y, text, ...}]. */
+/** Points that fall on one another, or within 1 % of the data's ranges (about 5 pixels: the
+ * library treats every marker within 3 pixels of the pointer as hit, first come first
+ * served), are grouped (transitively); every point keeps its own marker, but its label
+ * lists the whole group, so that no point is hidden under another whichever marker the
+ * pointer finds. `pts`: [{x, y, text}]. */
 export function merge(pts) {
-  const map = new Map();
-  for (const p of pts) {
-    const k = `${p.x.toPrecision(9)},${p.y.toPrecision(9)}`;
-    const m = map.get(k);
-    if (m) {
-      m.n += 1;
-      m.text += "<br>―――<br>" + p.text;
-    } else map.set(k, Object.assign({}, p, { n: 1 }));
+  const xs = pts.map((p) => p.x);
+  const ys = pts.map((p) => p.y);
+  const sx = (Math.max(...xs) - Math.min(...xs)) || 1;
+  const sy = (Math.max(...ys) - Math.min(...ys)) || 1;
+  const tol = 1 / 100;
+  const parent = pts.map((_, i) => i);
+  const root = (i) => (parent[i] === i ? i : (parent[i] = root(parent[i])));
+  for (let i = 0; i < pts.length; i++) {
+    for (let j = i + 1; j < pts.length; j++) {
+      if (Math.abs(pts[i].x - pts[j].x) / sx <= tol && Math.abs(pts[i].y - pts[j].y) / sy <= tol) parent[root(j)] = root(i);
+    }
   }
-  return [...map.values()].map((m) => (m.n > 1 ? Object.assign(m, { text: `<b>${m.n} points here</b><br>` + m.text }) : m));
+  // Within a group, points with the same details (the same setting and scores, e.g. a
+  // predicted front point that several ratios reach) are listed once under all their titles.
+  const groups = new Map();
+  pts.forEach((p, i) => {
+    const r = root(i);
+    if (!groups.has(r)) groups.set(r, { n: 0, bodies: new Map() });
+    const g = groups.get(r);
+    const cut = p.text.indexOf("<br>");
+    const title = cut < 0 ? p.text : p.text.slice(0, cut);
+    const body = cut < 0 ? "" : p.text.slice(cut + 4);
+    g.n += 1;
+    if (!g.bodies.has(body)) g.bodies.set(body, []);
+    g.bodies.get(body).push(title);
+  });
+  const texts = new Map();
+  for (const [r, g] of groups) {
+    const parts = [...g.bodies].map(([body, titles]) => {
+      const shown = titles.length > 6 ? [...titles.slice(0, 5), `… and ${titles.length - 5} more with the same setting`] : titles;
+      return shown.join("<br>") + (body ? "<br>" + body : "");
+    });
+    const full = (g.n > 1 ? `<b>${g.n} points here</b><br>` : "") + parts.join("<br>―――<br>");
+    // A label taller than the plot would not show: the tooltip keeps the first part, the
+    // details panel beside the plot shows everything.
+    const short = parts.length > 1 && full.split("<br>").length > 24
+      ? `<b>${g.n} points here</b><br>` + parts[0] + `<br>―――<br><i>${parts.length - 1} more setting(s) here: see the point details</i>`
+      : full;
+    texts.set(r, { full, short });
+  }
+  return pts.map((p, i) => ({ x: p.x, y: p.y, text: texts.get(root(i)).short, full: texts.get(root(i)).full }));
+}
+
+const ENTITIES = { "&amp;": "&", "&lt;": "<", "&gt;": ">", "&quot;": '"', "&#39;": "'" };
+
+/** A label's markup (only <br>, <b>, <i> and the entities `esc` writes) as text lines. */
+export function labelLines(markup) {
+  return markup.split("<br>").map((line) => ({
+    bold: line.startsWith("<b>"),
+    italic: line.startsWith("<i>"),
+    text: line.replace(/<\/?[bi]>/g, "").replace(/&(amp|lt|gt|quot|#39);/g, (m) => ENTITIES[m]),
+  }));
 }

@@ -19,7 +19,9 @@ export function externalPanel(st, { refresh, units }) {
   const declared = (st.job.request.external && st.job.request.external.responses) || [];
   const pending = (st.samples ? st.samples.samples : []).filter((s) => s.status === "pending");
   const pnames = st.job.request.parameters.map((p) => p.name);
-  const msg = h("div", { "aria-live": "assertive", id: "upload-result" });
+  // The message outlives the redraws that the upload itself triggers.
+  if (!st.uploadMsg) st.uploadMsg = h("div", { "aria-live": "assertive", id: "upload-result" });
+  const msg = st.uploadMsg;
 
   const template = () => {
     const head = ["sample_index", ...declared.map((r) => `${r.name} [${r.unit}]`)];

@@ -4,7 +4,7 @@
 import { h, replace, badge, progressBar, saveBlob, field } from "../dom.js";
 import { api, Problem, idempotencyKey } from "../api.js";
 import { num, pct, when, ratio as ratioText, withUnit } from "../format.js";
-import { plot, baseLayout, label, merge, loadPlotly } from "../plots.js";
+import { plot, baseLayout, label, merge, loadPlotly, labelLines } from "../plots.js";
 import { go } from "../main.js";
 import { externalPanel } from "./external.js";
 
@@ -98,11 +98,10 @@ export async function render(id) {
     ["parameters", Object.entries(s.params).map(([k, v]) => [k, v, units()[k]])],
     ["responses", s.responses.map((r) => [r.name, r.value, r.unit])],
   ]);
-  const recLabel = (r, title) => label(title || `Recommendation at ${ratioText(r.ratio)}`, [
-    ["predicted scores (mean ± sd)", [["handling", `${num(r.predicted.handling.mean)} ± ${num(r.predicted.handling.sd)}`], ["comfort", `${num(r.predicted.comfort.mean)} ± ${num(r.predicted.comfort.sd)}`],
-      ["total", `${num(r.predicted.total.mean)} ± ${num(r.predicted.total.sd)}`]]],
+  const recLabel = (r, title) => label(`${title || "Recommendation at " + ratioText(r.ratio)}: total ${num(r.predicted.total.mean)} ± ${num(r.predicted.total.sd)}${r.verification ? ", verified " + num(r.verification.total) : ""}`, [
+    ["predicted scores (mean ± sd)", [["handling", `${num(r.predicted.handling.mean)} ± ${num(r.predicted.handling.sd)}`], ["comfort", `${num(r.predicted.comfort.mean)} ± ${num(r.predicted.comfort.sd)}`]]],
     ["parameters", paramLines(r.parameters, units())],
-    ["verification run", r.verification ? [["handling", r.verification.handling], ["comfort", r.verification.comfort], ["total", r.verification.total]] : [["", r.verification_note || "none"]]],
+    ["verification run", r.verification ? [["handling", r.verification.handling], ["comfort", r.verification.comfort]] : [["", r.verification_note || "none"]]],
   ]);
 
   const frontTraces = (sel) => {
@@ -124,8 +123,7 @@ export async function render(id) {
       for (const [method, name, color, mode] of [["weighted_sum", "predicted front (weighted sum)", COLORS.ws, "lines+markers"], ["tchebycheff", "predicted front (Tchebycheff)", COLORS.tch, "markers"]]) {
         const pts = front.points.filter((p) => p.source === "predicted" && p.method === method)
           .sort((a, b) => a.handling - b.handling)
-          .map((p) => ({ x: p.handling, y: p.comfort, text: label(`Predicted front point (${method.replace("_", " ")})`, [
-            ["at", [["handling weight", p.ratio_handling], ["comfort weight", p.ratio_handling === null ? null : 1 - p.ratio_handling]]],
+          .map((p) => ({ x: p.handling, y: p.comfort, text: label(`Predicted front point (${method.replace("_", " ")}) at handling weight ${num(p.ratio_handling, 3)}`, [
             ["predicted scores", [["handling", p.handling], ["comfort", p.comfort]]],
             ["parameters", paramLines(p.parameters, units())]]) }));
         if (pts.length) cat(name, pts, { color, size: 6, symbol: method === "tchebycheff" ? "diamond" : "circle" }, { mode, line: { color, width: 1.5 } });
@@ -149,11 +147,21 @@ export async function render(id) {
       t.x.forEach((x, i) => pts.push({ x, y: t.y[i], text: t.text[i] }));
     }
     const m = merge(pts);
+    hoverFull = m.map((p) => p.full);
     return { type: "scatter", mode: "markers", name: "hover", showlegend: false, x: m.map((p) => p.x), y: m.map((p) => p.y), text: m.map((p) => p.text),
-      hoverinfo: "text", marker: { size: 14, color: "rgba(0,0,0,0)" } };
+      // Small markers: the library counts the pointer inside a marker as distance 0, and
+      // ties go to the first point, so big markers would hide their neighbours' labels.
+      hoverinfo: "text", marker: { size: 2, color: "rgba(0,0,0,0)" } };
   };
 
   let frontGd = null;
+  let hoverFull = [];
+  const details = h("div", { id: "point-details", class: "panel small", "aria-live": "polite" }, h("p", { class: "muted" }, "Point details: hover a point of the front."));
+  const showDetails = (i) => {
+    const lines = labelLines(hoverFull[i] || "");
+    replace(details, h("h3", null, "Point details"), lines.map((l) => (l.bold ? h("div", null, h("strong", null, l.text))
+      : l.italic ? h("div", { class: "muted" }, l.text) : h("div", { class: "mono" }, l.text))));
+  };
   const drawFront = async (sel) => {
     const traces = frontTraces(sel || st.sel);
     if (frontGd) {
@@ -170,6 +178,10 @@ export async function render(id) {
     frontGd.id = "front-plot";
     if (!frontGd.dataset.wired) {
       frontGd.dataset.wired = "1";
+      frontGd.on("plotly_hover", (ev) => {
+        const p = ev.points.find((q) => q.data.name === "hover");
+        if (p) showDetails(p.pointIndex);
+      });
       frontGd.on("plotly_legendclick", () => { setTimeout(() => {
         const data = frontGd.data.filter((t) => t.name !== "hover");
         window.Plotly.react(frontGd, [...data, hoverLayer(data)], frontGd.layout);
@@ -234,7 +246,7 @@ export async function render(id) {
         "stars are the recommendations at the job's ratios. Hover any point for its parameters, responses and scores.",
         f.weighted_sum_gaps && f.weighted_sum_gaps.length ? ` The weighted sum cannot reach ${f.weighted_sum_gaps.length} stretch(es) of the front (non-convex gaps); the Tchebycheff points fill them.` : ""),
       h("div", { class: "slider" }, h("label", { for: "ratio-slider" }, "Ratio"), slider, sliderOut),
-      h("div", { class: "cols" }, frontBox, selCard),
+      h("div", { class: "cols" }, frontBox, h("div", null, selCard, details)),
       h("div", { class: "row" }, csvButton("pareto", `/v1/jobs/${id}/pareto?format=csv`, "Download front CSV")));
     if (st.selH === null) {
       const first = st.results.recs[Math.floor(st.results.recs.length / 2)] || st.results.recs[0];
@@ -368,8 +380,7 @@ export async function render(id) {
     }));
     if (!s.contains(designBox)) {
       replace(s, h("h2", null, "Design"), h("p", { class: "muted small" }, "The samples' parameters, pair by pair, coloured by a score."),
-        h("div", { class: "row" }, field("Colour by", colourBy)), paramPick, designBox,
-        h("div", { class: "row" }, csvButton("samples", `/v1/jobs/${id}/samples?format=csv`, "Download samples CSV")));
+        h("div", { class: "row" }, field("Colour by", colourBy)), paramPick, designBox);
     }
     const rows = st.samples ? st.samples.samples : [];
     const show = names.filter((n) => picked.has(n));
