@@ -12,3 +12,4 @@ mod fixture;
 mod helpers;
 mod openapi;
 mod study;
+mod ui;

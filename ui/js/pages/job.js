@@ -15,6 +15,7 @@ const COLORS = { sample: "#7a8694", infeasible: "#a4262c", evaluated: "#1b1f24",
 const paramLines = (params, units) => params.map((p) => [p.name, p.value, p.unit ?? units[p.name]]);
 
 export async function render(id) {
+  const plotly = loadPlotly();
   const st = { id, job: await api(`/v1/jobs/${id}`), samples: null, results: null, selH: null, timer: null, alive: true, lastKey: "" };
   const head = h("div");
   const notice = h("div", { "aria-live": "polite" });
@@ -488,11 +489,11 @@ export async function render(id) {
       drawHead();
       if (force || key !== st.lastKey) {
         st.lastKey = key;
-        st.samples = await api(`/v1/jobs/${id}/samples`);
+        // The samples, the results and the plotting library load side by side.
         const resultsReady = st.job.status === "done" || (external() && st.job.status === "running" && p.samples_done > 0);
-        if (resultsReady) await loadResults();
-        else { st.results = null; st.resultsWhy = ACTIVE.includes(st.job.status) ? `The job is ${st.job.status}; results appear when it is done.` : `The job is ${st.job.status}.`; }
-        await loadPlotly();
+        const [samples] = await Promise.all([api(`/v1/jobs/${id}/samples`), resultsReady ? loadResults() : null, plotly]);
+        st.samples = samples;
+        if (!resultsReady) { st.results = null; st.resultsWhy = ACTIVE.includes(st.job.status) ? `The job is ${st.job.status}; results appear when it is done.` : `The job is ${st.job.status}.`; }
         await drawFrontSection();
         drawRecs();
         await drawSurrogates();
