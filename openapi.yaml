@@ -1048,10 +1048,10 @@ components:
       required: false
       description: |
         Entity tags the client holds (from `ETag`), or `*`. When one matches the current body
-        (weak comparison, RFC 9110 §13.1.2) the answer is 304 with no body.
+        (weak comparison, RFC 9110 §13.1.2) the answer is 304 with no body. Any other value,
+        of any length, is a tag that does not match: the body is served.
       schema:
         type: string
-        maxLength: 1024
     JobId:
       name: id
       in: path
