@@ -35,11 +35,9 @@ fn load(db: &Db, id: i64, spec: &JobSpec) -> Result<(Evaluated, ResolvedObjectiv
         responses: Vec::new(),
     };
     for s in db.samples(id, Some("done"))? {
-        let row: Option<Vec<f64>> = names
-            .iter()
-            .map(|n| s.responses.iter().find(|r| r.name == *n).map(|r| r.value))
-            .collect();
-        let Some(row) = row else { continue };
+        let Some(row) = response_row(&names, &s) else {
+            continue;
+        };
         ev.index.push(s.index as usize);
         ev.unit_x.push(s.unit);
         ev.responses.push(row);
@@ -58,15 +56,30 @@ fn load(db: &Db, id: i64, spec: &JobSpec) -> Result<(Evaluated, ResolvedObjectiv
             spec.parameters.len()
         )));
     }
+    Ok((ev, resolved_objectives(spec, &names)?))
+}
+
+/// A sample's raw responses in the order of `names`; `None` when one is missing.
+pub(crate) fn response_row(names: &[&str], s: &crate::store::SampleRow) -> Option<Vec<f64>> {
+    names
+        .iter()
+        .map(|n| s.responses.iter().find(|r| r.name == *n).map(|r| r.value))
+        .collect()
+}
+
+/// The job's objectives and constraints against its responses `names` (in the fit's order).
+pub(crate) fn resolved_objectives(
+    spec: &JobSpec,
+    names: &[&str],
+) -> Result<ResolvedObjectives, RunError> {
     let constraints = spec
-        .core_constraints(&names)
+        .core_constraints(names)
         .map_err(|r| RunError::BadSpec(format!("unknown constrained response {r}")))?;
-    let obj = spec
+    Ok(spec
         .objectives()
-        .resolve(&names)
+        .resolve(names)
         .map_err(|r| RunError::BadSpec(format!("unknown response {r}")))?
-        .with_constraints(constraints);
-    Ok((ev, obj))
+        .with_constraints(constraints))
 }
 
 /// Runs the built-in model at a point, for verification; external jobs cannot be run, and

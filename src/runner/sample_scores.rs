@@ -5,6 +5,7 @@
 use serde::Serialize;
 
 use super::job_spec;
+use super::results::{resolved_objectives, response_row};
 use crate::core::score::Normalisation;
 use crate::store::SampleRow;
 
@@ -29,22 +30,13 @@ pub fn sample_scores(
     let spec = job_spec(request).ok()?;
     let declared = spec.responses();
     let names: Vec<&str> = declared.iter().map(|r| r.name.as_str()).collect();
-    let constraints = spec.core_constraints(&names).ok()?;
-    let obj = spec
-        .objectives()
-        .resolve(&names)
-        .ok()?
-        .with_constraints(constraints);
+    let obj = resolved_objectives(&spec, &names).ok()?;
     let raw: Vec<Option<Vec<f64>>> = rows
         .iter()
         .map(|s| {
-            if s.status != "done" {
-                return None;
-            }
-            names
-                .iter()
-                .map(|n| s.responses.iter().find(|r| r.name == *n).map(|r| r.value))
-                .collect()
+            (s.status == "done")
+                .then(|| response_row(&names, s))
+                .flatten()
         })
         .collect();
     let done: Vec<Vec<f64>> = raw.iter().flatten().cloned().collect();
