@@ -15,7 +15,7 @@ command -v wrk >/dev/null || { apt-get update -qq && apt-get install -y -qq wrk;
 tmp="$(mktemp -d)"
 pids=()
 trap 'for p in "${pids[@]}"; do kill "$p" 2>/dev/null || true; done; rm -rf "$tmp"' EXIT
-start() { # name binary -> prints the base URL
+start() { # name binary: starts a server and sets $url (not in a subshell, so its pid is kept)
   cp tests/fixtures/v0-sprung.db "$tmp/$1.db"
   local port
   port="$(python3 -c 'import socket; s=socket.socket(); s.bind(("127.0.0.1", 0)); print(s.getsockname()[1])')"
@@ -23,10 +23,10 @@ start() { # name binary -> prints the base URL
     --rate-limit-per-s 1000000 >/dev/null 2>&1 &
   pids+=($!)
   for _ in $(seq 100); do curl -fsS "http://127.0.0.1:$port/healthz" >/dev/null 2>&1 && break; sleep 0.1; done
-  echo "http://127.0.0.1:$port"
+  url="http://127.0.0.1:$port"
 }
-base_url="$(start baseline "$baseline")"
-cand_url="$(start candidate "$candidate")"
+start baseline "$baseline"; base_url="$url"
+start candidate "$candidate"; cand_url="$url"
 printf '%-34s %-9s %10s %9s %9s\n' endpoint binary "req/s" "p50" "p99"
 for path in /v1/jobs/1/pareto /v1/jobs/1/recommendations /v1/jobs/1 /v1/jobs/1/samples; do
   for which in baseline candidate; do
