@@ -6,6 +6,8 @@ pub mod error;
 pub mod integrate;
 /// ISO 2631-1 frequency weightings (analytic and digital) and ride metrics.
 pub mod iso2631;
+/// Exact discretisation of small linear systems under harmonic forcing.
+pub mod linear;
 pub mod manoeuvre;
 pub mod models;
 pub mod ode;
