@@ -70,7 +70,7 @@ impl<const N: usize> RmsTime<N> {
             let intervals = n - 1;
             let (even_sum, odd_sum) = (self.sums[0][j], self.sums[1][j]);
             let (x_prev, x_last) = (self.last[0][j], self.last[1][j]);
-            let integral = if intervals % 2 == 0 {
+            let integral = if intervals.is_multiple_of(2) {
                 // Simpson over all: x0 + 4 Σodd + 2 Σeven interior + x_n.
                 (4.0 * odd_sum + 2.0 * even_sum - self.first[j] - x_last) * dt / 3.0
             } else if intervals == 1 {
@@ -111,8 +111,8 @@ mod tests {
             let mut s = 0.0;
             if even > 0 {
                 s += (x[0] * x[0] + x[even] * x[even]) * dt / 3.0;
-                for i in 1..even {
-                    s += if i % 2 == 1 { 4.0 } else { 2.0 } * x[i] * x[i] * dt / 3.0;
+                for (i, xi) in x.iter().enumerate().take(even).skip(1) {
+                    s += if i % 2 == 1 { 4.0 } else { 2.0 } * xi * xi * dt / 3.0;
                 }
             }
             if even < n - 1 {

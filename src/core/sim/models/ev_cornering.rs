@@ -808,9 +808,9 @@ impl Fast {
 
     /// `h ← e^{A dt} h` for every motion.
     fn step(&self, h: &mut [[f64; 2]; 5]) {
-        for m in 0..4 {
-            let (x, v) = (h[m][0], h[m][1]);
-            h[m] = [
+        for (m, hm) in h.iter_mut().take(4).enumerate() {
+            let (x, v) = (hm[0], hm[1]);
+            *hm = [
                 self.phi[0][m] * x + self.phi[1][m] * v,
                 self.phi[2][m] * x + self.phi[3][m] * v,
             ];
