@@ -1,7 +1,7 @@
 //! Response analysis: modal frequency and damping (from a free decay or from a Jacobian),
 //! settling times and overshoot of step responses.
 
-use nalgebra::DMatrix;
+use nalgebra::{Complex, DMatrix, DVector};
 use std::f64::consts::PI;
 
 /// A vibration mode.
@@ -265,6 +265,34 @@ pub fn modes_from_jacobian(a: &DMatrix<f64>) -> Vec<Mode> {
     modes
 }
 
+/// The oscillatory eigenpairs of `a`: each eigenvalue with a positive imaginary part (one of
+/// each conjugate pair) and an eigenvector of it, the right singular vector of `a - λI` with the
+/// smallest singular value (its null vector, found without inverse iteration). For classifying
+/// modes by their shapes, e.g. by kinetic-energy shares. Empty if `a` is not square or not
+/// finite.
+pub fn oscillatory_eigenpairs(a: &DMatrix<f64>) -> Vec<(Complex<f64>, DVector<Complex<f64>>)> {
+    let n = a.nrows();
+    if n != a.ncols() || n == 0 || a.iter().any(|v| !v.is_finite()) {
+        return Vec::new();
+    }
+    let ac = a.map(|x| Complex::new(x, 0.0));
+    let mut pairs = Vec::new();
+    for lambda in a.complex_eigenvalues().iter() {
+        if lambda.im <= 1e-9 {
+            continue;
+        }
+        let shifted = &ac - DMatrix::<Complex<f64>>::identity(n, n) * *lambda;
+        let svd = shifted.svd(false, true);
+        let Some(vt) = svd.v_t else { continue };
+        let smallest = (0..svd.singular_values.len())
+            .min_by(|&x, &y| svd.singular_values[x].total_cmp(&svd.singular_values[y]))
+            .unwrap_or(0);
+        // The rows of Vᴴ are the conjugated right singular vectors.
+        pairs.push((*lambda, vt.row(smallest).adjoint()));
+    }
+    pairs
+}
+
 /// Central-difference Jacobian of rhs at (t, y).
 ///
 /// Step h_j = ε^(1/3)·max(|y_j|, 1), which balances truncation (∝ h²) against rounding (∝ ε/h):
@@ -299,6 +327,33 @@ pub fn numeric_jacobian<F: FnMut(f64, &[f64], &mut [f64])>(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn oscillatory_eigenpairs_are_eigenvectors_of_each_upper_eigenvalue() {
+        // Two uncoupled oscillators (ω = 2 and 5 rad/s, ζ = 0.1 and 0.3) and a real decay:
+        // λ = -ζω ± iω√(1-ζ²) each, A v = λ v.
+        let mut a = DMatrix::<f64>::zeros(5, 5);
+        for (k, (w, z)) in [(2.0f64, 0.1f64), (5.0, 0.3)].into_iter().enumerate() {
+            a[(2 * k, 2 * k + 1)] = 1.0;
+            a[(2 * k + 1, 2 * k)] = -w * w;
+            a[(2 * k + 1, 2 * k + 1)] = -2.0 * z * w;
+        }
+        a[(4, 4)] = -3.0;
+        let pairs = oscillatory_eigenpairs(&a);
+        assert_eq!(pairs.len(), 2);
+        let ac = a.map(|x| Complex::new(x, 0.0));
+        for (lambda, v) in &pairs {
+            let residual = (&ac * v - v * *lambda).norm();
+            assert!(residual < 1e-10 * v.norm(), "{lambda}: residual {residual}");
+            let (w, z) = if lambda.im < 3.0 {
+                (2.0, 0.1)
+            } else {
+                (5.0, 0.3)
+            };
+            assert!((lambda.re + z * w).abs() < 1e-12);
+            assert!((lambda.im - w * (1.0f64 - z * z).sqrt()).abs() < 1e-12);
+        }
+    }
 
     /// Free decay of x'' + 2ζω x' + ω² x = 0 from x(0) = 1, x'(0) = 0, sampled at dt.
     fn free_decay(zeta: f64, fn_hz: f64, t_end: f64, dt: f64) -> (Vec<f64>, Vec<f64>) {

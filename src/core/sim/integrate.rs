@@ -118,25 +118,68 @@ pub fn integrate<F: FnMut(f64, &[f64], &mut [f64])>(
     output_step_s: f64,
 ) -> Result<Trajectory, SimError> {
     check_grid(t0_s, y0, t_end_s, output_step_s)?;
+    let times_s = grid(t0_s, t_end_s, output_step_s);
+    let mut out = Output::new(times_s, y0.len(), None);
+    let stats = run(method, rhs, y0, output_step_s, &mut out)?;
+    Ok(Trajectory {
+        times_s: out.times_s,
+        n_states: out.n_states,
+        states: out.states,
+        stats,
+    })
+}
+
+/// [`integrate`] without storing the trajectory: `observe(t, y)` sees the state at every
+/// output time, `t0` included, in order, the moment it is known; an `Err` from it stops the
+/// integration and is returned. For long runs that reduce the states to metrics as they go.
+pub fn integrate_observed<F, O>(
+    method: &Method,
+    rhs: F,
+    t0_s: f64,
+    y0: &[f64],
+    t_end_s: f64,
+    output_step_s: f64,
+    mut observe: O,
+) -> Result<SolverStats, SimError>
+where
+    F: FnMut(f64, &[f64], &mut [f64]),
+    O: FnMut(f64, &[f64]) -> Result<(), SimError>,
+{
+    check_grid(t0_s, y0, t_end_s, output_step_s)?;
+    let times_s = grid(t0_s, t_end_s, output_step_s);
+    let mut out = Output::new(times_s, y0.len(), Some(&mut observe));
+    out.push_row(y0)?;
+    run(method, rhs, y0, output_step_s, &mut out)
+}
+
+/// The output times `t0 + k·output_step_s` up to `t_end` (within 1e-9 of a step).
+fn grid(t0_s: f64, t_end_s: f64, output_step_s: f64) -> Vec<f64> {
     let n_out = ((t_end_s - t0_s) / output_step_s + 1e-9).floor() as usize + 1;
-    let times_s: Vec<f64> = (0..n_out)
+    (0..n_out)
         .map(|k| t0_s + k as f64 * output_step_s)
-        .collect();
-    let mut out = Output {
-        times_s,
-        n_states: y0.len(),
-        states: Vec::with_capacity(n_out * y0.len()),
-    };
-    out.states.extend_from_slice(y0);
-    let stats = match *method {
-        Method::Rk4 { step_s } => rk4(rhs, step_s, y0, output_step_s, &mut out)?,
+        .collect()
+}
+
+fn run<F: FnMut(f64, &[f64], &mut [f64])>(
+    method: &Method,
+    rhs: F,
+    y0: &[f64],
+    output_step_s: f64,
+    out: &mut Output<'_>,
+) -> Result<SolverStats, SimError> {
+    if out.observer.is_none() {
+        out.states.extend_from_slice(y0);
+        out.rows = 1;
+    }
+    match *method {
+        Method::Rk4 { step_s } => rk4(rhs, step_s, y0, output_step_s, out),
         Method::DormandPrince54 {
             rtol,
             atol,
             max_step_s,
         } => {
             check_tolerances(rtol, atol, max_step_s)?;
-            dopri54(rhs, y0, Tol { rtol, atol }, max_step_s, &mut out)?
+            dopri54(rhs, y0, Tol { rtol, atol }, max_step_s, out)
         }
         Method::Stiff {
             rtol,
@@ -144,15 +187,9 @@ pub fn integrate<F: FnMut(f64, &[f64], &mut [f64])>(
             max_step_s,
         } => {
             check_tolerances(rtol, atol, max_step_s)?;
-            rosenbrock23(rhs, y0, Tol { rtol, atol }, max_step_s, &mut out)?
+            rosenbrock23(rhs, y0, Tol { rtol, atol }, max_step_s, out)
         }
-    };
-    Ok(Trajectory {
-        times_s: out.times_s,
-        n_states: out.n_states,
-        states: out.states,
-        stats,
-    })
+    }
 }
 
 fn invalid(name: &str, reason: impl Into<String>) -> SimError {
@@ -198,17 +235,39 @@ fn check_tolerances(rtol: f64, atol: f64, max_step_s: f64) -> Result<(), SimErro
     Ok(())
 }
 
-/// The output grid being filled.
-struct Output {
+/// What an observer of the output grid is.
+type Observer<'a> = &'a mut dyn FnMut(f64, &[f64]) -> Result<(), SimError>;
+
+/// The output grid being filled: stored row by row, or handed to an observer row by row (then
+/// `states` holds only the row being filled).
+struct Output<'a> {
     times_s: Vec<f64>,
     n_states: usize,
     states: Vec<f64>,
+    /// Rows completed.
+    rows: usize,
+    observer: Option<Observer<'a>>,
 }
 
-impl Output {
+impl<'a> Output<'a> {
+    fn new(times_s: Vec<f64>, n_states: usize, observer: Option<Observer<'a>>) -> Self {
+        let capacity = if observer.is_some() {
+            n_states
+        } else {
+            times_s.len() * n_states
+        };
+        Self {
+            times_s,
+            n_states,
+            states: Vec::with_capacity(capacity),
+            rows: 0,
+            observer,
+        }
+    }
+
     /// Index of the next output time still to fill.
     fn next(&self) -> usize {
-        self.states.len() / self.n_states.max(1)
+        self.rows
     }
 
     fn done(&self) -> bool {
@@ -220,6 +279,36 @@ impl Output {
 
     fn last_time(&self) -> f64 {
         *self.times_s.last().expect("grid has at least t0")
+    }
+
+    /// Appends one component of the current row; a completed row is counted (and observed).
+    fn push(&mut self, v: f64) -> Result<(), SimError> {
+        self.states.push(v);
+        let filled = if self.observer.is_some() {
+            self.states.len()
+        } else {
+            self.states.len() - self.rows * self.n_states
+        };
+        if filled == self.n_states {
+            self.complete_row()?;
+        }
+        Ok(())
+    }
+
+    /// Appends a whole row.
+    fn push_row(&mut self, y: &[f64]) -> Result<(), SimError> {
+        self.states.extend_from_slice(y);
+        self.complete_row()
+    }
+
+    fn complete_row(&mut self) -> Result<(), SimError> {
+        let t = self.times_s[self.rows];
+        self.rows += 1;
+        if let Some(observe) = self.observer.as_mut() {
+            observe(t, &self.states)?;
+            self.states.clear();
+        }
+        Ok(())
     }
 }
 
@@ -258,7 +347,7 @@ fn rk4<F: FnMut(f64, &[f64], &mut [f64])>(
     step_s: f64,
     y0: &[f64],
     output_step_s: f64,
-    out: &mut Output,
+    out: &mut Output<'_>,
 ) -> Result<SolverStats, SimError> {
     if !(step_s.is_finite() && step_s > 0.0) {
         return Err(invalid("step_s", "must be finite and > 0"));
@@ -305,7 +394,7 @@ fn rk4<F: FnMut(f64, &[f64], &mut [f64])>(
             stats.rhs_evaluations += 4;
             diverged(t + h, &y)?;
         }
-        out.states.extend_from_slice(&y);
+        out.push_row(&y)?;
     }
     Ok(stats)
 }
@@ -408,7 +497,7 @@ fn dopri54<F: FnMut(f64, &[f64], &mut [f64])>(
     y0: &[f64],
     tol: Tol,
     max_step_s: f64,
-    out: &mut Output,
+    out: &mut Output<'_>,
 ) -> Result<SolverStats, SimError> {
     let n = y0.len();
     let mut stats = SolverStats::default();
@@ -506,7 +595,7 @@ fn dopri54<F: FnMut(f64, &[f64], &mut [f64])>(
                             * (rcont[1][i]
                                 + theta1
                                     * (rcont[2][i] + theta * (rcont[3][i] + theta1 * rcont[4][i])));
-                    out.states.push(v);
+                    out.push(v)?;
                 }
             }
             stats.steps_accepted += 1;
@@ -541,7 +630,7 @@ fn rosenbrock23<F: FnMut(f64, &[f64], &mut [f64])>(
     y0: &[f64],
     tol: Tol,
     max_step_s: f64,
-    out: &mut Output,
+    out: &mut Output<'_>,
 ) -> Result<SolverStats, SimError> {
     let n = y0.len();
     let mut stats = SolverStats::default();
@@ -661,8 +750,7 @@ fn rosenbrock23<F: FnMut(f64, &[f64], &mut [f64])>(
                 let h01 = s * s * (3.0 - 2.0 * s);
                 let h11 = s * s * (s - 1.0);
                 for i in 0..n {
-                    out.states
-                        .push(h00 * y[i] + h10 * h * f0[i] + h01 * ynew[i] + h11 * h * f2[i]);
+                    out.push(h00 * y[i] + h10 * h * f0[i] + h01 * ynew[i] + h11 * h * f2[i])?;
                 }
             }
             stats.steps_accepted += 1;

@@ -10,7 +10,6 @@ pub mod iso2631;
 pub mod linear;
 pub mod manoeuvre;
 pub mod models;
-pub mod ode;
 pub mod registry;
 /// ISO 8608 random roads and deterministic road profiles.
 pub mod road;

@@ -40,10 +40,12 @@
 // an index reads closer to the equations than zipped iterators.
 #![allow(clippy::needless_range_loop)]
 
-use nalgebra::{Complex, DMatrix};
+use nalgebra::DMatrix;
 
 use crate::core::score::{Objectives, Sense, Term};
-use crate::core::sim::analysis::{DecrementOptions, log_decrement_with};
+use crate::core::sim::analysis::{
+    DecrementOptions, log_decrement_with, numeric_jacobian, oscillatory_eigenpairs,
+};
 use crate::core::sim::error::SimError;
 use crate::core::sim::integrate::{Method, SolverStats, integrate};
 use crate::core::sim::manoeuvre::Steering;
@@ -848,22 +850,11 @@ pub fn body_modes(car: &Car) -> [ModeEstimate; 3] {
     } else {
         (0..2 * NQ).collect()
     };
-    let n = states.len();
-    let y0 = [0.0; STATES];
     let inp = Inputs::default();
-    let mut jac = DMatrix::<f64>::zeros(n, n);
-    for (c, &u) in states.iter().enumerate() {
-        let h = if (NQ..PL).contains(&u) { 1e-5 } else { 1e-6 };
-        let (mut yp, mut ym) = (y0, y0);
-        yp[u] += h;
-        ym[u] -= h;
-        let (mut dp, mut dm) = ([0.0; STATES], [0.0; STATES]);
-        car.rhs(&yp, &inp, &mut dp);
-        car.rhs(&ym, &inp, &mut dm);
-        for (r, &w) in states.iter().enumerate() {
-            jac[(r, c)] = (dp[w] - dm[w]) / (2.0 * h);
-        }
-    }
+    let full = numeric_jacobian(|_, y, d| car.rhs(y, &inp, d), 0.0, &[0.0; STATES]);
+    let jac = full
+        .select_rows(states.iter())
+        .select_columns(states.iter());
     let v = &car.vehicle;
     let weights = [
         v.sprung_mass_kg,
@@ -871,18 +862,7 @@ pub fn body_modes(car: &Car) -> [ModeEstimate; 3] {
         v.pitch_inertia_kg_m2,
     ];
     let mut best: [Option<(f64, ModeEstimate)>; 3] = [None; 3];
-    let jc = jac.map(|x| Complex::new(x, 0.0));
-    for lambda in jac.complex_eigenvalues().iter() {
-        if lambda.im <= 1e-9 {
-            continue;
-        }
-        let shifted = &jc - DMatrix::<Complex<f64>>::identity(n, n) * *lambda;
-        let svd = shifted.svd(false, true);
-        let Some(vt) = svd.v_t else { continue };
-        let smallest = (0..svd.singular_values.len())
-            .min_by(|&a, &b| svd.singular_values[a].total_cmp(&svd.singular_values[b]))
-            .unwrap_or(0);
-        let vec = vt.row(smallest);
+    for (lambda, vec) in oscillatory_eigenpairs(&jac) {
         let mut shares = [0.0; 4];
         for (k, w) in weights.iter().enumerate() {
             shares[k] = w * vec[k].norm_sqr();
@@ -1963,167 +1943,6 @@ mod tests {
             ..DEFAULT_VEHICLE
         };
         Car::new(v, design, configuration, ps, 0.0)
-    }
-
-    #[test]
-    #[ignore = "measurement: prints the integrators' work and the time per evaluation"]
-    fn measure_integrators_and_time_per_evaluation() {
-        let c = car(open_valves(0.6, 0.6, 500_000.0), Configuration::His, 1e6);
-        let v = c.vehicle;
-        for (name, m) in [
-            (
-                "stiff",
-                Method::Stiff {
-                    rtol: RELATIVE_TOLERANCE,
-                    atol: ABSOLUTE_TOLERANCE,
-                    max_step_s: v.time_step_s,
-                },
-            ),
-            (
-                "dp54",
-                Method::DormandPrince54 {
-                    rtol: RELATIVE_TOLERANCE,
-                    atol: ABSOLUTE_TOLERANCE,
-                    max_step_s: v.time_step_s,
-                },
-            ),
-            (
-                "dp54-free",
-                Method::DormandPrince54 {
-                    rtol: RELATIVE_TOLERANCE,
-                    atol: ABSOLUTE_TOLERANCE,
-                    max_step_s: 0.1,
-                },
-            ),
-            (
-                "stiff-free",
-                Method::Stiff {
-                    rtol: RELATIVE_TOLERANCE,
-                    atol: ABSOLUTE_TOLERANCE,
-                    max_step_s: 0.1,
-                },
-            ),
-        ] {
-            for beta in [5e8, 1e10, 1e12] {
-                let cb = Car::new(
-                    Vehicle {
-                        oil_bulk_modulus_pa: beta,
-                        ..v
-                    },
-                    c.design,
-                    Configuration::His,
-                    1e6,
-                    0.0,
-                );
-                let t0 = std::time::Instant::now();
-                let run = simulate_with(&cb, &m, left_front_step(0.1), [0.0; STATES], 4.0);
-                let el = t0.elapsed();
-                match run {
-                    Ok(r) => println!(
-                        "{name} beta {beta:.0e}: {:?} {:.1} ms",
-                        r.stats,
-                        el.as_secs_f64() * 1e3
-                    ),
-                    Err(e) => println!("{name} beta {beta:.0e}: {e:?}"),
-                }
-            }
-        }
-        for cf in [
-            Configuration::His,
-            Configuration::AntiRollBar,
-            Configuration::None,
-        ] {
-            let c = car(NOMINAL_DESIGN, cf, 1e6);
-            let r = simulate(&c, left_front_step(0.1), [0.0; STATES], 4.0).unwrap();
-            println!("default method {cf:?} step: {:?}", r.stats);
-        }
-        let model = HisFullCar::new();
-        let info = model.info();
-        let veh: Vec<f64> = info.vehicle.iter().map(|d| d.default).collect();
-        let mut params: Vec<f64> = info.parameters.iter().map(|p| p.nominal).collect();
-        for (i, sc) in info.scenarios.iter().enumerate() {
-            params[4] = if sc.name == "slalom" { 4.0e6 } else { 5.0e5 };
-            let run = info.default_run(i);
-            let t0 = std::time::Instant::now();
-            let n = 5;
-            for _ in 0..n {
-                model.simulate(&run, &params, &veh).unwrap();
-            }
-            println!(
-                "{}: {:.1} ms per evaluation",
-                sc.name,
-                t0.elapsed().as_secs_f64() * 1e3 / n as f64
-            );
-        }
-    }
-
-    #[test]
-    #[ignore = "exploration: prints the step responses over compliances and valve coefficients"]
-    fn explore_compliance() {
-        // HIS_EXPLORE_CYL set: sweep the cylinder-valve coefficient instead.
-        let r_cyl0 = DEFAULT_VEHICLE.cylinder_valve_coefficient_pa_s_per_m3;
-        let cases: Vec<(f64, f64, f64)> = if std::env::var("HIS_EXPLORE_CYL").is_ok() {
-            vec![(1e-3, 2e9, 1e9), (1e-3, 2e9, 2e9), (1e-3, 2e9, 5e9)]
-        } else {
-            [
-                (1e-3, 2e9),
-                (0.0, 2e9),
-                (2e-3, 2e9),
-                (4e-3, 2e9),
-                (1e-3, 5e8),
-                (4e-3, 5e8),
-            ]
-            .iter()
-            .map(|&(a, b)| (a, b, r_cyl0))
-            .collect()
-        };
-        for (vol, r_acc, r_cyl) in cases {
-            let v = Vehicle {
-                line_volume_m3: vol,
-                accumulator_valve_coefficient_pa_s_per_m3: r_acc,
-                cylinder_valve_coefficient_pa_s_per_m3: r_cyl,
-                ..DEFAULT_VEHICLE
-            };
-            println!(
-                "C_L {:.1e} R_acc {r_acc:.0e} R_cyl {r_cyl:.0e}",
-                vol / v.oil_bulk_modulus_pa
-            );
-            for (cyl, acc, p0) in [
-                (1.0, 1.0, 5e5),
-                (0.6, 1.0, 5e5),
-                (0.6, 0.6, 5e5),
-                (1.0, 0.6, 5e5),
-                (1.0, 1.0, 5e4),
-            ] {
-                let c = Car::new(v, open_valves(cyl, acc, p0), Configuration::His, 1e6, 0.0);
-                let r = step_responses(&c, 0.1, 4.0).unwrap();
-                println!(
-                    "  {cyl}/{acc}/{p0:.0e}: {:.4?} p {:.3e} {:.3e}",
-                    &r[..9],
-                    r[9],
-                    r[10]
-                );
-                println!("      eigen {:.3?}", &r[11..]);
-            }
-        }
-        for cf in [Configuration::None, Configuration::AntiRollBar] {
-            let r = step(NOMINAL_DESIGN, cf);
-            println!("  {cf:?}: {:.4?} eigen {:.3?}", &r[..9], &r[11..]);
-        }
-        let model = HisFullCar::new();
-        let info = model.info();
-        let veh: Vec<f64> = info.vehicle.iter().map(|d| d.default).collect();
-        let mut params: Vec<f64> = info.parameters.iter().map(|p| p.nominal).collect();
-        params[4] = 4.0e6;
-        let (idx, _) = info.scenario("slalom").unwrap();
-        for config in 0..3 {
-            let mut run = info.default_run(idx);
-            run.settings[0] = crate::core::sim::registry::SettingValue::Choice(config);
-            println!(
-                "slalom {config}: {:.4?}",
-                model.simulate(&run, &params, &veh).unwrap()
-            );
-        }
     }
 
     fn open_valves(cyl: f64, acc: f64, precharge_pa: f64) -> Design {

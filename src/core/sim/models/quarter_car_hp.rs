@@ -37,7 +37,7 @@
 use crate::core::score::{Objectives, Sense, Term};
 use crate::core::sim::analysis;
 use crate::core::sim::error::SimError;
-use crate::core::sim::ode::{rk4_scratch, rk4_step};
+use crate::core::sim::integrate::{Method, integrate_observed};
 use crate::core::sim::registry::{
     Model, ModelInfo, ParamInfo, ResponseInfo, ScenarioInfo, ScenarioRun, SettingInfo, SettingKind,
     Trace, VehicleDatum, check_inputs, check_run,
@@ -559,27 +559,33 @@ pub fn quarter_car_on(
     };
     let dt = v.time_step_s;
     let steps = (duration_s / dt).round() as usize;
-    let mut y = initial;
     let mut dy = [0.0; STATES];
-    let mut k = rk4_scratch(STATES);
-    for i in 0..=steps {
-        let t = i as f64 * dt;
-        if y.iter().any(|s| !s.is_finite()) || failed.get() {
-            return Err(SimError::Diverged { t_s: t });
-        }
-        let (f, tyre, zr) = accel(t, &y, &mut dy);
-        observe(&Sample {
-            t_s: t,
-            state: y,
-            sprung_acceleration_m_per_s2: dy[1],
-            rod_force_n: f,
-            tyre_force_n: tyre,
-            road_m: zr,
-        });
-        if i < steps {
-            rk4_step(&rhs, t, dt, &mut y, &mut k);
-        }
-    }
+    let method = Method::Rk4 { step_s: dt };
+    integrate_observed(
+        &method,
+        rhs,
+        0.0,
+        &initial,
+        steps as f64 * dt,
+        dt,
+        |t, y| {
+            if y.iter().any(|s| !s.is_finite()) || failed.get() {
+                return Err(SimError::Diverged { t_s: t });
+            }
+            let (f, tyre, zr) = accel(t, y, &mut dy);
+            let mut state = [0.0; STATES];
+            state.copy_from_slice(y);
+            observe(&Sample {
+                t_s: t,
+                state,
+                sprung_acceleration_m_per_s2: dy[1],
+                rod_force_n: f,
+                tyre_force_n: tyre,
+                road_m: zr,
+            });
+            Ok(())
+        },
+    )?;
     Ok(strut)
 }
 
@@ -1835,11 +1841,10 @@ mod tests {
             let p2 = y[0].max(VAPOUR_PA);
             d[0] = k_oil / v2 * (flow(p1_at(t) - p2) - s.annulus_area_m2 * xd);
         };
-        let mut y = [s.static_pressure_pa];
-        let mut k = rk4_scratch(1);
         let mut out = Vec::new();
-        for i in 0..=steps {
-            let t = i as f64 * dt;
+        let method = Method::Rk4 { step_s: dt };
+        let y0 = [s.static_pressure_pa];
+        integrate_observed(&method, f, 0.0, &y0, steps as f64 * dt, dt, |t, y| {
             if t >= period {
                 let x = amplitude * (w * t).sin();
                 let xd = amplitude * w * (w * t).cos();
@@ -1851,10 +1856,9 @@ mod tests {
                     - s.static_force_n();
                 out.push((x, force));
             }
-            if i < steps {
-                rk4_step(&f, t, dt, &mut y, &mut k);
-            }
-        }
+            Ok(())
+        })
+        .unwrap();
         out
     }
 

@@ -30,9 +30,9 @@ mod tests;
 
 use crate::core::score::{Objectives, Sense, Term};
 use crate::core::sim::error::SimError;
+use crate::core::sim::integrate::{Method, integrate_observed};
 use crate::core::sim::iso2631::{Weighting, ride_metrics, weighted};
 use crate::core::sim::manoeuvre::Steering;
-use crate::core::sim::ode::{rk4_scratch, rk4_step};
 use crate::core::sim::registry::{
     Model, ModelInfo, ParamInfo, ResponseInfo, ScenarioInfo, ScenarioRun, Series, SettingInfo,
     SettingKind, Trace, VehicleDatum, check_inputs, check_run,
@@ -213,20 +213,17 @@ where
 {
     let tyre = tyre_law();
     let f = |t: f64, y: &[f64], dy: &mut [f64]| plant.rhs(&tyre, &inputs(t), y, dy);
-    let mut y = [0.0; STATES];
     let mut dy = [0.0; STATES];
-    let mut k = rk4_scratch(STATES);
-    for n in 0..=steps {
-        let t = n as f64 * dt;
-        f(t, &y, &mut dy);
+    let method = Method::Rk4 { step_s: dt };
+    let t_end = steps as f64 * dt;
+    integrate_observed(&method, &f, 0.0, &[0.0; STATES], t_end, dt, |t, y| {
+        f(t, y, &mut dy);
         if y.iter().chain(&dy).any(|x| !x.is_finite()) {
             return Err(SimError::Diverged { t_s: t });
         }
-        sample(t, &y, &dy);
-        if n < steps {
-            rk4_step(&f, t, dt, &mut y, &mut k);
-        }
-    }
+        sample(t, y, &dy);
+        Ok(())
+    })?;
     Ok(())
 }
 

@@ -9,6 +9,7 @@
 use super::dynamics::*;
 use super::*;
 use crate::core::sim::SettingValue;
+use crate::core::sim::integrate::{Method, integrate_observed};
 
 fn uniform(gas: f64, damp: f64, rod: f64) -> [AxleDesign; 3] {
     [AxleDesign {
@@ -244,17 +245,18 @@ fn small_free_heave_oscillation_has_the_two_mass_closed_form_frequency() {
         y[ZT + i] = zt0;
     }
     let dt = 1e-3;
-    let mut k = rk4_scratch(STATES);
     let mut crossings = Vec::new();
     let mut prev = y[Z];
-    for n in 0..8000 {
-        rk4_step(&f, n as f64 * dt, dt, &mut y, &mut k);
+    let method = Method::Rk4 { step_s: dt };
+    integrate_observed(&method, f, 0.0, &y, 8000.0 * dt, dt, |t, y| {
         if prev > 0.0 && y[Z] <= 0.0 {
             // Linear interpolation of the downward zero crossing.
-            crossings.push(n as f64 * dt + dt * prev / (prev - y[Z]));
+            crossings.push(t - dt + dt * prev / (prev - y[Z]));
         }
         prev = y[Z];
-    }
+        Ok(())
+    })
+    .unwrap();
     assert!(crossings.len() >= 4, "{crossings:?}");
     let period = (crossings[crossings.len() - 1] - crossings[0]) / (crossings.len() - 1) as f64;
     // The residual quadratic damping (n_Damp = 0.05) and 0.1 % gas nonlinearity shift the
