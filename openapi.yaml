@@ -59,6 +59,8 @@ tags:
     description: Submit, list, inspect, cancel and delete jobs.
   - name: results
     description: Samples, surrogates, recommendations and the Pareto front of a job.
+  - name: workers
+    description: Workers evaluating samples over NATS (`sprung serve --nats`, docs/SCALING.md).
 
 paths:
   /healthz:
@@ -1029,6 +1031,26 @@ paths:
           $ref: "#/components/responses/TooManyRequests"
         "500":
           $ref: "#/components/responses/InternalError"
+
+  /v1/workers:
+    get:
+      tags: [workers]
+      operationId: listWorkers
+      summary: Connected workers and the task queue
+      description: With `--nats`, the `sprung worker` processes heard from in the last 7 s (each sends a heartbeat every 2 s), the tasks queued and in flight per model, and the publish-to-stored latency of the last 10 000 results. Without it, `nats` is false and nothing is queued (samples are evaluated in the server).
+      responses:
+        "200":
+          description: Workers and queue.
+          content:
+            application/json:
+              schema:
+                $ref: "#/components/schemas/Workers"
+        "401":
+          $ref: "#/components/responses/Unauthorized"
+        "408":
+          $ref: "#/components/responses/Timeout"
+        "429":
+          $ref: "#/components/responses/TooManyRequests"
 
 components:
   securitySchemes:
@@ -2132,10 +2154,79 @@ components:
                   unit:
                     type: string
 
+    Workers:
+      type: object
+      required: [nats, workers, queue, results_stored, duplicates_dropped, publish_to_stored]
+      properties:
+        nats:
+          type: boolean
+          description: Whether samples are sent to workers over NATS.
+        workers:
+          type: array
+          items:
+            type: object
+            required: [id, host, pid, version, models, concurrency, running, tasks_done, uptime_s, last_seen_s]
+            properties:
+              id: {type: string, description: "`--name`, default HOST:PID."}
+              host: {type: string}
+              pid: {type: integer}
+              version: {type: string, description: sprung version of the worker.}
+              models: {type: array, items: {type: string}, description: Models it takes tasks of.}
+              concurrency: {type: integer, description: Tasks of each model it runs at once.}
+              running:
+                type: array
+                items:
+                  type: object
+                  required: [job, sample, model, running_s]
+                  properties:
+                    job: {type: integer}
+                    sample: {type: integer}
+                    model: {type: string}
+                    running_s: {type: number}
+              tasks_done: {type: integer, description: Tasks it reported (responses or failure) since it started.}
+              uptime_s: {type: number}
+              last_seen_s: {type: number, description: Seconds since its last heartbeat.}
+        queue:
+          type: object
+          required: [pending, in_flight, by_model]
+          properties:
+            pending: {type: integer, description: Tasks not yet delivered to a worker.}
+            in_flight: {type: integer, description: Tasks delivered and not yet acknowledged.}
+            by_model:
+              type: array
+              items:
+                type: object
+                required: [model, pending, in_flight, redelivered, waiting_pulls]
+                properties:
+                  model: {type: string}
+                  pending: {type: integer}
+                  in_flight: {type: integer}
+                  redelivered: {type: integer, description: In-flight tasks delivered more than once.}
+                  waiting_pulls: {type: integer, description: Workers' pull requests waiting for a task.}
+        results_stored:
+          type: integer
+          description: Results stored since the server started.
+        duplicates_dropped:
+          type: integer
+          description: Results dropped since the server started (a duplicate of a stored sample, a cancelled or deleted job).
+        publish_to_stored:
+          type: object
+          required: [results, p50_ms, p99_ms, overhead_p50_ms, overhead_p99_ms]
+          description: Time from publishing a task to storing its result, over the last 10 000 results; `overhead` excludes the worker's evaluation time. Null without results.
+          properties:
+            results: {type: integer}
+            p50_ms: {type: [number, "null"]}
+            p99_ms: {type: [number, "null"]}
+            overhead_p50_ms: {type: [number, "null"]}
+            overhead_p99_ms: {type: [number, "null"]}
     Progress:
       type: object
       required: [samples_pending, samples_done, samples_failed, samples_total, fraction]
       properties:
+        samples_in_flight:
+          type: integer
+          minimum: 0
+          description: With `--nats`, in `GET /v1/jobs/{id}` only: pending samples a worker is evaluating now.
         samples_pending:
           type: integer
           minimum: 0

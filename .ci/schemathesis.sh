@@ -13,7 +13,8 @@ bin="${SPRUNG_BIN:-target/debug/sprung}"
 [ -x "$bin" ] || cargo build --locked --bin sprung
 tmp="$(mktemp -d)"
 port="$(python3 -c 'import socket; s=socket.socket(); s.bind(("127.0.0.1", 0)); print(s.getsockname()[1])')"
-RUST_LOG=warn "$bin" serve --addr "127.0.0.1:$port" --db "$tmp/st.db" --rate-limit-per-s 100000 --max-queued-jobs 100000 &
+# With SPRUNG_CI_NATS (set by .ci/run) the server sends samples to NATS (GET /v1/workers reports it).
+RUST_LOG=warn "$bin" serve --addr "127.0.0.1:$port" --db "$tmp/st.db" --rate-limit-per-s 100000 --max-queued-jobs 100000 ${SPRUNG_CI_NATS:+--nats "$SPRUNG_CI_NATS"} &
 pid=$!
 trap 'kill "$pid" 2>/dev/null || true; rm -rf "$tmp"' EXIT
 for _ in $(seq 100); do

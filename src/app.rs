@@ -65,8 +65,35 @@ impl App {
         for d in simulators.defs() {
             tracing::info!(simulator = %d.name, timeout_s = d.timeout_s, concurrency = d.concurrency, "simulator command registered");
         }
-        let runner = Runner::start_with(db.clone(), config.worker_count(), simulators.clone())
-            .context("starting the job runner")?;
+        let dist = match &config.nats {
+            None => None,
+            Some(url) => {
+                let models = crate::core::sim::registry::models()
+                    .iter()
+                    .map(|m| m.info().name.to_string())
+                    .chain(simulators.defs().iter().map(|d| d.name.clone()))
+                    .collect();
+                Some(
+                    crate::dist::dispatch::Dispatcher::start(
+                        url,
+                        &config.nats_settings,
+                        db.clone(),
+                        models,
+                    )
+                    .await?,
+                )
+            }
+        };
+        let remote = dist
+            .clone()
+            .map(|d| d as Arc<dyn crate::runner::RemoteEvaluator>);
+        let runner = Runner::start_on(
+            db.clone(),
+            config.worker_count(),
+            simulators.clone(),
+            remote,
+        )
+        .context("starting the job runner")?;
         let listener = TcpListener::bind(addr)
             .await
             .with_context(|| format!("binding {addr}"))?;
@@ -81,6 +108,7 @@ impl App {
             rate: Arc::new(RateLimiter::new(config.rate_limit_per_s)),
             simulators,
             results: Default::default(),
+            dist,
         };
         let settings = HttpSettings {
             max_body_bytes: config.max_body_bytes,

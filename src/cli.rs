@@ -125,6 +125,10 @@ enum Command {
         )]
         db_path: PathBuf,
     },
+    /// Evaluate samples for a server started with --nats: pull tasks from NATS JetStream, run
+    /// the built-in model or a simulator command of this worker's configuration file, publish
+    /// the results (docs/SCALING.md).
+    Worker(crate::dist::worker::WorkerArgs),
     /// Write a consistent copy of the database while the server runs.
     Backup {
         /// Destination file (must not exist).
@@ -183,6 +187,7 @@ pub fn run() -> anyhow::Result<()> {
             config_file,
         }) => run_job(&job, db_path, workers, json, config_file.as_deref()),
         Some(Command::Team { action, db_path }) => team(action, &db_path),
+        Some(Command::Worker(args)) => crate::dist::worker::run(args),
         Some(Command::Backup { dest, db_path }) => {
             let db = open_existing(&db_path)?;
             db.backup_to(&dest)?;

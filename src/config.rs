@@ -58,6 +58,13 @@ pub struct Config {
     /// Simulator commands read from the configuration file by [`Config::apply_file`].
     #[arg(skip)]
     pub simulators: Vec<SimulatorDef>,
+    /// NATS server URL (nats://HOST:4222): samples are published as tasks for `sprung worker`
+    /// processes instead of being evaluated here (docs/SCALING.md). Default: no NATS.
+    #[arg(long, env = "SPRUNG_NATS")]
+    pub nats: Option<String>,
+    /// The configuration file's `[nats]` table: credentials, TLS, ack wait, delivery limit.
+    #[arg(skip)]
+    pub nats_settings: crate::dist::NatsSection,
 }
 
 /// The `[server]` table: the same settings as the flags, by the flags' names with `_`.
@@ -86,6 +93,8 @@ pub struct ServerSection {
     pub rate_limit_per_s: Option<f64>,
     /// `--max-db-bytes`.
     pub max_db_bytes: Option<u64>,
+    /// `--nats`.
+    pub nats: Option<String>,
 }
 
 #[derive(Debug, Deserialize)]
@@ -95,6 +104,8 @@ struct RawFile {
     server: ServerSection,
     #[serde(default)]
     simulator: Vec<SimulatorEntry>,
+    #[serde(default)]
+    nats: crate::dist::NatsSection,
 }
 
 /// A read and validated configuration file.
@@ -104,6 +115,8 @@ pub struct FileConfig {
     pub server: ServerSection,
     /// Simulator commands, in the file's order, with unique names.
     pub simulators: Vec<SimulatorDef>,
+    /// The `[nats]` table, checked.
+    pub nats: crate::dist::NatsSection,
 }
 
 /// Why a configuration file was refused: the file, and the entry and field at fault.
@@ -173,6 +186,7 @@ pub fn parse_file(text: &str, base: &Path) -> Result<FileConfig, String> {
     Ok(FileConfig {
         server: raw.server,
         simulators,
+        nats: raw.nats.validated(base)?,
     })
 }
 
@@ -193,6 +207,8 @@ impl Config {
             max_db_bytes: 0,
             config_file: None,
             simulators: Vec::new(),
+            nats: None,
+            nats_settings: Default::default(),
         }
     }
 
@@ -221,7 +237,9 @@ impl Config {
         take!(max_queued_jobs, s.max_queued_jobs);
         take!(rate_limit_per_s, s.rate_limit_per_s);
         take!(max_db_bytes, s.max_db_bytes);
+        take!(nats, s.nats.map(Some));
         self.simulators = file.simulators;
+        self.nats_settings = file.nats;
     }
 
     /// This configuration with the file at `path` applied over every setting (as when no

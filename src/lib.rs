@@ -26,6 +26,7 @@ pub mod auth;
 pub mod cli;
 pub mod config;
 pub mod core;
+pub mod dist;
 pub mod http;
 pub mod runner;
 pub mod store;

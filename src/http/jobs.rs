@@ -206,8 +206,13 @@ pub async fn get_one(
     Path(id): Path<String>,
     headers: axum::http::HeaderMap,
 ) -> Result<Response, ApiError> {
-    let job = job_json(&load_job(&st, caller, &id).await?);
-    Ok(json_with_etag(&headers, job.to_string().into_bytes()))
+    let job = load_job(&st, caller, &id).await?;
+    let mut body = job_json(&job);
+    // With --nats: the samples a worker is evaluating now.
+    if let Some(d) = &st.dist {
+        body["progress"]["samples_in_flight"] = json!(d.in_flight(job.id));
+    }
+    Ok(json_with_etag(&headers, body.to_string().into_bytes()))
 }
 
 /// The caller's job and its stored result bodies of one kind, read together.

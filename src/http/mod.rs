@@ -10,6 +10,7 @@ pub mod guard;
 mod jobs;
 mod models;
 pub mod ui;
+mod workers;
 
 use std::collections::HashMap;
 use std::sync::Arc;
@@ -57,6 +58,8 @@ pub struct AppState {
     pub simulators: crate::runner::command::Simulators,
     /// Served bodies of stored results while nothing is written.
     pub results: Arc<cache::ResultCache>,
+    /// The NATS dispatcher of a server started with `--nats`.
+    pub dist: Option<Arc<crate::dist::dispatch::Dispatcher>>,
 }
 
 /// HTTP settings that shape the router.
@@ -90,6 +93,7 @@ pub const ROUTES: &[(&str, &str)] = &[
     ("get", "/v1/jobs/{id}/surrogates"),
     ("get", "/v1/jobs/{id}/recommendations"),
     ("get", "/v1/jobs/{id}/pareto"),
+    ("get", "/v1/workers"),
 ];
 
 /// The router with all middleware.
@@ -122,6 +126,7 @@ pub fn router(state: AppState, settings: &HttpSettings) -> Router {
         .route("/v1/jobs/{id}/surrogates", get(jobs::surrogates))
         .route("/v1/jobs/{id}/recommendations", get(jobs::recommendations))
         .route("/v1/jobs/{id}/pareto", get(jobs::pareto))
+        .route("/v1/workers", get(workers::list))
         .fallback(|| async { ApiError::NotFound("no such route; see openapi.yaml".into()) })
         .method_not_allowed_fallback(|| async { ApiError::MethodNotAllowed })
         .layer(axum::middleware::from_fn_with_state(

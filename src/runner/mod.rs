@@ -312,10 +312,36 @@ enum Evaluation {
     Aborted,
 }
 
+/// How a [`RemoteEvaluator`] ended a job's evaluation phase.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum RemoteEnd {
+    /// No sample is pending any more.
+    Evaluated,
+    /// A client cancelled the job.
+    Cancelled,
+    /// `stop` was set; the samples still pending resume at the next start.
+    Interrupted,
+}
+
+/// Evaluates a started job's pending samples somewhere else (workers pulling from NATS:
+/// `dist::dispatch`), storing each result; the runner then fits as usual.
+pub trait RemoteEvaluator: Send + Sync {
+    /// Evaluates until no sample of job `id` is pending, a cancel, or `stop`. `resumed`: the
+    /// job was already running before this call (its tasks may have been published).
+    fn evaluate(
+        &self,
+        db: &Db,
+        id: i64,
+        spec: &JobSpec,
+        resumed: bool,
+        stop: &AtomicBool,
+        progress: ProgressFn<'_>,
+    ) -> Result<RemoteEnd, RunError>;
+}
+
 /// [`execute_job`] on a server with these simulator commands: a job on one of them runs the
 /// command once per sample, at most its `concurrency` processes at once across all jobs; a
 /// cancel or shutdown kills the running processes and leaves their samples pending.
-#[tracing::instrument(skip_all, fields(job_id = id))]
 pub fn execute_job_with(
     db: &Db,
     id: i64,
@@ -323,6 +349,21 @@ pub fn execute_job_with(
     stop: &AtomicBool,
     progress: ProgressFn<'_>,
     simulators: &Simulators,
+) -> Result<Outcome, RunError> {
+    execute_job_on(db, id, workers, stop, progress, simulators, None)
+}
+
+/// [`execute_job_with`], evaluating the samples of built-in and command models on `remote`
+/// when given (`sprung serve --nats`).
+#[tracing::instrument(skip_all, fields(job_id = id))]
+pub fn execute_job_on(
+    db: &Db,
+    id: i64,
+    workers: usize,
+    stop: &AtomicBool,
+    progress: ProgressFn<'_>,
+    simulators: &Simulators,
+    remote: Option<&dyn RemoteEvaluator>,
 ) -> Result<Outcome, RunError> {
     let job = match db.job(id) {
         Ok(j) => j,
@@ -362,7 +403,20 @@ pub fn execute_job_with(
             }
         },
     };
-    if matches!(job.status, JobStatus::Queued | JobStatus::Running) {
+    if let Some(remote) = remote
+        && matches!(job.status, JobStatus::Queued | JobStatus::Running)
+    {
+        db.start_job(id, &plan(&spec))?;
+        let resumed = job.status == JobStatus::Running;
+        match remote.evaluate(db, id, &spec, resumed, stop, progress)? {
+            RemoteEnd::Evaluated => db.set_status(id, JobStatus::Fitting, None)?,
+            RemoteEnd::Cancelled => {
+                db.set_status(id, JobStatus::Cancelled, None)?;
+                return Ok(Outcome::Cancelled);
+            }
+            RemoteEnd::Interrupted => return Ok(Outcome::Interrupted),
+        }
+    } else if matches!(job.status, JobStatus::Queued | JobStatus::Running) {
         db.start_job(id, &plan(&spec))?;
         let pending = db.samples(id, Some("pending"))?;
         let total = job.samples_total;
@@ -526,6 +580,16 @@ impl Runner {
 
     /// [`Runner::start`] with the simulator commands of the configuration file.
     pub fn start_with(db: Db, workers: usize, simulators: Simulators) -> Result<Self, StoreError> {
+        Self::start_on(db, workers, simulators, None)
+    }
+
+    /// [`Runner::start_with`], evaluating samples on `remote` when given.
+    pub fn start_on(
+        db: Db,
+        workers: usize,
+        simulators: Simulators,
+        remote: Option<Arc<dyn RemoteEvaluator>>,
+    ) -> Result<Self, StoreError> {
         let (tx, rx) = mpsc::channel::<i64>();
         let stop = Arc::new(AtomicBool::new(false));
         let alive = Arc::new(AtomicBool::new(true));
@@ -545,7 +609,7 @@ impl Runner {
                         continue;
                     }
                     // A panic in one job (a bug) must not take the runner down with it.
-                    let run = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| execute_job_with(&db, id, workers, &stop2, &|_, _| {}, &simulators)));
+                    let run = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| execute_job_on(&db, id, workers, &stop2, &|_, _| {}, &simulators, remote.as_deref())));
                     let run = run.unwrap_or_else(|p| {
                         let msg = p.downcast_ref::<&str>().map(|s| s.to_string()).or_else(|| p.downcast_ref::<String>().cloned()).unwrap_or_default();
                         Err(RunError::BadSpec(format!("internal error while running the job: {msg}")))

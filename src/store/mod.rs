@@ -3,6 +3,7 @@
 //! beside it a few read-only connections (`readers.rs`) for the reads that need no transaction
 //! with a write. Every method is blocking; async callers use `spawn_blocking`.
 
+pub mod dist;
 pub mod extend;
 pub mod external;
 pub mod maintenance;

@@ -10,6 +10,7 @@ mod extend;
 mod external;
 mod fixture;
 mod helpers;
+mod nats;
 mod openapi;
 mod study;
 mod ui;
