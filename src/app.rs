@@ -68,7 +68,7 @@ impl App {
         let dist = match &config.nats {
             None => None,
             Some(url) => {
-                let models = crate::core::sim::registry::models()
+                let models = crate::core::sim::models()
                     .iter()
                     .map(|m| m.info().name.to_string())
                     .chain(simulators.defs().iter().map(|d| d.name.clone()))

@@ -64,7 +64,7 @@ pub struct Config {
     pub nats: Option<String>,
     /// The configuration file's `[nats]` table: credentials, TLS, ack wait, delivery limit.
     #[arg(skip)]
-    pub nats_settings: crate::dist::NatsSection,
+    pub nats_settings: Box<crate::dist::NatsSection>,
 }
 
 /// The `[server]` table: the same settings as the flags, by the flags' names with `_`.
@@ -239,7 +239,7 @@ impl Config {
         take!(max_db_bytes, s.max_db_bytes);
         take!(nats, s.nats.map(Some));
         self.simulators = file.simulators;
-        self.nats_settings = file.nats;
+        self.nats_settings = Box::new(file.nats);
     }
 
     /// This configuration with the file at `path` applied over every setting (as when no

@@ -71,7 +71,11 @@ impl std::fmt::Debug for Dispatcher {
 }
 
 /// The task stream's consumer of one model.
-fn model_consumer_config(model: &str, ack_wait: Duration, max_deliver: i64) -> consumer::pull::Config {
+fn model_consumer_config(
+    model: &str,
+    ack_wait: Duration,
+    max_deliver: i64,
+) -> consumer::pull::Config {
     let (name, filter) = super::model_consumer(model);
     consumer::pull::Config {
         durable_name: Some(name),
@@ -196,7 +200,11 @@ impl Dispatcher {
     /// publish-to-stored latency of recent results.
     pub async fn workers_view(&self) -> Value {
         let workers: Vec<Value> = {
-            let w = self.shared.workers.lock().unwrap_or_else(|p| p.into_inner());
+            let w = self
+                .shared
+                .workers
+                .lock()
+                .unwrap_or_else(|p| p.into_inner());
             let mut list: Vec<&(Instant, Heartbeat)> = w
                 .values()
                 .filter(|(seen, _)| seen.elapsed() < WORKER_GONE_AFTER)
@@ -227,11 +235,17 @@ impl Dispatcher {
                         "waiting_pulls": info.num_waiting,
                     }));
                 }
-                Err(e) => tracing::warn!(model = %m, error = %e, "reading the task consumer failed"),
+                Err(e) => {
+                    tracing::warn!(model = %m, error = %e, "reading the task consumer failed")
+                }
             }
         }
         let lat = {
-            let l = self.shared.latency.lock().unwrap_or_else(|p| p.into_inner());
+            let l = self
+                .shared
+                .latency
+                .lock()
+                .unwrap_or_else(|p| p.into_inner());
             let mut total: Vec<f64> = l.iter().map(|x| x.0).collect();
             let mut net: Vec<f64> = l.iter().map(|x| (x.0 - x.1).max(0.0)).collect();
             json!({
@@ -276,9 +290,13 @@ impl Dispatcher {
         let points = tokio::task::spawn_blocking(move || db2.stored_points(id, None))
             .await
             .map_err(|e| PublishError::Other(e.to_string()))??;
-        let spec_json = serde_json::to_value(spec).map_err(|e| PublishError::Other(e.to_string()))?;
+        let spec_json =
+            serde_json::to_value(spec).map_err(|e| PublishError::Other(e.to_string()))?;
         let mut published = 0;
-        let pending: Vec<_> = points.into_iter().filter(|p| p.status == "pending").collect();
+        let pending: Vec<_> = points
+            .into_iter()
+            .filter(|p| p.status == "pending")
+            .collect();
         if check && !pending.is_empty() {
             self.drain_results().await?;
         }
@@ -306,7 +324,12 @@ impl Dispatcher {
                 let digest = super::plan_digest(id, p.index, &p.params_json, &p.unit_json);
                 let parameters = match serde_json::from_str::<Value>(&p.params_json) {
                     Ok(Value::Object(m)) => m,
-                    _ => return Err(PublishError::Other(format!("sample {} has unreadable parameters", p.index))),
+                    _ => {
+                        return Err(PublishError::Other(format!(
+                            "sample {} has unreadable parameters",
+                            p.index
+                        )));
+                    }
                 };
                 let task = TaskMessage {
                     v: 1,
@@ -318,7 +341,8 @@ impl Dispatcher {
                     parameters,
                     published_ms: super::now_ms(),
                 };
-                let body = serde_json::to_vec(&task).map_err(|e| PublishError::Other(e.to_string()))?;
+                let body =
+                    serde_json::to_vec(&task).map_err(|e| PublishError::Other(e.to_string()))?;
                 let msg = jetstream::message::PublishMessage::build()
                     .payload(body.into())
                     .message_id(format!("t.{id}.{}.{}", p.index, &digest[..16]));
@@ -347,7 +371,9 @@ impl Dispatcher {
                 .get_info()
                 .await
                 .map_err(|e| PublishError::Nats(e.to_string()))?;
-            if (info.num_pending == 0 && info.num_ack_pending == 0) || t.elapsed() > Duration::from_secs(60) {
+            if (info.num_pending == 0 && info.num_ack_pending == 0)
+                || t.elapsed() > Duration::from_secs(60)
+            {
                 return Ok(());
             }
             tokio::time::sleep(Duration::from_millis(50)).await;
@@ -494,7 +520,9 @@ pub enum Stored {
 /// planned point has the result's digest. Blocking.
 pub fn store_result(db: &Db, r: &ResultMessage) -> Result<Stored, StoreError> {
     let Some(point) = db.stored_points(r.job, Some(r.sample))?.pop() else {
-        return Ok(Stored::Dropped("no such sample (the job was deleted?)".into()));
+        return Ok(Stored::Dropped(
+            "no such sample (the job was deleted?)".into(),
+        ));
     };
     if super::plan_digest(r.job, r.sample, &point.params_json, &point.unit_json) != r.digest {
         return Ok(Stored::Dropped(
@@ -524,7 +552,11 @@ pub fn store_result(db: &Db, r: &ResultMessage) -> Result<Stored, StoreError> {
             let job = db.job(r.job)?;
             let spec = match crate::runner::job_spec(&job.request) {
                 Ok(s) => s,
-                Err(e) => return Ok(Stored::Dropped(format!("the job's spec is unreadable: {e}"))),
+                Err(e) => {
+                    return Ok(Stored::Dropped(format!(
+                        "the job's spec is unreadable: {e}"
+                    )));
+                }
             };
             let mut values = Vec::new();
             let mut missing = None;
@@ -545,7 +577,9 @@ pub fn store_result(db: &Db, r: &ResultMessage) -> Result<Stored, StoreError> {
                 None => {
                     return match db.store_sample(r.job, r.sample, &values) {
                         Ok(()) => Ok(Stored::Stored),
-                        Err(StoreError::Conflict(m)) => Ok(Stored::Dropped(format!("duplicate: {m}"))),
+                        Err(StoreError::Conflict(m)) => {
+                            Ok(Stored::Dropped(format!("duplicate: {m}")))
+                        }
                         Err(e) => Err(e),
                     };
                 }
@@ -586,7 +620,10 @@ async fn consume_results(d: Arc<Dispatcher>, db: Db, c: consumer::PullConsumer) 
             let r: ResultMessage = match serde_json::from_slice(&m.payload) {
                 Ok(r) => r,
                 Err(e) => {
-                    let start: String = String::from_utf8_lossy(&m.payload).chars().take(120).collect();
+                    let start: String = String::from_utf8_lossy(&m.payload)
+                        .chars()
+                        .take(120)
+                        .collect();
                     tracing::warn!(subject = %m.subject, error = %e, %start, "unreadable result message dropped");
                     let _ = m.ack().await;
                     continue;
@@ -599,7 +636,10 @@ async fn consume_results(d: Arc<Dispatcher>, db: Db, c: consumer::PullConsumer) 
                 Ok(Ok(Stored::Stored)) => {
                     let s = &d.shared;
                     s.results_stored.fetch_add(1, Ordering::Relaxed);
-                    s.started.lock().unwrap_or_else(|p| p.into_inner()).remove(&(r.job, r.sample));
+                    s.started
+                        .lock()
+                        .unwrap_or_else(|p| p.into_inner())
+                        .remove(&(r.job, r.sample));
                     {
                         let mut l = s.latency.lock().unwrap_or_else(|p| p.into_inner());
                         if l.len() == LATENCY_WINDOW {
@@ -619,11 +659,15 @@ async fn consume_results(d: Arc<Dispatcher>, db: Db, c: consumer::PullConsumer) 
                 Ok(Err(e)) => {
                     // Storage failed (full, read-only): keep the result in the stream.
                     tracing::error!(job_id = r.job, sample = r.sample, error = %e, "storing a result failed; it will be retried");
-                    let _ = m.ack_with(jetstream::AckKind::Nak(Some(Duration::from_secs(5)))).await;
+                    let _ = m
+                        .ack_with(jetstream::AckKind::Nak(Some(Duration::from_secs(5))))
+                        .await;
                 }
                 Err(e) => {
                     tracing::error!(error = %e, "storing a result panicked");
-                    let _ = m.ack_with(jetstream::AckKind::Nak(Some(Duration::from_secs(5)))).await;
+                    let _ = m
+                        .ack_with(jetstream::AckKind::Nak(Some(Duration::from_secs(5))))
+                        .await;
                 }
             }
         }
@@ -657,7 +701,9 @@ async fn consume_dead_letters(d: Arc<Dispatcher>, db: Db, c: consumer::PullConsu
                 Err(e) if e.kind() == stream::RawMessageErrorKind::NoMessageFound => None,
                 Err(e) => {
                     tracing::warn!(error = %e, "reading a dead task failed; retrying");
-                    let _ = m.ack_with(jetstream::AckKind::Nak(Some(Duration::from_secs(1)))).await;
+                    let _ = m
+                        .ack_with(jetstream::AckKind::Nak(Some(Duration::from_secs(1))))
+                        .await;
                     continue;
                 }
             };
@@ -679,7 +725,9 @@ async fn consume_dead_letters(d: Arc<Dispatcher>, db: Db, c: consumer::PullConsu
                 let db2 = db.clone();
                 let (job, sample) = (t.job, t.sample);
                 let r = reason.clone();
-                match tokio::task::spawn_blocking(move || db2.fail_remote_sample(job, sample, &r)).await {
+                match tokio::task::spawn_blocking(move || db2.fail_remote_sample(job, sample, &r))
+                    .await
+                {
                     Ok(Ok(true)) => {
                         tracing::warn!(job_id = job, sample, %reason, "sample failed");
                         let s = &d.shared;
@@ -688,7 +736,9 @@ async fn consume_dead_letters(d: Arc<Dispatcher>, db: Db, c: consumer::PullConsu
                     }
                     Ok(Ok(false)) => {}
                     _ => {
-                        let _ = m.ack_with(jetstream::AckKind::Nak(Some(Duration::from_secs(5)))).await;
+                        let _ = m
+                            .ack_with(jetstream::AckKind::Nak(Some(Duration::from_secs(5))))
+                            .await;
                         continue;
                     }
                 }

@@ -291,11 +291,7 @@ impl NatsSection {
 /// Connects to NATS with the configured credentials and TLS, reconnecting quickly (at most
 /// every 2 s) after the connection drops. `name` identifies the connection in the server's
 /// monitoring.
-pub async fn connect(
-    url: &str,
-    s: &NatsSection,
-    name: &str,
-) -> anyhow::Result<async_nats::Client> {
+pub async fn connect(url: &str, s: &NatsSection, name: &str) -> anyhow::Result<async_nats::Client> {
     use anyhow::Context;
     let mut o = async_nats::ConnectOptions::new()
         .name(name)
@@ -358,10 +354,21 @@ mod tests {
 
     #[test]
     fn model_tokens_are_one_subject_token_and_one_to_one() {
-        let names = ["a.b", "a_db", "a__b", "a_b", "ev-cornering", "x.y.z", "x_d_d"];
+        let names = [
+            "a.b",
+            "a_db",
+            "a__b",
+            "a_b",
+            "ev-cornering",
+            "x.y.z",
+            "x_d_d",
+        ];
         let tokens: Vec<String> = names.iter().map(|n| model_token(n)).collect();
         for t in &tokens {
-            assert!(!t.contains('.') && !t.contains('*') && !t.contains('>'), "{t}");
+            assert!(
+                !t.contains('.') && !t.contains('*') && !t.contains('>'),
+                "{t}"
+            );
         }
         let mut unique = tokens.clone();
         unique.sort();

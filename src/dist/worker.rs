@@ -16,7 +16,9 @@ use async_nats::jetstream::{self, AckKind, consumer};
 use futures_util::StreamExt;
 use serde_json::{Value, json};
 
-use super::{Heartbeat, NatsSection, ResultMessage, RunningTask, TASK_STREAM, TaskMessage, TaskOutcome};
+use super::{
+    Heartbeat, NatsSection, ResultMessage, RunningTask, TASK_STREAM, TaskMessage, TaskOutcome,
+};
 use crate::runner::command::{RunOutcome, Simulators};
 
 /// How long one pull request waits for a task before it is renewed.
@@ -113,13 +115,17 @@ pub fn run(args: WorkerArgs) -> anyhow::Result<()> {
 
 /// The models a worker serves: `--models`, or its simulators, or every built-in model.
 pub fn choose_models(requested: &[String], sims: &Simulators) -> anyhow::Result<Vec<String>> {
-    let builtin: Vec<String> = crate::core::sim::registry::models()
+    let builtin: Vec<String> = crate::core::sim::models()
         .iter()
         .map(|m| m.info().name.to_string())
         .collect();
     let configured: Vec<String> = sims.defs().iter().map(|d| d.name.clone()).collect();
     if requested.is_empty() {
-        return Ok(if configured.is_empty() { builtin } else { configured });
+        return Ok(if configured.is_empty() {
+            builtin
+        } else {
+            configured
+        });
     }
     if requested.iter().any(|m| m == "all") {
         return Ok(builtin.into_iter().chain(configured).collect());
@@ -145,7 +151,9 @@ async fn run_async(args: WorkerArgs) -> anyhow::Result<()> {
         None => (Simulators::default(), NatsSection::default(), None),
     };
     let Some(url) = args.nats.clone().or(file_url) else {
-        bail!("give the NATS server: --nats URL, SPRUNG_NATS, or `nats` in the configuration file's [server] table");
+        bail!(
+            "give the NATS server: --nats URL, SPRUNG_NATS, or `nats` in the configuration file's [server] table"
+        );
     };
     let models = choose_models(&args.models, &sims)?;
     let host = host_name();
@@ -182,7 +190,12 @@ async fn run_async(args: WorkerArgs) -> anyhow::Result<()> {
         let state = state.clone();
         tokio::spawn(async move {
             while let Some(m) = cancels.next().await {
-                if let Some(job) = m.subject.rsplit('.').next().and_then(|s| s.parse::<i64>().ok()) {
+                if let Some(job) = m
+                    .subject
+                    .rsplit('.')
+                    .next()
+                    .and_then(|s| s.parse::<i64>().ok())
+                {
                     tracing::info!(job_id = job, "job cancelled");
                     let mut c = state.cancelled.lock().unwrap_or_else(|p| p.into_inner());
                     c.retain(|_, t| t.elapsed() < CANCEL_MEMORY);
@@ -291,31 +304,52 @@ enum Evaluated {
     Aborted,
 }
 
-/// Evaluates one task (blocking).
-pub fn evaluate(task: &TaskMessage, sims: &Simulators, abort: &dyn Fn() -> bool) -> Result<TaskOutcome, ()> {
+/// Evaluates one task (blocking); `None` when `abort` stopped a simulator run.
+pub fn evaluate(
+    task: &TaskMessage,
+    sims: &Simulators,
+    abort: &dyn Fn() -> bool,
+) -> Option<TaskOutcome> {
     let spec = match crate::runner::job_spec(&task.spec) {
         Ok(s) => s,
-        Err(e) => return Ok(TaskOutcome::Failed(format!("this worker cannot read the job: {e}"))),
+        Err(e) => {
+            return Some(TaskOutcome::Failed(format!(
+                "this worker cannot read the job: {e}"
+            )));
+        }
     };
     let mut varied = Vec::with_capacity(spec.parameters.len());
     for p in &spec.parameters {
         match task.parameters.get(&p.name).and_then(Value::as_f64) {
             Some(v) => varied.push(v),
-            None => return Ok(TaskOutcome::Failed(format!("the task has no value for parameter '{}'", p.name))),
+            None => {
+                return Some(TaskOutcome::Failed(format!(
+                    "the task has no value for parameter '{}'",
+                    p.name
+                )));
+            }
         }
     }
     let responses = spec.responses();
     let values = if spec.is_command() {
         let Some(sim) = sims.find(&spec.model) else {
-            return Ok(TaskOutcome::Failed(format!(
+            return Some(TaskOutcome::Failed(format!(
                 "simulator '{}' is not in this worker's configuration file",
                 spec.model
             )));
         };
-        let theirs: Vec<(&str, &str)> = sim.def.responses.iter().map(|r| (r.name.as_str(), r.unit.as_str())).collect();
-        let ours: Vec<(&str, &str)> = responses.iter().map(|r| (r.name.as_str(), r.unit.as_str())).collect();
+        let theirs: Vec<(&str, &str)> = sim
+            .def
+            .responses
+            .iter()
+            .map(|r| (r.name.as_str(), r.unit.as_str()))
+            .collect();
+        let ours: Vec<(&str, &str)> = responses
+            .iter()
+            .map(|r| (r.name.as_str(), r.unit.as_str()))
+            .collect();
         if theirs != ours {
-            return Ok(TaskOutcome::Failed(format!(
+            return Some(TaskOutcome::Failed(format!(
                 "this worker's simulator '{}' declares responses {theirs:?}, the job expects {ours:?}",
                 spec.model
             )));
@@ -323,16 +357,16 @@ pub fn evaluate(task: &TaskMessage, sims: &Simulators, abort: &dyn Fn() -> bool)
         let input = sim.input_json(task.job, task.sample, &spec.all_params(&varied));
         match sim.run(&input, abort) {
             RunOutcome::Responses(v) => v,
-            RunOutcome::Failed(r) => return Ok(TaskOutcome::Failed(r)),
-            RunOutcome::Aborted => return Err(()),
+            RunOutcome::Failed(r) => return Some(TaskOutcome::Failed(r)),
+            RunOutcome::Aborted => return None,
         }
     } else {
         match spec.evaluate(&varied) {
             Ok(v) => v,
-            Err(e) => return Ok(TaskOutcome::Failed(e.to_string())),
+            Err(e) => return Some(TaskOutcome::Failed(e.to_string())),
         }
     };
-    Ok(TaskOutcome::Responses(
+    Some(TaskOutcome::Responses(
         responses
             .iter()
             .zip(values)
@@ -393,20 +427,30 @@ async fn handle(
         tokio::task::spawn_blocking(move || {
             let abort = || state.stop.load(Ordering::Relaxed) || state.is_cancelled(task.job);
             match evaluate(&task, &sims, &abort) {
-                Ok(o) => Evaluated::Outcome(o),
-                Err(()) => Evaluated::Aborted,
+                Some(o) => Evaluated::Outcome(o),
+                None => Evaluated::Aborted,
             }
         })
         .await
-        .unwrap_or_else(|e| Evaluated::Outcome(TaskOutcome::Failed(format!("the evaluation panicked: {e}"))))
+        .unwrap_or_else(|e| {
+            Evaluated::Outcome(TaskOutcome::Failed(format!("the evaluation panicked: {e}")))
+        })
     };
     let elapsed_s = started.elapsed().as_secs_f64();
     let outcome = match outcome {
         Evaluated::Aborted => {
             ticker.abort();
-            state.running.lock().unwrap_or_else(|p| p.into_inner()).remove(&key);
+            state
+                .running
+                .lock()
+                .unwrap_or_else(|p| p.into_inner())
+                .remove(&key);
             // A cancel removes the task; a shutdown hands it to another worker at once.
-            let kind = if state.is_cancelled(task.job) { AckKind::Term } else { AckKind::Nak(None) };
+            let kind = if state.is_cancelled(task.job) {
+                AckKind::Term
+            } else {
+                AckKind::Nak(None)
+            };
             let _ = m.ack_with(kind).await;
             send_heartbeat(client, state).await;
             return;
@@ -433,11 +477,18 @@ async fn handle(
     let published = loop {
         let msg = jetstream::message::PublishMessage::build()
             .payload(body.clone().into())
-            .message_id(format!("r.{}.{}.{}", task.job, task.sample, &task.digest[..16.min(task.digest.len())]));
+            .message_id(format!(
+                "r.{}.{}.{}",
+                task.job,
+                task.sample,
+                &task.digest[..16.min(task.digest.len())]
+            ));
         match js.send_publish(super::result_subject(task.job), msg).await {
             Ok(ack) => match ack.await {
                 Ok(_) => break true,
-                Err(e) => tracing::warn!(error = %e, "publishing a result was not acknowledged; retrying"),
+                Err(e) => {
+                    tracing::warn!(error = %e, "publishing a result was not acknowledged; retrying")
+                }
             },
             Err(e) => tracing::warn!(error = %e, "publishing a result failed; retrying"),
         }
@@ -457,7 +508,11 @@ async fn handle(
     } else {
         let _ = m.ack_with(AckKind::Nak(None)).await;
     }
-    state.running.lock().unwrap_or_else(|p| p.into_inner()).remove(&key);
+    state
+        .running
+        .lock()
+        .unwrap_or_else(|p| p.into_inner())
+        .remove(&key);
     send_heartbeat(client, state).await;
 }
 
@@ -470,8 +525,13 @@ mod tests {
         let none = Simulators::default();
         let builtin = choose_models(&[], &none).unwrap();
         assert!(builtin.contains(&"ev-cornering".to_string()), "{builtin:?}");
-        assert_eq!(choose_models(&["ev-cornering".into()], &none).unwrap(), ["ev-cornering"]);
-        let e = choose_models(&["nope".into()], &none).unwrap_err().to_string();
+        assert_eq!(
+            choose_models(&["ev-cornering".into()], &none).unwrap(),
+            ["ev-cornering"]
+        );
+        let e = choose_models(&["nope".into()], &none)
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("'nope' is neither a built-in model"), "{e}");
     }
 
@@ -482,7 +542,13 @@ mod tests {
         }))
         .unwrap();
         let spec = req
-            .validate(&crate::runner::spec::Limits { max_samples: 200, max_parameters: 16 }, &|| 1)
+            .validate(
+                &crate::runner::spec::Limits {
+                    max_samples: 200,
+                    max_parameters: 16,
+                },
+                || 1,
+            )
             .unwrap();
         let plan = crate::runner::plan(&spec);
         let varied: Vec<f64> = spec
@@ -500,17 +566,23 @@ mod tests {
             parameters: plan[0].params.as_object().unwrap().clone(),
             published_ms: 0.0,
         };
-        let Ok(TaskOutcome::Responses(map)) = evaluate(&task, &Simulators::default(), &|| false) else {
+        let Some(TaskOutcome::Responses(map)) = evaluate(&task, &Simulators::default(), &|| false)
+        else {
             panic!("expected responses");
         };
         let expected = spec.evaluate(&varied).unwrap();
-        let got: Vec<f64> = spec.responses().iter().map(|r| map[&r.name].as_f64().unwrap()).collect();
+        let got: Vec<f64> = spec
+            .responses()
+            .iter()
+            .map(|r| map[&r.name].as_f64().unwrap())
+            .collect();
         assert_eq!(got, expected);
         // A task without one of the varied parameters fails with its name.
         let mut t2 = task.clone();
         let first = spec.parameters[0].name.clone();
         t2.parameters.remove(&first);
-        let Ok(TaskOutcome::Failed(why)) = evaluate(&t2, &Simulators::default(), &|| false) else {
+        let Some(TaskOutcome::Failed(why)) = evaluate(&t2, &Simulators::default(), &|| false)
+        else {
             panic!("expected a failure");
         };
         assert!(why.contains(&first), "{why}");

@@ -41,7 +41,9 @@ fn nats_server_bin() -> Option<PathBuf> {
             std::env::var_os("CI").is_none(),
             "nats-server is required in CI (.ci/run installs it: apt-get install -y nats-server)"
         );
-        eprintln!("skipping: nats-server not found (apt-get install nats-server, or set SPRUNG_TEST_NATS_SERVER)");
+        eprintln!(
+            "skipping: nats-server not found (apt-get install nats-server, or set SPRUNG_TEST_NATS_SERVER)"
+        );
     }
     found
 }
@@ -66,7 +68,13 @@ fn kill_group(c: &Child) {
 fn alive(pid: u32) -> bool {
     // A zombie (exited, not yet reaped by its parent) counts as ended.
     std::fs::read_to_string(format!("/proc/{pid}/stat"))
-        .map(|s| !s.rsplit(')').next().unwrap_or("").trim_start().starts_with('Z'))
+        .map(|s| {
+            !s.rsplit(')')
+                .next()
+                .unwrap_or("")
+                .trim_start()
+                .starts_with('Z')
+        })
         .unwrap_or(false)
 }
 
@@ -105,7 +113,10 @@ impl Nats {
             .expect("start nats-server");
         let t = Instant::now();
         while std::net::TcpStream::connect(("127.0.0.1", self.port)).is_err() {
-            assert!(t.elapsed() < Duration::from_secs(10), "nats-server did not start");
+            assert!(
+                t.elapsed() < Duration::from_secs(10),
+                "nats-server did not start"
+            );
             std::thread::sleep(Duration::from_millis(20));
         }
         self.proc = Some(Proc(child));
@@ -192,7 +203,11 @@ default_objectives = {{ handling = [{{ response = "a", weight = 1, sense = "mini
             .lines()
             .filter_map(|l| {
                 let v: Vec<&str> = l.split(' ').collect();
-                Some((v.first()?.parse().ok()?, v.get(1)?.parse().ok()?, v.get(2)?.parse().ok()?))
+                Some((
+                    v.first()?.parse().ok()?,
+                    v.get(1)?.parse().ok()?,
+                    v.get(2)?.parse().ok()?,
+                ))
             })
             .collect()
     }
@@ -267,7 +282,10 @@ async fn wait_workers(base: &str, names: &[&str]) {
         if names.iter().all(|n| ids.contains(n)) {
             return;
         }
-        assert!(t.elapsed() < Duration::from_secs(20), "workers {names:?} not connected: {w}");
+        assert!(
+            t.elapsed() < Duration::from_secs(20),
+            "workers {names:?} not connected: {w}"
+        );
         tokio::time::sleep(Duration::from_millis(100)).await;
     }
 }
@@ -286,7 +304,9 @@ fn sim_job(samples: u64) -> Value {
 fn assert_stored_once(samples: &Value, n: usize) {
     let s = samples["samples"].as_array().unwrap();
     assert_eq!(
-        s.iter().map(|x| x["index"].as_i64().unwrap()).collect::<Vec<_>>(),
+        s.iter()
+            .map(|x| x["index"].as_i64().unwrap())
+            .collect::<Vec<_>>(),
         (0..n as i64).collect::<Vec<_>>()
     );
     for x in s {
@@ -299,8 +319,14 @@ fn assert_stored_once(samples: &Value, n: usize) {
         );
         // The same IEEE operations as the script, printed by python's json (shortest
         // round-trip repr): exact.
-        assert_eq!(r[0]["value"].as_f64().unwrap(), (px - 0.3) * (px - 0.3) + py);
-        assert_eq!(r[1]["value"].as_f64().unwrap(), (py - 0.6) * (py - 0.6) + px);
+        assert_eq!(
+            r[0]["value"].as_f64().unwrap(),
+            (px - 0.3) * (px - 0.3) + py
+        );
+        assert_eq!(
+            r[1]["value"].as_f64().unwrap(),
+            (py - 0.6) * (py - 0.6) + px
+        );
     }
 }
 
@@ -322,13 +348,18 @@ async fn a_worker_killed_mid_sample_loses_nothing_and_the_results_equal_an_in_pr
     let t = Instant::now();
     let victim = loop {
         let w = get_json(&client, &server.base, "/v1/workers").await;
-        let busy = w["workers"].as_array().unwrap().iter().find(|x| {
-            x["running"].as_array().is_some_and(|r| !r.is_empty())
-        });
+        let busy = w["workers"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|x| x["running"].as_array().is_some_and(|r| !r.is_empty()));
         if let Some(b) = busy {
             break b["id"].as_str().unwrap().to_string();
         }
-        assert!(t.elapsed() < Duration::from_secs(20), "no worker started a task");
+        assert!(
+            t.elapsed() < Duration::from_secs(20),
+            "no worker started a task"
+        );
         tokio::time::sleep(Duration::from_millis(20)).await;
     };
     let k: usize = victim[1..].parse::<usize>().unwrap() - 1;
@@ -357,7 +388,10 @@ async fn a_worker_killed_mid_sample_loses_nothing_and_the_results_equal_an_in_pr
     .await;
     let (_, j2) = app.post_json("/v1/jobs", &sim_job(12)).await;
     let id2 = j2["id"].as_i64().unwrap();
-    assert_eq!(app.wait_done(id2, Duration::from_secs(60)).await["status"], "done");
+    assert_eq!(
+        app.wait_done(id2, Duration::from_secs(60)).await["status"],
+        "done"
+    );
     let clean = results(&app.client, &app.base, id2).await;
     assert_eq!(got["samples"], clean["samples"]);
     assert_eq!(got["recommendations"], clean["recommendations"]);
@@ -374,7 +408,10 @@ async fn a_sample_past_the_delivery_limit_fails_with_the_reason() {
     let cfg = s.config("crash", ", CRASH_SAMPLE = \"2\"", true);
     let server = start_server(&s.dir.path().join("db.sqlite"), &nats.url(), &cfg).await;
     let names = ["c1", "c2", "c3", "c4"];
-    let mut workers: Vec<Proc> = names.iter().map(|n| start_worker(&nats.url(), &cfg, n)).collect();
+    let mut workers: Vec<Proc> = names
+        .iter()
+        .map(|n| start_worker(&nats.url(), &cfg, n))
+        .collect();
     wait_workers(&server.base, &names).await;
     let client = reqwest::Client::new();
     let id = submit_job(&client, &server.base, &sim_job(6)).await;
@@ -400,7 +437,11 @@ async fn a_sample_past_the_delivery_limit_fails_with_the_reason() {
     // Exactly three workers died on it and it ran three times.
     let runs_of_2 = s.runs().iter().filter(|r| r.1 == 2).count();
     assert_eq!(runs_of_2, 3);
-    let dead = workers.iter_mut().map(|w| w.0.try_wait().unwrap().is_some()).filter(|d| *d).count();
+    let dead = workers
+        .iter_mut()
+        .map(|w| w.0.try_wait().unwrap().is_some())
+        .filter(|d| *d)
+        .count();
     assert_eq!(dead, 3);
     assert_eq!(j["progress"]["samples_done"], 5, "{j}");
     assert_eq!(j["status"], "done", "{j}");
@@ -414,7 +455,10 @@ async fn a_nats_server_restarted_mid_job_loses_nothing() {
     let cfg = s.config("slow", ", SLEEP_S = \"0.2\"", true);
     let server = start_server(&s.dir.path().join("db.sqlite"), &nats.url(), &cfg).await;
     let names = ["n1", "n2", "n3"];
-    let _workers: Vec<Proc> = names.iter().map(|n| start_worker(&nats.url(), &cfg, n)).collect();
+    let _workers: Vec<Proc> = names
+        .iter()
+        .map(|n| start_worker(&nats.url(), &cfg, n))
+        .collect();
     wait_workers(&server.base, &names).await;
     let client = reqwest::Client::new();
     let id = submit_job(&client, &server.base, &sim_job(24)).await;
@@ -441,7 +485,10 @@ async fn a_sprung_server_killed_mid_job_resumes_without_duplicates() {
     let db = s.dir.path().join("db.sqlite");
     let server = start_server(&db, &nats.url(), &cfg).await;
     let names = ["s1", "s2", "s3"];
-    let _workers: Vec<Proc> = names.iter().map(|n| start_worker(&nats.url(), &cfg, n)).collect();
+    let _workers: Vec<Proc> = names
+        .iter()
+        .map(|n| start_worker(&nats.url(), &cfg, n))
+        .collect();
     wait_workers(&server.base, &names).await;
     let client = reqwest::Client::new();
     let id = submit_job(&client, &server.base, &sim_job(24)).await;
@@ -474,7 +521,10 @@ async fn a_worker_printing_garbage_fails_its_samples_with_the_reason() {
     let good = s.config("good", ", SLEEP_S = \"0.2\"", true);
     let bad = s.config("bad", ", SLEEP_S = \"0.2\", GARBAGE = \"1\"", true);
     let server = start_server(&s.dir.path().join("db.sqlite"), &nats.url(), &good).await;
-    let _w = [start_worker(&nats.url(), &good, "good"), start_worker(&nats.url(), &bad, "garbage")];
+    let _w = [
+        start_worker(&nats.url(), &good, "good"),
+        start_worker(&nats.url(), &bad, "garbage"),
+    ];
     wait_workers(&server.base, &["good", "garbage"]).await;
     let client = reqwest::Client::new();
     let id = submit_job(&client, &server.base, &sim_job(10)).await;
@@ -485,7 +535,10 @@ async fn a_worker_printing_garbage_fails_its_samples_with_the_reason() {
     let samples = get_json(&client, &server.base, &format!("/v1/jobs/{id}/samples")).await;
     let list = samples["samples"].as_array().unwrap();
     let failed: Vec<&Value> = list.iter().filter(|x| x["status"] == "failed").collect();
-    assert!(!failed.is_empty(), "the garbage worker took no sample: {samples}");
+    assert!(
+        !failed.is_empty(),
+        "the garbage worker took no sample: {samples}"
+    );
     for f in &failed {
         let why = f["error"].as_str().unwrap();
         assert!(
@@ -495,7 +548,10 @@ async fn a_worker_printing_garbage_fails_its_samples_with_the_reason() {
         assert!(why.contains("Segmentation fault"), "{why}");
     }
     assert_eq!(list.len(), 10);
-    assert!(list.iter().all(|x| x["status"] == "failed" || x["status"] == "done"));
+    assert!(
+        list.iter()
+            .all(|x| x["status"] == "failed" || x["status"] == "done")
+    );
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
@@ -524,7 +580,10 @@ async fn a_worker_without_the_simulator_never_takes_its_tasks() {
         .clone();
     assert_eq!(sim_queue["pending"], 6, "{w}");
     let _sim = start_worker(&nats.url(), &with, "with-sim");
-    let j = poll_job(&client, &server.base, id, Duration::from_secs(60), |j| j["status"] == "done").await;
+    let j = poll_job(&client, &server.base, id, Duration::from_secs(60), |j| {
+        j["status"] == "done"
+    })
+    .await;
     assert_eq!(j["progress"]["samples_done"], 6);
     let w = get_json(&client, &server.base, "/v1/workers").await;
     let done_by = |name: &str| {
@@ -547,13 +606,20 @@ async fn a_cancel_ends_the_simulator_processes_on_the_workers() {
     let cfg = s.config("long", ", SLEEP_S = \"60\"", true);
     let server = start_server(&s.dir.path().join("db.sqlite"), &nats.url(), &cfg).await;
     let names = ["k1", "k2", "k3"];
-    let _workers: Vec<Proc> = names.iter().map(|n| start_worker(&nats.url(), &cfg, n)).collect();
+    let _workers: Vec<Proc> = names
+        .iter()
+        .map(|n| start_worker(&nats.url(), &cfg, n))
+        .collect();
     wait_workers(&server.base, &names).await;
     let client = reqwest::Client::new();
     let id = submit_job(&client, &server.base, &sim_job(9)).await;
     let t = Instant::now();
     while s.runs().len() < 3 {
-        assert!(t.elapsed() < Duration::from_secs(20), "runs: {:?}", s.runs());
+        assert!(
+            t.elapsed() < Duration::from_secs(20),
+            "runs: {:?}",
+            s.runs()
+        );
         tokio::time::sleep(Duration::from_millis(50)).await;
     }
     let j = get_json(&client, &server.base, &format!("/v1/jobs/{id}")).await;
@@ -568,10 +634,16 @@ async fn a_cancel_ends_the_simulator_processes_on_the_workers() {
     assert!(r.status().is_success());
     let t = Instant::now();
     while pids.iter().any(|p| alive(*p)) {
-        assert!(t.elapsed() < Duration::from_secs(10), "simulators still running after the cancel");
+        assert!(
+            t.elapsed() < Duration::from_secs(10),
+            "simulators still running after the cancel"
+        );
         tokio::time::sleep(Duration::from_millis(50)).await;
     }
-    let j = poll_job(&client, &server.base, id, Duration::from_secs(10), |j| j["status"] == "cancelled").await;
+    let j = poll_job(&client, &server.base, id, Duration::from_secs(10), |j| {
+        j["status"] == "cancelled"
+    })
+    .await;
     assert_eq!(j["status"], "cancelled");
     // The queued tasks were purged: no worker starts another of the job's samples.
     tokio::time::sleep(Duration::from_secs(1)).await;
