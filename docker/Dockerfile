@@ -1,4 +1,5 @@
-# Multi-stage build of the sprung server. Build from the repository root:
+# Multi-stage build of the sprung server and worker (python3 runs the example simulator).
+# Build from the repository root:
 #   docker build -f docker/Dockerfile -t sprung .
 FROM rust:1.95-bookworm AS build
 WORKDIR /src
@@ -11,7 +12,7 @@ RUN cargo build --release --locked --bin sprung
 
 FROM debian:bookworm-slim
 RUN apt-get update \
-    && apt-get install -y --no-install-recommends curl \
+    && apt-get install -y --no-install-recommends curl python3 \
     && rm -rf /var/lib/apt/lists/* \
     && useradd --system --uid 10001 --user-group --home-dir /data sprung \
     && mkdir -p /data && chown sprung:sprung /data
