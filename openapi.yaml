@@ -2226,7 +2226,7 @@ components:
         samples_in_flight:
           type: integer
           minimum: 0
-          description: With `--nats`, in `GET /v1/jobs/{id}` only: pending samples a worker is evaluating now.
+          description: "With `--nats`, in `GET /v1/jobs/{id}` only: pending samples a worker is evaluating now."
         samples_pending:
           type: integer
           minimum: 0

@@ -331,6 +331,10 @@ impl Dispatcher {
                         )));
                     }
                 };
+                let parameter_bits = parameters
+                    .iter()
+                    .filter_map(|(k, v)| Some((k.clone(), json!(v.as_f64()?.to_bits()))))
+                    .collect();
                 let task = TaskMessage {
                     v: 1,
                     job: id,
@@ -339,6 +343,7 @@ impl Dispatcher {
                     model: spec.model.clone(),
                     spec: spec_json.clone(),
                     parameters,
+                    parameter_bits,
                     published_ms: super::now_ms(),
                 };
                 let body =
@@ -561,7 +566,11 @@ pub fn store_result(db: &Db, r: &ResultMessage) -> Result<Stored, StoreError> {
             let mut values = Vec::new();
             let mut missing = None;
             for resp in spec.responses() {
-                match map.get(&resp.name).and_then(Value::as_f64) {
+                match map
+                    .get(&resp.name)
+                    .and_then(Value::as_u64)
+                    .map(f64::from_bits)
+                {
                     Some(v) if v.is_finite() => values.push(ResponseValue {
                         name: resp.name.clone(),
                         value: v,

@@ -129,6 +129,10 @@ pub struct TaskMessage {
     pub spec: Value,
     /// The varied parameters' values in real units, by name.
     pub parameters: serde_json::Map<String, Value>,
+    /// The same values as IEEE-754 bit patterns (`f64::to_bits`), which the worker uses: a
+    /// decimal number read back by serde_json's default parser may be one ulp off, and the
+    /// point evaluated must be exactly the stored one.
+    pub parameter_bits: serde_json::Map<String, Value>,
     /// When the server published it (ms since the epoch).
     pub published_ms: f64,
 }
@@ -137,7 +141,8 @@ pub struct TaskMessage {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum TaskOutcome {
-    /// Response values by name.
+    /// Response values by name, as IEEE-754 bit patterns (`f64::to_bits`): stored exactly as
+    /// computed, as in-process.
     Responses(serde_json::Map<String, Value>),
     /// The sample failed, with the reason.
     Failed(String),

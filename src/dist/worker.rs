@@ -320,7 +320,12 @@ pub fn evaluate(
     };
     let mut varied = Vec::with_capacity(spec.parameters.len());
     for p in &spec.parameters {
-        match task.parameters.get(&p.name).and_then(Value::as_f64) {
+        match task
+            .parameter_bits
+            .get(&p.name)
+            .and_then(Value::as_u64)
+            .map(f64::from_bits)
+        {
             Some(v) => varied.push(v),
             None => {
                 return Some(TaskOutcome::Failed(format!(
@@ -370,7 +375,7 @@ pub fn evaluate(
         responses
             .iter()
             .zip(values)
-            .map(|(r, v)| (r.name.clone(), json!(v)))
+            .map(|(r, v)| (r.name.clone(), json!(v.to_bits())))
             .collect(),
     ))
 }
@@ -564,6 +569,13 @@ mod tests {
             model: spec.model.clone(),
             spec: serde_json::to_value(&spec).unwrap(),
             parameters: plan[0].params.as_object().unwrap().clone(),
+            parameter_bits: plan[0]
+                .params
+                .as_object()
+                .unwrap()
+                .iter()
+                .map(|(k, v)| (k.clone(), json!(v.as_f64().unwrap().to_bits())))
+                .collect(),
             published_ms: 0.0,
         };
         let Some(TaskOutcome::Responses(map)) = evaluate(&task, &Simulators::default(), &|| false)
@@ -574,13 +586,13 @@ mod tests {
         let got: Vec<f64> = spec
             .responses()
             .iter()
-            .map(|r| map[&r.name].as_f64().unwrap())
+            .map(|r| f64::from_bits(map[&r.name].as_u64().unwrap()))
             .collect();
         assert_eq!(got, expected);
         // A task without one of the varied parameters fails with its name.
         let mut t2 = task.clone();
         let first = spec.parameters[0].name.clone();
-        t2.parameters.remove(&first);
+        t2.parameter_bits.remove(&first);
         let Some(TaskOutcome::Failed(why)) = evaluate(&t2, &Simulators::default(), &|| false)
         else {
             panic!("expected a failure");

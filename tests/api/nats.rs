@@ -317,15 +317,22 @@ fn assert_stored_once(samples: &Value, n: usize) {
             x["params"]["x"].as_f64().unwrap(),
             x["params"]["y"].as_f64().unwrap(),
         );
-        // The same IEEE operations as the script, printed by python's json (shortest
-        // round-trip repr): exact.
-        assert_eq!(
-            r[0]["value"].as_f64().unwrap(),
-            (px - 0.3) * (px - 0.3) + py
+        // The script's formula; 1e-14 relative: serde_json's default parser (reading the
+        // script's output, and these parameters) may be one ulp off.
+        let close = |a: f64, b: f64| (a - b).abs() <= 1e-14 * b.abs().max(1.0);
+        assert!(
+            close(
+                r[0]["value"].as_f64().unwrap(),
+                (px - 0.3) * (px - 0.3) + py
+            ),
+            "{x}"
         );
-        assert_eq!(
-            r[1]["value"].as_f64().unwrap(),
-            (py - 0.6) * (py - 0.6) + px
+        assert!(
+            close(
+                r[1]["value"].as_f64().unwrap(),
+                (py - 0.6) * (py - 0.6) + px
+            ),
+            "{x}"
         );
     }
 }
