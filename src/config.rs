@@ -239,7 +239,7 @@ impl Config {
         take!(max_db_bytes, s.max_db_bytes);
         take!(nats, s.nats.map(Some));
         self.simulators = file.simulators;
-        self.nats_settings = Box::new(file.nats);
+        *self.nats_settings = file.nats;
     }
 
     /// This configuration with the file at `path` applied over every setting (as when no
