@@ -5,7 +5,8 @@
 //! (job, sample, pid), so redeliveries and duplicates are counted, not guessed.
 //!
 //! nats-server is found through SPRUNG_TEST_NATS_SERVER or PATH. Without it the tests skip
-//! with a message, except under CI (`CI` set), where they fail: .ci/run installs it.
+//! with a message, except under CI (`CI` set) or when SPRUNG_TEST_NATS_SERVER is set (as .ci/run
+//! does, to the installed binary or to nothing), where they fail.
 
 use std::os::unix::process::CommandExt;
 use std::path::{Path, PathBuf};
@@ -26,7 +27,10 @@ fn free_port() -> u16 {
 
 /// The nats-server binary, or `None` (after saying why) when the test should be skipped.
 fn nats_server_bin() -> Option<PathBuf> {
-    let found = std::env::var_os("SPRUNG_TEST_NATS_SERVER")
+    let given = std::env::var_os("SPRUNG_TEST_NATS_SERVER");
+    let required = given.is_some() || std::env::var_os("CI").is_some();
+    let found = given
+        .filter(|p| !p.is_empty())
         .map(PathBuf::from)
         .or_else(|| {
             let path = std::env::var_os("PATH").unwrap_or_default();
@@ -38,8 +42,8 @@ fn nats_server_bin() -> Option<PathBuf> {
         .filter(|p| p.is_file());
     if found.is_none() {
         assert!(
-            std::env::var_os("CI").is_none(),
-            "nats-server is required in CI (.ci/run installs it: apt-get install -y nats-server)"
+            !required,
+            "nats-server is required in CI and whenever SPRUNG_TEST_NATS_SERVER is set (.ci/run installs it: apt-get install -y nats-server)"
         );
         eprintln!(
             "skipping: nats-server not found (apt-get install nats-server, or set SPRUNG_TEST_NATS_SERVER)"
