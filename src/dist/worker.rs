@@ -25,6 +25,14 @@ use crate::runner::command::{RunOutcome, Simulators};
 const PULL_EXPIRES: Duration = Duration::from_secs(5);
 /// How long cancels are remembered (tasks of a cancelled job still queued are dropped).
 const CANCEL_MEMORY: Duration = Duration::from_secs(3600);
+/// After SIGINT or SIGTERM: how long running tasks have to hand back their task (a simulator is
+/// killed at once, a computed result gets this long to reach NATS) before the worker exits
+/// anyway; whatever was not acknowledged is delivered again after the ack wait.
+const SHUTDOWN_GRACE: Duration = Duration::from_secs(10);
+/// How long the goodbye may take (NATS may be unreachable).
+const GOODBYE_TIMEOUT: Duration = Duration::from_secs(1);
+/// Pause between attempts to reach NATS or a sprung server's streams at start-up.
+const START_RETRY: Duration = Duration::from_secs(1);
 
 /// `sprung worker`'s options.
 #[derive(Debug, Clone, clap::Args)]
@@ -110,7 +118,10 @@ pub fn run(args: WorkerArgs) -> anyhow::Result<()> {
     let rt = tokio::runtime::Builder::new_multi_thread()
         .enable_all()
         .build()?;
-    rt.block_on(run_async(args))
+    let outcome = rt.block_on(run_async(args));
+    // Do not wait on a blocking evaluation still running (a simulator is aborted already).
+    rt.shutdown_timeout(Duration::from_secs(1));
+    outcome
 }
 
 /// The models a worker serves: `--models`, or its simulators, or every built-in model.
@@ -141,6 +152,41 @@ pub fn choose_models(requested: &[String], sims: &Simulators) -> anyhow::Result<
     Ok(requested.to_vec())
 }
 
+/// Set once by the first SIGINT or SIGTERM; a second one exits at once.
+#[derive(Clone)]
+struct Stop(tokio::sync::watch::Receiver<bool>);
+
+impl Stop {
+    /// Listens for the signals from now on (before anything can wait on NATS).
+    fn on_signals(state: Arc<State>) -> Self {
+        let (tx, rx) = tokio::sync::watch::channel(false);
+        tokio::spawn(async move {
+            crate::app::shutdown_signal().await;
+            state.stop.store(true, Ordering::Relaxed);
+            let _ = tx.send(true);
+            crate::app::shutdown_signal().await;
+            // Unacknowledged tasks are delivered again after the ack wait.
+            tracing::warn!("second signal: exiting now");
+            std::process::exit(130);
+        });
+        Stop(rx)
+    }
+
+    /// Resolves once stopping.
+    async fn stopped(&self) {
+        let mut rx = self.0.clone();
+        let _ = rx.wait_for(|s| *s).await;
+    }
+
+    /// `f`'s output, or `None` when a signal came first.
+    async fn unless<T>(&self, f: impl std::future::Future<Output = T>) -> Option<T> {
+        tokio::select! {
+            v = f => Some(v),
+            () = self.stopped() => None,
+        }
+    }
+}
+
 async fn run_async(args: WorkerArgs) -> anyhow::Result<()> {
     let file = match &args.config_file {
         Some(p) => Some(crate::config::load_file(p)?),
@@ -161,17 +207,6 @@ async fn run_async(args: WorkerArgs) -> anyhow::Result<()> {
         .name
         .clone()
         .unwrap_or_else(|| format!("{host}:{}", std::process::id()));
-    let client = super::connect(&url, &nats, &format!("sprung-worker {id}")).await?;
-    let js = jetstream::new(client.clone());
-    let tasks = loop {
-        match js.get_stream(TASK_STREAM).await {
-            Ok(s) => break s,
-            Err(e) => {
-                tracing::warn!(error = %e, "waiting for a sprung server to create the task stream");
-                tokio::time::sleep(Duration::from_secs(1)).await;
-            }
-        }
-    };
     let state = Arc::new(State {
         id: id.clone(),
         host,
@@ -183,6 +218,44 @@ async fn run_async(args: WorkerArgs) -> anyhow::Result<()> {
         tasks_done: AtomicU64::new(0),
         stop: AtomicBool::new(false),
     });
+    // Signals are heard from here on: every wait on NATS below gives way to them (issue 13: the
+    // worker used to ignore SIGTERM while NATS was unreachable).
+    let stop = Stop::on_signals(state.clone());
+    let Some(client) = stop
+        .unless(async {
+            loop {
+                match super::connect(&url, &nats, &format!("sprung-worker {id}")).await {
+                    Ok(c) => break c,
+                    Err(e) => {
+                        tracing::warn!(error = %format!("{e:#}"), "NATS unreachable; retrying");
+                        tokio::time::sleep(START_RETRY).await;
+                    }
+                }
+            }
+        })
+        .await
+    else {
+        tracing::info!(worker = %id, "stopped before NATS was reached");
+        return Ok(());
+    };
+    let js = jetstream::new(client.clone());
+    let Some(tasks) = stop
+        .unless(async {
+            loop {
+                match js.get_stream(TASK_STREAM).await {
+                    Ok(s) => break s,
+                    Err(e) => {
+                        tracing::warn!(error = %e, "waiting for a sprung server to create the task stream");
+                        tokio::time::sleep(START_RETRY).await;
+                    }
+                }
+            }
+        })
+        .await
+    else {
+        tracing::info!(worker = %id, "stopped before the task stream was found");
+        return Ok(());
+    };
     let sims = Arc::new(sims);
     // Cancels: remember the job, so its running samples abort and queued ones are dropped.
     let mut cancels = client.subscribe("sprung.cancel.*").await?;
@@ -216,14 +289,21 @@ async fn run_async(args: WorkerArgs) -> anyhow::Result<()> {
     let mut loops = Vec::new();
     for m in &models {
         let (name, _) = super::model_consumer(m);
-        let consumer: consumer::PullConsumer = loop {
-            match tasks.get_consumer(&name).await {
-                Ok(c) => break c,
-                Err(e) => {
-                    tracing::warn!(model = %m, error = %e, "waiting for a sprung server to create this model's consumer");
-                    tokio::time::sleep(Duration::from_secs(1)).await;
+        let Some(consumer) = stop
+            .unless(async {
+                loop {
+                    match tasks.get_consumer::<consumer::pull::Config>(&name).await {
+                        Ok(c) => break c,
+                        Err(e) => {
+                            tracing::warn!(model = %m, error = %e, "waiting for a sprung server to create this model's consumer");
+                            tokio::time::sleep(START_RETRY).await;
+                        }
+                    }
                 }
-            }
+            })
+            .await
+        else {
+            break;
         };
         let ack_wait = consumer.cached_info().config.ack_wait;
         let slots = match sims.find(m) {
@@ -238,17 +318,28 @@ async fn run_async(args: WorkerArgs) -> anyhow::Result<()> {
                 sims.clone(),
                 js.clone(),
                 client.clone(),
+                stop.clone(),
             )));
         }
     }
     tracing::info!(worker = %id, models = ?models, concurrency = state.concurrency, url = %super::redact(&url), "sprung worker pulling tasks");
-    crate::app::shutdown_signal().await;
-    state.stop.store(true, Ordering::Relaxed);
-    for l in loops {
-        let _ = l.await;
+    stop.stopped().await;
+    let finished = tokio::time::timeout(SHUTDOWN_GRACE, async {
+        for l in loops {
+            let _ = l.await;
+        }
+    })
+    .await;
+    if finished.is_err() {
+        tracing::warn!(worker = %id, grace_s = SHUTDOWN_GRACE.as_secs_f64(), "tasks still handing back after the grace period (NATS unreachable?); they are delivered again after the ack wait");
     }
-    let _ = client.publish(super::BYE_SUBJECT, id.clone().into()).await;
-    let _ = client.flush().await;
+    // Without NATS the goodbye cannot go out; the server stops listing the worker when its
+    // heartbeats stop.
+    let _ = tokio::time::timeout(GOODBYE_TIMEOUT, async {
+        let _ = client.publish(super::BYE_SUBJECT, id.clone().into()).await;
+        let _ = client.flush().await;
+    })
+    .await;
     tracing::info!(worker = %id, "sprung worker stopped");
     Ok(())
 }
@@ -268,23 +359,31 @@ async fn pull_loop(
     sims: Arc<Simulators>,
     js: jetstream::Context,
     client: async_nats::Client,
+    stop: Stop,
 ) {
     while !state.stop.load(Ordering::Relaxed) {
-        let mut batch = match consumer
-            .batch()
-            .max_messages(1)
-            .expires(PULL_EXPIRES)
-            .messages()
-            .await
-        {
-            Ok(b) => b,
-            Err(e) => {
+        let pulled = stop
+            .unless(
+                consumer
+                    .batch()
+                    .max_messages(1)
+                    .expires(PULL_EXPIRES)
+                    .messages(),
+            )
+            .await;
+        let mut batch = match pulled {
+            None => return,
+            Some(Ok(b)) => b,
+            Some(Err(e)) => {
                 tracing::warn!(error = %e, "pulling a task failed; retrying");
-                tokio::time::sleep(Duration::from_millis(500)).await;
+                stop.unless(tokio::time::sleep(Duration::from_millis(500)))
+                    .await;
                 continue;
             }
         };
-        while let Some(m) = batch.next().await {
+        // A signal ends the wait at once; a task delivered meanwhile and not read is delivered
+        // again after the ack wait (one read is handed back by `handle` at once).
+        while let Some(Some(m)) = stop.unless(batch.next()).await {
             match m {
                 Ok(m) => handle(m, ack_wait, &state, &sims, &js, &client).await,
                 Err(e) => {

@@ -660,3 +660,63 @@ async fn a_cancel_ends_the_simulator_processes_on_the_workers() {
     tokio::time::sleep(Duration::from_secs(1)).await;
     assert_eq!(s.runs().len(), 3, "{:?}", s.runs());
 }
+
+/// Regression (issue 13): a worker ignored SIGTERM while NATS was unreachable. Now it ends
+/// promptly whether NATS went away mid-run (its simulator killed, the task left to the ack
+/// wait) or was never there.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_worker_stops_on_sigterm_while_nats_is_unreachable() {
+    let Some(bin) = nats_server_bin() else { return };
+    let s = Setup::new();
+    let mut nats = Nats::start(bin, s.dir.path());
+    let cfg = s.config("long", ", SLEEP_S = \"60\"", true);
+    let server = start_server(&s.dir.path().join("db.sqlite"), &nats.url(), &cfg).await;
+    let mut worker = start_worker(&nats.url(), &cfg, "t1");
+    wait_workers(&server.base, &["t1"]).await;
+    let client = reqwest::Client::new();
+    submit_job(&client, &server.base, &sim_job(3)).await;
+    let t = Instant::now();
+    while s.runs().is_empty() {
+        assert!(t.elapsed() < Duration::from_secs(20), "no run started");
+        tokio::time::sleep(Duration::from_millis(50)).await;
+    }
+    let simulator = s.runs()[0].2;
+    nats.proc = None; // SIGKILL: NATS unreachable from here on
+    tokio::time::sleep(Duration::from_millis(300)).await;
+    assert_stops_on_sigterm(&mut worker, "mid-run").await;
+    assert!(!alive(simulator), "the simulator outlived its worker");
+
+    // A worker whose NATS is not there at all.
+    let nowhere = format!("nats://127.0.0.1:{}", free_port());
+    let mut lonely = start_worker(&nowhere, &cfg, "t2");
+    tokio::time::sleep(Duration::from_millis(1500)).await;
+    assert!(
+        lonely.0.try_wait().unwrap().is_none(),
+        "a worker without NATS should wait for it, not exit"
+    );
+    assert_stops_on_sigterm(&mut lonely, "never connected").await;
+}
+
+/// SIGTERM, then the worker must exit with success within 5 s (its shutdown grace is 10 s, but
+/// with NATS away nothing is left to wait for: the simulator is killed at once and the result
+/// never computed).
+async fn assert_stops_on_sigterm(w: &mut Proc, when: &str) {
+    let pid = w.0.id();
+    let sent = Command::new("kill")
+        .args(["-TERM", &pid.to_string()])
+        .status()
+        .unwrap();
+    assert!(sent.success());
+    let t = Instant::now();
+    loop {
+        if let Some(status) = w.0.try_wait().unwrap() {
+            assert!(status.success(), "{when}: worker exited with {status}");
+            return;
+        }
+        assert!(
+            t.elapsed() < Duration::from_secs(5),
+            "{when}: the worker ignored SIGTERM for 5 s"
+        );
+        tokio::time::sleep(Duration::from_millis(50)).await;
+    }
+}
