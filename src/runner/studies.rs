@@ -66,7 +66,11 @@ mod tests {
 
     #[test]
     fn every_built_in_model_has_a_study_and_every_example_of_one_is_listed() {
-        for m in crate::core::sim::models() {
+        // The template model comes from a textbook, not a paper: it has no paper study.
+        for m in crate::core::sim::models()
+            .iter()
+            .filter(|m| !m.info().source.starts_with("textbook"))
+        {
             assert!(
                 paper_studies(m.info().name).next().is_some(),
                 "{} has no paper study",

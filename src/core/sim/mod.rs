@@ -3,6 +3,8 @@
 pub mod analysis;
 /// Why a simulation failed.
 pub mod error;
+/// A model's inputs and outputs declared once as typed, named structs.
+pub mod inputs;
 pub mod integrate;
 /// ISO 2631-1 frequency weightings (analytic and digital) and ride metrics.
 pub mod iso2631;

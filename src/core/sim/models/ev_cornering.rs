@@ -20,58 +20,109 @@
 
 use crate::core::score::{Objectives, Sense, Term};
 use crate::core::sim::error::SimError;
+use crate::core::sim::inputs::{parameters, responses, vehicle_data};
 use crate::core::sim::integrate::{Method, integrate};
 use crate::core::sim::linear::{BASIS, Lti2, Mat2, basis, dot, mul, rotate};
 use crate::core::sim::registry::{
-    Model, ModelInfo, ParamInfo, ResponseInfo, ScenarioInfo, ScenarioRun, VehicleDatum,
-    check_inputs, check_run,
+    Model, ModelInfo, ScenarioInfo, ScenarioRun, check_inputs, check_run,
 };
 use crate::core::sim::signal::{RmsTime, rms_time};
 
-/// Suspension design parameters (per axle, as the paper's equations use them).
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Suspension {
-    /// Front spring stiffness.
-    pub front_stiffness_n_per_m: f64,
-    /// Rear spring stiffness.
-    pub rear_stiffness_n_per_m: f64,
-    /// Front damping coefficient.
-    pub front_damping_n_s_per_m: f64,
-    /// Rear damping coefficient.
-    pub rear_damping_n_s_per_m: f64,
+parameters! {
+    /// Suspension design parameters (per axle, as the paper's equations use them).
+    pub struct Suspension {
+        /// front spring stiffness k_f (paper: 18-35 N/mm)
+        front_spring_stiffness_n_per_m: "N/m",
+            bounds [18_000.0, 35_000.0], nominal 26_500.0, allowed [1_000.0, 500_000.0];
+        /// rear spring stiffness k_r (paper: 18-35 N/mm)
+        rear_spring_stiffness_n_per_m: "N/m",
+            bounds [18_000.0, 35_000.0], nominal 26_500.0, allowed [1_000.0, 500_000.0];
+        /// front equivalent damping c_f (paper: 1.5-2.5 N s/mm)
+        front_damping_n_s_per_m: "N s/m",
+            bounds [1_500.0, 2_500.0], nominal 2_000.0, allowed [10.0, 50_000.0];
+        /// rear equivalent damping c_r (paper: 1.5-2.5 N s/mm)
+        rear_damping_n_s_per_m: "N s/m",
+            bounds [1_500.0, 2_500.0], nominal 2_000.0, allowed [10.0, 50_000.0];
+    }
 }
 
-/// Vehicle data (paper 003 Table 1, plus the yaw inertia it lacks) and scenario settings.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Vehicle {
-    /// Sprung mass.
-    pub sprung_mass_kg: f64,
-    /// Pitch moment of inertia.
-    pub pitch_inertia_kg_m2: f64,
-    /// Roll moment of inertia.
-    pub roll_inertia_kg_m2: f64,
-    /// Yaw moment of inertia (not in the paper).
-    pub yaw_inertia_kg_m2: f64,
-    /// CG to front axle, `a`.
-    pub cg_to_front_axle_m: f64,
-    /// CG to rear axle, `b`.
-    pub cg_to_rear_axle_m: f64,
-    /// Half track width, `t_f = t_r`.
-    pub half_track_m: f64,
-    /// CG height above ground.
-    pub cg_height_m: f64,
-    /// Radius of the circular track.
-    pub track_radius_m: f64,
-    /// Cruise speed.
-    pub cruise_speed_m_per_s: f64,
-    /// End of the acceleration phase.
-    pub accel_end_s: f64,
-    /// End of the cruise phase.
-    pub cruise_end_s: f64,
-    /// End of the run (standstill).
-    pub duration_s: f64,
-    /// Integration and output step.
-    pub time_step_s: f64,
+vehicle_data! {
+    /// Vehicle data (paper 003 Table 1, plus the yaw inertia it lacks) and the run's profile
+    /// (section 2.2.2).
+    pub struct Vehicle {
+        /// sprung mass m_s (Table 1)
+        sprung_mass_kg: "kg", default 243.0, allowed [1.0, 100_000.0];
+        /// pitch moment of inertia I_yy (Table 1)
+        pitch_inertia_kg_m2: "kg m^2", default 105.0, allowed [0.1, 1e6];
+        /// roll moment of inertia I_xx (Table 1)
+        roll_inertia_kg_m2: "kg m^2", default 65.0, allowed [0.1, 1e6];
+        /// yaw moment of inertia I_z (not in the paper; estimate from shared/reference physics.md 5.2)
+        yaw_inertia_kg_m2: "kg m^2", default 140.0, allowed [0.1, 1e6];
+        /// CG to front axle a (Table 1)
+        cg_to_front_axle_m: "m", default 0.61, allowed [0.01, 10.0];
+        /// CG to rear axle b (Table 1)
+        cg_to_rear_axle_m: "m", default 0.50, allowed [0.01, 10.0];
+        /// half track width t_f = t_r (Table 1)
+        half_track_m: "m", default 0.55, allowed [0.01, 5.0];
+        /// CG height h_cg (Table 1)
+        cg_height_m: "m", default 0.25, allowed [0.0, 5.0];
+        /// radius of the circular track (section 2.2.2)
+        track_radius_m: "m", default 5.0, allowed [0.5, 10_000.0];
+        /// cruise speed (section 2.2.2)
+        cruise_speed_m_per_s: "m/s", default 3.5, allowed [0.0, 100.0];
+        /// end of the cosine acceleration phase (section 2.2.2)
+        accel_end_s: "s", default 3.0, allowed [0.01, 600.0];
+        /// end of the constant-speed phase (section 2.2.2)
+        cruise_end_s: "s", default 7.0, allowed [0.01, 600.0];
+        /// end of the deceleration phase and of the run (section 2.2.2)
+        duration_s: "s", default 10.0, allowed [0.02, 600.0];
+        /// RK4 step and output step (section 2.2.2: 1 ms)
+        time_step_s: "s", default 0.001, allowed [1e-5, 0.01];
+    }
+}
+
+responses! {
+    /// The seven responses of one run on the circle.
+    pub struct Responses {
+        /// RMS of the pitch angle θ over the run
+        pitch_angle_rms: "rad";
+        /// RMS of the pitch angular acceleration θ''
+        pitch_acceleration_rms: "rad/s^2";
+        /// RMS of the roll angle φ
+        roll_angle_rms: "rad";
+        /// RMS of the roll angular acceleration φ''
+        roll_acceleration_rms: "rad/s^2";
+        /// RMS of the heave acceleration z''
+        heave_acceleration_rms: "m/s^2";
+        /// RMS of the lateral sway acceleration y''
+        lateral_acceleration_rms: "m/s^2";
+        /// RMS of the yaw-rate gain r/δ (yaw rate over the constant road-wheel angle δ = atan(L/R))
+        yaw_rate_gain_rms: "1/s";
+    }
+}
+
+impl Responses {
+    /// From the seven values in the catalogue's order, as the solvers accumulate them.
+    fn from_array(r: [f64; 7]) -> Self {
+        let [
+            pitch_angle_rms,
+            pitch_acceleration_rms,
+            roll_angle_rms,
+            roll_acceleration_rms,
+            heave_acceleration_rms,
+            lateral_acceleration_rms,
+            yaw_rate_gain_rms,
+        ] = r;
+        Self {
+            pitch_angle_rms,
+            pitch_acceleration_rms,
+            roll_angle_rms,
+            roll_acceleration_rms,
+            heave_acceleration_rms,
+            lateral_acceleration_rms,
+            yaw_rate_gain_rms,
+        }
+    }
 }
 
 /// Speed and longitudinal acceleration at time `t_s` of the cosine profile.
@@ -169,7 +220,10 @@ pub struct Trajectory {
 /// Derivatives of the state under `loads`.
 fn rhs(v: &Vehicle, s: &Suspension, loads: &Loads, y: &[f64], dy: &mut [f64]) {
     let (a, b, t) = (v.cg_to_front_axle_m, v.cg_to_rear_axle_m, v.half_track_m);
-    let (kf, kr) = (s.front_stiffness_n_per_m, s.rear_stiffness_n_per_m);
+    let (kf, kr) = (
+        s.front_spring_stiffness_n_per_m,
+        s.rear_spring_stiffness_n_per_m,
+    );
     let (cf, cr) = (s.front_damping_n_s_per_m, s.rear_damping_n_s_per_m);
     let m = v.sprung_mass_kg;
     dy[THETA] = y[THETA + 1];
@@ -240,243 +294,22 @@ impl Default for EvCornering {
 }
 
 /// The default vehicle: paper 003 Table 1 and section 2.2.2.
-pub const PAPER_VEHICLE: Vehicle = Vehicle {
-    sprung_mass_kg: 243.0,
-    pitch_inertia_kg_m2: 105.0,
-    roll_inertia_kg_m2: 65.0,
-    yaw_inertia_kg_m2: 140.0,
-    cg_to_front_axle_m: 0.61,
-    cg_to_rear_axle_m: 0.50,
-    half_track_m: 0.55,
-    cg_height_m: 0.25,
-    track_radius_m: 5.0,
-    cruise_speed_m_per_s: 3.5,
-    accel_end_s: 3.0,
-    cruise_end_s: 7.0,
-    duration_s: 10.0,
-    time_step_s: 0.001,
-};
+pub const PAPER_VEHICLE: Vehicle = Vehicle::DEFAULT;
 
 impl EvCornering {
     /// Builds the catalogue entry.
     pub fn new() -> Self {
-        let p = |name, unit, description, lo, hi, min, max| ParamInfo {
-            name,
-            unit,
-            description,
-            default_low: lo,
-            default_high: hi,
-            nominal: 0.5 * (lo + hi),
-            min_allowed: min,
-            max_allowed: max,
-        };
-        let d = |name, unit, description, default, min, max| VehicleDatum {
-            name,
-            unit,
-            description,
-            default,
-            min_allowed: min,
-            max_allowed: max,
-        };
-        let r = |name, unit, description| ResponseInfo {
-            name,
-            unit,
-            description,
-        };
-        let v = PAPER_VEHICLE;
         let info = ModelInfo {
             name: "ev-cornering",
             title: "Formula-style EV on a 5 m circle: linear pitch, roll, heave, lateral and yaw (paper 003)",
             source: "003_54723dc39de33e00: Optimization of EV Suspension Parameters Using Data-Driven Surrogate Modeling",
-            parameters: vec![
-                p(
-                    "front_spring_stiffness_n_per_m",
-                    "N/m",
-                    "front spring stiffness k_f (paper: 18-35 N/mm)",
-                    18_000.0,
-                    35_000.0,
-                    1_000.0,
-                    500_000.0,
-                ),
-                p(
-                    "rear_spring_stiffness_n_per_m",
-                    "N/m",
-                    "rear spring stiffness k_r (paper: 18-35 N/mm)",
-                    18_000.0,
-                    35_000.0,
-                    1_000.0,
-                    500_000.0,
-                ),
-                p(
-                    "front_damping_n_s_per_m",
-                    "N s/m",
-                    "front equivalent damping c_f (paper: 1.5-2.5 N s/mm)",
-                    1_500.0,
-                    2_500.0,
-                    10.0,
-                    50_000.0,
-                ),
-                p(
-                    "rear_damping_n_s_per_m",
-                    "N s/m",
-                    "rear equivalent damping c_r (paper: 1.5-2.5 N s/mm)",
-                    1_500.0,
-                    2_500.0,
-                    10.0,
-                    50_000.0,
-                ),
-            ],
-            vehicle: vec![
-                d(
-                    "sprung_mass_kg",
-                    "kg",
-                    "sprung mass m_s (Table 1)",
-                    v.sprung_mass_kg,
-                    1.0,
-                    100_000.0,
-                ),
-                d(
-                    "pitch_inertia_kg_m2",
-                    "kg m^2",
-                    "pitch moment of inertia I_yy (Table 1)",
-                    v.pitch_inertia_kg_m2,
-                    0.1,
-                    1e6,
-                ),
-                d(
-                    "roll_inertia_kg_m2",
-                    "kg m^2",
-                    "roll moment of inertia I_xx (Table 1)",
-                    v.roll_inertia_kg_m2,
-                    0.1,
-                    1e6,
-                ),
-                d(
-                    "yaw_inertia_kg_m2",
-                    "kg m^2",
-                    "yaw moment of inertia I_z (not in the paper; estimate from shared/reference physics.md 5.2)",
-                    v.yaw_inertia_kg_m2,
-                    0.1,
-                    1e6,
-                ),
-                d(
-                    "cg_to_front_axle_m",
-                    "m",
-                    "CG to front axle a (Table 1)",
-                    v.cg_to_front_axle_m,
-                    0.01,
-                    10.0,
-                ),
-                d(
-                    "cg_to_rear_axle_m",
-                    "m",
-                    "CG to rear axle b (Table 1)",
-                    v.cg_to_rear_axle_m,
-                    0.01,
-                    10.0,
-                ),
-                d(
-                    "half_track_m",
-                    "m",
-                    "half track width t_f = t_r (Table 1)",
-                    v.half_track_m,
-                    0.01,
-                    5.0,
-                ),
-                d(
-                    "cg_height_m",
-                    "m",
-                    "CG height h_cg (Table 1)",
-                    v.cg_height_m,
-                    0.0,
-                    5.0,
-                ),
-                d(
-                    "track_radius_m",
-                    "m",
-                    "radius of the circular track (section 2.2.2)",
-                    v.track_radius_m,
-                    0.5,
-                    10_000.0,
-                ),
-                d(
-                    "cruise_speed_m_per_s",
-                    "m/s",
-                    "cruise speed (section 2.2.2)",
-                    v.cruise_speed_m_per_s,
-                    0.0,
-                    100.0,
-                ),
-                d(
-                    "accel_end_s",
-                    "s",
-                    "end of the cosine acceleration phase (section 2.2.2)",
-                    v.accel_end_s,
-                    0.01,
-                    600.0,
-                ),
-                d(
-                    "cruise_end_s",
-                    "s",
-                    "end of the constant-speed phase (section 2.2.2)",
-                    v.cruise_end_s,
-                    0.01,
-                    600.0,
-                ),
-                d(
-                    "duration_s",
-                    "s",
-                    "end of the deceleration phase and of the run (section 2.2.2)",
-                    v.duration_s,
-                    0.02,
-                    600.0,
-                ),
-                d(
-                    "time_step_s",
-                    "s",
-                    "RK4 step and output step (section 2.2.2: 1 ms)",
-                    v.time_step_s,
-                    1e-5,
-                    0.01,
-                ),
-            ],
+            parameters: Suspension::catalogue(),
+            vehicle: Vehicle::catalogue(),
             scenarios: vec![ScenarioInfo {
                 name: "circle",
                 description: "accelerate, cruise and decelerate on the circle of radius track_radius_m (paper 003 section 2.2.3); the scenario's data are in the vehicle list",
                 settings: Vec::new(),
-                responses: vec![
-                    r(
-                        "pitch_angle_rms",
-                        "rad",
-                        "RMS of the pitch angle θ over the run",
-                    ),
-                    r(
-                        "pitch_acceleration_rms",
-                        "rad/s^2",
-                        "RMS of the pitch angular acceleration θ''",
-                    ),
-                    r("roll_angle_rms", "rad", "RMS of the roll angle φ"),
-                    r(
-                        "roll_acceleration_rms",
-                        "rad/s^2",
-                        "RMS of the roll angular acceleration φ''",
-                    ),
-                    r(
-                        "heave_acceleration_rms",
-                        "m/s^2",
-                        "RMS of the heave acceleration z''",
-                    ),
-                    r(
-                        "lateral_acceleration_rms",
-                        "m/s^2",
-                        "RMS of the lateral sway acceleration y''",
-                    ),
-                    r(
-                        "yaw_rate_gain_rms",
-                        "1/s",
-                        "RMS of the yaw-rate gain r/δ (yaw rate over the constant road-wheel angle δ = atan(L/R))",
-                    ),
-                ],
+                responses: Responses::catalogue(),
                 default_objectives: paper_objectives(),
             }],
         };
@@ -506,41 +339,20 @@ pub fn paper_objectives() -> Objectives {
     }
 }
 
-impl Vehicle {
-    fn from_slice(x: &[f64]) -> Self {
-        Self {
-            sprung_mass_kg: x[0],
-            pitch_inertia_kg_m2: x[1],
-            roll_inertia_kg_m2: x[2],
-            yaw_inertia_kg_m2: x[3],
-            cg_to_front_axle_m: x[4],
-            cg_to_rear_axle_m: x[5],
-            half_track_m: x[6],
-            cg_height_m: x[7],
-            track_radius_m: x[8],
-            cruise_speed_m_per_s: x[9],
-            accel_end_s: x[10],
-            cruise_end_s: x[11],
-            duration_s: x[12],
-            time_step_s: x[13],
-        }
-    }
-}
-
 /// The seven responses of one run, in the registry's order, by the exact discretisation of
 /// [`exact_responses`].
-pub fn responses(v: &Vehicle, s: &Suspension) -> Result<[f64; 7], SimError> {
+pub fn responses(v: &Vehicle, s: &Suspension) -> Result<Responses, SimError> {
     exact_responses(v, s)
 }
 
 /// The seven responses from an RK4 trajectory ([`simulate`]) at the vehicle's time step: the
 /// reference the exact discretisation is tested against.
-pub fn rk4_responses(v: &Vehicle, s: &Suspension) -> Result<[f64; 7], SimError> {
+pub fn rk4_responses(v: &Vehicle, s: &Suspension) -> Result<Responses, SimError> {
     let tr = simulate(v, s, |t| cornering_loads(v, t), [0.0; STATES])?;
     let dt = v.time_step_s;
     let steer = ((v.cg_to_front_axle_m + v.cg_to_rear_axle_m) / v.track_radius_m).atan();
     let gain: Vec<f64> = tr.yaw_rate_rad_per_s.iter().map(|r| r / steer).collect();
-    Ok([
+    Ok(Responses::from_array([
         rms_time(&tr.pitch_rad, dt),
         rms_time(&tr.pitch_acc_rad_per_s2, dt),
         rms_time(&tr.roll_rad, dt),
@@ -548,7 +360,7 @@ pub fn rk4_responses(v: &Vehicle, s: &Suspension) -> Result<[f64; 7], SimError> 
         rms_time(&tr.heave_acc_m_per_s2, dt),
         rms_time(&tr.lateral_acc_m_per_s2, dt),
         rms_time(&gain, dt),
-    ])
+    ]))
 }
 
 /// One phase of the speed profile from `start_s`: `v²` and `dv/dt` as coefficients of
@@ -602,7 +414,10 @@ fn phases(v: &Vehicle) -> [Phase; 4] {
 /// weights `(α, β)` of its load `α v² + β dv/dt` (see [`cornering_loads`]).
 fn motions(v: &Vehicle, s: &Suspension) -> [(Lti2, f64, f64); 5] {
     let (a, b, t) = (v.cg_to_front_axle_m, v.cg_to_rear_axle_m, v.half_track_m);
-    let (kf, kr) = (s.front_stiffness_n_per_m, s.rear_stiffness_n_per_m);
+    let (kf, kr) = (
+        s.front_spring_stiffness_n_per_m,
+        s.rear_spring_stiffness_n_per_m,
+    );
     let (cf, cr) = (s.front_damping_n_s_per_m, s.rear_damping_n_s_per_m);
     let (m, h, r) = (v.sprung_mass_kg, v.cg_height_m, v.track_radius_m);
     let wheelbase = a + b;
@@ -647,7 +462,7 @@ struct Solution {
 /// part that advances by one 2x2 product per output step (`linear.rs`). Phase changes between
 /// grid points are met exactly at their times. No truncation error: only rounding (about
 /// 1e-13 over a run), against RK4's 1e-10 at 1 ms.
-pub fn exact_responses(v: &Vehicle, s: &Suspension) -> Result<[f64; 7], SimError> {
+pub fn exact_responses(v: &Vehicle, s: &Suspension) -> Result<Responses, SimError> {
     let dt = v.time_step_s;
     let n_out = (v.duration_s / dt + 1e-9).floor() as usize + 1;
     let motions = motions(v, s);
@@ -754,7 +569,7 @@ pub fn exact_responses(v: &Vehicle, s: &Suspension) -> Result<[f64; 7], SimError
     if out.iter().any(|x| !x.is_finite()) {
         return Err(SimError::Diverged { t_s: v.duration_s });
     }
-    Ok(out)
+    Ok(Responses::from_array(out))
 }
 
 /// The first grid index `i` with `i·dt ≥ t_s`.
@@ -857,7 +672,7 @@ impl Model for EvCornering {
     ) -> Result<Vec<f64>, SimError> {
         check_run(&self.info, run)?;
         check_inputs(&self.info, params, vehicle)?;
-        let v = Vehicle::from_slice(vehicle);
+        let v = Vehicle::from_slice(vehicle)?;
         let phase_order = |name: &str, value, min, max| {
             if value > min && value < max {
                 Ok(())
@@ -880,12 +695,7 @@ impl Model for EvCornering {
                 max: 0.01,
             });
         }
-        let s = Suspension {
-            front_stiffness_n_per_m: params[0],
-            rear_stiffness_n_per_m: params[1],
-            front_damping_n_s_per_m: params[2],
-            rear_damping_n_s_per_m: params[3],
-        };
+        let s = Suspension::from_slice(params)?;
         Ok(responses(&v, &s)?.to_vec())
     }
 }
@@ -894,12 +704,43 @@ impl Model for EvCornering {
 mod tests {
     use super::*;
 
-    const NOMINAL: Suspension = Suspension {
-        front_stiffness_n_per_m: 26_500.0,
-        rear_stiffness_n_per_m: 26_500.0,
-        front_damping_n_s_per_m: 2_000.0,
-        rear_damping_n_s_per_m: 2_000.0,
-    };
+    /// The centre of the paper's box.
+    const NOMINAL: Suspension = Suspension::NOMINAL;
+
+    #[test]
+    fn the_catalogue_and_the_decoded_structs_agree_name_by_name() {
+        let m = EvCornering::new();
+        let info = m.info();
+        let p: Vec<&str> = info.parameters.iter().map(|p| p.name).collect();
+        let d: Vec<&str> = info.vehicle.iter().map(|v| v.name).collect();
+        let r: Vec<&str> = info.scenarios[0].responses.iter().map(|r| r.name).collect();
+        assert_eq!(p, Suspension::NAMES);
+        assert_eq!(d, Vehicle::NAMES);
+        assert_eq!(r, Responses::NAMES);
+        // Every objective term reads a response the scenario returns.
+        for t in paper_objectives()
+            .handling
+            .iter()
+            .chain(&paper_objectives().comfort)
+        {
+            assert!(
+                Responses::NAMES.contains(&t.response.as_str()),
+                "{}",
+                t.response
+            );
+        }
+        // The catalogue's defaults decode to the paper's vehicle, and a run's vector in the
+        // catalogue's order returns the responses in theirs.
+        let defaults: Vec<f64> = info.vehicle.iter().map(|v| v.default).collect();
+        assert_eq!(Vehicle::from_slice(&defaults).unwrap(), PAPER_VEHICLE);
+        assert_eq!(PAPER_VEHICLE.sprung_mass_kg, 243.0, "paper 003 Table 1");
+        let nominal: Vec<f64> = info.parameters.iter().map(|p| p.nominal).collect();
+        let served = m.evaluate(&nominal, &defaults).unwrap();
+        assert_eq!(
+            served,
+            responses(&PAPER_VEHICLE, &NOMINAL).unwrap().to_vec()
+        );
+    }
 
     #[test]
     fn steady_roll_under_constant_lateral_acceleration_equals_the_closed_form() {
@@ -921,7 +762,7 @@ mod tests {
         )
         .unwrap();
         let expected = m
-            / ((NOMINAL.front_stiffness_n_per_m + NOMINAL.rear_stiffness_n_per_m)
+            / ((NOMINAL.front_spring_stiffness_n_per_m + NOMINAL.rear_spring_stiffness_n_per_m)
                 * v.half_track_m.powi(2));
         let last = *tr.roll_rad.last().unwrap();
         // Roll decays with ζω ≈ 17 1/s, so after 20 s the transient is below 1e-100 of it;
@@ -947,7 +788,7 @@ mod tests {
         let mut init = [0.0; STATES];
         init[Z] = 0.01;
         let tr = simulate(&v, &s, |_| Loads::default(), init).unwrap();
-        let k = s.front_stiffness_n_per_m + s.rear_stiffness_n_per_m;
+        let k = s.front_spring_stiffness_n_per_m + s.rear_spring_stiffness_n_per_m;
         let c = s.front_damping_n_s_per_m + s.rear_damping_n_s_per_m;
         let wn = (k / v.sprung_mass_kg).sqrt();
         let zeta = c / (2.0 * (k * v.sprung_mass_kg).sqrt());
@@ -995,18 +836,18 @@ mod tests {
             )
             .unwrap()
         };
-        let (r1, r2, r4) = (run(2e-3), run(1e-3), run(5e-4));
-        for k in 0..7 {
+        let (r1, r2, r4) = (run(2e-3).to_vec(), run(1e-3).to_vec(), run(5e-4).to_vec());
+        for (k, name) in Responses::NAMES.iter().enumerate() {
             let d1 = (r1[k] - r2[k]).abs();
             let d2 = (r2[k] - r4[k]).abs();
             let rel = d2 / r4[k].abs();
             // At the paper's 1 ms step the change on halving is tiny...
-            assert!(rel < 1e-6, "response {k}: relative change {rel}");
+            assert!(rel < 1e-6, "{name}: relative change {rel}");
             // ...and shrinks at least 8x per halving (16x is the leading-order RK4/Simpson rate;
             // round-off dominates once the difference is near 1e-13, so that case passes).
             assert!(
                 d2 < 1e-13 * r4[k].abs() || d1 / d2 > 8.0,
-                "response {k}: {d1} then {d2}"
+                "{name}: {d1} then {d2}"
             );
         }
     }
@@ -1015,34 +856,30 @@ mod tests {
     const SETTINGS: [Suspension; 4] = [
         NOMINAL,
         Suspension {
-            front_stiffness_n_per_m: 35_000.0,
-            rear_stiffness_n_per_m: 18_000.0,
+            front_spring_stiffness_n_per_m: 35_000.0,
+            rear_spring_stiffness_n_per_m: 18_000.0,
             front_damping_n_s_per_m: 1_500.0,
             rear_damping_n_s_per_m: 2_500.0,
         },
         Suspension {
-            front_stiffness_n_per_m: 18_000.0,
-            rear_stiffness_n_per_m: 35_000.0,
+            front_spring_stiffness_n_per_m: 18_000.0,
+            rear_spring_stiffness_n_per_m: 35_000.0,
             front_damping_n_s_per_m: 2_500.0,
             rear_damping_n_s_per_m: 1_500.0,
         },
         Suspension {
-            front_stiffness_n_per_m: 5_000.0,
-            rear_stiffness_n_per_m: 5_000.0,
+            front_spring_stiffness_n_per_m: 5_000.0,
+            rear_spring_stiffness_n_per_m: 5_000.0,
             front_damping_n_s_per_m: 50.0,
             rear_damping_n_s_per_m: 50.0,
         },
     ];
 
-    fn assert_close(got: &[f64; 7], want: &[f64; 7], rel: f64, what: &str) {
-        for k in 0..7 {
-            let err = ((got[k] - want[k]) / want[k]).abs();
-            assert!(
-                err < rel,
-                "{what}: response {k}: {} vs {} ({err:e})",
-                got[k],
-                want[k]
-            );
+    fn assert_close(got: &Responses, want: &Responses, rel: f64, what: &str) {
+        for name in Responses::NAMES {
+            let (g, w) = (got.get(name).unwrap(), want.get(name).unwrap());
+            let err = ((g - w) / w).abs();
+            assert!(err < rel, "{what}: {name}: {g} vs {w} ({err:e})");
         }
     }
 
@@ -1091,15 +928,15 @@ mod tests {
         let rms = |x: &[f64]| rms_time(&x.iter().step_by(20).copied().collect::<Vec<_>>(), dt);
         let steer =
             ((coarse.cg_to_front_axle_m + coarse.cg_to_rear_axle_m) / coarse.track_radius_m).atan();
-        let reference = [
-            rms(&tr.pitch_rad),
-            rms(&tr.pitch_acc_rad_per_s2),
-            rms(&tr.roll_rad),
-            rms(&tr.roll_acc_rad_per_s2),
-            rms(&tr.heave_acc_m_per_s2),
-            rms(&tr.lateral_acc_m_per_s2),
-            rms(&tr.yaw_rate_rad_per_s) / steer,
-        ];
+        let reference = Responses {
+            pitch_angle_rms: rms(&tr.pitch_rad),
+            pitch_acceleration_rms: rms(&tr.pitch_acc_rad_per_s2),
+            roll_angle_rms: rms(&tr.roll_rad),
+            roll_acceleration_rms: rms(&tr.roll_acc_rad_per_s2),
+            heave_acceleration_rms: rms(&tr.heave_acc_m_per_s2),
+            lateral_acceleration_rms: rms(&tr.lateral_acc_m_per_s2),
+            yaw_rate_gain_rms: rms(&tr.yaw_rate_rad_per_s) / steer,
+        };
         assert_close(
             &responses(&coarse, &NOMINAL).unwrap(),
             &reference,
@@ -1115,8 +952,8 @@ mod tests {
         let stiff = responses(
             &PAPER_VEHICLE,
             &Suspension {
-                front_stiffness_n_per_m: 35_000.0,
-                rear_stiffness_n_per_m: 35_000.0,
+                front_spring_stiffness_n_per_m: 35_000.0,
+                rear_spring_stiffness_n_per_m: 35_000.0,
                 ..NOMINAL
             },
         )
@@ -1130,8 +967,8 @@ mod tests {
             },
         )
         .unwrap();
-        assert!(stiff[2] < base[2]);
-        assert!(soft_damped[6] > base[6]);
+        assert!(stiff.roll_angle_rms < base.roll_angle_rms);
+        assert!(soft_damped.yaw_rate_gain_rms > base.yaw_rate_gain_rms);
     }
 
     #[test]

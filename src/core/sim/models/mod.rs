@@ -4,26 +4,33 @@ use std::sync::LazyLock;
 
 use super::registry::Model;
 
-/// Paper 003: Formula-style EV cornering.
-pub mod ev_cornering;
-/// Papers 001 and 002: full car with a roll-resistant hydraulically interconnected suspension.
-pub mod his_full_car;
-/// Paper 004: hydro-pneumatic strut of a mining truck on a quarter car.
-pub mod quarter_car_hp;
-/// Paper 000: three-axle vehicle with (un)connected hydro-pneumatic struts.
-pub mod three_axle_ihp;
+/// Declares each model's module and registers its model, in the catalogue's order.
+macro_rules! register {
+    ($( $(#[$doc:meta])* $module:ident :: $model:ident ),+ $(,)?) => {
+        $( $(#[$doc])* pub mod $module; )+
 
-/// All built-in models, in the catalogue's order: registering a model is one line here.
-pub fn all() -> &'static [&'static dyn Model] {
-    static MODELS: LazyLock<Vec<&'static dyn Model>> = LazyLock::new(|| {
-        vec![
-            Box::leak(Box::new(ev_cornering::EvCornering::new())),
-            Box::leak(Box::new(quarter_car_hp::QuarterCarHp::new())),
-            Box::leak(Box::new(three_axle_ihp::ThreeAxleIhp::new())),
-            Box::leak(Box::new(his_full_car::HisFullCar::new())),
-        ]
-    });
-    &MODELS
+        /// All built-in models, in the catalogue's order.
+        pub fn all() -> &'static [&'static dyn Model] {
+            static MODELS: LazyLock<Vec<&'static dyn Model>> = LazyLock::new(|| {
+                vec![$( Box::leak(Box::new($module::$model::new())) as &'static dyn Model ),+]
+            });
+            &MODELS
+        }
+    };
+}
+
+// Registering a model is one line here (its module, then its type).
+register! {
+    /// Paper 003: Formula-style EV cornering.
+    ev_cornering::EvCornering,
+    /// Paper 004: hydro-pneumatic strut of a mining truck on a quarter car.
+    quarter_car_hp::QuarterCarHp,
+    /// Paper 000: three-axle vehicle with (un)connected hydro-pneumatic struts.
+    three_axle_ihp::ThreeAxleIhp,
+    /// Papers 001 and 002: full car with a roll-resistant hydraulically interconnected suspension.
+    his_full_car::HisFullCar,
+    /// The template: a linear quarter car over a road step, with its analytic solution.
+    linear_quarter_car::LinearQuarterCar,
 }
 
 /// The built-in model with this name.

@@ -1,0 +1,284 @@
+//! A model's inputs and outputs declared once, as typed structs with named fields.
+//!
+//! [`parameters!`], [`vehicle_data!`] and [`responses!`] each declare a struct of `f64` fields
+//! and, from the same list, the catalogue entries the API serves ([`ParamInfo`],
+//! [`VehicleDatum`], [`ResponseInfo`]). A field's name is its catalogue name (with its unit, as
+//! `front_spring_stiffness_n_per_m`), its doc comment is the catalogue's description, and the
+//! order of the fields is the order of the catalogue and of `from_slice`/`to_vec`. So the
+//! dynamics read `p.front_spring_stiffness_n_per_m`, never `params[0]`, and a catalogue that
+//! disagrees with the struct that decodes it cannot be written.
+//!
+//! ```text
+//! parameters! {
+//!     /// Suspension design parameters.
+//!     pub struct Suspension {
+//!         /// front spring stiffness (paper: 18-35 N/mm)
+//!         front_spring_stiffness_n_per_m: "N/m",
+//!             bounds [18_000.0, 35_000.0], nominal 26_500.0, allowed [1_000.0, 500_000.0];
+//!     }
+//! }
+//! ```
+//!
+//! [`ParamInfo`]: super::registry::ParamInfo
+//! [`VehicleDatum`]: super::registry::VehicleDatum
+//! [`ResponseInfo`]: super::registry::ResponseInfo
+
+use super::error::SimError;
+
+/// `Ok` when `got` values were given for `expected` names (`what`: `parameters`, ...).
+pub fn arity(what: &'static str, expected: usize, got: usize) -> Result<(), SimError> {
+    if expected == got {
+        Ok(())
+    } else {
+        Err(SimError::Arity {
+            what,
+            expected,
+            got,
+        })
+    }
+}
+
+/// The methods every declared struct has: its names, decoding and encoding in catalogue order.
+macro_rules! typed_f64_struct {
+    ($what:literal, $(#[$meta:meta])* $vis:vis struct $name:ident {
+        $( $(#[doc = $doc:literal])+ $field:ident ),+ $(,)?
+    }) => {
+        $(#[$meta])*
+        #[derive(Debug, Clone, Copy, PartialEq)]
+        $vis struct $name {
+            $( $(#[doc = $doc])+ pub $field: f64, )+
+        }
+
+        impl $name {
+            /// The field names, which are the catalogue's names, in its order.
+            pub const NAMES: &'static [&'static str] = &[$(stringify!($field)),+];
+
+            /// Decodes values given in the catalogue's order.
+            pub fn from_slice(
+                values: &[f64],
+            ) -> Result<Self, $crate::core::sim::error::SimError> {
+                $crate::core::sim::inputs::arity($what, Self::NAMES.len(), values.len())?;
+                let mut next = values.iter().copied();
+                // Struct fields are initialised in the order written: the catalogue's.
+                Ok(Self { $( $field: next.next().unwrap_or(f64::NAN), )+ })
+            }
+
+            /// The values in the catalogue's order.
+            pub fn to_vec(self) -> Vec<f64> {
+                vec![$(self.$field),+]
+            }
+
+            /// The value of the field named `name`.
+            pub fn get(&self, name: &str) -> Option<f64> {
+                match name {
+                    $( stringify!($field) => Some(self.$field), )+
+                    _ => None,
+                }
+            }
+        }
+    };
+}
+pub(crate) use typed_f64_struct;
+
+/// Declares a model's design parameters: a struct and its [`ParamInfo`] catalogue.
+///
+/// Each field: `name: "unit", bounds [low, high], nominal value, allowed [min, max];` after a
+/// doc comment that is its description. `bounds` are the default bounds of a job (the paper's),
+/// `nominal` the value used when the parameter is not varied, `allowed` the widest bounds the
+/// model accepts.
+///
+/// [`ParamInfo`]: super::registry::ParamInfo
+macro_rules! parameters {
+    ($(#[$meta:meta])* $vis:vis struct $name:ident {
+        $(
+            $(#[doc = $doc:literal])+
+            $field:ident: $unit:literal,
+                bounds [$lo:expr, $hi:expr], nominal $nominal:expr, allowed [$min:expr, $max:expr];
+        )+
+    }) => {
+        $crate::core::sim::inputs::typed_f64_struct!("parameters", $(#[$meta])* $vis struct $name {
+            $( $(#[doc = $doc])+ $field ),+
+        });
+
+        impl $name {
+            /// The catalogue entries, in the order of [`Self::from_slice`].
+            pub fn catalogue() -> Vec<$crate::core::sim::registry::ParamInfo> {
+                vec![$(
+                    $crate::core::sim::registry::ParamInfo {
+                        name: stringify!($field),
+                        unit: $unit,
+                        description: concat!($($doc),+).trim_ascii(),
+                        default_low: $lo,
+                        default_high: $hi,
+                        nominal: $nominal,
+                        min_allowed: $min,
+                        max_allowed: $max,
+                    }
+                ),+]
+            }
+
+            /// Every parameter at its nominal value.
+            pub const NOMINAL: Self = Self { $( $field: $nominal, )+ };
+        }
+    };
+}
+pub(crate) use parameters;
+
+/// Declares a model's vehicle (and scenario) data: a struct, its [`VehicleDatum`] catalogue and
+/// its defaults as a constant `DEFAULT`.
+///
+/// Each field: `name: "unit", default value, allowed [min, max];` after a doc comment that is its
+/// description.
+///
+/// [`VehicleDatum`]: super::registry::VehicleDatum
+macro_rules! vehicle_data {
+    ($(#[$meta:meta])* $vis:vis struct $name:ident {
+        $(
+            $(#[doc = $doc:literal])+
+            $field:ident: $unit:literal, default $default:expr, allowed [$min:expr, $max:expr];
+        )+
+    }) => {
+        $crate::core::sim::inputs::typed_f64_struct!("vehicle data", $(#[$meta])* $vis struct $name {
+            $( $(#[doc = $doc])+ $field ),+
+        });
+
+        impl $name {
+            /// Every datum at its default.
+            pub const DEFAULT: Self = Self { $( $field: $default, )+ };
+
+            /// The catalogue entries, in the order of [`Self::from_slice`].
+            pub fn catalogue() -> Vec<$crate::core::sim::registry::VehicleDatum> {
+                vec![$(
+                    $crate::core::sim::registry::VehicleDatum {
+                        name: stringify!($field),
+                        unit: $unit,
+                        description: concat!($($doc),+).trim_ascii(),
+                        default: $default,
+                        min_allowed: $min,
+                        max_allowed: $max,
+                    }
+                ),+]
+            }
+        }
+    };
+}
+pub(crate) use vehicle_data;
+
+/// Declares the responses of a scenario: a struct, written by name, and its [`ResponseInfo`]
+/// catalogue.
+///
+/// Each field: `name: "unit";` after a doc comment that is its description.
+///
+/// [`ResponseInfo`]: super::registry::ResponseInfo
+macro_rules! responses {
+    ($(#[$meta:meta])* $vis:vis struct $name:ident {
+        $( $(#[doc = $doc:literal])+ $field:ident: $unit:literal; )+
+    }) => {
+        $crate::core::sim::inputs::typed_f64_struct!("responses", $(#[$meta])* $vis struct $name {
+            $( $(#[doc = $doc])+ $field ),+
+        });
+
+        impl $name {
+            /// The catalogue entries, in the order of [`Self::to_vec`].
+            pub fn catalogue() -> Vec<$crate::core::sim::registry::ResponseInfo> {
+                vec![$(
+                    $crate::core::sim::registry::ResponseInfo {
+                        name: stringify!($field),
+                        unit: $unit,
+                        description: concat!($($doc),+).trim_ascii(),
+                    }
+                ),+]
+            }
+        }
+    };
+}
+pub(crate) use responses;
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    parameters! {
+        /// Two parameters.
+        struct Pair {
+            /// the first, in N/m
+            first_n_per_m: "N/m", bounds [1.0, 2.0], nominal 1.5, allowed [0.0, 10.0];
+            /// the second,
+            /// over two lines
+            second_s: "s", bounds [3.0, 4.0], nominal 3.5, allowed [0.0, 10.0];
+        }
+    }
+
+    vehicle_data! {
+        /// One datum.
+        struct Mass {
+            /// the mass
+            mass_kg: "kg", default 250.0, allowed [1.0, 1e5];
+        }
+    }
+
+    responses! {
+        /// Two responses.
+        struct Out {
+            /// the peak
+            peak_m: "m";
+            /// the rms
+            rms_m_per_s2: "m/s^2";
+        }
+    }
+
+    #[test]
+    fn the_catalogue_names_the_fields_in_the_order_from_slice_reads_them() {
+        let cat = Pair::catalogue();
+        let names: Vec<_> = cat.iter().map(|p| p.name).collect();
+        assert_eq!(names, ["first_n_per_m", "second_s"]);
+        assert_eq!(Pair::NAMES, names.as_slice());
+        assert_eq!(cat[0].unit, "N/m");
+        assert_eq!(cat[0].description, "the first, in N/m");
+        assert_eq!(cat[1].description, "the second, over two lines");
+        assert_eq!(
+            (cat[1].default_low, cat[1].default_high, cat[1].nominal),
+            (3.0, 4.0, 3.5)
+        );
+        let p = Pair::from_slice(&[1.25, 3.75]).unwrap();
+        assert_eq!((p.first_n_per_m, p.second_s), (1.25, 3.75));
+        assert_eq!(p.to_vec(), [1.25, 3.75]);
+        assert_eq!(p.get("second_s"), Some(3.75));
+        assert_eq!(p.get("third"), None);
+        assert_eq!(Pair::NOMINAL.to_vec(), [1.5, 3.5]);
+    }
+
+    #[test]
+    fn a_wrong_count_is_an_arity_error_naming_what() {
+        let e = Pair::from_slice(&[1.0]).unwrap_err();
+        assert!(matches!(
+            e,
+            SimError::Arity {
+                what: "parameters",
+                expected: 2,
+                got: 1
+            }
+        ));
+        assert!(Mass::from_slice(&[]).is_err());
+        assert!(Out::from_slice(&[1.0, 2.0, 3.0]).is_err());
+    }
+
+    #[test]
+    fn vehicle_defaults_and_responses_follow_their_declarations() {
+        assert_eq!(Mass::DEFAULT.mass_kg, 250.0);
+        assert_eq!(Mass::DEFAULT.to_vec(), [250.0]);
+        assert_eq!(Mass::DEFAULT.get("mass_kg"), Some(250.0));
+        let d = &Mass::catalogue()[0];
+        assert_eq!((d.name, d.unit, d.default), ("mass_kg", "kg", 250.0));
+        assert_eq!((d.min_allowed, d.max_allowed), (1.0, 1e5));
+        let r = Out::catalogue();
+        assert_eq!(r[1].name, "rms_m_per_s2");
+        assert_eq!(r[1].unit, "m/s^2");
+        let o = Out {
+            peak_m: 0.1,
+            rms_m_per_s2: 2.0,
+        };
+        assert_eq!(o.to_vec(), [0.1, 2.0]);
+        assert_eq!(o.get("peak_m"), Some(0.1));
+    }
+}
