@@ -97,10 +97,10 @@ enum Command {
         #[arg(long, default_value = "fixed", value_parser = ["fixed", "estimated"])]
         noise: String,
         /// The fixed jitter, relative to the process variance, in [1e-12, 1e-2]: multiplied by
-        /// 100 while the factorisation fails. Smaller interpolates smooth functions more
-        /// closely (1e-12 suits noise-free analytic test functions); ignored with
-        /// --noise estimated.
-        #[arg(long, default_value_t = 1e-8, value_parser = parse_nugget)]
+        /// 100 while the factorisation fails (the diagnostics then give the requested value as
+        /// nugget_raised_from). The default interpolates smooth noise-free functions to near
+        /// machine precision; ignored with --noise estimated.
+        #[arg(long, default_value_t = crate::core::gp::fit::DEFAULT_JITTER, value_parser = parse_nugget)]
         nugget: f64,
         /// Mean function, estimated by generalised least squares: constant or linear in x.
         #[arg(long, default_value = "constant", value_parser = ["constant", "linear"])]
@@ -895,6 +895,7 @@ pub fn fit_csv(
         "length_scales_input_units": dg.length_scales.iter().zip(&ranges)
             .map(|(l, (lo, hi))| l * (hi - lo)).collect::<Vec<_>>(),
         "nugget": dg.nugget,
+        "nugget_raised_from": dg.nugget_raised_from,
         "noise_estimated": dg.noise_estimated,
         "noise_variance": dg.noise_variance,
         "process_variance": dg.process_variance,

@@ -16,7 +16,7 @@ use crate::store::{Db, FitResults, RatioBody};
 /// What every score is measured in.
 pub const SCORE_UNIT: &str = "dimensionless: weighted sum of responses min-max normalised over the job's evaluated samples (1 = best sample on every term)";
 /// Initial nugget for deterministic simulations, relative to the process variance.
-pub const SIMULATION_NUGGET: f64 = 1e-8;
+pub const SIMULATION_NUGGET: f64 = crate::core::gp::fit::DEFAULT_JITTER;
 /// Nugget for measured (noisy) data of external jobs, relative to the process variance: the
 /// largest the fit allows, so the process smooths rather than interpolates the measurements.
 pub const MEASUREMENT_NUGGET: f64 = crate::core::gp::fit::MAX_NUGGET;
@@ -149,6 +149,7 @@ fn surrogate_json(spec: &JobSpec, process: &Process, ev: &Evaluated, observed: &
         "inputs": spec.parameters.iter().map(|p| &p.name).collect::<Vec<_>>(),
         "length_scales_unit_box": gp.length_scales(),
         "nugget": gp.nugget(),
+        "nugget_raised_from": gp.nugget_raised_from(),
         "process_variance": gp.process_variance(),
         "mean_constant": gp.mean_constant(),
         "output_unit": unit,

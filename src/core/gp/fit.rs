@@ -17,17 +17,27 @@ use super::linalg::Factor;
 use crate::core::doe::{LhsCriterion, LhsSettings, latin_hypercube};
 use crate::core::optim::{LbfgsbSettings, minimize_lbfgsb};
 
-/// Bounds on the length scales in unit-box coordinates: from 1 % of the range (a response
-/// that changes on that scale cannot be learnt from tens of points anyway) to 100 ranges
-/// (practically linear along that input).
-pub const LENGTH_SCALE_BOUNDS: (f64, f64) = (1e-2, 1e2);
+/// Default jitter of a fixed-noise fit, relative to the process variance. Small enough that a
+/// smooth noise-free response is interpolated to ~1e-10 of its range (the miss at the data is
+/// proportional to the jitter; SMT and egobox use about 2e-14); large enough that the
+/// correlation matrix of the designs sprung fits (up to a few thousand points, every
+/// eigenvalue at least the jitter) still factors: a Cholesky breaks down near `n·ε ≈ 2e-13`
+/// at n = 1000. Raised ×100 only when every start fails, and the raise is recorded.
+pub const DEFAULT_JITTER: f64 = 1e-12;
 /// Largest nugget tried before giving up (relative to the process variance).
 pub const MAX_NUGGET: f64 = 1e-2;
-/// Bounds on an estimated noise ratio `g = var(ε)/σ²`. Below 1e-8 (a noise sd of 1e-4 process
-/// sds) noise cannot be told from round-off and the fit is an interpolation anyway, and the
-/// Cholesky still needs that much jitter; above 1 the noise outweighs the signal and the data
-/// no longer say how the response varies.
-pub const NOISE_BOUNDS: (f64, f64) = (1e-8, 1.0);
+/// Bounds on an estimated noise ratio `g = var(ε)/σ²`. The lower one is the default jitter (the
+/// fit is then an interpolation; see also [`LengthScaleRange`] for the round-off floor of the
+/// outputs); above 1 the noise outweighs the signal and the data no longer say how the response
+/// varies.
+pub const NOISE_BOUNDS: (f64, f64) = (DEFAULT_JITTER, 1.0);
+/// Length scales are never below this (unit-box coordinates) whatever the design: below it
+/// the correlation between points a thousandth of the range apart is already near 0.
+pub const MIN_LENGTH_SCALE: f64 = 1e-3;
+/// Upper bound on the length scales (unit-box coordinates): at a thousand ranges the
+/// correlation across the whole box differs from 1 by ~1e-6, which the data cannot tell from a
+/// trend; the optimiser stops earlier anyway when the matrix becomes singular.
+pub const MAX_LENGTH_SCALE: f64 = 1e3;
 /// Fits with at least this many points run their starts on two threads; below it a fit takes
 /// milliseconds and threads would only contend with the job runner's workers.
 pub const PARALLEL_FROM: usize = 128;
@@ -132,7 +142,7 @@ impl Default for GpSettings {
             kernel: Kernel::Matern52,
             starts: 8,
             seed: 0,
-            nugget: 1e-8,
+            nugget: DEFAULT_JITTER,
             max_iter: 200,
             noise: Noise::Fixed,
             mean: MeanFunction::Constant,
@@ -207,6 +217,10 @@ pub struct Diagnostics {
     pub noise_estimated: bool,
     /// Nugget times process variance, in output units² (the noise variance when estimated).
     pub noise_variance: f64,
+    /// The requested jitter when the Cholesky failed with it and the fit raised it (×100 at a
+    /// time) to [`Diagnostics::nugget`]; `None` when the requested jitter was used (or the
+    /// nugget was estimated).
+    pub nugget_raised_from: Option<f64>,
     /// Process variance in output units².
     pub process_variance: f64,
     /// Mean coefficients in output units: `[β0]` or `[β0, β1..βd]` per unit-box coordinate.
@@ -509,6 +523,189 @@ pub struct Gp {
     nugget: f64,
     noise: Noise,
     core: Core,
+    /// The requested jitter, when the Cholesky failed with it and it was raised.
+    nugget_raised_from: Option<f64>,
+}
+
+/// Length-scale bounds and the range of the optimiser's starts, from the design; and the
+/// smallest estimated noise ratio, from the outputs.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LengthScaleRange {
+    /// Median distance from a training point to its nearest neighbour (unit box).
+    pub spacing: f64,
+    /// Lower bound: a tenth of the spacing (at least [`MIN_LENGTH_SCALE`]). Shorter scales make
+    /// neighbouring points uncorrelated: the process is then white noise between them, which
+    /// no design of this density can support.
+    pub lower: f64,
+    /// Upper bound, [`MAX_LENGTH_SCALE`].
+    pub upper: f64,
+    /// Starts are spread log-uniformly from the spacing up to `start_upper`.
+    pub start_lower: f64,
+    /// Five ranges, or ten spacings when the design is sparser than that.
+    pub start_upper: f64,
+    /// Smallest estimated noise ratio: [`NOISE_BOUNDS`]`.0`, or the square of the outputs'
+    /// round-off in standardised units (64 ε max|y| / sd) when that is larger, so that an
+    /// estimated noise never goes below what the numbers can resolve.
+    pub noise_lower: f64,
+}
+
+impl LengthScaleRange {
+    /// From unit-box inputs `x` and raw outputs `y` (at least two points).
+    pub fn of(x: &[Vec<f64>], y: &[f64]) -> Self {
+        let n = x.len();
+        let mut nn: Vec<f64> = (0..n)
+            .map(|i| {
+                (0..n)
+                    .filter(|&j| j != i)
+                    .map(|j| dist(&x[i], &x[j]))
+                    .fold(f64::INFINITY, f64::min)
+            })
+            .filter(|v| v.is_finite() && *v > 0.0)
+            .collect();
+        nn.sort_by(f64::total_cmp);
+        let spacing = if nn.is_empty() { 0.1 } else { nn[nn.len() / 2] };
+        let lower = (0.1 * spacing).max(MIN_LENGTH_SCALE);
+        let start_lower = spacing.max(lower);
+        let start_upper = (10.0 * spacing).max(5.0).min(MAX_LENGTH_SCALE);
+        let mean = y.iter().sum::<f64>() / y.len().max(1) as f64;
+        let sd = (y.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / y.len().max(1) as f64).sqrt();
+        let big = y.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        let resolution = if sd > 0.0 {
+            64.0 * f64::EPSILON * big / sd
+        } else {
+            0.0
+        };
+        Self {
+            spacing,
+            lower,
+            upper: MAX_LENGTH_SCALE,
+            start_lower,
+            start_upper,
+            noise_lower: (resolution * resolution).clamp(NOISE_BOUNDS.0, 1e-2),
+        }
+    }
+}
+
+/// Starting points in `θ` (log length scales, then the log noise ratio when estimated): a
+/// random Latin hypercube over the start range, seeded.
+fn lhs_starts(
+    count: usize,
+    d: usize,
+    estimated: bool,
+    range: &LengthScaleRange,
+    seed: u64,
+) -> Vec<Vec<f64>> {
+    let dims = d + usize::from(estimated);
+    let (s_lo, s_hi) = (range.start_lower.ln(), range.start_upper.ln());
+    let (g_lo, g_hi) = (range.noise_lower.max(1e-6).ln(), 0.3f64.ln());
+    latin_hypercube(&LhsSettings {
+        samples: count.max(1),
+        dims,
+        criterion: LhsCriterion::Random,
+        iterations: 0,
+        seed,
+    })
+    .into_iter()
+    .map(|u| {
+        u.iter()
+            .enumerate()
+            .map(|(k, u)| {
+                if k < d {
+                    s_lo + u * (s_hi - s_lo)
+                } else {
+                    g_lo + u * (g_hi - g_lo)
+                }
+            })
+            .collect()
+    })
+    .collect()
+}
+
+/// What one maximum-likelihood fit from given starts found.
+struct Optimum {
+    length_scales: Vec<f64>,
+    nugget: f64,
+    core: Core,
+    /// The fixed jitter it started from, when it had to be raised.
+    raised_from: Option<f64>,
+}
+
+/// Maximises the likelihood from every start (on two threads from [`PARALLEL_FROM`] points) and
+/// rebuilds the best; a fixed jitter is raised ×100 (up to [`MAX_NUGGET`]) while every start
+/// fails.
+fn optimise(
+    kernel: Kernel,
+    data: &Data,
+    settings: &GpSettings,
+    range: &LengthScaleRange,
+    starts: &[Vec<f64>],
+) -> Result<Optimum, GpError> {
+    let d = data.d;
+    let estimated = settings.noise == Noise::Estimated;
+    let mut lo = vec![range.lower.ln(); d];
+    let mut hi = vec![range.upper.ln(); d];
+    if estimated {
+        lo.push(range.noise_lower.ln());
+        hi.push(NOISE_BOUNDS.1.ln());
+    }
+    let opt = LbfgsbSettings {
+        max_iter: settings.max_iter,
+        ..LbfgsbSettings::default()
+    };
+    let threads = if data.n >= PARALLEL_FROM {
+        std::thread::available_parallelism().map_or(1, |c| c.get().min(2))
+    } else {
+        1
+    };
+    let first = settings.nugget.max(1e-14);
+    let mut nugget = first;
+    loop {
+        let param = if estimated {
+            Param::EstimatedNugget
+        } else {
+            Param::FixedNugget(nugget)
+        };
+        let results = run_indexed(starts.len(), threads, |s| {
+            minimize_lbfgsb(
+                |t| {
+                    lml_and_grad(kernel, data, t, param)
+                        .map(|(v, g)| (-v, g.iter().map(|v| -v).collect()))
+                },
+                &starts[s],
+                &lo,
+                &hi,
+                &opt,
+            )
+        });
+        // The first of the best: ties go to the lower start index, independent of timing.
+        let mut best: Option<(f64, Vec<f64>)> = None;
+        for r in results.into_iter().flatten() {
+            if best.as_ref().is_none_or(|b| r.value < b.0) {
+                best = Some((r.value, r.x));
+            }
+        }
+        if let Some((_, theta)) = best {
+            let (l, g) = param.unpack(&theta, d);
+            let (r, _) = correlation(kernel, data, &data.scaled(&l), g, false);
+            if let Some(core) = build_core(data, r) {
+                return Ok(Optimum {
+                    length_scales: l,
+                    nugget: g,
+                    core,
+                    raised_from: (!estimated && nugget > first).then_some(first),
+                });
+            }
+        }
+        if estimated {
+            return Err(GpError::NotPositiveDefinite {
+                nugget: NOISE_BOUNDS.1,
+            });
+        }
+        if nugget >= MAX_NUGGET {
+            return Err(GpError::NotPositiveDefinite { nugget });
+        }
+        nugget = (nugget * 100.0).min(MAX_NUGGET);
+    }
 }
 
 impl Gp {
@@ -516,100 +713,27 @@ impl Gp {
     pub fn fit(x: &[Vec<f64>], y: &[f64], settings: &GpSettings) -> Result<Self, GpError> {
         let (ys, y_mean, y_std) = validate_and_standardise(x, y)?;
         let data = Data::new(x, ys, settings.mean);
-        let d = data.d;
-        let estimated = settings.noise == Noise::Estimated;
-        let dims = d + usize::from(estimated);
-        let starts = latin_hypercube(&LhsSettings {
-            samples: settings.starts.max(1),
-            dims,
-            criterion: LhsCriterion::Random,
-            iterations: 0,
-            seed: settings.seed,
-        });
-        // Starts spread over length scales 0.05..5 of the unit range, where the optimum of
-        // tens of points almost always lies, and noise ratios 1e-6..0.3; the optimiser may
-        // leave those ranges for the bounds.
-        let (s_lo, s_hi) = (0.05f64.ln(), 5f64.ln());
-        let (g_lo, g_hi) = (1e-6f64.ln(), 0.3f64.ln());
-        let mut lo = vec![LENGTH_SCALE_BOUNDS.0.ln(); d];
-        let mut hi = vec![LENGTH_SCALE_BOUNDS.1.ln(); d];
-        if estimated {
-            lo.push(NOISE_BOUNDS.0.ln());
-            hi.push(NOISE_BOUNDS.1.ln());
-        }
-        let opt = LbfgsbSettings {
-            max_iter: settings.max_iter,
-            ..LbfgsbSettings::default()
-        };
-        let threads = if data.n >= PARALLEL_FROM {
-            std::thread::available_parallelism().map_or(1, |c| c.get().min(2))
-        } else {
-            1
-        };
-        let mut nugget = settings.nugget.max(1e-12);
-        loop {
-            let param = if estimated {
-                Param::EstimatedNugget
-            } else {
-                Param::FixedNugget(nugget)
-            };
-            let results = run_indexed(starts.len(), threads, |s| {
-                let x0: Vec<f64> = starts[s]
-                    .iter()
-                    .enumerate()
-                    .map(|(k, u)| {
-                        if k < d {
-                            s_lo + u * (s_hi - s_lo)
-                        } else {
-                            g_lo + u * (g_hi - g_lo)
-                        }
-                    })
-                    .collect();
-                minimize_lbfgsb(
-                    |t| {
-                        lml_and_grad(settings.kernel, &data, t, param)
-                            .map(|(v, g)| (-v, g.iter().map(|v| -v).collect()))
-                    },
-                    &x0,
-                    &lo,
-                    &hi,
-                    &opt,
-                )
-            });
-            // The first of the best: ties go to the lower start index, independent of timing.
-            let mut best: Option<(f64, Vec<f64>)> = None;
-            for r in results.into_iter().flatten() {
-                if best.as_ref().is_none_or(|b| r.value < b.0) {
-                    best = Some((r.value, r.x));
-                }
-            }
-            if let Some((_, theta)) = best {
-                let (l, g) = param.unpack(&theta, d);
-                let (r, _) = correlation(settings.kernel, &data, &data.scaled(&l), g, false);
-                if let Some(core) = build_core(&data, r) {
-                    return Ok(Self {
-                        kernel: settings.kernel,
-                        data,
-                        y: y.to_vec(),
-                        y_mean,
-                        y_std,
-                        length_scales: l,
-                        nugget: g,
-                        noise: settings.noise,
-                        core,
-                    });
-                }
-            }
-            if estimated {
-                return Err(GpError::NotPositiveDefinite {
-                    nugget: NOISE_BOUNDS.1,
-                });
-            }
-            if nugget >= MAX_NUGGET {
-                return Err(GpError::NotPositiveDefinite { nugget });
-            }
-            nugget = (nugget * 100.0).min(MAX_NUGGET);
-        }
+        let range = LengthScaleRange::of(x, y);
+        let starts = lhs_starts(
+            settings.starts,
+            data.d,
+            settings.noise == Noise::Estimated,
+            &range,
+            settings.seed,
+        );
+        let o = optimise(settings.kernel, &data, settings, &range, &starts)?;
+        Ok(Self {
+            kernel: settings.kernel,
+            data,
+            y: y.to_vec(),
+            y_mean,
+            y_std,
+            length_scales: o.length_scales,
+            nugget: o.nugget,
+            noise: settings.noise,
+            core: o.core,
+            nugget_raised_from: o.raised_from,
+        })
     }
 
     /// Rebuilds a constant-mean process from stored hyperparameters (no optimisation).
@@ -673,6 +797,7 @@ impl Gp {
             nugget: h.nugget,
             noise: h.noise,
             core,
+            nugget_raised_from: None,
         })
     }
 
@@ -725,6 +850,11 @@ impl Gp {
     /// The nugget actually used (relative to the process variance).
     pub fn nugget(&self) -> f64 {
         self.nugget
+    }
+
+    /// The requested jitter, when the fit had to raise it (see [`Diagnostics::nugget_raised_from`]).
+    pub fn nugget_raised_from(&self) -> Option<f64> {
+        self.nugget_raised_from
     }
 
     /// Process variance in output units².
@@ -1002,6 +1132,7 @@ impl Gp {
             nugget: self.nugget,
             noise_estimated: self.noise == Noise::Estimated,
             noise_variance: self.noise_variance(),
+            nugget_raised_from: self.nugget_raised_from,
             process_variance: self.process_variance(),
             mean_coefficients: self.mean_coefficients(),
         }
@@ -1101,6 +1232,47 @@ mod tests {
                 }
             }
         }
+    }
+
+    #[test]
+    fn default_jitter_interpolates_a_smooth_function_to_near_machine_precision() {
+        // A smooth, noise-free response on 30 points: with the default relative jitter the mean
+        // passes through the data to ~1e-10 of their range; the former fixed 1e-8 misses by
+        // four orders more (the miss is g·α, see the test above).
+        let x = latin_hypercube(&LhsSettings {
+            samples: 30,
+            dims: 2,
+            criterion: LhsCriterion::Maximin,
+            iterations: 2000,
+            seed: 1,
+        });
+        let y: Vec<f64> = x
+            .iter()
+            .map(|p| (6.0 * p[0]).sin() + (4.0 * p[1]).cos() * p[0])
+            .collect();
+        let range = y.iter().fold(f64::NEG_INFINITY, |m, v| m.max(*v))
+            - y.iter().fold(f64::INFINITY, |m, v| m.min(*v));
+        let worst = |nugget: f64| {
+            let gp = Gp::fit(
+                &x,
+                &y,
+                &GpSettings {
+                    nugget,
+                    ..GpSettings::default()
+                },
+            )
+            .unwrap();
+            assert_eq!(gp.nugget(), nugget, "not raised");
+            x.iter()
+                .zip(&y)
+                .map(|(p, v)| (gp.predict(p).mean - v).abs() / range)
+                .fold(0.0, f64::max)
+        };
+        let (new, old) = (worst(DEFAULT_JITTER), worst(1e-8));
+        // Measured: 5.7e-11 and 5.7e-7 (the miss is proportional to the jitter here, the
+        // optimum's length scales barely move); 1e-9 leaves an order of magnitude of room.
+        assert!(new < 1e-9, "relative miss {new:e}");
+        assert!(old > 100.0 * new, "{old:e} vs {new:e}");
     }
 
     #[test]
@@ -1300,27 +1472,18 @@ mod tests {
                 .unwrap()
                 .diagnostics()
                 .log_marginal_likelihood;
-            let starts = latin_hypercube(&LhsSettings {
-                samples: settings.starts,
-                dims: 3,
-                criterion: LhsCriterion::Random,
-                iterations: 0,
-                seed: settings.seed,
-            });
-            let (lo, hi) = (LENGTH_SCALE_BOUNDS.0.ln(), LENGTH_SCALE_BOUNDS.1.ln());
+            let range = LengthScaleRange::of(&x, &y);
+            let starts = lhs_starts(settings.starts, 3, false, &range, settings.seed);
+            let (lo, hi) = (range.lower.ln(), range.upper.ln());
             let spg = starts
                 .iter()
-                .filter_map(|s| {
-                    let x0: Vec<f64> = s
-                        .iter()
-                        .map(|u| 0.05f64.ln() + u * (5f64.ln() - 0.05f64.ln()))
-                        .collect();
+                .filter_map(|x0| {
                     minimize_box(
                         |t| {
-                            lml_and_grad(kernel, &data, t, Param::FixedNugget(1e-8))
+                            lml_and_grad(kernel, &data, t, Param::FixedNugget(DEFAULT_JITTER))
                                 .map(|(v, g)| (-v, g.iter().map(|v| -v).collect()))
                         },
-                        &x0,
+                        x0,
                         &[lo; 3],
                         &[hi; 3],
                         200,
