@@ -1880,9 +1880,9 @@ components:
       properties:
         kernel:
           type: [string, "null"]
-          enum: [matern52, matern32, se, matern52_product, matern32_product, null]
-          default: matern52
-          description: "`matern52` (Matérn 5/2), `matern32` (Matérn 3/2) or `se` (squared exponential) of the length-scaled Euclidean distance; `matern52_product` / `matern32_product`: product over inputs of one-dimensional Matérn correlations (as in SMT and egobox)."
+          enum: [auto, matern52, matern32, se, matern52_product, matern32_product, null]
+          default: auto
+          description: "`auto` (the default): each process fits every kernel below and keeps the one of highest leave-one-out log predictive density (the surrogate's `model_selection` names it and the runner-up); `matern52` (Matérn 5/2), `matern32` (Matérn 3/2) or `se` (squared exponential) of the length-scaled Euclidean distance; `matern52_product` / `matern32_product`: product over inputs of one-dimensional Matérn correlations (as in SMT and egobox)."
         starts:
           type: [integer, "null"]
           minimum: 1
@@ -1898,12 +1898,11 @@ components:
           type: [string, "null"]
           enum: [fixed, estimated, null]
           default: fixed
-          description: "`fixed` (a 1e-8 jitter, grown only if the factorisation fails: built-in simulations are deterministic) or `estimated` (a noise variance by maximum likelihood, for measured data). Default: `fixed` for built-in models, `estimated` for external ones."
+          description: "`fixed` (a jitter of 1e-12 of the process variance, raised ×100 only if the factorisation fails, the raise recorded in the surrogate's `nugget_raised_from`: built-in simulations are deterministic) or `estimated` (a noise variance by maximum likelihood, for measured data). Default: `fixed` for built-in models, `estimated` for external ones."
         mean:
           type: [string, "null"]
-          enum: [constant, linear, null]
-          default: constant
-          description: The processes' mean function, estimated by generalised least squares.
+          enum: [auto, constant, linear, null]
+          description: "The processes' mean function, estimated by generalised least squares; `auto` chooses it with the kernel. Default: `auto` when the kernel is `auto`, else `constant`."
 
     # ---------------------------------------------------------------- shared response parts
 
@@ -2021,7 +2020,7 @@ components:
           enum: [fixed, estimated]
         mean_function:
           type: string
-          enum: [constant, linear]
+          enum: [auto, constant, linear]
         model:
           type: string
         parameters:
@@ -2064,8 +2063,8 @@ components:
             $ref: "#/components/schemas/Ratio"
         kernel:
           type: string
-          enum: [matern52, matern32, se, matern52_product, matern32_product]
-          description: "Correlation; the `_product` kernels are products over inputs of one-dimensional Matérn correlations."
+          enum: [auto, matern52, matern32, se, matern52_product, matern32_product]
+          description: "Correlation; `auto`: chosen per process (see the surrogates' `model_selection`); the `_product` kernels are products over inputs of one-dimensional Matérn correlations. Jobs stored before `auto` existed keep the kernel they name."
         starts:
           type: integer
           minimum: 1
@@ -2807,6 +2806,14 @@ components:
         nugget:
           type: number
           description: Nugget relative to the process variance.
+        nugget_raised_from:
+          type: [number, "null"]
+          description: The requested jitter when the Cholesky factorisation failed with it and the fit raised it (×100 at a time) to `nugget`; null when the requested value was used or the noise was estimated.
+        model_selection:
+          oneOf:
+            - type: "null"
+            - $ref: "#/components/schemas/ModelSelection"
+          description: The automatic model choice (kernel `auto` or mean `auto`); null when the job named both.
         process_variance:
           type: number
           description: Process variance, in `output_unit` squared.
@@ -2818,6 +2825,44 @@ components:
           description: What the surrogate's output (a score, or a response in per_response mode) is measured in.
         diagnostics:
           $ref: "#/components/schemas/Diagnostics"
+
+    ModelCandidate:
+      type: object
+      required: [kernel, mean_function, loo_log_predictive_density, log_marginal_likelihood]
+      properties:
+        kernel:
+          type: string
+          enum: [matern52, matern32, se, matern52_product, matern32_product]
+        mean_function:
+          type: string
+          enum: [constant, linear]
+        loo_log_predictive_density:
+          type: [number, "null"]
+          description: Mean leave-one-out log predictive density per training point, of the standardised outputs (the criterion; higher is better); null when the candidate could not be fitted.
+        log_marginal_likelihood:
+          type: [number, "null"]
+          description: The candidate's concentrated log marginal likelihood, for comparison (not the criterion).
+
+    ModelSelection:
+      type: object
+      required: [criterion, chosen, runner_up, candidates]
+      properties:
+        criterion:
+          type: string
+          enum: [loo_log_predictive_density]
+        criterion_description:
+          type: string
+        chosen:
+          $ref: "#/components/schemas/ModelCandidate"
+        runner_up:
+          oneOf:
+            - type: "null"
+            - $ref: "#/components/schemas/ModelCandidate"
+        candidates:
+          type: array
+          description: Every candidate, in the order tried.
+          items:
+            $ref: "#/components/schemas/ModelCandidate"
 
     SurrogateList:
       type: object

@@ -85,8 +85,9 @@ enum Command {
         /// Points to predict at: x1..xD.
         #[arg(long)]
         test: PathBuf,
-        /// Correlation function.
-        #[arg(long, default_value = "matern52", value_parser = ["matern52", "matern32", "se", "matern52_product", "matern32_product"])]
+        /// Correlation function; auto fits every kernel and keeps the one of highest
+        /// leave-one-out log predictive density (the diagnostics name it and the runner-up).
+        #[arg(long, default_value = "auto", value_parser = ["auto", "matern52", "matern32", "se", "matern52_product", "matern32_product"])]
         kernel: String,
         /// Optimiser restarts after the first start, so R+1 starts in total (like
         /// scikit-learn's n_restarts_optimizer).
@@ -102,9 +103,10 @@ enum Command {
         /// machine precision; ignored with --noise estimated.
         #[arg(long, default_value_t = crate::core::gp::fit::DEFAULT_JITTER, value_parser = parse_nugget)]
         nugget: f64,
-        /// Mean function, estimated by generalised least squares: constant or linear in x.
-        #[arg(long, default_value = "constant", value_parser = ["constant", "linear"])]
-        mean: String,
+        /// Mean function, estimated by generalised least squares: constant or linear in x, or
+        /// auto (chosen with the kernel). Default: auto with --kernel auto, else constant.
+        #[arg(long, value_parser = ["auto", "constant", "linear"])]
+        mean: Option<String>,
         /// Seed of the optimiser's starting points.
         #[arg(long, default_value_t = 0)]
         seed: u64,
@@ -207,13 +209,20 @@ pub fn run() -> anyhow::Result<()> {
             seed,
             diagnostics,
         }) => {
+            let auto = crate::runner::spec::AUTO;
+            let mean =
+                mean.unwrap_or_else(|| if kernel == auto { auto } else { "constant" }.to_string());
             let settings = crate::core::gp::GpSettings {
-                kernel: Kernel::from_name(&kernel).context("unknown kernel")?,
+                kernel: Kernel::from_name(&kernel).unwrap_or(Kernel::Matern52),
+                choose: crate::core::gp::ModelChoice {
+                    kernel: kernel == auto,
+                    mean: mean == auto,
+                },
                 starts: restarts as usize + 1,
                 seed,
                 nugget,
                 noise: Noise::from_name(&noise).context("unknown noise model")?,
-                mean: MeanFunction::from_name(&mean).context("unknown mean function")?,
+                mean: MeanFunction::from_name(&mean).unwrap_or(MeanFunction::Constant),
                 ..Default::default()
             };
             let out = fit_csv(&train, &target, &test, &settings)?;
@@ -887,6 +896,7 @@ pub fn fit_csv(
         "input_ranges": ranges.iter().map(|(lo, hi)| [lo, hi]).collect::<Vec<_>>(),
         "kernel": gp.kernel().name(),
         "mean_function": gp.mean_function().name(),
+        "model_selection": gp.selection().map(crate::runner::results::selection_json),
         "noise": gp.noise().name(),
         "starts": settings.starts,
         "seed": settings.seed,
@@ -955,6 +965,33 @@ fn diagnostics_text(d: &Value) -> String {
         f(&d["loo_max_abs_error"]),
         f(&d["loo_coverage_95"]),
         f(&d["variance_adequacy"]),
+    ) + &selection_text(&d["model_selection"])
+}
+
+/// One line naming the chosen model and the runner-up with their criterion values (empty
+/// without an automatic choice).
+fn selection_text(sel: &Value) -> String {
+    if sel.is_null() {
+        return String::new();
+    }
+    let one = |c: &Value| {
+        format!(
+            "{}/{} ({:.4})",
+            c["kernel"].as_str().unwrap_or(""),
+            c["mean_function"].as_str().unwrap_or(""),
+            f(&c["loo_log_predictive_density"])
+        )
+    };
+    format!(
+        "model chosen by {} of {} candidates: {}, runner-up {}\n",
+        sel["criterion"].as_str().unwrap_or(""),
+        sel["candidates"].as_array().map_or(0, Vec::len),
+        one(&sel["chosen"]),
+        if sel["runner_up"].is_null() {
+            "none".to_string()
+        } else {
+            one(&sel["runner_up"])
+        }
     )
 }
 

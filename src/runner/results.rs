@@ -4,8 +4,11 @@
 use serde_json::{Value, json};
 
 use super::RunError;
-use super::spec::{JobSpec, MIN_SAMPLES, RatioSpec, min_fit_samples};
-use crate::core::gp::{GpSettings, Hyperparameters, Kernel, MeanFunction, Noise};
+use super::spec::{AUTO, JobSpec, MIN_SAMPLES, RatioSpec, min_fit_samples};
+use crate::core::gp::{
+    GpSettings, Hyperparameters, Kernel, MeanFunction, ModelChoice, ModelSelection, Noise,
+    SELECTION_CRITERION,
+};
 use crate::core::score::ResolvedObjectives;
 use crate::core::study::{
     self, Evaluated, FrontSource, Process, Ratio, Recommendation, Scalarisation, SurrogateMode,
@@ -100,6 +103,10 @@ pub const COMMAND_VERIFICATION_NOTE: &str = "simulator command: sprung does not 
 pub fn gp_settings(spec: &JobSpec) -> GpSettings {
     GpSettings {
         kernel: Kernel::from_name(&spec.kernel).unwrap_or(Kernel::Matern52),
+        choose: ModelChoice {
+            kernel: spec.kernel == AUTO,
+            mean: spec.mean_function == AUTO,
+        },
         starts: spec.starts as usize,
         seed: spec.seed ^ 0x5eed_5eed,
         nugget: if spec.is_external() {
@@ -111,6 +118,26 @@ pub fn gp_settings(spec: &JobSpec) -> GpSettings {
         noise: spec.noise(),
         mean: spec.mean_function(),
     }
+}
+
+/// The automatic model choice as stored and served: the criterion, the chosen model and the
+/// runner-up with their criterion values, and every candidate tried.
+pub fn selection_json(sel: &ModelSelection) -> Value {
+    let one = |c: &crate::core::gp::CandidateScore| {
+        json!({
+            "kernel": c.kernel.name(),
+            "mean_function": c.mean.name(),
+            "loo_log_predictive_density": c.loo_log_density,
+            "log_marginal_likelihood": c.log_marginal_likelihood,
+        })
+    };
+    json!({
+        "criterion": SELECTION_CRITERION,
+        "criterion_description": "mean leave-one-out log predictive density per training point, of the standardised outputs (closed form); higher is better",
+        "chosen": one(&sel.candidates[sel.chosen]),
+        "runner_up": sel.runner_up.map(|i| one(&sel.candidates[i])),
+        "candidates": sel.candidates.iter().map(one).collect::<Vec<_>>(),
+    })
 }
 
 /// A process's stored name (a score's or a response's), whether it is a score, and its unit.
@@ -136,6 +163,7 @@ fn surrogate_json(spec: &JobSpec, process: &Process, ev: &Evaluated, observed: &
         "target": kind,
         "surrogate_mode": spec.surrogate_mode().name(),
         "kernel": gp.kernel().name(),
+        "model_selection": gp.selection().map(selection_json),
         "mean_function": gp.mean_function().name(),
         "mean_function_description": match gp.mean_function() {
             MeanFunction::Constant => "constant, estimated by generalised least squares",
@@ -395,7 +423,7 @@ fn assemble(
         .map(|p| {
             (
                 target_label(spec, p.target).0,
-                spec.kernel.clone(),
+                p.gp.kernel().name().to_string(),
                 ev.index.len() as i64,
                 surrogate_json(spec, p, ev, &p.target.training_values(ev, &sur.scores)),
             )
@@ -435,7 +463,7 @@ pub fn stored_surrogates(
 ) -> Result<(Evaluated, ResolvedObjectives, Surrogates), RunError> {
     let (ev, obj) = load(db, id, spec)?;
     let stored = db.surrogates(id)?;
-    let kernel = Kernel::from_name(&spec.kernel).unwrap_or(Kernel::Matern52);
+    let job_kernel = Kernel::from_name(&spec.kernel).unwrap_or(Kernel::Matern52);
     let hyper = |name: &str| -> Result<Hyperparameters, RunError> {
         let body = stored
             .iter()
@@ -449,8 +477,10 @@ pub fn stored_surrogates(
             .ok_or_else(|| RunError::BadSpec("stored nugget missing".into()))?;
         // Fits stored before the mean and noise models existed were constant and fixed.
         let named = |key: &str| body[key].as_str().unwrap_or_default().to_string();
+        // The stored process names its kernel (the chosen one under `auto`); bodies stored
+        // before the choice existed used the job's.
         Ok(Hyperparameters {
-            kernel,
+            kernel: Kernel::from_name(&named("kernel")).unwrap_or(job_kernel),
             mean: MeanFunction::from_name(&named("mean_function"))
                 .unwrap_or(MeanFunction::Constant),
             length_scales: l,

@@ -220,7 +220,8 @@ pub struct RatioSpec {
 #[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct SurrogateRequest {
-    /// `matern52` (default) or `se`.
+    /// `auto` (default: chosen per process by leave-one-out predictive density), `matern52`,
+    /// `matern32`, `se`, `matern52_product` or `matern32_product`.
     pub kernel: Option<String>,
     /// Likelihood optimiser starts (default 8).
     #[serde(default, deserialize_with = "whole_number")]
@@ -229,9 +230,13 @@ pub struct SurrogateRequest {
     pub mode: Option<String>,
     /// `fixed` (default: a jitter for deterministic simulations) or `estimated`.
     pub noise: Option<String>,
-    /// `constant` (default) or `linear`.
+    /// `auto` (default with kernel `auto`), `constant` (default with a named kernel) or `linear`.
     pub mean: Option<String>,
 }
+
+/// The `surrogate.kernel` and `surrogate.mean` value that lets the fit choose (the default of
+/// new jobs).
+pub const AUTO: &str = "auto";
 
 /// The model name of a job whose samples are evaluated outside sprung (ask/tell).
 pub const EXTERNAL_MODEL: &str = "external";
@@ -599,7 +604,7 @@ pub struct JobSpec {
     pub objectives: ObjectivesSpec,
     /// Ratios.
     pub ratios: Vec<RatioSpec>,
-    /// `matern52` or `se`.
+    /// `auto` (new jobs' default) or a kernel name.
     pub kernel: String,
     /// GP optimiser starts.
     pub starts: u64,
@@ -609,7 +614,7 @@ pub struct JobSpec {
     /// `fixed` or `estimated` (absent in jobs stored before it existed).
     #[serde(default = "default_noise")]
     pub noise: String,
-    /// `constant` or `linear` (absent in jobs stored before it existed).
+    /// `auto`, `constant` or `linear` (absent in jobs stored before it existed).
     #[serde(default = "default_mean")]
     pub mean_function: String,
     /// `weighted_sum`, `tchebycheff` or `achievement` (absent in jobs stored before it existed).
@@ -1169,12 +1174,14 @@ impl JobRequest {
             }
         };
         let sur = self.surrogate.clone().unwrap_or_default();
-        let kernel = sur.kernel.unwrap_or_else(|| "matern52".into());
-        if Kernel::from_name(&kernel).is_none() {
+        // New jobs choose the kernel (and, unless one is named, the mean) automatically;
+        // stored jobs keep the kernel they name.
+        let kernel = sur.kernel.unwrap_or_else(|| AUTO.into());
+        if kernel != AUTO && Kernel::from_name(&kernel).is_none() {
             return err(
                 "surrogate.kernel",
                 format!(
-                    "'{kernel}' is not one of: matern52, matern32, se, matern52_product, matern32_product"
+                    "'{kernel}' is not one of: auto, matern52, matern32, se, matern52_product, matern32_product"
                 ),
             );
         }
@@ -1200,11 +1207,17 @@ impl JobRequest {
                 format!("'{noise}' is not one of: fixed, estimated"),
             );
         }
-        let mean_function = sur.mean.clone().unwrap_or_else(default_mean);
-        if MeanFunction::from_name(&mean_function).is_none() {
+        let mean_function = sur.mean.clone().unwrap_or_else(|| {
+            if kernel == AUTO {
+                AUTO.into()
+            } else {
+                default_mean()
+            }
+        });
+        if mean_function != AUTO && MeanFunction::from_name(&mean_function).is_none() {
             return err(
                 "surrogate.mean",
-                format!("'{mean_function}' is not one of: constant, linear"),
+                format!("'{mean_function}' is not one of: auto, constant, linear"),
             );
         }
         let surrogate_mode = sur.mode.unwrap_or_else(default_surrogate_mode);

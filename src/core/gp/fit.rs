@@ -134,6 +134,60 @@ pub struct GpSettings {
     pub noise: Noise,
     /// Constant or linear mean.
     pub mean: MeanFunction,
+    /// Whether the kernel and the mean function are chosen among candidates (see
+    /// [`ModelChoice`]) rather than taken from `kernel` and `mean`.
+    pub choose: ModelChoice,
+}
+
+/// Which parts of the model [`Gp::fit`] chooses by the LOO log predictive density.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct ModelChoice {
+    /// Try every kernel of [`Kernel::ALL`] (Matern 5/2, Matern 3/2 and squared exponential
+    /// with one length scale per input, and the product Matern 5/2 and 3/2).
+    pub kernel: bool,
+    /// Try both mean functions.
+    pub mean: bool,
+}
+
+impl ModelChoice {
+    /// Choose both the kernel and the mean.
+    pub const AUTO: Self = Self {
+        kernel: true,
+        mean: true,
+    };
+
+    fn any(self) -> bool {
+        self.kernel || self.mean
+    }
+}
+
+/// The name of the model-choice criterion, as stored and printed.
+pub const SELECTION_CRITERION: &str = "loo_log_predictive_density";
+
+/// One candidate of an automatic model choice and its criterion value.
+#[derive(Debug, Clone, PartialEq)]
+pub struct CandidateScore {
+    /// Kernel.
+    pub kernel: Kernel,
+    /// Mean function.
+    pub mean: MeanFunction,
+    /// Mean leave-one-out log predictive density per point, of the standardised outputs
+    /// (higher is better); `None` when the candidate could not be fitted.
+    pub loo_log_density: Option<f64>,
+    /// Its log marginal likelihood (for comparison; not the criterion).
+    pub log_marginal_likelihood: Option<f64>,
+}
+
+/// How an automatic model choice went: every candidate in the order tried, the chosen one
+/// first by [`SELECTION_CRITERION`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct ModelSelection {
+    /// Every candidate, in the order tried.
+    pub candidates: Vec<CandidateScore>,
+    /// Index of the chosen candidate.
+    pub chosen: usize,
+    /// Index of the runner-up, when there were two fitted candidates.
+    pub runner_up: Option<usize>,
 }
 
 impl Default for GpSettings {
@@ -146,6 +200,7 @@ impl Default for GpSettings {
             max_iter: 200,
             noise: Noise::Fixed,
             mean: MeanFunction::Constant,
+            choose: ModelChoice::default(),
         }
     }
 }
@@ -221,6 +276,8 @@ pub struct Diagnostics {
     /// time) to [`Diagnostics::nugget`]; `None` when the requested jitter was used (or the
     /// nugget was estimated).
     pub nugget_raised_from: Option<f64>,
+    /// The automatic model choice, when the model was chosen.
+    pub model_selection: Option<ModelSelection>,
     /// Process variance in output units².
     pub process_variance: f64,
     /// Mean coefficients in output units: `[β0]` or `[β0, β1..βd]` per unit-box coordinate.
@@ -525,6 +582,8 @@ pub struct Gp {
     core: Core,
     /// The requested jitter, when the Cholesky failed with it and it was raised.
     nugget_raised_from: Option<f64>,
+    /// The automatic model choice that gave this process, if any.
+    selection: Option<ModelSelection>,
 }
 
 /// Length-scale bounds and the range of the optimiser's starts, from the design; and the
@@ -710,7 +769,12 @@ fn optimise(
 
 impl Gp {
     /// Fits hyperparameters by maximum likelihood. `x`: (n, d) unit-box inputs; `y`: n outputs.
+    /// With [`GpSettings::choose`], fits every candidate model and keeps the one of highest
+    /// leave-one-out log predictive density (see [`Gp::fit_candidates`]).
     pub fn fit(x: &[Vec<f64>], y: &[f64], settings: &GpSettings) -> Result<Self, GpError> {
+        if settings.choose.any() {
+            return Self::fit_candidates(x, y, settings);
+        }
         let (ys, y_mean, y_std) = validate_and_standardise(x, y)?;
         let data = Data::new(x, ys, settings.mean);
         let range = LengthScaleRange::of(x, y);
@@ -722,18 +786,182 @@ impl Gp {
             settings.seed,
         );
         let o = optimise(settings.kernel, &data, settings, &range, &starts)?;
-        Ok(Self {
-            kernel: settings.kernel,
+        Ok(Self::from_optimum(
+            settings.kernel,
+            data,
+            y,
+            y_mean,
+            y_std,
+            settings.noise,
+            o,
+        ))
+    }
+
+    fn from_optimum(
+        kernel: Kernel,
+        data: Data,
+        y: &[f64],
+        y_mean: f64,
+        y_std: f64,
+        noise: Noise,
+        o: Optimum,
+    ) -> Self {
+        Self {
+            kernel,
             data,
             y: y.to_vec(),
             y_mean,
             y_std,
             length_scales: o.length_scales,
             nugget: o.nugget,
-            noise: settings.noise,
+            noise,
             core: o.core,
             nugget_raised_from: o.raised_from,
-        })
+            selection: None,
+        }
+    }
+
+    /// The automatic model choice. Candidates: every kernel of [`Kernel::ALL`] (or only
+    /// `settings.kernel`) with each mean function (or only `settings.mean`), `settings.kernel`
+    /// and `settings.mean` first. The first candidate gets all `settings.starts` starts; every
+    /// later one starts from the best optimum found so far plus a quarter of the starts (at
+    /// least one), since the optima of related kernels lie close in log length scale. The
+    /// criterion is the mean leave-one-out log predictive density (closed form, see
+    /// [`Gp::loo`]): unlike the likelihood of the training data it measures how well each
+    /// model predicts data it has not seen, mean and variance together, so a model that
+    /// overfits (too short scales, overconfident) or underfits (too smooth) loses. Ties go to
+    /// the earlier candidate.
+    pub fn fit_candidates(
+        x: &[Vec<f64>],
+        y: &[f64],
+        settings: &GpSettings,
+    ) -> Result<Self, GpError> {
+        let (ys, y_mean, y_std) = validate_and_standardise(x, y)?;
+        let range = LengthScaleRange::of(x, y);
+        let estimated = settings.noise == Noise::Estimated;
+        let d = x[0].len();
+        let kernels: Vec<Kernel> = if settings.choose.kernel {
+            std::iter::once(settings.kernel)
+                .chain(Kernel::ALL.into_iter().filter(|k| *k != settings.kernel))
+                .collect()
+        } else {
+            vec![settings.kernel]
+        };
+        let means: Vec<MeanFunction> = if settings.choose.mean {
+            let other = match settings.mean {
+                MeanFunction::Constant => MeanFunction::Linear,
+                MeanFunction::Linear => MeanFunction::Constant,
+            };
+            vec![settings.mean, other]
+        } else {
+            vec![settings.mean]
+        };
+        let lhs = lhs_starts(settings.starts, d, estimated, &range, settings.seed);
+        let few = (settings.starts / 4).max(1);
+        let mut best_theta: Option<Vec<f64>> = None;
+        let mut candidates = Vec::new();
+        let mut fitted: Vec<Option<Self>> = Vec::new();
+        let mut first_error = None;
+        for (i, (mean, kernel)) in means
+            .iter()
+            .flat_map(|m| kernels.iter().map(move |k| (*m, *k)))
+            .enumerate()
+        {
+            let data = Data::new(x, ys.clone(), mean);
+            let starts: Vec<Vec<f64>> = match &best_theta {
+                None => lhs.clone(),
+                Some(t) => std::iter::once(t.clone())
+                    .chain(lhs_starts(
+                        few,
+                        d,
+                        estimated,
+                        &range,
+                        settings.seed.wrapping_add(i as u64),
+                    ))
+                    .collect(),
+            };
+            let gp = optimise(kernel, &data, settings, &range, &starts)
+                .map(|o| Self::from_optimum(kernel, data, y, y_mean, y_std, settings.noise, o));
+            match gp {
+                Ok(gp) => {
+                    let lpd = gp.loo_log_density();
+                    let lml = gp.core.lml;
+                    let mut theta: Vec<f64> = gp.length_scales.iter().map(|l| l.ln()).collect();
+                    if estimated {
+                        theta.push(gp.nugget.ln());
+                    }
+                    let better = candidates
+                        .iter()
+                        .filter_map(|c: &CandidateScore| c.loo_log_density)
+                        .all(|v| lpd > v);
+                    if better && lpd.is_finite() {
+                        best_theta = Some(theta);
+                    } else if best_theta.is_none() {
+                        best_theta = Some(theta);
+                    }
+                    candidates.push(CandidateScore {
+                        kernel,
+                        mean,
+                        loo_log_density: lpd.is_finite().then_some(lpd),
+                        log_marginal_likelihood: Some(lml),
+                    });
+                    fitted.push(Some(gp));
+                }
+                Err(e) => {
+                    first_error.get_or_insert(e);
+                    candidates.push(CandidateScore {
+                        kernel,
+                        mean,
+                        loo_log_density: None,
+                        log_marginal_likelihood: None,
+                    });
+                    fitted.push(None);
+                }
+            }
+        }
+        let mut order: Vec<usize> = (0..candidates.len())
+            .filter(|&i| fitted[i].is_some())
+            .collect();
+        // Highest density first; a candidate whose density is not finite ranks last; the sort
+        // is stable, so ties keep the order tried.
+        order.sort_by(|&a, &b| {
+            let v = |i: usize| candidates[i].loo_log_density.unwrap_or(f64::NEG_INFINITY);
+            v(b).total_cmp(&v(a))
+        });
+        let Some(&chosen) = order.first() else {
+            return Err(first_error.unwrap_or(GpError::NotPositiveDefinite { nugget: MAX_NUGGET }));
+        };
+        let mut gp = fitted[chosen].take().expect("a fitted candidate");
+        gp.selection = Some(ModelSelection {
+            candidates,
+            chosen,
+            runner_up: order.get(1).copied(),
+        });
+        Ok(gp)
+    }
+
+    /// The automatic model choice that produced this process (`None` for a fit of one named
+    /// model or a rebuild from stored hyperparameters).
+    pub fn selection(&self) -> Option<&ModelSelection> {
+        self.selection.as_ref()
+    }
+
+    /// Mean leave-one-out log predictive density per point of the standardised outputs:
+    /// `(1/n) Σ log N(e_i; 0, s_i²)` with the closed-form residuals and sds of [`Gp::loo`].
+    pub fn loo_log_density(&self) -> f64 {
+        let loo = self.loo();
+        let n = loo.len() as f64;
+        loo.iter()
+            .map(|(e, s)| {
+                let (e, s) = (e / self.y_std, s / self.y_std);
+                if s > 0.0 {
+                    -0.5 * (2.0 * std::f64::consts::PI * s * s).ln() - 0.5 * (e / s).powi(2)
+                } else {
+                    f64::NEG_INFINITY
+                }
+            })
+            .sum::<f64>()
+            / n
     }
 
     /// Rebuilds a constant-mean process from stored hyperparameters (no optimisation).
@@ -798,6 +1026,7 @@ impl Gp {
             noise: h.noise,
             core,
             nugget_raised_from: None,
+            selection: None,
         })
     }
 
@@ -1133,6 +1362,7 @@ impl Gp {
             noise_estimated: self.noise == Noise::Estimated,
             noise_variance: self.noise_variance(),
             nugget_raised_from: self.nugget_raised_from,
+            model_selection: self.selection.clone(),
             process_variance: self.process_variance(),
             mean_coefficients: self.mean_coefficients(),
         }
@@ -1177,6 +1407,11 @@ mod tests {
     use super::*;
 
     const KERNELS: [Kernel; 5] = Kernel::ALL;
+    /// The identities below hold for any nugget; their tolerances need round-off (about the
+    /// condition number times ε) well below them, which the former default jitter of 1e-8
+    /// gives on these smooth responses and the 1e-12 default, whose optimum has far longer
+    /// length scales, does not. The default's own accuracy is tested on its own.
+    const IDENTITY_NUGGET: f64 = 1e-8;
     const MEANS: [MeanFunction; 2] = [MeanFunction::Constant, MeanFunction::Linear];
 
     fn data(n: usize, seed: u64) -> (Vec<Vec<f64>>, Vec<f64>) {
@@ -1209,6 +1444,7 @@ mod tests {
                     &GpSettings {
                         kernel,
                         mean,
+                        nugget: IDENTITY_NUGGET,
                         ..GpSettings::default()
                     },
                 )
@@ -1273,6 +1509,61 @@ mod tests {
         // optimum's length scales barely move); 1e-9 leaves an order of magnitude of room.
         assert!(new < 1e-9, "relative miss {new:e}");
         assert!(old > 100.0 * new, "{old:e} vs {new:e}");
+    }
+
+    #[test]
+    fn data_from_a_matern32_process_are_fitted_as_matern32_in_most_seeds() {
+        use rand::{Rng, SeedableRng};
+        // Sample paths of a Matern 3/2 process (length scale 0.3, unit variance) at 60 points
+        // of [0, 1], drawn through the Cholesky factor of their covariance; each is fitted
+        // with the kernel chosen among all five. In one dimension the product Matern 3/2 is
+        // the same correlation as the isotropic one, so either counts.
+        let (n, l) = (60, [0.3]);
+        let mut chosen = Vec::new();
+        let seeds = 0..10u64;
+        for seed in seeds.clone() {
+            let x = latin_hypercube(&LhsSettings {
+                samples: n,
+                dims: 1,
+                criterion: LhsCriterion::Maximin,
+                iterations: 2000,
+                seed,
+            });
+            let k = DMatrix::from_fn(n, n, |i, j| {
+                Kernel::Matern32.corr_between(&x[i], &x[j], &l) + if i == j { 1e-10 } else { 0.0 }
+            });
+            let chol = Cholesky::new(k).unwrap();
+            let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(100 + seed);
+            let z = DVector::from_fn(n, |_, _| {
+                let (u1, u2): (f64, f64) = (rng.random::<f64>().max(1e-300), rng.random());
+                (-2.0 * u1.ln()).sqrt() * (2.0 * std::f64::consts::PI * u2).cos()
+            });
+            let y = chol.l() * z;
+            let gp = Gp::fit(
+                &x,
+                y.as_slice(),
+                &GpSettings {
+                    choose: ModelChoice {
+                        kernel: true,
+                        mean: false,
+                    },
+                    seed,
+                    ..GpSettings::default()
+                },
+            )
+            .unwrap();
+            let sel = gp.selection().unwrap();
+            assert_eq!(sel.candidates.len(), Kernel::ALL.len());
+            assert_eq!(sel.candidates[sel.chosen].kernel, gp.kernel());
+            assert!(sel.runner_up.is_some_and(|r| r != sel.chosen));
+            chosen.push(gp.kernel());
+        }
+        let m32 = chosen
+            .iter()
+            .filter(|k| matches!(k, Kernel::Matern32 | Kernel::Matern32Product))
+            .count();
+        // Measured: 8 of 10 (the others Matern 5/2); "most" is more than half.
+        assert!(2 * m32 > seeds.count(), "chosen: {chosen:?}");
     }
 
     #[test]
@@ -1466,6 +1757,7 @@ mod tests {
         for kernel in KERNELS {
             let settings = GpSettings {
                 kernel,
+                nugget: IDENTITY_NUGGET,
                 ..GpSettings::default()
             };
             let lml = Gp::fit(&x, &y, &settings)
@@ -1480,7 +1772,7 @@ mod tests {
                 .filter_map(|x0| {
                     minimize_box(
                         |t| {
-                            lml_and_grad(kernel, &data, t, Param::FixedNugget(DEFAULT_JITTER))
+                            lml_and_grad(kernel, &data, t, Param::FixedNugget(IDENTITY_NUGGET))
                                 .map(|(v, g)| (-v, g.iter().map(|v| -v).collect()))
                         },
                         x0,
@@ -1515,6 +1807,7 @@ mod tests {
                     kernel,
                     mean,
                     starts: 2,
+                    nugget: IDENTITY_NUGGET,
                     ..GpSettings::default()
                 },
             )
@@ -1588,6 +1881,7 @@ mod tests {
                 let settings = GpSettings {
                     kernel,
                     mean,
+                    nugget: IDENTITY_NUGGET,
                     ..GpSettings::default()
                 };
                 (kernel, mean, Gp::fit(x, y, &settings).unwrap())

@@ -7,7 +7,7 @@ pub mod kernel;
 pub mod linalg;
 
 pub use fit::{
-    Diagnostics, Gp, GpError, GpSettings, Hyperparameters, MeanFunction, Noise, Prediction,
-    lml_with_gradient,
+    CandidateScore, Diagnostics, Gp, GpError, GpSettings, Hyperparameters, MeanFunction,
+    ModelChoice, ModelSelection, Noise, Prediction, SELECTION_CRITERION, lml_with_gradient,
 };
 pub use kernel::Kernel;
