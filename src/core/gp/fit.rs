@@ -625,7 +625,7 @@ impl LengthScaleRange {
         let spacing = if nn.is_empty() { 0.1 } else { nn[nn.len() / 2] };
         let lower = (0.1 * spacing).max(MIN_LENGTH_SCALE);
         let start_lower = spacing.max(lower);
-        let start_upper = (10.0 * spacing).max(5.0).min(MAX_LENGTH_SCALE);
+        let start_upper = (10.0 * spacing).clamp(5.0, MAX_LENGTH_SCALE);
         let mean = y.iter().sum::<f64>() / y.len().max(1) as f64;
         let sd = (y.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / y.len().max(1) as f64).sqrt();
         let big = y.iter().fold(0.0f64, |m, v| m.max(v.abs()));
@@ -894,9 +894,7 @@ impl Gp {
                         .iter()
                         .filter_map(|c: &CandidateScore| c.loo_log_density)
                         .all(|v| lpd > v);
-                    if better && lpd.is_finite() {
-                        best_theta = Some(theta);
-                    } else if best_theta.is_none() {
+                    if (better && lpd.is_finite()) || best_theta.is_none() {
                         best_theta = Some(theta);
                     }
                     candidates.push(CandidateScore {
