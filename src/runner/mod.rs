@@ -220,7 +220,7 @@ fn check_stored_options(spec: &JobSpec) -> Result<(), RunError> {
     known(
         "mean_function",
         &spec.mean_function,
-        MeanFunction::from_name(&spec.mean_function).is_some(),
+        spec.mean_function == spec::AUTO || MeanFunction::from_name(&spec.mean_function).is_some(),
     )?;
     known(
         "surrogate_mode",
