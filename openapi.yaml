@@ -898,7 +898,7 @@ paths:
             text/csv:
               schema:
                 type: string
-                description: "One row per process: `objective,target,kernel,mean_function,noise,output_unit,n_samples`, `length_scale_<parameter> [1]` per parameter (unit box), `nugget [1]`, `process_variance [output_unit^2]`, `noise_variance [output_unit^2]`, `mean_constant [output_unit]`, `loo_q2 [1]`, `loo_rmse [output_unit]`, `loo_max_abs_error [output_unit]`, `loo_coverage_95 [1]`, `variance_adequacy [1]`, `log_marginal_likelihood [1]`, `supported`, `warnings` (joined by `; `). `output_unit` names the row's unit (scores are dimensionless, a per-response process is in its response's unit). The per-sample leave-one-out table is JSON only."
+                description: "One row per process: `objective,target,kernel,mean_function,noise,output_unit,n_samples`, `length_scale_<parameter> [1]` per parameter (unit box), `nugget [1]`, `process_variance [output_unit^2]`, `noise_variance [output_unit^2]`, `mean_constant [output_unit]`, `loo_q2 [1]`, `loo_rmse [output_unit]`, `loo_max_abs_error [output_unit]`, `loo_coverage_95 [1]`, `variance_adequacy [1]`, `log_marginal_likelihood [1]`, `supported`, `warnings` (joined by `; `), then per parameter `sobol_first_order_<parameter> [1]`, `sobol_first_order_sd_<parameter> [1]`, `sobol_total_<parameter> [1]`, `sobol_total_sd_<parameter> [1]` (empty for fits stored before sensitivity existed). `output_unit` names the row's unit (scores are dimensionless, a per-response process is in its response's unit). The per-sample leave-one-out table is JSON only."
         "304":
           $ref: "#/components/responses/NotModified"
         "400":
@@ -2823,8 +2823,88 @@ components:
         output_unit:
           type: string
           description: What the surrogate's output (a score, or a response in per_response mode) is measured in.
+        sensitivity:
+          $ref: "#/components/schemas/Sensitivity"
         diagnostics:
           $ref: "#/components/schemas/Diagnostics"
+
+    Sensitivity:
+      type: object
+      description: "Variance-based sensitivity of the surrogate's posterior mean over the job's parameter box, each parameter uniform on its unit-box coordinate (over its levels when discrete) and independent (`method` says how it is estimated). Absent in fits stored before it existed."
+      required: [method, inputs, first_order, first_order_sd, total, total_sd, variance, base_rows, main_effects]
+      properties:
+        method:
+          type: string
+        inputs:
+          type: array
+          description: Parameter names, the order of every array below.
+          items:
+            type: string
+        first_order:
+          type: array
+          description: "First-order Sobol index S_i of each parameter: the share of the output variance its main effect explains (dimensionless, 0 to 1 up to estimation error)."
+          items:
+            type: [number, "null"]
+        first_order_sd:
+          type: array
+          description: "Standard deviation of each S_i: the surrogate's uncertainty (posterior sample paths) and the Monte Carlo error (bootstrap) combined."
+          items:
+            type: [number, "null"]
+        total:
+          type: array
+          description: "Total Sobol index ST_i: the share of the variance that involves the parameter, interactions included (dimensionless)."
+          items:
+            type: [number, "null"]
+        total_sd:
+          type: array
+          items:
+            type: [number, "null"]
+        variance:
+          type: [number, "null"]
+          description: Variance of the posterior mean over the box, in `output_unit` squared.
+        base_rows:
+          type: integer
+          minimum: 0
+          description: Base rows of the pick-freeze estimates.
+        main_effects:
+          type: array
+          description: One curve per parameter, in `inputs` order.
+          items:
+            $ref: "#/components/schemas/MainEffect"
+
+    MainEffect:
+      type: object
+      required: [input, unit, x, x_unit_box, mean, lo, hi]
+      properties:
+        input:
+          type: string
+        unit:
+          type: string
+          description: The parameter's unit, that of `x`.
+        x:
+          type: array
+          description: Grid of the parameter's values (21 evenly spaced unit-box points, or each level of a discrete parameter), in `unit`.
+          items:
+            type: number
+        x_unit_box:
+          type: array
+          items:
+            type: number
+        mean:
+          type: array
+          description: "Posterior mean of the surrogate averaged over the other parameters with this one at `x`, in `output_unit`."
+          items:
+            type: [number, "null"]
+        lo:
+          type: array
+          description: "`mean` - 1.96 posterior sd of that average."
+          items:
+            type: [number, "null"]
+        hi:
+          type: array
+          description: "`mean` + 1.96 posterior sd of that average."
+          items:
+            type: [number, "null"]
 
     ModelCandidate:
       type: object

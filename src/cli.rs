@@ -113,6 +113,10 @@ enum Command {
         /// Write the diagnostics as JSON to this file instead of as text to stderr.
         #[arg(long)]
         diagnostics: Option<PathBuf>,
+        /// Skip the Sobol indices and main effects of the fitted mean (over the training
+        /// data's box, inputs uniform), which the diagnostics otherwise carry as `sensitivity`.
+        #[arg(long)]
+        no_sensitivity: bool,
     },
     /// Manage teams and their API keys.
     Team {
@@ -208,6 +212,7 @@ pub fn run() -> anyhow::Result<()> {
             mean,
             seed,
             diagnostics,
+            no_sensitivity,
         }) => {
             let auto = crate::runner::spec::AUTO;
             let mean =
@@ -225,7 +230,7 @@ pub fn run() -> anyhow::Result<()> {
                 mean: MeanFunction::from_name(&mean).unwrap_or(MeanFunction::Constant),
                 ..Default::default()
             };
-            let out = fit_csv(&train, &target, &test, &settings)?;
+            let out = fit_csv(&train, &target, &test, &settings, !no_sensitivity)?;
             print!("{}", out.predictions);
             match diagnostics {
                 Some(path) => {
@@ -727,6 +732,20 @@ pub fn table(recs: &[Value], surrogates: &[(String, Value)]) -> String {
             ls.join(", ")
         );
     }
+    if surrogates.iter().any(|(_, s)| s["sensitivity"].is_object()) {
+        let _ = writeln!(
+            out,
+            "\nSensitivity (Sobol indices of each surrogate's mean over the parameter box, ± sd):"
+        );
+        let _ = writeln!(
+            out,
+            "{:<9} {:<24} {:>15} {:>15}",
+            "score", "parameter", "first order", "total"
+        );
+        for (name, s) in surrogates {
+            out.push_str(&sensitivity_text(&s["sensitivity"], &format!("{name:<9} ")));
+        }
+    }
     out
 }
 
@@ -827,6 +846,7 @@ pub fn fit_csv(
     target: &str,
     test: &std::path::Path,
     settings: &crate::core::gp::GpSettings,
+    with_sensitivity: bool,
 ) -> anyhow::Result<FitOutput> {
     let tr = read_table(train)?;
     let te = read_table(test)?;
@@ -888,7 +908,7 @@ pub fn fit_csv(
         predictions.push_str(&format!("{},{}\n", p.mean, p.sd));
     }
     let dg = gp.diagnostics();
-    let diagnostics = serde_json::json!({
+    let mut diagnostics = serde_json::json!({
         "train": train.display().to_string(),
         "target": target,
         "n_samples": dg.n_samples,
@@ -918,6 +938,36 @@ pub fn fit_csv(
         "variance_adequacy": dg.variance_adequacy,
         "loo_standardised_residuals": dg.loo_standardised_residuals,
     });
+    if with_sensitivity {
+        let started = std::time::Instant::now();
+        let s = crate::core::gp::sensitivity(
+            &gp,
+            &[],
+            &crate::core::gp::SensitivitySettings {
+                seed: settings.seed,
+                ..Default::default()
+            },
+        );
+        diagnostics["sensitivity"] = serde_json::json!({
+            "method": crate::runner::results::SENSITIVITY_METHOD,
+            "inputs": (1..=d).map(|k| format!("x{k}")).collect::<Vec<_>>(),
+            "first_order": s.first_order,
+            "first_order_sd": s.first_order_sd,
+            "total": s.total,
+            "total_sd": s.total_sd,
+            "variance": s.variance,
+            "base_rows": s.base_rows,
+            "seconds": started.elapsed().as_secs_f64(),
+            "main_effects": s.main_effects.iter().zip(&ranges).enumerate().map(|(i, (m, (lo, hi)))| serde_json::json!({
+                "input": format!("x{}", i + 1),
+                "x": m.x.iter().map(|u| lo + u * (hi - lo)).collect::<Vec<_>>(),
+                "x_unit_box": m.x,
+                "mean": m.mean,
+                "lo": m.lo,
+                "hi": m.hi,
+            })).collect::<Vec<_>>(),
+        });
+    }
     Ok(FitOutput {
         predictions,
         diagnostics,
@@ -966,6 +1016,40 @@ fn diagnostics_text(d: &Value) -> String {
         f(&d["loo_coverage_95"]),
         f(&d["variance_adequacy"]),
     ) + &selection_text(&d["model_selection"])
+        + &sensitivity_text(&d["sensitivity"], "")
+}
+
+/// The Sobol indices of one surrogate, one line per input, each line starting with `lead`
+/// (empty without a sensitivity analysis).
+fn sensitivity_text(s: &Value, lead: &str) -> String {
+    use std::fmt::Write;
+    let mut out = String::new();
+    let col = |k: &str| s[k].as_array().cloned().unwrap_or_default();
+    let (s1, s1sd, st, stsd) = (
+        col("first_order"),
+        col("first_order_sd"),
+        col("total"),
+        col("total_sd"),
+    );
+    if lead.is_empty() && !s1.is_empty() {
+        let _ = writeln!(
+            out,
+            "Sobol indices of the fitted mean (± sd): first order, total"
+        );
+    }
+    for (i, name) in col("inputs").iter().enumerate() {
+        let g = |v: &[Value]| v.get(i).map_or(f64::NAN, f);
+        let _ = writeln!(
+            out,
+            "{lead}{:<24} {:>7.3} ± {:<6.3} {:>7.3} ± {:<6.3}",
+            short(name.as_str().unwrap_or("")),
+            g(&s1),
+            g(&s1sd),
+            g(&st),
+            g(&stsd)
+        );
+    }
+    out
 }
 
 /// One line naming the chosen model and the runner-up with their criterion values (empty

@@ -616,7 +616,9 @@ def run_surrogates(args, workers, sprung):
                         else:
                             noise, _, kernel = method.partition(":")
                             cmd = [sprung["path"], "fit", "--train", train_csv, "--target", "y", "--test", test_csv,
-                                   "--kernel", kernel or "matern52", "--restarts", "4", "--noise", noise, "--seed", "0"]
+                                   "--kernel", kernel or "matern52", "--restarts", "4", "--noise", noise, "--seed", "0",
+                                   # The peers compute no Sobol indices: time the fit and prediction alone.
+                                   "--no-sensitivity"]
                             status, t, out, reply = run_process(cmd, timeout)
                             if status == "ok":
                                 try:
@@ -816,7 +818,7 @@ def render(report):
                  "ConstantKernel x Matern(nu=2.5, one length scale per input) + WhiteKernel, `normalize_y=True`, "
                  "`n_restarts_optimizer=4` (5 starts); SMT `KRG(corr='matern52', poly='constant', n_start=5)`; egobox "
                  "`Gpx.builder(regr_spec=CONSTANT, corr_spec=MATERN52, theta_n_start=5)` (SMT and egobox with their default "
-                 "nugget, no noise estimated); sprung `fit --kernel matern52 --restarts 4 --noise estimated|fixed --seed 0`, and `--kernel matern52_product --noise fixed`. "
+                 "nugget, no noise estimated); sprung `fit --kernel matern52 --restarts 4 --noise estimated|fixed --seed 0 --no-sensitivity`, and `--kernel matern52_product --noise fixed`. "
                  "Target (sprung rows): NRMSE at most 1.05 x the best peer's, coverage in [0.90, 0.99], time at most a tenth "
                  "of scikit-learn's and at most half of egobox's (a peer's timeout counts as its time, a lower bound).")
         L.append("")

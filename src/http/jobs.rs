@@ -615,6 +615,20 @@ pub fn surrogate_columns(request: &Value) -> Vec<CsvColumn> {
         col("supported", "/diagnostics/supported"),
         col("warnings", "/diagnostics/warnings"),
     ]);
+    // Sensitivity (empty cells for fits stored before it existed).
+    for (i, (name, _)) in request_params(request).iter().enumerate() {
+        for (key, label) in [
+            ("first_order", "sobol_first_order"),
+            ("first_order_sd", "sobol_first_order_sd"),
+            ("total", "sobol_total"),
+            ("total_sd", "sobol_total_sd"),
+        ] {
+            c.push((
+                format!("{label}_{name} [1]"),
+                format!("/sensitivity/{key}/{i}"),
+            ));
+        }
+    }
     c
 }
 

@@ -6,8 +6,8 @@ use serde_json::{Value, json};
 use super::RunError;
 use super::spec::{AUTO, JobSpec, MIN_SAMPLES, RatioSpec, min_fit_samples};
 use crate::core::gp::{
-    GpSettings, Hyperparameters, Kernel, MeanFunction, ModelChoice, ModelSelection, Noise,
-    SELECTION_CRITERION,
+    Gp, GpSettings, Hyperparameters, Kernel, MeanFunction, ModelChoice, ModelSelection, Noise,
+    SELECTION_CRITERION, SensitivitySettings, sensitivity,
 };
 use crate::core::score::ResolvedObjectives;
 use crate::core::study::{
@@ -181,6 +181,7 @@ fn surrogate_json(spec: &JobSpec, process: &Process, ev: &Evaluated, observed: &
         "process_variance": gp.process_variance(),
         "mean_constant": gp.mean_constant(),
         "output_unit": unit,
+        "sensitivity": sensitivity_json(spec, gp),
         "diagnostics": {
             "loo_q2": d.loo_q2,
             "loo_rmse": d.loo_rmse,
@@ -194,6 +195,44 @@ fn surrogate_json(spec: &JobSpec, process: &Process, ev: &Evaluated, observed: &
                 "sample_index": i, "observed": y, "predicted": y - e, "sd": sd, "standardised_residual": z
             })).collect::<Vec<_>>(),
         }
+    })
+}
+
+/// What the served indices are, in one sentence.
+pub const SENSITIVITY_METHOD: &str = "variance-based (Sobol) indices of the surrogate's posterior mean over the parameter box, each parameter uniform on its unit-box coordinate (over its levels when discrete) and independent: first order by Saltelli's 2010 pick-freeze estimator, total by Jansen's; sd = the surrogate's uncertainty (the same estimators over joint posterior sample paths) and the Monte Carlo error (a bootstrap over the base rows) combined; main effects = the posterior mean of the process averaged over the other parameters with one held at each grid value, band = ±1.96 posterior sd of that average";
+
+/// Sobol indices and main effects of a process over the job's parameter box (seeded from the
+/// job's seed, so a refit gives the same numbers), as stored and served: the shape the job
+/// page plots (`ui/js/pages/job.js`, `drawSensitivity`).
+pub fn sensitivity_json(spec: &JobSpec, gp: &Gp) -> Value {
+    let space = spec.space();
+    let levels: Vec<Option<usize>> = space.dims().iter().map(|d| d.level_count()).collect();
+    let s = sensitivity(
+        gp,
+        &levels,
+        &SensitivitySettings {
+            seed: spec.seed ^ 0x50b0_1000,
+            ..SensitivitySettings::default()
+        },
+    );
+    json!({
+        "method": SENSITIVITY_METHOD,
+        "inputs": spec.parameters.iter().map(|p| &p.name).collect::<Vec<_>>(),
+        "first_order": s.first_order,
+        "first_order_sd": s.first_order_sd,
+        "total": s.total,
+        "total_sd": s.total_sd,
+        "variance": s.variance,
+        "base_rows": s.base_rows,
+        "main_effects": s.main_effects.iter().zip(space.dims()).zip(&spec.parameters).map(|((m, dim), p)| json!({
+            "input": p.name,
+            "unit": p.unit,
+            "x": m.x.iter().map(|u| dim.to_real(*u)).collect::<Vec<_>>(),
+            "x_unit_box": m.x,
+            "mean": m.mean,
+            "lo": m.lo,
+            "hi": m.hi,
+        })).collect::<Vec<_>>(),
     })
 }
 
@@ -417,9 +456,12 @@ fn assemble(
     } else {
         Value::Null
     };
+    // Only a full fit stores surrogates; recommendations for more ratios (`with_front` false)
+    // return only theirs, so they skip the sensitivity analysis.
     let surrogates = sur
         .processes
         .iter()
+        .filter(|_| with_front)
         .map(|p| {
             (
                 target_label(spec, p.target).0,

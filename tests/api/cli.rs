@@ -237,6 +237,35 @@ fn fit_predicts_a_smooth_function_at_new_points() {
         assert_eq!(d["starts"], 5, "--restarts 4 by default: 5 starts");
         assert!(d["loo_q2"].as_f64().unwrap() > 0.99, "{d}");
         assert_eq!(d["length_scales_unit_box"].as_array().unwrap().len(), 2);
+        if extra.is_empty() {
+            // truth is additive, so S_i = ST_i = Var(f_i) / (Var(f_1) + Var(f_2)) with the
+            // inputs uniform on the training box: f_1 = sin(x1/8) on [0, 30] has mean
+            // (8/30)(1 - cos(3.75)) and mean square 1/2 - (8/120) sin(7.5); f_2 = x2²/2 on
+            // [-1, 2] has mean 1/2 and mean square 33/60 (E[x2⁴] = 33/15).
+            let m1 = 8.0 / 30.0 * (1.0 - (3.75f64).cos());
+            let v1 = 0.5 - 8.0 / 120.0 * (7.5f64).sin() - m1 * m1;
+            let v2 = 33.0 / 60.0 - 0.25;
+            let want = [v1 / (v1 + v2), v2 / (v1 + v2)];
+            let sens = &d["sensitivity"];
+            for (i, w) in want.iter().enumerate() {
+                for key in ["first_order", "total"] {
+                    let got = sens[key][i].as_f64().unwrap();
+                    assert!(
+                        (got - w).abs() < 0.03,
+                        "{key} x{}: {got} vs {w}: {sens}",
+                        i + 1
+                    );
+                }
+            }
+            // The main effect of x1 is reported in x1's units, over the training range.
+            let x = sens["main_effects"][0]["x"].as_array().unwrap();
+            assert_eq!(
+                (x[0].as_f64(), x[x.len() - 1].as_f64()),
+                (Some(0.0), Some(30.0))
+            );
+        } else {
+            assert!(d["sensitivity"].is_object(), "{d}");
+        }
         if extra.contains(&"--nugget") {
             // The jitter asked for is the one used (it only grows if a factorisation fails).
             assert!(d["nugget"].as_f64().unwrap() <= 1e-10, "{d}");
@@ -256,6 +285,24 @@ fn fit_predicts_a_smooth_function_at_new_points() {
     ]);
     assert!(ok, "{err}");
     assert!(err.contains("2 starts") && err.contains("LOO: Q2"), "{err}");
+    assert!(err.contains("Sobol indices"), "{err}");
+    // --no-sensitivity leaves it out.
+    let (ok, _, err) = sprung(&[
+        "fit",
+        "--train",
+        &train,
+        "--target",
+        "y",
+        "--test",
+        &test,
+        "--no-sensitivity",
+        "--diagnostics",
+        diag.to_str().unwrap(),
+    ]);
+    assert!(ok, "{err}");
+    let d: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&diag).unwrap()).unwrap();
+    assert!(d.get("sensitivity").is_none(), "{d}");
 }
 
 #[test]

@@ -11,6 +11,58 @@ async fn results(app: &crate::helpers::TestApp, id: i64) -> Value {
     crate::helpers::results(&app.client, &app.base, id).await
 }
 
+/// Each surrogate's `sensitivity` against two independent readings of the same surrogate: its
+/// main-effect curves (a different estimator: the curve's variance over the parameter, by the
+/// trapezoidal rule on its 21 points, over the pick-freeze variance, is the first-order index)
+/// and the bounds (the curves' grids span each parameter's range); indices are shares of the
+/// variance, so `0 <= S_i <= ST_i` and `sum S_i <= 1` up to their sd.
+fn check_sensitivity(sur: &[Value], bounds: &[(&str, f64, f64)]) {
+    let f = |v: &Value| v.as_f64().unwrap();
+    let list = |v: &Value| -> Vec<f64> { v.as_array().unwrap().iter().map(f).collect() };
+    for s in sur {
+        let sens = &s["sensitivity"];
+        let (s1, s1sd) = (list(&sens["first_order"]), list(&sens["first_order_sd"]));
+        let (st, stsd) = (list(&sens["total"]), list(&sens["total_sd"]));
+        assert_eq!(s1.len(), bounds.len(), "{sens}");
+        let sum: f64 = s1.iter().sum();
+        let sum_sd = s1sd.iter().map(|v| v * v).sum::<f64>().sqrt();
+        assert!(sum <= 1.0 + 3.0 * sum_sd + 0.02, "sum S1 {sum}: {sens}");
+        let variance = f(&sens["variance"]);
+        for (i, (name, lo, hi)) in bounds.iter().enumerate() {
+            assert_eq!(sens["inputs"][i], *name);
+            let tol = 3.0 * (s1sd[i] + stsd[i]) + 0.02;
+            assert!(
+                s1[i] >= -tol && s1[i] <= st[i] + tol,
+                "{name}: S1 {} ST {}",
+                s1[i],
+                st[i]
+            );
+            let me = &sens["main_effects"][i];
+            assert_eq!(me["input"], *name);
+            let (x, m) = (list(&me["x"]), list(&me["mean"]));
+            assert_eq!(x.len(), 21);
+            assert!((x[0] - lo).abs() < 1e-9 * hi && (x[20] - hi).abs() < 1e-9 * hi);
+            let (lo_band, hi_band) = (list(&me["lo"]), list(&me["hi"]));
+            assert!((0..21).all(|k| lo_band[k] <= m[k] && m[k] <= hi_band[k]));
+            let w = |k: usize| {
+                if k == 0 || k == 20 {
+                    0.5 / 20.0
+                } else {
+                    1.0 / 20.0
+                }
+            };
+            let mean: f64 = (0..21).map(|k| w(k) * m[k]).sum();
+            let v_i: f64 = (0..21).map(|k| w(k) * (m[k] - mean).powi(2)).sum();
+            assert!(
+                (v_i / variance - s1[i]).abs() < 0.02 + 3.0 * s1sd[i],
+                "{name}: main effect's share {} against S1 {}",
+                v_i / variance,
+                s1[i]
+            );
+        }
+    }
+}
+
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn the_paper_003_study_runs_end_to_end_and_survives_a_restart() {
     let (app, _dir) = spawn_app().await;
@@ -75,6 +127,27 @@ async fn the_paper_003_study_runs_end_to_end_and_survives_a_restart() {
         let q2 = s["diagnostics"]["loo_q2"].as_f64().unwrap();
         assert!(q2 > 0.9, "{}: Q2 {q2}", s["objective"]);
         assert_eq!(s["diagnostics"]["loo"].as_array().unwrap().len(), 20);
+    }
+    check_sensitivity(sur, &bounds);
+    // The surrogates' CSV carries the indices, equal to the JSON's.
+    let csv = app
+        .client
+        .get(app.url(&format!("/v1/jobs/{id}/surrogates?format=csv")))
+        .send()
+        .await
+        .unwrap()
+        .text()
+        .await
+        .unwrap();
+    let mut lines = csv.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let col = header
+        .iter()
+        .position(|h| *h == "sobol_total_rear_damping_n_s_per_m [1]")
+        .unwrap_or_else(|| panic!("{header:?}"));
+    for (row, s) in lines.zip(sur) {
+        let cell: f64 = row.split(',').nth(col).unwrap().parse().unwrap();
+        assert_eq!(cell, s["sensitivity"]["total"][3].as_f64().unwrap());
     }
 
     // Nine recommendations; paper 003 Table 2: both springs at the upper bound at every ratio,

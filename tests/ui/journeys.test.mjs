@@ -137,6 +137,38 @@ test("each CSV download is the API's CSV", async () => {
   assert.deepEqual(problems, []);
 });
 
+test("each surrogate's Sobol indices and main effects are plotted as GET .../surrogates serves them", async () => {
+  const { page, problems } = await newPage(chrome.browser);
+  await page.goto(`${server.url}/jobs/${job}`);
+  await waitJobPage(page, "done");
+  const api = (await server.api(`/v1/jobs/${job}/surrogates`)).surrogates;
+  assert.ok(api.length > 0);
+  for (const [k, s] of api.entries()) {
+    const sens = s.sensitivity;
+    assert.equal(sens.inputs.length, s.inputs.length, s.objective);
+    await page.locator(`#sens-${k} .plot .main-svg`).nth(1).waitFor();
+    const drawn = await page.evaluate((k) => [...document.querySelectorAll(`#sens-${k} .plot`)].map((gd) => gd.data.map((t) => ({ x: t.x, y: t.y, err: t.error_y ? t.error_y.array : null }))), k);
+    assert.equal(drawn.length, 2, `${s.objective}: the bars and the main effects`);
+    const [bars, effects] = drawn;
+    assert.deepEqual(bars[0].x, sens.inputs);
+    assert.deepEqual(bars[0].y, sens.first_order);
+    assert.deepEqual(bars[0].err, sens.first_order_sd);
+    assert.deepEqual(bars[1].y, sens.total);
+    assert.deepEqual(bars[1].err, sens.total_sd);
+    // Per input: the band's upper edge, its lower edge, and the mean curve.
+    assert.equal(effects.length, 3 * sens.main_effects.length);
+    for (const [i, m] of sens.main_effects.entries()) {
+      assert.deepEqual(effects[3 * i].y, m.hi);
+      assert.deepEqual(effects[3 * i + 1].y, m.lo);
+      assert.deepEqual(effects[3 * i + 2].x, m.x);
+      assert.deepEqual(effects[3 * i + 2].y, m.mean);
+    }
+  }
+  await page.locator("#sens-0").scrollIntoViewIfNeeded();
+  await shot(page, "07b-sensitivity");
+  assert.deepEqual(problems, []);
+});
+
 test("a bad form value shows the API's detail next to the field it names", async () => {
   const { page, problems } = await newPage(chrome.browser);
   await page.goto(`${server.url}/new?model=ev-cornering`);

@@ -1043,6 +1043,11 @@ impl Gp {
         Self::from_hyperparameters(&x, &ys, &self.hyperparameters())
     }
 
+    /// Training points.
+    pub fn n_samples(&self) -> usize {
+        self.data.n
+    }
+
     /// The kernel.
     pub fn kernel(&self) -> Kernel {
         self.kernel
@@ -1207,6 +1212,83 @@ impl Gp {
             }
         }
         out
+    }
+
+    /// The posterior mean alone at a unit-box point (no variance: `O(n d)`), in output units.
+    pub fn predict_mean(&self, p: &[f64]) -> f64 {
+        let r = self.cross(p);
+        self.y_mean + self.y_std * self.mean_std(&self.basis(p), &r)
+    }
+
+    /// The joint posterior covariance of the latent process at `points` (unit box), `m×m`
+    /// column-major in output units², by the universal-kriging formulas of [`Gp::covariance`]
+    /// with the triangular solves done for all points at once.
+    pub fn posterior_covariance(&self, points: &[Vec<f64>]) -> Vec<f64> {
+        let (n, m) = (self.data.n, points.len());
+        let mut v = Vec::with_capacity(n * m);
+        let mut g = Vec::with_capacity(m);
+        for p in points {
+            let r = self.cross(p);
+            let u = self.mean_residual(&self.basis(p), &r);
+            g.push((self.core.gram_solve(&u), u));
+            v.extend(r);
+        }
+        self.core.factor.lower_solve_in_place(&mut v, m);
+        let scale = self.core.sigma2 * self.y_std * self.y_std;
+        let mut out = vec![0.0; m * m];
+        for b in 0..m {
+            for a in 0..=b {
+                let k = self
+                    .kernel
+                    .corr_between(&points[a], &points[b], &self.length_scales);
+                let vv: f64 = v[a * n..(a + 1) * n]
+                    .iter()
+                    .zip(&v[b * n..(b + 1) * n])
+                    .map(|(x, y)| x * y)
+                    .sum();
+                let trend: f64 = g[a].1.iter().zip(&g[b].0).map(|(x, y)| x * y).sum();
+                let c = scale * (k - vv + trend);
+                out[a + b * m] = c;
+                out[b + a * m] = c;
+            }
+        }
+        out
+    }
+
+    /// Posterior mean and standard deviation of the process's average over `points` (unit
+    /// box), a linear functional: mean of the means, and variance `σ²(k̄̄ - |L⁻¹k̄|² + ūᵀG⁻¹ū)`
+    /// with `k̄̄` the average correlation between the points, `k̄` the average correlation
+    /// vector to the data and `ū` the averaged mean residual.
+    pub fn average_over(&self, points: &[Vec<f64>]) -> Prediction {
+        let (n, m) = (self.data.n, points.len() as f64);
+        let mut kbar = vec![0.0; n];
+        let mut fbar = vec![0.0; self.data.p];
+        for p in points {
+            for (a, r) in kbar.iter_mut().zip(self.cross(p)) {
+                *a += r / m;
+            }
+            for (a, f) in fbar.iter_mut().zip(self.basis(p)) {
+                *a += f / m;
+            }
+        }
+        let mut kk = 0.0;
+        for (i, a) in points.iter().enumerate() {
+            kk += 1.0;
+            for b in &points[..i] {
+                kk += 2.0 * self.kernel.corr_between(a, b, &self.length_scales);
+            }
+        }
+        kk /= m * m;
+        let mean_s = self.mean_std(&fbar, &kbar);
+        let u = self.mean_residual(&fbar, &kbar);
+        let mut v = kbar;
+        self.core.factor.lower_solve_in_place(&mut v, 1);
+        let var_s = self.core.sigma2
+            * (kk - v.iter().map(|a| a * a).sum::<f64>() + self.core.gram_form(&u));
+        Prediction {
+            mean: self.y_mean + self.y_std * mean_s,
+            sd: self.y_std * var_s.max(0.0).sqrt(),
+        }
     }
 
     /// Posterior covariance of the process at two unit-box points, in output units².

@@ -5,9 +5,11 @@
 pub mod fit;
 pub mod kernel;
 pub mod linalg;
+pub mod sensitivity;
 
 pub use fit::{
     CandidateScore, Diagnostics, Gp, GpError, GpSettings, Hyperparameters, MeanFunction,
     ModelChoice, ModelSelection, Noise, Prediction, SELECTION_CRITERION, lml_with_gradient,
 };
 pub use kernel::Kernel;
+pub use sensitivity::{MainEffect, Sensitivity, SensitivitySettings, sensitivity};

@@ -307,6 +307,8 @@ export async function render(id) {
               h("dt", null, "95 % coverage"), h("dd", null, num(d.loo_coverage_95, 3)),
               h("dt", null, "max |error|"), h("dd", null, num(d.loo_max_abs_error)),
               h("dt", null, "kernel"), h("dd", null, [g.kernel, g.mean_function ? `, ${g.mean_function} mean` : ""].join("")),
+              g.model_selection && g.model_selection.runner_up ? [h("dt", null, "chosen over"), h("dd", { class: "model-choice" },
+                `${g.model_selection.runner_up.kernel}, ${g.model_selection.runner_up.mean_function} mean (LOO log density ${num(g.model_selection.chosen.loo_log_predictive_density, 3)} against ${num(g.model_selection.runner_up.loo_log_predictive_density, 3)}, of ${g.model_selection.candidates.length} candidates)`)] : null,
               h("dt", null, "noise"), h("dd", null, `${g.noise}, variance ${num(g.noise_variance)}`),
               h("dt", null, "samples"), h("dd", null, String(g.n_samples)),
               h("dt", null, "length scales"), h("dd", null, (g.length_scales_unit_box || []).map((l, i) => `${g.inputs[i]}: ${num(l, 3)}`).join("; ") + " (unit box)")),

@@ -1,0 +1,459 @@
+//! Variance-based sensitivity of a fitted process over the unit box (inputs independent and
+//! uniform): first-order and total Sobol indices with their uncertainty, and main-effect curves
+//! with a band.
+//!
+//! - **Indices** of the posterior mean by the pick-freeze estimators on `N` base rows `A`, `B`
+//!   (one Latin hypercube of `2d` columns, seeded) and the mixed matrices `AB_i` (`A` with
+//!   column `i` from `B`): first order `S_i = mean((f(B) - f̄)(f(AB_i) - f(A))) / V` (Saltelli
+//!   et al. 2010, with `f(B)` centred on the mean `f̄` of `f(A)` and `f(B)`: the same
+//!   expectation, since `f(AB_i) - f(A)` has mean zero, but an error that does not grow with
+//!   the output's offset), total `T_i = mean((f(A) - f(AB_i))²) / (2V)` (Jansen 1999), `V` the variance of
+//!   `f` over `A` and `B`. `N` is as large as the budget allows (evaluations of the mean cost
+//!   `O(n d)` each).
+//! - **Their sd** combines two parts: the surrogate's own uncertainty, the sd of the same
+//!   estimators over joint posterior sample paths drawn on a smaller pick-freeze design (Marrel
+//!   et al. 2009, "Calculations of Sobol indices for the Gaussian process metamodel"), and the
+//!   Monte Carlo error of the point estimate, a bootstrap over its `N` rows.
+//! - **Main effects** `E[f | x_i = g]` on a grid of `g`: the average of the process over the
+//!   rows of a centred Latin hypercube of the other inputs with input `i` set to `g`, whose
+//!   posterior mean and sd are exact for that average (a linear functional of the process,
+//!   [`Gp::average_over`]); the band is ±1.96 sd. It is the surrogate's uncertainty only: the
+//!   quadrature error of the rows (midpoint rule in every margin) is not in it.
+
+use nalgebra::{Cholesky, DMatrix, DVector};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
+use super::fit::Gp;
+use crate::core::doe::{LhsCriterion, LhsSettings, latin_hypercube};
+
+/// How much work the estimates take.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SensitivitySettings {
+    /// Most base rows `N` for the posterior-mean estimates (fewer when the process is large:
+    /// `N (d + 2) n` is kept below [`SensitivitySettings::mean_budget`]).
+    pub max_base_rows: usize,
+    /// Kernel evaluations allowed for the posterior-mean estimates.
+    pub mean_budget: usize,
+    /// Posterior sample paths for the surrogate's part of the sd.
+    pub posterior_samples: usize,
+    /// Points of the joint posterior draws (the small pick-freeze design has `points / (d+2)`
+    /// rows).
+    pub posterior_points: usize,
+    /// Bootstrap resamples of the base rows for the Monte Carlo part of the sd.
+    pub bootstrap: usize,
+    /// Grid points of each main-effect curve.
+    pub grid: usize,
+    /// Rows of the centred Latin hypercube averaged at each grid point.
+    pub main_effect_rows: usize,
+    /// Seed of the designs and draws.
+    pub seed: u64,
+}
+
+impl Default for SensitivitySettings {
+    fn default() -> Self {
+        Self {
+            max_base_rows: 8192,
+            mean_budget: 60_000_000,
+            posterior_samples: 64,
+            posterior_points: 600,
+            bootstrap: 100,
+            grid: 21,
+            main_effect_rows: 256,
+            seed: 0,
+        }
+    }
+}
+
+/// One input's main effect on a grid of its unit-box coordinate.
+#[derive(Debug, Clone, PartialEq)]
+pub struct MainEffect {
+    /// Grid in unit-box coordinates, 0 to 1.
+    pub x: Vec<f64>,
+    /// Posterior mean of `E[f | x_i = x]` (output units).
+    pub mean: Vec<f64>,
+    /// `mean - 1.96 sd`.
+    pub lo: Vec<f64>,
+    /// `mean + 1.96 sd`.
+    pub hi: Vec<f64>,
+}
+
+/// Sobol indices per input with their sd, and the main effects.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Sensitivity {
+    /// First-order indices.
+    pub first_order: Vec<f64>,
+    /// Their sd.
+    pub first_order_sd: Vec<f64>,
+    /// Total indices.
+    pub total: Vec<f64>,
+    /// Their sd.
+    pub total_sd: Vec<f64>,
+    /// Variance of the posterior mean over the unit box (output units²).
+    pub variance: f64,
+    /// Base rows of the point estimates.
+    pub base_rows: usize,
+    /// One curve per input.
+    pub main_effects: Vec<MainEffect>,
+}
+
+/// The pick-freeze estimates from values at `A` (`fa`), `B` (`fb`) and each `AB_i` (`fab[i]`)
+/// over the rows `rows` (with repeats for a bootstrap).
+fn estimates(fa: &[f64], fb: &[f64], fab: &[Vec<f64>], rows: &[usize]) -> (Vec<f64>, Vec<f64>) {
+    let m = rows.len() as f64;
+    let mean = rows.iter().map(|&r| fa[r] + fb[r]).sum::<f64>() / (2.0 * m);
+    let var = rows
+        .iter()
+        .map(|&r| (fa[r] - mean).powi(2) + (fb[r] - mean).powi(2))
+        .sum::<f64>()
+        / (2.0 * m - 1.0);
+    if var.partial_cmp(&0.0) != Some(std::cmp::Ordering::Greater) {
+        return (vec![0.0; fab.len()], vec![0.0; fab.len()]);
+    }
+    let first = fab
+        .iter()
+        .map(|f| {
+            rows.iter()
+                .map(|&r| (fb[r] - mean) * (f[r] - fa[r]))
+                .sum::<f64>()
+                / m
+                / var
+        })
+        .collect();
+    let total = fab
+        .iter()
+        .map(|f| rows.iter().map(|&r| (fa[r] - f[r]).powi(2)).sum::<f64>() / (2.0 * m) / var)
+        .collect();
+    (first, total)
+}
+
+/// The base matrices `A`, `B` (rows of `d`) and the points `A, B, AB_1..AB_d` in that order.
+fn pick_freeze(rows: usize, d: usize, seed: u64) -> Vec<Vec<f64>> {
+    let ab = latin_hypercube(&LhsSettings {
+        samples: rows.max(2),
+        dims: 2 * d,
+        criterion: LhsCriterion::Random,
+        iterations: 0,
+        seed,
+    });
+    let mut pts: Vec<Vec<f64>> = ab.iter().map(|r| r[..d].to_vec()).collect();
+    pts.extend(ab.iter().map(|r| r[d..].to_vec()));
+    for i in 0..d {
+        pts.extend(ab.iter().map(|r| {
+            let mut p = r[..d].to_vec();
+            p[i] = r[d + i];
+            p
+        }));
+    }
+    pts
+}
+
+/// Splits values at [`pick_freeze`] points into `(fa, fb, fab)`.
+fn split(values: &[f64], rows: usize, d: usize) -> (Vec<f64>, Vec<f64>, Vec<Vec<f64>>) {
+    let chunk = |k: usize| values[k * rows..(k + 1) * rows].to_vec();
+    (chunk(0), chunk(1), (0..d).map(|i| chunk(2 + i)).collect())
+}
+
+fn sd(values: &[f64]) -> f64 {
+    let m = values.len() as f64;
+    if m < 2.0 {
+        return 0.0;
+    }
+    let mean = values.iter().sum::<f64>() / m;
+    (values.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / (m - 1.0)).sqrt()
+}
+
+fn normal(rng: &mut ChaCha8Rng) -> f64 {
+    // Box-Muller.
+    let (u1, u2): (f64, f64) = (rng.random::<f64>().max(1e-300), rng.random());
+    (-2.0 * u1.ln()).sqrt() * (2.0 * std::f64::consts::PI * u2).cos()
+}
+
+/// Moves each discrete input's coordinate to the centre of its level's interval (`levels[i]`
+/// levels of equal width, as `Space::snap` places them): uniform coordinates then give every
+/// level the same probability, the distribution the indices are taken over.
+fn snap(p: &mut [f64], levels: &[Option<usize>]) {
+    for (u, l) in p.iter_mut().zip(levels) {
+        if let Some(l) = *l {
+            let l = l.max(1) as f64;
+            *u = ((*u * l).floor().clamp(0.0, l - 1.0) + 0.5) / l;
+        }
+    }
+}
+
+/// The main-effect grid of one input: `grid` evenly spaced points from 0 to 1, or the level
+/// centres of a discrete input.
+fn grid_of(levels: Option<usize>, grid: usize) -> Vec<f64> {
+    match levels {
+        Some(l) => (0..l.max(1))
+            .map(|j| (j as f64 + 0.5) / l.max(1) as f64)
+            .collect(),
+        None => {
+            let g = grid.max(2);
+            (0..g).map(|k| k as f64 / (g - 1) as f64).collect()
+        }
+    }
+}
+
+/// Sensitivity of `gp` over the unit box of its `d` inputs, each uniform and independent;
+/// `levels[i]` is the number of levels of a discrete input (`None` when continuous; a shorter
+/// slice leaves the rest continuous).
+pub fn sensitivity(
+    gp: &Gp,
+    levels: &[Option<usize>],
+    settings: &SensitivitySettings,
+) -> Sensitivity {
+    let d = gp.length_scales().len();
+    let levels: Vec<Option<usize>> = (0..d).map(|i| levels.get(i).copied().flatten()).collect();
+    let n = gp.n_samples();
+    // Point estimates on the posterior mean.
+    let rows =
+        (settings.mean_budget / ((d + 2) * n.max(1))).clamp(256, settings.max_base_rows.max(256));
+    let mut pts = pick_freeze(rows, d, settings.seed);
+    for p in &mut pts {
+        snap(p, &levels);
+    }
+    let values: Vec<f64> = pts.iter().map(|p| gp.predict_mean(p)).collect();
+    let (fa, fb, fab) = split(&values, rows, d);
+    let all: Vec<usize> = (0..rows).collect();
+    let (first_order, total) = estimates(&fa, &fb, &fab, &all);
+    let mean = values[..2 * rows].iter().sum::<f64>() / (2 * rows) as f64;
+    let variance = values[..2 * rows]
+        .iter()
+        .map(|v| (v - mean).powi(2))
+        .sum::<f64>()
+        / (2 * rows - 1) as f64;
+    // Monte Carlo error: bootstrap over the base rows.
+    let mut rng = ChaCha8Rng::seed_from_u64(settings.seed ^ 0xb007);
+    let mut boot_s = vec![Vec::new(); d];
+    let mut boot_t = vec![Vec::new(); d];
+    for _ in 0..settings.bootstrap {
+        let pick: Vec<usize> = (0..rows).map(|_| rng.random_range(0..rows)).collect();
+        let (s, t) = estimates(&fa, &fb, &fab, &pick);
+        for i in 0..d {
+            boot_s[i].push(s[i]);
+            boot_t[i].push(t[i]);
+        }
+    }
+    // The surrogate's uncertainty: the estimators over joint posterior paths.
+    let small = (settings.posterior_points / (d + 2)).max(8);
+    let mut spts = pick_freeze(small, d, settings.seed.wrapping_add(1));
+    for p in &mut spts {
+        snap(p, &levels);
+    }
+    let m = spts.len();
+    let cov = gp.posterior_covariance(&spts);
+    let smean: Vec<f64> = spts.iter().map(|p| gp.predict_mean(p)).collect();
+    let scale = (0..m).map(|i| cov[i + i * m]).fold(0.0f64, f64::max);
+    let mut jitter = 1e-10 * scale.max(f64::MIN_POSITIVE);
+    let chol = loop {
+        let mut c = DMatrix::from_column_slice(m, m, &cov);
+        for i in 0..m {
+            c[(i, i)] += jitter;
+        }
+        if let Some(ch) = Cholesky::new(c) {
+            break Some(ch);
+        }
+        if jitter > 1e-2 * scale {
+            break None;
+        }
+        jitter *= 100.0;
+    };
+    let mut post_s = vec![Vec::new(); d];
+    let mut post_t = vec![Vec::new(); d];
+    if let Some(chol) = chol {
+        let l = chol.l();
+        for _ in 0..settings.posterior_samples {
+            let z = DVector::from_fn(m, |_, _| normal(&mut rng));
+            let path = &l * z;
+            let f: Vec<f64> = smean.iter().zip(path.iter()).map(|(a, b)| a + b).collect();
+            let (fa, fb, fab) = split(&f, small, d);
+            let (s, t) = estimates(&fa, &fb, &fab, &(0..small).collect::<Vec<_>>());
+            for i in 0..d {
+                post_s[i].push(s[i]);
+                post_t[i].push(t[i]);
+            }
+        }
+    }
+    let combine = |a: &[f64], b: &[f64]| (sd(a).powi(2) + sd(b).powi(2)).sqrt();
+    let first_order_sd = (0..d).map(|i| combine(&boot_s[i], &post_s[i])).collect();
+    let total_sd = (0..d).map(|i| combine(&boot_t[i], &post_t[i])).collect();
+    // Main effects over a centred Latin hypercube of the other inputs: each margin at its
+    // strata's midpoints, so every term of one other input averages out by the midpoint rule
+    // (a random subset of the base rows left 6 (x1 - 1/2) (x3 - 1/2) a slope of 0.1 in x3).
+    let me_rows = settings.main_effect_rows.max(2);
+    let mut me_base = latin_hypercube(&LhsSettings {
+        samples: me_rows,
+        dims: d,
+        criterion: LhsCriterion::Centered,
+        iterations: 0,
+        seed: settings.seed.wrapping_add(2),
+    });
+    for p in &mut me_base {
+        snap(p, &levels);
+    }
+    let main_effects = (0..d)
+        .map(|i| {
+            let grid = grid_of(levels[i], settings.grid);
+            let (mut mean, mut lo, mut hi) = (Vec::new(), Vec::new(), Vec::new());
+            for &g in &grid {
+                let points: Vec<Vec<f64>> = me_base
+                    .iter()
+                    .map(|p| {
+                        let mut q = p.clone();
+                        q[i] = g;
+                        q
+                    })
+                    .collect();
+                let avg = gp.average_over(&points);
+                mean.push(avg.mean);
+                lo.push(avg.mean - 1.96 * avg.sd);
+                hi.push(avg.mean + 1.96 * avg.sd);
+            }
+            MainEffect {
+                x: grid,
+                mean,
+                lo,
+                hi,
+            }
+        })
+        .collect();
+    Sensitivity {
+        first_order,
+        first_order_sd,
+        total,
+        total_sd,
+        variance,
+        base_rows: rows,
+        main_effects,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::core::gp::{GpSettings, ModelChoice};
+
+    fn fit(f: impl Fn(&[f64]) -> f64, n: usize, d: usize, seed: u64) -> Gp {
+        let x = latin_hypercube(&LhsSettings {
+            samples: n,
+            dims: d,
+            criterion: LhsCriterion::Maximin,
+            iterations: 20_000,
+            seed,
+        });
+        let y: Vec<f64> = x.iter().map(|p| f(p)).collect();
+        Gp::fit(
+            &x,
+            &y,
+            &GpSettings {
+                choose: ModelChoice::AUTO,
+                ..GpSettings::default()
+            },
+        )
+        .unwrap()
+    }
+
+    fn check(got: &Sensitivity, s1: &[f64], st: &[f64], tol: f64) {
+        for i in 0..s1.len() {
+            assert!(
+                (got.first_order[i] - s1[i]).abs() < tol && (got.total[i] - st[i]).abs() < tol,
+                "input {i}: S1 {} (want {}), ST {} (want {}); all {got:?}",
+                got.first_order[i],
+                s1[i],
+                got.total[i],
+                st[i]
+            );
+            assert!(got.first_order_sd[i].is_finite() && got.total_sd[i].is_finite());
+        }
+    }
+
+    #[test]
+    fn ishigami_indices_from_200_samples_are_within_003_of_the_closed_form() {
+        // Ishigami and Homma (1990), a = 7, b = 0.1, inputs uniform on [-π, π]: exact indices
+        // S1 = (0.3139, 0.4424, 0), ST = (0.5576, 0.4424, 0.2437) (Saltelli et al. 2008,
+        // "Global Sensitivity Analysis: The Primer", and SALib's documentation).
+        let pi = std::f64::consts::PI;
+        let f = |u: &[f64]| {
+            let x: Vec<f64> = u.iter().map(|v| -pi + 2.0 * pi * v).collect();
+            x[0].sin() + 7.0 * x[1].sin().powi(2) + 0.1 * x[2].powi(4) * x[0].sin()
+        };
+        let gp = fit(f, 200, 3, 3);
+        let s = sensitivity(&gp, &[], &SensitivitySettings::default());
+        eprintln!(
+            "Ishigami, 200 samples: S1 {:.4?} ± {:.4?}, ST {:.4?} ± {:.4?}",
+            s.first_order, s.first_order_sd, s.total, s.total_sd
+        );
+        check(&s, &[0.3139, 0.4424, 0.0], &[0.5576, 0.4424, 0.2437], 0.03);
+        // The main effect of x2 is 7 sin²(x2) + const: highest at x2 = ±π/2 (u = 0.25, 0.75),
+        // lowest at u = 0, 0.5, 1, with a 7-unit swing.
+        let me = &s.main_effects[1];
+        let at = |u: f64| me.mean[(u * 20.0).round() as usize];
+        assert!((at(0.25) - at(0.5) - 7.0).abs() < 0.5, "{me:?}");
+        assert!(
+            me.lo
+                .iter()
+                .zip(&me.mean)
+                .zip(&me.hi)
+                .all(|((l, m), h)| l <= m && m <= h)
+        );
+    }
+
+    #[test]
+    fn linear_function_with_one_interaction_has_its_closed_form_indices() {
+        // f = x1 + 2 x2 + 3 x4 + 6 (x1 - 1/2)(x3 - 1/2), x uniform on the unit box. Its ANOVA
+        // terms are the four summands, with variances V1 = 1/12, V2 = 4/12, V3 = 0, V4 = 9/12
+        // and V13 = 36/144 = 3/12 (Var(x - 1/2) = 1/12), V = 17/12: S1 = (1, 4, 0, 9)/17,
+        // ST = (1 + 3, 4, 3, 9)/17. The function is smooth and low-order, so the fit is close
+        // to exact and the estimates are limited by their Monte Carlo error (bootstrap sd
+        // about 0.005 at N = 8192), well inside 0.02.
+        let f = |x: &[f64]| x[0] + 2.0 * x[1] + 3.0 * x[3] + 6.0 * (x[0] - 0.5) * (x[2] - 0.5);
+        let gp = fit(f, 50, 4, 5);
+        let s = sensitivity(&gp, &[], &SensitivitySettings::default());
+        let s1: Vec<f64> = [1.0, 4.0, 0.0, 9.0].iter().map(|v| v / 17.0).collect();
+        let st: Vec<f64> = [4.0, 4.0, 3.0, 9.0].iter().map(|v| v / 17.0).collect();
+        check(&s, &s1, &st, 0.02);
+        // The main effects E[f | x_i] are straight lines of slope (1, 2, 0, 3): the
+        // interaction averages out when either of its inputs is fixed.
+        for (i, (me, slope)) in s.main_effects.iter().zip([1.0, 2.0, 0.0, 3.0]).enumerate() {
+            let got = me.mean[me.mean.len() - 1] - me.mean[0];
+            assert!(
+                (got - slope).abs() < 0.05,
+                "input {i}: slope {got}, want {slope}"
+            );
+        }
+    }
+
+    #[test]
+    fn a_discrete_input_is_averaged_over_its_levels() {
+        // f = x1 + 3 l(x2) with x2 discrete on 3 levels at unit centres 1/6, 1/2, 5/6 and
+        // l = (0, 0, 1) there (a step the surrogate can only see at the level centres):
+        // V1 = 1/12, V2 = 9 Var(Bernoulli(1/3)) = 9 * 2/9 = 2, so S = ST = (1/25, 24/25) when
+        // the index is taken over the three levels, as the data was sampled.
+        let f = |x: &[f64]| x[0] + if x[1] > 2.0 / 3.0 { 3.0 } else { 0.0 };
+        let mut x = latin_hypercube(&LhsSettings {
+            samples: 30,
+            dims: 2,
+            criterion: LhsCriterion::Maximin,
+            iterations: 5_000,
+            seed: 9,
+        });
+        for p in &mut x {
+            snap(p, &[None, Some(3)]);
+        }
+        let y: Vec<f64> = x.iter().map(|p| f(p)).collect();
+        let gp = Gp::fit(&x, &y, &GpSettings::default()).unwrap();
+        let s = sensitivity(&gp, &[None, Some(3)], &SensitivitySettings::default());
+        check(
+            &s,
+            &[1.0 / 25.0, 24.0 / 25.0],
+            &[1.0 / 25.0, 24.0 / 25.0],
+            0.02,
+        );
+        assert_eq!(s.main_effects[1].x, vec![1.0 / 6.0, 0.5, 5.0 / 6.0]);
+        assert_eq!(
+            s.main_effects[0].x.len(),
+            SensitivitySettings::default().grid
+        );
+    }
+}
