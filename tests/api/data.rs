@@ -193,6 +193,19 @@ fn surrogate_pointer(params: &[String]) -> impl Fn(&str) -> String + '_ {
             let i = params.iter().position(|q| q == p).unwrap();
             return format!("/length_scales_unit_box/{i}");
         }
+        for (prefix, key) in [
+            ("sobol_first_order_sd_", "first_order_sd"),
+            ("sobol_first_order_", "first_order"),
+            ("sobol_total_sd_", "total_sd"),
+            ("sobol_total_", "total"),
+        ] {
+            let found = name
+                .strip_prefix(prefix)
+                .and_then(|p| params.iter().position(|q| q == p));
+            if let Some(i) = found {
+                return format!("/sensitivity/{key}/{i}");
+            }
+        }
         match name {
             "loo_q2"
             | "loo_rmse"
