@@ -84,6 +84,8 @@ fn alive(pid: u32) -> bool {
 
 struct Nats {
     bin: PathBuf,
+    /// The address it listens on (loopback, or a bridge's address for the namespaced workers).
+    host: String,
     port: u16,
     store: PathBuf,
     proc: Option<Proc>,
@@ -91,8 +93,13 @@ struct Nats {
 
 impl Nats {
     fn start(bin: PathBuf, dir: &Path) -> Self {
+        Self::start_on(bin, dir, "127.0.0.1")
+    }
+
+    fn start_on(bin: PathBuf, dir: &Path, host: &str) -> Self {
         let mut n = Nats {
             bin,
+            host: host.into(),
             port: free_port(),
             store: dir.join("jetstream"),
             proc: None,
@@ -102,21 +109,21 @@ impl Nats {
     }
 
     fn url(&self) -> String {
-        format!("nats://127.0.0.1:{}", self.port)
+        format!("nats://{}:{}", self.host, self.port)
     }
 
     fn spawn(&mut self) {
         let child = Command::new(&self.bin)
             .args(["-js", "-sd"])
             .arg(&self.store)
-            .args(["-p", &self.port.to_string(), "-a", "127.0.0.1"])
+            .args(["-p", &self.port.to_string(), "-a", &self.host])
             .stdout(Stdio::null())
             .stderr(Stdio::null())
             .process_group(0)
             .spawn()
             .expect("start nats-server");
         let t = Instant::now();
-        while std::net::TcpStream::connect(("127.0.0.1", self.port)).is_err() {
+        while std::net::TcpStream::connect((self.host.as_str(), self.port)).is_err() {
             assert!(
                 t.elapsed() < Duration::from_secs(10),
                 "nats-server did not start"
@@ -258,9 +265,18 @@ async fn start_server(db: &Path, nats: &str, config: &Path) -> Server {
 }
 
 fn start_worker(nats: &str, config: &Path, name: &str) -> Proc {
+    start_worker_with(
+        Command::new(env!("CARGO_BIN_EXE_sprung")),
+        nats,
+        config,
+        name,
+    )
+}
+
+/// `sprung worker` run by `cmd` (the binary itself, or a wrapper that execs it).
+fn start_worker_with(mut cmd: Command, nats: &str, config: &Path, name: &str) -> Proc {
     Proc(
-        Command::new(env!("CARGO_BIN_EXE_sprung"))
-            .args(["worker", "--nats", nats, "--name", name, "--config"])
+        cmd.args(["worker", "--nats", nats, "--name", name, "--config"])
             .arg(config)
             .env("RUST_LOG", "warn")
             .stdout(Stdio::null())
@@ -719,4 +735,221 @@ async fn assert_stops_on_sigterm(w: &mut Proc, when: &str) {
         );
         tokio::time::sleep(Duration::from_millis(50)).await;
     }
+}
+
+/// Separate hosts on one machine: each worker in its own network namespace (and host name, a
+/// UTS namespace), joined by a veth pair to a bridge in the test's namespace, where nats-server
+/// listens on the bridge's address. A worker reaches NATS only through its veth, so setting
+/// that link down partitions it from the rest while its process goes on. Needs root and
+/// iproute2's `ip` (as on the CI machine); `None`, with the reason, otherwise.
+struct Hosts {
+    /// Subnet number: 10.213.<k>.0/24, the bridge is .1, host i is .(10 + i).
+    k: u32,
+    n: usize,
+}
+
+impl Hosts {
+    fn create(n: usize) -> Option<Self> {
+        let k = 20 + std::process::id() % 200;
+        let h = Hosts { k, n };
+        let mut steps: Vec<Vec<String>> = vec![
+            h.ip(&format!("link add {} type bridge", h.bridge())),
+            h.ip(&format!("addr add 10.213.{k}.1/24 dev {}", h.bridge())),
+            h.ip(&format!("link set {} up", h.bridge())),
+        ];
+        for i in 0..n {
+            let (ns, outer, inner) = (h.ns(i), h.outer(i), format!("spw{k}x{i}"));
+            steps.push(h.ip(&format!("netns add {ns}")));
+            steps.push(h.ip(&format!("link add {outer} type veth peer name {inner}")));
+            steps.push(h.ip(&format!("link set {inner} netns {ns}")));
+            steps.push(h.ip(&format!("link set {outer} master {}", h.bridge())));
+            steps.push(h.ip(&format!("link set {outer} up")));
+            for cmd in [
+                format!("addr add 10.213.{k}.{}/24 dev {inner}", 10 + i),
+                format!("link set {inner} up"),
+                "link set lo up".to_string(),
+            ] {
+                let mut v = h.ip(&format!("netns exec {ns} ip"));
+                v.extend(cmd.split(' ').map(String::from));
+                steps.push(v);
+            }
+        }
+        for step in steps {
+            let out = Command::new(&step[0]).args(&step[1..]).output();
+            match out {
+                Ok(o) if o.status.success() => {}
+                Ok(o) => {
+                    eprintln!(
+                        "skipping: cannot set up network namespaces ({}: {})",
+                        step.join(" "),
+                        String::from_utf8_lossy(&o.stderr).trim()
+                    );
+                    return None; // `h` is dropped: whatever was created is removed
+                }
+                Err(e) => {
+                    eprintln!("skipping: cannot run `ip` ({e})");
+                    return None;
+                }
+            }
+        }
+        Some(h)
+    }
+
+    fn ip(&self, args: &str) -> Vec<String> {
+        std::iter::once("ip".to_string())
+            .chain(args.split(' ').map(String::from))
+            .collect()
+    }
+
+    fn bridge(&self) -> String {
+        format!("spb{}", self.k)
+    }
+
+    fn ns(&self, i: usize) -> String {
+        format!("sprung-{}-{i}", self.k)
+    }
+
+    /// The host side of host i's veth pair.
+    fn outer(&self, i: usize) -> String {
+        format!("sph{}x{i}", self.k)
+    }
+
+    fn nats_host(&self) -> String {
+        format!("10.213.{}.1", self.k)
+    }
+
+    /// A command running the sprung binary on host i, named `host-i`.
+    fn sprung_on(&self, i: usize) -> Command {
+        let mut c = Command::new("ip");
+        c.args(["netns", "exec", &self.ns(i), "unshare", "--uts", "sh", "-c"])
+            .arg(format!(
+                "echo host-{i} > /proc/sys/kernel/hostname && exec \"$0\" \"$@\""
+            ))
+            .arg(env!("CARGO_BIN_EXE_sprung"));
+        c
+    }
+
+    /// Cuts host i off the network (or joins it again).
+    fn link(&self, i: usize, up: bool) {
+        let st = Command::new("ip")
+            .args([
+                "link",
+                "set",
+                &self.outer(i),
+                if up { "up" } else { "down" },
+            ])
+            .status()
+            .unwrap();
+        assert!(st.success());
+    }
+}
+
+impl Drop for Hosts {
+    fn drop(&mut self) {
+        // Deleting a namespace deletes its end of the veth pair, and with it the other end.
+        for i in 0..self.n {
+            let _ = Command::new("ip")
+                .args(["netns", "del", &self.ns(i)])
+                .stderr(Stdio::null())
+                .status();
+        }
+        let _ = Command::new("ip")
+            .args(["link", "del", &self.bridge()])
+            .stderr(Stdio::null())
+            .status();
+    }
+}
+
+/// Three workers as three hosts (own network namespace and host name, NATS reached over veth).
+/// One is cut off the network mid-sample: its in-progress acknowledgements stop reaching NATS, so
+/// after the ack wait its task goes to another host; every sample is stored exactly once, and
+/// when the link comes back the cut-off worker reports its late result, which changes nothing
+/// (JetStream drops it by its message id, the result of that sample being in the stream
+/// already, or the server drops it as a duplicate).
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn workers_on_separate_hosts_survive_a_network_partition_of_one() {
+    let Some(bin) = nats_server_bin() else { return };
+    let Some(hosts) = Hosts::create(3) else {
+        return;
+    };
+    let s = Setup::new();
+    let nats = Nats::start_on(bin, s.dir.path(), &hosts.nats_host());
+    let cfg = s.config("slow", ", SLEEP_S = \"0.6\"", true);
+    let server = start_server(&s.dir.path().join("db.sqlite"), &nats.url(), &cfg).await;
+    let names = ["h0", "h1", "h2"];
+    let _workers: Vec<Proc> = (0..3)
+        .map(|i| start_worker_with(hosts.sprung_on(i), &nats.url(), &cfg, names[i]))
+        .collect();
+    wait_workers(&server.base, &names).await;
+    let client = reqwest::Client::new();
+    let w = get_json(&client, &server.base, "/v1/workers").await;
+    let mut seen_hosts: Vec<&str> = w["workers"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|x| x["host"].as_str().unwrap())
+        .collect();
+    seen_hosts.sort();
+    assert_eq!(seen_hosts, ["host-0", "host-1", "host-2"], "{w}");
+
+    let id = submit_job(&client, &server.base, &sim_job(12)).await;
+    // Cut off the first worker seen running a task.
+    let t = Instant::now();
+    let (victim, sample, done_before) = loop {
+        let w = get_json(&client, &server.base, "/v1/workers").await;
+        let busy = w["workers"].as_array().unwrap().iter().find_map(|x| {
+            let r = x["running"].as_array()?.first()?;
+            Some((
+                x["id"].as_str()?.to_string(),
+                r["sample"].as_i64()?,
+                x["tasks_done"].as_u64()?,
+            ))
+        });
+        if let Some(b) = busy {
+            break b;
+        }
+        assert!(t.elapsed() < Duration::from_secs(20), "no task started");
+        tokio::time::sleep(Duration::from_millis(20)).await;
+    };
+    let k: usize = victim[1..].parse().unwrap();
+    hosts.link(k, false);
+    let j = poll_job(&client, &server.base, id, Duration::from_secs(60), |j| {
+        j["status"] != "running" && j["status"] != "queued" && j["status"] != "fitting"
+    })
+    .await;
+    assert_eq!(j["status"], "done", "{j}");
+    let got = results(&client, &server.base, id).await;
+    assert_stored_once(&got["samples"], 12);
+    let runs_of_victim = s.runs().iter().filter(|r| r.1 == sample).count();
+    assert!(
+        runs_of_victim >= 2,
+        "sample {sample} ran {runs_of_victim} times"
+    );
+
+    // Joined again: the worker comes back and reports the task it was cut off with; nothing
+    // is stored twice.
+    hosts.link(k, true);
+    let t = Instant::now();
+    loop {
+        let w = get_json(&client, &server.base, "/v1/workers").await;
+        let reported = w["workers"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|x| x["id"] == victim.as_str())
+            .is_some_and(|x| x["tasks_done"].as_u64().unwrap() > done_before);
+        if reported {
+            tokio::time::sleep(Duration::from_millis(500)).await;
+            let w = get_json(&client, &server.base, "/v1/workers").await;
+            assert_eq!(w["results_stored"], 12, "{w}");
+            break;
+        }
+        assert!(
+            t.elapsed() < Duration::from_secs(30),
+            "{victim} not back, or its late result not reported: {w}"
+        );
+        tokio::time::sleep(Duration::from_millis(200)).await;
+    }
+    let again = results(&client, &server.base, id).await;
+    assert_eq!(again["samples"], got["samples"]);
 }
