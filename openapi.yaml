@@ -2676,6 +2676,22 @@ components:
         feasible:
           type: [boolean, "null"]
           description: Whether a done sample's responses meet every constraint of the job (true when it has none); null when `scores` is.
+        warnings:
+          type: array
+          description: |
+            States of a done sample's run outside the range where the built-in model's physics
+            hold, read from its responses (so samples stored before this field get them too):
+            `cavitation` when his-full-car's lowest line pressure is below the 1 kPa at which oil
+            cavitates. Empty for most samples, and for simulator-command and external jobs. The
+            samples CSV lists their names in its `warnings` column, `;` between them.
+          items:
+            type: object
+            required: [name, message]
+            properties:
+              name:
+                type: string
+              message:
+                type: string
 
     SampleList:
       type: object

@@ -33,10 +33,10 @@ fn step(design: Design, configuration: Configuration) -> Vec<f64> {
 
 fn open_valves(cyl: f64, acc: f64, precharge_pa: f64) -> Design {
     Design {
-        front_cylinder_valve_opening: cyl,
-        rear_cylinder_valve_opening: cyl,
-        accumulator_a_valve_opening: acc,
-        accumulator_b_valve_opening: acc,
+        front_cylinder_valve_opening_fraction: cyl,
+        rear_cylinder_valve_opening_fraction: cyl,
+        accumulator_a_valve_opening_fraction: acc,
+        accumulator_b_valve_opening_fraction: acc,
         accumulator_precharge_pa: precharge_pa,
         ..NOMINAL_DESIGN
     }

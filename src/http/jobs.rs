@@ -353,7 +353,8 @@ pub async fn samples(
         let responses = crate::runner::job_spec(&job.request)
             .map(|s| s.responses())
             .unwrap_or_default();
-        let body = samples_csv(&job.request, &responses, &rows);
+        let warnings = crate::runner::sample_scores::sample_warnings(&job.request, &rows);
+        let body = samples_csv(&job.request, &responses, &rows, &warnings);
         return Ok(csv_response(&headers, job.id, "samples", body));
     }
     // Each done sample's scores under the job's objectives (an addition: the browser's front
@@ -364,6 +365,8 @@ pub async fn samples(
         _ => None,
     };
     let declared = request_params(&job.request);
+    // States outside the model's valid range (an addition: `[]` for most samples).
+    let warnings = crate::runner::sample_scores::sample_warnings(&job.request, &rows);
     let samples: Vec<Value> = rows
         .iter()
         .enumerate()
@@ -376,6 +379,7 @@ pub async fn samples(
                 |s| json!({"handling": s.handling, "comfort": s.comfort}),
             );
             v["feasible"] = s.map_or(Value::Null, |s| json!(s.feasible));
+            v["warnings"] = json!(warnings[i]);
             v
         })
         .collect();
@@ -633,11 +637,13 @@ pub fn surrogate_columns(request: &Value) -> Vec<CsvColumn> {
 }
 
 /// The samples as CSV: `sample_index,status`, each varied parameter and each response as
-/// `name [unit]`, then `repeats` and `error`; empty cells where a value does not exist yet.
+/// `name [unit]`, then `repeats`, `error` and `warnings` (the state warnings' names, `;`
+/// between them); empty cells where a value does not exist yet.
 fn samples_csv(
     request: &Value,
     responses: &[crate::runner::spec::ResponseSpec],
     rows: &[crate::store::SampleRow],
+    warnings: &[Vec<crate::runner::sample_scores::SampleWarning>],
 ) -> String {
     let params: Vec<(String, String)> = request["parameters"]
         .as_array()
@@ -653,14 +659,18 @@ fn samples_csv(
     let mut header = vec!["sample_index".to_string(), "status".to_string()];
     header.extend(params.iter().map(|(n, u)| format!("{n} [{u}]")));
     header.extend(responses.iter().map(|r| format!("{} [{}]", r.name, r.unit)));
-    header.extend(["repeats".to_string(), "error".to_string()]);
+    header.extend([
+        "repeats".to_string(),
+        "error".to_string(),
+        "warnings".to_string(),
+    ]);
     let mut out = header
         .iter()
         .map(|h| csv_cell(h))
         .collect::<Vec<_>>()
         .join(",");
     out.push('\n');
-    for s in rows {
+    for (s, w) in rows.iter().zip(warnings) {
         let mut cells = vec![s.index.to_string(), s.status.clone()];
         cells.extend(params.iter().map(|(n, _)| {
             s.params[n.as_str()]
@@ -675,6 +685,8 @@ fn samples_csv(
         }));
         cells.push(s.repeats.map_or(String::new(), |r| r.to_string()));
         cells.push(s.error.as_deref().map_or(String::new(), csv_cell));
+        let names: Vec<&str> = w.iter().map(|w| w.name.as_str()).collect();
+        cells.push(csv_cell(&names.join(";")));
         out.push_str(&cells.join(","));
         out.push('\n');
     }

@@ -790,3 +790,79 @@ async fn a_road_profile_of_the_users_own_runs_through_http_and_a_bad_point_is_na
     );
     app.stop().await;
 }
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn samples_whose_his_line_pressure_falls_below_the_cavitation_pressure_carry_a_warning() {
+    // Issue 15: with all four HIS valves at 60 % (paper 001's closed end) a 10 cm left-front
+    // step draws the lines far below zero absolute (docs/models/his-full-car.md: -2.26 MPa).
+    // Each done sample carries `cavitation` exactly when its min_circuit_pressure_pa is below
+    // the 1 kPa floor, in the JSON and in the CSV's warnings column; an ev-cornering sample
+    // carries none.
+    let (app, _dir) = spawn_app().await;
+    let valve = |name: &str| serde_json::json!({"name": name, "low": 0.6, "high": 0.62});
+    let job = serde_json::json!({
+        "model": "his-full-car",
+        "scenario": "left-front-step",
+        "scenario_settings": {"configuration": "his", "step_height_m": 0.1, "static_circuit_pressure_pa": 1000000},
+        "parameters": [
+            valve("front_cylinder_valve_opening_fraction"),
+            valve("rear_cylinder_valve_opening_fraction"),
+            valve("accumulator_a_valve_opening_fraction"),
+            valve("accumulator_b_valve_opening_fraction"),
+            {"name": "accumulator_precharge_pa", "low": 50000, "high": 500000}
+        ],
+        "plan": {"samples": 6, "seed": 7, "iterations": 100}
+    });
+    let (s, created) = app.post_json("/v1/jobs", &job).await;
+    assert_eq!(s, 202, "{created}");
+    let id = created["id"].as_i64().unwrap();
+    let done = app.wait_done(id, Duration::from_secs(120)).await;
+    assert_eq!(done["status"], "done", "{done}");
+    let (_, list) = app.get(&format!("/v1/jobs/{id}/samples")).await;
+    let samples = list["samples"].as_array().unwrap();
+    let mut warned = 0;
+    for smp in samples {
+        let p = smp["responses"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|r| r["name"] == "min_circuit_pressure_pa")
+            .unwrap()["value"]
+            .as_f64()
+            .unwrap();
+        let w = smp["warnings"].as_array().unwrap();
+        if p < 1_000.0 {
+            warned += 1;
+            assert_eq!(w.len(), 1, "{smp}");
+            assert_eq!(w[0]["name"], "cavitation");
+            assert!(w[0]["message"].as_str().unwrap().contains("kPa"), "{smp}");
+        } else {
+            assert!(w.is_empty(), "{smp}");
+        }
+    }
+    assert!(
+        warned > 0,
+        "no sample below the cavitation pressure: {list}"
+    );
+    let r = reqwest::get(app.url(&format!("/v1/jobs/{id}/samples?format=csv")))
+        .await
+        .unwrap();
+    let csv = r.text().await.unwrap();
+    let header: Vec<&str> = csv.lines().next().unwrap().split(',').collect();
+    let col = header.iter().position(|h| *h == "warnings").unwrap();
+    let flagged = csv
+        .lines()
+        .skip(1)
+        .filter(|l| l.split(',').nth(col) == Some("cavitation"))
+        .count();
+    assert_eq!(flagged, warned, "{csv}");
+
+    let small = serde_json::json!({"model": "ev-cornering", "plan": {"samples": 3, "seed": 1, "iterations": 10}});
+    let (_, created) = app.post_json("/v1/jobs", &small).await;
+    let id = created["id"].as_i64().unwrap();
+    app.wait_done(id, Duration::from_secs(60)).await;
+    let (_, list) = app.get(&format!("/v1/jobs/{id}/samples")).await;
+    for smp in list["samples"].as_array().unwrap() {
+        assert_eq!(smp["warnings"], serde_json::json!([]), "{smp}");
+    }
+}

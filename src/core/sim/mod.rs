@@ -22,5 +22,5 @@ pub use error::SimError;
 pub use models::{all as models, find as find_model};
 pub use registry::{
     Model, ModelInfo, ParamInfo, ResponseInfo, ScenarioInfo, ScenarioRun, Series, SettingInfo,
-    SettingKind, SettingValue, Trace, VehicleDatum,
+    SettingKind, SettingValue, StateWarning, Trace, VehicleDatum,
 };

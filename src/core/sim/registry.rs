@@ -300,6 +300,17 @@ impl ModelInfo {
     }
 }
 
+/// A sample whose run left the range where the model's physics hold (the oil cavitating, a
+/// tyre off the ground, a strut at its stop): its responses exist but stand on a state that
+/// cannot. Derived from the responses, so stored samples carry it too.
+#[derive(Debug, Clone, PartialEq)]
+pub struct StateWarning {
+    /// What left its range, e.g. `cavitation`.
+    pub name: &'static str,
+    /// What happened, with the value, its unit and the limit.
+    pub message: String,
+}
+
 /// A simulation model.
 pub trait Model: Send + Sync {
     /// The catalogue entry.
@@ -317,6 +328,12 @@ pub trait Model: Send + Sync {
     /// Runs the default scenario with default settings.
     fn evaluate(&self, params: &[f64], vehicle: &[f64]) -> Result<Vec<f64>, SimError> {
         self.simulate(&self.info().default_run(0), params, vehicle)
+    }
+
+    /// The states of a run outside their valid range, read from its responses (in the order of
+    /// the scenario's `responses`). None unless the model declares such ranges.
+    fn state_warnings(&self, _run: &ScenarioRun, _responses: &[f64]) -> Vec<StateWarning> {
+        Vec::new()
     }
 
     /// Time series or curves of one run for plots (none unless the model provides them).

@@ -49,9 +49,10 @@ use crate::core::sim::analysis::{
 use crate::core::sim::error::SimError;
 use crate::core::sim::integrate::{Method, SolverStats, integrate};
 use crate::core::sim::manoeuvre::Steering;
+use crate::core::sim::inputs::{parameters, vehicle_data};
 use crate::core::sim::registry::{
-    Model, ModelInfo, ParamInfo, ResponseInfo, ScenarioInfo, ScenarioRun, SettingInfo, SettingKind,
-    Trace, VehicleDatum, check_inputs, check_run,
+    Model, ModelInfo, ResponseInfo, ScenarioInfo, ScenarioRun, SettingInfo, SettingKind,
+    StateWarning, Trace, check_inputs, check_run,
 };
 
 const G_M_PER_S2: f64 = 9.81;
@@ -80,126 +81,100 @@ impl Configuration {
     }
 }
 
-/// Design parameters.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Design {
-    /// Opening of the four front cylinders' valves (1 = fully open).
-    pub front_cylinder_valve_opening: f64,
-    /// Opening of the four rear cylinders' valves.
-    pub rear_cylinder_valve_opening: f64,
-    /// Opening of circuit a's accumulator valve.
-    pub accumulator_a_valve_opening: f64,
-    /// Opening of circuit b's accumulator valve.
-    pub accumulator_b_valve_opening: f64,
-    /// Gas precharge pressure of both accumulators (absolute).
-    pub accumulator_precharge_pa: f64,
-    /// Front spring wheel rate.
-    pub front_spring_stiffness_n_per_m: f64,
-    /// Rear spring wheel rate.
-    pub rear_spring_stiffness_n_per_m: f64,
-    /// Front damper coefficient.
-    pub front_damping_n_s_per_m: f64,
-    /// Rear damper coefficient.
-    pub rear_damping_n_s_per_m: f64,
+parameters! {
+    /// Design parameters.
+    pub struct Design {
+        /// valve opening as a fraction of fully open (paper 001: 60-100 %); coefficient R = R_100/opening²
+        front_cylinder_valve_opening_fraction: "1",
+            bounds [0.6, 1.0], nominal 1.0, allowed [0.05, 1.0];
+        /// valve opening as a fraction of fully open (paper 001: 60-100 %); coefficient R = R_100/opening²
+        rear_cylinder_valve_opening_fraction: "1",
+            bounds [0.6, 1.0], nominal 1.0, allowed [0.05, 1.0];
+        /// valve opening as a fraction of fully open (paper 001: 60-100 %); coefficient R = R_100/opening²
+        accumulator_a_valve_opening_fraction: "1",
+            bounds [0.6, 1.0], nominal 1.0, allowed [0.05, 1.0];
+        /// valve opening as a fraction of fully open (paper 001: 60-100 %); coefficient R = R_100/opening²
+        accumulator_b_valve_opening_fraction: "1",
+            bounds [0.6, 1.0], nominal 1.0, allowed [0.05, 1.0];
+        /// gas precharge of both accumulators, absolute (paper 001: 50-500 kPa; paper 002: 40 bar); at most the scenario's static circuit pressure
+        accumulator_precharge_pa: "Pa",
+            bounds [50_000.0, 500_000.0], nominal 500_000.0, allowed [10_000.0, 2.0e7];
+        /// front spring wheel rate (estimate: 1.1-1.2 Hz bounce for the SUV)
+        front_spring_stiffness_n_per_m: "N/m",
+            bounds [20_000.0, 40_000.0], nominal 28_000.0, allowed [1_000.0, 500_000.0];
+        /// rear spring wheel rate (estimate)
+        rear_spring_stiffness_n_per_m: "N/m",
+            bounds [20_000.0, 40_000.0], nominal 30_000.0, allowed [1_000.0, 500_000.0];
+        /// front damper coefficient (estimate: bounce ζ ≈ 0.17, paper 001 Table 1 conventional)
+        front_damping_n_s_per_m: "N s/m",
+            bounds [1_000.0, 3_000.0], nominal 1_500.0, allowed [10.0, 50_000.0];
+        /// rear damper coefficient (estimate)
+        rear_damping_n_s_per_m: "N s/m",
+            bounds [1_000.0, 3_000.0], nominal 1_500.0, allowed [10.0, 50_000.0];
+    }
 }
 
-/// Vehicle data (estimates for a Ford Territory-class SUV; sources in the doc).
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Vehicle {
-    /// Sprung mass.
-    pub sprung_mass_kg: f64,
-    /// Roll inertia of the sprung mass about the roll axis.
-    pub roll_inertia_kg_m2: f64,
-    /// Pitch inertia of the sprung mass.
-    pub pitch_inertia_kg_m2: f64,
-    /// Yaw inertia of the whole car.
-    pub yaw_inertia_kg_m2: f64,
-    /// CG to front axle.
-    pub cg_to_front_axle_m: f64,
-    /// CG to rear axle.
-    pub cg_to_rear_axle_m: f64,
-    /// Track width (front = rear).
-    pub track_m: f64,
-    /// Height of the sprung CG above the roll axis, Δh.
-    pub cg_above_roll_axis_m: f64,
-    /// Unsprung mass per front wheel.
-    pub front_unsprung_mass_kg: f64,
-    /// Unsprung mass per rear wheel.
-    pub rear_unsprung_mass_kg: f64,
-    /// Tyre vertical stiffness.
-    pub tyre_stiffness_n_per_m: f64,
-    /// Tyre vertical damping.
-    pub tyre_damping_n_s_per_m: f64,
-    /// Cornering stiffness per front tyre.
-    pub front_cornering_stiffness_n_per_rad: f64,
-    /// Cornering stiffness per rear tyre.
-    pub rear_cornering_stiffness_n_per_rad: f64,
-    /// Front anti-roll bar, as a wheel rate on the left-right compression difference.
-    pub front_anti_roll_bar_n_per_m: f64,
-    /// Rear anti-roll bar.
-    pub rear_anti_roll_bar_n_per_m: f64,
-    /// Cylinder full-bore (top chamber) area A_T.
-    pub cylinder_bore_area_m2: f64,
-    /// Cylinder annulus (bottom chamber) area A_B.
-    pub cylinder_annulus_area_m2: f64,
-    /// Linear coefficient of a fully open cylinder valve.
-    pub cylinder_valve_coefficient_pa_s_per_m3: f64,
-    /// Linear coefficient of a fully open accumulator valve.
-    pub accumulator_valve_coefficient_pa_s_per_m3: f64,
-    /// Accumulator total gas volume at precharge, V_0.
-    pub accumulator_volume_m3: f64,
-    /// Polytropic index of the gas.
-    pub polytropic_index: f64,
-    /// Output (sample) step, also the integrator's largest step.
-    pub time_step_s: f64,
-    /// Oil volume of each circuit between its cylinder valves and its accumulator valve (lines,
-    /// hoses, manifold; the cylinder chambers' own oil is lumped here). 0: incompressible.
-    pub line_volume_m3: f64,
-    /// Effective bulk modulus of that volume (oil with entrained air and hose expansion).
-    pub oil_bulk_modulus_pa: f64,
+vehicle_data! {
+    /// Vehicle data (estimates for a Ford Territory-class SUV; sources in the doc).
+    pub struct Vehicle {
+        /// sprung mass (estimate: 2004 Ford Territory, paper 002's car, ~1980 kg kerb)
+        sprung_mass_kg: "kg", default 1800.0, allowed [50.0, 50_000.0];
+        /// sprung roll inertia about the roll axis (estimate: 1.4 Hz conventional roll, paper 001 Table 1)
+        roll_inertia_kg_m2: "kg m^2", default 750.0, allowed [1.0, 1e6];
+        /// sprung pitch inertia (estimate: radius of gyration 1.25 m)
+        pitch_inertia_kg_m2: "kg m^2", default 2800.0, allowed [1.0, 1e6];
+        /// yaw inertia (estimate: radius of gyration 1.29 m)
+        yaw_inertia_kg_m2: "kg m^2", default 3300.0, allowed [1.0, 1e6];
+        /// CG to front axle (estimate; wheelbase 2.857 m as physics.md 3.3 for the Territory)
+        cg_to_front_axle_m: "m", default 1.30, allowed [0.1, 10.0];
+        /// CG to rear axle (estimate)
+        cg_to_rear_axle_m: "m", default 1.557, allowed [0.1, 10.0];
+        /// track width, front = rear (estimate)
+        track_m: "m", default 1.56, allowed [0.3, 5.0];
+        /// sprung CG height above the roll axis Δh (estimate: SUV CG 0.70 m, roll centres ~0.15 m)
+        cg_above_roll_axis_m: "m", default 0.55, allowed [0.0, 3.0];
+        /// unsprung mass per front wheel (estimate)
+        front_unsprung_mass_kg: "kg", default 45.0, allowed [1.0, 2_000.0];
+        /// unsprung mass per rear wheel (estimate)
+        rear_unsprung_mass_kg: "kg", default 45.0, allowed [1.0, 2_000.0];
+        /// tyre vertical stiffness (physics.md 4.1: Chrono sedan PAC2002 Cz)
+        tyre_stiffness_n_per_m: "N/m", default 281_000.0, allowed [1e4, 1e7];
+        /// tyre vertical damping (estimate, small)
+        tyre_damping_n_s_per_m: "N s/m", default 200.0, allowed [0.0, 1e5];
+        /// cornering stiffness per front tyre (physics.md 4.1/4.3: 15-18 Fz; lowered front for understeer)
+        front_cornering_stiffness_n_per_rad: "N/rad", default 80_000.0, allowed [1e3, 1e6];
+        /// cornering stiffness per rear tyre (estimate, as the front)
+        rear_cornering_stiffness_n_per_rad: "N/rad", default 95_000.0, allowed [1e3, 1e6];
+        /// front anti-roll bar rate on the left-right compression difference (estimate: bars double the roll stiffness)
+        front_anti_roll_bar_n_per_m: "N/m", default 20_000.0, allowed [0.0, 1e6];
+        /// rear anti-roll bar rate (estimate)
+        rear_anti_roll_bar_n_per_m: "N/m", default 10_000.0, allowed [0.0, 1e6];
+        /// HIS cylinder full-bore area A_T (estimate: 30 mm bore)
+        cylinder_bore_area_m2: "m^2", default 7.07e-4, allowed [1e-6, 0.1];
+        /// HIS cylinder annulus area A_B (estimate: 16 mm rod)
+        cylinder_annulus_area_m2: "m^2", default 5.06e-4, allowed [1e-6, 0.1];
+        /// linear coefficient R_100 of a fully open cylinder valve (estimate: ~300 N s/m per strut)
+        cylinder_valve_coefficient_pa_s_per_m3: "Pa s/m^3", default 4.0e8, allowed [0.0, 1e12];
+        /// linear coefficient R_100 of a fully open accumulator valve (estimate)
+        accumulator_valve_coefficient_pa_s_per_m3: "Pa s/m^3", default 2.0e9, allowed [0.0, 1e12];
+        /// accumulator gas volume at precharge V_0 (estimate: 0.5 L)
+        accumulator_volume_m3: "m^3", default 5.0e-4, allowed [1e-6, 0.1];
+        /// gas polytropic index n (physics.md 5.4: 1.4 adiabatic nitrogen)
+        polytropic_index: "1", default 1.4, allowed [1.0, 1.7];
+        /// output (sample) step and the integrator's largest step
+        time_step_s: "s", default 1.0e-3, allowed [1e-5, 2e-3];
+        /// oil volume per circuit between the cylinder valves and the accumulator valve (estimate: hoses and manifold, 1 L); 0 makes the fluid incompressible
+        line_volume_m3: "m^3", default 1.0e-3, allowed [0.0, 0.1];
+        /// effective bulk modulus of the line volume (physics.md 5.4: 1.4-1.8 GPa pure oil, 0.7-1.2 GPa with air; hoses lower it, estimate 0.5 GPa)
+        oil_bulk_modulus_pa: "Pa", default 5.0e8, allowed [1e7, 1e12];
+    }
 }
 
 /// The default vehicle (see the doc's data table).
-pub const DEFAULT_VEHICLE: Vehicle = Vehicle {
-    sprung_mass_kg: 1800.0,
-    roll_inertia_kg_m2: 750.0,
-    pitch_inertia_kg_m2: 2800.0,
-    yaw_inertia_kg_m2: 3300.0,
-    cg_to_front_axle_m: 1.30,
-    cg_to_rear_axle_m: 1.557,
-    track_m: 1.56,
-    cg_above_roll_axis_m: 0.55,
-    front_unsprung_mass_kg: 45.0,
-    rear_unsprung_mass_kg: 45.0,
-    tyre_stiffness_n_per_m: 281_000.0,
-    tyre_damping_n_s_per_m: 200.0,
-    front_cornering_stiffness_n_per_rad: 80_000.0,
-    rear_cornering_stiffness_n_per_rad: 95_000.0,
-    front_anti_roll_bar_n_per_m: 20_000.0,
-    rear_anti_roll_bar_n_per_m: 10_000.0,
-    cylinder_bore_area_m2: 7.07e-4,
-    cylinder_annulus_area_m2: 5.06e-4,
-    cylinder_valve_coefficient_pa_s_per_m3: 4.0e8,
-    accumulator_valve_coefficient_pa_s_per_m3: 2.0e9,
-    accumulator_volume_m3: 5.0e-4,
-    polytropic_index: 1.4,
-    time_step_s: 1.0e-3,
-    line_volume_m3: 1.0e-3,
-    oil_bulk_modulus_pa: 5.0e8,
-};
+pub const DEFAULT_VEHICLE: Vehicle = Vehicle::DEFAULT;
 
 /// The paper-001 nominal design: all valves open, 500 kPa precharge.
-pub const NOMINAL_DESIGN: Design = Design {
-    front_cylinder_valve_opening: 1.0,
-    rear_cylinder_valve_opening: 1.0,
-    accumulator_a_valve_opening: 1.0,
-    accumulator_b_valve_opening: 1.0,
-    accumulator_precharge_pa: 500_000.0,
-    front_spring_stiffness_n_per_m: 28_000.0,
-    rear_spring_stiffness_n_per_m: 30_000.0,
-    front_damping_n_s_per_m: 1_500.0,
-    rear_damping_n_s_per_m: 1_500.0,
-};
+pub const NOMINAL_DESIGN: Design = Design::NOMINAL;
 
 /// Position (0..7) and velocity (7..14) of bounce, roll, pitch, four wheels; then v_y, r.
 const Z: usize = 0;
@@ -224,6 +199,14 @@ const VOLUME_UNIT_M3: f64 = 1.0e-3;
 /// line and the gas into one node, which the separate states cannot represent; 1e5 Pa s/m³
 /// drops 0.1 kPa at 1 L/s, nothing next to the cylinder valves' 4e8.
 const MIN_ACCUMULATOR_VALVE_PA_S_PER_M3: f64 = 1.0e5;
+
+/// The lowest absolute pressure oil holds: below it the oil cavitates (dissolved air and
+/// vapour come out) instead of going into tension. Mineral oil's vapour pressure is of order
+/// 10 Pa, and dissolved air comes out one to two orders of magnitude above it (Totten, Sun and
+/// Bishop, ASME IMECE2000); 1 kPa sits in that span. The model does not floor its pressures at
+/// it (with all valves at 60 % the lowest line pressure reaches -2.26 MPa); samples that go below
+/// carry a `cavitation` warning ([`Model::state_warnings`]).
+pub const CAVITATION_PRESSURE_PA: f64 = 1.0e3;
 
 /// Chambers of each circuit: `(wheel, top?)`.
 const CIRCUIT_A: [(usize, bool); 4] = [(0, true), (1, false), (2, true), (3, false)];
@@ -311,8 +294,8 @@ impl Car {
         ];
         let d = design;
         let rc = |o: f64| v.cylinder_valve_coefficient_pa_s_per_m3 / (o * o);
-        let r_front = rc(d.front_cylinder_valve_opening);
-        let r_rear = rc(d.rear_cylinder_valve_opening);
+        let r_front = rc(d.front_cylinder_valve_opening_fraction);
+        let r_rear = rc(d.rear_cylinder_valve_opening_fraction);
         let ra = |o: f64| v.accumulator_valve_coefficient_pa_s_per_m3 / (o * o);
         let n = v.polytropic_index;
         Self {
@@ -340,8 +323,8 @@ impl Car {
             r_top: [r_front, r_front, r_rear, r_rear],
             r_bottom: [r_front, r_front, r_rear, r_rear],
             r_acc: [
-                ra(d.accumulator_a_valve_opening),
-                ra(d.accumulator_b_valve_opening),
+                ra(d.accumulator_a_valve_opening_fraction),
+                ra(d.accumulator_b_valve_opening_fraction),
             ],
             gas_volume_static_m3: v.accumulator_volume_m3
                 * (d.accumulator_precharge_pa / static_pressure_pa).powf(1.0 / n),
@@ -1176,321 +1159,8 @@ fn term(response: &str, weight: f64, sense: Sense) -> Term {
 impl HisFullCar {
     /// Builds the catalogue entry.
     pub fn new() -> Self {
-        let p = |name, unit, description, lo, hi, nominal, min, max| ParamInfo {
-            name,
-            unit,
-            description,
-            default_low: lo,
-            default_high: hi,
-            nominal,
-            min_allowed: min,
-            max_allowed: max,
-        };
-        let n = NOMINAL_DESIGN;
-        let opening = "valve opening as a fraction of fully open (paper 001: 60-100 %); coefficient R = R_100/opening²";
-        let parameters = vec![
-            p(
-                "front_cylinder_valve_opening_fraction",
-                "1",
-                opening,
-                0.6,
-                1.0,
-                n.front_cylinder_valve_opening,
-                0.05,
-                1.0,
-            ),
-            p(
-                "rear_cylinder_valve_opening_fraction",
-                "1",
-                opening,
-                0.6,
-                1.0,
-                n.rear_cylinder_valve_opening,
-                0.05,
-                1.0,
-            ),
-            p(
-                "accumulator_a_valve_opening_fraction",
-                "1",
-                opening,
-                0.6,
-                1.0,
-                n.accumulator_a_valve_opening,
-                0.05,
-                1.0,
-            ),
-            p(
-                "accumulator_b_valve_opening_fraction",
-                "1",
-                opening,
-                0.6,
-                1.0,
-                n.accumulator_b_valve_opening,
-                0.05,
-                1.0,
-            ),
-            p(
-                "accumulator_precharge_pa",
-                "Pa",
-                "gas precharge of both accumulators, absolute (paper 001: 50-500 kPa; paper 002: 40 bar); at most the scenario's static circuit pressure",
-                50_000.0,
-                500_000.0,
-                n.accumulator_precharge_pa,
-                10_000.0,
-                2.0e7,
-            ),
-            p(
-                "front_spring_stiffness_n_per_m",
-                "N/m",
-                "front spring wheel rate (estimate: 1.1-1.2 Hz bounce for the SUV)",
-                20_000.0,
-                40_000.0,
-                n.front_spring_stiffness_n_per_m,
-                1_000.0,
-                500_000.0,
-            ),
-            p(
-                "rear_spring_stiffness_n_per_m",
-                "N/m",
-                "rear spring wheel rate (estimate)",
-                20_000.0,
-                40_000.0,
-                n.rear_spring_stiffness_n_per_m,
-                1_000.0,
-                500_000.0,
-            ),
-            p(
-                "front_damping_n_s_per_m",
-                "N s/m",
-                "front damper coefficient (estimate: bounce ζ ≈ 0.17, paper 001 Table 1 conventional)",
-                1_000.0,
-                3_000.0,
-                n.front_damping_n_s_per_m,
-                10.0,
-                50_000.0,
-            ),
-            p(
-                "rear_damping_n_s_per_m",
-                "N s/m",
-                "rear damper coefficient (estimate)",
-                1_000.0,
-                3_000.0,
-                n.rear_damping_n_s_per_m,
-                10.0,
-                50_000.0,
-            ),
-        ];
-        let d = |name, unit, description, default, min, max| VehicleDatum {
-            name,
-            unit,
-            description,
-            default,
-            min_allowed: min,
-            max_allowed: max,
-        };
-        let v = DEFAULT_VEHICLE;
-        let vehicle = vec![
-            d(
-                "sprung_mass_kg",
-                "kg",
-                "sprung mass (estimate: 2004 Ford Territory, paper 002's car, ~1980 kg kerb)",
-                v.sprung_mass_kg,
-                50.0,
-                50_000.0,
-            ),
-            d(
-                "roll_inertia_kg_m2",
-                "kg m^2",
-                "sprung roll inertia about the roll axis (estimate: 1.4 Hz conventional roll, paper 001 Table 1)",
-                v.roll_inertia_kg_m2,
-                1.0,
-                1e6,
-            ),
-            d(
-                "pitch_inertia_kg_m2",
-                "kg m^2",
-                "sprung pitch inertia (estimate: radius of gyration 1.25 m)",
-                v.pitch_inertia_kg_m2,
-                1.0,
-                1e6,
-            ),
-            d(
-                "yaw_inertia_kg_m2",
-                "kg m^2",
-                "yaw inertia (estimate: radius of gyration 1.29 m)",
-                v.yaw_inertia_kg_m2,
-                1.0,
-                1e6,
-            ),
-            d(
-                "cg_to_front_axle_m",
-                "m",
-                "CG to front axle (estimate; wheelbase 2.857 m as physics.md 3.3 for the Territory)",
-                v.cg_to_front_axle_m,
-                0.1,
-                10.0,
-            ),
-            d(
-                "cg_to_rear_axle_m",
-                "m",
-                "CG to rear axle (estimate)",
-                v.cg_to_rear_axle_m,
-                0.1,
-                10.0,
-            ),
-            d(
-                "track_m",
-                "m",
-                "track width, front = rear (estimate)",
-                v.track_m,
-                0.3,
-                5.0,
-            ),
-            d(
-                "cg_above_roll_axis_m",
-                "m",
-                "sprung CG height above the roll axis Δh (estimate: SUV CG 0.70 m, roll centres ~0.15 m)",
-                v.cg_above_roll_axis_m,
-                0.0,
-                3.0,
-            ),
-            d(
-                "front_unsprung_mass_kg",
-                "kg",
-                "unsprung mass per front wheel (estimate)",
-                v.front_unsprung_mass_kg,
-                1.0,
-                2_000.0,
-            ),
-            d(
-                "rear_unsprung_mass_kg",
-                "kg",
-                "unsprung mass per rear wheel (estimate)",
-                v.rear_unsprung_mass_kg,
-                1.0,
-                2_000.0,
-            ),
-            d(
-                "tyre_stiffness_n_per_m",
-                "N/m",
-                "tyre vertical stiffness (physics.md 4.1: Chrono sedan PAC2002 Cz)",
-                v.tyre_stiffness_n_per_m,
-                1e4,
-                1e7,
-            ),
-            d(
-                "tyre_damping_n_s_per_m",
-                "N s/m",
-                "tyre vertical damping (estimate, small)",
-                v.tyre_damping_n_s_per_m,
-                0.0,
-                1e5,
-            ),
-            d(
-                "front_cornering_stiffness_n_per_rad",
-                "N/rad",
-                "cornering stiffness per front tyre (physics.md 4.1/4.3: 15-18 Fz; lowered front for understeer)",
-                v.front_cornering_stiffness_n_per_rad,
-                1e3,
-                1e6,
-            ),
-            d(
-                "rear_cornering_stiffness_n_per_rad",
-                "N/rad",
-                "cornering stiffness per rear tyre (estimate, as the front)",
-                v.rear_cornering_stiffness_n_per_rad,
-                1e3,
-                1e6,
-            ),
-            d(
-                "front_anti_roll_bar_n_per_m",
-                "N/m",
-                "front anti-roll bar rate on the left-right compression difference (estimate: bars double the roll stiffness)",
-                v.front_anti_roll_bar_n_per_m,
-                0.0,
-                1e6,
-            ),
-            d(
-                "rear_anti_roll_bar_n_per_m",
-                "N/m",
-                "rear anti-roll bar rate (estimate)",
-                v.rear_anti_roll_bar_n_per_m,
-                0.0,
-                1e6,
-            ),
-            d(
-                "cylinder_bore_area_m2",
-                "m^2",
-                "HIS cylinder full-bore area A_T (estimate: 30 mm bore)",
-                v.cylinder_bore_area_m2,
-                1e-6,
-                0.1,
-            ),
-            d(
-                "cylinder_annulus_area_m2",
-                "m^2",
-                "HIS cylinder annulus area A_B (estimate: 16 mm rod)",
-                v.cylinder_annulus_area_m2,
-                1e-6,
-                0.1,
-            ),
-            d(
-                "cylinder_valve_coefficient_pa_s_per_m3",
-                "Pa s/m^3",
-                "linear coefficient R_100 of a fully open cylinder valve (estimate: ~300 N s/m per strut)",
-                v.cylinder_valve_coefficient_pa_s_per_m3,
-                0.0,
-                1e12,
-            ),
-            d(
-                "accumulator_valve_coefficient_pa_s_per_m3",
-                "Pa s/m^3",
-                "linear coefficient R_100 of a fully open accumulator valve (estimate)",
-                v.accumulator_valve_coefficient_pa_s_per_m3,
-                0.0,
-                1e12,
-            ),
-            d(
-                "accumulator_volume_m3",
-                "m^3",
-                "accumulator gas volume at precharge V_0 (estimate: 0.5 L)",
-                v.accumulator_volume_m3,
-                1e-6,
-                0.1,
-            ),
-            d(
-                "polytropic_index",
-                "1",
-                "gas polytropic index n (physics.md 5.4: 1.4 adiabatic nitrogen)",
-                v.polytropic_index,
-                1.0,
-                1.7,
-            ),
-            d(
-                "time_step_s",
-                "s",
-                "output (sample) step and the integrator's largest step",
-                v.time_step_s,
-                1e-5,
-                2e-3,
-            ),
-            d(
-                "line_volume_m3",
-                "m^3",
-                "oil volume per circuit between the cylinder valves and the accumulator valve (estimate: hoses and manifold, 1 L); 0 makes the fluid incompressible",
-                v.line_volume_m3,
-                0.0,
-                0.1,
-            ),
-            d(
-                "oil_bulk_modulus_pa",
-                "Pa",
-                "effective bulk modulus of the line volume (physics.md 5.4: 1.4-1.8 GPa pure oil, 0.7-1.2 GPa with air; hoses lower it, estimate 0.5 GPa)",
-                v.oil_bulk_modulus_pa,
-                1e7,
-                1e12,
-            ),
-        ];
+        let parameters = Design::catalogue();
+        let vehicle = Vehicle::catalogue();
         let r = |name, unit, description| ResponseInfo {
             name,
             unit,
@@ -1752,53 +1422,7 @@ impl HisFullCar {
     }
 }
 
-impl Design {
-    fn from_slice(p: &[f64]) -> Self {
-        Self {
-            front_cylinder_valve_opening: p[0],
-            rear_cylinder_valve_opening: p[1],
-            accumulator_a_valve_opening: p[2],
-            accumulator_b_valve_opening: p[3],
-            accumulator_precharge_pa: p[4],
-            front_spring_stiffness_n_per_m: p[5],
-            rear_spring_stiffness_n_per_m: p[6],
-            front_damping_n_s_per_m: p[7],
-            rear_damping_n_s_per_m: p[8],
-        }
-    }
-}
 
-impl Vehicle {
-    fn from_slice(x: &[f64]) -> Self {
-        Self {
-            sprung_mass_kg: x[0],
-            roll_inertia_kg_m2: x[1],
-            pitch_inertia_kg_m2: x[2],
-            yaw_inertia_kg_m2: x[3],
-            cg_to_front_axle_m: x[4],
-            cg_to_rear_axle_m: x[5],
-            track_m: x[6],
-            cg_above_roll_axis_m: x[7],
-            front_unsprung_mass_kg: x[8],
-            rear_unsprung_mass_kg: x[9],
-            tyre_stiffness_n_per_m: x[10],
-            tyre_damping_n_s_per_m: x[11],
-            front_cornering_stiffness_n_per_rad: x[12],
-            rear_cornering_stiffness_n_per_rad: x[13],
-            front_anti_roll_bar_n_per_m: x[14],
-            rear_anti_roll_bar_n_per_m: x[15],
-            cylinder_bore_area_m2: x[16],
-            cylinder_annulus_area_m2: x[17],
-            cylinder_valve_coefficient_pa_s_per_m3: x[18],
-            accumulator_valve_coefficient_pa_s_per_m3: x[19],
-            accumulator_volume_m3: x[20],
-            polytropic_index: x[21],
-            time_step_s: x[22],
-            line_volume_m3: x[23],
-            oil_bulk_modulus_pa: x[24],
-        }
-    }
-}
 
 /// A run's car and scenario values, checked.
 struct Setup {
@@ -1810,8 +1434,8 @@ impl HisFullCar {
     fn setup(&self, run: &ScenarioRun, params: &[f64], vehicle: &[f64]) -> Result<Setup, SimError> {
         check_run(&self.info, run)?;
         check_inputs(&self.info, params, vehicle)?;
-        let design = Design::from_slice(params);
-        let v = Vehicle::from_slice(vehicle);
+        let design = Design::from_slice(params)?;
+        let v = Vehicle::from_slice(vehicle)?;
         let settings: Vec<f64> = run.settings.iter().map(|s| s.number()).collect();
         let configuration = Configuration::from_index(run.settings[0].choice());
         let (speed, ps) = match run.scenario {
@@ -1845,6 +1469,32 @@ impl HisFullCar {
 impl Model for HisFullCar {
     fn info(&self) -> &ModelInfo {
         &self.info
+    }
+
+    /// `cavitation` when the lowest line pressure is below [`CAVITATION_PRESSURE_PA`]: oil
+    /// cannot hold such a pressure (it cavitates), and the model's linear valves do not stop it.
+    fn state_warnings(&self, run: &ScenarioRun, responses: &[f64]) -> Vec<StateWarning> {
+        let Some(sc) = self.info.scenarios.get(run.scenario) else {
+            return Vec::new();
+        };
+        let lowest = sc
+            .responses
+            .iter()
+            .position(|r| r.name == "min_circuit_pressure_pa")
+            .and_then(|i| responses.get(i).copied());
+        match lowest {
+            Some(p) if p < CAVITATION_PRESSURE_PA => vec![StateWarning {
+                name: "cavitation",
+                message: format!(
+                    "the lowest line pressure is {:.0} kPa absolute, below the {:.0} kPa at which \
+                     oil cavitates: the model does not represent cavitation, so this sample's \
+                     responses stand on a state that cannot exist",
+                    p / 1e3,
+                    CAVITATION_PRESSURE_PA / 1e3
+                ),
+            }],
+            _ => Vec::new(),
+        }
     }
 
     fn simulate(
@@ -1947,10 +1597,10 @@ mod tests {
 
     fn open_valves(cyl: f64, acc: f64, precharge_pa: f64) -> Design {
         Design {
-            front_cylinder_valve_opening: cyl,
-            rear_cylinder_valve_opening: cyl,
-            accumulator_a_valve_opening: acc,
-            accumulator_b_valve_opening: acc,
+            front_cylinder_valve_opening_fraction: cyl,
+            rear_cylinder_valve_opening_fraction: cyl,
+            accumulator_a_valve_opening_fraction: acc,
+            accumulator_b_valve_opening_fraction: acc,
             accumulator_precharge_pa: precharge_pa,
             ..NOMINAL_DESIGN
         }
@@ -2007,6 +1657,28 @@ mod tests {
         let t: Vec<f64> = (0..1000).map(|i| i as f64 * 1e-3).collect();
         let y: Vec<f64> = t.iter().map(|t| (-3.0 * t).exp()).collect();
         assert!(log_decrement(&t, &y, 0.0, 0.0).is_none());
+    }
+
+    #[test]
+    fn the_catalogue_and_the_decoded_structs_agree_name_by_name() {
+        let m = HisFullCar::new();
+        let info = m.info();
+        let p: Vec<&str> = info.parameters.iter().map(|p| p.name).collect();
+        let d: Vec<&str> = info.vehicle.iter().map(|v| v.name).collect();
+        assert_eq!(p, Design::NAMES);
+        assert_eq!(d, Vehicle::NAMES);
+        let nominal: Vec<f64> = info.parameters.iter().map(|p| p.nominal).collect();
+        let defaults: Vec<f64> = info.vehicle.iter().map(|v| v.default).collect();
+        assert_eq!(Design::from_slice(&nominal).unwrap(), NOMINAL_DESIGN);
+        assert_eq!(Vehicle::from_slice(&defaults).unwrap(), DEFAULT_VEHICLE);
+        // Every objective and constraint term reads a response its scenario returns.
+        for sc in &info.scenarios {
+            let names: Vec<&str> = sc.responses.iter().map(|r| r.name).collect();
+            let o = &sc.default_objectives;
+            for t in o.handling.iter().chain(&o.comfort) {
+                assert!(names.contains(&t.response.as_str()), "{}: {}", sc.name, t.response);
+            }
+        }
     }
 
     #[test]
