@@ -505,7 +505,10 @@ async fn samples_export_as_csv_with_units_in_the_header() {
             "{header:?}"
         );
         let responses = model["responses"].as_array().unwrap();
-        assert_eq!(header.len(), 2 + 4 + responses.len() + 2, "{header:?}");
+        // sample_index, status, 4 parameters, the responses, repeats, error, warnings (the last
+        // an addition of issue 15, at the end so that positional readers keep their columns).
+        assert_eq!(header.len(), 2 + 4 + responses.len() + 3, "{header:?}");
+        assert_eq!(header[header.len() - 3..], ["repeats", "error", "warnings"]);
         let rows: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();
         assert_eq!(rows.len(), 5);
         // Every number in the CSV is the JSON's, in the same units.
