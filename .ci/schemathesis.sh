@@ -21,8 +21,9 @@ for _ in $(seq 100); do
   python3 -c "import urllib.request; urllib.request.urlopen('http://127.0.0.1:$port/healthz')" 2>/dev/null && break
   sleep 0.1
 done
-# One worker: hypothesis trips over a CPython 3.11 AST race with several.
+# One worker: hypothesis trips over a CPython 3.11 AST race with several. A 60 s request timeout:
+# an extension of a large generated job fits surrogates and took over 10 s on a loaded 2-core machine.
 "$venv/bin/schemathesis" run openapi.yaml --url "http://127.0.0.1:$port" \
   --checks not_a_server_error,status_code_conformance,content_type_conformance,response_headers_conformance,response_schema_conformance,negative_data_rejection \
-  --max-examples "${SPRUNG_SCHEMATHESIS_EXAMPLES:-100}" --workers 1 --seed 1 | tee "$tmp/st.log"
+  --max-examples "${SPRUNG_SCHEMATHESIS_EXAMPLES:-100}" --workers 1 --seed 1 --request-timeout 60 | tee "$tmp/st.log"
 grep -E "[0-9]+ generated" "$tmp/st.log" | sed "s/^ */schemathesis: /"
