@@ -59,6 +59,54 @@ pub fn sample_scores(
     )
 }
 
+/// A state of a sample's run outside the model's valid range (see
+/// [`crate::core::sim::StateWarning`]), as served with the sample.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct SampleWarning {
+    /// What left its range, e.g. `cavitation`.
+    pub name: String,
+    /// What happened, with the value and the limit.
+    pub message: String,
+}
+
+/// Each row's state warnings (empty for rows not done, and for jobs not on a built-in model):
+/// read from the stored responses by the model, so old databases' samples get them too.
+pub fn sample_warnings(request: &serde_json::Value, rows: &[SampleRow]) -> Vec<Vec<SampleWarning>> {
+    let none = || vec![Vec::new(); rows.len()];
+    let Ok(spec) = job_spec(request) else {
+        return none();
+    };
+    if spec.is_external() || spec.is_command() {
+        return none();
+    }
+    let model = spec.model();
+    let run = spec.run();
+    let names: Vec<&str> = spec
+        .scenario_info()
+        .responses
+        .iter()
+        .map(|r| r.name)
+        .collect();
+    rows.iter()
+        .map(|s| {
+            if s.status != "done" {
+                return Vec::new();
+            }
+            let Some(row) = response_row(&names, s) else {
+                return Vec::new();
+            };
+            model
+                .state_warnings(&run, &row)
+                .into_iter()
+                .map(|w| SampleWarning {
+                    name: w.name.to_string(),
+                    message: w.message,
+                })
+                .collect()
+        })
+        .collect()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -137,52 +185,4 @@ mod tests {
         assert_eq!(s, vec![None]);
         assert_eq!(sample_scores(&json!({"model": 3}), &[]), None);
     }
-}
-
-/// A state of a sample's run outside the model's valid range (see
-/// [`crate::core::sim::StateWarning`]), as served with the sample.
-#[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct SampleWarning {
-    /// What left its range, e.g. `cavitation`.
-    pub name: String,
-    /// What happened, with the value and the limit.
-    pub message: String,
-}
-
-/// Each row's state warnings (empty for rows not done, and for jobs not on a built-in model):
-/// read from the stored responses by the model, so old databases' samples get them too.
-pub fn sample_warnings(request: &serde_json::Value, rows: &[SampleRow]) -> Vec<Vec<SampleWarning>> {
-    let none = || vec![Vec::new(); rows.len()];
-    let Ok(spec) = job_spec(request) else {
-        return none();
-    };
-    if spec.is_external() || spec.is_command() {
-        return none();
-    }
-    let model = spec.model();
-    let run = spec.run();
-    let names: Vec<&str> = spec
-        .scenario_info()
-        .responses
-        .iter()
-        .map(|r| r.name)
-        .collect();
-    rows.iter()
-        .map(|s| {
-            if s.status != "done" {
-                return Vec::new();
-            }
-            let Some(row) = response_row(&names, s) else {
-                return Vec::new();
-            };
-            model
-                .state_warnings(&run, &row)
-                .into_iter()
-                .map(|w| SampleWarning {
-                    name: w.name.to_string(),
-                    message: w.message,
-                })
-                .collect()
-        })
-        .collect()
 }

@@ -412,6 +412,28 @@ pub fn check_run(info: &ModelInfo, run: &ScenarioRun) -> Result<(), SimError> {
 }
 
 /// Checks arity and ranges of a model's inputs.
+/// Most output steps a fixed-step run may take: a run of `duration_s` needs `time_step_s` of at
+/// least `duration_s / MAX_OUTPUT_STEPS`; the error names `time_step_s` with that bound and the
+/// catalogue's largest step, `max_time_step_s`.
+pub const MAX_OUTPUT_STEPS: f64 = 2.0e6;
+
+/// `Ok` when a run of `duration_s` at `time_step_s` takes at most [`MAX_OUTPUT_STEPS`].
+pub fn check_step_count(
+    duration_s: f64,
+    time_step_s: f64,
+    max_time_step_s: f64,
+) -> Result<(), SimError> {
+    if duration_s / time_step_s > MAX_OUTPUT_STEPS {
+        return Err(SimError::OutOfRange {
+            name: "time_step_s".into(),
+            value: time_step_s,
+            min: duration_s / MAX_OUTPUT_STEPS,
+            max: max_time_step_s,
+        });
+    }
+    Ok(())
+}
+
 pub fn check_inputs(info: &ModelInfo, params: &[f64], vehicle: &[f64]) -> Result<(), SimError> {
     if params.len() != info.parameters.len() {
         return Err(SimError::Arity {

@@ -24,7 +24,7 @@ use crate::core::sim::inputs::{parameters, responses, vehicle_data};
 use crate::core::sim::integrate::{Method, integrate};
 use crate::core::sim::linear::{BASIS, Lti2, Mat2, basis, dot, mul, rotate};
 use crate::core::sim::registry::{
-    Model, ModelInfo, ScenarioInfo, ScenarioRun, check_inputs, check_run,
+    Model, ModelInfo, ScenarioInfo, ScenarioRun, check_inputs, check_run, check_step_count,
 };
 use crate::core::sim::signal::{RmsTime, rms_time};
 
@@ -686,15 +686,7 @@ impl Model for EvCornering {
             }
         };
         phase_order("cruise_end_s", v.cruise_end_s, v.accel_end_s, v.duration_s)?;
-        let steps = v.duration_s / v.time_step_s;
-        if steps > 2.0e6 {
-            return Err(SimError::OutOfRange {
-                name: "time_step_s".into(),
-                value: v.time_step_s,
-                min: v.duration_s / 2.0e6,
-                max: 0.01,
-            });
-        }
+        check_step_count(v.duration_s, v.time_step_s, 0.01)?;
         let s = Suspension::from_slice(params)?;
         Ok(responses(&v, &s)?.to_vec())
     }

@@ -16,7 +16,7 @@ use crate::core::sim::error::SimError;
 use crate::core::sim::inputs::{parameters, responses, vehicle_data};
 use crate::core::sim::integrate::{Method, integrate};
 use crate::core::sim::registry::{
-    Model, ModelInfo, ScenarioInfo, ScenarioRun, Trace, check_inputs, check_run,
+    Model, ModelInfo, ScenarioInfo, ScenarioRun, Trace, check_inputs, check_run, check_step_count,
 };
 use crate::core::sim::signal::rms_time;
 
@@ -194,14 +194,7 @@ impl Model for LinearQuarterCar {
         check_run(&self.info, run)?;
         check_inputs(&self.info, params, vehicle)?;
         let (v, s) = (Vehicle::from_slice(vehicle)?, Suspension::from_slice(params)?);
-        if v.duration_s / v.time_step_s > 2.0e6 {
-            return Err(SimError::OutOfRange {
-                name: "time_step_s".into(),
-                value: v.time_step_s,
-                min: v.duration_s / 2.0e6,
-                max: 0.01,
-            });
-        }
+        check_step_count(v.duration_s, v.time_step_s, 0.01)?;
         Ok(responses(&v, &s)?.to_vec())
     }
 

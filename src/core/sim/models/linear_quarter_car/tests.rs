@@ -137,3 +137,25 @@ fn inputs_outside_their_ranges_are_refused_by_name() {
     let e = m.evaluate(&params[..1], &Vehicle::DEFAULT.to_vec()).unwrap_err();
     assert!(matches!(e, SimError::Arity { .. }), "{e}");
 }
+
+#[test]
+fn a_run_of_more_than_two_million_steps_is_refused_naming_the_smallest_step() {
+    // 600 s at 10 µs would be 6e7 steps: the smallest step for 600 s is 600 / 2e6 = 3e-4 s.
+    let m = LinearQuarterCar::new();
+    let v = Vehicle {
+        duration_s: 600.0,
+        time_step_s: 1e-5,
+        ..Vehicle::DEFAULT
+    };
+    let e = m
+        .evaluate(&Suspension::NOMINAL.to_vec(), &v.to_vec())
+        .unwrap_err();
+    match e {
+        SimError::OutOfRange { name, min, max, .. } => {
+            assert_eq!(name, "time_step_s");
+            assert!((min - 3e-4).abs() < 1e-15, "{min}");
+            assert_eq!(max, 0.01);
+        }
+        other => panic!("{other}"),
+    }
+}
