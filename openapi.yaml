@@ -2959,6 +2959,10 @@ components:
           description: Every candidate, in the order tried.
           items:
             $ref: "#/components/schemas/ModelCandidate"
+        selected_on_samples:
+          type: [integer, "null"]
+          minimum: 1
+          description: "With more than 300 samples the candidates are compared on a seeded random subset of 300 (their criterion values are then of that subset) and only the chosen model is fitted to every sample, from the subset's optimum; null when they were compared on all the samples."
 
     SurrogateList:
       type: object

@@ -1067,9 +1067,14 @@ fn selection_text(sel: &Value) -> String {
         )
     };
     format!(
-        "model chosen by {} of {} candidates: {}, runner-up {}\n",
+        "model chosen by {} of {} candidates{}: {}, runner-up {}\n",
         sel["criterion"].as_str().unwrap_or(""),
         sel["candidates"].as_array().map_or(0, Vec::len),
+        sel["selected_on_samples"]
+            .as_u64()
+            .map_or(String::new(), |m| format!(
+                " on a random subset of {m} samples"
+            )),
         one(&sel["chosen"]),
         if sel["runner_up"].is_null() {
             "none".to_string()

@@ -137,6 +137,7 @@ pub fn selection_json(sel: &ModelSelection) -> Value {
         "chosen": one(&sel.candidates[sel.chosen]),
         "runner_up": sel.runner_up.map(|i| one(&sel.candidates[i])),
         "candidates": sel.candidates.iter().map(one).collect::<Vec<_>>(),
+        "selected_on_samples": sel.selected_on_samples,
     })
 }
 

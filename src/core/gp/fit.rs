@@ -164,6 +164,13 @@ impl ModelChoice {
 /// The name of the model-choice criterion, as stored and printed.
 pub const SELECTION_CRITERION: &str = "loo_log_predictive_density";
 
+/// Above this many points the automatic model choice compares its candidates on a seeded
+/// random subset of this many points and fits only the chosen model to all of them (see
+/// [`Gp::fit_candidates`]). One likelihood evaluation costs `O(n³)`: at 1000 points in 4-D the
+/// ten candidates took 137 s against 31 s for one model (2026-12-17, this machine, loaded), while
+/// a 300-point subset costs each candidate `(300/1000)³` = 2.7 % of that.
+pub const SELECTION_SAMPLES: usize = 300;
+
 /// One candidate of an automatic model choice and its criterion value.
 #[derive(Debug, Clone, PartialEq)]
 pub struct CandidateScore {
@@ -188,6 +195,10 @@ pub struct ModelSelection {
     pub chosen: usize,
     /// Index of the runner-up, when there were two fitted candidates.
     pub runner_up: Option<usize>,
+    /// Points of the subset the candidates were compared on, when the data had more than
+    /// [`SELECTION_SAMPLES`] (their criterion values are then of that subset); `None` when
+    /// they were compared on all the data.
+    pub selected_on_samples: Option<usize>,
 }
 
 impl Default for GpSettings {
@@ -831,11 +842,18 @@ impl Gp {
     /// model predicts data it has not seen, mean and variance together, so a model that
     /// overfits (too short scales, overconfident) or underfits (too smooth) loses. Ties go to
     /// the earlier candidate.
+    ///
+    /// With more than [`SELECTION_SAMPLES`] points the candidates are compared on a seeded
+    /// random subset of that many, and the chosen one is then fitted to all the points from the
+    /// subset's optimum plus a quarter of the starts.
     pub fn fit_candidates(
         x: &[Vec<f64>],
         y: &[f64],
         settings: &GpSettings,
     ) -> Result<Self, GpError> {
+        if x.len() > SELECTION_SAMPLES && y.len() == x.len() {
+            return Self::fit_chosen_on_subset(x, y, settings);
+        }
         let (ys, y_mean, y_std) = validate_and_standardise(x, y)?;
         let range = LengthScaleRange::of(x, y);
         let estimated = settings.noise == Noise::Estimated;
@@ -934,6 +952,59 @@ impl Gp {
             candidates,
             chosen,
             runner_up: order.get(1).copied(),
+            selected_on_samples: None,
+        });
+        Ok(gp)
+    }
+
+    /// [`Gp::fit_candidates`] for more than [`SELECTION_SAMPLES`] points: the choice on a
+    /// seeded random subset, then the chosen model on all the points.
+    fn fit_chosen_on_subset(
+        x: &[Vec<f64>],
+        y: &[f64],
+        settings: &GpSettings,
+    ) -> Result<Self, GpError> {
+        use rand::SeedableRng;
+        use rand::seq::SliceRandom;
+        let mut pick: Vec<usize> = (0..x.len()).collect();
+        pick.shuffle(&mut rand_chacha::ChaCha8Rng::seed_from_u64(
+            settings.seed ^ 0x5e1e_c7ed,
+        ));
+        pick.truncate(SELECTION_SAMPLES);
+        pick.sort_unstable();
+        let xs: Vec<Vec<f64>> = pick.iter().map(|&i| x[i].clone()).collect();
+        let ys: Vec<f64> = pick.iter().map(|&i| y[i]).collect();
+        let small = Self::fit_candidates(&xs, &ys, settings)?;
+        let sel = small
+            .selection
+            .clone()
+            .expect("fit_candidates records its choice");
+        let (kernel, mean) = (
+            sel.candidates[sel.chosen].kernel,
+            sel.candidates[sel.chosen].mean,
+        );
+        let (ys_all, y_mean, y_std) = validate_and_standardise(x, y)?;
+        let range = LengthScaleRange::of(x, y);
+        let estimated = settings.noise == Noise::Estimated;
+        let mut theta: Vec<f64> = small.length_scales.iter().map(|l| l.ln()).collect();
+        if estimated {
+            theta.push(small.nugget.ln());
+        }
+        let starts: Vec<Vec<f64>> = std::iter::once(theta)
+            .chain(lhs_starts(
+                (settings.starts / 4).max(1),
+                x[0].len(),
+                estimated,
+                &range,
+                settings.seed,
+            ))
+            .collect();
+        let data = Data::new(x, ys_all, mean);
+        let o = optimise(kernel, &data, settings, &range, &starts)?;
+        let mut gp = Self::from_optimum(kernel, data, y, y_mean, y_std, settings.noise, o);
+        gp.selection = Some(ModelSelection {
+            selected_on_samples: Some(pick.len()),
+            ..sel
         });
         Ok(gp)
     }
@@ -1644,6 +1715,78 @@ mod tests {
             .count();
         // Measured: 8 of 10 (the others Matern 5/2); "most" is more than half.
         assert!(2 * m32 > seeds.count(), "chosen: {chosen:?}");
+    }
+
+    #[test]
+    fn above_the_selection_size_the_choice_uses_a_subset_and_the_fit_all_points() {
+        let f = |p: &[f64]| (3.0 * p[0]).sin() + p[1] * p[1] - 0.5 * p[2] + p[0] * p[2];
+        let points = |n, seed| {
+            latin_hypercube(&LhsSettings {
+                samples: n,
+                dims: 3,
+                criterion: LhsCriterion::Random,
+                iterations: 0,
+                seed,
+            })
+        };
+        let auto = GpSettings {
+            choose: ModelChoice {
+                kernel: true,
+                mean: true,
+            },
+            starts: 4,
+            ..GpSettings::default()
+        };
+        let x = points(SELECTION_SAMPLES, 1);
+        let y: Vec<f64> = x.iter().map(|p| f(p)).collect();
+        let gp = Gp::fit(&x, &y, &auto).unwrap();
+        assert_eq!(gp.selection().unwrap().selected_on_samples, None);
+
+        let n = SELECTION_SAMPLES + 100;
+        let x = points(n, 2);
+        let y: Vec<f64> = x.iter().map(|p| f(p)).collect();
+        let gp = Gp::fit(&x, &y, &auto).unwrap();
+        let sel = gp.selection().unwrap();
+        assert_eq!(sel.selected_on_samples, Some(SELECTION_SAMPLES));
+        assert_eq!(sel.candidates[sel.chosen].kernel, gp.kernel());
+        assert_eq!(gp.n_samples(), n);
+        // Conditioned on every point: with a 1e-12 jitter the mean interpolates all of them,
+        // the 100 outside the subset too (a process of the subset alone would miss those by
+        // its prediction error, about 1e-3 here). Bound: 1e-6 of the outputs' range (~3).
+        let worst = x
+            .iter()
+            .zip(&y)
+            .map(|(p, v)| (gp.predict_mean(p) - v).abs())
+            .fold(0.0, f64::max);
+        assert!(worst < 3e-6, "largest training residual {worst:e}");
+        // The refit from the subset's optimum with a quarter of the starts predicts new points
+        // as well as a fit of the same model from all the starts (within 10 %: both find the
+        // same optimum up to the optimiser's tolerance).
+        let full = Gp::fit(
+            &x,
+            &y,
+            &GpSettings {
+                kernel: gp.kernel(),
+                mean: gp.hyperparameters().mean,
+                choose: ModelChoice::default(),
+                ..auto
+            },
+        )
+        .unwrap();
+        let test = points(200, 3);
+        let rmse = |g: &Gp| {
+            (test
+                .iter()
+                .map(|p| (g.predict_mean(p) - f(p)).powi(2))
+                .sum::<f64>()
+                / test.len() as f64)
+                .sqrt()
+        };
+        let (a, b) = (rmse(&gp), rmse(&full));
+        assert!(
+            a <= 1.1 * b,
+            "test RMSE {a:e} against {b:e} from all the starts"
+        );
     }
 
     #[test]
