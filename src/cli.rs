@@ -10,7 +10,9 @@ use serde_json::Value;
 
 use crate::app::{App, fresh_seed, shutdown_signal};
 use crate::config::Config;
+use crate::core::doe::LhsCriterion;
 use crate::core::gp::{Gp, Kernel, MeanFunction, Noise};
+use crate::core::names::{Auto, Named};
 use crate::runner::spec::JobRequest;
 use crate::runner::{Outcome, execute_job_with};
 use crate::store::Db;
@@ -55,8 +57,8 @@ enum Command {
         #[arg(long, value_parser = clap::value_parser!(u64).range(1..=1_000))]
         dims: u64,
         /// maximin, correlation or discrepancy (optimised by ESE), random or centered.
-        #[arg(long, default_value = "maximin")]
-        criterion: String,
+        #[arg(long, default_value = "maximin", value_parser = named::<LhsCriterion>())]
+        criterion: LhsCriterion,
         /// Seed of the ChaCha8 generator.
         #[arg(long, default_value_t = 0)]
         seed: u64,
@@ -87,16 +89,16 @@ enum Command {
         test: PathBuf,
         /// Correlation function; auto fits every kernel and keeps the one of highest
         /// leave-one-out log predictive density (the diagnostics name it and the runner-up).
-        #[arg(long, default_value = "auto", value_parser = ["auto", "matern52", "matern32", "se", "matern52_product", "matern32_product"])]
-        kernel: String,
+        #[arg(long, default_value = "auto", value_parser = named::<Auto<Kernel>>())]
+        kernel: Auto<Kernel>,
         /// Optimiser restarts after the first start, so R+1 starts in total (like
         /// scikit-learn's n_restarts_optimizer).
         #[arg(long, default_value_t = 4, value_parser = clap::value_parser!(u64).range(0..=1_000))]
         restarts: u64,
         /// fixed: a tiny jitter, the process interpolates; estimated: the noise variance is a
         /// hyperparameter fitted by maximum likelihood.
-        #[arg(long, default_value = "fixed", value_parser = ["fixed", "estimated"])]
-        noise: String,
+        #[arg(long, default_value = "fixed", value_parser = named::<Noise>())]
+        noise: Noise,
         /// The fixed jitter, relative to the process variance, in [1e-12, 1e-2]: multiplied by
         /// 100 while the factorisation fails (the diagnostics then give the requested value as
         /// nugget_raised_from). The default interpolates smooth noise-free functions to near
@@ -105,8 +107,8 @@ enum Command {
         nugget: f64,
         /// Mean function, estimated by generalised least squares: constant or linear in x, or
         /// auto (chosen with the kernel). Default: auto with --kernel auto, else constant.
-        #[arg(long, value_parser = ["auto", "constant", "linear"])]
-        mean: Option<String>,
+        #[arg(long, value_parser = named::<Auto<MeanFunction>>())]
+        mean: Option<Auto<MeanFunction>>,
         /// Seed of the optimiser's starting points.
         #[arg(long, default_value_t = 0)]
         seed: u64,
@@ -214,20 +216,23 @@ pub fn run() -> anyhow::Result<()> {
             diagnostics,
             no_sensitivity,
         }) => {
-            let auto = crate::runner::spec::AUTO;
-            let mean =
-                mean.unwrap_or_else(|| if kernel == auto { auto } else { "constant" }.to_string());
+            let mean = mean.unwrap_or(if kernel.is_auto() {
+                Auto::Auto
+            } else {
+                Auto::Is(MeanFunction::Constant)
+            });
+            // With `auto` the fit starts from the first candidate of each.
             let settings = crate::core::gp::GpSettings {
-                kernel: Kernel::from_name(&kernel).unwrap_or(Kernel::Matern52),
+                kernel: kernel.named().unwrap_or(Kernel::Matern52),
                 choose: crate::core::gp::ModelChoice {
-                    kernel: kernel == auto,
-                    mean: mean == auto,
+                    kernel: kernel.is_auto(),
+                    mean: mean.is_auto(),
                 },
                 starts: restarts as usize + 1,
                 seed,
                 nugget,
-                noise: Noise::from_name(&noise).context("unknown noise model")?,
-                mean: MeanFunction::from_name(&mean).unwrap_or(MeanFunction::Constant),
+                noise,
+                mean: mean.named().unwrap_or(MeanFunction::Constant),
                 ..Default::default()
             };
             let out = fit_csv(&train, &target, &test, &settings, !no_sensitivity)?;
@@ -258,7 +263,7 @@ pub fn run() -> anyhow::Result<()> {
                 design_csv(
                     samples as usize,
                     dims as usize,
-                    &criterion,
+                    criterion,
                     seed,
                     iterations,
                     bounds.as_deref()
@@ -319,6 +324,47 @@ pub const DESIGN_ITERATIONS: usize = 100_000;
 /// (1.6 GB for maximin at this size).
 pub const MAX_OPTIMISED_SAMPLES: usize = 10_000;
 
+/// A clap parser of a [`Named`] option: its names, from the option's one name table, are the
+/// possible values listed in `--help`, and any other value is refused with the same message as
+/// in a request (`'x' is not one of: a, b`).
+fn named<T: Named + Send + Sync>() -> NamedParser<T> {
+    NamedParser(std::marker::PhantomData)
+}
+
+/// See [`named`].
+#[derive(Clone)]
+struct NamedParser<T>(std::marker::PhantomData<fn() -> T>);
+
+impl<T: Named + Send + Sync> clap::builder::TypedValueParser for NamedParser<T> {
+    type Value = T;
+
+    fn parse_ref(
+        &self,
+        cmd: &clap::Command,
+        arg: Option<&clap::Arg>,
+        value: &std::ffi::OsStr,
+    ) -> Result<T, clap::Error> {
+        T::parse_name(&value.to_string_lossy()).map_err(|m| {
+            let arg = arg.map(|a| a.to_string()).unwrap_or_default();
+            clap::Error::raw(
+                clap::error::ErrorKind::InvalidValue,
+                format!("{arg}: {m}\n"),
+            )
+            .with_cmd(cmd)
+        })
+    }
+
+    fn possible_values(
+        &self,
+    ) -> Option<Box<dyn Iterator<Item = clap::builder::PossibleValue> + '_>> {
+        Some(Box::new(
+            T::names()
+                .into_iter()
+                .map(clap::builder::PossibleValue::new),
+        ))
+    }
+}
+
 /// `--nugget`: a number in [1e-12, MAX_NUGGET].
 fn parse_nugget(s: &str) -> Result<f64, String> {
     let max = crate::core::gp::fit::MAX_NUGGET;
@@ -333,28 +379,18 @@ fn parse_nugget(s: &str) -> Result<f64, String> {
 pub fn design_csv(
     samples: usize,
     dims: usize,
-    criterion: &str,
+    criterion: LhsCriterion,
     seed: u64,
     iterations: usize,
     bounds: Option<&str>,
 ) -> anyhow::Result<String> {
-    use crate::core::doe::{Dimension, LhsCriterion, LhsSettings, Space, latin_hypercube};
-    let Some(criterion) = LhsCriterion::from_name(criterion) else {
-        bail!(
-            "--criterion '{criterion}' is not one of: {}",
-            LhsCriterion::NAMES
-        );
-    };
+    use crate::core::doe::{Dimension, LhsSettings, Space, latin_hypercube};
     if matches!(criterion, LhsCriterion::Maximin | LhsCriterion::Discrepancy)
         && samples > MAX_OPTIMISED_SAMPLES
     {
         bail!(
             "--samples {samples} is above {MAX_OPTIMISED_SAMPLES}, the most the {} optimiser plans (it keeps n x n matrices); use --criterion correlation, random or centered",
-            if criterion == LhsCriterion::Maximin {
-                "maximin"
-            } else {
-                "discrepancy"
-            }
+            criterion.name()
         );
     }
     let space = match bounds {

@@ -309,7 +309,10 @@ default_objectives = { handling = [{ response = "a", weight = 1, sense = "minimi
         // Nominals: the middle of a linear range, the given knob position, the middle level.
         let nominals: Vec<f64> = d.parameters.iter().map(|p| p.nominal).collect();
         assert_eq!(nominals, vec![2000.0, 4.0, 2.0]);
-        assert_eq!(d.parameters[2].spec.scale, "levels");
+        assert_eq!(
+            d.parameters[2].spec.scale,
+            crate::core::doe::ScaleKind::Levels
+        );
         assert_eq!(d.working_dir.as_deref(), Some(Path::new("./.")));
     }
 

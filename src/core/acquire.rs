@@ -37,16 +37,34 @@ pub enum Acquisition {
 impl Acquisition {
     /// Stable name used in requests and responses.
     pub fn name(self) -> &'static str {
+        self.method().name()
+    }
+
+    /// The method without its ratio.
+    pub fn method(self) -> Method {
         match self {
-            Acquisition::SpaceFilling => "space_filling",
-            Acquisition::MaxVariance => "max_variance",
-            Acquisition::ExpectedImprovement(_) => "expected_improvement",
+            Acquisition::SpaceFilling => Method::SpaceFilling,
+            Acquisition::MaxVariance => Method::MaxVariance,
+            Acquisition::ExpectedImprovement(_) => Method::ExpectedImprovement,
         }
     }
 }
 
+crate::core::names::name_table! {
+    /// An [`Acquisition`] without its ratio: what an extension request names.
+    #[derive(Debug, Clone, Copy, PartialEq, Eq)]
+    pub enum Method: "extension method" {
+        /// [`Acquisition::SpaceFilling`].
+        SpaceFilling = "space_filling",
+        /// [`Acquisition::MaxVariance`].
+        MaxVariance = "max_variance",
+        /// [`Acquisition::ExpectedImprovement`].
+        ExpectedImprovement = "expected_improvement",
+    }
+}
+
 /// Every method's name, in the order they are documented.
-pub const METHOD_NAMES: [&str; 3] = ["space_filling", "max_variance", "expected_improvement"];
+pub const METHOD_NAMES: [&str; 3] = Method::NAMES;
 
 /// Random candidates per chosen point: 1024 cover a 4-parameter box with one point per cell
 /// of about 0.18 on a side, finer than the length scales the fits find (0.3 to 3).

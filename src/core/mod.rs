@@ -3,6 +3,7 @@
 pub mod acquire;
 pub mod doe;
 pub mod gp;
+pub mod names;
 pub mod optim;
 pub mod score;
 pub mod sim;

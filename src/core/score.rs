@@ -1,13 +1,15 @@
 //! Min-max normalisation of raw responses and the weighted handling and comfort scores
 //! (paper 003, section 2.2.4).
 
-/// Whether a larger response is better.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Sense {
-    /// Larger is better: the term is `w * norm(x)`.
-    Maximize,
-    /// Smaller is better: the term is `w * (1 - norm(x))`.
-    Minimize,
+crate::core::names::name_table! {
+    /// Whether a larger response is better.
+    #[derive(Debug, Clone, Copy, PartialEq, Eq)]
+    pub enum Sense: "sense" {
+        /// Larger is better: the term is `w * norm(x)`.
+        Maximize = "maximize",
+        /// Smaller is better: the term is `w * (1 - norm(x))`.
+        Minimize = "minimize",
+    }
 }
 
 /// One weighted term of a score.

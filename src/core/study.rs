@@ -36,32 +36,15 @@ pub struct Evaluated {
     pub responses: Vec<Vec<f64>>,
 }
 
-/// What the Gaussian processes of a study are fitted to.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum SurrogateMode {
-    /// One process per score, trained on the samples' scores (the paper's way, the default).
-    PerScore,
-    /// One process per raw response the objectives use; each score is computed from the
-    /// predicted responses with the samples' normalisation.
-    PerResponse,
-}
-
-impl SurrogateMode {
-    /// Stable name used in requests and responses.
-    pub fn name(self) -> &'static str {
-        match self {
-            SurrogateMode::PerScore => "per_score",
-            SurrogateMode::PerResponse => "per_response",
-        }
-    }
-
-    /// Parses [`SurrogateMode::name`].
-    pub fn from_name(s: &str) -> Option<Self> {
-        match s {
-            "per_score" => Some(SurrogateMode::PerScore),
-            "per_response" => Some(SurrogateMode::PerResponse),
-            _ => None,
-        }
+crate::core::names::name_table! {
+    /// What the Gaussian processes of a study are fitted to.
+    #[derive(Debug, Clone, Copy, PartialEq, Eq)]
+    pub enum SurrogateMode: "surrogate mode" {
+        /// One process per score, trained on the samples' scores (the paper's way, the default).
+        PerScore = "per_score",
+        /// One process per raw response the objectives use; each score is computed from the
+        /// predicted responses with the samples' normalisation.
+        PerResponse = "per_response",
     }
 }
 
@@ -341,38 +324,19 @@ pub enum ScoreOf {
     Total(Ratio),
 }
 
-/// How a ratio turns the two scores into one objective.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Scalarisation {
-    /// `w_h h + w_c c` (the paper's); reaches only the convex hull of the front.
-    WeightedSum,
-    /// Augmented Tchebycheff distance to the utopia point; reaches concave stretches too.
-    Tchebycheff,
-    /// Augmented achievement scalarisation (Wierzbicki's reference-point method): the same
-    /// weighted max-distance, measured from an aspiration point the user gives (default: the
-    /// nominal point's predicted scores). An attainable aspiration gives a point that
-    /// dominates it; an unattainable one, the front point nearest it in the weighted sense.
-    Achievement,
-}
-
-impl Scalarisation {
-    /// Stable name used in requests and responses.
-    pub fn name(self) -> &'static str {
-        match self {
-            Scalarisation::WeightedSum => "weighted_sum",
-            Scalarisation::Tchebycheff => "tchebycheff",
-            Scalarisation::Achievement => "achievement",
-        }
-    }
-
-    /// Parses [`Scalarisation::name`].
-    pub fn from_name(s: &str) -> Option<Self> {
-        match s {
-            "weighted_sum" => Some(Scalarisation::WeightedSum),
-            "tchebycheff" => Some(Scalarisation::Tchebycheff),
-            "achievement" => Some(Scalarisation::Achievement),
-            _ => None,
-        }
+crate::core::names::name_table! {
+    /// How a ratio turns the two scores into one objective.
+    #[derive(Debug, Clone, Copy, PartialEq, Eq)]
+    pub enum Scalarisation: "recommendation method" {
+        /// `w_h h + w_c c` (the paper's); reaches only the convex hull of the front.
+        WeightedSum = "weighted_sum",
+        /// Augmented Tchebycheff distance to the utopia point; reaches concave stretches too.
+        Tchebycheff = "tchebycheff",
+        /// Augmented achievement scalarisation (Wierzbicki's reference-point method): the same
+        /// weighted max-distance, measured from an aspiration point the user gives (default: the
+        /// nominal point's predicted scores). An attainable aspiration gives a point that
+        /// dominates it; an unattainable one, the front point nearest it in the weighted sense.
+        Achievement = "achievement",
     }
 }
 

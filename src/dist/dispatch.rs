@@ -555,7 +555,7 @@ pub fn store_result(db: &Db, r: &ResultMessage) -> Result<Stored, StoreError> {
         TaskOutcome::Failed(reason) => format!("worker {}: {reason}", r.worker),
         TaskOutcome::Responses(map) => {
             let job = db.job(r.job)?;
-            let spec = match crate::runner::job_spec(&job.request) {
+            let spec = match crate::runner::job_spec(job.id, &job.request) {
                 Ok(s) => s,
                 Err(e) => {
                     return Ok(Stored::Dropped(format!(

@@ -409,7 +409,7 @@ pub fn evaluate(
     sims: &Simulators,
     abort: &dyn Fn() -> bool,
 ) -> Option<TaskOutcome> {
-    let spec = match crate::runner::job_spec(&task.spec) {
+    let spec = match crate::runner::job_spec(task.job, &task.spec) {
         Ok(s) => s,
         Err(e) => {
             return Some(TaskOutcome::Failed(format!(

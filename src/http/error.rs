@@ -95,6 +95,12 @@ impl From<RunError> for ApiError {
         match e {
             RunError::Store(s) => s.into(),
             RunError::NotReady(m) => ApiError::Conflict(m),
+            // The job is kept as stored (nothing is changed or lost); the client learns which
+            // job and field this sprung cannot read instead of a bare 500.
+            e @ RunError::StoredSpec { .. } => {
+                tracing::error!(error = %e, "stored job unreadable");
+                ApiError::Conflict(e.to_string())
+            }
             RunError::Field(f) => ApiError::field(f),
             RunError::NotFound(m) => ApiError::NotFound(m),
             RunError::Conflict {

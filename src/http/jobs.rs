@@ -350,7 +350,7 @@ pub async fn samples(
         })
         .unwrap_or(Value::Null);
     if csv {
-        let responses = crate::runner::job_spec(&job.request)
+        let responses = crate::runner::job_spec(job.id, &job.request)
             .map(|s| s.responses())
             .unwrap_or_default();
         let warnings = crate::runner::sample_scores::sample_warnings(&job.request, &rows);

@@ -7,12 +7,16 @@ use serde_json::{Value, json};
 use super::command::{SimulatorDef, Simulators};
 use super::spec::SimulateInput;
 use super::studies::paper_studies;
-use crate::core::score::{Sense, Term};
+use crate::core::score::Term;
 use crate::core::sim::{Model, ModelInfo, ScenarioInfo, SettingKind, find_model, models};
 use crate::core::study::paper_ratios;
 
 fn terms(t: &[Term]) -> Value {
-    Value::Array(t.iter().map(|t| json!({"response": t.response, "weight": t.weight, "sense": if t.sense == Sense::Maximize { "maximize" } else { "minimize" }})).collect())
+    Value::Array(
+        t.iter()
+            .map(|t| json!({"response": t.response, "weight": t.weight, "sense": t.sense.name()}))
+            .collect(),
+    )
 }
 
 fn responses_json(s: &ScenarioInfo) -> Value {

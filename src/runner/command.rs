@@ -16,6 +16,8 @@ use std::sync::{Arc, Condvar, Mutex};
 use std::time::{Duration, Instant};
 
 use serde::Deserialize;
+
+use crate::core::doe::ScaleKind;
 use serde_json::{Value, json};
 
 use super::spec::{
@@ -53,7 +55,7 @@ pub struct ParamEntry {
     /// Upper bound.
     pub high: Option<f64>,
     /// `linear` (default), `log`, `integer` or `levels`.
-    pub scale: Option<String>,
+    pub scale: Option<ScaleKind>,
     /// The allowed values, strictly increasing.
     pub levels: Option<Vec<f64>>,
     /// Value used when a job does not vary the parameter (default: the middle of the range).
@@ -131,10 +133,10 @@ fn field_err<T>(field: String, message: impl Into<String>) -> Result<T, FieldErr
 /// The middle of a parameter's range: the middle level, the rounded midpoint of an integer
 /// range, the geometric mean of a log range, the midpoint otherwise.
 fn centre(p: &ParamSpec) -> f64 {
-    match (p.scale.as_str(), &p.levels) {
-        ("levels", Some(l)) => l[(l.len() - 1) / 2],
-        ("integer", _) => ((p.low + p.high) / 2.0).floor(),
-        ("log", _) => (p.low * p.high).sqrt(),
+    match (p.scale, &p.levels) {
+        (ScaleKind::Levels, Some(l)) => l[(l.len() - 1) / 2],
+        (ScaleKind::Integer, _) => ((p.low + p.high) / 2.0).floor(),
+        (ScaleKind::Log, _) => (p.low * p.high).sqrt(),
         _ => (p.low + p.high) / 2.0,
     }
 }
@@ -189,7 +191,7 @@ impl SimulatorEntry {
                 unit: p.unit.clone(),
                 low: p.low,
                 high: p.high,
-                scale: p.scale.clone(),
+                scale: p.scale,
                 levels: p.levels.clone(),
             })
             .collect();
@@ -210,7 +212,7 @@ impl SimulatorEntry {
                         );
                     }
                     if spec.levels.as_ref().is_some_and(|l| !l.contains(&v))
-                        || (spec.scale == "integer" && v.fract() != 0.0)
+                        || (spec.scale == ScaleKind::Integer && v.fract() != 0.0)
                     {
                         return field_err(f, format!("{v} is not a value the parameter takes"));
                     }

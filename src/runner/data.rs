@@ -9,6 +9,7 @@ use serde_json::Value;
 
 use super::csv;
 use super::spec::{FieldError, ParamSpec, ResponseSpec};
+use crate::core::doe::ScaleKind;
 
 /// One row of data, in the declaration's order.
 #[derive(Debug, Clone, PartialEq)]
@@ -213,7 +214,7 @@ impl DataTable {
         for row in &self.rows {
             for (p, &x) in params.iter().zip(&row.params) {
                 let f = format!("{}.{}", row.field, p.name);
-                match (&p.levels, p.scale.as_str()) {
+                match (&p.levels, p.scale) {
                     (Some(levels), _) => {
                         if !levels.contains(&x) {
                             let shown: Vec<String> =
@@ -239,7 +240,7 @@ impl DataTable {
                                 ),
                             );
                         }
-                        if scale == "integer" && x.fract() != 0.0 {
+                        if scale == ScaleKind::Integer && x.fract() != 0.0 {
                             return err(
                                 f,
                                 format!("{x} is not a whole number; {} has scale integer", p.name),
@@ -290,7 +291,7 @@ mod tests {
                 unit: "N/m".into(),
                 low: 10.0,
                 high: 20.0,
-                scale: "linear".into(),
+                scale: ScaleKind::Linear,
                 levels: None,
             },
             ParamSpec {
@@ -298,7 +299,7 @@ mod tests {
                 unit: "1".into(),
                 low: 1.0,
                 high: 3.0,
-                scale: "levels".into(),
+                scale: ScaleKind::Levels,
                 levels: Some(vec![1.0, 2.0, 3.0]),
             },
         ]
@@ -376,7 +377,7 @@ mod tests {
     #[test]
     fn an_integer_parameter_takes_only_whole_numbers() {
         let mut s = specs();
-        s[0].scale = "integer".into();
+        s[0].scale = ScaleKind::Integer;
         let (p, r) = declared();
         let t = read(&Value::from("k,knob,roll\n11.5,2,1"), &p, &r).unwrap();
         let e = t.samples(&s).unwrap_err();

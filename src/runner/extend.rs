@@ -7,7 +7,7 @@ use serde_json::Value;
 
 use super::spec::{FieldError, Limits, MAX_SEED, RATIO_SUM_TOLERANCE};
 use super::{RunError, job_spec, planned_sample, results};
-use crate::core::acquire::{self, AcquireError, Acquisition, METHOD_NAMES};
+use crate::core::acquire::{self, AcquireError, Acquisition, METHOD_NAMES, Method};
 use crate::core::study::Ratio;
 use crate::store::extend::NewExtension;
 use crate::store::external::PostKey;
@@ -149,10 +149,13 @@ pub fn parse_request(
         );
     }
     let allowed = METHOD_NAMES.join(", ");
-    let method = match m.get("method").map(|v| v.as_str()) {
+    let method = match m
+        .get("method")
+        .map(|v| v.as_str().and_then(Method::from_name))
+    {
         None => return err("method", format!("required; one of {allowed}")),
-        Some(Some(s)) if METHOD_NAMES.contains(&s) => s,
-        Some(_) => {
+        Some(Some(method)) => method,
+        Some(None) => {
             return err(
                 "method",
                 format!("unknown method {}; one of {allowed}", m["method"]),
@@ -160,8 +163,8 @@ pub fn parse_request(
         }
     };
     let method = match (method, m.get("ratio")) {
-        ("expected_improvement", Some(r)) => Acquisition::ExpectedImprovement(ratio(r)?),
-        ("expected_improvement", None) => {
+        (Method::ExpectedImprovement, Some(r)) => Acquisition::ExpectedImprovement(ratio(r)?),
+        (Method::ExpectedImprovement, None) => {
             return err(
                 "ratio",
                 "required with expected_improvement: the handling:comfort ratio whose weighted total is improved, e.g. \"0.8:0.2\"",
@@ -173,8 +176,8 @@ pub fn parse_request(
                 format!("only expected_improvement takes a ratio, not {method}"),
             );
         }
-        ("max_variance", None) => Acquisition::MaxVariance,
-        _ => Acquisition::SpaceFilling,
+        (Method::MaxVariance, None) => Acquisition::MaxVariance,
+        (Method::SpaceFilling, None) => Acquisition::SpaceFilling,
     };
     let seed = match m.get("seed") {
         None | Some(Value::Null) => None,
@@ -252,7 +255,7 @@ pub fn extend(
     {
         return Ok((v, false));
     }
-    let spec = job_spec(&job.request)?;
+    let spec = job_spec(job.id, &job.request)?;
     check_state(job, spec.is_external())?;
     let (rounds, n) = db.extension_state(job.id)?;
     let round = rounds + 1;

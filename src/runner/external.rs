@@ -249,7 +249,7 @@ pub fn rows_from_csv(text: &str, declared: &[ResponseSpec]) -> Result<Vec<Row>, 
 
 /// The spec of a job that takes results, or why it takes none.
 pub fn waiting_spec(job: &JobRow) -> Result<JobSpec, RunError> {
-    let spec = super::job_spec(&job.request)?;
+    let spec = super::job_spec(job.id, &job.request)?;
     if !spec.is_external() {
         return Err(RunError::Conflict {
             detail: format!(

@@ -39,6 +39,15 @@ pub enum RunError {
     /// The stored request could not be read.
     #[error("stored job request is invalid: {0}")]
     BadSpec(String),
+    /// A stored job's request does not read as a job of this sprung (an option or model it
+    /// does not know, bounds that do not hold): the job is never run with other settings.
+    #[error("job {job_id}'s stored request cannot be read by this sprung: {reason}")]
+    StoredSpec {
+        /// The job.
+        job_id: i64,
+        /// What does not read, naming the field.
+        reason: String,
+    },
     /// The job is not in a state that allows this.
     #[error("{0}")]
     NotReady(String),
@@ -164,94 +173,33 @@ fn imported_samples(
     (plan, measurements)
 }
 
-/// Reads a job's stored spec, checking that its model still exists and its bounds still hold,
-/// so that the rest of the runner may rely on them.
-pub fn job_spec(request: &Value) -> Result<JobSpec, RunError> {
-    let spec: JobSpec =
-        serde_json::from_value(request.clone()).map_err(|e| RunError::BadSpec(e.to_string()))?;
+/// Reads job `id`'s stored spec, checking that every option is one this sprung knows (serde,
+/// through the options' name tables), its model still exists and its bounds still hold, so
+/// that the rest of the runner may rely on them. A stored job that does not read fails with
+/// [`RunError::StoredSpec`] naming the job and the field, never runs with a default.
+pub fn job_spec(id: i64, request: &Value) -> Result<JobSpec, RunError> {
+    stored_spec(request).map_err(|reason| RunError::StoredSpec { job_id: id, reason })
+}
+
+pub(crate) fn stored_spec(request: &Value) -> Result<JobSpec, String> {
+    let spec: JobSpec = serde_path_to_error::deserialize(request).map_err(|e| {
+        let path = e.path().to_string();
+        format!("{path}: {}", e.into_inner())
+    })?;
     if spec.is_external() != (spec.model == spec::EXTERNAL_MODEL) {
-        return Err(RunError::BadSpec(
-            "only model 'external' has declared responses".into(),
-        ));
+        return Err("only model 'external' has declared responses".into());
     }
     if !spec.is_external()
         && !spec.is_command()
         && crate::core::sim::find_model(&spec.model).is_none()
     {
-        return Err(RunError::BadSpec(format!(
-            "model '{}' is not built into this sprung",
+        return Err(format!(
+            "model: '{}' is not built into this sprung",
             spec.model
-        )));
+        ));
     }
-    spec.checked_space()
-        .map_err(|e| RunError::BadSpec(e.to_string()))?;
-    check_stored_options(&spec)?;
+    spec.checked_space().map_err(|e| e.to_string())?;
     Ok(spec)
-}
-
-/// Every stored option must still name one this sprung knows: the accessors of [`JobSpec`]
-/// would otherwise run an unknown value with the default (issue 16), so such a job fails,
-/// naming the field and the value.
-fn check_stored_options(spec: &JobSpec) -> Result<(), RunError> {
-    use crate::core::doe::LhsCriterion;
-    use crate::core::gp::{MeanFunction, Noise};
-    use crate::core::study::{Scalarisation, SurrogateMode};
-    let known = |field: &str, value: &str, ok: bool| {
-        if ok {
-            Ok(())
-        } else {
-            Err(RunError::BadSpec(format!(
-                "{field} '{value}' is not an option of this sprung"
-            )))
-        }
-    };
-    if spec.criterion != spec::DATA_CRITERION {
-        known(
-            "criterion",
-            &spec.criterion,
-            LhsCriterion::from_name(&spec.criterion).is_some(),
-        )?;
-    }
-    known(
-        "noise",
-        &spec.noise,
-        Noise::from_name(&spec.noise).is_some(),
-    )?;
-    known(
-        "mean_function",
-        &spec.mean_function,
-        spec.mean_function == spec::AUTO || MeanFunction::from_name(&spec.mean_function).is_some(),
-    )?;
-    known(
-        "surrogate_mode",
-        &spec.surrogate_mode,
-        SurrogateMode::from_name(&spec.surrogate_mode).is_some(),
-    )?;
-    known(
-        "recommendation_method",
-        &spec.recommendation_method,
-        Scalarisation::from_name(&spec.recommendation_method).is_some(),
-    )?;
-    for (i, p) in spec.parameters.iter().enumerate() {
-        known(
-            &format!("parameters[{i}].scale"),
-            &p.scale,
-            matches!(p.scale.as_str(), "linear" | "log" | "integer" | "levels"),
-        )?;
-    }
-    for (which, terms) in [
-        ("handling", &spec.objectives.handling),
-        ("comfort", &spec.objectives.comfort),
-    ] {
-        for (i, t) in terms.iter().enumerate() {
-            known(
-                &format!("objectives.{which}[{i}].sense"),
-                &t.sense,
-                t.sense == "maximize" || t.sense == "minimize",
-            )?;
-        }
-    }
-    Ok(())
 }
 
 /// The plan of a spec: unit-box points and their real-unit parameters.
@@ -374,7 +322,7 @@ pub fn execute_job_on(
     if job.status.is_final() {
         return Ok(Outcome::Skipped);
     }
-    let spec = match job_spec(&job.request) {
+    let spec = match job_spec(id, &job.request) {
         Ok(s) => s,
         Err(e) => {
             tracing::error!(job_id = id, error = %e, "stored job cannot be run");
@@ -675,7 +623,7 @@ pub fn recommend_more(
             job.status.as_str()
         )));
     }
-    let spec = job_spec(&job.request)?;
+    let spec = job_spec(id, &job.request)?;
     let recs = results::recommend_from_stored(db, id, &spec, ratios)?;
     db.add_recommendations(id, &recs)?;
     let stored = db.recommendations(id)?;
@@ -706,21 +654,57 @@ mod stored_spec_tests {
     }
 
     #[test]
-    fn a_stored_option_that_no_longer_parses_fails_naming_it_instead_of_a_default() {
-        assert!(job_spec(&stored_request()).is_ok());
-        for (pointer, field) in [
-            ("/noise", "noise"),
-            ("/mean_function", "mean_function"),
-            ("/surrogate_mode", "surrogate_mode"),
-            ("/recommendation_method", "recommendation_method"),
-            ("/criterion", "criterion"),
-            ("/parameters/0/scale", "parameters[0].scale"),
-            ("/objectives/comfort/0/sense", "objectives.comfort[0].sense"),
+    fn a_stored_option_that_no_longer_parses_fails_naming_the_job_and_the_field_instead_of_a_default()
+     {
+        assert!(job_spec(3, &stored_request()).is_ok());
+        for (pointer, field, allowed) in [
+            ("/noise", "noise", "fixed, estimated"),
+            ("/mean_function", "mean_function", "auto, constant, linear"),
+            (
+                "/kernel",
+                "kernel",
+                "auto, matern52, matern32, se, matern52_product, matern32_product",
+            ),
+            (
+                "/surrogate_mode",
+                "surrogate_mode",
+                "per_score, per_response",
+            ),
+            (
+                "/recommendation_method",
+                "recommendation_method",
+                "weighted_sum, tchebycheff, achievement",
+            ),
+            (
+                "/criterion",
+                "criterion",
+                "maximin, correlation, discrepancy, random, centered, data",
+            ),
+            (
+                "/parameters/0/scale",
+                "parameters[0].scale",
+                "linear, log, integer, levels",
+            ),
+            (
+                "/objectives/comfort/0/sense",
+                "objectives.comfort[0].sense",
+                "maximize, minimize",
+            ),
         ] {
             let mut r = stored_request();
             *r.pointer_mut(pointer).unwrap() = json!("white");
-            let e = job_spec(&r).unwrap_err().to_string();
-            assert!(e.contains(&format!("{field} 'white'")), "{pointer}: {e}");
+            let e = job_spec(3, &r).unwrap_err();
+            assert!(
+                matches!(e, RunError::StoredSpec { job_id: 3, .. }),
+                "{pointer}: {e:?}"
+            );
+            assert_eq!(
+                e.to_string(),
+                format!(
+                    "job 3's stored request cannot be read by this sprung: {field}: 'white' is not one of: {allowed}"
+                ),
+                "{pointer}"
+            );
         }
     }
 }

@@ -4,9 +4,9 @@
 use serde_json::{Value, json};
 
 use super::RunError;
-use super::spec::{AUTO, JobSpec, MIN_SAMPLES, RatioSpec, min_fit_samples};
+use super::spec::{JobSpec, MIN_SAMPLES, RatioSpec, min_fit_samples};
 use crate::core::gp::{
-    Gp, GpSettings, Hyperparameters, Kernel, MeanFunction, ModelChoice, ModelSelection, Noise,
+    Gp, GpSettings, Hyperparameters, Kernel, MeanFunction, ModelSelection, Noise,
     SELECTION_CRITERION, SensitivitySettings, sensitivity,
 };
 use crate::core::score::ResolvedObjectives;
@@ -102,11 +102,8 @@ pub const COMMAND_VERIFICATION_NOTE: &str = "simulator command: sprung does not 
 /// data gets the larger `MEASUREMENT_NUGGET`.
 pub fn gp_settings(spec: &JobSpec) -> GpSettings {
     GpSettings {
-        kernel: Kernel::from_name(&spec.kernel).unwrap_or(Kernel::Matern52),
-        choose: ModelChoice {
-            kernel: spec.kernel == AUTO,
-            mean: spec.mean_function == AUTO,
-        },
+        kernel: spec.kernel(),
+        choose: spec.model_choice(),
         starts: spec.starts as usize,
         seed: spec.seed ^ 0x5eed_5eed,
         nugget: if spec.is_external() {
@@ -506,7 +503,7 @@ pub fn stored_surrogates(
 ) -> Result<(Evaluated, ResolvedObjectives, Surrogates), RunError> {
     let (ev, obj) = load(db, id, spec)?;
     let stored = db.surrogates(id)?;
-    let job_kernel = Kernel::from_name(&spec.kernel).unwrap_or(Kernel::Matern52);
+    let job_kernel = spec.kernel();
     let hyper = |name: &str| -> Result<Hyperparameters, RunError> {
         let body = stored
             .iter()

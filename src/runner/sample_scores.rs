@@ -4,8 +4,8 @@
 
 use serde::Serialize;
 
-use super::job_spec;
 use super::results::{resolved_objectives, response_row};
+use super::stored_spec;
 use crate::core::score::Normalisation;
 use crate::store::SampleRow;
 
@@ -27,7 +27,7 @@ pub fn sample_scores(
     request: &serde_json::Value,
     rows: &[SampleRow],
 ) -> Option<Vec<Option<SampleScores>>> {
-    let spec = job_spec(request).ok()?;
+    let spec = stored_spec(request).ok()?;
     let declared = spec.responses();
     let names: Vec<&str> = declared.iter().map(|r| r.name.as_str()).collect();
     let obj = resolved_objectives(&spec, &names).ok()?;
@@ -73,7 +73,7 @@ pub struct SampleWarning {
 /// read from the stored responses by the model, so old databases' samples get them too.
 pub fn sample_warnings(request: &serde_json::Value, rows: &[SampleRow]) -> Vec<Vec<SampleWarning>> {
     let none = || vec![Vec::new(); rows.len()];
-    let Ok(spec) = job_spec(request) else {
+    let Ok(spec) = stored_spec(request) else {
         return none();
     };
     if spec.is_external() || spec.is_command() {

@@ -6,8 +6,9 @@ use std::collections::BTreeMap;
 
 use serde::{Deserialize, Serialize};
 
-use crate::core::doe::{Dimension, LhsCriterion, MAX_LEVELS, Scale, Space};
-use crate::core::gp::{Kernel, MeanFunction, Noise};
+use crate::core::doe::{Dimension, LhsCriterion, MAX_LEVELS, Scale, ScaleKind, Space};
+use crate::core::gp::{Kernel, MeanFunction, ModelChoice, Noise};
+use crate::core::names::Auto;
 use crate::core::score::{Constraint, Objectives, Sense, Term};
 use crate::core::sim::{
     Model, ModelInfo, ScenarioInfo, ScenarioRun, Series, SettingKind, SettingValue, find_model,
@@ -17,6 +18,11 @@ use crate::core::study::{Ratio, Scalarisation, SurrogateMode, paper_ratios};
 
 use super::command::{SimulatorDef, Simulators};
 pub use super::data::ImportedSample;
+
+mod names;
+pub use names::{DATA_CRITERION, PlanCriterion};
+#[cfg(test)]
+mod stored_tests;
 
 /// Default most samples a job may plan (`--max-samples`). The GP fit is O(n³) per likelihood
 /// evaluation; at 200 points a job still fits in seconds on two cores.
@@ -128,7 +134,7 @@ pub struct ParamRequest {
     /// Upper bound (defaults to the model's).
     pub high: Option<f64>,
     /// `linear` (default), `log`, `integer` or `levels`.
-    pub scale: Option<String>,
+    pub scale: Option<ScaleKind>,
     /// The allowed values, strictly increasing (scale `levels`, implied when given).
     pub levels: Option<Vec<f64>>,
     /// Holds the parameter at this value instead of varying it.
@@ -143,7 +149,7 @@ pub struct PlanRequest {
     #[serde(default, deserialize_with = "whole_number")]
     pub samples: Option<u64>,
     /// `maximin` (default), `correlation`, `discrepancy`, `random` or `centered`.
-    pub criterion: Option<String>,
+    pub criterion: Option<LhsCriterion>,
     /// Optimiser swaps (default 10 000, the paper's).
     #[serde(default, deserialize_with = "whole_number")]
     pub iterations: Option<u64>,
@@ -161,7 +167,7 @@ pub struct TermSpec {
     /// Weight, finite and non-negative.
     pub weight: f64,
     /// `maximize` or `minimize`.
-    pub sense: String,
+    pub sense: Sense,
 }
 
 /// Objectives, as sent and stored.
@@ -222,21 +228,21 @@ pub struct RatioSpec {
 pub struct SurrogateRequest {
     /// `auto` (default: chosen per process by leave-one-out predictive density), `matern52`,
     /// `matern32`, `se`, `matern52_product` or `matern32_product`.
-    pub kernel: Option<String>,
+    pub kernel: Option<Auto<Kernel>>,
     /// Likelihood optimiser starts (default 8).
     #[serde(default, deserialize_with = "whole_number")]
     pub starts: Option<u64>,
     /// `per_score` (default, the paper's) or `per_response`.
-    pub mode: Option<String>,
+    pub mode: Option<SurrogateMode>,
     /// `fixed` (default: a jitter for deterministic simulations) or `estimated`.
-    pub noise: Option<String>,
+    pub noise: Option<Noise>,
     /// `auto` (default with kernel `auto`), `constant` (default with a named kernel) or `linear`.
-    pub mean: Option<String>,
+    pub mean: Option<Auto<MeanFunction>>,
 }
 
 /// The `surrogate.kernel` and `surrogate.mean` value that lets the fit choose (the default of
 /// new jobs).
-pub const AUTO: &str = "auto";
+pub const AUTO: &str = crate::core::names::AUTO;
 
 /// The model name of a job whose samples are evaluated outside sprung (ask/tell).
 pub const EXTERNAL_MODEL: &str = "external";
@@ -268,7 +274,7 @@ pub struct ExternalParamRequest {
     /// Upper bound.
     pub high: Option<f64>,
     /// `linear` (default), `log`, `integer` or `levels`.
-    pub scale: Option<String>,
+    pub scale: Option<ScaleKind>,
     /// The allowed values, strictly increasing.
     pub levels: Option<Vec<f64>>,
 }
@@ -380,7 +386,7 @@ pub fn declared_parameters(
             name: p.name.clone(),
             low: p.low,
             high: p.high,
-            scale: p.scale.clone(),
+            scale: p.scale,
             levels: p.levels.clone(),
             value: None,
         };
@@ -458,12 +464,6 @@ pub fn check_objectives(
                 );
             }
             check_range(&format!("{f}.weight"), t.weight, 0.0, 1e6)?;
-            if t.sense != "maximize" && t.sense != "minimize" {
-                return err(
-                    format!("{f}.sense"),
-                    format!("'{}' is not one of: maximize, minimize", t.sense),
-                );
-            }
         }
     }
     Ok(())
@@ -488,7 +488,7 @@ pub struct JobRequest {
     /// Surrogate settings.
     pub surrogate: Option<SurrogateRequest>,
     /// `weighted_sum` (default, the paper's), `tchebycheff` or `achievement`.
-    pub recommendation_method: Option<String>,
+    pub recommendation_method: Option<Scalarisation>,
     /// Aspiration scores of the `achievement` method (default: the nominal point's predicted).
     pub reference_point: Option<ScoresSpec>,
     /// The declaration of model `external`: its parameters and responses.
@@ -552,25 +552,21 @@ pub struct ParamSpec {
     /// Upper bound.
     pub high: f64,
     /// `linear`, `log`, `integer` or `levels` (absent in jobs stored before scales existed).
-    #[serde(default = "default_scale")]
-    pub scale: String,
+    #[serde(default)]
+    pub scale: ScaleKind,
     /// The allowed values of a `levels` parameter.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub levels: Option<Vec<f64>>,
 }
 
-fn default_scale() -> String {
-    "linear".into()
-}
-
 impl ParamSpec {
     /// The parameter as a design dimension.
     pub fn dimension(&self) -> Dimension {
-        let scale = match self.scale.as_str() {
-            "log" => Scale::Log,
-            "integer" => Scale::Integer,
-            "levels" => Scale::Levels(self.levels.clone().unwrap_or_default()),
-            _ => Scale::Linear,
+        let scale = match self.scale {
+            ScaleKind::Log => Scale::Log,
+            ScaleKind::Integer => Scale::Integer,
+            ScaleKind::Levels => Scale::Levels(self.levels.clone().unwrap_or_default()),
+            ScaleKind::Linear => Scale::Linear,
         };
         Dimension {
             name: self.name.clone(),
@@ -594,8 +590,9 @@ pub struct JobSpec {
     pub vehicle: BTreeMap<String, f64>,
     /// Number of samples.
     pub samples: u64,
-    /// `maximin`, `correlation`, `discrepancy`, `random` or `centered`.
-    pub criterion: String,
+    /// `maximin`, `correlation`, `discrepancy`, `random` or `centered` (`data` for a job
+    /// created from data).
+    pub criterion: PlanCriterion,
     /// Plan optimiser swaps.
     pub iterations: u64,
     /// Seed actually used.
@@ -605,21 +602,21 @@ pub struct JobSpec {
     /// Ratios.
     pub ratios: Vec<RatioSpec>,
     /// `auto` (new jobs' default) or a kernel name.
-    pub kernel: String,
+    pub kernel: Auto<Kernel>,
     /// GP optimiser starts.
     pub starts: u64,
     /// `per_score` or `per_response` (absent in jobs stored before it existed).
     #[serde(default = "default_surrogate_mode")]
-    pub surrogate_mode: String,
+    pub surrogate_mode: SurrogateMode,
     /// `fixed` or `estimated` (absent in jobs stored before it existed).
     #[serde(default = "default_noise")]
-    pub noise: String,
+    pub noise: Noise,
     /// `auto`, `constant` or `linear` (absent in jobs stored before it existed).
     #[serde(default = "default_mean")]
-    pub mean_function: String,
+    pub mean_function: Auto<MeanFunction>,
     /// `weighted_sum`, `tchebycheff` or `achievement` (absent in jobs stored before it existed).
     #[serde(default = "default_method")]
-    pub recommendation_method: String,
+    pub recommendation_method: Scalarisation,
     /// Aspiration scores of the achievement method, when given.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub reference_point: Option<ScoresSpec>,
@@ -648,9 +645,6 @@ pub struct JobSpec {
     pub simulator: Option<SimulatorSpec>,
 }
 
-/// The plan criterion stored for a job created from data: its samples were not planned.
-pub const DATA_CRITERION: &str = "data";
-
 /// What a job's data held, as stored with the job.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct DataSummary {
@@ -677,20 +671,21 @@ pub struct SimulatorSpec {
     pub responses: Vec<ResponseSpec>,
 }
 
-fn default_noise() -> String {
-    "fixed".into()
+// The defaults of options absent in jobs stored before they existed.
+fn default_noise() -> Noise {
+    Noise::Fixed
 }
 
-fn default_mean() -> String {
-    "constant".into()
+fn default_mean() -> Auto<MeanFunction> {
+    Auto::Is(MeanFunction::Constant)
 }
 
-fn default_surrogate_mode() -> String {
-    "per_score".into()
+fn default_surrogate_mode() -> SurrogateMode {
+    SurrogateMode::PerScore
 }
 
-fn default_method() -> String {
-    "weighted_sum".into()
+fn default_method() -> Scalarisation {
+    Scalarisation::WeightedSum
 }
 
 /// A request field that is not acceptable, and why.
@@ -787,12 +782,7 @@ fn objectives_to_spec(o: &Objectives) -> ObjectivesSpec {
             .map(|t| TermSpec {
                 response: t.response.clone(),
                 weight: t.weight,
-                sense: if t.sense == Sense::Maximize {
-                    "maximize"
-                } else {
-                    "minimize"
-                }
-                .into(),
+                sense: t.sense,
             })
             .collect()
     };
@@ -810,16 +800,13 @@ fn param_spec(
     defaults: Option<(f64, f64)>,
     (min_allowed, max_allowed): (f64, f64),
 ) -> Result<ParamSpec, FieldError> {
-    let scale = p.scale.clone().unwrap_or_else(|| {
-        if p.levels.is_some() {
-            "levels"
-        } else {
-            "linear"
-        }
-        .into()
+    let scale = p.scale.unwrap_or(if p.levels.is_some() {
+        ScaleKind::Levels
+    } else {
+        ScaleKind::Linear
     });
-    let (low, high, levels) = match scale.as_str() {
-        "linear" | "log" | "integer" => {
+    let (low, high, levels) = match scale {
+        ScaleKind::Linear | ScaleKind::Log | ScaleKind::Integer => {
             if p.levels.is_some() {
                 return err(
                     format!("{f}.levels"),
@@ -850,13 +837,13 @@ fn param_spec(
                     format!("low ({low}) must be below high ({high})"),
                 );
             }
-            if scale == "log" && low <= 0.0 {
+            if scale == ScaleKind::Log && low <= 0.0 {
                 return err(
                     format!("{f}.low"),
                     format!("a log scale needs low > 0, got {low}"),
                 );
             }
-            if scale == "integer" {
+            if scale == ScaleKind::Integer {
                 for (name, v) in [("low", low), ("high", high)] {
                     if v.fract() != 0.0 {
                         return err(
@@ -874,7 +861,7 @@ fn param_spec(
             }
             (low, high, None)
         }
-        "levels" => {
+        ScaleKind::Levels => {
             if p.low.is_some() || p.high.is_some() {
                 return err(
                     format!("{f}.levels"),
@@ -906,12 +893,6 @@ fn param_spec(
                 );
             }
             (levels[0], levels[levels.len() - 1], Some(levels))
-        }
-        other => {
-            return err(
-                format!("{f}.scale"),
-                format!("'{other}' is not one of: linear, log, integer, levels"),
-            );
         }
     };
     Ok(ParamSpec {
@@ -1044,15 +1025,9 @@ impl JobRequest {
             );
         }
         let criterion = match &imported {
-            Some(_) => DATA_CRITERION.to_string(),
-            None => plan.criterion.unwrap_or_else(|| "maximin".into()),
+            Some(_) => PlanCriterion::Data,
+            None => PlanCriterion::Lhs(plan.criterion.unwrap_or(LhsCriterion::Maximin)),
         };
-        if imported.is_none() && LhsCriterion::from_name(&criterion).is_none() {
-            return err(
-                "plan.criterion",
-                format!("'{criterion}' is not one of: {}", LhsCriterion::NAMES),
-            );
-        }
         let iterations = match &imported {
             Some(_) => 0,
             None => plan.iterations.unwrap_or(10_000),
@@ -1176,15 +1151,7 @@ impl JobRequest {
         let sur = self.surrogate.clone().unwrap_or_default();
         // New jobs choose the kernel (and, unless one is named, the mean) automatically;
         // stored jobs keep the kernel they name.
-        let kernel = sur.kernel.unwrap_or_else(|| AUTO.into());
-        if kernel != AUTO && Kernel::from_name(&kernel).is_none() {
-            return err(
-                "surrogate.kernel",
-                format!(
-                    "'{kernel}' is not one of: auto, matern52, matern32, se, matern52_product, matern32_product"
-                ),
-            );
-        }
+        let kernel = sur.kernel.unwrap_or(Auto::Auto);
         let starts = sur.starts.unwrap_or(8);
         if !(1..=MAX_STARTS).contains(&starts) {
             return err(
@@ -1194,53 +1161,20 @@ impl JobRequest {
         }
         // Measured (external) data is noisy: its processes estimate a noise variance unless
         // the request says otherwise; built-in simulations are deterministic.
-        let noise = sur.noise.clone().unwrap_or_else(|| {
-            if part.external.is_some() {
-                "estimated".into()
-            } else {
-                default_noise()
-            }
+        let noise = sur.noise.unwrap_or(if part.external.is_some() {
+            Noise::Estimated
+        } else {
+            default_noise()
         });
-        if Noise::from_name(&noise).is_none() {
-            return err(
-                "surrogate.noise",
-                format!("'{noise}' is not one of: fixed, estimated"),
-            );
-        }
-        let mean_function = sur.mean.clone().unwrap_or_else(|| {
-            if kernel == AUTO {
-                AUTO.into()
-            } else {
-                default_mean()
-            }
+        let mean_function = sur.mean.unwrap_or(if kernel.is_auto() {
+            Auto::Auto
+        } else {
+            default_mean()
         });
-        if mean_function != AUTO && MeanFunction::from_name(&mean_function).is_none() {
-            return err(
-                "surrogate.mean",
-                format!("'{mean_function}' is not one of: auto, constant, linear"),
-            );
-        }
         let surrogate_mode = sur.mode.unwrap_or_else(default_surrogate_mode);
-        if SurrogateMode::from_name(&surrogate_mode).is_none() {
-            return err(
-                "surrogate.mode",
-                format!("'{surrogate_mode}' is not one of: per_score, per_response"),
-            );
-        }
-        let recommendation_method = self
-            .recommendation_method
-            .clone()
-            .unwrap_or_else(default_method);
-        if Scalarisation::from_name(&recommendation_method).is_none() {
-            return err(
-                "recommendation_method",
-                format!(
-                    "'{recommendation_method}' is not one of: weighted_sum, tchebycheff, achievement"
-                ),
-            );
-        }
+        let recommendation_method = self.recommendation_method.unwrap_or_else(default_method);
         if let Some(r) = self.reference_point {
-            if recommendation_method != "achievement" {
+            if recommendation_method != Scalarisation::Achievement {
                 return err(
                     "reference_point",
                     "a reference point is only used by recommendation_method 'achievement'",
@@ -1322,7 +1256,7 @@ impl JobRequest {
                 name: p.name.clone(),
                 low: p.low,
                 high: p.high,
-                scale: p.scale.clone(),
+                scale: p.scale,
                 levels: p.levels.clone(),
                 value: None,
             };
@@ -1385,7 +1319,7 @@ impl JobRequest {
             // Without a plan, bounds a parameter does not declare come from its data.
             if let Some((lo, hi)) = range
                 && req.levels.is_none()
-                && req.scale.as_deref() != Some("levels")
+                && req.scale != Some(ScaleKind::Levels)
                 && (req.low.is_none() || req.high.is_none())
             {
                 if req.low.is_none() && req.high.is_none() && lo >= hi {
@@ -1482,8 +1416,8 @@ impl JobRequest {
                     }
                     // Narrowed bounds keep the configured scale unless the job names one.
                     let req = ParamRequest {
-                        scale: p.scale.clone().or_else(|| {
-                            (p.levels.is_none() && c.scale != "levels").then(|| c.scale.clone())
+                        scale: p.scale.or_else(|| {
+                            (p.levels.is_none() && c.scale != ScaleKind::Levels).then_some(c.scale)
                         }),
                         ..p.clone()
                     };
@@ -1565,7 +1499,7 @@ impl JobRequest {
                         unit: p.unit.into(),
                         low: p.default_low,
                         high: p.default_high,
-                        scale: default_scale(),
+                        scale: ScaleKind::Linear,
                         levels: None,
                     });
                 }
@@ -1997,9 +1931,10 @@ impl JobSpec {
         self.checked_space().expect("validated bounds")
     }
 
-    /// The plan criterion.
+    /// The plan criterion (a job created from data is never planned; its stored criterion
+    /// `data` plans as maximin, as before).
     pub fn criterion(&self) -> LhsCriterion {
-        LhsCriterion::from_name(&self.criterion).unwrap_or(LhsCriterion::Maximin)
+        self.criterion.lhs().unwrap_or(LhsCriterion::Maximin)
     }
 
     /// The objectives in core form.
@@ -2010,11 +1945,7 @@ impl JobSpec {
                 .map(|t| Term {
                     response: t.response.clone(),
                     weight: t.weight,
-                    sense: if t.sense == "maximize" {
-                        Sense::Maximize
-                    } else {
-                        Sense::Minimize
-                    },
+                    sense: t.sense,
                 })
                 .collect()
         };
@@ -2026,7 +1957,21 @@ impl JobSpec {
 
     /// How the processes choose their nugget.
     pub fn noise(&self) -> Noise {
-        Noise::from_name(&self.noise).unwrap_or(Noise::Fixed)
+        self.noise
+    }
+
+    /// The kernel the fit starts from: the named one, or Matern 5/2 (the first candidate)
+    /// when it is chosen automatically.
+    pub fn kernel(&self) -> Kernel {
+        self.kernel.named().unwrap_or(Kernel::Matern52)
+    }
+
+    /// Which parts of the model the fit chooses (those stored as `auto`).
+    pub fn model_choice(&self) -> ModelChoice {
+        ModelChoice {
+            kernel: self.kernel.is_auto(),
+            mean: self.mean_function.is_auto(),
+        }
     }
 
     /// The constraints in core form, against the responses `names` (in the fit's order);
@@ -2058,19 +2003,20 @@ impl JobSpec {
         Ok(out)
     }
 
-    /// The processes' regression part.
+    /// The processes' regression part: the named one, or the constant mean (the first
+    /// candidate) when it is chosen automatically.
     pub fn mean_function(&self) -> MeanFunction {
-        MeanFunction::from_name(&self.mean_function).unwrap_or(MeanFunction::Constant)
+        self.mean_function.named().unwrap_or(MeanFunction::Constant)
     }
 
     /// What the surrogates are fitted to.
     pub fn surrogate_mode(&self) -> SurrogateMode {
-        SurrogateMode::from_name(&self.surrogate_mode).unwrap_or(SurrogateMode::PerScore)
+        self.surrogate_mode
     }
 
     /// The recommendation scalarisation.
     pub fn method(&self) -> Scalarisation {
-        Scalarisation::from_name(&self.recommendation_method).unwrap_or(Scalarisation::WeightedSum)
+        self.recommendation_method
     }
 
     /// The ratios in core form.

@@ -54,40 +54,25 @@ use rand_chacha::rand_core::SeedableRng;
 /// of 10-50; 10 keeps `d^-p` far from overflow for any `n` we accept.
 pub const PHI_P_EXPONENT: i32 = 10;
 
-/// How the points sit in their strata and how the plan is improved after it is drawn.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum LhsCriterion {
-    /// A plain random Latin hypercube: a random point in each stratum, random pairing.
-    Random,
-    /// Every point at the centre of its strata, random pairing.
-    Centered,
-    /// Optimised by ESE for maximin distance (Morris-Mitchell `phi_p`, see [`maximin_phi_p`]).
-    Maximin,
-    /// Optimised by ESE for uncorrelated columns: minimises the sum of the squared pairwise
-    /// column correlations. The sum, rather than the largest `|ρ|`, because every pair then
-    /// counts and every exchange changes it, which the threshold search needs; the largest
-    /// `|ρ|` only moves when the worst pair does. [`max_abs_column_correlation`] reports the
-    /// result.
-    Correlation,
-    /// Optimised by ESE for uniformity: minimises the centred L2 discrepancy
-    /// ([`centered_l2_discrepancy`]).
-    Discrepancy,
-}
-
-impl LhsCriterion {
-    /// The names [`LhsCriterion::from_name`] accepts.
-    pub const NAMES: &'static str = "maximin, correlation, discrepancy, random, centered";
-
-    /// Parses `maximin`, `correlation`, `discrepancy`, `random` or `centered`.
-    pub fn from_name(s: &str) -> Option<Self> {
-        match s {
-            "random" => Some(Self::Random),
-            "centered" => Some(Self::Centered),
-            "maximin" => Some(Self::Maximin),
-            "correlation" => Some(Self::Correlation),
-            "discrepancy" => Some(Self::Discrepancy),
-            _ => None,
-        }
+crate::core::names::name_table! {
+    /// How the points sit in their strata and how the plan is improved after it is drawn.
+    #[derive(Debug, Clone, Copy, PartialEq, Eq)]
+    pub enum LhsCriterion: "criterion" {
+        /// Optimised by ESE for maximin distance (Morris-Mitchell `phi_p`, see [`maximin_phi_p`]).
+        Maximin = "maximin",
+        /// Optimised by ESE for uncorrelated columns: minimises the sum of the squared pairwise
+        /// column correlations. The sum, rather than the largest `|ρ|`, because every pair then
+        /// counts and every exchange changes it, which the threshold search needs; the largest
+        /// `|ρ|` only moves when the worst pair does. [`max_abs_column_correlation`] reports the
+        /// result.
+        Correlation = "correlation",
+        /// Optimised by ESE for uniformity: minimises the centred L2 discrepancy
+        /// ([`centered_l2_discrepancy`]).
+        Discrepancy = "discrepancy",
+        /// A plain random Latin hypercube: a random point in each stratum, random pairing.
+        Random = "random",
+        /// Every point at the centre of its strata, random pairing.
+        Centered = "centered",
     }
 }
 
@@ -979,7 +964,7 @@ mod tests {
         for c in ALL {
             let name = format!("{c:?}").to_lowercase();
             assert_eq!(LhsCriterion::from_name(&name), Some(c));
-            assert!(LhsCriterion::NAMES.contains(&name));
+            assert!(LhsCriterion::NAMES.contains(&name.as_str()));
         }
         assert_eq!(LhsCriterion::from_name("entropy"), None);
     }

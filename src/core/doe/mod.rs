@@ -7,4 +7,4 @@ pub use lhs::{
     LhsCriterion, LhsSettings, centered_l2_discrepancy, extend_design, latin_hypercube,
     max_abs_column_correlation, maximin_phi_p, min_pairwise_distance,
 };
-pub use space::{Dimension, MAX_LEVELS, Scale, Space, SpaceError};
+pub use space::{Dimension, MAX_LEVELS, Scale, ScaleKind, Space, SpaceError};

@@ -29,12 +29,33 @@ pub enum Scale {
 impl Scale {
     /// Stable name used in requests and responses.
     pub fn name(&self) -> &'static str {
+        self.kind().name()
+    }
+
+    /// Which kind of scale it is.
+    pub fn kind(&self) -> ScaleKind {
         match self {
-            Scale::Linear => "linear",
-            Scale::Log => "log",
-            Scale::Integer => "integer",
-            Scale::Levels(_) => "levels",
+            Scale::Linear => ScaleKind::Linear,
+            Scale::Log => ScaleKind::Log,
+            Scale::Integer => ScaleKind::Integer,
+            Scale::Levels(_) => ScaleKind::Levels,
         }
+    }
+}
+
+crate::core::names::name_table! {
+    /// A [`Scale`] without its levels: what requests and stored jobs name.
+    #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+    pub enum ScaleKind: "scale" {
+        /// [`Scale::Linear`].
+        #[default]
+        Linear = "linear",
+        /// [`Scale::Log`].
+        Log = "log",
+        /// [`Scale::Integer`].
+        Integer = "integer",
+        /// [`Scale::Levels`].
+        Levels = "levels",
     }
 }
 

@@ -42,65 +42,33 @@ pub const MAX_LENGTH_SCALE: f64 = 1e3;
 /// milliseconds and threads would only contend with the job runner's workers.
 pub const PARALLEL_FROM: usize = 128;
 
-/// How the nugget is chosen.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
-pub enum Noise {
-    /// `GpSettings::nugget` is a fixed jitter, multiplied by 100 (up to [`MAX_NUGGET`]) while
-    /// the Cholesky fails: the process interpolates deterministic simulations.
-    #[default]
-    Fixed,
-    /// The nugget is the noise-to-signal variance ratio, estimated by maximum likelihood with
-    /// the length scales within [`NOISE_BOUNDS`]: for noisy observations.
-    Estimated,
-}
-
-impl Noise {
-    /// Stable name: `fixed` or `estimated`.
-    pub fn name(self) -> &'static str {
-        match self {
-            Noise::Fixed => "fixed",
-            Noise::Estimated => "estimated",
-        }
-    }
-
-    /// Parses [`Noise::name`].
-    pub fn from_name(s: &str) -> Option<Self> {
-        match s {
-            "fixed" => Some(Noise::Fixed),
-            "estimated" => Some(Noise::Estimated),
-            _ => None,
-        }
+crate::core::names::name_table! {
+    /// How the nugget is chosen.
+    #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+    pub enum Noise: "noise" {
+        /// `GpSettings::nugget` is a fixed jitter, multiplied by 100 (up to [`MAX_NUGGET`]) while
+        /// the Cholesky fails: the process interpolates deterministic simulations.
+        #[default]
+        Fixed = "fixed",
+        /// The nugget is the noise-to-signal variance ratio, estimated by maximum likelihood with
+        /// the length scales within [`NOISE_BOUNDS`]: for noisy observations.
+        Estimated = "estimated",
     }
 }
 
-/// The regression part of the model, estimated by generalised least squares.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
-pub enum MeanFunction {
-    /// `β0` (ordinary kriging).
-    #[default]
-    Constant,
-    /// `β0 + Σ βk xk` in unit-box coordinates (universal kriging with a linear trend).
-    Linear,
+crate::core::names::name_table! {
+    /// The regression part of the model, estimated by generalised least squares.
+    #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+    pub enum MeanFunction: "mean function" {
+        /// `β0` (ordinary kriging).
+        #[default]
+        Constant = "constant",
+        /// `β0 + Σ βk xk` in unit-box coordinates (universal kriging with a linear trend).
+        Linear = "linear",
+    }
 }
 
 impl MeanFunction {
-    /// Stable name: `constant` or `linear`.
-    pub fn name(self) -> &'static str {
-        match self {
-            MeanFunction::Constant => "constant",
-            MeanFunction::Linear => "linear",
-        }
-    }
-
-    /// Parses [`MeanFunction::name`].
-    pub fn from_name(s: &str) -> Option<Self> {
-        match s {
-            "constant" => Some(MeanFunction::Constant),
-            "linear" => Some(MeanFunction::Linear),
-            _ => None,
-        }
-    }
-
     fn size(self, d: usize) -> usize {
         match self {
             MeanFunction::Constant => 1,

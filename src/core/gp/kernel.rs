@@ -1,58 +1,28 @@
 //! Stationary kernels with one length scale per input, unit variance (the process variance is
 //! profiled out of the likelihood, see `fit`).
 
-/// Correlation function.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Kernel {
-    /// Matern 5/2: `(1 + √5 r + 5r²/3) exp(-√5 r)`.
-    Matern52,
-    /// Matern 3/2: `(1 + √3 r) exp(-√3 r)`.
-    Matern32,
-    /// Squared exponential: `exp(-r²/2)`.
-    SquaredExponential,
-    /// Tensor product of one-dimensional Matern 5/2 correlations, `Π_k g(|d_k|/l_k)` with
-    /// `g(s) = (1 + √5 s + 5s²/3) exp(-√5 s)` (the form of SMT and egobox).
-    Matern52Product,
-    /// Tensor product of one-dimensional Matern 3/2 correlations, `Π_k (1 + √3 s_k) exp(-√3 s_k)`.
-    Matern32Product,
+crate::core::names::name_table! {
+    /// Correlation function.
+    #[derive(Debug, Clone, Copy, PartialEq, Eq)]
+    pub enum Kernel: "kernel" {
+        /// Matern 5/2: `(1 + √5 r + 5r²/3) exp(-√5 r)`.
+        Matern52 = "matern52",
+        /// Matern 3/2: `(1 + √3 r) exp(-√3 r)`.
+        Matern32 = "matern32",
+        /// Squared exponential: `exp(-r²/2)`.
+        SquaredExponential = "se",
+        /// Tensor product of one-dimensional Matern 5/2 correlations, `Π_k g(|d_k|/l_k)` with
+        /// `g(s) = (1 + √5 s + 5s²/3) exp(-√5 s)` (the form of SMT and egobox).
+        Matern52Product = "matern52_product",
+        /// Tensor product of one-dimensional Matern 3/2 correlations, `Π_k (1 + √3 s_k) exp(-√3 s_k)`.
+        Matern32Product = "matern32_product",
+    }
 }
 
 const SQRT5: f64 = 2.236_067_977_499_79;
 const SQRT3: f64 = 1.732_050_807_568_877_2;
 
 impl Kernel {
-    /// Stable name used in requests and storage.
-    pub fn name(self) -> &'static str {
-        match self {
-            Kernel::Matern52 => "matern52",
-            Kernel::Matern32 => "matern32",
-            Kernel::SquaredExponential => "se",
-            Kernel::Matern52Product => "matern52_product",
-            Kernel::Matern32Product => "matern32_product",
-        }
-    }
-
-    /// Parses [`Kernel::name`].
-    pub fn from_name(s: &str) -> Option<Self> {
-        match s {
-            "matern52" => Some(Kernel::Matern52),
-            "matern32" => Some(Kernel::Matern32),
-            "se" => Some(Kernel::SquaredExponential),
-            "matern52_product" => Some(Kernel::Matern52Product),
-            "matern32_product" => Some(Kernel::Matern32Product),
-            _ => None,
-        }
-    }
-
-    /// Every kernel, for listings and tests.
-    pub const ALL: [Kernel; 5] = [
-        Kernel::Matern52,
-        Kernel::Matern32,
-        Kernel::SquaredExponential,
-        Kernel::Matern52Product,
-        Kernel::Matern32Product,
-    ];
-
     /// Whether the correlation is a product over inputs rather than a function of the scaled
     /// Euclidean distance; the isotropic methods ([`Kernel::corr`], [`Kernel::dcorr_over_r`])
     /// then give the one-dimensional factor `g(s)`.
