@@ -194,13 +194,9 @@ pub fn parse_value(bytes: &[u8]) -> Result<serde_json::Value, ApiError> {
 
 /// Converts a parsed body to `T`, naming the path of the failing field (422).
 pub fn from_value<T: DeserializeOwned>(v: serde_json::Value) -> Result<T, ApiError> {
-    serde_path_to_error::deserialize(v).map_err(|e| {
-        let path = e.path().to_string();
-        let field = if path == "." { None } else { Some(path) };
-        ApiError::Unprocessable {
-            detail: e.into_inner().to_string(),
-            field,
-        }
+    crate::runner::spec::read_body(v).map_err(|e| ApiError::Unprocessable {
+        field: (e.field != ".").then_some(e.field),
+        detail: e.message,
     })
 }
 

@@ -22,6 +22,8 @@ pub use super::data::ImportedSample;
 mod names;
 pub use names::{DATA_CRITERION, PlanCriterion};
 #[cfg(test)]
+mod reliability_tests;
+#[cfg(test)]
 mod stored_tests;
 
 /// Default most samples a job may plan (`--max-samples`). The GP fit is O(n³) per likelihood
@@ -121,6 +123,22 @@ pub fn check_shapes(v: &serde_json::Value) -> Result<(), FieldError> {
         }
     }
     Ok(())
+}
+
+/// Reads a parsed body as `T`, naming the path of the failing field (`.` for the body
+/// itself), as the server reads every JSON body.
+pub fn read_body<T: serde::de::DeserializeOwned>(v: serde_json::Value) -> Result<T, FieldError> {
+    serde_path_to_error::deserialize(v).map_err(|e| FieldError {
+        field: e.path().to_string(),
+        message: e.into_inner().to_string(),
+    })
+}
+
+/// A `POST /v1/jobs` body as the server reads it before validating it: the shapes of its
+/// objects ([`check_shapes`]), then its fields ([`read_body`]).
+pub fn read_job_request(v: serde_json::Value) -> Result<JobRequest, FieldError> {
+    check_shapes(&v)?;
+    read_body(v)
 }
 
 /// A parameter to vary, as sent.
