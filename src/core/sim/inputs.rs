@@ -24,6 +24,7 @@
 //! [`ResponseInfo`]: super::registry::ResponseInfo
 
 use super::error::SimError;
+use super::registry::{Series, SettingValue};
 
 /// `Ok` when `got` values were given for `expected` names (`what`: `parameters`, ...).
 pub fn arity(what: &'static str, expected: usize, got: usize) -> Result<(), SimError> {
@@ -194,6 +195,165 @@ macro_rules! responses {
 }
 pub(crate) use responses;
 
+/// A scenario setting's Rust type: how a field of a [`settings!`] struct decodes its
+/// [`SettingValue`]. Numbers are `f64`, curves [`Series`], choices an enum of [`choice!`].
+pub trait Setting: Sized {
+    /// The value of the setting `name`, or why it has the wrong kind.
+    fn decode(name: &'static str, value: &SettingValue) -> Result<Self, SimError>;
+}
+
+/// The error of a setting given as the wrong kind of value.
+pub fn wrong_kind(name: &'static str, needed: &str) -> SimError {
+    SimError::InvalidSettings {
+        name: name.into(),
+        reason: format!("{needed} is needed"),
+    }
+}
+
+impl Setting for f64 {
+    fn decode(name: &'static str, value: &SettingValue) -> Result<Self, SimError> {
+        match value {
+            SettingValue::Number(v) => Ok(*v),
+            _ => Err(wrong_kind(name, "a number")),
+        }
+    }
+}
+
+impl Setting for Series {
+    fn decode(name: &'static str, value: &SettingValue) -> Result<Self, SimError> {
+        match value {
+            SettingValue::Series(s) => Ok(s.clone()),
+            _ => Err(wrong_kind(name, "a curve {\"x\": [...], \"y\": [...]}")),
+        }
+    }
+}
+
+/// Declares the options of a choice setting as an enum: each variant with the label the API
+/// serves and accepts (`NoLoad = "no-load"`), in the catalogue's order. The enum gets `ALL`,
+/// `OPTIONS` (the labels), `index`, `label`, `kind(default)` (its [`SettingKind::Choice`]) and
+/// decodes as a [`Setting`].
+macro_rules! choice {
+    ($(#[$meta:meta])* $vis:vis enum $name:ident {
+        $( $(#[doc = $doc:literal])* $variant:ident = $label:literal ),+ $(,)?
+    }) => {
+        $(#[$meta])*
+        #[derive(Debug, Clone, Copy, PartialEq, Eq)]
+        $vis enum $name {
+            $( $(#[doc = $doc])* $variant, )+
+        }
+
+        impl $name {
+            /// Every option, in the catalogue's order.
+            pub const ALL: &'static [Self] = &[$(Self::$variant),+];
+            /// The options' labels, in the catalogue's order.
+            pub const OPTIONS: &'static [&'static str] = &[$($label),+];
+
+            /// Position in [`Self::ALL`]: the index a [`SettingValue::Choice`] holds.
+            pub fn index(self) -> usize {
+                Self::ALL.iter().position(|c| *c == self).unwrap_or(0)
+            }
+
+            /// The label the API serves.
+            pub fn label(self) -> &'static str {
+                Self::OPTIONS[self.index()]
+            }
+
+            /// The catalogue kind of a setting of these options with this default.
+            pub fn kind(default: Self) -> $crate::core::sim::registry::SettingKind {
+                $crate::core::sim::registry::SettingKind::Choice {
+                    options: Self::OPTIONS.to_vec(),
+                    default: default.index(),
+                }
+            }
+        }
+
+        impl $crate::core::sim::inputs::Setting for $name {
+            fn decode(
+                name: &'static str,
+                value: &$crate::core::sim::registry::SettingValue,
+            ) -> Result<Self, $crate::core::sim::error::SimError> {
+                match value {
+                    $crate::core::sim::registry::SettingValue::Choice(i) => {
+                        Self::ALL.get(*i).copied().ok_or_else(|| {
+                            $crate::core::sim::error::SimError::OutOfRange {
+                                name: name.into(),
+                                value: *i as f64,
+                                min: 0.0,
+                                max: (Self::ALL.len() - 1) as f64,
+                            }
+                        })
+                    }
+                    _ => Err($crate::core::sim::inputs::wrong_kind(
+                        name,
+                        &format!("one of {:?}", Self::OPTIONS),
+                    )),
+                }
+            }
+        }
+    };
+}
+pub(crate) use choice;
+
+/// Declares a scenario's settings: a struct with one typed field per setting and its
+/// [`SettingInfo`] catalogue, in one list, so a scenario reads `s.step_height_m`, never
+/// `settings[1]`.
+///
+/// Each field: `name: Type, "unit", kind;` after a doc comment that is its description, where
+/// `Type` is a [`Setting`] (`f64`, [`Series`] or a [`choice!`] enum) and `kind` the
+/// [`SettingKind`] expression of its default and allowed values. `decode` reads the values of a
+/// [`ScenarioRun`](super::registry::ScenarioRun) in the catalogue's order; a value of the wrong
+/// kind (which [`check_run`](super::registry::check_run) rejects first) is an error, never a
+/// panic.
+///
+/// [`SettingInfo`]: super::registry::SettingInfo
+macro_rules! settings {
+    ($(#[$meta:meta])* $vis:vis struct $name:ident {
+        $( $(#[doc = $doc:literal])+ $field:ident: $ty:ty, $unit:literal, $kind:expr; )+
+    }) => {
+        $(#[$meta])*
+        #[derive(Debug, Clone, PartialEq)]
+        $vis struct $name {
+            $( $(#[doc = $doc])+ pub $field: $ty, )+
+        }
+
+        impl $name {
+            /// The setting names, in the catalogue's order.
+            pub const NAMES: &'static [&'static str] = &[$(stringify!($field)),+];
+
+            /// The catalogue entries, in the order of [`Self::decode`].
+            pub fn catalogue() -> Vec<$crate::core::sim::registry::SettingInfo> {
+                vec![$(
+                    $crate::core::sim::registry::SettingInfo {
+                        name: stringify!($field),
+                        unit: $unit,
+                        description: concat!($($doc),+).trim_ascii(),
+                        kind: $kind,
+                    }
+                ),+]
+            }
+
+            /// Decodes a run's setting values, given in the catalogue's order.
+            pub fn decode(
+                values: &[$crate::core::sim::registry::SettingValue],
+            ) -> Result<Self, $crate::core::sim::error::SimError> {
+                $crate::core::sim::inputs::arity("scenario settings", Self::NAMES.len(), values.len())?;
+                let mut next = values.iter();
+                Ok(Self {
+                    $( $field: <$ty as $crate::core::sim::inputs::Setting>::decode(
+                        stringify!($field),
+                        next.next().ok_or($crate::core::sim::error::SimError::Arity {
+                            what: "scenario settings",
+                            expected: Self::NAMES.len(),
+                            got: values.len(),
+                        })?,
+                    )?, )+
+                })
+            }
+        }
+    };
+}
+pub(crate) use settings;
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -225,6 +385,79 @@ mod tests {
             /// the rms
             rms_m_per_s2: "m/s^2";
         }
+    }
+
+    choice! {
+        /// A load.
+        enum Load {
+            /// empty
+            Empty = "empty",
+            Full = "full",
+        }
+    }
+
+    settings! {
+        /// A scenario's settings.
+        struct Drive {
+            /// what is carried
+            load: Load, "", Load::kind(Load::Full);
+            /// the speed
+            speed_m_per_s: f64, "m/s", crate::core::sim::registry::SettingKind::Number {
+                default: 5.0, min_allowed: 1.0, max_allowed: 20.0,
+            };
+            /// the road
+            road: Series, "m", crate::core::sim::registry::SettingKind::Series {
+                x: ("distance", "m"),
+                y: ("height", "m"),
+                x_allowed: (0.0, 10.0),
+                y_allowed: (-1.0, 1.0),
+                max_points: 10,
+                default: (&[0.0, 1.0], &[0.0, 0.0]),
+            };
+        }
+    }
+
+    #[test]
+    fn settings_decode_by_name_and_type_in_the_catalogues_order() {
+        use crate::core::sim::registry::SettingKind;
+        let cat = Drive::catalogue();
+        assert_eq!(Drive::NAMES, ["load", "speed_m_per_s", "road"]);
+        assert_eq!(cat[0].description, "what is carried");
+        assert!(matches!(
+            &cat[0].kind,
+            SettingKind::Choice { options, default: 1 } if options == &["empty", "full"]
+        ));
+        assert_eq!((Load::Full.index(), Load::Full.label()), (1, "full"));
+        let road = Series {
+            x: vec![0.0, 2.0],
+            y: vec![0.0, 0.1],
+        };
+        let values = [
+            SettingValue::Choice(0),
+            SettingValue::Number(7.5),
+            SettingValue::Series(road.clone()),
+        ];
+        let d = Drive::decode(&values).unwrap();
+        assert_eq!((d.load, d.speed_m_per_s, d.road), (Load::Empty, 7.5, road));
+        // The wrong kind, an unknown option and a wrong count are errors naming the setting.
+        let mut bad = values.clone();
+        bad[1] = SettingValue::Choice(1);
+        assert!(
+            matches!(Drive::decode(&bad), Err(SimError::InvalidSettings { name, .. }) if name == "speed_m_per_s")
+        );
+        bad = values.clone();
+        bad[0] = SettingValue::Choice(2);
+        assert!(
+            matches!(Drive::decode(&bad), Err(SimError::OutOfRange { name, max, .. }) if name == "load" && max == 1.0)
+        );
+        assert!(matches!(
+            Drive::decode(&values[..2]),
+            Err(SimError::Arity {
+                expected: 3,
+                got: 2,
+                ..
+            })
+        ));
     }
 
     #[test]

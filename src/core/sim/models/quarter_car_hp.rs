@@ -37,10 +37,12 @@
 use crate::core::score::{Objectives, Sense, Term};
 use crate::core::sim::analysis;
 use crate::core::sim::error::SimError;
+use crate::core::sim::inputs::{choice, parameters, settings, vehicle_data};
 use crate::core::sim::integrate::{Method, integrate_observed};
+use crate::core::sim::registry::Series;
 use crate::core::sim::registry::{
-    Model, ModelInfo, ParamInfo, ResponseInfo, ScenarioInfo, ScenarioRun, SettingInfo, SettingKind,
-    Trace, VehicleDatum, check_inputs, check_run,
+    Model, ModelInfo, ResponseInfo, ScenarioInfo, ScenarioRun, SettingKind,
+    Trace, check_inputs, check_run,
 };
 use crate::core::sim::road::{RoadProfile, Side};
 use std::f64::consts::PI;
@@ -64,99 +66,84 @@ pub const DEFAULT_STEP: RoadStep = RoadStep {
 /// Stiffness of the end stops beyond the stroke (an assumption: the paper has none).
 pub const END_STOP_N_PER_M: f64 = 5.0e6;
 
-/// The design parameters (paper 004 section 4 varies the hole; the rest are the strut's charge).
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Design {
-    /// Damping-hole diameter d_z (Table 1: 5.3 mm; Tables 4-5: 4.5-6.7 mm).
-    pub damping_hole_diameter_m: f64,
-    /// Accumulator (gas) volume at precharge (Table 1: 8 L).
-    pub accumulator_volume_m3: f64,
-    /// Accumulator precharge pressure, gauge (Table 1: 1.8 MPa).
-    pub precharge_pressure_pa: f64,
-    /// Number of holes, each with a check valve beside it (Table 1: 2).
-    pub number_of_holes: f64,
+parameters! {
+    /// The design parameters (paper 004 section 4 varies the hole; the rest are the strut's
+    /// charge), in the catalogue's order.
+    pub struct Design {
+        /// damping-hole diameter d_z (paper: 4.5-6.7 mm, Table 1 5.3 mm)
+        damping_hole_diameter_m: "m",
+            bounds [0.0045, 0.0067], nominal 0.0053, allowed [0.001, 0.02];
+        /// accumulator gas volume at precharge (Table 1: 8 L)
+        accumulator_volume_m3: "m^3",
+            bounds [0.006, 0.01], nominal 0.008, allowed [0.001, 0.05];
+        /// accumulator precharge, gauge (Table 1: 1.8 MPa); below the no-load static pressure
+        /// 2.46 MPa
+        precharge_pressure_pa: "Pa",
+            bounds [1500000.0, 2200000.0], nominal 1800000.0, allowed [100000.0, 20000000.0];
+        /// number of damping holes, each with a check valve (Table 1: 2); rounded to a whole
+        /// number
+        number_of_holes: "1",
+            bounds [1.0, 4.0], nominal 2.0, allowed [1.0, 8.0];
+    }
 }
 
-/// Strut and quarter-car data (Table 1 and the estimates of physics.md §5.3-5.4).
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Vehicle {
-    /// Quarter front sprung mass, no load (Table 1: 4430 kg).
-    pub no_load_sprung_mass_kg: f64,
-    /// Quarter front sprung mass, full load (Table 1: 9430 kg).
-    pub full_load_sprung_mass_kg: f64,
-    /// Unsprung mass: wheel, tyre, hub and cylinder (estimate).
-    pub unsprung_mass_kg: f64,
-    /// Tyre radial stiffness (physics.md §5.3 estimate).
-    pub tyre_stiffness_n_per_m: f64,
-    /// Tyre damping (ζ ≈ 0.05 on the unsprung mass, physics.md §5.3).
-    pub tyre_damping_n_s_per_m: f64,
-    /// Cylinder bore (Table 1: 180 mm).
-    pub cylinder_bore_m: f64,
-    /// Rod diameter (Table 1: 150 mm).
-    pub rod_diameter_m: f64,
-    /// Cylinder stroke (Table 1: 800 mm).
-    pub cylinder_stroke_m: f64,
-    /// Oil density (Table 1: 850 kg/m³).
-    pub oil_density_kg_per_m3: f64,
-    /// Oil bulk modulus (Table 1: 1000 MPa).
-    pub oil_bulk_modulus_pa: f64,
-    /// Flow coefficient of holes and check valves (Table 1: 0.62).
-    pub flow_coefficient: f64,
-    /// Flow diameter of each check valve (not in the paper; assumed equal to Table 1's hole).
-    pub check_valve_diameter_m: f64,
-    /// Kinetic friction F_d (Table 1: 1800 N).
-    pub kinetic_friction_n: f64,
-    /// Static friction F_j (not in the paper; 0, so eq. 2 rises continuously from 0 to F_d at v_s).
-    pub static_friction_n: f64,
-    /// Speed v_s at which kinetic friction is reached (eq. 2; not in the paper: 0.1 m/s, fitted
-    /// to Table 5's setting times).
-    pub friction_transition_speed_m_per_s: f64,
-    /// Regularisation speed of sign(ẋ) (numerical: friction grows linearly below it).
-    pub friction_regularisation_speed_m_per_s: f64,
-    /// Viscous coefficient c of eq. 2 (not in the paper; 0).
-    pub viscous_friction_n_s_per_m: f64,
-    /// Polytropic index of the dynamic gas process (paper: adiabatic, 1.4).
-    pub polytropic_index: f64,
-    /// Gas solubility δ of eq. 8 (not in the paper; 0, dissolution being slow).
-    pub gas_solubility_per_pa: f64,
-    /// Integration and output step (paper section 4.1: 1 ms).
-    pub time_step_s: f64,
-    /// Simulated time after the step.
-    pub duration_s: f64,
+vehicle_data! {
+    /// Strut and quarter-car data (Table 1 and the estimates of physics.md §5.3-5.4), in the
+    /// catalogue's order.
+    pub struct Vehicle {
+        /// 1/4 front sprung mass, no load (Table 1)
+        no_load_sprung_mass_kg: "kg", default 4430.0, allowed [1.0, 1000000.0];
+        /// 1/4 front sprung mass, full load (Table 1)
+        full_load_sprung_mass_kg: "kg", default 9430.0, allowed [1.0, 1000000.0];
+        /// unsprung mass: wheel, tyre, hub, cylinder (not in the paper; estimate)
+        unsprung_mass_kg: "kg", default 1500.0, allowed [1.0, 100000.0];
+        /// tyre radial stiffness (not in the paper; physics.md 5.3: 1.2-2.5 MN/m)
+        tyre_stiffness_n_per_m: "N/m", default 1800000.0, allowed [1000.0, 1000000000.0];
+        /// tyre damping (physics.md 5.3: zeta 0.05 on the unsprung mass)
+        tyre_damping_n_s_per_m: "N s/m", default 5200.0, allowed [0.0, 10000000.0];
+        /// cylinder bore (Table 1: 180 mm)
+        cylinder_bore_m: "m", default 0.18, allowed [0.01, 1.0];
+        /// rod diameter (Table 1: 150 mm)
+        rod_diameter_m: "m", default 0.15, allowed [0.005, 1.0];
+        /// cylinder stroke (Table 1: 800 mm)
+        cylinder_stroke_m: "m", default 0.8, allowed [0.01, 5.0];
+        /// oil density (Table 1)
+        oil_density_kg_per_m3: "kg/m^3", default 850.0, allowed [500.0, 1500.0];
+        /// oil bulk modulus K (Table 1: 1000 MPa)
+        oil_bulk_modulus_pa: "Pa", default 1000000000.0, allowed [10000000.0, 100000000000.0];
+        /// flow coefficient of holes and check valves (Table 1)
+        flow_coefficient: "1", default 0.62, allowed [0.1, 1.0];
+        /// flow diameter of each check valve (not in the paper; assumed = Table 1's hole)
+        check_valve_diameter_m: "m", default 0.0053, allowed [0.0, 0.05];
+        /// kinetic friction F_d (Table 1)
+        kinetic_friction_n: "N", default 1800.0, allowed [0.0, 1000000.0];
+        /// static friction F_j of eq. 2 (not in the paper; 0: friction continuous through zero
+        /// speed)
+        static_friction_n: "N", default 0.0, allowed [0.0, 1000000.0];
+        /// speed v_s of eq. 2 at which kinetic friction is reached (not in the paper; 0.1 m/s
+        /// fits Table 5's setting times)
+        friction_transition_speed_m_per_s: "m/s", default 0.1, allowed [1e-05, 10.0];
+        /// speed below which the static friction's sign(x') is linear (numerical
+        /// regularisation)
+        friction_regularisation_speed_m_per_s: "m/s", default 0.005, allowed [0.0001, 1.0];
+        /// viscous coefficient c of eq. 2 (not in the paper; 0)
+        viscous_friction_n_s_per_m: "N s/m", default 0.0, allowed [0.0, 10000000.0];
+        /// polytropic index of the dynamic gas process (paper: adiabatic 1.4)
+        polytropic_index: "1", default 1.4, allowed [1.0, 1.67];
+        /// gas solubility delta of eq. 8 (not in the paper; 0)
+        gas_solubility_per_pa: "1/Pa", default 0.0, allowed [0.0, 1e-06];
+        /// RK4 and output step (paper: 1 ms)
+        time_step_s: "s", default 0.001, allowed [1e-05, 0.002];
+        /// simulated time after the step
+        duration_s: "s", default 10.0, allowed [0.5, 60.0];
+    }
 }
 
 /// Default vehicle: Table 1 and the estimates named in [`Vehicle`]'s fields.
-pub const PAPER_VEHICLE: Vehicle = Vehicle {
-    no_load_sprung_mass_kg: 4430.0,
-    full_load_sprung_mass_kg: 9430.0,
-    unsprung_mass_kg: 1500.0,
-    tyre_stiffness_n_per_m: 1.8e6,
-    tyre_damping_n_s_per_m: 5200.0,
-    cylinder_bore_m: 0.180,
-    rod_diameter_m: 0.150,
-    cylinder_stroke_m: 0.800,
-    oil_density_kg_per_m3: 850.0,
-    oil_bulk_modulus_pa: 1.0e9,
-    flow_coefficient: 0.62,
-    check_valve_diameter_m: 0.0053,
-    kinetic_friction_n: 1800.0,
-    static_friction_n: 0.0,
-    friction_transition_speed_m_per_s: 0.1,
-    friction_regularisation_speed_m_per_s: 0.005,
-    viscous_friction_n_s_per_m: 0.0,
-    polytropic_index: 1.4,
-    gas_solubility_per_pa: 0.0,
-    time_step_s: 0.001,
-    duration_s: 10.0,
-};
+pub const PAPER_VEHICLE: Vehicle = Vehicle::DEFAULT;
 
 /// Table 1's charge and hole.
-pub const PAPER_DESIGN: Design = Design {
-    damping_hole_diameter_m: 0.0053,
-    accumulator_volume_m3: 0.008,
-    precharge_pressure_pa: 1.8e6,
-    number_of_holes: 2.0,
-};
+pub const PAPER_DESIGN: Design = Design::NOMINAL;
 
 /// The strut at one static load: geometry, the static state and the reduced pressure law.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -365,13 +352,160 @@ impl Strut {
     }
 }
 
-/// Which sprung mass the strut carries.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum LoadCase {
-    /// 4430 kg (Table 1).
-    NoLoad,
-    /// 9430 kg (Table 1).
-    FullLoad,
+choice! {
+    /// Which sprung mass the strut carries (the `load_case` setting).
+    pub enum LoadCase {
+        /// 4430 kg (Table 1).
+        NoLoad = "no-load",
+        /// 9430 kg (Table 1).
+        FullLoad = "full-load",
+    }
+}
+
+choice! {
+    /// Table 2's bench displacement signals (the `signal` setting), as [`TABLE2_SIGNALS`].
+    pub enum Signal {
+        /// 2.7 mm at 1 Hz.
+        One = "1: 2.7 mm, 1 Hz",
+        /// 2.7 mm at 2.5 Hz.
+        Two = "2: 2.7 mm, 2.5 Hz",
+        /// 2.7 mm at 4.5 Hz.
+        Three = "3: 2.7 mm, 4.5 Hz",
+        /// 6 mm at 1 Hz.
+        Four = "4: 6 mm, 1 Hz",
+        /// 15 mm at 1 Hz.
+        Five = "5: 15 mm, 1 Hz",
+    }
+}
+
+impl Signal {
+    /// Amplitude (m) and frequency (Hz) of the signal.
+    pub fn amplitude_and_frequency(self) -> (f64, f64) {
+        TABLE2_SIGNALS[self.index()]
+    }
+}
+
+/// The `road-step` scenario's name.
+const ROAD_STEP: &str = "road-step";
+/// The `sine-displacement` scenario's name.
+const SINE_DISPLACEMENT: &str = "sine-displacement";
+/// The `road-profile` scenario's name.
+const ROAD_PROFILE: &str = "road-profile";
+
+settings! {
+    /// Settings of the `road-step` scenario.
+    pub struct StepSettings {
+        /// sprung mass carried: no-load 4430 kg or full-load 9430 kg (Table 1)
+        load_case: LoadCase, "", LoadCase::kind(LoadCase::NoLoad);
+        /// height of the road step (not in the paper; default 0.02 m, which puts the full-load
+        /// peak accelerations in Table 5's range)
+        step_height_m: f64, "m", SettingKind::Number {
+            default: DEFAULT_STEP_M,
+            min_allowed: 0.001,
+            max_allowed: 0.3,
+        };
+        /// time the road takes to reach the step height, half-cosine (not in the paper; 0 =
+        /// ideal step)
+        step_rise_time_s: f64, "s", SettingKind::Number {
+            default: DEFAULT_RISE_S,
+            min_allowed: 0.0,
+            max_allowed: 2.0,
+        };
+    }
+}
+
+impl StepSettings {
+    /// The road step these settings give.
+    pub fn step(&self) -> RoadStep {
+        RoadStep {
+            height_m: self.step_height_m,
+            rise_time_s: self.step_rise_time_s,
+        }
+    }
+}
+
+settings! {
+    /// Settings of the `sine-displacement` scenario.
+    pub struct SineSettings {
+        /// Table 2 displacement signal (amplitude, frequency)
+        signal: Signal, "", Signal::kind(Signal::One);
+        /// sprung mass carried: no-load 4430 kg or full-load 9430 kg (Table 1)
+        load_case: LoadCase, "", LoadCase::kind(LoadCase::NoLoad);
+    }
+}
+
+settings! {
+    /// Settings of the `road-profile` scenario.
+    pub struct ProfileSettings {
+        /// sprung mass carried: no-load 4430 kg or full-load 9430 kg (Table 1)
+        load_case: LoadCase, "", LoadCase::kind(LoadCase::NoLoad);
+        /// driving speed over the profile (default 5 m/s, 18 km/h)
+        speed_m_per_s: f64, "m/s", SettingKind::Number {
+            default: DEFAULT_SPEED_M_PER_S,
+            min_allowed: 1.0,
+            max_allowed: 20.0,
+        };
+        /// road height against distance under the tyre, linear between points; the tyre starts
+        /// on the first point at rest, heights count from the first one (default: 5 m flat, a
+        /// 0.1 m high 2 m long half-cosine bump sampled every 0.1 m, flat to 10 m)
+        road_profile: Series, "m", SettingKind::Series {
+            x: ("distance", "m"),
+            y: ("height", "m"),
+            x_allowed: (0.0, 10_000.0),
+            y_allowed: (-1.0, 1.0),
+            max_points: 20_000,
+            default: (&DEFAULT_PROFILE_X_M, &DEFAULT_PROFILE_Z_M),
+        };
+        /// time simulated after the tyre passes the profile's last point (run length = profile
+        /// length / speed + this)
+        settling_tail_s: f64, "s", SettingKind::Number {
+            default: DEFAULT_TAIL_S,
+            min_allowed: 0.0,
+            max_allowed: 60.0,
+        };
+    }
+}
+
+impl ProfileSettings {
+    /// The drive these settings give.
+    pub fn drive(&self) -> Result<ProfileDrive, SimError> {
+        ProfileDrive::new(
+            &self.road_profile.x,
+            &self.road_profile.y,
+            self.speed_m_per_s,
+            self.settling_tail_s,
+        )
+    }
+}
+
+/// A run's scenario with its decoded settings.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Scenario {
+    /// `road-step`.
+    RoadStep(StepSettings),
+    /// `sine-displacement`.
+    SineDisplacement(SineSettings),
+    /// `road-profile`.
+    RoadProfile(ProfileSettings),
+}
+
+impl Scenario {
+    /// Decodes `run` by its scenario's name in `info`.
+    pub fn of(info: &ModelInfo, run: &ScenarioRun) -> Result<Self, SimError> {
+        Ok(match info.scenarios.get(run.scenario).map(|s| s.name) {
+            Some(ROAD_STEP) => Self::RoadStep(StepSettings::decode(&run.settings)?),
+            Some(SINE_DISPLACEMENT) => Self::SineDisplacement(SineSettings::decode(&run.settings)?),
+            Some(ROAD_PROFILE) => Self::RoadProfile(ProfileSettings::decode(&run.settings)?),
+            _ => {
+                return Err(SimError::OutOfRange {
+                    name: "scenario".into(),
+                    value: run.scenario as f64,
+                    min: 0.0,
+                    max: info.scenarios.len().saturating_sub(1) as f64,
+                });
+            }
+        })
+    }
 }
 
 impl LoadCase {
@@ -885,14 +1019,6 @@ impl Default for QuarterCarHp {
     }
 }
 
-const LOAD_OPTIONS: [&str; 2] = ["no-load", "full-load"];
-const SIGNAL_OPTIONS: [&str; 5] = [
-    "1: 2.7 mm, 1 Hz",
-    "2: 2.7 mm, 2.5 Hz",
-    "3: 2.7 mm, 4.5 Hz",
-    "4: 6 mm, 1 Hz",
-    "5: 15 mm, 1 Hz",
-];
 const INDEX_NAMES: [&str; 5] = [
     "comprehensive_index_b30_c70",
     "comprehensive_index_b40_c60",
@@ -912,38 +1038,10 @@ const INDEX_DESCRIPTIONS: [&str; 5] = [
 impl QuarterCarHp {
     /// Builds the catalogue entry.
     pub fn new() -> Self {
-        let p = |name, unit, description, lo, nominal, hi, min, max| ParamInfo {
-            name,
-            unit,
-            description,
-            default_low: lo,
-            default_high: hi,
-            nominal,
-            min_allowed: min,
-            max_allowed: max,
-        };
-        let d = |name, unit, description, default, min, max| VehicleDatum {
-            name,
-            unit,
-            description,
-            default,
-            min_allowed: min,
-            max_allowed: max,
-        };
         let r = |name, unit, description| ResponseInfo {
             name,
             unit,
             description,
-        };
-        let v = PAPER_VEHICLE;
-        let load_setting = SettingInfo {
-            name: "load_case",
-            unit: "",
-            description: "sprung mass carried: no-load 4430 kg or full-load 9430 kg (Table 1)",
-            kind: SettingKind::Choice {
-                options: LOAD_OPTIONS.to_vec(),
-                default: 0,
-            },
         };
         let mut step_responses = vec![
             r(
@@ -984,245 +1082,13 @@ impl QuarterCarHp {
             name: "quarter-car-hp",
             title: "Quarter of a 90 t mining truck on a single-chamber hydro-pneumatic strut (paper 004)",
             source: "004_0a3b78b1ee6c9a0d: Research on Damping Hole Optimization of Hydro-Pneumatic Suspension for Mining Trucks under Variable Load Conditions",
-            parameters: vec![
-                p(
-                    "damping_hole_diameter_m",
-                    "m",
-                    "damping-hole diameter d_z (paper: 4.5-6.7 mm, Table 1 5.3 mm)",
-                    0.0045,
-                    0.0053,
-                    0.0067,
-                    0.001,
-                    0.02,
-                ),
-                p(
-                    "accumulator_volume_m3",
-                    "m^3",
-                    "accumulator gas volume at precharge (Table 1: 8 L)",
-                    0.006,
-                    0.008,
-                    0.010,
-                    0.001,
-                    0.05,
-                ),
-                p(
-                    "precharge_pressure_pa",
-                    "Pa",
-                    "accumulator precharge, gauge (Table 1: 1.8 MPa); below the no-load static pressure 2.46 MPa",
-                    1.5e6,
-                    1.8e6,
-                    2.2e6,
-                    1.0e5,
-                    2.0e7,
-                ),
-                p(
-                    "number_of_holes",
-                    "1",
-                    "number of damping holes, each with a check valve (Table 1: 2); rounded to a whole number",
-                    1.0,
-                    2.0,
-                    4.0,
-                    1.0,
-                    8.0,
-                ),
-            ],
-            vehicle: vec![
-                d(
-                    "no_load_sprung_mass_kg",
-                    "kg",
-                    "1/4 front sprung mass, no load (Table 1)",
-                    v.no_load_sprung_mass_kg,
-                    1.0,
-                    1e6,
-                ),
-                d(
-                    "full_load_sprung_mass_kg",
-                    "kg",
-                    "1/4 front sprung mass, full load (Table 1)",
-                    v.full_load_sprung_mass_kg,
-                    1.0,
-                    1e6,
-                ),
-                d(
-                    "unsprung_mass_kg",
-                    "kg",
-                    "unsprung mass: wheel, tyre, hub, cylinder (not in the paper; estimate)",
-                    v.unsprung_mass_kg,
-                    1.0,
-                    1e5,
-                ),
-                d(
-                    "tyre_stiffness_n_per_m",
-                    "N/m",
-                    "tyre radial stiffness (not in the paper; physics.md 5.3: 1.2-2.5 MN/m)",
-                    v.tyre_stiffness_n_per_m,
-                    1e3,
-                    1e9,
-                ),
-                d(
-                    "tyre_damping_n_s_per_m",
-                    "N s/m",
-                    "tyre damping (physics.md 5.3: zeta 0.05 on the unsprung mass)",
-                    v.tyre_damping_n_s_per_m,
-                    0.0,
-                    1e7,
-                ),
-                d(
-                    "cylinder_bore_m",
-                    "m",
-                    "cylinder bore (Table 1: 180 mm)",
-                    v.cylinder_bore_m,
-                    0.01,
-                    1.0,
-                ),
-                d(
-                    "rod_diameter_m",
-                    "m",
-                    "rod diameter (Table 1: 150 mm)",
-                    v.rod_diameter_m,
-                    0.005,
-                    1.0,
-                ),
-                d(
-                    "cylinder_stroke_m",
-                    "m",
-                    "cylinder stroke (Table 1: 800 mm)",
-                    v.cylinder_stroke_m,
-                    0.01,
-                    5.0,
-                ),
-                d(
-                    "oil_density_kg_per_m3",
-                    "kg/m^3",
-                    "oil density (Table 1)",
-                    v.oil_density_kg_per_m3,
-                    500.0,
-                    1500.0,
-                ),
-                d(
-                    "oil_bulk_modulus_pa",
-                    "Pa",
-                    "oil bulk modulus K (Table 1: 1000 MPa)",
-                    v.oil_bulk_modulus_pa,
-                    1e7,
-                    1e11,
-                ),
-                d(
-                    "flow_coefficient",
-                    "1",
-                    "flow coefficient of holes and check valves (Table 1)",
-                    v.flow_coefficient,
-                    0.1,
-                    1.0,
-                ),
-                d(
-                    "check_valve_diameter_m",
-                    "m",
-                    "flow diameter of each check valve (not in the paper; assumed = Table 1's hole)",
-                    v.check_valve_diameter_m,
-                    0.0,
-                    0.05,
-                ),
-                d(
-                    "kinetic_friction_n",
-                    "N",
-                    "kinetic friction F_d (Table 1)",
-                    v.kinetic_friction_n,
-                    0.0,
-                    1e6,
-                ),
-                d(
-                    "static_friction_n",
-                    "N",
-                    "static friction F_j of eq. 2 (not in the paper; 0: friction continuous through zero speed)",
-                    v.static_friction_n,
-                    0.0,
-                    1e6,
-                ),
-                d(
-                    "friction_transition_speed_m_per_s",
-                    "m/s",
-                    "speed v_s of eq. 2 at which kinetic friction is reached (not in the paper; 0.1 m/s fits Table 5's setting times)",
-                    v.friction_transition_speed_m_per_s,
-                    1e-5,
-                    10.0,
-                ),
-                d(
-                    "friction_regularisation_speed_m_per_s",
-                    "m/s",
-                    "speed below which the static friction's sign(x') is linear (numerical regularisation)",
-                    v.friction_regularisation_speed_m_per_s,
-                    1e-4,
-                    1.0,
-                ),
-                d(
-                    "viscous_friction_n_s_per_m",
-                    "N s/m",
-                    "viscous coefficient c of eq. 2 (not in the paper; 0)",
-                    v.viscous_friction_n_s_per_m,
-                    0.0,
-                    1e7,
-                ),
-                d(
-                    "polytropic_index",
-                    "1",
-                    "polytropic index of the dynamic gas process (paper: adiabatic 1.4)",
-                    v.polytropic_index,
-                    1.0,
-                    1.67,
-                ),
-                d(
-                    "gas_solubility_per_pa",
-                    "1/Pa",
-                    "gas solubility delta of eq. 8 (not in the paper; 0)",
-                    v.gas_solubility_per_pa,
-                    0.0,
-                    1e-6,
-                ),
-                d(
-                    "time_step_s",
-                    "s",
-                    "RK4 and output step (paper: 1 ms)",
-                    v.time_step_s,
-                    1e-5,
-                    0.002,
-                ),
-                d(
-                    "duration_s",
-                    "s",
-                    "simulated time after the step",
-                    v.duration_s,
-                    0.5,
-                    60.0,
-                ),
-            ],
+            parameters: Design::catalogue(),
+            vehicle: Vehicle::catalogue(),
             scenarios: vec![
                 ScenarioInfo {
-                    name: "road-step",
+                    name: ROAD_STEP,
                     description: "quarter car at static equilibrium, road elevation step at t = 0 (paper 004 section 4); setting time, peak and Wk-weighted rms acceleration, eq. 17 for the Table 3 weights",
-                    settings: vec![
-                        load_setting.clone(),
-                        SettingInfo {
-                            name: "step_height_m",
-                            unit: "m",
-                            description: "height of the road step (not in the paper; default 0.02 m, which puts the full-load peak accelerations in Table 5's range)",
-                            kind: SettingKind::Number {
-                                default: DEFAULT_STEP_M,
-                                min_allowed: 0.001,
-                                max_allowed: 0.3,
-                            },
-                        },
-                        SettingInfo {
-                            name: "step_rise_time_s",
-                            unit: "s",
-                            description: "time the road takes to reach the step height, half-cosine (not in the paper; 0 = ideal step)",
-                            kind: SettingKind::Number {
-                                default: DEFAULT_RISE_S,
-                                min_allowed: 0.0,
-                                max_allowed: 2.0,
-                            },
-                        },
-                    ],
+                    settings: StepSettings::catalogue(),
                     responses: step_responses,
                     default_objectives: Objectives {
                         handling: vec![t("setting_time_s", 1.0, Sense::Minimize)],
@@ -1234,20 +1100,9 @@ impl QuarterCarHp {
                     },
                 },
                 ScenarioInfo {
-                    name: "sine-displacement",
+                    name: SINE_DISPLACEMENT,
                     description: "strut on the paper's bench: sinusoidal rod displacement of Table 2 about the static position; force-displacement loop of Fig. 6 (trace rod_force_vs_displacement)",
-                    settings: vec![
-                        SettingInfo {
-                            name: "signal",
-                            unit: "",
-                            description: "Table 2 displacement signal (amplitude, frequency)",
-                            kind: SettingKind::Choice {
-                                options: SIGNAL_OPTIONS.to_vec(),
-                                default: 0,
-                            },
-                        },
-                        load_setting.clone(),
-                    ],
+                    settings: SineSettings::catalogue(),
                     responses: vec![
                         r(
                             "max_rod_force_n",
@@ -1271,44 +1126,9 @@ impl QuarterCarHp {
                     },
                 },
                 ScenarioInfo {
-                    name: "road-profile",
+                    name: ROAD_PROFILE,
                     description: "quarter car at static equilibrium driven at a constant speed over a road profile given by the user (distance, height; linear between points, flat after the last); peak and Wk-weighted rms acceleration, strut travel, rod and tyre forces",
-                    settings: vec![
-                        load_setting,
-                        SettingInfo {
-                            name: "speed_m_per_s",
-                            unit: "m/s",
-                            description: "driving speed over the profile (default 5 m/s, 18 km/h)",
-                            kind: SettingKind::Number {
-                                default: DEFAULT_SPEED_M_PER_S,
-                                min_allowed: 1.0,
-                                max_allowed: 20.0,
-                            },
-                        },
-                        SettingInfo {
-                            name: "road_profile",
-                            unit: "m",
-                            description: "road height against distance under the tyre, linear between points; the tyre starts on the first point at rest, heights count from the first one (default: 5 m flat, a 0.1 m high 2 m long half-cosine bump sampled every 0.1 m, flat to 10 m)",
-                            kind: SettingKind::Series {
-                                x: ("distance", "m"),
-                                y: ("height", "m"),
-                                x_allowed: (0.0, 10_000.0),
-                                y_allowed: (-1.0, 1.0),
-                                max_points: 20_000,
-                                default: (&DEFAULT_PROFILE_X_M, &DEFAULT_PROFILE_Z_M),
-                            },
-                        },
-                        SettingInfo {
-                            name: "settling_tail_s",
-                            unit: "s",
-                            description: "time simulated after the tyre passes the profile's last point (run length = profile length / speed + this)",
-                            kind: SettingKind::Number {
-                                default: DEFAULT_TAIL_S,
-                                min_allowed: 0.0,
-                                max_allowed: 60.0,
-                            },
-                        },
-                    ],
+                    settings: ProfileSettings::catalogue(),
                     responses: vec![
                         r(
                             "peak_vertical_acceleration_m_per_s2",
@@ -1383,13 +1203,8 @@ impl QuarterCarHp {
     ) -> Result<(Vehicle, Design), SimError> {
         check_run(&self.info, run)?;
         check_inputs(&self.info, params, vehicle)?;
-        let v = Vehicle::from_slice(vehicle);
-        let d = Design {
-            damping_hole_diameter_m: params[0],
-            accumulator_volume_m3: params[1],
-            precharge_pressure_pa: params[2],
-            number_of_holes: params[3],
-        };
+        let v = Vehicle::from_slice(vehicle)?;
+        let d = Design::from_slice(params)?;
         if v.rod_diameter_m >= v.cylinder_bore_m {
             return Err(SimError::OutOfRange {
                 name: "rod_diameter_m".into(),
@@ -1399,66 +1214,6 @@ impl QuarterCarHp {
             });
         }
         Ok((v, d))
-    }
-}
-
-impl Vehicle {
-    fn from_slice(x: &[f64]) -> Self {
-        Self {
-            no_load_sprung_mass_kg: x[0],
-            full_load_sprung_mass_kg: x[1],
-            unsprung_mass_kg: x[2],
-            tyre_stiffness_n_per_m: x[3],
-            tyre_damping_n_s_per_m: x[4],
-            cylinder_bore_m: x[5],
-            rod_diameter_m: x[6],
-            cylinder_stroke_m: x[7],
-            oil_density_kg_per_m3: x[8],
-            oil_bulk_modulus_pa: x[9],
-            flow_coefficient: x[10],
-            check_valve_diameter_m: x[11],
-            kinetic_friction_n: x[12],
-            static_friction_n: x[13],
-            friction_transition_speed_m_per_s: x[14],
-            friction_regularisation_speed_m_per_s: x[15],
-            viscous_friction_n_s_per_m: x[16],
-            polytropic_index: x[17],
-            gas_solubility_per_pa: x[18],
-            time_step_s: x[19],
-            duration_s: x[20],
-        }
-    }
-}
-
-/// The road step of a `road-step` run's settings.
-fn step_of(run: &ScenarioRun) -> RoadStep {
-    RoadStep {
-        height_m: run.settings[1].number(),
-        rise_time_s: run.settings[2].number(),
-    }
-}
-
-/// The drive of a `road-profile` run's settings (load, speed, profile, tail).
-fn drive_of(run: &ScenarioRun) -> Result<ProfileDrive, SimError> {
-    let profile = run.settings[2]
-        .series()
-        .ok_or_else(|| SimError::InvalidSettings {
-            name: "road_profile".into(),
-            reason: "a curve {\"x\": [...], \"y\": [...]} is needed".into(),
-        })?;
-    ProfileDrive::new(
-        &profile.x,
-        &profile.y,
-        run.settings[1].number(),
-        run.settings[3].number(),
-    )
-}
-
-fn load_case(index: usize) -> LoadCase {
-    if index == 0 {
-        LoadCase::NoLoad
-    } else {
-        LoadCase::FullLoad
     }
 }
 
@@ -1513,16 +1268,14 @@ impl Model for QuarterCarHp {
         vehicle: &[f64],
     ) -> Result<Vec<f64>, SimError> {
         let (v, d) = self.inputs(run, params, vehicle)?;
-        match run.scenario {
-            0 => road_step_responses(&v, &d, load_case(run.settings[0].choice()), step_of(run)),
-            1 => {
-                let (a, f) = TABLE2_SIGNALS[run.settings[0].choice()];
-                let (x, force) = bench_loop(&v, &d, load_case(run.settings[1].choice()), a, f, 2)?;
+        match Scenario::of(&self.info, run)? {
+            Scenario::RoadStep(s) => road_step_responses(&v, &d, s.load_case, s.step()),
+            Scenario::SineDisplacement(s) => {
+                let (a, f) = s.signal.amplitude_and_frequency();
+                let (x, force) = bench_loop(&v, &d, s.load_case, a, f, 2)?;
                 Ok(loop_metrics(&x, &force).to_vec())
             }
-            _ => {
-                road_profile_responses(&v, &d, load_case(run.settings[0].choice()), &drive_of(run)?)
-            }
+            Scenario::RoadProfile(s) => road_profile_responses(&v, &d, s.load_case, &s.drive()?),
         }
     }
 
@@ -1533,9 +1286,9 @@ impl Model for QuarterCarHp {
         vehicle: &[f64],
     ) -> Result<Vec<Trace>, SimError> {
         let (v, d) = self.inputs(run, params, vehicle)?;
-        match run.scenario {
-            0 => {
-                let r = road_step(&v, &d, load_case(run.settings[0].choice()), step_of(run))?;
+        match Scenario::of(&self.info, run)? {
+            Scenario::RoadStep(s) => {
+                let r = road_step(&v, &d, s.load_case, s.step())?;
                 Ok(vec![
                     Trace {
                         name: "sprung_speed".into(),
@@ -1553,9 +1306,9 @@ impl Model for QuarterCarHp {
                     },
                 ])
             }
-            2 => {
-                let drive = drive_of(run)?;
-                let r = road_profile(&v, &d, load_case(run.settings[0].choice()), &drive)?;
+            Scenario::RoadProfile(s) => {
+                let drive = s.drive()?;
+                let r = road_profile(&v, &d, s.load_case, &drive)?;
                 let times_s: Vec<f64> = (0..r.sprung_acceleration_m_per_s2.len())
                     .map(|i| i as f64 * v.time_step_s)
                     .collect();
@@ -1577,9 +1330,9 @@ impl Model for QuarterCarHp {
                     },
                 ])
             }
-            _ => {
-                let (a, f) = TABLE2_SIGNALS[run.settings[0].choice()];
-                let (x, y) = bench_loop(&v, &d, load_case(run.settings[1].choice()), a, f, 2)?;
+            Scenario::SineDisplacement(s) => {
+                let (a, f) = s.signal.amplitude_and_frequency();
+                let (x, y) = bench_loop(&v, &d, s.load_case, a, f, 2)?;
                 Ok(vec![Trace {
                     name: "rod_force_vs_displacement".into(),
                     x_label: "rod displacement from static [m]".into(),
@@ -1595,6 +1348,43 @@ impl Model for QuarterCarHp {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::core::sim::registry::SettingValue;
+
+    #[test]
+    fn every_scenario_decodes_its_default_run_into_its_own_variant() {
+        let m = QuarterCarHp::new();
+        let names: Vec<&str> = m.info.scenarios.iter().map(|s| s.name).collect();
+        assert_eq!(names, [ROAD_STEP, SINE_DISPLACEMENT, ROAD_PROFILE]);
+        for (i, name) in names.iter().enumerate() {
+            let sc = Scenario::of(&m.info, &m.info.default_run(i)).unwrap();
+            let variant = match &sc {
+                Scenario::RoadStep(s) => {
+                    assert_eq!(s.step(), DEFAULT_STEP);
+                    ROAD_STEP
+                }
+                Scenario::SineDisplacement(s) => {
+                    assert_eq!(s.signal.amplitude_and_frequency(), TABLE2_SIGNALS[0]);
+                    SINE_DISPLACEMENT
+                }
+                Scenario::RoadProfile(s) => {
+                    assert_eq!(s.road_profile.x, DEFAULT_PROFILE_X_M);
+                    ROAD_PROFILE
+                }
+            };
+            assert_eq!(variant, *name);
+        }
+        // The sine scenario's first setting is the signal, the others' the load case: the
+        // fourth signal is decoded as the signal, not as a load case.
+        let mut run = m.info.default_run(1);
+        run.settings[0] = SettingValue::Choice(3);
+        run.settings[1] = SettingValue::Choice(1);
+        let Scenario::SineDisplacement(s) = Scenario::of(&m.info, &run).unwrap() else {
+            panic!("scenario 1 is {SINE_DISPLACEMENT}");
+        };
+        assert_eq!((s.signal, s.load_case), (Signal::Four, LoadCase::FullLoad));
+        assert_eq!(Signal::ALL.len(), TABLE2_SIGNALS.len());
+        assert!(Scenario::of(&m.info, &ScenarioRun { scenario: 3, settings: vec![] }).is_err());
+    }
 
     fn strut(load: LoadCase, v: &Vehicle, d: &Design) -> Strut {
         Strut::new(v, d, load.sprung_mass_kg(v) * GRAVITY_M_PER_S2).unwrap()
