@@ -2938,6 +2938,12 @@ components:
         log_marginal_likelihood:
           type: [number, "null"]
           description: The candidate's concentrated log marginal likelihood, for comparison (not the criterion).
+        gain_over_reference:
+          type: [number, "null"]
+          description: "Mean over training points of the paired differences of LOO log density between this candidate and the reference (the first candidate, Matérn 5/2 with a constant mean); null for the reference itself and for candidates that could not be fitted. Absent in fits stored before the guard existed."
+        gain_standard_error:
+          type: [number, "null"]
+          description: Standard error of that mean (sample sd of the differences over √n).
 
     ModelSelection:
       type: object
@@ -2963,6 +2969,39 @@ components:
           type: [integer, "null"]
           minimum: 1
           description: "With more than 300 samples the candidates are compared on a seeded random subset of 300 (their criterion values are then of that subset) and only the chosen model is fitted to every sample, from the subset's optimum; null when they were compared on all the samples."
+        guard:
+          type: object
+          description: "How the guard against over-confident models decided (absent in fits stored before it existed): a candidate smoother than the reference (the squared exponential) or with more mean terms (linear) replaces it only when its gain exceeds `threshold_standard_errors` standard errors (a one-sided paired t test at 5 %); the chosen model is the highest criterion value that clears the guard."
+          required: [rule, reference, best_by_criterion, gain, standard_error, threshold_standard_errors, decided, kept_reference, refitted_loo]
+          properties:
+            rule:
+              type: string
+              enum: [paired_t_test_one_sided_5_percent]
+            description:
+              type: string
+            threshold_standard_errors:
+              type: number
+              description: The 0.95 quantile of Student's t with n - 1 degrees of freedom.
+            reference:
+              oneOf:
+                - type: "null"
+                - $ref: "#/components/schemas/ModelCandidate"
+            best_by_criterion:
+              $ref: "#/components/schemas/ModelCandidate"
+            gain:
+              type: [number, "null"]
+              description: The best candidate's gain over the reference (null when it is the reference).
+            standard_error:
+              type: [number, "null"]
+            decided:
+              type: boolean
+              description: Whether the guard passed over the best candidate by the criterion.
+            kept_reference:
+              type: boolean
+              description: Whether the chosen model is the reference although another had a higher criterion value.
+            refitted_loo:
+              type: boolean
+              description: Whether the LOO densities were computed with the hyperparameters re-estimated without each point (up to 40 points) rather than in closed form.
 
     SurrogateList:
       type: object

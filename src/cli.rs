@@ -1102,8 +1102,19 @@ fn selection_text(sel: &Value) -> String {
             f(&c["loo_log_predictive_density"])
         )
     };
+    let guard = &sel["guard"];
+    let kept = if guard["decided"].as_bool() == Some(true) {
+        format!(
+            "; the guard passed over {} (gain over the reference {:.4} ± {:.4} per point)",
+            one(&guard["best_by_criterion"]),
+            f(&guard["gain"]),
+            f(&guard["standard_error"])
+        )
+    } else {
+        String::new()
+    };
     format!(
-        "model chosen by {} of {} candidates{}: {}, runner-up {}\n",
+        "model chosen by {} of {} candidates{}: {}, runner-up {}{kept}\n",
         sel["criterion"].as_str().unwrap_or(""),
         sel["candidates"].as_array().map_or(0, Vec::len),
         sel["selected_on_samples"]

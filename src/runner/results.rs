@@ -126,15 +126,30 @@ pub fn selection_json(sel: &ModelSelection) -> Value {
             "mean_function": c.mean.name(),
             "loo_log_predictive_density": c.loo_log_density,
             "log_marginal_likelihood": c.log_marginal_likelihood,
+            "gain_over_reference": c.gain_over_reference,
+            "gain_standard_error": c.gain_standard_error,
         })
     };
+    let best = &sel.candidates[sel.best_by_criterion];
     json!({
         "criterion": SELECTION_CRITERION,
-        "criterion_description": "mean leave-one-out log predictive density per training point, of the standardised outputs (closed form); higher is better",
+        "criterion_description": "mean leave-one-out log predictive density per training point, of the standardised outputs, with the hyperparameters re-estimated without each point up to 40 points and in closed form above; higher is better",
         "chosen": one(&sel.candidates[sel.chosen]),
         "runner_up": sel.runner_up.map(|i| one(&sel.candidates[i])),
         "candidates": sel.candidates.iter().map(one).collect::<Vec<_>>(),
         "selected_on_samples": sel.selected_on_samples,
+        "guard": {
+            "rule": crate::core::gp::SELECTION_GUARD,
+            "description": "the reference (the first candidate) is replaced only by a candidate whose gain in LOO log predictive density over it (mean of the paired per-point differences) exceeds threshold_standard_errors standard errors of that mean: a one-sided paired t test at 5 %",
+            "threshold_standard_errors": sel.guard_threshold,
+            "reference": sel.reference.map(|i| one(&sel.candidates[i])),
+            "best_by_criterion": one(best),
+            "gain": best.gain_over_reference,
+            "standard_error": best.gain_standard_error,
+            "decided": sel.chosen != sel.best_by_criterion,
+            "kept_reference": sel.guard_kept_reference,
+            "refitted_loo": sel.refitted_loo,
+        },
     })
 }
 

@@ -151,22 +151,85 @@ pub struct CandidateScore {
     pub loo_log_density: Option<f64>,
     /// Its log marginal likelihood (for comparison; not the criterion).
     pub log_marginal_likelihood: Option<f64>,
+    /// Its gain in LOO log predictive density over the reference candidate (see
+    /// [`ModelSelection::reference`]): the mean over training points of the paired differences
+    /// of their log densities (`None` for the reference itself, an unfitted candidate, or when
+    /// the reference was not fitted).
+    pub gain_over_reference: Option<f64>,
+    /// The standard error of that gain: the sample sd of the paired differences over `√n`.
+    pub gain_standard_error: Option<f64>,
 }
 
-/// How an automatic model choice went: every candidate in the order tried, the chosen one
-/// first by [`SELECTION_CRITERION`].
+/// The guard of the automatic model choice, as stored: a candidate riskier than the reference
+/// (the first tried, Matérn 5/2 with a constant mean by default), that is a smoother kernel
+/// (the squared exponential) or more mean terms (linear), replaces it only when its gain in LOO
+/// log predictive density is significant by a one-sided paired t test at 5 %: the mean
+/// of the per-point differences exceeds `t(0.95, n - 1)` (1.73 at n = 20, 1.645 for large n)
+/// of its standard errors ([`guard_threshold`]). One standard error is not enough: on paper
+/// 003's 20 samples the over-confident squared exponential gains 1.33 and 1.38 of them (closed
+/// form). A rougher kernel (Matérn 3/2) errs on the side of wider intervals and is not guarded.
+pub const SELECTION_GUARD: &str = "paired_t_test_one_sided_5_percent";
+
+/// Up to this many training points the automatic choice scores every candidate by the LOO log
+/// density with its hyperparameters re-estimated without each point (one warm-started fit per
+/// point); above it by the closed form, whose hyperparameters have seen the left-out point.
+/// On few points that bias is large and favours the smoothest kernel: on 12 points of a Matérn
+/// 5/2 process in two inputs the closed form put the squared exponential first in all ten
+/// seeds (by 2.2-4.9 standard errors in eight), while on 300 held-out points that choice had a
+/// median log density of -1.27 against -0.07 and a median 95 % coverage of 0.60 against 0.87
+/// (docs/BENCHMARKS.md). Each point's share of the likelihood, so the bias, falls as `1/n`.
+pub const REFIT_LOO_UP_TO: usize = 40;
+
+/// How many standard errors a candidate's gain over the reference must exceed on `n` training
+/// points: the 0.95 quantile of Student's t with `n - 1` degrees of freedom (tabulated to 10,
+/// the Cornish-Fisher expansion to the third order in `1/ν` above, within 5e-5 of the exact
+/// quantile there).
+pub fn guard_threshold(n: usize) -> f64 {
+    // t(0.95, ν), ν = 1..10 (scipy.stats.t.ppf, four decimals).
+    const TABLE: [f64; 10] = [
+        6.3138, 2.9200, 2.3534, 2.1318, 2.0150, 1.9432, 1.8946, 1.8595, 1.8331, 1.8125,
+    ];
+    let nu = n.saturating_sub(1).max(1);
+    if nu <= TABLE.len() {
+        return TABLE[nu - 1];
+    }
+    let z: f64 = 1.644_853_626_951_472_2;
+    let v = nu as f64;
+    let (z3, z5, z7) = (z.powi(3), z.powi(5), z.powi(7));
+    z + (z3 + z) / (4.0 * v)
+        + (5.0 * z5 + 16.0 * z3 + 3.0 * z) / (96.0 * v * v)
+        + (3.0 * z7 + 19.0 * z5 + 17.0 * z3 - 15.0 * z) / (384.0 * v.powi(3))
+}
+
+/// How an automatic model choice went: every candidate in the order tried and which one the
+/// criterion and its guard chose.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ModelSelection {
     /// Every candidate, in the order tried.
     pub candidates: Vec<CandidateScore>,
     /// Index of the chosen candidate.
     pub chosen: usize,
-    /// Index of the runner-up, when there were two fitted candidates.
+    /// Index of the runner-up by [`SELECTION_CRITERION`] among the others, when there were two
+    /// fitted candidates.
     pub runner_up: Option<usize>,
     /// Points of the subset the candidates were compared on, when the data had more than
     /// [`SELECTION_SAMPLES`] (their criterion values are then of that subset); `None` when
     /// they were compared on all the data.
     pub selected_on_samples: Option<usize>,
+    /// Index of the reference candidate (the first tried, `None` when it could not be fitted:
+    /// then the highest criterion value decides alone).
+    pub reference: Option<usize>,
+    /// Index of the candidate with the highest criterion value.
+    pub best_by_criterion: usize,
+    /// Whether the guard kept the reference although another candidate had a higher criterion
+    /// value (its gain was within `guard_threshold` standard errors).
+    pub guard_kept_reference: bool,
+    /// How many standard errors a gain had to exceed ([`guard_threshold`] of the number of
+    /// training points).
+    pub guard_threshold: f64,
+    /// Whether the LOO densities were computed with hyperparameters re-estimated without each
+    /// point (up to [`REFIT_LOO_UP_TO`] points) rather than in closed form.
+    pub refitted_loo: bool,
 }
 
 impl Default for GpSettings {
@@ -809,7 +872,13 @@ impl Gp {
     /// [`Gp::loo`]): unlike the likelihood of the training data it measures how well each
     /// model predicts data it has not seen, mean and variance together, so a model that
     /// overfits (too short scales, overconfident) or underfits (too smooth) loses. Ties go to
-    /// the earlier candidate.
+    /// the earlier candidate. Guard: the first candidate (`settings.kernel` with
+    /// `settings.mean`, Matérn 5/2 with a constant mean by default) is the reference, and
+    /// another replaces it only when its gain (the mean of the paired per-point differences of
+    /// LOO log density) is significant ([`SELECTION_GUARD`], [`guard_threshold`] standard
+    /// errors of that mean). On few points the mean density is decided by one or two points (paper 003's 20
+    /// samples chose an over-confident squared exponential by a gain of 0.12 per point), so a
+    /// gain within its own noise is no evidence against the reference.
     ///
     /// With more than [`SELECTION_SAMPLES`] points the candidates are compared on a seeded
     /// random subset of that many, and the chosen one is then fitted to all the points from the
@@ -844,9 +913,11 @@ impl Gp {
         };
         let lhs = lhs_starts(settings.starts, d, estimated, &range, settings.seed);
         let few = (settings.starts / 4).max(1);
+        let refit = x.len() <= REFIT_LOO_UP_TO;
         let mut best_theta: Option<Vec<f64>> = None;
         let mut candidates = Vec::new();
         let mut fitted: Vec<Option<Self>> = Vec::new();
+        let mut densities: Vec<Option<Vec<f64>>> = Vec::new();
         let mut first_error = None;
         for (i, (mean, kernel)) in means
             .iter()
@@ -870,12 +941,17 @@ impl Gp {
                 .map(|o| Self::from_optimum(kernel, data, y, y_mean, y_std, settings.noise, o));
             match gp {
                 Ok(gp) => {
-                    let lpd = gp.loo_log_density();
                     let lml = gp.core.lml;
                     let mut theta: Vec<f64> = gp.length_scales.iter().map(|l| l.ln()).collect();
                     if estimated {
                         theta.push(gp.nugget.ln());
                     }
+                    let each = if refit {
+                        gp.refitted_loo_log_densities(settings, &range, &theta)
+                    } else {
+                        gp.loo_log_densities()
+                    };
+                    let lpd = each.iter().sum::<f64>() / each.len() as f64;
                     let better = candidates
                         .iter()
                         .filter_map(|c: &CandidateScore| c.loo_log_density)
@@ -888,7 +964,10 @@ impl Gp {
                         mean,
                         loo_log_density: lpd.is_finite().then_some(lpd),
                         log_marginal_likelihood: Some(lml),
+                        gain_over_reference: None,
+                        gain_standard_error: None,
                     });
+                    densities.push(lpd.is_finite().then_some(each));
                     fitted.push(Some(gp));
                 }
                 Err(e) => {
@@ -898,7 +977,10 @@ impl Gp {
                         mean,
                         loo_log_density: None,
                         log_marginal_likelihood: None,
+                        gain_over_reference: None,
+                        gain_standard_error: None,
                     });
+                    densities.push(None);
                     fitted.push(None);
                 }
             }
@@ -912,14 +994,46 @@ impl Gp {
             let v = |i: usize| candidates[i].loo_log_density.unwrap_or(f64::NEG_INFINITY);
             v(b).total_cmp(&v(a))
         });
-        let Some(&chosen) = order.first() else {
+        let Some(&best) = order.first() else {
             return Err(first_error.unwrap_or(GpError::NotPositiveDefinite { nugget: MAX_NUGGET }));
+        };
+        let reference = densities[0].as_ref().map(|_| 0);
+        if let Some(base) = &densities[0] {
+            for (c, each) in candidates.iter_mut().zip(&densities).skip(1) {
+                if let Some(each) = each {
+                    let (gain, se) = paired_gain(each, base);
+                    c.gain_over_reference = Some(gain);
+                    c.gain_standard_error = Some(se);
+                }
+            }
+        }
+        // The highest criterion value whose gain over the reference clears the guard (the
+        // reference itself always does); without a fitted reference, the highest.
+        let threshold = guard_threshold(x.len());
+        let chosen = match reference {
+            None => best,
+            Some(r) => *order
+                .iter()
+                .find(|&&i| {
+                    i == r
+                        || !riskier(&candidates[i], &candidates[r])
+                        || matches!(
+                            (candidates[i].gain_over_reference, candidates[i].gain_standard_error),
+                            (Some(g), Some(se)) if g > threshold * se
+                        )
+                })
+                .unwrap_or(&r),
         };
         let mut gp = fitted[chosen].take().expect("a fitted candidate");
         gp.selection = Some(ModelSelection {
+            runner_up: order.iter().copied().find(|&i| i != chosen),
+            guard_kept_reference: reference == Some(chosen) && best != chosen,
+            guard_threshold: threshold,
+            refitted_loo: refit,
+            reference,
+            best_by_criterion: best,
             candidates,
             chosen,
-            runner_up: order.get(1).copied(),
             selected_on_samples: None,
         });
         Ok(gp)
@@ -986,9 +1100,64 @@ impl Gp {
     /// Mean leave-one-out log predictive density per point of the standardised outputs:
     /// `(1/n) Σ log N(e_i; 0, s_i²)` with the closed-form residuals and sds of [`Gp::loo`].
     pub fn loo_log_density(&self) -> f64 {
-        let loo = self.loo();
-        let n = loo.len() as f64;
-        loo.iter()
+        let each = self.loo_log_densities();
+        each.iter().sum::<f64>() / each.len() as f64
+    }
+
+    /// Each training point's leave-one-out log predictive density (standardised outputs) with
+    /// the hyperparameters re-estimated without the point: one likelihood fit per point, started
+    /// from `theta` (this fit's log length scales, and log noise ratio when estimated), of the
+    /// observation (latent variance plus noise). A point whose refit fails keeps its
+    /// closed-form density.
+    fn refitted_loo_log_densities(
+        &self,
+        settings: &GpSettings,
+        range: &LengthScaleRange,
+        theta: &[f64],
+    ) -> Vec<f64> {
+        let n = self.data.n;
+        let closed = self.loo_log_densities();
+        let mean = self.mean_function();
+        (0..n)
+            .map(|i| {
+                let others = (0..n).filter(|&j| j != i);
+                let xm: Vec<Vec<f64>> = others.clone().map(|j| self.data.row(j).to_vec()).collect();
+                let pick = |v: &[f64]| -> Vec<f64> { others.clone().map(|j| v[j]).collect() };
+                let data = Data::new(&xm, pick(&self.data.ys), mean);
+                let ym = pick(&self.y);
+                match optimise(self.kernel, &data, settings, range, &[theta.to_vec()]) {
+                    Ok(o) => {
+                        let gp = Self::from_optimum(
+                            self.kernel,
+                            data,
+                            &ym,
+                            self.y_mean,
+                            self.y_std,
+                            self.noise,
+                            o,
+                        );
+                        // The density of the observation: the latent sd and the noise (or
+                        // jitter) together, as in the closed form's `σ²/Q_ii`.
+                        let p = gp.predict(self.data.row(i));
+                        let var = p.sd * p.sd + gp.noise_variance();
+                        let (e, s) = ((self.y[i] - p.mean) / self.y_std, var.sqrt() / self.y_std);
+                        if s > 0.0 {
+                            -0.5 * (2.0 * std::f64::consts::PI * s * s).ln() - 0.5 * (e / s).powi(2)
+                        } else {
+                            f64::NEG_INFINITY
+                        }
+                    }
+                    Err(_) => closed[i],
+                }
+            })
+            .collect()
+    }
+
+    /// Each training point's leave-one-out log predictive density `log N(e_i; 0, s_i²)` of the
+    /// standardised outputs (see [`Gp::loo_log_density`]).
+    pub fn loo_log_densities(&self) -> Vec<f64> {
+        self.loo()
+            .iter()
             .map(|(e, s)| {
                 let (e, s) = (e / self.y_std, s / self.y_std);
                 if s > 0.0 {
@@ -997,8 +1166,7 @@ impl Gp {
                     f64::NEG_INFINITY
                 }
             })
-            .sum::<f64>()
-            / n
+            .collect()
     }
 
     /// Rebuilds a constant-mean process from stored hyperparameters (no optimisation).
@@ -1488,6 +1656,35 @@ impl Gp {
     }
 }
 
+/// Whether candidate `c` errs further than `reference` towards over-confidence: a smoother
+/// kernel (Matérn 3/2 < Matérn 5/2 < squared exponential, product forms as their factors) or
+/// more mean terms.
+fn riskier(c: &CandidateScore, reference: &CandidateScore) -> bool {
+    let smoothness = |k: Kernel| match k {
+        Kernel::Matern32 | Kernel::Matern32Product => 1,
+        Kernel::Matern52 | Kernel::Matern52Product => 2,
+        Kernel::SquaredExponential => 3,
+    };
+    let terms = |m: MeanFunction| match m {
+        MeanFunction::Constant => 0,
+        MeanFunction::Linear => 1,
+    };
+    smoothness(c.kernel) > smoothness(reference.kernel) || terms(c.mean) > terms(reference.mean)
+}
+
+/// The mean of the paired differences `a_i - b_i` and its standard error (sample sd over
+/// `√n`; 0 for a single pair).
+fn paired_gain(a: &[f64], b: &[f64]) -> (f64, f64) {
+    let n = a.len() as f64;
+    let d: Vec<f64> = a.iter().zip(b).map(|(x, y)| x - y).collect();
+    let mean = d.iter().sum::<f64>() / n;
+    if a.len() < 2 {
+        return (mean, 0.0);
+    }
+    let var = d.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / (n - 1.0);
+    (mean, (var / n).sqrt())
+}
+
 fn validate_and_standardise(x: &[Vec<f64>], y: &[f64]) -> Result<(Vec<f64>, f64, f64), GpError> {
     const MIN_POINTS: usize = 3;
     if x.len() < MIN_POINTS {
@@ -1683,6 +1880,144 @@ mod tests {
             .count();
         // Measured: 8 of 10 (the others Matern 5/2); "most" is more than half.
         assert!(2 * m32 > seeds.count(), "chosen: {chosen:?}");
+    }
+
+    /// A sample path of a zero-mean, unit-variance process with `kernel` and length scales `l`
+    /// at `x`, drawn through the Cholesky factor of its covariance (seeded normal draws).
+    fn process_sample(kernel: Kernel, x: &[Vec<f64>], l: &[f64], seed: u64) -> Vec<f64> {
+        use rand::{Rng, SeedableRng};
+        let n = x.len();
+        let k = DMatrix::from_fn(n, n, |i, j| {
+            kernel.corr_between(&x[i], &x[j], l) + if i == j { 1e-10 } else { 0.0 }
+        });
+        let chol = Cholesky::new(k).unwrap();
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+        let z = DVector::from_fn(n, |_, _| {
+            let (u1, u2): (f64, f64) = (rng.random::<f64>().max(1e-300), rng.random());
+            (-2.0 * u1.ln()).sqrt() * (2.0 * std::f64::consts::PI * u2).cos()
+        });
+        (chol.l() * z).as_slice().to_vec()
+    }
+
+    fn maximin(samples: usize, dims: usize, seed: u64) -> Vec<Vec<f64>> {
+        latin_hypercube(&LhsSettings {
+            samples,
+            dims,
+            criterion: LhsCriterion::Maximin,
+            iterations: 2000,
+            seed,
+        })
+    }
+
+    #[test]
+    fn guard_threshold_is_the_student_t_quantile() {
+        // scipy.stats.t.ppf(0.95, ν) for ν = 1, 4, 10, 11, 19, 40, 999 (SciPy 1.17).
+        for (n, want) in [
+            (2, 6.3138),
+            (5, 2.1318),
+            (11, 1.8125),
+            (12, 1.79588),
+            (20, 1.72913),
+            (41, 1.68385),
+            (1000, 1.64638),
+        ] {
+            let got = guard_threshold(n);
+            // The table has four decimals, the expansion is within 5e-5 from ν = 11.
+            assert!((got - want).abs() < 1e-4, "n = {n}: {got} vs {want}");
+        }
+    }
+
+    #[test]
+    fn guard_keeps_matern52_on_few_samples_of_a_matern52_process() {
+        // Twelve points of a Matern 5/2 process in two inputs: the squared exponential is the
+        // wrong, over-confident model (infinitely smooth paths). The closed-form LOO density
+        // without the guard put it first in all ten seeds, by 2.2-4.9 standard errors in eight
+        // (on 300 held-out points: median log density -1.27 against -0.07 for Matern 5/2,
+        // median 95 % coverage 0.60 against 0.87). With the refitted LOO and the guard it is
+        // chosen in two (measured),
+        // and where it leads by a gain within the guard the reference is kept (two seeds).
+        let mut kept_by_guard = 0;
+        let mut chosen = Vec::new();
+        for seed in 0..10u64 {
+            let x = maximin(12, 2, seed);
+            let y = process_sample(Kernel::Matern52, &x, &[0.4, 0.4], 200 + seed);
+            let gp = Gp::fit(
+                &x,
+                &y,
+                &GpSettings {
+                    choose: ModelChoice::AUTO,
+                    seed,
+                    ..GpSettings::default()
+                },
+            )
+            .unwrap();
+            let sel = gp.selection().unwrap();
+            assert_eq!(sel.reference, Some(0));
+            assert!(sel.refitted_loo);
+            assert_eq!(sel.candidates[0].kernel, Kernel::Matern52);
+            let best = &sel.candidates[sel.best_by_criterion];
+            if sel.guard_kept_reference {
+                kept_by_guard += 1;
+                let (g, se) = (
+                    best.gain_over_reference.unwrap(),
+                    best.gain_standard_error.unwrap(),
+                );
+                assert!(g > 0.0 && g <= sel.guard_threshold * se, "{g} ± {se}");
+                assert!(riskier(best, &sel.candidates[0]));
+            }
+            chosen.push((gp.kernel(), gp.mean_function()));
+        }
+        let se = chosen
+            .iter()
+            .filter(|(k, _)| *k == Kernel::SquaredExponential)
+            .count();
+        assert!(se <= 2, "chosen: {chosen:?}");
+        assert!(kept_by_guard >= 1, "the guard never decided: {chosen:?}");
+    }
+
+    #[test]
+    fn guard_still_switches_on_a_smooth_function_with_enough_samples() {
+        // An analytic function of two inputs on 40 points: smoother than any Matern path, so
+        // the squared exponential (or a product kernel) predicts better, and by a gain far
+        // outside its noise. Checked on 500 held-out points against the reference's own fit.
+        let f = |p: &[f64]| (5.0 * p[0]).sin() * (3.0 * p[1]).cos() + p[0] * p[1];
+        let x = maximin(40, 2, 1);
+        let y: Vec<f64> = x.iter().map(|p| f(p)).collect();
+        let test = maximin(500, 2, 99);
+        let rmse = |gp: &Gp| {
+            (test
+                .iter()
+                .map(|p| (gp.predict(p).mean - f(p)).powi(2))
+                .sum::<f64>()
+                / test.len() as f64)
+                .sqrt()
+        };
+        let auto = Gp::fit(
+            &x,
+            &y,
+            &GpSettings {
+                choose: ModelChoice::AUTO,
+                ..GpSettings::default()
+            },
+        )
+        .unwrap();
+        let sel = auto.selection().unwrap();
+        assert_ne!(sel.chosen, 0, "kept the reference: {sel:?}");
+        assert!(!sel.guard_kept_reference);
+        let c = &sel.candidates[sel.chosen];
+        let (g, se) = (
+            c.gain_over_reference.unwrap(),
+            c.gain_standard_error.unwrap(),
+        );
+        assert!(g > sel.guard_threshold * se, "{g} ± {se}");
+        let reference = Gp::fit(&x, &y, &GpSettings::default()).unwrap();
+        assert!(
+            rmse(&auto) < 0.5 * rmse(&reference),
+            "{:?}: {} vs Matern 5/2 {}",
+            auto.kernel(),
+            rmse(&auto),
+            rmse(&reference)
+        );
     }
 
     #[test]

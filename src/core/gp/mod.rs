@@ -9,7 +9,8 @@ pub mod sensitivity;
 
 pub use fit::{
     CandidateScore, Diagnostics, Gp, GpError, GpSettings, Hyperparameters, MeanFunction,
-    ModelChoice, ModelSelection, Noise, Prediction, SELECTION_CRITERION, lml_with_gradient,
+    ModelChoice, ModelSelection, Noise, Prediction, SELECTION_CRITERION, SELECTION_GUARD,
+    guard_threshold, lml_with_gradient,
 };
 pub use kernel::Kernel;
 pub use sensitivity::{MainEffect, Sensitivity, SensitivitySettings, sensitivity};
