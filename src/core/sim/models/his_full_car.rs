@@ -49,35 +49,23 @@ use crate::core::sim::analysis::{
 use crate::core::sim::error::SimError;
 use crate::core::sim::integrate::{Method, SolverStats, integrate};
 use crate::core::sim::manoeuvre::Steering;
-use crate::core::sim::inputs::{parameters, vehicle_data};
+use crate::core::sim::inputs::{choice, parameters, settings, vehicle_data};
 use crate::core::sim::registry::{
-    Model, ModelInfo, ResponseInfo, ScenarioInfo, ScenarioRun, SettingInfo, SettingKind,
+    Model, ModelInfo, ResponseInfo, ScenarioInfo, ScenarioRun, SettingKind,
     StateWarning, Trace, check_inputs, check_run,
 };
 
 const G_M_PER_S2: f64 = 9.81;
 
-/// Which roll-control system the car has.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Configuration {
-    /// The roll-resistant HIS, no anti-roll bars.
-    His,
-    /// Conventional anti-roll bars, no HIS.
-    AntiRollBar,
-    /// Springs and dampers only (paper 002's 0-bar HIS).
-    None,
-}
-
-impl Configuration {
-    /// Option names, in the order of the scenario setting.
-    pub const OPTIONS: [&'static str; 3] = ["his", "anti-roll-bar", "none"];
-
-    fn from_index(i: usize) -> Self {
-        match i {
-            0 => Self::His,
-            1 => Self::AntiRollBar,
-            _ => Self::None,
-        }
+choice! {
+    /// Which roll-control system the car has (the `configuration` setting).
+    pub enum Configuration {
+        /// The roll-resistant HIS, no anti-roll bars.
+        His = "his",
+        /// Conventional anti-roll bars, no HIS.
+        AntiRollBar = "anti-roll-bar",
+        /// Springs and dampers only (paper 002's 0-bar HIS).
+        None = "none",
     }
 }
 
@@ -968,10 +956,135 @@ pub fn slalom_duration_s(car: &Car, spacing_m: f64, pylons: usize) -> f64 {
     path_end + 1.5
 }
 
-/// Scenario indices.
-const STEP: usize = 0;
-const BUMP: usize = 1;
-const SLALOM: usize = 2;
+/// The `left-front-step` scenario's name.
+const STEP: &str = "left-front-step";
+/// The `half-bump` scenario's name.
+const BUMP: &str = "half-bump";
+/// The `slalom` scenario's name.
+const SLALOM: &str = "slalom";
+
+/// A number setting's kind: its default and allowed range.
+fn number(default: f64, min_allowed: f64, max_allowed: f64) -> SettingKind {
+    SettingKind::Number {
+        default,
+        min_allowed,
+        max_allowed,
+    }
+}
+
+/// The kind of a `static_circuit_pressure_pa` setting with this default.
+fn pressure(default: f64) -> SettingKind {
+    number(default, 1.0e4, 2.0e7)
+}
+
+settings! {
+    /// Settings of the `left-front-step` scenario.
+    pub struct StepSettings {
+        /// roll control: the roll-resistant HIS (no bars), anti-roll bars (no HIS), or neither
+        /// (paper 002's 0-bar HIS)
+        configuration: Configuration, "", Configuration::kind(Configuration::His);
+        /// step height (estimate: paper 001 gives peaks, not the height)
+        step_height_m: f64, "m", number(0.1, 0.001, 0.3);
+        /// circuit pressure at design ride height (estimate, above paper 001's largest
+        /// precharge)
+        static_circuit_pressure_pa: f64, "Pa", pressure(1.0e6);
+        /// simulated time
+        duration_s: f64, "s", number(4.0, 0.5, 30.0);
+    }
+}
+
+settings! {
+    /// Settings of the `half-bump` scenario.
+    pub struct BumpSettings {
+        /// roll control: the roll-resistant HIS (no bars), anti-roll bars (no HIS), or neither
+        /// (paper 002's 0-bar HIS)
+        configuration: Configuration, "", Configuration::kind(Configuration::His);
+        /// bump height (estimate)
+        bump_height_m: f64, "m", number(0.1, 0.001, 0.3);
+        /// bump length along the road (estimate)
+        bump_length_m: f64, "m", number(1.0, 0.1, 20.0);
+        /// forward speed (estimate: 36 km/h)
+        speed_m_per_s: f64, "m/s", number(10.0, 0.5, 50.0);
+        /// circuit pressure at design ride height (estimate)
+        static_circuit_pressure_pa: f64, "Pa", pressure(1.0e6);
+        /// simulated time
+        duration_s: f64, "s", number(4.0, 0.5, 30.0);
+    }
+}
+
+settings! {
+    /// Settings of the `slalom` scenario.
+    pub struct SlalomSettings {
+        /// roll control: the roll-resistant HIS (no bars), anti-roll bars (no HIS), or neither
+        /// (paper 002's 0-bar HIS)
+        configuration: Configuration, "", Configuration::kind(Configuration::His);
+        /// forward speed (paper 002: 30 km/h)
+        speed_m_per_s: f64, "m/s", number(30.0 / 3.6, 1.0, 40.0);
+        /// pylon spacing (paper 002: 10 m)
+        pylon_spacing_m: f64, "m", number(10.0, 2.0, 100.0);
+        /// lateral amplitude of the sinusoidal path (1.15 m gives paper 002's 0.8 g at 30 km/h)
+        path_amplitude_m: f64, "m", number(1.15, 0.01, 10.0);
+        /// number of pylons passed (half-periods of the path)
+        pylons: f64, "1", number(6.0, 1.0, 40.0);
+        /// circuit pressure with the car loaded (paper 002: 40 bar precharge rises to 47 bar)
+        static_circuit_pressure_pa: f64, "Pa", pressure(4.7e6);
+    }
+}
+
+impl SlalomSettings {
+    /// Pylons passed, a whole number of at least one.
+    pub fn pylon_count(&self) -> usize {
+        self.pylons.round().max(1.0) as usize
+    }
+}
+
+/// A run's scenario with its decoded settings.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Scenario {
+    /// `left-front-step`.
+    LeftFrontStep(StepSettings),
+    /// `half-bump`.
+    HalfBump(BumpSettings),
+    /// `slalom`.
+    Slalom(SlalomSettings),
+}
+
+impl Scenario {
+    /// Decodes `run` by its scenario's name in `info`.
+    pub fn of(info: &ModelInfo, run: &ScenarioRun) -> Result<Self, SimError> {
+        Ok(match info.scenarios.get(run.scenario).map(|s| s.name) {
+            Some(STEP) => Self::LeftFrontStep(StepSettings::decode(&run.settings)?),
+            Some(BUMP) => Self::HalfBump(BumpSettings::decode(&run.settings)?),
+            Some(SLALOM) => Self::Slalom(SlalomSettings::decode(&run.settings)?),
+            _ => {
+                return Err(SimError::OutOfRange {
+                    name: "scenario".into(),
+                    value: run.scenario as f64,
+                    min: 0.0,
+                    max: info.scenarios.len().saturating_sub(1) as f64,
+                });
+            }
+        })
+    }
+
+    /// The roll-control system, static circuit pressure (Pa) and forward speed (m/s; 0 on the
+    /// rig) of the run.
+    fn car_settings(&self) -> (Configuration, f64, f64) {
+        match self {
+            Self::LeftFrontStep(s) => (s.configuration, s.static_circuit_pressure_pa, 0.0),
+            Self::HalfBump(s) => (
+                s.configuration,
+                s.static_circuit_pressure_pa,
+                s.speed_m_per_s,
+            ),
+            Self::Slalom(s) => (
+                s.configuration,
+                s.static_circuit_pressure_pa,
+                s.speed_m_per_s,
+            ),
+        }
+    }
+}
 
 /// Modal and peak responses of the left-front step: log decrement of roll, pitch and bounce about
 /// the new static equilibrium from the end of the ramp, the eigenvalue cross-check, peaks; in the
@@ -1105,49 +1218,6 @@ impl Default for HisFullCar {
     }
 }
 
-fn configuration_setting() -> SettingInfo {
-    SettingInfo {
-        name: "configuration",
-        unit: "",
-        description: "roll control: the roll-resistant HIS (no bars), anti-roll bars (no HIS), or neither (paper 002's 0-bar HIS)",
-        kind: SettingKind::Choice {
-            options: Configuration::OPTIONS.to_vec(),
-            default: 0,
-        },
-    }
-}
-
-fn number(
-    name: &'static str,
-    unit: &'static str,
-    description: &'static str,
-    default: f64,
-    min_allowed: f64,
-    max_allowed: f64,
-) -> SettingInfo {
-    SettingInfo {
-        name,
-        unit,
-        description,
-        kind: SettingKind::Number {
-            default,
-            min_allowed,
-            max_allowed,
-        },
-    }
-}
-
-fn static_pressure_setting(default: f64, source: &'static str) -> SettingInfo {
-    number(
-        "static_circuit_pressure_pa",
-        "Pa",
-        source,
-        default,
-        1.0e4,
-        2.0e7,
-    )
-}
-
 fn term(response: &str, weight: f64, sense: Sense) -> Term {
     Term {
         response: response.into(),
@@ -1270,27 +1340,11 @@ impl HisFullCar {
                 "peak |p_a - p_b|, the roll-resisting pressure",
             ),
         ];
-        let duration = |default| number("duration_s", "s", "simulated time", default, 0.5, 30.0);
         let scenarios = vec![
             ScenarioInfo {
-                name: "left-front-step",
+                name: STEP,
                 description: "paper 001 Tables 1-3: a step under the left-front tyre alone (rig input, 10 ms half-cosine rise); roll, pitch and bounce frequency and damping by logarithmic decrement about the new equilibrium, with the linearised modes as a cross-check",
-                settings: vec![
-                    configuration_setting(),
-                    number(
-                        "step_height_m",
-                        "m",
-                        "step height (estimate: paper 001 gives peaks, not the height)",
-                        0.1,
-                        0.001,
-                        0.3,
-                    ),
-                    static_pressure_setting(
-                        1.0e6,
-                        "circuit pressure at design ride height (estimate, above paper 001's largest precharge)",
-                    ),
-                    duration(4.0),
-                ],
+                settings: StepSettings::catalogue(),
                 responses: step_responses,
                 default_objectives: Objectives {
                     handling: vec![
@@ -1306,40 +1360,9 @@ impl HisFullCar {
                 },
             },
             ScenarioInfo {
-                name: "half-bump",
+                name: BUMP,
                 description: "paper 001 Figs. 6-8: a half-sine bump under the left wheels, front then rear a wheelbase later",
-                settings: vec![
-                    configuration_setting(),
-                    number(
-                        "bump_height_m",
-                        "m",
-                        "bump height (estimate)",
-                        0.1,
-                        0.001,
-                        0.3,
-                    ),
-                    number(
-                        "bump_length_m",
-                        "m",
-                        "bump length along the road (estimate)",
-                        1.0,
-                        0.1,
-                        20.0,
-                    ),
-                    number(
-                        "speed_m_per_s",
-                        "m/s",
-                        "forward speed (estimate: 36 km/h)",
-                        10.0,
-                        0.5,
-                        50.0,
-                    ),
-                    static_pressure_setting(
-                        1.0e6,
-                        "circuit pressure at design ride height (estimate)",
-                    ),
-                    duration(4.0),
-                ],
+                settings: BumpSettings::catalogue(),
                 responses: bump_responses,
                 default_objectives: Objectives {
                     handling: vec![
@@ -1353,47 +1376,9 @@ impl HisFullCar {
                 },
             },
             ScenarioInfo {
-                name: "slalom",
+                name: SLALOM,
                 description: "paper 002: slalom through pylons at constant speed, path-derived open-loop steering (physics.md 3.3)",
-                settings: vec![
-                    configuration_setting(),
-                    number(
-                        "speed_m_per_s",
-                        "m/s",
-                        "forward speed (paper 002: 30 km/h)",
-                        30.0 / 3.6,
-                        1.0,
-                        40.0,
-                    ),
-                    number(
-                        "pylon_spacing_m",
-                        "m",
-                        "pylon spacing (paper 002: 10 m)",
-                        10.0,
-                        2.0,
-                        100.0,
-                    ),
-                    number(
-                        "path_amplitude_m",
-                        "m",
-                        "lateral amplitude of the sinusoidal path (1.15 m gives paper 002's 0.8 g at 30 km/h)",
-                        1.15,
-                        0.01,
-                        10.0,
-                    ),
-                    number(
-                        "pylons",
-                        "1",
-                        "number of pylons passed (half-periods of the path)",
-                        6.0,
-                        1.0,
-                        40.0,
-                    ),
-                    static_pressure_setting(
-                        4.7e6,
-                        "circuit pressure with the car loaded (paper 002: 40 bar precharge rises to 47 bar)",
-                    ),
-                ],
+                settings: SlalomSettings::catalogue(),
                 responses: slalom_responses,
                 default_objectives: Objectives {
                     handling: vec![
@@ -1424,10 +1409,10 @@ impl HisFullCar {
 
 
 
-/// A run's car and scenario values, checked.
+/// A run's car and scenario, checked.
 struct Setup {
     car: Car,
-    settings: Vec<f64>,
+    scenario: Scenario,
 }
 
 impl HisFullCar {
@@ -1436,13 +1421,8 @@ impl HisFullCar {
         check_inputs(&self.info, params, vehicle)?;
         let design = Design::from_slice(params)?;
         let v = Vehicle::from_slice(vehicle)?;
-        let settings: Vec<f64> = run.settings.iter().map(|s| s.number()).collect();
-        let configuration = Configuration::from_index(run.settings[0].choice());
-        let (speed, ps) = match run.scenario {
-            STEP => (0.0, settings[2]),
-            BUMP => (settings[3], settings[4]),
-            _ => (settings[1], settings[5]),
-        };
+        let scenario = Scenario::of(&self.info, run)?;
+        let (configuration, ps, speed) = scenario.car_settings();
         if design.accumulator_precharge_pa > ps {
             return Err(SimError::OutOfRange {
                 name: "accumulator_precharge_pa".into(),
@@ -1461,7 +1441,7 @@ impl HisFullCar {
         }
         Ok(Setup {
             car: Car::new(v, design, configuration, ps, speed),
-            settings,
+            scenario,
         })
     }
 }
@@ -1503,17 +1483,18 @@ impl Model for HisFullCar {
         params: &[f64],
         vehicle: &[f64],
     ) -> Result<Vec<f64>, SimError> {
-        let Setup { car, settings } = self.setup(run, params, vehicle)?;
-        match run.scenario {
-            STEP => step_responses(&car, settings[1], settings[3]),
-            BUMP => bump_responses(&car, settings[1], settings[2], settings[5]),
-            SLALOM => slalom_responses(
+        let Setup { car, scenario } = self.setup(run, params, vehicle)?;
+        match scenario {
+            Scenario::LeftFrontStep(s) => step_responses(&car, s.step_height_m, s.duration_s),
+            Scenario::HalfBump(s) => {
+                bump_responses(&car, s.bump_height_m, s.bump_length_m, s.duration_s)
+            }
+            Scenario::Slalom(s) => slalom_responses(
                 &car,
-                settings[2],
-                settings[3],
-                settings[4].round().max(1.0) as usize,
+                s.pylon_spacing_m,
+                s.path_amplitude_m,
+                s.pylon_count(),
             ),
-            _ => unreachable!("check_run accepted scenario {}", run.scenario),
         }
     }
 
@@ -1523,27 +1504,27 @@ impl Model for HisFullCar {
         params: &[f64],
         vehicle: &[f64],
     ) -> Result<Vec<Trace>, SimError> {
-        let Setup { car, settings } = self.setup(run, params, vehicle)?;
-        let sim = match run.scenario {
-            STEP => simulate(
+        let Setup { car, scenario } = self.setup(run, params, vehicle)?;
+        let sim = match scenario {
+            Scenario::LeftFrontStep(s) => simulate(
                 &car,
-                left_front_step(settings[1]),
+                left_front_step(s.step_height_m),
                 [0.0; STATES],
-                settings[3],
+                s.duration_s,
             )?,
-            BUMP => simulate(
+            Scenario::HalfBump(s) => simulate(
                 &car,
-                left_half_bump(&car, settings[1], settings[2]),
+                left_half_bump(&car, s.bump_height_m, s.bump_length_m),
                 [0.0; STATES],
-                settings[5],
+                s.duration_s,
             )?,
-            _ => {
-                let pylons = settings[4].round().max(1.0) as usize;
+            Scenario::Slalom(s) => {
+                let pylons = s.pylon_count();
                 simulate(
                     &car,
-                    slalom(&car, settings[2], settings[3], pylons)?,
+                    slalom(&car, s.pylon_spacing_m, s.path_amplitude_m, pylons)?,
                     [0.0; STATES],
-                    slalom_duration_s(&car, settings[2], pylons),
+                    slalom_duration_s(&car, s.pylon_spacing_m, pylons),
                 )?
             }
         };
@@ -1581,6 +1562,54 @@ impl Model for HisFullCar {
 mod tests {
     use super::*;
     use crate::core::sim::registry::SettingValue;
+
+    #[test]
+    fn every_scenario_decodes_its_settings_by_name() {
+        let m = HisFullCar::new();
+        let names: Vec<&str> = m.info.scenarios.iter().map(|s| s.name).collect();
+        assert_eq!(names, [STEP, BUMP, SLALOM]);
+        // Each setting set to a distinct value lands in the field of its name: the catalogue
+        // and the struct read the same list.
+        for (i, sc) in m.info.scenarios.iter().enumerate() {
+            let mut run = m.info.default_run(i);
+            for (k, v) in run.settings.iter_mut().enumerate() {
+                if let SettingValue::Number(x) = v {
+                    *x = 1000.0 + k as f64;
+                }
+            }
+            run.settings[0] = SettingValue::Choice(Configuration::AntiRollBar.index());
+            let decoded = Scenario::of(&m.info, &run).unwrap();
+            let (configuration, ps, speed) = decoded.car_settings();
+            assert_eq!(configuration, Configuration::AntiRollBar);
+            let at = |name: &str| {
+                1000.0 + sc.settings.iter().position(|s| s.name == name).unwrap() as f64
+            };
+            assert_eq!(ps, at("static_circuit_pressure_pa"), "{}", sc.name);
+            match decoded {
+                Scenario::LeftFrontStep(s) => {
+                    assert_eq!(speed, 0.0);
+                    assert_eq!(
+                        (s.step_height_m, s.duration_s),
+                        (at("step_height_m"), at("duration_s"))
+                    );
+                }
+                Scenario::HalfBump(s) => {
+                    assert_eq!(speed, at("speed_m_per_s"));
+                    assert_eq!(
+                        (s.bump_height_m, s.bump_length_m, s.duration_s),
+                        (at("bump_height_m"), at("bump_length_m"), at("duration_s"))
+                    );
+                }
+                Scenario::Slalom(s) => {
+                    assert_eq!(speed, at("speed_m_per_s"));
+                    assert_eq!(
+                        (s.pylon_spacing_m, s.path_amplitude_m, s.pylons),
+                        (at("pylon_spacing_m"), at("path_amplitude_m"), at("pylons"))
+                    );
+                }
+            }
+        }
+    }
 
     fn car(design: Design, configuration: Configuration, ps: f64) -> Car {
         Car::new(DEFAULT_VEHICLE, design, configuration, ps, 0.0)
