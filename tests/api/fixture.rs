@@ -324,3 +324,73 @@ async fn samples_list_their_setting_in_the_shape_of_recommendations() {
     }
     app.stop().await;
 }
+
+/// A stored job whose request no longer reads (here: an option this sprung does not know,
+/// written into the fixture's rows) is never run or served with other settings: the requests
+/// that need its settings get a 409 naming the job and the field, the runner fails a queued
+/// one with that reason, and everything stored stays served.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_stored_job_that_does_not_read_fails_naming_the_job_and_the_field_and_keeps_its_data() {
+    let dir = tempfile::tempdir().unwrap();
+    let db = dir.path().join("v0.db");
+    std::fs::copy(Path::new(FIXTURES).join("v0-sprung.db"), &db).unwrap();
+    {
+        let conn = rusqlite::Connection::open(&db).unwrap();
+        conn.execute(
+            "UPDATE jobs SET request_json = json_set(request_json, '$.noise', 'white') WHERE id = 3",
+            [],
+        )
+        .unwrap();
+        // Job 4 waits in the queue, so the runner takes it up at start-up.
+        conn.execute(
+            "UPDATE jobs SET request_json = json_set(request_json, '$.kernel', 'cubic'), status = 'queued' WHERE id = 4",
+            [],
+        )
+        .unwrap();
+    }
+    let app = spawn_on(db.clone()).await;
+    let stored_samples = |job: i64| -> usize {
+        let text = std::fs::read_to_string(
+            Path::new(FIXTURES).join(format!("v0-sprung/job-{job}-samples.json")),
+        )
+        .unwrap();
+        let v: Value = serde_json::from_str(&text).unwrap();
+        v["samples"].as_array().unwrap().len()
+    };
+    let reason = "job 3's stored request cannot be read by this sprung: noise: 'white' is not one of: fixed, estimated";
+    let (s, v) = app.get("/v1/jobs/3/recommendations?ratios=0.3:0.7").await;
+    assert_eq!((s, v["detail"].as_str()), (409, Some(reason)), "{v}");
+    let (s, v) = app
+        .post_json(
+            "/v1/jobs/3/extend",
+            &serde_json::json!({"samples": 1, "method": "space_filling"}),
+        )
+        .await;
+    assert_eq!((s, v["detail"].as_str()), (409, Some(reason)), "{v}");
+    // What is stored is still served: the job as stored, its samples and its results.
+    let (s, job) = app.get("/v1/jobs/3").await;
+    assert_eq!((s, job["request"]["noise"].as_str()), (200, Some("white")));
+    assert_eq!(job["status"], "done");
+    let (s, samples) = app.get("/v1/jobs/3/samples").await;
+    assert_eq!(s, 200);
+    assert_eq!(
+        samples["samples"].as_array().map(Vec::len),
+        Some(stored_samples(3))
+    );
+    assert_eq!(app.get("/v1/jobs/3/recommendations").await.0, 200);
+
+    let job = app.wait_done(4, std::time::Duration::from_secs(30)).await;
+    assert_eq!(job["status"], "failed", "{job}");
+    assert_eq!(
+        job["error"],
+        "job 4's stored request cannot be read by this sprung: kernel: 'cubic' is not one of: auto, matern52, matern32, se, matern52_product, matern32_product"
+    );
+    let (s, samples) = app.get("/v1/jobs/4/samples").await;
+    assert_eq!(s, 200);
+    assert_eq!(
+        samples["samples"].as_array().map(Vec::len),
+        Some(stored_samples(4)),
+        "{samples}"
+    );
+    app.stop().await;
+}
