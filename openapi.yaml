@@ -2682,7 +2682,9 @@ components:
             States of a done sample's run outside the range where the built-in model's physics
             hold, read from its responses (so samples stored before this field get them too):
             `cavitation` when his-full-car's lowest line pressure is below the 1 kPa at which oil
-            cavitates. Empty for most samples, and for simulator-command and external jobs. The
+            cavitates; `tyre_lift_off` when a wheel's load fell to 0 (quarter-car-hp's road
+            profile, three-axle-ihp's lane changes); `strut_at_stop` when quarter-car-hp's strut
+            went past its stroke or below full extension onto its (assumed) end stops. Empty for most samples, and for simulator-command and external jobs. The
             samples CSV lists their names in its `warnings` column, `;` between them.
           items:
             type: object

@@ -81,6 +81,7 @@ pub fn sample_warnings(request: &serde_json::Value, rows: &[SampleRow]) -> Vec<V
     }
     let model = spec.model();
     let run = spec.run();
+    let vehicle = spec.vehicle_vector();
     let names: Vec<&str> = spec
         .scenario_info()
         .responses
@@ -96,7 +97,7 @@ pub fn sample_warnings(request: &serde_json::Value, rows: &[SampleRow]) -> Vec<V
                 return Vec::new();
             };
             model
-                .state_warnings(&run, &row)
+                .state_warnings(&run, &vehicle, &row)
                 .into_iter()
                 .map(|w| SampleWarning {
                     name: w.name.to_string(),

@@ -331,8 +331,14 @@ pub trait Model: Send + Sync {
     }
 
     /// The states of a run outside their valid range, read from its responses (in the order of
-    /// the scenario's `responses`). None unless the model declares such ranges.
-    fn state_warnings(&self, _run: &ScenarioRun, _responses: &[f64]) -> Vec<StateWarning> {
+    /// the scenario's `responses`) and its vehicle data (in the catalogue's order). None unless
+    /// the model declares such ranges.
+    fn state_warnings(
+        &self,
+        _run: &ScenarioRun,
+        _vehicle: &[f64],
+        _responses: &[f64],
+    ) -> Vec<StateWarning> {
         Vec::new()
     }
 

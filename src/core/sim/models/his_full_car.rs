@@ -1453,7 +1453,12 @@ impl Model for HisFullCar {
 
     /// `cavitation` when the lowest line pressure is below [`CAVITATION_PRESSURE_PA`]: oil
     /// cannot hold such a pressure (it cavitates), and the model's linear valves do not stop it.
-    fn state_warnings(&self, run: &ScenarioRun, responses: &[f64]) -> Vec<StateWarning> {
+    fn state_warnings(
+        &self,
+        run: &ScenarioRun,
+        _vehicle: &[f64],
+        responses: &[f64],
+    ) -> Vec<StateWarning> {
         let Some(sc) = self.info.scenarios.get(run.scenario) else {
             return Vec::new();
         };

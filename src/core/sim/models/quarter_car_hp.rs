@@ -39,9 +39,8 @@ use crate::core::sim::analysis;
 use crate::core::sim::error::SimError;
 use crate::core::sim::inputs::{choice, parameters, settings, vehicle_data};
 use crate::core::sim::integrate::{Method, integrate_observed};
-use crate::core::sim::registry::Series;
 use crate::core::sim::registry::{
-    Model, ModelInfo, ResponseInfo, ScenarioInfo, ScenarioRun, SettingKind,
+    Model, ModelInfo, ResponseInfo, ScenarioInfo, ScenarioRun, Series, SettingKind, StateWarning,
     Trace, check_inputs, check_run,
 };
 use crate::core::sim::road::{RoadProfile, Side};
@@ -1261,6 +1260,62 @@ impl Model for QuarterCarHp {
         &self.info
     }
 
+    /// `tyre_lift_off` when the smallest tyre force is 0 (the tyre left the road), and
+    /// `strut_at_stop` when the strut went past its stroke onto the compression stop or below
+    /// full extension onto the extension stop (the end stops are an assumption: the paper has
+    /// none, so responses from there on rest on [`END_STOP_N_PER_M`]).
+    fn state_warnings(
+        &self,
+        run: &ScenarioRun,
+        vehicle: &[f64],
+        responses: &[f64],
+    ) -> Vec<StateWarning> {
+        let Some(sc) = self.info.scenarios.get(run.scenario) else {
+            return Vec::new();
+        };
+        let get = |name: &str| {
+            sc.responses
+                .iter()
+                .position(|r| r.name == name)
+                .and_then(|i| responses.get(i).copied())
+        };
+        let stroke_m = Vehicle::from_slice(vehicle)
+            .map_or(PAPER_VEHICLE.cylinder_stroke_m, |v| v.cylinder_stroke_m);
+        let mut out = Vec::new();
+        if get("min_tyre_force_n").is_some_and(|f| f <= 0.0) {
+            out.push(StateWarning {
+                name: "tyre_lift_off",
+                message: "the tyre force fell to 0 N: the wheel left the road, so for that time \
+                          the tyre neither holds the road nor carries load"
+                    .into(),
+            });
+        }
+        if let Some(x) = get("max_strut_compression_m").filter(|x| *x > stroke_m) {
+            out.push(StateWarning {
+                name: "strut_at_stop",
+                message: format!(
+                    "the strut compressed {:.1} mm, past its {:.0} mm stroke onto the compression \
+                     stop (an assumed {:.0} MN/m spring)",
+                    x * 1e3,
+                    stroke_m * 1e3,
+                    END_STOP_N_PER_M / 1e6
+                ),
+            });
+        }
+        if let Some(x) = get("min_strut_compression_m").filter(|x| *x < 0.0) {
+            out.push(StateWarning {
+                name: "strut_at_stop",
+                message: format!(
+                    "the strut extended {:.1} mm beyond full extension onto the extension stop \
+                     (an assumed {:.0} MN/m spring)",
+                    -x * 1e3,
+                    END_STOP_N_PER_M / 1e6
+                ),
+            });
+        }
+        out
+    }
+
     fn simulate(
         &self,
         run: &ScenarioRun,
@@ -2132,5 +2187,74 @@ mod road_profile_tests {
         assert_eq!(traces[0].name, "sprung_acceleration");
         // 30 m at 5 m/s plus the 5 s tail at 1 ms.
         assert_eq!(traces[0].x.len(), 11_001);
+    }
+
+    /// Half-cosine bump of `height_m` over `length_m` after 2 m of flat road, then 10 m flat.
+    fn bump_run(info: &ModelInfo, height_m: f64, length_m: f64, speed: f64) -> ScenarioRun {
+        use crate::core::sim::registry::{Series, SettingValue};
+        let (index, _) = info.scenario("road-profile").unwrap();
+        let mut run = info.default_run(index);
+        let mut x = vec![0.0];
+        let mut y = vec![0.0];
+        for k in 0..=20 {
+            let u = k as f64 / 20.0;
+            x.push(2.0 + u * length_m);
+            y.push(0.5 * height_m * (1.0 - (2.0 * PI * u).cos()));
+        }
+        x.push(12.0 + length_m);
+        y.push(0.0);
+        run.settings[1] = SettingValue::Number(speed);
+        run.settings[2] = SettingValue::Series(Series { x, y });
+        run
+    }
+
+    #[test]
+    fn a_harsh_bump_lifts_the_wheel_and_a_gentle_one_does_not() {
+        let m = QuarterCarHp::new();
+        let info = m.info();
+        let veh = PAPER_VEHICLE.to_vec();
+        let nominal = PAPER_DESIGN.to_vec();
+        let warnings = |run: &ScenarioRun| {
+            let r = m.simulate(run, &nominal, &veh).unwrap();
+            m.state_warnings(run, &veh, &r)
+                .into_iter()
+                .map(|w| w.name)
+                .collect::<Vec<_>>()
+        };
+        // 1 cm over 5 m at 2 m/s: the road's largest vertical acceleration is
+        // (h/2)(2π v/L)² = 0.03 m/s², far below g, so the tyre stays loaded.
+        assert!(warnings(&bump_run(info, 0.01, 5.0, 2.0)).is_empty());
+        // 30 cm over 1 m at 15 m/s: (h/2)(2π v/L)² = 1.3e3 m/s², over 100 g: past the crest the
+        // road falls away faster than the wheel can follow.
+        assert!(warnings(&bump_run(info, 0.3, 1.0, 15.0)).contains(&"tyre_lift_off"));
+    }
+
+    #[test]
+    fn the_strut_stop_warning_uses_the_samples_stroke() {
+        let m = QuarterCarHp::new();
+        let info = m.info();
+        let (index, sc) = info.scenario("road-profile").unwrap();
+        let run = info.default_run(index);
+        let mut r = vec![1.0; sc.responses.len()];
+        let at = |name: &str| sc.responses.iter().position(|x| x.name == name).unwrap();
+        r[at("max_strut_compression_m")] = 0.6;
+        r[at("min_strut_compression_m")] = 0.1;
+        let short = Vehicle {
+            cylinder_stroke_m: 0.5,
+            ..PAPER_VEHICLE
+        };
+        let names = |v: &Vehicle, r: &[f64]| {
+            m.state_warnings(&run, &v.to_vec(), r)
+                .into_iter()
+                .map(|w| w.name)
+                .collect::<Vec<_>>()
+        };
+        // 0.6 m is inside the paper's 0.8 m stroke, past a 0.5 m one.
+        assert!(names(&PAPER_VEHICLE, &r).is_empty());
+        assert_eq!(names(&short, &r), ["strut_at_stop"]);
+        r[at("min_strut_compression_m")] = -0.01;
+        assert_eq!(names(&PAPER_VEHICLE, &r), ["strut_at_stop"]);
+        r[at("min_tyre_force_n")] = 0.0;
+        assert_eq!(names(&PAPER_VEHICLE, &r), ["tyre_lift_off", "strut_at_stop"]);
     }
 }

@@ -35,7 +35,7 @@ use crate::core::sim::iso2631::{Weighting, ride_metrics, weighted};
 use crate::core::sim::manoeuvre::Steering;
 use crate::core::sim::registry::{
     Model, ModelInfo, ParamInfo, ResponseInfo, ScenarioInfo, ScenarioRun, Series, SettingInfo,
-    SettingKind, Trace, VehicleDatum, check_inputs, check_run,
+    SettingKind, StateWarning, Trace, VehicleDatum, check_inputs, check_run,
 };
 use crate::core::sim::road::{RandomRoad, RandomRoadSpec, RoadClass, Side, TrackCorrelation};
 use crate::core::sim::signal::rms_time;
@@ -1225,6 +1225,35 @@ pub fn evaluate(job: &Job, params: &[f64], vehicle: &[f64]) -> Result<Evaluation
 impl Model for ThreeAxleIhp {
     fn info(&self) -> &ModelInfo {
         &self.info
+    }
+
+    /// `tyre_lift_off` when a wheel's load fell to 0 in a lane change (the tyres carry no
+    /// tension: the wheel left the road, and its lateral force with it).
+    fn state_warnings(
+        &self,
+        run: &ScenarioRun,
+        _vehicle: &[f64],
+        responses: &[f64],
+    ) -> Vec<StateWarning> {
+        let Some(sc) = self.info.scenarios.get(run.scenario) else {
+            return Vec::new();
+        };
+        let lowest = sc
+            .responses
+            .iter()
+            .position(|r| r.name == "min_tyre_load_ratio")
+            .and_then(|i| responses.get(i).copied());
+        if lowest.is_some_and(|r| r <= 0.0) {
+            vec![StateWarning {
+                name: "tyre_lift_off",
+                message: "a wheel's load fell to 0 in the lane change: it left the road, so for \
+                          that time it gave no lateral force and the roll responses stand on \
+                          five wheels"
+                    .into(),
+            }]
+        } else {
+            Vec::new()
+        }
     }
 
     fn simulate(

@@ -766,3 +766,29 @@ fn negating_the_steering_series_mirrors_the_roll_response() {
         assert!((a + b).abs() <= 1e-9 * peak, "{a} vs {b}");
     }
 }
+
+#[test]
+fn a_wheel_at_zero_load_warns_of_lift_off_in_every_lane_change_scenario() {
+    let m = ThreeAxleIhp::new();
+    let mut with_ratio = 0;
+    for (i, sc) in m.info.scenarios.iter().enumerate() {
+        let run = m.info.default_run(i);
+        let mut r = vec![0.5; sc.responses.len()];
+        let at = sc.responses.iter().position(|x| x.name == "min_tyre_load_ratio");
+        let names = |r: &[f64]| -> Vec<&str> {
+            m.state_warnings(&run, &[], r)
+                .into_iter()
+                .map(|w| w.name)
+                .collect()
+        };
+        // Half the static load on the lightest wheel: on the road.
+        assert!(names(&r).is_empty(), "{}", sc.name);
+        if let Some(k) = at {
+            with_ratio += 1;
+            r[k] = 0.0;
+            assert_eq!(names(&r), ["tyre_lift_off"], "{}", sc.name);
+        }
+    }
+    // The lane change alone, with the ride, and steered by a series.
+    assert_eq!(with_ratio, 3);
+}
