@@ -6,9 +6,10 @@ use serde_json::{Value, json};
 use super::RunError;
 use super::spec::{JobSpec, MIN_SAMPLES, RatioSpec, min_fit_samples};
 use crate::core::gp::{
-    Gp, GpSettings, Hyperparameters, Kernel, MeanFunction, ModelSelection, Noise,
-    SELECTION_CRITERION, SensitivitySettings, sensitivity,
+    Gp, GpSettings, Hyperparameters, MeanFunction, ModelSelection, Noise, SELECTION_CRITERION,
+    SensitivitySettings, sensitivity,
 };
+use crate::core::names::Named;
 use crate::core::score::ResolvedObjectives;
 use crate::core::study::{
     self, Evaluated, FrontSource, Process, Ratio, Recommendation, Scalarisation, SurrogateMode,
@@ -509,6 +510,31 @@ pub fn recommend_from_stored(
     Ok(assemble(spec, &ev, &obj, &sur, &ratios, false).recommendations)
 }
 
+/// The option `key` of a stored surrogate body. A field absent from the body takes `before`,
+/// the value of the sprung that stored it: fits stored before the mean and noise models existed
+/// were constant and fixed, and before the kernel choice existed used the job's kernel. A name
+/// this sprung does not know fails loudly, naming the job and the field, and never rebuilds
+/// another process.
+fn stored_name<T: Named>(
+    body: &Value,
+    key: &str,
+    before: T,
+    job_id: i64,
+    surrogate: &str,
+) -> Result<T, RunError> {
+    match body.get(key) {
+        None | Some(Value::Null) => Ok(before),
+        Some(v) => v
+            .as_str()
+            .ok_or_else(|| format!("{v} is not a name"))
+            .and_then(T::parse_name)
+            .map_err(|why| RunError::StoredSpec {
+                job_id,
+                reason: format!("its stored {surrogate} surrogate's {key}: {why}"),
+            }),
+    }
+}
+
 /// The stored surrogates' hyperparameters rebuilt on the job's done samples (no
 /// optimisation). `NotReady` when too few samples are done or no fit is stored.
 pub fn stored_surrogates(
@@ -530,17 +556,12 @@ pub fn stored_surrogates(
         let g = body["nugget"]
             .as_f64()
             .ok_or_else(|| RunError::BadSpec("stored nugget missing".into()))?;
-        // Fits stored before the mean and noise models existed were constant and fixed.
-        let named = |key: &str| body[key].as_str().unwrap_or_default().to_string();
-        // The stored process names its kernel (the chosen one under `auto`); bodies stored
-        // before the choice existed used the job's.
         Ok(Hyperparameters {
-            kernel: Kernel::from_name(&named("kernel")).unwrap_or(job_kernel),
-            mean: MeanFunction::from_name(&named("mean_function"))
-                .unwrap_or(MeanFunction::Constant),
+            kernel: stored_name(body, "kernel", job_kernel, id, name)?,
+            mean: stored_name(body, "mean_function", MeanFunction::Constant, id, name)?,
             length_scales: l,
             nugget: g,
-            noise: Noise::from_name(&named("noise")).unwrap_or(Noise::Fixed),
+            noise: stored_name(body, "noise", Noise::Fixed, id, name)?,
         })
     };
     let mode = spec.surrogate_mode();
@@ -556,6 +577,36 @@ pub fn stored_surrogates(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::core::gp::Kernel;
+
+    #[test]
+    fn a_stored_surrogates_option_reads_absent_as_before_and_unknown_as_an_error() {
+        let body = json!({"kernel": "matern32", "noise": null, "mean_function": "cubic"});
+        let k = stored_name(&body, "kernel", Kernel::Matern52, 7, "handling").unwrap();
+        assert_eq!(k, Kernel::Matern32);
+        let n = stored_name(&body, "noise", Noise::Fixed, 7, "handling").unwrap();
+        assert_eq!(n, Noise::Fixed);
+        let absent = stored_name(&json!({}), "noise", Noise::Fixed, 7, "handling").unwrap();
+        assert_eq!(absent, Noise::Fixed);
+        let e = stored_name(
+            &body,
+            "mean_function",
+            MeanFunction::Constant,
+            7,
+            "handling",
+        )
+        .unwrap_err();
+        let RunError::StoredSpec { job_id, reason } = e else {
+            panic!("{e:?}");
+        };
+        assert_eq!(job_id, 7);
+        assert!(reason.contains("handling surrogate's mean_function: 'cubic' is not one of"));
+        assert!(
+            reason.contains("constant") && reason.contains("linear"),
+            "{reason}"
+        );
+        assert!(stored_name(&json!({"kernel": 3}), "kernel", Kernel::Matern52, 1, "x").is_err());
+    }
 
     #[test]
     fn support_warnings_name_few_samples_flat_data_and_poor_q2() {
