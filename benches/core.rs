@@ -5,7 +5,10 @@ use std::hint::black_box;
 use std::sync::atomic::AtomicBool;
 
 use criterion::{Criterion, criterion_group, criterion_main};
-use sprung::core::doe::{Dimension, LhsCriterion, LhsSettings, Space, latin_hypercube};
+use sprung::core::doe::{
+    Dimension, LhsCriterion, LhsSettings, Space, Stall, latin_hypercube,
+    latin_hypercube_until_stall,
+};
 use sprung::core::gp::linalg::Factor;
 use sprung::core::gp::{
     Gp, GpSettings, Hyperparameters, Kernel, MeanFunction, Noise, lml_with_gradient,
@@ -64,6 +67,21 @@ fn bench(c: &mut Criterion) {
     };
     c.bench_function("lhs_ese_maximin_100x6", |b| {
         b.iter(|| latin_hypercube(black_box(&ese_plan)))
+    });
+    // The same with the `design` command's stall rule, and both at 500 x 8.
+    c.bench_function("lhs_ese_maximin_100x6_until_stall", |b| {
+        b.iter(|| latin_hypercube_until_stall(black_box(&ese_plan), Stall::DEFAULT))
+    });
+    let ese_500 = LhsSettings {
+        samples: 500,
+        dims: 8,
+        ..ese_plan
+    };
+    c.bench_function("lhs_ese_maximin_500x8", |b| {
+        b.iter(|| latin_hypercube(black_box(&ese_500)))
+    });
+    c.bench_function("lhs_ese_maximin_500x8_until_stall", |b| {
+        b.iter(|| latin_hypercube_until_stall(black_box(&ese_500), Stall::DEFAULT))
     });
 
     let x = latin_hypercube(&plan);

@@ -65,6 +65,10 @@ enum Command {
         /// Most candidate exchanges the ESE optimiser evaluates (its run time is proportional).
         #[arg(long, default_value_t = DESIGN_ITERATIONS)]
         iterations: usize,
+        /// A maximin search stops early after this many outer loops in a row that together
+        /// improved its criterion by less than 1 %; 0 runs the whole --iterations budget.
+        #[arg(long, default_value_t = crate::core::doe::Stall::DEFAULT.loops)]
+        stall_loops: usize,
         /// Real-unit bounds per dimension: lo:hi,lo:hi,...
         #[arg(long)]
         bounds: Option<String>,
@@ -256,6 +260,7 @@ pub fn run() -> anyhow::Result<()> {
             criterion,
             seed,
             iterations,
+            stall_loops,
             bounds,
         }) => {
             print!(
@@ -266,6 +271,7 @@ pub fn run() -> anyhow::Result<()> {
                     criterion,
                     seed,
                     iterations,
+                    stall_loops,
                     bounds.as_deref()
                 )?
             );
@@ -382,6 +388,7 @@ pub fn design_csv(
     criterion: LhsCriterion,
     seed: u64,
     iterations: usize,
+    stall_loops: usize,
     bounds: Option<&str>,
 ) -> anyhow::Result<String> {
     use crate::core::doe::{Dimension, LhsSettings, Space, latin_hypercube};
@@ -419,13 +426,24 @@ pub fn design_csv(
             Some(Space::new(out).map_err(|e| anyhow::anyhow!("--bounds: {e}"))?)
         }
     };
-    let design = latin_hypercube(&LhsSettings {
+    let settings = LhsSettings {
         samples,
         dims,
         criterion,
         iterations,
         seed,
-    });
+    };
+    let design = if criterion == LhsCriterion::Maximin && stall_loops > 0 {
+        crate::core::doe::latin_hypercube_until_stall(
+            &settings,
+            crate::core::doe::Stall {
+                loops: stall_loops,
+                ..crate::core::doe::Stall::DEFAULT
+            },
+        )
+    } else {
+        latin_hypercube(&settings)
+    };
     let mut out = (1..=dims)
         .map(|k| format!("x{k}"))
         .collect::<Vec<_>>()

@@ -30,6 +30,11 @@
 //! (`O(n)` for maximin and discrepancy, `O(d)` for correlation) whatever `n` and `d` are. The
 //! improvement flag uses a relative tolerance of 1e-6 of the best value (SMT uses an absolute
 //! 1e-3 on `phi_p`; a relative one also suits the much smaller discrepancy and correlation values).
+//! [`latin_hypercube_until_stall`] also stops when `Stall::loops` outer loops in a row have
+//! together improved the best value by less than `Stall::tolerance` of it: the search then
+//! spends its time on exchanges that no longer pay (the `sprung design` default for maximin
+//! plans). Job plans keep the whole budget: a job's plan is a function of its stored seed and
+//! settings, so a queued job written by an earlier release draws the same plan.
 //!
 //! Every exchange is evaluated incrementally, only the terms of the two swapped rows change:
 //! - maximin: `phi_p = (sum_{i<j} d_ij^-p)^(1/p)` (Morris and Mitchell 1995, p = 10) from the
@@ -91,8 +96,41 @@ pub struct LhsSettings {
     pub seed: u64,
 }
 
+/// When ESE gives up before its budget: after `loops` outer loops in a row whose improvements
+/// of the best criterion value add up to less than `tolerance` of it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Stall {
+    /// Outer loops in a row.
+    pub loops: usize,
+    /// Relative improvement of the best value those loops must reach together.
+    pub tolerance: f64,
+}
+
+impl Stall {
+    /// The `sprung design` default for maximin plans, chosen by measurement (docs/BENCHMARKS.md,
+    /// 2026-12-17, seeds 0-4, of loops 1-3 × tolerance 1e-3, 3e-3, 1e-2): at 100 × 6 it stops
+    /// at a mean minimum distance of 0.523 (full 100 000 exchanges: 0.550) in 12 ms instead of
+    /// 52 ms, at 500 × 8 at 0.483 (0.520) in 103 ms instead of 271 ms; egobox's designs have
+    /// 0.495 and 0.465. Two loops: one quiet loop is often followed by progress once the
+    /// threshold has risen.
+    pub const DEFAULT: Self = Self {
+        loops: 2,
+        tolerance: 1e-2,
+    };
+}
+
 /// Draws the design: `samples` rows of `dims` unit-box coordinates.
 pub fn latin_hypercube(settings: &LhsSettings) -> Vec<Vec<f64>> {
+    draw(settings, None)
+}
+
+/// [`latin_hypercube`] whose ESE search also stops when it stalls (see [`Stall`]); at most
+/// `settings.iterations` candidate exchanges either way.
+pub fn latin_hypercube_until_stall(settings: &LhsSettings, stall: Stall) -> Vec<Vec<f64>> {
+    draw(settings, Some(stall))
+}
+
+fn draw(settings: &LhsSettings, stall: Option<Stall>) -> Vec<Vec<f64>> {
     let n = settings.samples;
     let d = settings.dims;
     let mut rng = ChaCha8Rng::seed_from_u64(settings.seed);
@@ -106,7 +144,7 @@ pub fn latin_hypercube(settings: &LhsSettings) -> Vec<Vec<f64>> {
         })
         .collect();
     let rows: Vec<usize> = (0..n).collect();
-    optimise(settings, &mut cols, &rows, &mut rng);
+    optimise(settings, stall, &mut cols, &rows, &mut rng);
     to_rows(&cols, n)
 }
 
@@ -158,7 +196,7 @@ pub fn extend_design(existing: &[Vec<f64>], k: usize, settings: &LhsSettings) ->
         })
         .collect();
     let rows: Vec<usize> = (n..total).collect();
-    optimise(settings, &mut cols, &rows, &mut rng);
+    optimise(settings, None, &mut cols, &rows, &mut rng);
     to_rows(&cols, total).split_off(n)
 }
 
@@ -186,16 +224,24 @@ fn to_rows(cols: &[Vec<f64>], n: usize) -> Vec<Vec<f64>> {
 
 /// Runs ESE on the settings' criterion (nothing for random and centred designs). With one
 /// dimension every pairing gives the same set of points, so there is nothing to optimise.
-fn optimise(settings: &LhsSettings, cols: &mut [Vec<f64>], rows: &[usize], rng: &mut ChaCha8Rng) {
+fn optimise(
+    settings: &LhsSettings,
+    stall: Option<Stall>,
+    cols: &mut [Vec<f64>],
+    rows: &[usize],
+    rng: &mut ChaCha8Rng,
+) {
     if rows.len() < 2 || cols.len() < 2 || settings.iterations == 0 {
         return;
     }
     let budget = settings.iterations;
     match settings.criterion {
         LhsCriterion::Random | LhsCriterion::Centered => {}
-        LhsCriterion::Maximin => ese(&mut PhiP::new(cols), cols, rows, budget, rng),
-        LhsCriterion::Correlation => ese(&mut Correlation::new(cols), cols, rows, budget, rng),
-        LhsCriterion::Discrepancy => ese(&mut Cl2::new(cols), cols, rows, budget, rng),
+        LhsCriterion::Maximin => ese(&mut PhiP::new(cols), cols, rows, budget, stall, rng),
+        LhsCriterion::Correlation => {
+            ese(&mut Correlation::new(cols), cols, rows, budget, stall, rng)
+        }
+        LhsCriterion::Discrepancy => ese(&mut Cl2::new(cols), cols, rows, budget, stall, rng),
     }
 }
 
@@ -218,6 +264,7 @@ fn ese(
     cols: &mut [Vec<f64>],
     rows: &[usize],
     budget: usize,
+    stall: Option<Stall>,
     rng: &mut ChaCha8Rng,
 ) {
     let d = cols.len();
@@ -231,6 +278,8 @@ fn ese(
     let mut since_best: Vec<(usize, usize, usize)> = Vec::new();
     let mut heating = true;
     let mut evaluated = 0;
+    // The best value when the search last made progress, and the outer loops since.
+    let (mut progress_best, mut stalled) = (best, 0usize);
     while evaluated < budget {
         let old_best = best;
         let (mut steps, mut accepted, mut improved) = (0usize, 0usize, 0usize);
@@ -284,6 +333,16 @@ fn ese(
                 threshold /= 0.7;
             } else {
                 threshold *= 0.9;
+            }
+        }
+        if let Some(stall) = stall {
+            if progress_best - best >= stall.tolerance * progress_best.abs() {
+                (progress_best, stalled) = (best, 0);
+            } else {
+                stalled += 1;
+                if stalled >= stall.loops {
+                    break;
+                }
             }
         }
     }
@@ -914,6 +973,31 @@ mod tests {
                 let k = v * 10.0 - 0.5;
                 assert!((k - k.round()).abs() < 1e-12, "{v}");
             }
+        }
+    }
+
+    #[test]
+    fn the_stall_rule_stops_early_with_a_design_as_spread_as_egoboxs() {
+        // egobox 0.x `Lhs` (its optimised ESE), 100 x 6, seeds 0-4, on this machine: mean
+        // minimum distance 0.4949 (docs/BENCHMARKS.md, peer comparison). The stalled search
+        // must reach it on every seed, keep the Latin property and the seed's determinism,
+        // and stop before the budget's full run, which it can only match or undercut.
+        for seed in 0..3 {
+            let s = LhsSettings {
+                samples: 100,
+                dims: 6,
+                criterion: LhsCriterion::Maximin,
+                iterations: 100_000,
+                seed,
+            };
+            let stalled = latin_hypercube_until_stall(&s, Stall::DEFAULT);
+            assert!(one_point_per_stratum(&stalled));
+            assert_eq!(stalled, latin_hypercube_until_stall(&s, Stall::DEFAULT));
+            let d = min_pairwise_distance(&stalled);
+            assert!(d >= 0.4949, "seed {seed}: {d}");
+            let full = latin_hypercube(&s);
+            assert_ne!(stalled, full, "seed {seed}: ran the whole budget");
+            assert!(maximin_phi_p(&full) <= maximin_phi_p(&stalled));
         }
     }
 
