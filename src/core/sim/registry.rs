@@ -267,6 +267,27 @@ pub struct ModelInfo {
 }
 
 impl ModelInfo {
+    /// The error of a run whose scenario `index` is not in this catalogue.
+    pub fn unknown_scenario(&self, index: usize) -> SimError {
+        SimError::OutOfRange {
+            name: "scenario".into(),
+            value: index as f64,
+            min: 0.0,
+            max: self.scenarios.len().saturating_sub(1) as f64,
+        }
+    }
+
+    /// The value of the response `name` among a run's `responses` (in the order of its
+    /// scenario's catalogue); `None` when the scenario has no such response.
+    pub fn response_value(&self, run: &ScenarioRun, responses: &[f64], name: &str) -> Option<f64> {
+        self.scenarios
+            .get(run.scenario)?
+            .responses
+            .iter()
+            .position(|r| r.name == name)
+            .and_then(|i| responses.get(i).copied())
+    }
+
     /// The scenario with this name and its index.
     pub fn scenario(&self, name: &str) -> Option<(usize, &ScenarioInfo)> {
         self.scenarios
@@ -357,12 +378,7 @@ pub trait Model: Send + Sync {
 /// the right kind and in range.
 pub fn check_run(info: &ModelInfo, run: &ScenarioRun) -> Result<(), SimError> {
     let Some(sc) = info.scenarios.get(run.scenario) else {
-        return Err(SimError::OutOfRange {
-            name: "scenario".into(),
-            value: run.scenario as f64,
-            min: 0.0,
-            max: info.scenarios.len().saturating_sub(1) as f64,
-        });
+        return Err(info.unknown_scenario(run.scenario));
     };
     if run.settings.len() != sc.settings.len() {
         return Err(SimError::Arity {

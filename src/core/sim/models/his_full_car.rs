@@ -1056,14 +1056,7 @@ impl Scenario {
             Some(STEP) => Self::LeftFrontStep(StepSettings::decode(&run.settings)?),
             Some(BUMP) => Self::HalfBump(BumpSettings::decode(&run.settings)?),
             Some(SLALOM) => Self::Slalom(SlalomSettings::decode(&run.settings)?),
-            _ => {
-                return Err(SimError::OutOfRange {
-                    name: "scenario".into(),
-                    value: run.scenario as f64,
-                    min: 0.0,
-                    max: info.scenarios.len().saturating_sub(1) as f64,
-                });
-            }
+            _ => return Err(info.unknown_scenario(run.scenario)),
         })
     }
 
@@ -1459,14 +1452,9 @@ impl Model for HisFullCar {
         _vehicle: &[f64],
         responses: &[f64],
     ) -> Vec<StateWarning> {
-        let Some(sc) = self.info.scenarios.get(run.scenario) else {
-            return Vec::new();
-        };
-        let lowest = sc
-            .responses
-            .iter()
-            .position(|r| r.name == "min_circuit_pressure_pa")
-            .and_then(|i| responses.get(i).copied());
+        let lowest = self
+            .info
+            .response_value(run, responses, "min_circuit_pressure_pa");
         match lowest {
             Some(p) if p < CAVITATION_PRESSURE_PA => vec![StateWarning {
                 name: "cavitation",

@@ -495,14 +495,7 @@ impl Scenario {
             Some(ROAD_STEP) => Self::RoadStep(StepSettings::decode(&run.settings)?),
             Some(SINE_DISPLACEMENT) => Self::SineDisplacement(SineSettings::decode(&run.settings)?),
             Some(ROAD_PROFILE) => Self::RoadProfile(ProfileSettings::decode(&run.settings)?),
-            _ => {
-                return Err(SimError::OutOfRange {
-                    name: "scenario".into(),
-                    value: run.scenario as f64,
-                    min: 0.0,
-                    max: info.scenarios.len().saturating_sub(1) as f64,
-                });
-            }
+            _ => return Err(info.unknown_scenario(run.scenario)),
         })
     }
 }
@@ -1270,15 +1263,7 @@ impl Model for QuarterCarHp {
         vehicle: &[f64],
         responses: &[f64],
     ) -> Vec<StateWarning> {
-        let Some(sc) = self.info.scenarios.get(run.scenario) else {
-            return Vec::new();
-        };
-        let get = |name: &str| {
-            sc.responses
-                .iter()
-                .position(|r| r.name == name)
-                .and_then(|i| responses.get(i).copied())
-        };
+        let get = |name: &str| self.info.response_value(run, responses, name);
         let stroke_m = Vehicle::from_slice(vehicle)
             .map_or(PAPER_VEHICLE.cylinder_stroke_m, |v| v.cylinder_stroke_m);
         let mut out = Vec::new();

@@ -1235,14 +1235,9 @@ impl Model for ThreeAxleIhp {
         _vehicle: &[f64],
         responses: &[f64],
     ) -> Vec<StateWarning> {
-        let Some(sc) = self.info.scenarios.get(run.scenario) else {
-            return Vec::new();
-        };
-        let lowest = sc
-            .responses
-            .iter()
-            .position(|r| r.name == "min_tyre_load_ratio")
-            .and_then(|i| responses.get(i).copied());
+        let lowest = self
+            .info
+            .response_value(run, responses, "min_tyre_load_ratio");
         if lowest.is_some_and(|r| r <= 0.0) {
             vec![StateWarning {
                 name: "tyre_lift_off",
