@@ -210,6 +210,20 @@ pub fn wrong_kind(name: &'static str, needed: &str) -> SimError {
     }
 }
 
+/// A group's catalogue entries under the names a composing [`settings!`] struct serves them:
+/// each `(from, to)` renames the setting `from`.
+pub fn renamed(
+    mut infos: Vec<super::registry::SettingInfo>,
+    renames: &[(&'static str, &'static str)],
+) -> Vec<super::registry::SettingInfo> {
+    for info in &mut infos {
+        if let Some((_, to)) = renames.iter().find(|(from, _)| *from == info.name) {
+            info.name = to;
+        }
+    }
+    infos
+}
+
 impl Setting for f64 {
     fn decode(name: &'static str, value: &SettingValue) -> Result<Self, SimError> {
         match value {
@@ -305,48 +319,95 @@ pub(crate) use choice;
 /// kind (which [`check_run`](super::registry::check_run) rejects first) is an error, never a
 /// panic.
 ///
+/// Scenarios that share settings compose them: after its own fields a struct may hold groups,
+/// `..name: Group;`, each another `settings!` struct whose settings follow in its order, served
+/// under their own names or renamed, `..ride: RideGroup { speed_m_per_s => ride_speed_m_per_s };`
+/// (a rename of a field the group lacks fails to compile). Errors name the served name.
+///
 /// [`SettingInfo`]: super::registry::SettingInfo
 macro_rules! settings {
     ($(#[$meta:meta])* $vis:vis struct $name:ident {
-        $( $(#[doc = $doc:literal])+ $field:ident: $ty:ty, $unit:literal, $kind:expr; )+
+        $( $(#[doc = $doc:literal])+ $field:ident: $ty:ty, $unit:literal, $kind:expr; )*
+        $( .. $group:ident: $gty:ty $({ $($from:ident => $to:ident),+ $(,)? })?; )*
     }) => {
         $(#[$meta])*
         #[derive(Debug, Clone, PartialEq)]
         $vis struct $name {
-            $( $(#[doc = $doc])+ pub $field: $ty, )+
+            $( $(#[doc = $doc])+ pub $field: $ty, )*
+            $(
+                #[doc = concat!("The settings of [`", stringify!($gty), "`].")]
+                pub $group: $gty,
+            )*
         }
 
         impl $name {
-            /// The setting names, in the catalogue's order.
-            pub const NAMES: &'static [&'static str] = &[$(stringify!($field)),+];
+            /// How many settings the catalogue serves: its own and its groups'.
+            pub const LEN: usize = {
+                let own: &[&str] = &[$(stringify!($field)),*];
+                own.len() $(+ <$gty>::LEN)*
+            };
+
+            /// The setting names the catalogue serves, in its order.
+            pub fn names() -> Vec<&'static str> {
+                Self::catalogue().iter().map(|s| s.name).collect()
+            }
 
             /// The catalogue entries, in the order of [`Self::decode`].
             pub fn catalogue() -> Vec<$crate::core::sim::registry::SettingInfo> {
-                vec![$(
+                #[allow(unused_mut)]
+                let mut out = vec![$(
                     $crate::core::sim::registry::SettingInfo {
                         name: stringify!($field),
                         unit: $unit,
                         description: concat!($($doc),+).trim_ascii(),
                         kind: $kind,
                     }
-                ),+]
+                ),*];
+                $(
+                    $($( let _ = |g: $gty| g.$from; )+)?
+                    out.extend($crate::core::sim::inputs::renamed(
+                        <$gty>::catalogue(),
+                        &[$($( (stringify!($from), stringify!($to)) ),+)?],
+                    ));
+                )*
+                out
             }
 
             /// Decodes a run's setting values, given in the catalogue's order.
             pub fn decode(
                 values: &[$crate::core::sim::registry::SettingValue],
             ) -> Result<Self, $crate::core::sim::error::SimError> {
-                $crate::core::sim::inputs::arity("scenario settings", Self::NAMES.len(), values.len())?;
-                let mut next = values.iter();
+                Self::decode_named(values, &Self::names())
+            }
+
+            /// Decodes values given in the catalogue's order whose served names are `names`
+            /// (this struct's own, or those a struct holding it as a group serves them under).
+            #[allow(unused_assignments, unused_mut, unused_variables)]
+            pub fn decode_named(
+                values: &[$crate::core::sim::registry::SettingValue],
+                names: &[&'static str],
+            ) -> Result<Self, $crate::core::sim::error::SimError> {
+                $crate::core::sim::inputs::arity("scenario settings", Self::LEN, values.len())?;
+                $crate::core::sim::inputs::arity("setting names", Self::LEN, names.len())?;
+                let mut at = 0usize;
                 Ok(Self {
-                    $( $field: <$ty as $crate::core::sim::inputs::Setting>::decode(
-                        stringify!($field),
-                        next.next().ok_or($crate::core::sim::error::SimError::Arity {
-                            what: "scenario settings",
-                            expected: Self::NAMES.len(),
-                            got: values.len(),
-                        })?,
-                    )?, )+
+                    $( $field: {
+                        let value = <$ty as $crate::core::sim::inputs::Setting>::decode(
+                            names[at],
+                            &values[at],
+                        )?;
+                        at += 1;
+                        value
+                    }, )*
+                    $( $group: {
+                        let len = <$gty>::LEN;
+                        let value = <$gty>::decode_named(
+                            &values[at..at + len],
+                            &names[at..at + len],
+                        )?;
+                        at += len;
+                        value
+                    }, )*
                 })
             }
         }
@@ -417,11 +478,80 @@ mod tests {
         }
     }
 
+    settings! {
+        /// Two drives, out and back, the second's settings renamed.
+        struct Trip {
+            /// how many trips
+            trips: f64, "", crate::core::sim::registry::SettingKind::Number {
+                default: 1.0, min_allowed: 1.0, max_allowed: 9.0,
+            };
+            ..out: Drive;
+            ..back: Drive { load => return_load, speed_m_per_s => return_speed_m_per_s };
+        }
+    }
+
+    #[test]
+    fn groups_follow_the_own_settings_in_order_under_their_served_names() {
+        let names = [
+            "trips",
+            "load",
+            "speed_m_per_s",
+            "road",
+            "return_load",
+            "return_speed_m_per_s",
+            "road",
+        ];
+        assert_eq!(Trip::names(), names);
+        assert_eq!(Trip::LEN, names.len());
+        let cat = Trip::catalogue();
+        // A renamed setting keeps its group's description, unit and kind.
+        assert_eq!(cat[5].description, "the speed");
+        assert_eq!(cat[5].unit, "m/s");
+        assert_eq!(cat[5].kind, Drive::catalogue()[1].kind);
+        let road = Series {
+            x: vec![0.0, 2.0],
+            y: vec![0.0, 0.1],
+        };
+        let values = [
+            SettingValue::Number(2.0),
+            SettingValue::Choice(0),
+            SettingValue::Number(7.5),
+            SettingValue::Series(road.clone()),
+            SettingValue::Choice(1),
+            SettingValue::Number(3.0),
+            SettingValue::Series(road.clone()),
+        ];
+        let t = Trip::decode(&values).unwrap();
+        assert_eq!(t.trips, 2.0);
+        assert_eq!((t.out.load, t.out.speed_m_per_s), (Load::Empty, 7.5));
+        assert_eq!((t.back.load, t.back.speed_m_per_s), (Load::Full, 3.0));
+        assert_eq!(t.back.road, road);
+        // An error in a group names the setting as served.
+        let mut bad = values.clone();
+        bad[5] = SettingValue::Choice(0);
+        assert!(
+            matches!(Trip::decode(&bad), Err(SimError::InvalidSettings { name, .. }) if name == "return_speed_m_per_s")
+        );
+        bad = values.clone();
+        bad[4] = SettingValue::Choice(7);
+        assert!(
+            matches!(Trip::decode(&bad), Err(SimError::OutOfRange { name, .. }) if name == "return_load")
+        );
+        assert!(matches!(
+            Trip::decode(&values[..6]),
+            Err(SimError::Arity {
+                expected: 7,
+                got: 6,
+                ..
+            })
+        ));
+    }
+
     #[test]
     fn settings_decode_by_name_and_type_in_the_catalogues_order() {
         use crate::core::sim::registry::SettingKind;
         let cat = Drive::catalogue();
-        assert_eq!(Drive::NAMES, ["load", "speed_m_per_s", "road"]);
+        assert_eq!(Drive::names(), ["load", "speed_m_per_s", "road"]);
         assert_eq!(cat[0].description, "what is carried");
         assert!(matches!(
             &cat[0].kind,

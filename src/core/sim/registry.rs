@@ -288,6 +288,31 @@ impl ModelInfo {
             .and_then(|i| responses.get(i).copied())
     }
 
+    /// Sets the setting `name` of `run`'s scenario to `value`, by name rather than position;
+    /// an error naming the setting when the scenario has none of that name.
+    pub fn set_setting(
+        &self,
+        run: &mut ScenarioRun,
+        name: &str,
+        value: SettingValue,
+    ) -> Result<(), SimError> {
+        let scenario = self
+            .scenarios
+            .get(run.scenario)
+            .ok_or_else(|| self.unknown_scenario(run.scenario))?;
+        let slot = scenario
+            .settings
+            .iter()
+            .position(|s| s.name == name)
+            .and_then(|i| run.settings.get_mut(i))
+            .ok_or_else(|| SimError::InvalidSettings {
+                name: name.into(),
+                reason: format!("scenario `{}` has no such setting", scenario.name),
+            })?;
+        *slot = value;
+        Ok(())
+    }
+
     /// The scenario with this name and its index.
     pub fn scenario(&self, name: &str) -> Option<(usize, &ScenarioInfo)> {
         self.scenarios

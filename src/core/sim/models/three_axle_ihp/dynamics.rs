@@ -6,6 +6,7 @@
 //! in `docs/models/three-axle-ihp.md` and in the doc comments below.
 
 use crate::core::sim::error::SimError;
+use crate::core::sim::inputs::choice;
 
 /// Front left, front right, intermediate left, intermediate right, rear left, rear right.
 pub const STATION_NAMES: [&str; 6] = ["fl", "fr", "ml", "mr", "rl", "rr"];
@@ -47,13 +48,15 @@ pub const ZT: usize = 8;
 /// Standard gravity, m/s².
 pub const G_M_PER_S2: f64 = 9.81;
 
-/// Whether the annulus chambers are connected to the other units (paper 000 Fig. 2) or not.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Configuration {
-    /// Single-acting units: no annulus flow (`A_pr = 0`), the rod ratios are ignored.
-    Unconnected,
-    /// Coupled roll and pitch ring of Fig. 2.
-    Interconnected,
+choice! {
+    /// Whether the annulus chambers are connected to the other units (paper 000 Fig. 2) or not
+    /// (the `configuration` setting, options in its order).
+    pub enum Configuration {
+        /// Coupled roll and pitch ring of Fig. 2.
+        Interconnected = "interconnected",
+        /// Single-acting units: no annulus flow (`A_pr = 0`), the rod ratios are ignored.
+        Unconnected = "unconnected",
+    }
 }
 
 /// The effective normalised design of one axle (paper 000 eqs. 8-10).

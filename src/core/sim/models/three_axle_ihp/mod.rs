@@ -33,9 +33,10 @@ use crate::core::sim::error::SimError;
 use crate::core::sim::integrate::{Method, integrate_observed};
 use crate::core::sim::iso2631::{Weighting, ride_metrics, weighted};
 use crate::core::sim::manoeuvre::Steering;
+use crate::core::sim::inputs::{choice, settings};
 use crate::core::sim::registry::{
-    Model, ModelInfo, ParamInfo, ResponseInfo, ScenarioInfo, ScenarioRun, Series, SettingInfo,
-    SettingKind, StateWarning, Trace, VehicleDatum, check_inputs, check_run,
+    Model, ModelInfo, ParamInfo, ResponseInfo, ScenarioInfo, ScenarioRun, Series, SettingKind,
+    StateWarning, Trace, VehicleDatum, check_inputs, check_run,
 };
 use crate::core::sim::road::{RandomRoad, RandomRoadSpec, RoadClass, Side, TrackCorrelation};
 use crate::core::sim::signal::rms_time;
@@ -71,10 +72,10 @@ pub const PAPER_VEHICLE: Vehicle = Vehicle {
 /// unconnected vehicle at the nominal gas volume on the default road has its minimum at
 /// `n_Damp` = 1, the geometric centre of that range (an 8 mm orifice put it below 0.1).
 pub const ORIFICE_DIAMETER_M: f64 = 15.0e-3;
-/// Default ISO 8608 class (index into `RoadClass::ALL`): B. The paper's class is not stated;
+/// Default ISO 8608 class: B. The paper's class is not stated;
 /// class B reproduces its Table 4 accelerations at its Table 5 optimum sets within 10 %
 /// (class C, twice the amplitude, gave twice the accelerations).
-pub const DEFAULT_ROAD_CLASS: usize = 1;
+pub const DEFAULT_ROAD_CLASS: RoadClassOption = RoadClassOption::B;
 /// Default length of the single lane change: with it the paper's unconnected ride optimum
 /// (Table 5: n_V30 1.47, n_Damp 0.83) rolls 7.9° as in Table 4 (the paper's Fig. 7 steering
 /// trace is not recoverable, so its severity is calibrated on that roll angle).
@@ -113,14 +114,275 @@ pub static DEFAULT_STEERING_ANGLES_RAD: [f64; 22] = [
     -0.009271, 0.0,
 ];
 
-/// Configuration options, in the order of the `configuration` setting.
-pub const CONFIGURATIONS: [&str; 2] = ["interconnected", "unconnected"];
-/// Left/right options.
-pub const CORRELATIONS: [&str; 3] = ["coherent", "independent", "identical"];
-/// Weighting options: the ISO 2631-1 Annex A cascade, or paper 000's eq. 7.
-pub const WEIGHTINGS: [&str; 2] = ["iso-2631-1", "zuo-nayfeh"];
-/// Lane-change options.
-pub const MANOEUVRES: [&str; 2] = ["single-lane-change", "iso-3888-1-double-lane-change"];
+choice! {
+    /// ISO 8608 road classes (the `road_class` setting), as [`RoadClass::ALL`].
+    pub enum RoadClassOption {
+        A = "A",
+        B = "B",
+        C = "C",
+        D = "D",
+        E = "E",
+        F = "F",
+        G = "G",
+        H = "H",
+    }
+}
+
+choice! {
+    /// Left/right relation of the road tracks (the `track_correlation` setting).
+    pub enum Correlation {
+        /// Coherent below [`COHERENCE_CUTOFF_CYCLES_PER_M`], independent above.
+        Coherent = "coherent",
+        /// Independent tracks.
+        Independent = "independent",
+        /// The same track on both sides.
+        Identical = "identical",
+    }
+}
+
+choice! {
+    /// Weighting of the vertical accelerations (the `weighting` setting): the ISO 2631-1
+    /// Annex A cascade, or paper 000's eq. 7.
+    pub enum RideWeighting {
+        /// ISO 2631-1 Wk.
+        Iso2631 = "iso-2631-1",
+        /// The paper's third-order Zuo-Nayfeh Wk.
+        ZuoNayfeh = "zuo-nayfeh",
+    }
+}
+
+choice! {
+    /// The lane change (the `manoeuvre` setting).
+    pub enum Manoeuvre {
+        /// One (1 - cos) lane change.
+        SingleLaneChange = "single-lane-change",
+        /// The ISO 3888-1 double lane change.
+        DoubleLaneChange = "iso-3888-1-double-lane-change",
+    }
+}
+
+settings! {
+    /// The setting every scenario starts with.
+    pub struct ConfigurationGroup {
+        /// interconnected (coupled roll and pitch ring of paper 000 Fig. 2) or unconnected
+        /// (single-acting units; the piston-rod ratios are then ignored)
+        configuration: Configuration, "", Configuration::kind(Configuration::Interconnected);
+    }
+}
+
+settings! {
+    /// The random-road settings (of `random-road`, and of `ride-and-lane-change` with the speed
+    /// as `ride_speed_m_per_s`).
+    pub struct RideGroup {
+        /// forward speed on the random road (default 60 km/h; paper Fig. 6 uses several speeds,
+        /// not stated)
+        speed_m_per_s: f64, "m/s", SettingKind::Number {
+            default: 16.67,
+            min_allowed: 1.0,
+            max_allowed: 40.0,
+        };
+        /// ISO 8608 class, the geometric mean of its band (Gd(0.1 c/m) = 64e-6 m^3 for B, 256e-6
+        /// for C); default B, which reproduces the paper's Table 4 accelerations
+        road_class: RoadClassOption, "", RoadClassOption::kind(DEFAULT_ROAD_CLASS);
+        /// evaluated length of the random-road run, after a 1 s fade-in
+        duration_s: f64, "s", SettingKind::Number {
+            default: 5.0,
+            min_allowed: 1.0,
+            max_allowed: 60.0,
+        };
+        /// seed of the road phases (ChaCha8); rounded to an integer
+        road_seed: f64, "", SettingKind::Number {
+            default: 2016.0,
+            min_allowed: 0.0,
+            max_allowed: 9.007_199_254_740_991e15,
+        };
+        /// left/right tracks: coherent (γ = n_c²/(n_c²+n²), n_c = 0.01 c/m, physics.md §2.2),
+        /// independent or identical
+        track_correlation: Correlation, "", Correlation::kind(Correlation::Coherent);
+        /// ISO 2631-1 Wk cascade (default) or the paper's third-order Zuo-Nayfeh Wk (eq. 7)
+        weighting: RideWeighting, "", RideWeighting::kind(RideWeighting::Iso2631);
+    }
+}
+
+impl RideGroup {
+    /// The random-road run these settings ask for.
+    pub fn ride(&self) -> RideSettings {
+        RideSettings {
+            speed_m_per_s: self.speed_m_per_s,
+            class: RoadClass::ALL[self.road_class.index()],
+            duration_s: self.duration_s,
+            seed: self.road_seed.round() as u64,
+            correlation: match self.track_correlation {
+                Correlation::Coherent => TrackCorrelation::LowFrequencyCoherent {
+                    cutoff_cycles_per_m: COHERENCE_CUTOFF_CYCLES_PER_M,
+                },
+                Correlation::Independent => TrackCorrelation::Independent,
+                Correlation::Identical => TrackCorrelation::Identical,
+            },
+            weighting: match self.weighting {
+                RideWeighting::Iso2631 => Weighting::Wk,
+                RideWeighting::ZuoNayfeh => Weighting::WkZuoNayfeh,
+            },
+        }
+    }
+}
+
+settings! {
+    /// The lane-change settings (of `lane-change`, and of `ride-and-lane-change` with the speed
+    /// as `lane_change_speed_m_per_s`).
+    pub struct LaneChangeGroup {
+        /// forward speed in the lane change (default 60 km/h; the paper's is not stated)
+        speed_m_per_s: f64, "m/s", SettingKind::Number {
+            default: 16.67,
+            min_allowed: 2.0,
+            max_allowed: 35.0,
+        };
+        /// single lane change along y = (Y/2)(1 - cos(π x/X)), or the ISO 3888-1 double lane
+        /// change
+        manoeuvre: Manoeuvre, "", Manoeuvre::kind(Manoeuvre::SingleLaneChange);
+        /// lateral offset Y of the single lane change (one lane, 3.5 m)
+        lateral_offset_m: f64, "m", SettingKind::Number {
+            default: 3.5,
+            min_allowed: 0.5,
+            max_allowed: 10.0,
+        };
+        /// length X of the single lane change (default 27 m: the paper's unconnected ride
+        /// optimum then rolls 7.9°, its Table 4)
+        lane_change_length_m: f64, "m", SettingKind::Number {
+            default: DEFAULT_LANE_CHANGE_LENGTH_M,
+            min_allowed: 10.0,
+            max_allowed: 300.0,
+        };
+    }
+}
+
+impl LaneChangeGroup {
+    /// The lane change these settings ask for.
+    pub fn lane_change(&self) -> LaneChangeSettings {
+        LaneChangeSettings {
+            speed_m_per_s: self.speed_m_per_s,
+            double: self.manoeuvre == Manoeuvre::DoubleLaneChange,
+            lateral_offset_m: self.lateral_offset_m,
+            length_m: self.lane_change_length_m,
+        }
+    }
+}
+
+settings! {
+    /// Settings of a run steered by a user's road-wheel angle series.
+    pub struct SteeringSeriesSettings {
+        /// forward speed, constant through the run (default 60 km/h, as the lane change)
+        speed_m_per_s: f64, "m/s", SettingKind::Number {
+            default: 16.67,
+            min_allowed: 2.0,
+            max_allowed: 35.0,
+        };
+        /// road-wheel steering angle of the front axle (positive left) against time from the
+        /// start of the run, linear between points and held at the last value; the run lasts 3 s
+        /// beyond the last time. Default: one 2 s sine period of 0.03 rad from 0.5 s, a
+        /// lane-change-like steer
+        steering_angle: Series, "rad", SettingKind::Series {
+            x: ("time", "s"),
+            y: ("road-wheel steering angle", "rad"),
+            x_allowed: STEERING_SERIES_TIME_S,
+            y_allowed: STEERING_SERIES_ANGLE_RAD,
+            max_points: STEERING_SERIES_MAX_POINTS,
+            default: (&DEFAULT_STEERING_TIMES_S, &DEFAULT_STEERING_ANGLES_RAD),
+        };
+    }
+}
+
+/// The `ride-and-lane-change` scenario's name.
+const RIDE_AND_LANE_CHANGE: &str = "ride-and-lane-change";
+/// The `random-road` scenario's name.
+const RANDOM_ROAD: &str = "random-road";
+/// The `lane-change` scenario's name.
+const LANE_CHANGE: &str = "lane-change";
+/// The `steering-series` scenario's name.
+const STEERING_SERIES: &str = "steering-series";
+
+settings! {
+    /// Settings of `ride-and-lane-change`: the random road and the lane change of one design.
+    pub struct RideAndLaneChangeScenario {
+        ..base: ConfigurationGroup;
+        ..ride: RideGroup { speed_m_per_s => ride_speed_m_per_s };
+        ..lane_change: LaneChangeGroup { speed_m_per_s => lane_change_speed_m_per_s };
+    }
+}
+
+settings! {
+    /// Settings of `random-road`.
+    pub struct RandomRoadScenario {
+        ..base: ConfigurationGroup;
+        ..ride: RideGroup;
+    }
+}
+
+settings! {
+    /// Settings of `lane-change`.
+    pub struct LaneChangeScenario {
+        ..base: ConfigurationGroup;
+        ..lane_change: LaneChangeGroup;
+    }
+}
+
+settings! {
+    /// Settings of `steering-series`.
+    pub struct SteeringSeriesScenario {
+        ..base: ConfigurationGroup;
+        ..steering: SteeringSeriesSettings;
+    }
+}
+
+/// A run's scenario with its decoded settings.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Scenario {
+    /// `ride-and-lane-change`.
+    RideAndLaneChange(RideAndLaneChangeScenario),
+    /// `random-road`.
+    RandomRoad(RandomRoadScenario),
+    /// `lane-change`.
+    LaneChange(LaneChangeScenario),
+    /// `steering-series`.
+    SteeringSeries(SteeringSeriesScenario),
+}
+
+impl Scenario {
+    /// Decodes `run` by its scenario's name in `info`.
+    pub fn of(info: &ModelInfo, run: &ScenarioRun) -> Result<Self, SimError> {
+        let s = &run.settings;
+        Ok(match info.scenarios.get(run.scenario).map(|s| s.name) {
+            Some(RIDE_AND_LANE_CHANGE) => {
+                Self::RideAndLaneChange(RideAndLaneChangeScenario::decode(s)?)
+            }
+            Some(RANDOM_ROAD) => Self::RandomRoad(RandomRoadScenario::decode(s)?),
+            Some(LANE_CHANGE) => Self::LaneChange(LaneChangeScenario::decode(s)?),
+            Some(STEERING_SERIES) => Self::SteeringSeries(SteeringSeriesScenario::decode(s)?),
+            _ => return Err(info.unknown_scenario(run.scenario)),
+        })
+    }
+
+    /// What the scenario runs.
+    pub fn job(&self) -> Job {
+        let (base, ride, lane_change, steering_series) = match self {
+            Self::RideAndLaneChange(s) => (
+                &s.base,
+                Some(s.ride.ride()),
+                Some(s.lane_change.lane_change()),
+                None,
+            ),
+            Self::RandomRoad(s) => (&s.base, Some(s.ride.ride()), None, None),
+            Self::LaneChange(s) => (&s.base, None, Some(s.lane_change.lane_change()), None),
+            Self::SteeringSeries(s) => (&s.base, None, None, Some(s.steering.clone())),
+        };
+        Job {
+            configuration: base.configuration,
+            ride,
+            lane_change,
+            steering_series,
+        }
+    }
+}
 
 /// Settings of a random-road run.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -150,16 +412,6 @@ pub struct LaneChangeSettings {
     pub lateral_offset_m: f64,
     /// Length of the single lane change.
     pub length_m: f64,
-}
-
-/// Settings of a run steered by a user's road-wheel angle series.
-#[derive(Debug, Clone, PartialEq)]
-pub struct SteeringSeriesSettings {
-    /// Forward speed.
-    pub speed_m_per_s: f64,
-    /// Road-wheel angle (rad, positive left) against time (s from the start of the run),
-    /// linear between points and held beyond the last.
-    pub steering: Series,
 }
 
 /// Responses of a ride run.
@@ -356,8 +608,8 @@ pub fn steering_series(
     dt: f64,
 ) -> Result<LaneChangeResult, SimError> {
     let steering = Steering::Series {
-        times_s: s.steering.x.clone(),
-        angles_rad: s.steering.y.clone(),
+        times_s: s.steering_angle.x.clone(),
+        angles_rad: s.steering_angle.y.clone(),
     };
     steering.validate()?;
     steered(plant, &steering, s.speed_m_per_s, dt)
@@ -521,141 +773,6 @@ fn term(response: &str, weight: f64, sense: Sense) -> Term {
         weight,
         sense,
     }
-}
-
-fn setting(
-    name: &'static str,
-    unit: &'static str,
-    description: &'static str,
-    kind: SettingKind,
-) -> SettingInfo {
-    SettingInfo {
-        name,
-        unit,
-        description,
-        kind,
-    }
-}
-
-fn number(default: f64, min_allowed: f64, max_allowed: f64) -> SettingKind {
-    SettingKind::Number {
-        default,
-        min_allowed,
-        max_allowed,
-    }
-}
-
-fn choice(options: &[&'static str], default: usize) -> SettingKind {
-    SettingKind::Choice {
-        options: options.to_vec(),
-        default,
-    }
-}
-
-fn configuration_setting() -> SettingInfo {
-    setting(
-        "configuration",
-        "",
-        "interconnected (coupled roll and pitch ring of paper 000 Fig. 2) or unconnected (single-acting units; the piston-rod ratios are then ignored)",
-        choice(&CONFIGURATIONS, 0),
-    )
-}
-
-fn ride_settings(speed_name: &'static str) -> Vec<SettingInfo> {
-    vec![
-        setting(
-            speed_name,
-            "m/s",
-            "forward speed on the random road (default 60 km/h; paper Fig. 6 uses several speeds, not stated)",
-            number(16.67, 1.0, 40.0),
-        ),
-        setting(
-            "road_class",
-            "",
-            "ISO 8608 class, the geometric mean of its band (Gd(0.1 c/m) = 64e-6 m^3 for B, 256e-6 for C); default B, which reproduces the paper's Table 4 accelerations",
-            choice(
-                &["A", "B", "C", "D", "E", "F", "G", "H"],
-                DEFAULT_ROAD_CLASS,
-            ),
-        ),
-        setting(
-            "duration_s",
-            "s",
-            "evaluated length of the random-road run, after a 1 s fade-in",
-            number(5.0, 1.0, 60.0),
-        ),
-        setting(
-            "road_seed",
-            "",
-            "seed of the road phases (ChaCha8); rounded to an integer",
-            number(2016.0, 0.0, 9.007_199_254_740_991e15),
-        ),
-        setting(
-            "track_correlation",
-            "",
-            "left/right tracks: coherent (γ = n_c²/(n_c²+n²), n_c = 0.01 c/m, physics.md §2.2), independent or identical",
-            choice(&CORRELATIONS, 0),
-        ),
-        setting(
-            "weighting",
-            "",
-            "ISO 2631-1 Wk cascade (default) or the paper's third-order Zuo-Nayfeh Wk (eq. 7)",
-            choice(&WEIGHTINGS, 0),
-        ),
-    ]
-}
-
-fn lane_change_settings(speed_name: &'static str, length_name: &'static str) -> Vec<SettingInfo> {
-    vec![
-        setting(
-            speed_name,
-            "m/s",
-            "forward speed in the lane change (default 60 km/h; the paper's is not stated)",
-            number(16.67, 2.0, 35.0),
-        ),
-        setting(
-            "manoeuvre",
-            "",
-            "single lane change along y = (Y/2)(1 - cos(π x/X)), or the ISO 3888-1 double lane change",
-            choice(&MANOEUVRES, 0),
-        ),
-        setting(
-            "lateral_offset_m",
-            "m",
-            "lateral offset Y of the single lane change (one lane, 3.5 m)",
-            number(3.5, 0.5, 10.0),
-        ),
-        setting(
-            length_name,
-            "m",
-            "length X of the single lane change (default 27 m: the paper's unconnected ride optimum then rolls 7.9°, its Table 4)",
-            number(DEFAULT_LANE_CHANGE_LENGTH_M, 10.0, 300.0),
-        ),
-    ]
-}
-
-fn steering_series_settings() -> Vec<SettingInfo> {
-    vec![
-        setting(
-            "speed_m_per_s",
-            "m/s",
-            "forward speed, constant through the run (default 60 km/h, as the lane change)",
-            number(16.67, 2.0, 35.0),
-        ),
-        setting(
-            "steering_angle",
-            "rad",
-            "road-wheel steering angle of the front axle (positive left) against time from the start of the run, linear between points and held at the last value; the run lasts 3 s beyond the last time. Default: one 2 s sine period of 0.03 rad from 0.5 s, a lane-change-like steer",
-            SettingKind::Series {
-                x: ("time", "s"),
-                y: ("road-wheel steering angle", "rad"),
-                x_allowed: STEERING_SERIES_TIME_S,
-                y_allowed: STEERING_SERIES_ANGLE_RAD,
-                max_points: STEERING_SERIES_MAX_POINTS,
-                default: (&DEFAULT_STEERING_TIMES_S, &DEFAULT_STEERING_ANGLES_RAD),
-            },
-        ),
-    ]
 }
 
 impl ThreeAxleIhp {
@@ -943,21 +1060,6 @@ impl ThreeAxleIhp {
                 2e-3,
             ),
         ];
-        let mut both_settings = vec![configuration_setting()];
-        both_settings.extend(ride_settings("ride_speed_m_per_s"));
-        both_settings.extend(lane_change_settings(
-            "lane_change_speed_m_per_s",
-            "lane_change_length_m",
-        ));
-        let mut ride_set = vec![configuration_setting()];
-        ride_set.extend(ride_settings("speed_m_per_s"));
-        let mut lane_set = vec![configuration_setting()];
-        lane_set.extend(lane_change_settings(
-            "speed_m_per_s",
-            "lane_change_length_m",
-        ));
-        let mut series_set = vec![configuration_setting()];
-        series_set.extend(steering_series_settings());
         let mut both_responses = ride_responses();
         both_responses.extend(lane_change_responses());
         let info = ModelInfo {
@@ -968,9 +1070,9 @@ impl ThreeAxleIhp {
             vehicle,
             scenarios: vec![
                 ScenarioInfo {
-                    name: "ride-and-lane-change",
+                    name: RIDE_AND_LANE_CHANGE,
                     description: "paper 000's study: the comfort responses on the random road and the maximum roll angle in the lane change, of the same design (constrain max_roll_angle_rad to 0.1396 or 0.0698)",
-                    settings: both_settings,
+                    settings: RideAndLaneChangeScenario::catalogue(),
                     responses: both_responses,
                     default_objectives: Objectives {
                         handling: vec![term("max_roll_angle_rad", 1.0, Sense::Minimize)],
@@ -982,9 +1084,9 @@ impl ThreeAxleIhp {
                     },
                 },
                 ScenarioInfo {
-                    name: "random-road",
+                    name: RANDOM_ROAD,
                     description: "straight run over an ISO 8608 random road, six wheels with axle delays",
-                    settings: ride_set,
+                    settings: RandomRoadScenario::catalogue(),
                     responses: ride_responses(),
                     default_objectives: Objectives {
                         handling: vec![term(
@@ -1000,9 +1102,9 @@ impl ThreeAxleIhp {
                     },
                 },
                 ScenarioInfo {
-                    name: "lane-change",
+                    name: LANE_CHANGE,
                     description: "lane change on a flat road at constant speed, path-derived open-loop steering",
-                    settings: lane_set,
+                    settings: LaneChangeScenario::catalogue(),
                     responses: lane_change_responses(),
                     default_objectives: Objectives {
                         handling: vec![term("max_roll_angle_rad", 1.0, Sense::Minimize)],
@@ -1010,9 +1112,9 @@ impl ThreeAxleIhp {
                     },
                 },
                 ScenarioInfo {
-                    name: "steering-series",
+                    name: STEERING_SERIES,
                     description: "the lane-change run on a flat road at constant speed, steered by the user's road-wheel angle time series instead of the built-in lane change; runs 3 s beyond the series' last time",
-                    settings: series_set,
+                    settings: SteeringSeriesScenario::catalogue(),
                     responses: lane_change_responses(),
                     default_objectives: Objectives {
                         handling: vec![term("max_roll_angle_rad", 1.0, Sense::Minimize)],
@@ -1105,78 +1207,6 @@ pub struct Job {
     pub steering_series: Option<SteeringSeriesSettings>,
 }
 
-fn decode_ride(s: &[crate::core::sim::SettingValue]) -> RideSettings {
-    RideSettings {
-        speed_m_per_s: s[0].number(),
-        class: RoadClass::ALL[s[1].choice().min(7)],
-        duration_s: s[2].number(),
-        seed: s[3].number().round() as u64,
-        correlation: match s[4].choice() {
-            0 => TrackCorrelation::LowFrequencyCoherent {
-                cutoff_cycles_per_m: COHERENCE_CUTOFF_CYCLES_PER_M,
-            },
-            1 => TrackCorrelation::Independent,
-            _ => TrackCorrelation::Identical,
-        },
-        weighting: if s[5].choice() == 1 {
-            Weighting::WkZuoNayfeh
-        } else {
-            Weighting::Wk
-        },
-    }
-}
-
-fn decode_lane(s: &[crate::core::sim::SettingValue]) -> LaneChangeSettings {
-    LaneChangeSettings {
-        speed_m_per_s: s[0].number(),
-        double: s[1].choice() == 1,
-        lateral_offset_m: s[2].number(),
-        length_m: s[3].number(),
-    }
-}
-
-/// Decodes a checked run: scenario 0 both, 1 ride, 2 lane change, 3 steering series.
-pub fn decode(run: &ScenarioRun) -> Job {
-    let s = &run.settings;
-    let configuration = if s[0].choice() == 1 {
-        Configuration::Unconnected
-    } else {
-        Configuration::Interconnected
-    };
-    match run.scenario {
-        0 => Job {
-            configuration,
-            ride: Some(decode_ride(&s[1..7])),
-            lane_change: Some(decode_lane(&s[7..11])),
-            steering_series: None,
-        },
-        1 => Job {
-            configuration,
-            ride: Some(decode_ride(&s[1..7])),
-            lane_change: None,
-            steering_series: None,
-        },
-        3 => Job {
-            configuration,
-            ride: None,
-            lane_change: None,
-            steering_series: Some(SteeringSeriesSettings {
-                speed_m_per_s: s[1].number(),
-                steering: s[2].series().cloned().unwrap_or_else(|| Series {
-                    x: DEFAULT_STEERING_TIMES_S.to_vec(),
-                    y: DEFAULT_STEERING_ANGLES_RAD.to_vec(),
-                }),
-            }),
-        },
-        _ => Job {
-            configuration,
-            ride: None,
-            lane_change: Some(decode_lane(&s[1..5])),
-            steering_series: None,
-        },
-    }
-}
-
 /// The responses of one run and the ride and lane-change results behind them.
 pub type Evaluation = (Vec<f64>, Option<RideResult>, Option<LaneChangeResult>);
 
@@ -1259,7 +1289,7 @@ impl Model for ThreeAxleIhp {
     ) -> Result<Vec<f64>, SimError> {
         check_run(&self.info, run)?;
         check_inputs(&self.info, params, vehicle)?;
-        Ok(evaluate(&decode(run), params, vehicle)?.0)
+        Ok(evaluate(&Scenario::of(&self.info, run)?.job(), params, vehicle)?.0)
     }
 
     fn traces(
@@ -1270,7 +1300,7 @@ impl Model for ThreeAxleIhp {
     ) -> Result<Vec<Trace>, SimError> {
         check_run(&self.info, run)?;
         check_inputs(&self.info, params, vehicle)?;
-        let (_, ride_result, lane_result) = evaluate(&decode(run), params, vehicle)?;
+        let (_, ride_result, lane_result) = evaluate(&Scenario::of(&self.info, run)?.job(), params, vehicle)?;
         let dt = vehicle[24];
         let mut traces = Vec::new();
         if let Some(r) = ride_result {

@@ -49,7 +49,9 @@ fn responses(scenario: usize, config: usize, gas: f64, damp: f64, rod: f64) -> V
     p[1] = damp;
     p[2] = rod;
     let mut run = m.info.default_run(scenario);
-    run.settings[0] = SettingValue::Choice(config);
+    m.info
+        .set_setting(&mut run, "configuration", SettingValue::Choice(config))
+        .unwrap();
     m.simulate(&run, &p, &default_vehicle()).unwrap()
 }
 
@@ -433,7 +435,9 @@ fn per_axle(config: usize, axles: [[f64; 3]; 3], scenario: usize) -> Vec<f64> {
         p[9 + k] = axles[k][2];
     }
     let mut run = m.info.default_run(scenario);
-    run.settings[0] = SettingValue::Choice(config);
+    m.info
+        .set_setting(&mut run, "configuration", SettingValue::Choice(config))
+        .unwrap();
     m.simulate(&run, &p, &default_vehicle()).unwrap()
 }
 
@@ -623,10 +627,15 @@ const LC_MIN_TYRE: usize = 4;
 fn series_evaluation(x: Vec<f64>, y: Vec<f64>) -> (Vec<f64>, LaneChangeResult) {
     let m = ThreeAxleIhp::new();
     let mut run = m.info.default_run(SERIES);
-    run.settings[0] = SettingValue::Choice(UNCON);
-    run.settings[2] = SettingValue::Series(Series { x, y });
+    m.info
+        .set_setting(&mut run, "configuration", SettingValue::Choice(UNCON))
+        .unwrap();
+    m.info
+        .set_setting(&mut run, "steering_angle", SettingValue::Series(Series { x, y }))
+        .unwrap();
     check_run(&m.info, &run).unwrap();
-    let (r, _, lane) = evaluate(&decode(&run), &nominal_params(), &default_vehicle()).unwrap();
+    let job = Scenario::of(&m.info, &run).unwrap().job();
+    let (r, _, lane) = evaluate(&job, &nominal_params(), &default_vehicle()).unwrap();
     (r, lane.unwrap())
 }
 
@@ -636,8 +645,10 @@ fn series_evaluation(x: Vec<f64>, y: Vec<f64>) -> (Vec<f64>, LaneChangeResult) {
 fn sampled_lane_change(h_s: f64, capture_steps: bool) -> (Vec<f64>, Vec<f64>) {
     let m = ThreeAxleIhp::new();
     let mut run = m.info.default_run(LANE);
-    run.settings[0] = SettingValue::Choice(UNCON);
-    let s = decode(&run).lane_change.unwrap();
+    m.info
+        .set_setting(&mut run, "configuration", SettingValue::Choice(UNCON))
+        .unwrap();
+    let s = Scenario::of(&m.info, &run).unwrap().job().lane_change.unwrap();
     let (v, _) = vehicle_from_slice(&default_vehicle());
     let designs = axle_designs(&nominal_params()).unwrap();
     let plant = Plant::new(&v, &designs, Configuration::Unconnected).unwrap();
@@ -791,4 +802,84 @@ fn a_wheel_at_zero_load_warns_of_lift_off_in_every_lane_change_scenario() {
     }
     // The lane change alone, with the ride, and steered by a series.
     assert_eq!(with_ratio, 3);
+}
+
+#[test]
+fn the_catalogue_and_the_decoded_settings_agree_name_by_name() {
+    let m = ThreeAxleIhp::new();
+    let names = |i: usize| -> Vec<&str> { m.info.scenarios[i].settings.iter().map(|s| s.name).collect() };
+    assert_eq!(names(0), RideAndLaneChangeScenario::names());
+    assert_eq!(names(1), RandomRoadScenario::names());
+    assert_eq!(names(LANE), LaneChangeScenario::names());
+    assert_eq!(names(SERIES), SteeringSeriesScenario::names());
+    // Each scenario's default run decodes into its own variant, at the catalogue's defaults.
+    let default_ride = RideSettings {
+        speed_m_per_s: 16.67,
+        class: RoadClass::B,
+        duration_s: 5.0,
+        seed: 2016,
+        correlation: TrackCorrelation::LowFrequencyCoherent {
+            cutoff_cycles_per_m: COHERENCE_CUTOFF_CYCLES_PER_M,
+        },
+        weighting: Weighting::Wk,
+    };
+    let default_lane = LaneChangeSettings {
+        speed_m_per_s: 16.67,
+        double: false,
+        lateral_offset_m: 3.5,
+        length_m: DEFAULT_LANE_CHANGE_LENGTH_M,
+    };
+    let jobs: Vec<Job> = (0..4)
+        .map(|i| Scenario::of(&m.info, &m.info.default_run(i)).unwrap().job())
+        .collect();
+    assert!(matches!(
+        Scenario::of(&m.info, &m.info.default_run(0)).unwrap(),
+        Scenario::RideAndLaneChange(_)
+    ));
+    assert_eq!(
+        (jobs[0].ride, jobs[0].lane_change),
+        (Some(default_ride), Some(default_lane))
+    );
+    assert_eq!((jobs[1].ride, jobs[1].lane_change), (Some(default_ride), None));
+    assert_eq!((jobs[LANE].ride, jobs[LANE].lane_change), (None, Some(default_lane)));
+    let series = jobs[SERIES].steering_series.as_ref().unwrap();
+    assert_eq!(series.steering_angle.y, DEFAULT_STEERING_ANGLES_RAD);
+    assert!(jobs.iter().all(|j| j.configuration == Configuration::Interconnected));
+    // The two speeds of the combined scenario, set by name, reach their own runs.
+    let mut run = m.info.default_run(0);
+    let set = |run: &mut ScenarioRun, name: &str, value: SettingValue| {
+        m.info.set_setting(run, name, value).unwrap()
+    };
+    set(&mut run, "ride_speed_m_per_s", SettingValue::Number(20.0));
+    set(&mut run, "lane_change_speed_m_per_s", SettingValue::Number(10.0));
+    set(&mut run, "configuration", SettingValue::Choice(UNCON));
+    set(&mut run, "manoeuvre", SettingValue::Choice(1));
+    set(&mut run, "track_correlation", SettingValue::Choice(2));
+    set(&mut run, "weighting", SettingValue::Choice(1));
+    set(&mut run, "road_class", SettingValue::Choice(2));
+    let job = Scenario::of(&m.info, &run).unwrap().job();
+    let (ride, lane) = (job.ride.unwrap(), job.lane_change.unwrap());
+    assert_eq!((ride.speed_m_per_s, lane.speed_m_per_s), (20.0, 10.0));
+    assert_eq!(job.configuration, Configuration::Unconnected);
+    assert!(lane.double);
+    assert_eq!(ride.correlation, TrackCorrelation::Identical);
+    assert_eq!((ride.weighting, ride.class), (Weighting::WkZuoNayfeh, RoadClass::C));
+    // A value of the wrong kind is an error naming the setting, never a panic.
+    set(&mut run, "road_class", SettingValue::Number(1.0));
+    assert!(matches!(
+        Scenario::of(&m.info, &run),
+        Err(SimError::InvalidSettings { name, .. }) if name == "road_class"
+    ));
+    let mut run = m.info.default_run(SERIES);
+    set(&mut run, "steering_angle", SettingValue::Number(0.0));
+    assert!(matches!(
+        Scenario::of(&m.info, &run),
+        Err(SimError::InvalidSettings { name, .. }) if name == "steering_angle"
+    ));
+    assert!(m.info.set_setting(&mut run, "ride_speed_m_per_s", SettingValue::Number(1.0)).is_err());
+    let unknown = ScenarioRun {
+        scenario: 4,
+        settings: vec![],
+    };
+    assert!(Scenario::of(&m.info, &unknown).is_err());
 }
