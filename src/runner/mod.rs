@@ -520,6 +520,36 @@ pub const STORAGE_RETRY: std::time::Duration = std::time::Duration::from_secs(10
 /// Queue entry that only wakes the thread (ids are positive).
 const WAKE: i64 = -1;
 
+/// How much nicer than the server (in nice steps, Linux `setpriority`) the runner thread
+/// runs: the sample evaluations and fits it starts inherit it, so while big jobs fit on every
+/// core the HTTP threads (nice unchanged) still get a core when a request arrives. 10 steps
+/// give the runner's threads about a tenth of a normal thread's CPU share under contention
+/// (CFS weights 110 against 1024) and all of it when the server is otherwise idle.
+pub const RUNNER_NICE_STEPS: i32 = 10;
+
+/// Lowers the calling thread's priority by [`RUNNER_NICE_STEPS`] (capped at nice 19); threads
+/// it starts afterwards inherit the new value. Returns the nice value now in force, or `None`
+/// where threads have no priority of their own (non-Linux) or the call failed (logged).
+pub fn lower_thread_priority() -> Option<i32> {
+    #[cfg(target_os = "linux")]
+    {
+        // Linux keeps the nice value per thread (setpriority(2), NOTES), so the thread id
+        // addresses this thread only, not the server's HTTP threads.
+        let tid = rustix::thread::gettid();
+        let now = rustix::process::getpriority_process(Some(tid)).ok()?;
+        let nice = (now + RUNNER_NICE_STEPS).min(19);
+        match rustix::process::setpriority_process(Some(tid), nice) {
+            Ok(()) => Some(nice),
+            Err(e) => {
+                tracing::warn!(error = %e, "could not lower the runner's priority; it competes with HTTP at the same priority");
+                None
+            }
+        }
+    }
+    #[cfg(not(target_os = "linux"))]
+    None
+}
+
 impl Runner {
     /// Starts the runner and enqueues every unfinished job found in the store (resume).
     pub fn start(db: Db, workers: usize) -> Result<Self, StoreError> {
@@ -549,6 +579,7 @@ impl Runner {
         let thread = std::thread::Builder::new()
             .name("sprung-runner".into())
             .spawn(move || {
+                lower_thread_priority();
                 while let Ok(id) = rx.recv() {
                     if stop2.load(Ordering::Relaxed) {
                         break;
@@ -706,5 +737,58 @@ mod stored_spec_tests {
                 "{pointer}"
             );
         }
+    }
+}
+
+#[cfg(all(test, target_os = "linux"))]
+mod priority_tests {
+    use super::*;
+
+    /// A thread's nice value, field 19 of /proc/self/task/TID/stat (proc(5)), read after the
+    /// parenthesised command name, which may hold spaces.
+    fn nice_of(task: &std::path::Path) -> i32 {
+        let stat = std::fs::read_to_string(task.join("stat")).unwrap();
+        let after_name = &stat[stat.rfind(')').unwrap() + 2..];
+        // Fields from the 3rd (state) on: the nice value is the 19th field, the 17th here.
+        after_name.split(' ').nth(16).unwrap().parse().unwrap()
+    }
+
+    #[test]
+    fn the_runner_thread_runs_ten_nice_steps_below_the_threads_serving_http() {
+        let db = crate::store::in_memory().unwrap();
+        let own = nice_of(&std::path::PathBuf::from(format!(
+            "/proc/self/task/{}",
+            rustix::thread::gettid().as_raw_nonzero()
+        )));
+        if (own + RUNNER_NICE_STEPS).min(19) == own {
+            eprintln!("the test process already runs at nice {own}: nothing to lower");
+            return;
+        }
+        let runner = Runner::start(db, 1).unwrap();
+        let mut seen = None;
+        // The thread sets its priority first thing; give it a moment to start.
+        for _ in 0..200 {
+            for task in std::fs::read_dir("/proc/self/task").unwrap() {
+                let task = task.unwrap().path();
+                let comm = std::fs::read_to_string(task.join("comm")).unwrap_or_default();
+                if comm.trim() == "sprung-runner" && nice_of(&task) != own {
+                    seen = Some(nice_of(&task));
+                }
+            }
+            if seen.is_some() {
+                break;
+            }
+            std::thread::sleep(std::time::Duration::from_millis(5));
+        }
+        runner.shutdown();
+        assert_eq!(seen, Some((own + RUNNER_NICE_STEPS).min(19)));
+        // This (calling) thread, like the HTTP threads, kept its priority.
+        assert_eq!(
+            nice_of(&std::path::PathBuf::from(format!(
+                "/proc/self/task/{}",
+                rustix::thread::gettid().as_raw_nonzero()
+            ))),
+            own
+        );
     }
 }
