@@ -557,24 +557,44 @@ impl Surrogates {
         extra_starts: usize,
         seed: u64,
     ) -> Vec<f64> {
-        let d = train_x[0].len();
+        let mut starts = self.best_samples(ratio, train_x, 3);
+        starts.extend(latin_hypercube(&LhsSettings {
+            samples: extra_starts,
+            dims: train_x[0].len(),
+            criterion: LhsCriterion::Random,
+            iterations: 0,
+            seed,
+        }));
+        self.optimise_from(space, method, reference, ratio, &starts)
+    }
+
+    /// The `count` evaluated samples of highest total at `ratio` (those that meet the
+    /// constraints first): the first starts of every optimisation.
+    fn best_samples(&self, ratio: Ratio, train_x: &[Vec<f64>], count: usize) -> Vec<Vec<f64>> {
         let mut ranked: Vec<usize> = (0..train_x.len()).collect();
         let total = |i: usize| ratio.handling * self.scores[i].0 + ratio.comfort * self.scores[i].1;
-        // Samples that meet the constraints first, then by total.
         ranked.sort_by(|&a, &b| {
             self.feasible[b]
                 .cmp(&self.feasible[a])
                 .then(total(b).total_cmp(&total(a)))
         });
-        let mut starts: Vec<Vec<f64>> =
-            ranked.iter().take(3).map(|&i| train_x[i].clone()).collect();
-        starts.extend(latin_hypercube(&LhsSettings {
-            samples: extra_starts,
-            dims: d,
-            criterion: LhsCriterion::Random,
-            iterations: 0,
-            seed,
-        }));
+        ranked
+            .iter()
+            .take(count)
+            .map(|&i| train_x[i].clone())
+            .collect()
+    }
+
+    /// [`Surrogates::optimise`] from the given starts (at least one).
+    pub fn optimise_from(
+        &self,
+        space: &Space,
+        method: Scalarisation,
+        reference: Option<(f64, f64)>,
+        ratio: Ratio,
+        starts: &[Vec<f64>],
+    ) -> Vec<f64> {
+        let d = starts[0].len();
         let (zh, zc) = reference.unwrap_or((0.0, 0.0));
         let objective = |u: &[f64]| {
             let (mh, gh) = self.score_mean_and_gradient(ScoreOf::Handling, u);
@@ -1046,6 +1066,9 @@ pub struct FrontPoint {
 /// Number of ratios in the dense sweep that traces the surrogate front.
 pub const FRONT_SWEEP_RATIOS: usize = 51;
 
+/// Random starts, beside the three best samples, of the first ratio of each front sweep.
+pub const FRONT_FIRST_EXTRA_STARTS: usize = 4;
+
 /// A stretch of the surrogate front between two adjacent sweep ratios that the weighted sum
 /// jumps over: Tchebycheff finds non-dominated points there below the chord joining the two
 /// weighted-sum optima, which no weighted sum can reach.
@@ -1093,31 +1116,44 @@ pub fn pareto_front(sur: &Surrogates, space: &Space, ev: &Evaluated, seed: u64) 
         })
         .collect();
     let ideal = sur.ideal(space, &ev.unit_x, seed.wrapping_add(900));
+    // A continuation: the first ratio from the best samples and FRONT_FIRST_EXTRA_STARTS
+    // random points, each next one from the best samples and the previous ratio's optimum,
+    // which moves little between neighbouring ratios (docs/BENCHMARKS.md, 2026-12-17).
     let sweep = |method: Scalarisation| -> Vec<(f64, Vec<f64>, (f64, f64))> {
-        (0..FRONT_SWEEP_RATIOS)
-            .map(|k| {
-                let w = k as f64 / (FRONT_SWEEP_RATIOS - 1) as f64;
-                let u = sur.optimise(
+        let mut previous: Option<Vec<f64>> = None;
+        let mut out = Vec::with_capacity(FRONT_SWEEP_RATIOS);
+        for k in 0..FRONT_SWEEP_RATIOS {
+            let w = k as f64 / (FRONT_SWEEP_RATIOS - 1) as f64;
+            let ratio = Ratio {
+                handling: w,
+                comfort: 1.0 - w,
+            };
+            let u = match previous.take() {
+                None => sur.optimise(
                     space,
                     method,
                     Some(ideal),
-                    Ratio {
-                        handling: w,
-                        comfort: 1.0 - w,
-                    },
+                    ratio,
                     &ev.unit_x,
-                    4,
+                    FRONT_FIRST_EXTRA_STARTS,
                     seed.wrapping_add(1000 + k as u64),
-                );
-                let p = (
-                    sur.score(ScoreOf::Handling, &u).mean,
-                    sur.score(ScoreOf::Comfort, &u).mean,
-                );
-                (w, u, p)
-            })
-            // A sweep optimum the surrogates call infeasible (no feasible point) is left out.
-            .filter(|(_, u, _)| sur.feasible_on_surrogate(u))
-            .collect()
+                ),
+                Some(p) => {
+                    let mut starts = sur.best_samples(ratio, &ev.unit_x, 3);
+                    starts.push(p);
+                    sur.optimise_from(space, method, Some(ideal), ratio, &starts)
+                }
+            };
+            previous = Some(u.clone());
+            let p = (
+                sur.score(ScoreOf::Handling, &u).mean,
+                sur.score(ScoreOf::Comfort, &u).mean,
+            );
+            out.push((w, u, p));
+        }
+        // A sweep optimum the surrogates call infeasible (no feasible point) is left out.
+        out.retain(|(_, u, _)| sur.feasible_on_surrogate(u));
+        out
     };
     let ws = sweep(Scalarisation::WeightedSum);
     let tch = sweep(Scalarisation::Tchebycheff);

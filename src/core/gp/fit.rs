@@ -1467,6 +1467,28 @@ impl Gp {
     /// with `k̄̄` the average correlation between the points, `k̄` the average correlation
     /// vector to the data and `ū` the averaged mean residual.
     pub fn average_over(&self, points: &[Vec<f64>]) -> Prediction {
+        self.average_over_with(points, self.mean_correlation(points))
+    }
+
+    /// `k̄̄` of [`Gp::average_over`]: the correlation averaged over every ordered pair of
+    /// `points`, the diagonal included. Every kernel here is stationary (a function of the
+    /// points' difference), so it is the same for point sets that differ by one shift, or
+    /// only in a coordinate that all of them share: the main-effect curves compute it once
+    /// per input, not once per grid point.
+    pub fn mean_correlation(&self, points: &[Vec<f64>]) -> f64 {
+        let m = points.len() as f64;
+        let mut kk = 0.0;
+        for (i, a) in points.iter().enumerate() {
+            kk += 1.0;
+            for b in &points[..i] {
+                kk += 2.0 * self.kernel.corr_between(a, b, &self.length_scales);
+            }
+        }
+        kk / (m * m)
+    }
+
+    /// [`Gp::average_over`] given the points' [`Gp::mean_correlation`].
+    pub fn average_over_with(&self, points: &[Vec<f64>], mean_correlation: f64) -> Prediction {
         let (n, m) = (self.data.n, points.len() as f64);
         let mut kbar = vec![0.0; n];
         let mut fbar = vec![0.0; self.data.p];
@@ -1478,14 +1500,7 @@ impl Gp {
                 *a += f / m;
             }
         }
-        let mut kk = 0.0;
-        for (i, a) in points.iter().enumerate() {
-            kk += 1.0;
-            for b in &points[..i] {
-                kk += 2.0 * self.kernel.corr_between(a, b, &self.length_scales);
-            }
-        }
-        kk /= m * m;
+        let kk = mean_correlation;
         let mean_s = self.mean_std(&fbar, &kbar);
         let u = self.mean_residual(&fbar, &kbar);
         let mut v = kbar;
@@ -1747,6 +1762,50 @@ mod tests {
 
     fn amax(v: &[f64]) -> f64 {
         v.iter().fold(0.0, |m, a| m.max(a.abs()))
+    }
+
+    /// The main-effect curves reuse one mean correlation per input: for every kernel, point
+    /// sets that differ only in a coordinate they all share have the same one, and the
+    /// average with it given equals the average computed from scratch.
+    #[test]
+    fn the_mean_correlation_of_points_sharing_a_coordinate_does_not_depend_on_its_value() {
+        let (x, y) = data(20, 4);
+        let base = latin_hypercube(&LhsSettings {
+            samples: 16,
+            dims: 3,
+            criterion: LhsCriterion::Centered,
+            iterations: 0,
+            seed: 9,
+        });
+        for kernel in KERNELS {
+            let gp = Gp::fit(
+                &x,
+                &y,
+                &GpSettings {
+                    kernel,
+                    ..GpSettings::default()
+                },
+            )
+            .unwrap();
+            for i in 0..3 {
+                let at = |g: f64| -> Vec<Vec<f64>> {
+                    base.iter()
+                        .map(|p| {
+                            let mut q = p.clone();
+                            q[i] = g;
+                            q
+                        })
+                        .collect()
+                };
+                let kk = gp.mean_correlation(&at(0.0));
+                // A correlation average: positive, and below 1 unless the points coincide.
+                assert!(kk > 0.0 && kk < 1.0, "{kernel:?}: {kk}");
+                for g in [0.1, 0.5, 0.97] {
+                    assert_eq!(gp.mean_correlation(&at(g)), kk, "{kernel:?} x{i} = {g}");
+                    assert_eq!(gp.average_over_with(&at(g), kk), gp.average_over(&at(g)));
+                }
+            }
+        }
     }
 
     #[test]

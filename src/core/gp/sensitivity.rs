@@ -296,16 +296,21 @@ pub fn sensitivity(
         .map(|i| {
             let grid = grid_of(levels[i], settings.grid);
             let (mut mean, mut lo, mut hi) = (Vec::new(), Vec::new(), Vec::new());
-            for &g in &grid {
-                let points: Vec<Vec<f64>> = me_base
+            let at = |g: f64| -> Vec<Vec<f64>> {
+                me_base
                     .iter()
                     .map(|p| {
                         let mut q = p.clone();
                         q[i] = g;
                         q
                     })
-                    .collect();
-                let avg = gp.average_over(&points);
+                    .collect()
+            };
+            // The points of every grid value share coordinate i and nothing else changes:
+            // one mean correlation serves the whole curve (Gp::mean_correlation).
+            let kk = gp.mean_correlation(&at(grid[0]));
+            for &g in &grid {
+                let avg = gp.average_over_with(&at(g), kk);
                 mean.push(avg.mean);
                 lo.push(avg.mean - 1.96 * avg.sd);
                 hi.push(avg.mean + 1.96 * avg.sd);
