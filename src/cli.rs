@@ -66,7 +66,8 @@ enum Command {
         #[arg(long, default_value_t = DESIGN_ITERATIONS)]
         iterations: usize,
         /// A maximin search stops early after this many outer loops in a row that together
-        /// improved its criterion by less than 1 %; 0 runs the whole --iterations budget.
+        /// improved its criterion by less than 1 % while evaluating at least two candidate
+        /// exchanges per design entry (samples × dims); 0 runs the whole --iterations budget.
         #[arg(long, default_value_t = crate::core::doe::Stall::DEFAULT.loops)]
         stall_loops: usize,
         /// Real-unit bounds per dimension: lo:hi,lo:hi,...

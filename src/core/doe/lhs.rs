@@ -31,7 +31,8 @@
 //! improvement flag uses a relative tolerance of 1e-6 of the best value (SMT uses an absolute
 //! 1e-3 on `phi_p`; a relative one also suits the much smaller discrepancy and correlation values).
 //! [`latin_hypercube_until_stall`] also stops when `Stall::loops` outer loops in a row have
-//! together improved the best value by less than `Stall::tolerance` of it: the search then
+//! together improved the best value by less than `Stall::tolerance` of it, having evaluated
+//! `Stall::exchanges_per_entry` candidate exchanges per entry of the design: the search then
 //! spends its time on exchanges that no longer pay (the `sprung design` default for maximin
 //! plans). Job plans keep the whole budget: a job's plan is a function of its stored seed and
 //! settings, so a queued job written by an earlier release draws the same plan.
@@ -97,13 +98,18 @@ pub struct LhsSettings {
 }
 
 /// When ESE gives up before its budget: after `loops` outer loops in a row whose improvements
-/// of the best criterion value add up to less than `tolerance` of it.
+/// of the best criterion value add up to less than `tolerance` of it, and which evaluated at
+/// least `exchanges_per_entry` candidate exchanges per entry of the design (rows × columns).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Stall {
     /// Outer loops in a row.
     pub loops: usize,
     /// Relative improvement of the best value those loops must reach together.
     pub tolerance: f64,
+    /// Candidate exchanges per design entry those loops must have evaluated. An outer loop
+    /// evaluates at most 5000 (`J` ≤ 50 candidates in `M` ≤ 100 steps) whatever the size, so
+    /// a large design sees few of its pairs in two loops: at 1000 × 10, 0.5 per entry.
+    pub exchanges_per_entry: usize,
 }
 
 impl Stall {
@@ -112,10 +118,13 @@ impl Stall {
     /// at a mean minimum distance of 0.523 (full 100 000 exchanges: 0.550) in 12 ms instead of
     /// 52 ms, at 500 × 8 at 0.483 (0.520) in 103 ms instead of 271 ms; egobox's designs have
     /// 0.495 and 0.465. Two loops: one quiet loop is often followed by progress once the
-    /// threshold has risen.
+    /// threshold has risen. Two exchanges per entry: at 1000 × 10 two quiet loops stopped at
+    /// 0.526 (egobox 0.536), four (the 20 000 exchanges of two per entry) at 0.551 in 0.82 of
+    /// the whole budget's time (0.562); below 500 × 10 two loops already cover it.
     pub const DEFAULT: Self = Self {
         loops: 2,
         tolerance: 1e-2,
+        exchanges_per_entry: 2,
     };
 }
 
@@ -278,9 +287,11 @@ fn ese(
     let mut since_best: Vec<(usize, usize, usize)> = Vec::new();
     let mut heating = true;
     let mut evaluated = 0;
-    // The best value when the search last made progress, and the outer loops since.
-    let (mut progress_best, mut stalled) = (best, 0usize);
+    // The best value when the search last made progress, the outer loops since, and the
+    // candidate exchanges they evaluated.
+    let (mut progress_best, mut stalled, mut quiet) = (best, 0usize, 0usize);
     while evaluated < budget {
+        let loop_start = evaluated;
         let old_best = best;
         let (mut steps, mut accepted, mut improved) = (0usize, 0usize, 0usize);
         for step in 0..m_inner {
@@ -337,10 +348,11 @@ fn ese(
         }
         if let Some(stall) = stall {
             if progress_best - best >= stall.tolerance * progress_best.abs() {
-                (progress_best, stalled) = (best, 0);
+                (progress_best, stalled, quiet) = (best, 0, 0);
             } else {
                 stalled += 1;
-                if stalled >= stall.loops {
+                quiet += evaluated - loop_start;
+                if stalled >= stall.loops && quiet >= stall.exchanges_per_entry * r * d {
                     break;
                 }
             }
@@ -999,6 +1011,31 @@ mod tests {
             assert_ne!(stalled, full, "seed {seed}: ran the whole budget");
             assert!(maximin_phi_p(&full) <= maximin_phi_p(&stalled));
         }
+    }
+
+    #[test]
+    fn a_large_design_stalls_only_after_two_exchanges_per_entry_and_beats_egobox() {
+        // egobox 0.x `Lhs`, 1000 x 10, seeds 0-4: mean minimum distance 0.5359 (docs/
+        // BENCHMARKS.md, peer comparison); two quiet loops alone stopped seed 0 at 0.50-0.53.
+        let s = LhsSettings {
+            samples: 1000,
+            dims: 10,
+            criterion: LhsCriterion::Maximin,
+            iterations: 100_000,
+            seed: 0,
+        };
+        let stalled = latin_hypercube_until_stall(&s, Stall::DEFAULT);
+        let d = min_pairwise_distance(&stalled);
+        assert!(d >= 0.5359, "{d}");
+        let two_loops = latin_hypercube_until_stall(
+            &s,
+            Stall {
+                exchanges_per_entry: 0,
+                ..Stall::DEFAULT
+            },
+        );
+        assert!(maximin_phi_p(&stalled) < maximin_phi_p(&two_loops));
+        assert_ne!(stalled, latin_hypercube(&s), "ran the whole budget");
     }
 
     #[test]
