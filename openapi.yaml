@@ -658,8 +658,8 @@ paths:
             text/csv:
               schema:
                 type: string
-                description: "A header row `sample_index,status,<parameter> [unit],...,<response> [unit],...,repeats,error`, then one row per sample; empty cells where a value does not exist yet (responses of pending samples, repeats of built-in jobs). Cells with commas or quotes are quoted (RFC 4180)."
-              example: "sample_index,status,front_spring_stiffness_n_per_m [N/m],roll_angle_rms [rad],repeats,error\n0,done,26500,0.0123,,\n"
+                description: "A header row `sample_index,status,<parameter> [unit],...,<response> [unit],...,repeats,error,warnings`, then one row per sample; empty cells where a value does not exist yet (responses of pending samples, repeats of built-in jobs). `warnings` names the sample's state warnings, `;` between them. Cells with commas or quotes are quoted (RFC 4180)."
+              example: "sample_index,status,front_spring_stiffness_n_per_m [N/m],roll_angle_rms [rad],repeats,error,warnings\n0,done,26500,0.0123,,,\n"
         "304":
           $ref: "#/components/responses/NotModified"
         "400":
@@ -2279,7 +2279,22 @@ components:
 
     Job:
       type: object
-      required: [id, status, model, progress, seed, request, sprung_version, error, cancel_requested, created_at, started_at, finished_at, updated_at, links]
+      required: [id, status, model, progress, seed, request, request_error, sprung_version, error, cancel_requested, created_at, started_at, finished_at, updated_at, links]
+      # `request` is a JobSpec unless this sprung cannot read it (`request_error`).
+      if:
+        properties:
+          request_error:
+            type: string
+        required: [request_error]
+      then:
+        properties:
+          request:
+            type: object
+            description: The request as stored by the sprung that created the job.
+      else:
+        properties:
+          request:
+            $ref: "#/components/schemas/JobSpec"
       properties:
         id:
           type: integer
@@ -2297,7 +2312,11 @@ components:
           maximum: 9007199254740991
           description: Seed actually used (also `request.seed`).
         request:
-          $ref: "#/components/schemas/JobSpec"
+          type: object
+          description: The stored, fully defaulted request (schema `JobSpec`); a job stored by a sprung whose options this one does not know (see `request_error`) is served as stored.
+        request_error:
+          type: [string, "null"]
+          description: Null when this sprung reads the stored `request`. Otherwise why not, naming the job and the field (e.g. a kernel or noise name of another version), as the 409 of the job's extensions and extra ratios says; such a job is still served with its samples and stored results, and a queued one fails with this reason.
         sprung_version:
           type: string
           description: Version of sprung that created the job.

@@ -135,7 +135,17 @@ impl App {
         self,
         shutdown: impl Future<Output = ()> + Send + 'static,
     ) -> anyhow::Result<()> {
-        axum::serve(self.listener, router(self.state, &self.settings))
+        self.run_wrapped(|r| r, shutdown).await
+    }
+
+    /// [`Self::run_until_stopped`] with the whole router wrapped by `wrap` (the API tests add
+    /// a layer that checks every response against openapi.yaml).
+    pub async fn run_wrapped(
+        self,
+        wrap: impl FnOnce(axum::Router) -> axum::Router,
+        shutdown: impl Future<Output = ()> + Send + 'static,
+    ) -> anyhow::Result<()> {
+        axum::serve(self.listener, wrap(router(self.state, &self.settings)))
             .with_graceful_shutdown(shutdown)
             .await?;
         let runner = self.runner;

@@ -58,6 +58,9 @@ pub fn job_json(j: &JobRow) -> Value {
         "awaiting_results": external && j.status == JobStatus::Running && pending > 0,
         "seed": j.seed,
         "request": j.request,
+        // A job stored by a sprung whose options this one does not know is served as stored,
+        // saying why (the 409 of its queries, or the runner's reason for failing it).
+        "request_error": crate::runner::job_spec(j.id, &j.request).err().map(|e| e.to_string()),
         "sprung_version": j.sprung_version,
         "error": j.error,
         "cancel_requested": j.cancel_requested,

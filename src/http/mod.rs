@@ -20,7 +20,6 @@ use axum::Router;
 use axum::body::Bytes;
 use axum::extract::{DefaultBodyLimit, FromRequest, Request};
 use axum::http::{HeaderValue, Method, StatusCode, header};
-use axum::routing::{get, post};
 use serde::Deserialize;
 use serde::de::DeserializeOwned;
 use tower_http::cors::{AllowOrigin, CorsLayer};
@@ -71,62 +70,48 @@ pub struct HttpSettings {
     pub cors_origins: Vec<String>,
 }
 
-/// Every routed (method, path), in openapi.yaml's path syntax; the contract test checks that
-/// this list, the router and openapi.yaml agree.
-pub const ROUTES: &[(&str, &str)] = &[
-    ("get", "/healthz"),
-    ("get", "/readyz"),
-    ("get", "/v1/models"),
-    ("get", "/v1/models/{name}"),
-    ("post", "/v1/models/{name}/simulate"),
-    ("get", "/v1/jobs"),
-    ("post", "/v1/jobs"),
-    ("get", "/v1/jobs/{id}"),
-    ("delete", "/v1/jobs/{id}"),
-    ("post", "/v1/jobs/{id}/cancel"),
-    ("post", "/v1/jobs/{id}/extend"),
-    ("get", "/v1/jobs/{id}/extensions"),
-    ("get", "/v1/jobs/{id}/samples"),
-    ("post", "/v1/jobs/{id}/samples/{idx}/responses"),
-    ("post", "/v1/jobs/{id}/samples/{idx}/fail"),
-    ("post", "/v1/jobs/{id}/responses"),
-    ("get", "/v1/jobs/{id}/surrogates"),
-    ("get", "/v1/jobs/{id}/recommendations"),
-    ("get", "/v1/jobs/{id}/pareto"),
-    ("get", "/v1/workers"),
-];
+/// Declares the API's routes once: `ROUTES` (every routed (method, path), in openapi.yaml's
+/// path syntax, which axum 0.8 shares) and `api_routes`, which mounts exactly those on the
+/// router. The contract test checks `ROUTES` against openapi.yaml, so a route cannot be
+/// routed without being documented, nor documented without being routed.
+macro_rules! api_routes {
+    ($($method:ident $path:literal => $handler:expr),* $(,)?) => {
+        /// Every routed (method, path) of the API, in openapi.yaml's path syntax.
+        pub const ROUTES: &[(&str, &str)] = &[$((stringify!($method), $path)),*];
+
+        fn api_routes(router: Router<AppState>) -> Router<AppState> {
+            router$(.route($path, axum::routing::$method($handler)))*
+        }
+    };
+}
+
+api_routes! {
+    get "/healthz" => || async { axum::Json(serde_json::json!({"status": "ok"})) },
+    get "/readyz" => models::readyz,
+    get "/v1/models" => models::list,
+    get "/v1/models/{name}" => models::one,
+    post "/v1/models/{name}/simulate" => models::simulate,
+    get "/v1/jobs" => jobs::list,
+    post "/v1/jobs" => jobs::create,
+    get "/v1/jobs/{id}" => jobs::get_one,
+    delete "/v1/jobs/{id}" => jobs::delete,
+    post "/v1/jobs/{id}/cancel" => jobs::cancel,
+    post "/v1/jobs/{id}/extend" => extend::extend_job,
+    get "/v1/jobs/{id}/extensions" => extend::list_extensions,
+    get "/v1/jobs/{id}/samples" => jobs::samples,
+    post "/v1/jobs/{id}/samples/{idx}/responses" => external::post_sample,
+    post "/v1/jobs/{id}/samples/{idx}/fail" => external::fail_sample,
+    post "/v1/jobs/{id}/responses" => external::post_many,
+    get "/v1/jobs/{id}/surrogates" => jobs::surrogates,
+    get "/v1/jobs/{id}/recommendations" => jobs::recommendations,
+    get "/v1/jobs/{id}/pareto" => jobs::pareto,
+    get "/v1/workers" => workers::list,
+}
 
 /// The router with all middleware.
 pub fn router(state: AppState, settings: &HttpSettings) -> Router {
     let max_body = settings.max_body_bytes;
-    let mut app = Router::new()
-        .route(
-            "/healthz",
-            get(|| async { axum::Json(serde_json::json!({"status": "ok"})) }),
-        )
-        .route("/readyz", get(models::readyz))
-        .route("/v1/models", get(models::list))
-        .route("/v1/models/{name}", get(models::one))
-        .route("/v1/models/{name}/simulate", post(models::simulate))
-        .route("/v1/jobs", get(jobs::list).post(jobs::create))
-        .route("/v1/jobs/{id}", get(jobs::get_one).delete(jobs::delete))
-        .route("/v1/jobs/{id}/cancel", post(jobs::cancel))
-        .route("/v1/jobs/{id}/extend", post(extend::extend_job))
-        .route("/v1/jobs/{id}/extensions", get(extend::list_extensions))
-        .route("/v1/jobs/{id}/samples", get(jobs::samples))
-        .route(
-            "/v1/jobs/{id}/samples/{idx}/responses",
-            post(external::post_sample),
-        )
-        .route(
-            "/v1/jobs/{id}/samples/{idx}/fail",
-            post(external::fail_sample),
-        )
-        .route("/v1/jobs/{id}/responses", post(external::post_many))
-        .route("/v1/jobs/{id}/surrogates", get(jobs::surrogates))
-        .route("/v1/jobs/{id}/recommendations", get(jobs::recommendations))
-        .route("/v1/jobs/{id}/pareto", get(jobs::pareto))
-        .route("/v1/workers", get(workers::list))
+    let mut app = api_routes(Router::new())
         .fallback(|| async { ApiError::NotFound("no such route; see openapi.yaml".into()) })
         .method_not_allowed_fallback(|| async { ApiError::MethodNotAllowed })
         .layer(axum::middleware::from_fn_with_state(
@@ -255,6 +240,36 @@ where
 
 #[cfg(test)]
 mod tests {
+    /// Every API route is mounted by `api_routes!`, so it is in `ROUTES`, which the contract
+    /// test holds to openapi.yaml: no other `.route(` in http/ but the browser pages' own.
+    #[test]
+    fn api_routes_are_mounted_only_from_the_routes_table() {
+        let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("src/http");
+        let mut tables = 0;
+        for entry in std::fs::read_dir(&dir).unwrap() {
+            let path = entry.unwrap().path();
+            let name = path.file_name().unwrap().to_str().unwrap().to_string();
+            let text = std::fs::read_to_string(&path).unwrap();
+            for (n, line) in text.lines().enumerate() {
+                let code = line.split("//").next().unwrap_or("");
+                let mounts = [".route(", ".route_service(", ".nest("]
+                    .iter()
+                    .any(|m| code.contains(m));
+                if !mounts {
+                    continue;
+                }
+                let table = name == "mod.rs" && code.contains("$path");
+                let page = name == "ui.rs"
+                    && !["\"/v1", "healthz", "readyz"]
+                        .iter()
+                        .any(|p| code.contains(p));
+                assert!(table || page, "{name}:{}: {line}", n + 1);
+                tables += usize::from(table);
+            }
+        }
+        assert_eq!(tables, 1);
+    }
+
     /// ARCHITECTURE.md: http reaches the numerics and the database only through runner and
     /// store (a tidy check in the manner of rust-analyzer's `tidy.rs`).
     #[test]

@@ -370,6 +370,7 @@ async fn a_stored_job_that_does_not_read_fails_naming_the_job_and_the_field_and_
     // What is stored is still served: the job as stored, its samples and its results.
     let (s, job) = app.get("/v1/jobs/3").await;
     assert_eq!((s, job["request"]["noise"].as_str()), (200, Some("white")));
+    assert_eq!(job["request_error"], reason, "{job}");
     assert_eq!(job["status"], "done");
     let (s, samples) = app.get("/v1/jobs/3/samples").await;
     assert_eq!(s, 200);

@@ -10,12 +10,16 @@ use tempfile::TempDir;
 use tokio::sync::oneshot;
 use tokio::task::JoinHandle;
 
+use crate::contract::{self, Violations};
+
 pub struct TestApp {
     pub base: String,
     pub client: reqwest::Client,
     pub db_path: PathBuf,
     stop: Option<oneshot::Sender<()>>,
     handle: Option<JoinHandle<anyhow::Result<()>>>,
+    /// Responses that broke openapi.yaml (`contract`); the test fails on drop if any.
+    violations: Violations,
 }
 
 pub async fn spawn_on(db_path: PathBuf) -> TestApp {
@@ -24,6 +28,15 @@ pub async fn spawn_on(db_path: PathBuf) -> TestApp {
 
 /// An app on `db_path` with the test defaults changed by `f`.
 pub async fn spawn_with(db_path: PathBuf, f: impl FnOnce(&mut Config)) -> TestApp {
+    spawn_wrapped(db_path, f, |r| r).await
+}
+
+/// [`spawn_with`] with the router wrapped by `wrap` inside the contract check.
+pub async fn spawn_wrapped(
+    db_path: PathBuf,
+    f: impl FnOnce(&mut Config),
+    wrap: impl FnOnce(axum::Router) -> axum::Router + Send + 'static,
+) -> TestApp {
     let mut config = Config {
         workers: Some(2),
         ..Config::with("127.0.0.1:0", db_path.clone())
@@ -32,15 +45,20 @@ pub async fn spawn_with(db_path: PathBuf, f: impl FnOnce(&mut Config)) -> TestAp
     let app = App::build(config).await.expect("build app");
     let base = format!("http://{}", app.local_addr());
     let (stop, rx) = oneshot::channel();
-    let handle = tokio::spawn(app.run_until_stopped(async {
-        rx.await.ok();
-    }));
+    let violations = Violations::default();
+    let seen = violations.clone();
+    let handle = tokio::spawn(
+        app.run_wrapped(move |r| contract::layer(wrap(r), seen), async {
+            rx.await.ok();
+        }),
+    );
     TestApp {
         base,
         client: reqwest::Client::new(),
         db_path,
         stop: Some(stop),
         handle: Some(handle),
+        violations,
     }
 }
 
@@ -51,7 +69,25 @@ pub async fn spawn_app() -> (TestApp, TempDir) {
     (app, dir)
 }
 
+impl Drop for TestApp {
+    fn drop(&mut self) {
+        let seen = std::mem::take(&mut *self.violations.lock().unwrap());
+        if !seen.is_empty() && !std::thread::panicking() {
+            panic!(
+                "{} responses broke openapi.yaml:\n{}",
+                seen.len(),
+                seen.join("\n")
+            );
+        }
+    }
+}
+
 impl TestApp {
+    /// The contract violations seen so far, cleared (for the test that provokes one).
+    pub fn take_violations(&self) -> Vec<String> {
+        std::mem::take(&mut *self.violations.lock().unwrap())
+    }
+
     /// Graceful stop, as on SIGTERM.
     pub async fn stop(mut self) {
         if let Some(s) = self.stop.take() {

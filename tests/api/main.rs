@@ -3,6 +3,7 @@
 mod access;
 mod cli;
 mod command;
+mod contract;
 mod crash;
 mod data;
 mod errors;

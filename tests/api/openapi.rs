@@ -72,3 +72,33 @@ async fn every_documented_route_is_served_by_the_router() {
     }
     app.stop().await;
 }
+
+/// The contract check of every test's responses can fail: a server whose bodies are replaced
+/// behind the router's back is caught, naming the route, the status and the field.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_response_breaking_openapi_yaml_is_reported() {
+    let dir = tempfile::tempdir().unwrap();
+    let app = crate::helpers::spawn_wrapped(
+        dir.path().join("test.db"),
+        |_| {},
+        |r| {
+            r.layer(axum::middleware::map_response(
+                |mut res: axum::response::Response| async move {
+                    *res.body_mut() = axum::body::Body::from(r#"{"status":"down"}"#);
+                    res
+                },
+            ))
+        },
+    )
+    .await;
+    let (status, body) = app.get("/healthz").await;
+    assert_eq!((status, body), (200, serde_json::json!({"status": "down"})));
+    let seen = app.take_violations();
+    assert_eq!(seen.len(), 1, "{seen:?}");
+    assert!(
+        seen[0].contains("GET /healthz (route /healthz) answered 200")
+            && seen[0].contains("/status"),
+        "{seen:?}"
+    );
+    app.stop().await;
+}
