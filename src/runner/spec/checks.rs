@@ -38,6 +38,34 @@ pub(super) fn check_unit(field: &str, unit: &Option<String>) -> Result<String, F
     Ok(u.clone())
 }
 
+/// One declared parameter (field `f`) of an external model or a configured simulator
+/// command: its name (not one of `earlier`) and unit checked, and its unit and its bounds,
+/// scale and levels as a request, which `param_spec` checks (for an external job, once its
+/// data has given the bounds the declaration leaves out).
+pub(super) fn declared_parameter<'a>(
+    f: &str,
+    p: &ExternalParamRequest,
+    mut earlier: impl Iterator<Item = &'a str>,
+) -> Result<(String, ParamRequest), FieldError> {
+    check_name(&format!("{f}.name"), &p.name)?;
+    if earlier.any(|q| q == p.name) {
+        return err(
+            format!("{f}.name"),
+            format!("parameter '{}' is declared twice", p.name),
+        );
+    }
+    let unit = check_unit(&format!("{f}.unit"), &p.unit)?;
+    let req = ParamRequest {
+        name: p.name.clone(),
+        low: p.low,
+        high: p.high,
+        scale: p.scale,
+        levels: p.levels.clone(),
+        value: None,
+    };
+    Ok((unit, req))
+}
+
 /// Validates declared parameters (of an external model or a configured simulator command):
 /// names, units, bounds, scales and levels; fields are named `{prefix}[i].field`.
 pub fn declared_parameters(
@@ -47,22 +75,7 @@ pub fn declared_parameters(
     let mut parameters: Vec<ParamSpec> = Vec::new();
     for (i, p) in params.iter().enumerate() {
         let f = format!("{prefix}[{i}]");
-        check_name(&format!("{f}.name"), &p.name)?;
-        if parameters.iter().any(|q| q.name == p.name) {
-            return err(
-                format!("{f}.name"),
-                format!("parameter '{}' is declared twice", p.name),
-            );
-        }
-        let unit = check_unit(&format!("{f}.unit"), &p.unit)?;
-        let req = ParamRequest {
-            name: p.name.clone(),
-            low: p.low,
-            high: p.high,
-            scale: p.scale,
-            levels: p.levels.clone(),
-            value: None,
-        };
+        let (unit, req) = declared_parameter(&f, p, parameters.iter().map(|q| q.name.as_str()))?;
         parameters.push(param_spec(
             &f,
             &req,

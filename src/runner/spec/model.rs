@@ -2,8 +2,10 @@
 //! nominal), vehicle data, scenario and settings, responses and default objectives, for an
 //! external model, a configured simulator command or a built-in model.
 
-use super::checks::check_unit;
+use super::checks::{declared_parameter, declared_responses};
 use super::*;
+use crate::core::sim::ParamInfo;
+use crate::runner::command::SimParam;
 
 /// The model-dependent part of a validated job.
 pub(super) struct ModelPart {
@@ -356,6 +358,136 @@ pub(super) fn scenario_settings(
     Ok(out)
 }
 
+/// A parameter of a model (built in, or a configured simulator command) that a job's
+/// `parameters` list may vary, narrow or hold at a value.
+pub(super) trait KnownParameter {
+    fn name(&self) -> &str;
+    /// The value used when the job does not vary it.
+    fn nominal(&self) -> f64;
+    /// Where a held value may lie.
+    fn allowed(&self) -> (f64, f64);
+    /// The parameter varied as the model declares it (a job without a `parameters` list).
+    fn default_spec(&self) -> ParamSpec;
+    /// The parameter varied as the request `p` (field `f`) asks.
+    fn spec(&self, f: &str, p: &ParamRequest) -> Result<ParamSpec, FieldError>;
+}
+
+impl KnownParameter for ParamInfo {
+    fn name(&self) -> &str {
+        self.name
+    }
+    fn nominal(&self) -> f64 {
+        self.nominal
+    }
+    fn allowed(&self) -> (f64, f64) {
+        (self.min_allowed, self.max_allowed)
+    }
+    fn default_spec(&self) -> ParamSpec {
+        ParamSpec {
+            name: self.name.into(),
+            unit: self.unit.into(),
+            low: self.default_low,
+            high: self.default_high,
+            scale: ScaleKind::Linear,
+            levels: None,
+        }
+    }
+    fn spec(&self, f: &str, p: &ParamRequest) -> Result<ParamSpec, FieldError> {
+        param_spec(
+            f,
+            p,
+            self.unit,
+            Some((self.default_low, self.default_high)),
+            self.allowed(),
+        )
+    }
+}
+
+impl KnownParameter for SimParam {
+    fn name(&self) -> &str {
+        &self.spec.name
+    }
+    fn nominal(&self) -> f64 {
+        self.nominal
+    }
+    fn allowed(&self) -> (f64, f64) {
+        (self.spec.low, self.spec.high)
+    }
+    fn default_spec(&self) -> ParamSpec {
+        self.spec.clone()
+    }
+    fn spec(&self, f: &str, p: &ParamRequest) -> Result<ParamSpec, FieldError> {
+        let c = &self.spec;
+        if p.low.is_none() && p.high.is_none() && p.scale.is_none() && p.levels.is_none() {
+            return Ok(c.clone());
+        }
+        // Narrowed bounds keep the configured scale unless the job names one.
+        let req = ParamRequest {
+            scale: p.scale.or_else(|| {
+                (p.levels.is_none() && c.scale != ScaleKind::Levels).then_some(c.scale)
+            }),
+            ..p.clone()
+        };
+        param_spec(f, &req, &c.unit, Some((c.low, c.high)), (c.low, c.high))
+    }
+}
+
+/// The parameters a job varies among `model`'s `known` ones, and the values of the others
+/// (held at the job's value, or at their nominal): all of them as declared without a list;
+/// with one, each listed parameter known, listed once, held or varied as asked, and at least
+/// one varied.
+pub(super) fn chosen_parameters<K: KnownParameter>(
+    model: &str,
+    known: &[K],
+    list: Option<&[ParamRequest]>,
+) -> Result<(Vec<ParamSpec>, BTreeMap<String, f64>), FieldError> {
+    let mut parameters: Vec<ParamSpec> = Vec::new();
+    let mut pinned: BTreeMap<String, f64> = BTreeMap::new();
+    match list {
+        None => parameters = known.iter().map(K::default_spec).collect(),
+        Some([]) => {
+            return err(
+                "parameters",
+                "give at least one parameter to vary, or leave the field out to vary all",
+            );
+        }
+        Some(list) => {
+            for (i, p) in list.iter().enumerate() {
+                let f = format!("parameters[{i}]");
+                let Some(k) = known.iter().find(|k| k.name() == p.name) else {
+                    return err(
+                        format!("{f}.name"),
+                        format!(
+                            "unknown parameter '{}' of {model}; known: {}",
+                            p.name,
+                            known.iter().map(K::name).collect::<Vec<_>>().join(", ")
+                        ),
+                    );
+                };
+                if held_at_value(&f, p, k.allowed(), &parameters, &mut pinned)? {
+                    continue;
+                }
+                parameters.push(k.spec(&f, p)?);
+            }
+        }
+    }
+    if parameters.is_empty() {
+        return err(
+            "parameters",
+            "every listed parameter is held at a value; at least one must vary",
+        );
+    }
+    let fixed = known
+        .iter()
+        .filter(|k| !parameters.iter().any(|q| q.name == k.name()))
+        .map(|k| {
+            let v = pinned.get(k.name()).copied().unwrap_or(k.nominal());
+            (k.name().to_string(), v)
+        })
+        .collect();
+    Ok((parameters, fixed))
+}
+
 impl JobRequest {
     /// The external model's part of the spec: its declared parameters and responses.
     pub(super) fn external_part(&self) -> Result<ModelPart, FieldError> {
@@ -386,59 +518,20 @@ impl JobRequest {
         if ext.parameters.is_empty() {
             return err("external.parameters", "declare at least one parameter");
         }
-        let mut declared: Vec<(String, String, ParamRequest)> = Vec::new();
+        let mut declared: Vec<(String, ParamRequest)> = Vec::new();
         for (i, p) in ext.parameters.iter().enumerate() {
             let f = format!("external.parameters[{i}]");
-            check_name(&format!("{f}.name"), &p.name)?;
-            if declared.iter().any(|q| q.0 == p.name) {
-                return err(
-                    format!("{f}.name"),
-                    format!("parameter '{}' is declared twice", p.name),
-                );
-            }
-            let unit = check_unit(&format!("{f}.unit"), &p.unit)?;
-            let req = ParamRequest {
-                name: p.name.clone(),
-                low: p.low,
-                high: p.high,
-                scale: p.scale,
-                levels: p.levels.clone(),
-                value: None,
-            };
-            declared.push((p.name.clone(), unit, req));
+            let names = declared.iter().map(|(_, q)| q.name.as_str());
+            declared.push(declared_parameter(&f, p, names)?);
         }
-        if !(1..=MAX_EXTERNAL_RESPONSES).contains(&ext.responses.len()) {
-            return err(
-                "external.responses",
-                format!(
-                    "declare between 1 and {MAX_EXTERNAL_RESPONSES} responses, got {}",
-                    ext.responses.len()
-                ),
-            );
-        }
-        let mut responses: Vec<ResponseSpec> = Vec::new();
-        for (i, r) in ext.responses.iter().enumerate() {
-            let f = format!("external.responses[{i}]");
-            check_name(&format!("{f}.name"), &r.name)?;
-            if responses.iter().any(|q| q.name == r.name) || r.name == "sample_index" {
-                return err(
-                    format!("{f}.name"),
-                    format!("response '{}' is declared twice or reserved", r.name),
-                );
-            }
-            let unit = check_unit(&format!("{f}.unit"), &r.unit)?;
-            responses.push(ResponseSpec {
-                name: r.name.clone(),
-                unit,
-            });
-        }
+        let responses = declared_responses("external.responses", &ext.responses)?;
         let data = match &self.data {
             None => None,
             Some(v) => {
                 if let Some((i, r)) = responses
                     .iter()
                     .enumerate()
-                    .find(|(_, r)| declared.iter().any(|q| q.0 == r.name))
+                    .find(|(_, r)| declared.iter().any(|(_, q)| q.name == r.name))
                 {
                     return err(
                         format!("external.responses[{i}].name"),
@@ -450,7 +543,7 @@ impl JobRequest {
                 }
                 let names: Vec<(String, String)> = declared
                     .iter()
-                    .map(|(n, u, _)| (n.clone(), u.clone()))
+                    .map(|(u, q)| (q.name.clone(), u.clone()))
                     .collect();
                 Some(crate::runner::data::read(v, &names, &responses)?)
             }
@@ -458,8 +551,9 @@ impl JobRequest {
         let ranges = data.as_ref().map(|t| t.ranges(declared.len()));
         let mut parameters: Vec<ParamSpec> = Vec::new();
         let mut inferred = Vec::new();
-        for (i, (name, unit, req)) in declared.iter().enumerate() {
+        for (i, (unit, req)) in declared.iter().enumerate() {
             let f = format!("external.parameters[{i}]");
+            let name = &req.name;
             let range = ranges.as_ref().map(|r| r[i]);
             // Without a plan, bounds a parameter does not declare come from its data.
             if let Some((lo, hi)) = range
@@ -519,78 +613,8 @@ impl JobRequest {
                 format!("simulator '{}' has no vehicle data", def.name),
             );
         }
-        let mut parameters: Vec<ParamSpec> = Vec::new();
-        let mut pinned: BTreeMap<String, f64> = BTreeMap::new();
-        match &self.parameters {
-            None => parameters = def.parameters.iter().map(|p| p.spec.clone()).collect(),
-            Some(list) => {
-                if list.is_empty() {
-                    return err(
-                        "parameters",
-                        "give at least one parameter to vary, or leave the field out to vary all",
-                    );
-                }
-                for (i, p) in list.iter().enumerate() {
-                    let f = format!("parameters[{i}]");
-                    let Some(cfg) = def.parameters.iter().find(|c| c.spec.name == p.name) else {
-                        return err(
-                            format!("{f}.name"),
-                            format!(
-                                "unknown parameter '{}' of {}; known: {}",
-                                p.name,
-                                def.name,
-                                def.parameters
-                                    .iter()
-                                    .map(|c| c.spec.name.as_str())
-                                    .collect::<Vec<_>>()
-                                    .join(", ")
-                            ),
-                        );
-                    };
-                    let c = &cfg.spec;
-                    if held_at_value(&f, p, (c.low, c.high), &parameters, &mut pinned)? {
-                        continue;
-                    }
-                    if p.low.is_none()
-                        && p.high.is_none()
-                        && p.scale.is_none()
-                        && p.levels.is_none()
-                    {
-                        parameters.push(c.clone());
-                        continue;
-                    }
-                    // Narrowed bounds keep the configured scale unless the job names one.
-                    let req = ParamRequest {
-                        scale: p.scale.or_else(|| {
-                            (p.levels.is_none() && c.scale != ScaleKind::Levels).then_some(c.scale)
-                        }),
-                        ..p.clone()
-                    };
-                    parameters.push(param_spec(
-                        &f,
-                        &req,
-                        &c.unit,
-                        Some((c.low, c.high)),
-                        (c.low, c.high),
-                    )?);
-                }
-            }
-        }
-        if parameters.is_empty() {
-            return err(
-                "parameters",
-                "every listed parameter is held at a value; at least one must vary",
-            );
-        }
-        let fixed = def
-            .parameters
-            .iter()
-            .filter(|c| !parameters.iter().any(|q| q.name == c.spec.name))
-            .map(|c| {
-                let v = pinned.get(&c.spec.name).copied().unwrap_or(c.nominal);
-                (c.spec.name.clone(), v)
-            })
-            .collect();
+        let (parameters, fixed) =
+            chosen_parameters(&def.name, &def.parameters, self.parameters.as_deref())?;
         Ok(ModelPart {
             model: def.name.clone(),
             parameters,
@@ -634,74 +658,8 @@ impl JobRequest {
             ),
         })?;
         let info = model.info();
-        let mut parameters = Vec::new();
-        let mut pinned: BTreeMap<String, f64> = BTreeMap::new();
-        match &self.parameters {
-            None => {
-                for p in &info.parameters {
-                    parameters.push(ParamSpec {
-                        name: p.name.into(),
-                        unit: p.unit.into(),
-                        low: p.default_low,
-                        high: p.default_high,
-                        scale: ScaleKind::Linear,
-                        levels: None,
-                    });
-                }
-            }
-            Some(list) => {
-                if list.is_empty() {
-                    return err(
-                        "parameters",
-                        "give at least one parameter to vary, or leave the field out to vary all",
-                    );
-                }
-                for (i, p) in list.iter().enumerate() {
-                    let f = format!("parameters[{i}]");
-                    let Some(pi) = info.parameters.iter().find(|m| m.name == p.name) else {
-                        return err(
-                            format!("{f}.name"),
-                            format!(
-                                "unknown parameter '{}' of {}; known: {}",
-                                p.name,
-                                info.name,
-                                info.parameters
-                                    .iter()
-                                    .map(|m| m.name)
-                                    .collect::<Vec<_>>()
-                                    .join(", ")
-                            ),
-                        );
-                    };
-                    let allowed = (pi.min_allowed, pi.max_allowed);
-                    if held_at_value(&f, p, allowed, &parameters, &mut pinned)? {
-                        continue;
-                    }
-                    parameters.push(param_spec(
-                        &f,
-                        p,
-                        pi.unit,
-                        Some((pi.default_low, pi.default_high)),
-                        (pi.min_allowed, pi.max_allowed),
-                    )?);
-                }
-            }
-        }
-        if parameters.is_empty() {
-            return err(
-                "parameters",
-                "every listed parameter is held at a value; at least one must vary",
-            );
-        }
-        let fixed = info
-            .parameters
-            .iter()
-            .filter(|p| !parameters.iter().any(|q| q.name == p.name))
-            .map(|p| {
-                let v = pinned.get(p.name).copied().unwrap_or(p.nominal);
-                (p.name.to_string(), v)
-            })
-            .collect();
+        let (parameters, fixed) =
+            chosen_parameters(info.name, &info.parameters, self.parameters.as_deref())?;
         let vehicle = vehicle_data(info, self.vehicle.as_ref())?;
         let (index, scenario) = find_scenario(info, self.scenario.as_deref())?;
         let scenario_settings = scenario_settings(scenario, self.scenario_settings.as_ref())?;
