@@ -590,9 +590,11 @@ fn run_job(
     let simulators = crate::runner::command::Simulators::new(config.simulators.clone());
     let text =
         std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
-    let de = &mut serde_json::Deserializer::from_str(&text);
-    let req: JobRequest = serde_path_to_error::deserialize(de)
-        .map_err(|e| anyhow::anyhow!("{}: {}: {}", path.display(), e.path(), e.inner()))?;
+    // Read as the server reads a body: the objects' shapes, then the fields.
+    let value: serde_json::Value = serde_json::from_str(&text)
+        .map_err(|e| anyhow::anyhow!("{}: malformed JSON: {e}", path.display()))?;
+    let req: JobRequest = crate::runner::spec::read_job_request(value)
+        .map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
     let spec = req
         .validate_with(&config.limits(), &simulators, fresh_seed)
         .map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;

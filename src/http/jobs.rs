@@ -353,9 +353,12 @@ pub async fn samples(
         })
         .unwrap_or(Value::Null);
     if csv {
-        let responses = crate::runner::job_spec(job.id, &job.request)
-            .map(|s| s.responses())
-            .unwrap_or_default();
+        let responses = match crate::runner::job_spec(job.id, &job.request) {
+            Ok(spec) => spec.responses(),
+            // A job this sprung cannot read keeps its columns: the responses its samples
+            // stored, in their order.
+            Err(_) => stored_responses(&rows),
+        };
         let warnings = crate::runner::sample_scores::sample_warnings(&job.request, &rows);
         let body = samples_csv(&job.request, &responses, &rows, &warnings);
         return Ok(csv_response(&headers, job.id, "samples", body));
@@ -637,6 +640,20 @@ pub fn surrogate_columns(request: &Value) -> Vec<CsvColumn> {
         }
     }
     c
+}
+
+/// The responses the samples stored, by name in the order first seen, with their units.
+fn stored_responses(rows: &[crate::store::SampleRow]) -> Vec<crate::runner::spec::ResponseSpec> {
+    let mut out: Vec<crate::runner::spec::ResponseSpec> = Vec::new();
+    for r in rows.iter().flat_map(|s| &s.responses) {
+        if !out.iter().any(|o| o.name == r.name) {
+            out.push(crate::runner::spec::ResponseSpec {
+                name: r.name.clone(),
+                unit: r.unit.clone(),
+            });
+        }
+    }
+    out
 }
 
 /// The samples as CSV: `sample_index,status`, each varied parameter and each response as

@@ -486,6 +486,32 @@ fn the_server_refuses_to_start_with_a_bad_configuration_file_and_names_the_field
     );
 }
 
+/// `sprung run` reads a job file as the server reads a body (regression: it skipped
+/// `check_shapes`, so serde read a struct from an array): the same field and message as
+/// the 422 of `POST /v1/jobs`.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn sprung_run_refuses_what_the_server_refuses_with_the_same_field_and_message() {
+    let body = serde_json::json!({"model": "ev-cornering", "plan": [12, 7]});
+    let (app, _dir) = crate::helpers::spawn_app().await;
+    let (status, problem) = app.post_json("/v1/jobs", &body).await;
+    assert_eq!(status, 422, "{problem}");
+    let expected = format!(
+        "{}: {}",
+        problem["field"].as_str().unwrap(),
+        problem["detail"].as_str().unwrap()
+    );
+    app.stop().await;
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("job.json");
+    std::fs::write(&file, body.to_string()).unwrap();
+    let (ok, _, err) = run_cli(&["run", file.to_str().unwrap()]);
+    assert!(!ok);
+    assert!(
+        err.contains(&format!("job.json: {expected}")),
+        "{expected} / {err}"
+    );
+}
+
 #[test]
 fn sprung_run_takes_the_simulators_of_a_configuration_file() {
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));

@@ -371,6 +371,32 @@ async fn a_stored_job_that_does_not_read_fails_naming_the_job_and_the_field_and_
     let (s, job) = app.get("/v1/jobs/3").await;
     assert_eq!((s, job["request"]["noise"].as_str()), (200, Some("white")));
     assert_eq!(job["request_error"], reason, "{job}");
+    // Its samples CSV keeps the response columns: those its JSON samples carry.
+    let r = app
+        .client
+        .get(app.url("/v1/jobs/3/samples?format=csv"))
+        .send()
+        .await
+        .unwrap();
+    let csv = r.text().await.unwrap();
+    let (_, samples_json) = app.get("/v1/jobs/3/samples").await;
+    let done = samples_json["samples"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|s| s["status"] == "done")
+        .unwrap();
+    for resp in done["responses"].as_array().unwrap() {
+        let column = format!(
+            "{} [{}]",
+            resp["name"].as_str().unwrap(),
+            resp["unit"].as_str().unwrap()
+        );
+        assert!(
+            csv.lines().next().unwrap().split(',').any(|c| c == column),
+            "{column}: {csv}"
+        );
+    }
     assert_eq!(job["status"], "done");
     let (s, samples) = app.get("/v1/jobs/3/samples").await;
     assert_eq!(s, 200);
