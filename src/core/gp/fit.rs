@@ -1421,6 +1421,27 @@ impl Gp {
         out
     }
 
+    /// [`Gp::predict_mean`] at many points, with the training points scaled once and no
+    /// allocation per point (the sensitivity estimates evaluate tens of thousands).
+    pub fn predict_mean_batch(&self, points: &[Vec<f64>]) -> Vec<f64> {
+        let (n, d) = (self.data.n, self.data.d);
+        let xs = self.data.scaled(&self.length_scales);
+        let (mut ps, mut r, mut f) = (vec![0.0; d], vec![0.0; n], vec![0.0; self.data.p]);
+        points
+            .iter()
+            .map(|p| {
+                for (s, (v, l)) in ps.iter_mut().zip(p.iter().zip(&self.length_scales)) {
+                    *s = v / l;
+                }
+                for (i, ri) in r.iter_mut().enumerate() {
+                    *ri = self.kernel.corr_scaled(&ps, &xs[i * d..(i + 1) * d]);
+                }
+                self.data.mean.basis_into(p, &mut f);
+                self.y_mean + self.y_std * self.mean_std(&f, &r)
+            })
+            .collect()
+    }
+
     /// The posterior mean alone at a unit-box point (no variance: `O(n d)`), in output units.
     pub fn predict_mean(&self, p: &[f64]) -> f64 {
         let r = self.cross(p);
@@ -1762,6 +1783,45 @@ mod tests {
 
     fn amax(v: &[f64]) -> f64 {
         v.iter().fold(0.0, |m, a| m.max(a.abs()))
+    }
+
+    #[test]
+    fn the_batch_mean_is_the_pointwise_mean() {
+        let (x, y) = data(20, 5);
+        let points = latin_hypercube(&LhsSettings {
+            samples: 50,
+            dims: 3,
+            criterion: LhsCriterion::Random,
+            iterations: 0,
+            seed: 3,
+        });
+        for kernel in KERNELS {
+            for mean in MEANS {
+                let gp = Gp::fit(
+                    &x,
+                    &y,
+                    &GpSettings {
+                        kernel,
+                        mean,
+                        ..GpSettings::default()
+                    },
+                )
+                .unwrap();
+                let batch = gp.predict_mean_batch(&points);
+                // The same sums; the scaled differences p/l - x/l and (p - x)/l differ in
+                // the last bits, a few ε in each correlation, which the weights α (large at
+                // the default 1e-12 jitter) multiply: 64 ε Σ|α| in standardised units.
+                let alpha_sum: f64 = gp.core.alpha.iter().map(|a| a.abs()).sum();
+                let tol = 64.0 * f64::EPSILON * alpha_sum * gp.y_std;
+                for (p, b) in points.iter().zip(&batch) {
+                    let one = gp.predict_mean(p);
+                    assert!(
+                        (one - b).abs() <= tol,
+                        "{kernel:?}: {one} {b}, tolerance {tol}"
+                    );
+                }
+            }
+        }
     }
 
     /// The main-effect curves reuse one mean correlation per input: for every kernel, point

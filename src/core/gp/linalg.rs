@@ -103,6 +103,24 @@ impl Factor {
         }
     }
 
+    /// `L B` for an `n×m` column-major `B` (correlated draws from independent normals).
+    pub fn lower_mul(&self, b: &[f64], m: usize) -> Vec<f64> {
+        let n = self.n();
+        match self {
+            Factor::Small(c) => (c.l() * DMatrix::from_column_slice(n, m, b))
+                .as_slice()
+                .to_vec(),
+            Factor::Large(c) => {
+                let p = c.L() * faer::MatRef::from_column_major_slice(b, n, m);
+                let mut out = Vec::with_capacity(n * m);
+                for j in 0..m {
+                    out.extend_from_slice(p.col_as_slice(j));
+                }
+                out
+            }
+        }
+    }
+
     /// `R⁻¹`, column-major, both triangles.
     pub fn inverse(&self) -> Vec<f64> {
         match self {
@@ -153,6 +171,25 @@ mod tests {
                 f(&l, &mut y, 2);
                 let scale = x.iter().fold(1.0f64, |m, v| m.max(v.abs()));
                 assert!(x.iter().zip(&y).all(|(p, q)| (p - q).abs() < 1e-8 * scale));
+            }
+            // L B: the same product from either factor, and L Lᵀ rebuilds the matrix.
+            let (ps, pl) = (s.lower_mul(&b, 2), l.lower_mul(&b, 2));
+            let scale = ps.iter().fold(1.0f64, |m, v| m.max(v.abs()));
+            assert!(
+                ps.iter()
+                    .zip(&pl)
+                    .all(|(p, q)| (p - q).abs() < 1e-12 * scale)
+            );
+            let mut eye = vec![0.0; n * n];
+            for i in 0..n {
+                eye[i + i * n] = 1.0;
+            }
+            let lower = l.lower_mul(&eye, n);
+            for i in 0..n {
+                for j in 0..n {
+                    let llt: f64 = (0..n).map(|k| lower[i + k * n] * lower[j + k * n]).sum();
+                    assert!((llt - a[i + j * n]).abs() < 1e-12, "{n}: ({i}, {j})");
+                }
             }
             let (is, il) = (s.inverse(), l.inverse());
             let scale = is.iter().fold(1.0f64, |m, v| m.max(v.abs()));

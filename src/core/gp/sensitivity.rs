@@ -20,11 +20,11 @@
 //!   [`Gp::average_over`]); the band is ±1.96 sd. It is the surrogate's uncertainty only: the
 //!   quadrature error of the rows (midpoint rule in every margin) is not in it.
 
-use nalgebra::{Cholesky, DMatrix, DVector};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
 use super::fit::Gp;
+use super::linalg::Factor;
 use crate::core::doe::{LhsCriterion, LhsSettings, latin_hypercube};
 
 /// How much work the estimates take.
@@ -213,7 +213,7 @@ pub fn sensitivity(
     for p in &mut pts {
         snap(p, &levels);
     }
-    let values: Vec<f64> = pts.iter().map(|p| gp.predict_mean(p)).collect();
+    let values = gp.predict_mean_batch(&pts);
     let (fa, fb, fab) = split(&values, rows, d);
     let all: Vec<usize> = (0..rows).collect();
     let (first_order, total) = estimates(&fa, &fb, &fab, &all);
@@ -243,16 +243,17 @@ pub fn sensitivity(
     }
     let m = spts.len();
     let cov = gp.posterior_covariance(&spts);
-    let smean: Vec<f64> = spts.iter().map(|p| gp.predict_mean(p)).collect();
+    let smean = gp.predict_mean_batch(&spts);
     let scale = (0..m).map(|i| cov[i + i * m]).fold(0.0f64, f64::max);
     let mut jitter = 1e-10 * scale.max(f64::MIN_POSITIVE);
-    let chol = loop {
-        let mut c = DMatrix::from_column_slice(m, m, &cov);
+    let factor = loop {
+        let mut c = cov.clone();
         for i in 0..m {
-            c[(i, i)] += jitter;
+            c[i + i * m] += jitter;
         }
-        if let Some(ch) = Cholesky::new(c) {
-            break Some(ch);
+        // Several hundred points: faer's blocked factor (linalg::Factor picks it).
+        if let Some(f) = Factor::new(c, m) {
+            break Some(f);
         }
         if jitter > 1e-2 * scale {
             break None;
@@ -261,12 +262,14 @@ pub fn sensitivity(
     };
     let mut post_s = vec![Vec::new(); d];
     let mut post_t = vec![Vec::new(); d];
-    if let Some(chol) = chol {
-        let l = chol.l();
-        for _ in 0..settings.posterior_samples {
-            let z = DVector::from_fn(m, |_, _| normal(&mut rng));
-            let path = &l * z;
-            let f: Vec<f64> = smean.iter().zip(path.iter()).map(|(a, b)| a + b).collect();
+    if let Some(factor) = factor {
+        // Every path's normals first, path after path (the order of one draw at a time),
+        // then all the paths in one product.
+        let count = settings.posterior_samples;
+        let z: Vec<f64> = (0..m * count).map(|_| normal(&mut rng)).collect();
+        let paths = factor.lower_mul(&z, count);
+        for path in paths.chunks(m) {
+            let f: Vec<f64> = smean.iter().zip(path).map(|(a, b)| a + b).collect();
             let (fa, fb, fab) = split(&f, small, d);
             let (s, t) = estimates(&fa, &fb, &fab, &(0..small).collect::<Vec<_>>());
             for i in 0..d {
