@@ -14,7 +14,8 @@ What it does:
      below); wall time. Peers are timed in-process around the one library call (in a worker
      process per library, so that a call can be killed at its timeout); sprung is timed as the
      whole `sprung design` process, so its times include process start (also reported alone).
-  4. surrogates: Branin (2-D), Hartmann 6-D, Borehole (8-D) at n = 20, 50, 200, 1000 training
+  4. surrogates: Branin (2-D), Hartmann 6-D, Borehole (8-D), OTL circuit (6-D), piston (7-D)
+     at n = 20, 50, 200, 1000 training
      points of one scipy Latin hypercube (fixed seed, the same points for every method) and 2000
      uniform random test points (fixed seed). Every method sees the inputs scaled to the unit
      cube. NRMSE (RMSE / sd of the test targets), Q2, coverage of the 95 % interval
@@ -430,10 +431,55 @@ BOREHOLE_DOMAIN = [
     (9855, 12045),  # Kw, hydraulic conductivity of borehole (m/yr)
 ]
 
+def otl_circuit(x):
+    """OTL circuit midpoint voltage (V), Vb1 = 12 Rb2 / (Rb1 + Rb2), Vm = (Vb1 + 0.74) b (Rc2 + 9)
+    / (b (Rc2 + 9) + Rf) + 11.35 Rf / (b (Rc2 + 9) + Rf) + 0.74 Rf b (Rc2 + 9) / ((b (Rc2 + 9) +
+    Rf) Rc1), inputs (Rb1, Rb2, Rf, Rc1, Rc2, b) in the ranges of OTL_DOMAIN.
+    Source: https://www.sfu.ca/~ssurjano/otlcircuit.html"""
+    rb1, rb2, rf, rc1, rc2, beta = x.T
+    vb1 = 12 * rb2 / (rb1 + rb2)
+    g = beta * (rc2 + 9)
+    return (vb1 + 0.74) * g / (g + rf) + 11.35 * rf / (g + rf) + 0.74 * rf * g / ((g + rf) * rc1)
+
+
+OTL_DOMAIN = [
+    (50, 150),  # Rb1, resistance b1 (kOhm)
+    (25, 70),  # Rb2, resistance b2 (kOhm)
+    (0.5, 3),  # Rf, resistance f (kOhm)
+    (1.2, 2.5),  # Rc1, resistance c1 (kOhm)
+    (0.25, 1.2),  # Rc2, resistance c2 (kOhm)
+    (50, 300),  # beta, current gain (A/A)
+]
+
+
+def piston(x):
+    """Piston cycle time (s), A = P0 S + 19.62 M - k V0 / S, V = S / (2 k) (sqrt(A^2 + 4 k P0 V0 Ta
+    / T0) - A), C = 2 pi sqrt(M / (k + S^2 P0 V0 Ta / (T0 V^2))), inputs (M, S, V0, k, P0, Ta, T0)
+    in the ranges of PISTON_DOMAIN. Source: https://www.sfu.ca/~ssurjano/piston.html"""
+    import numpy as np
+
+    m, s, v0, k, p0, ta, t0 = x.T
+    a = p0 * s + 19.62 * m - k * v0 / s
+    v = s / (2 * k) * (np.sqrt(a**2 + 4 * k * p0 * v0 * ta / t0) - a)
+    return 2 * np.pi * np.sqrt(m / (k + s**2 * p0 * v0 * ta / (t0 * v**2)))
+
+
+PISTON_DOMAIN = [
+    (30, 60),  # M, piston weight (kg)
+    (0.005, 0.020),  # S, piston surface area (m^2)
+    (0.002, 0.010),  # V0, initial gas volume (m^3)
+    (1000, 5000),  # k, spring coefficient (N/m)
+    (90000, 110000),  # P0, atmospheric pressure (N/m^2)
+    (290, 296),  # Ta, ambient temperature (K)
+    (340, 360),  # T0, filling gas temperature (K)
+]
+
 FUNCTIONS = {
     "branin": (branin, [(-5.0, 10.0), (0.0, 15.0)]),
     "hartmann6": (hartmann6, [(0.0, 1.0)] * 6),
     "borehole": (borehole, BOREHOLE_DOMAIN),
+    "otl": (otl_circuit, OTL_DOMAIN),
+    "piston": (piston, PISTON_DOMAIN),
 }
 
 
@@ -567,10 +613,12 @@ FIT_METHODS = [
     ("scikit-learn GPR", "scikit-learn", "gpr"),
     ("SMT KRG", "smt", "krg"),
     ("egobox Gpx", "egobox", "gpx"),
-    ("sprung fit, noise estimated", "sprung", "estimated"),
-    ("sprung fit, noise fixed", "sprung", "fixed"),
-    # The tensor-product Matern 5/2, the form SMT's and egobox's "matern52" take.
-    ("sprung fit, product kernel", "sprung", "fixed:matern52_product"),
+    # The default: the kernel (Matern 5/2, 3/2, squared exponential; isotropic-ARD or product)
+    # and the mean (constant or linear) chosen by LOO log predictive density.
+    ("sprung fit, auto (default)", "sprung", "fixed:auto"),
+    ("sprung fit, auto, noise estimated", "sprung", "estimated:auto"),
+    # The model of the peers' rows (and sprung's default before issue 14).
+    ("sprung fit, matern52", "sprung", "fixed:matern52"),
 ]
 
 
@@ -616,7 +664,7 @@ def run_surrogates(args, workers, sprung):
                         else:
                             noise, _, kernel = method.partition(":")
                             cmd = [sprung["path"], "fit", "--train", train_csv, "--target", "y", "--test", test_csv,
-                                   "--kernel", kernel or "matern52", "--restarts", "4", "--noise", noise, "--seed", "0",
+                                   "--kernel", kernel or "auto", "--restarts", "4", "--noise", noise, "--seed", "0",
                                    # The peers compute no Sobol indices: time the fit and prediction alone.
                                    "--no-sensitivity"]
                             status, t, out, reply = run_process(cmd, timeout)
@@ -659,7 +707,7 @@ def run_surrogates(args, workers, sprung):
 
 
 def mark_fit_targets(rows):
-    """NRMSE no worse than the best peer's by more than 5 %, coverage in [0.90, 0.99], time at
+    """NRMSE at most the best peer's (issue 14), coverage in [0.90, 0.99], time at
     most a tenth of scikit-learn's and at most half of egobox's."""
     peers = [r for r in rows if r["library"] != "sprung" and r["status"] == "ok"]
     by_lib = {r["library"]: r for r in rows if r["library"] != "sprung"}
@@ -672,7 +720,7 @@ def mark_fit_targets(rows):
         fails = []
         if peers:
             best = min(p["nrmse"] for p in peers)
-            if r["nrmse"] > 1.05 * best:
+            if r["nrmse"] > best:
                 fails.append(f"NRMSE {r['nrmse'] / best:.2f}x best peer")
         if not 0.90 <= r["coverage"] <= 0.99:
             fails.append(f"coverage {r['coverage']:.3f}")
@@ -811,15 +859,16 @@ def render(report):
         L.append(f"Training points: one scipy `LatinHypercube` (plain, seed {a['train_seed']}) per n, the same for every method; "
                  f"{a['test_points']} uniform random test points (numpy `default_rng({a['test_seed']})`); inputs scaled to the unit "
                  "cube for every method, test functions evaluated on their domains (Branin [-5, 10] x [0, 15], Hartmann 6-D "
-                 "[0, 1]^6, Borehole on the ranges of the Virtual Library of Simulation Experiments). NRMSE = RMSE / sd of the "
+                 "[0, 1]^6, Borehole, OTL circuit and piston on the ranges of the Virtual Library of Simulation Experiments). NRMSE = RMSE / sd of the "
                  "test targets; Q2 = 1 - SSE / SST on the test set; coverage = fraction of test points with |y - mean| <= "
                  "1.96 sd. Time = fit plus prediction of mean and sd at every test point; for sprung the whole `sprung fit` "
                  "process (CSV reading and writing included). Models: scikit-learn `GaussianProcessRegressor` with "
                  "ConstantKernel x Matern(nu=2.5, one length scale per input) + WhiteKernel, `normalize_y=True`, "
                  "`n_restarts_optimizer=4` (5 starts); SMT `KRG(corr='matern52', poly='constant', n_start=5)`; egobox "
                  "`Gpx.builder(regr_spec=CONSTANT, corr_spec=MATERN52, theta_n_start=5)` (SMT and egobox with their default "
-                 "nugget, no noise estimated); sprung `fit --kernel matern52 --restarts 4 --noise estimated|fixed --seed 0 --no-sensitivity`, and `--kernel matern52_product --noise fixed`. "
-                 "Target (sprung rows): NRMSE at most 1.05 x the best peer's, coverage in [0.90, 0.99], time at most a tenth "
+                 "nugget, no noise estimated); sprung `fit --kernel auto --restarts 4 --noise fixed|estimated --seed 0 --no-sensitivity` (auto: the default, "
+                 "every kernel and mean compared by leave-one-out log predictive density), and `--kernel matern52 --noise fixed`, the peers' model. "
+                 "Target (sprung rows): NRMSE at most the best peer's, coverage in [0.90, 0.99], time at most a tenth "
                  "of scikit-learn's and at most half of egobox's (a peer's timeout counts as its time, a lower bound).")
         L.append("")
         for name in a["functions"]:
@@ -878,7 +927,7 @@ def parse_args():
     p.add_argument("--train-sizes", help="n,n,... (default 20,50,200,1000; quick 20,50,200)")
     p.add_argument("--fit-timeout", type=float, help="seconds per fit (default 300, quick 30)")
     p.add_argument("--lib-timeout", default="", help="per-library fit timeouts overriding --fit-timeout, e.g. scikit-learn=600,smt=120 (libraries: scikit-learn, smt, egobox, sprung)")
-    p.add_argument("--functions", default="branin,hartmann6,borehole")
+    p.add_argument("--functions", default="branin,hartmann6,borehole,otl,piston")
     p.add_argument("--test-points", type=int, default=2000)
     p.add_argument("--train-seed", type=int, default=2026)
     p.add_argument("--test-seed", type=int, default=7)
