@@ -152,6 +152,56 @@ where
     run(method, rhs, y0, output_step_s, &mut out)
 }
 
+/// [`integrate_observed`] whose observer also receives the derivative `rhs(t, y)` at every
+/// output time, `observe(t, y, dy)`, for responses that are rates (accelerations). With
+/// [`Method::Rk4`] that derivative is the next step's first stage, so the observer costs no
+/// evaluation of `rhs` beyond the method's own (one at the last output time); the other methods
+/// evaluate `rhs` once more at each output time.
+pub fn integrate_observed_rates<F, O>(
+    method: &Method,
+    mut rhs: F,
+    t0_s: f64,
+    y0: &[f64],
+    t_end_s: f64,
+    output_step_s: f64,
+    mut observe: O,
+) -> Result<SolverStats, SimError>
+where
+    F: FnMut(f64, &[f64], &mut [f64]),
+    O: FnMut(f64, &[f64], &[f64]) -> Result<(), SimError>,
+{
+    check_grid(t0_s, y0, t_end_s, output_step_s)?;
+    let mut dy = vec![0.0; y0.len()];
+    if let Method::Rk4 { step_s } = *method {
+        let times_s = grid(t0_s, t_end_s, output_step_s);
+        rhs(t0_s, y0, &mut dy);
+        observe(t0_s, y0, &dy)?;
+        let mut out = Output::new(times_s, y0.len(), None);
+        out.rates = Some(&mut observe);
+        out.rows = 1;
+        let mut stats = rk4(rhs, step_s, y0, output_step_s, &mut out, Some(dy))?;
+        stats.rhs_evaluations += 1;
+        return Ok(stats);
+    }
+    let rhs = std::cell::RefCell::new(rhs);
+    let mut extra = 0;
+    let mut stats = integrate_observed(
+        method,
+        |t, y, d| (rhs.borrow_mut())(t, y, d),
+        t0_s,
+        y0,
+        t_end_s,
+        output_step_s,
+        |t, y| {
+            (rhs.borrow_mut())(t, y, &mut dy);
+            extra += 1;
+            observe(t, y, &dy)
+        },
+    )?;
+    stats.rhs_evaluations += extra;
+    Ok(stats)
+}
+
 /// The output times `t0 + k·output_step_s` up to `t_end` (within 1e-9 of a step).
 fn grid(t0_s: f64, t_end_s: f64, output_step_s: f64) -> Vec<f64> {
     let n_out = ((t_end_s - t0_s) / output_step_s + 1e-9).floor() as usize + 1;
@@ -172,7 +222,7 @@ fn run<F: FnMut(f64, &[f64], &mut [f64])>(
         out.rows = 1;
     }
     match *method {
-        Method::Rk4 { step_s } => rk4(rhs, step_s, y0, output_step_s, out),
+        Method::Rk4 { step_s } => rk4(rhs, step_s, y0, output_step_s, out, None),
         Method::DormandPrince54 {
             rtol,
             atol,
@@ -237,6 +287,8 @@ fn check_tolerances(rtol: f64, atol: f64, max_step_s: f64) -> Result<(), SimErro
 
 /// What an observer of the output grid is.
 type Observer<'a> = &'a mut dyn FnMut(f64, &[f64]) -> Result<(), SimError>;
+/// What an observer of the output grid and the derivative there is.
+type RatesObserver<'a> = &'a mut dyn FnMut(f64, &[f64], &[f64]) -> Result<(), SimError>;
 
 /// The output grid being filled: stored row by row, or handed to an observer row by row (then
 /// `states` holds only the row being filled).
@@ -247,6 +299,8 @@ struct Output<'a> {
     /// Rows completed.
     rows: usize,
     observer: Option<Observer<'a>>,
+    /// Set instead of `observer` by [`integrate_observed_rates`] (fixed-step RK4 only).
+    rates: Option<RatesObserver<'a>>,
 }
 
 impl<'a> Output<'a> {
@@ -262,6 +316,7 @@ impl<'a> Output<'a> {
             states: Vec::with_capacity(capacity),
             rows: 0,
             observer,
+            rates: None,
         }
     }
 
@@ -299,6 +354,16 @@ impl<'a> Output<'a> {
     fn push_row(&mut self, y: &[f64]) -> Result<(), SimError> {
         self.states.extend_from_slice(y);
         self.complete_row()
+    }
+
+    /// Hands a whole row and the derivative there to the rates observer.
+    fn push_row_rates(&mut self, y: &[f64], dy: &[f64]) -> Result<(), SimError> {
+        let t = self.times_s[self.rows];
+        self.rows += 1;
+        match self.rates.as_mut() {
+            Some(observe) => observe(t, y, dy),
+            None => Ok(()),
+        }
     }
 
     fn complete_row(&mut self) -> Result<(), SimError> {
@@ -342,12 +407,16 @@ fn diverged(t_s: f64, y: &[f64]) -> Result<(), SimError> {
     }
 }
 
+/// Fixed-step RK4; `first_rate`, when known, is `rhs` at the initial state (the first step's
+/// first stage). With a rates observer in `out`, the derivative at each output time is the next
+/// step's first stage.
 fn rk4<F: FnMut(f64, &[f64], &mut [f64])>(
     mut rhs: F,
     step_s: f64,
     y0: &[f64],
     output_step_s: f64,
     out: &mut Output<'_>,
+    first_rate: Option<Vec<f64>>,
 ) -> Result<SolverStats, SimError> {
     if !(step_s.is_finite() && step_s > 0.0) {
         return Err(invalid("step_s", "must be finite and > 0"));
@@ -367,6 +436,12 @@ fn rk4<F: FnMut(f64, &[f64], &mut [f64])>(
     let h = output_step_s / per_output as f64;
     let mut y = y0.to_vec();
     let [mut k1, mut k2, mut k3, mut k4, mut tmp] = std::array::from_fn(|_| vec![0.0; n]);
+    // Whether k1 already holds rhs at (t, y) of the coming step.
+    let mut have_k1 = false;
+    if let Some(rate) = first_rate {
+        k1 = rate;
+        have_k1 = true;
+    }
     let mut stats = SolverStats::default();
     let t0 = out.times_s[0];
     while !out.done() {
@@ -374,7 +449,11 @@ fn rk4<F: FnMut(f64, &[f64], &mut [f64])>(
         let t_base = t0 + (k_out - 1) as f64 * output_step_s;
         for s in 0..per_output {
             let t = t_base + s as f64 * h;
-            rhs(t, &y, &mut k1);
+            if !have_k1 {
+                rhs(t, &y, &mut k1);
+                stats.rhs_evaluations += 1;
+            }
+            have_k1 = false;
             for i in 0..n {
                 tmp[i] = y[i] + 0.5 * h * k1[i];
             }
@@ -386,15 +465,31 @@ fn rk4<F: FnMut(f64, &[f64], &mut [f64])>(
             for i in 0..n {
                 tmp[i] = y[i] + h * k3[i];
             }
-            rhs(t + h, &tmp, &mut k4);
+            // The last stage of an output interval is at that output time exactly, as the next
+            // step's first stage will be (right-hand sides that remember recent times hit).
+            let t_next = if s + 1 == per_output {
+                t0 + k_out as f64 * output_step_s
+            } else {
+                t + h
+            };
+            rhs(t_next, &tmp, &mut k4);
             for i in 0..n {
                 y[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
             }
             stats.steps_accepted += 1;
-            stats.rhs_evaluations += 4;
+            stats.rhs_evaluations += 3;
             diverged(t + h, &y)?;
         }
-        out.push_row(&y)?;
+        if out.rates.is_some() {
+            // The next step starts at this output time, t_base + output_step_s as it will
+            // compute it, from this state: its first stage is the derivative observed here.
+            rhs(t0 + k_out as f64 * output_step_s, &y, &mut k1);
+            stats.rhs_evaluations += 1;
+            have_k1 = true;
+            out.push_row_rates(&y, &k1)?;
+        } else {
+            out.push_row(&y)?;
+        }
     }
     Ok(stats)
 }
@@ -801,6 +896,66 @@ mod tests {
     fn oscillator(_t: f64, y: &[f64], d: &mut [f64]) {
         d[0] = y[1];
         d[1] = -y[0];
+    }
+
+    #[test]
+    fn the_rates_observer_sees_the_states_of_integrate_and_their_derivative() {
+        // The harmonic oscillator: y = (cos t, -sin t), y' = (-sin t, -cos t). RK4 with two
+        // steps per output and DP54, against the stored trajectory of `integrate` and the
+        // right-hand side evaluated at each output state.
+        for method in [Method::Rk4 { step_s: 0.005 }, dp(1e-9)] {
+            let stored = integrate(&method, oscillator, 0.0, &[1.0, 0.0], 2.0, 0.01).unwrap();
+            let mut rows = 0;
+            let stats = integrate_observed_rates(
+                &method,
+                oscillator,
+                0.0,
+                &[1.0, 0.0],
+                2.0,
+                0.01,
+                |t, y, dy| {
+                    assert_eq!(y, stored.state(rows), "{method:?} at {t}");
+                    assert_eq!(t, stored.times_s[rows]);
+                    let mut f = [0.0; 2];
+                    oscillator(t, y, &mut f);
+                    assert_eq!(dy, f, "{method:?} at {t}");
+                    // And close to the exact derivative (RK4's error at h = 5 ms is ~1e-10).
+                    assert!((dy[0] + t.sin()).abs() < 1e-8 && (dy[1] + t.cos()).abs() < 1e-8);
+                    rows += 1;
+                    Ok(())
+                },
+            )
+            .unwrap();
+            assert_eq!(rows, stored.len());
+            if let Method::Rk4 { .. } = method {
+                // Four stages a step and one more at the last output: the observer's derivatives
+                // are the steps' first stages.
+                assert_eq!(stats.rhs_evaluations, 4 * stats.steps_accepted + 1);
+                assert_eq!(stats.steps_accepted, 400);
+            } else {
+                assert_eq!(
+                    stats.rhs_evaluations,
+                    stored.stats.rhs_evaluations + stored.len()
+                );
+            }
+        }
+        // An error from the observer stops the run and is returned.
+        let e = integrate_observed_rates(
+            &Method::Rk4 { step_s: 0.01 },
+            decay,
+            0.0,
+            &[1.0],
+            1.0,
+            0.01,
+            |t, _, _| {
+                if t > 0.5 {
+                    Err(SimError::Diverged { t_s: t })
+                } else {
+                    Ok(())
+                }
+            },
+        );
+        assert!(matches!(e, Err(SimError::Diverged { t_s }) if (t_s - 0.51).abs() < 1e-9));
     }
 
     fn max_error_decay(m: &Method) -> f64 {

@@ -130,6 +130,10 @@ pub enum TrackCorrelation {
     },
 }
 
+/// How many synthesised roads [`RandomRoad::shared`] keeps (a job uses one; a few jobs run at
+/// once).
+pub const SHARED_ROADS: usize = 4;
+
 /// The settings of an ISO 8608 random road.
 #[derive(Debug, Clone, PartialEq)]
 pub struct RandomRoadSpec {
@@ -298,9 +302,53 @@ impl RandomRoad {
             .map(|(&n, c)| (n, c.norm(), -c.arg()))
     }
 
+    /// The road of `spec`, synthesised once and shared: the samples of a job drive the road of
+    /// the job's settings and seed, so they share its synthesis (two inverse FFTs of up to 32 k
+    /// points) instead of repeating it per sample. The last [`SHARED_ROADS`] roads are kept.
+    pub fn shared(spec: &RandomRoadSpec) -> Result<std::sync::Arc<Self>, SimError> {
+        use std::sync::{Arc, Mutex, PoisonError};
+        static ROADS: Mutex<Vec<(RandomRoadSpec, Arc<RandomRoad>)>> = Mutex::new(Vec::new());
+        let lock = || ROADS.lock().unwrap_or_else(PoisonError::into_inner);
+        if let Some((_, road)) = lock().iter().find(|(s, _)| s == spec) {
+            return Ok(Arc::clone(road));
+        }
+        let road = Arc::new(Self::new(spec)?);
+        let mut roads = lock();
+        if roads.len() >= SHARED_ROADS {
+            roads.remove(0);
+        }
+        roads.push((spec.clone(), Arc::clone(&road)));
+        Ok(road)
+    }
+
     /// Elevation (m) at distance `x_m`, interpolated from the table.
     pub fn elevation_m(&self, side: Side, x_m: f64) -> f64 {
         self.hermite(side, x_m).0
+    }
+
+    /// Elevations (m) of the left and right tracks at distance `x_m`: [`elevation_m`] of both
+    /// sides, sharing the table position and the carrier (a vehicle's axle stands on both).
+    ///
+    /// [`elevation_m`]: Self::elevation_m
+    pub fn elevations_m(&self, x_m: f64) -> [f64; 2] {
+        if !x_m.is_finite() {
+            return [0.0; 2];
+        }
+        let m = self.s[0].len();
+        let u = x_m.rem_euclid(self.period_m) / self.dx_m;
+        let k = (u.floor() as usize).min(m - 1);
+        let t = (u - k as f64).clamp(0.0, 1.0);
+        let k1 = (k + 1) % m;
+        let h = self.dx_m;
+        let (t2, t3) = (t * t, t * t * t);
+        let (b0, b1) = (2.0 * t3 - 3.0 * t2 + 1.0, (t3 - 2.0 * t2 + t) * h);
+        let (b2, b3) = (-2.0 * t3 + 3.0 * t2, (t3 - t2) * h);
+        let carrier = Complex::from_polar(1.0, 2.0 * PI * self.carrier_cycles_per_m * x_m);
+        [0, 1].map(|i| {
+            let (s, ds) = (&self.s[i], &self.ds[i]);
+            let value = s[k] * b0 + ds[k] * b1 + s[k1] * b2 + ds[k1] * b3;
+            (carrier * value).re
+        })
     }
 
     /// `dz/dx` at `x_m`: the derivative of the interpolant [`elevation_m`](Self::elevation_m).
@@ -769,6 +817,50 @@ mod tests {
                 assert!(ds < 2e-3 * slope_rms, "{side:?} {x}: {ds}");
             }
         }
+    }
+
+    #[test]
+    fn both_tracks_at_once_are_each_track_s_elevation() {
+        let r = RandomRoad::new(&spec(
+            RoadClass::B,
+            0.02,
+            2.83,
+            256,
+            TrackCorrelation::Independent,
+        ))
+        .unwrap();
+        for k in 0..500 {
+            let x = -3.0 + 0.0137 * k as f64 * k as f64;
+            let both = r.elevations_m(x);
+            assert_eq!(
+                both,
+                [r.elevation_m(Side::Left, x), r.elevation_m(Side::Right, x)]
+            );
+        }
+        assert_eq!(r.elevations_m(f64::NAN), [0.0; 2]);
+    }
+
+    #[test]
+    fn a_shared_road_is_the_road_of_its_spec_built_once() {
+        // Seeds no other test uses; another test would have to share four other roads
+        // between two of these lines to evict one.
+        let s = spec(RoadClass::C, 0.05, 2.0, 200, TrackCorrelation::Independent);
+        let s = RandomRoadSpec { seed: 90_001, ..s };
+        let a = RandomRoad::shared(&s).unwrap();
+        assert_eq!(*a, RandomRoad::new(&s).unwrap());
+        assert!(std::sync::Arc::ptr_eq(&a, &RandomRoad::shared(&s).unwrap()));
+        let other = RandomRoad::shared(&RandomRoadSpec {
+            seed: 90_002,
+            ..s.clone()
+        })
+        .unwrap();
+        assert_ne!(*a, *other);
+        // A spec the road refuses is refused the same way.
+        let bad = RandomRoadSpec { components: 0, ..s };
+        assert_eq!(
+            RandomRoad::shared(&bad).unwrap_err(),
+            RandomRoad::new(&bad).unwrap_err()
+        );
     }
 
     #[test]

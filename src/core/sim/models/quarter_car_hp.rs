@@ -38,7 +38,7 @@ use crate::core::score::{Objectives, Sense, Term};
 use crate::core::sim::analysis;
 use crate::core::sim::error::SimError;
 use crate::core::sim::inputs::{choice, parameters, settings, vehicle_data};
-use crate::core::sim::integrate::{Method, integrate_observed};
+use crate::core::sim::integrate::{Method, integrate_observed_rates};
 use crate::core::sim::registry::{
     Model, ModelInfo, ResponseInfo, ScenarioInfo, ScenarioRun, Series, SettingKind, StateWarning,
     Trace, check_inputs, check_run,
@@ -131,7 +131,8 @@ vehicle_data! {
         polytropic_index: "1", default 1.4, allowed [1.0, 1.67];
         /// gas solubility delta of eq. 8 (not in the paper; 0)
         gas_solubility_per_pa: "1/Pa", default 0.0, allowed [0.0, 1e-06];
-        /// RK4 and output step (paper: 1 ms)
+        /// output step (paper: 1 ms), and RK4's step over a road profile (the road step integrates
+        /// adaptively, DP54, onto this grid)
         time_step_s: "s", default 0.001, allowed [1e-05, 0.002];
         /// simulated time after the step
         duration_s: "s", default 10.0, allowed [0.5, 60.0];
@@ -262,7 +263,10 @@ impl Strut {
             let dh = -vg / (g * p) - c;
             let next = p - h / dh;
             let next = if next <= 0.0 { 0.5 * p } else { next };
-            if (next - p).abs() <= 1e-12 * p {
+            // Newton converges quadratically here: after a step δ the error is about
+            // (1 + 1/γ)/2 · δ²/p, so a step under 1e-7 p leaves under 1e-14 p (a 1e-12 test on
+            // the step cost one more power per call for nothing).
+            if (next - p).abs() <= 1e-7 * p {
                 return Some(next);
             }
             p = next;
@@ -312,7 +316,10 @@ impl Strut {
         } else {
             1.0
         };
-        let sign = if vr > 0.0 {
+        let sign = if fj == 0.0 {
+            // No static friction (the default): its sign term is multiplied by 0.
+            0.0
+        } else if vr > 0.0 {
             (xd / vr).tanh()
         } else {
             xd.signum()
@@ -577,24 +584,37 @@ impl RoadStep {
     }
 }
 
-/// Quarter car at static equilibrium under a road step at t = 0.
+/// The road step's integrator, on the `time_step_s` output grid: DP54. After the step (or its
+/// half-cosine rise, from t = 0) the road is constant and the strut rings down for seconds, where
+/// the error control takes steps of several milliseconds; it shortens them at the switches of the
+/// right-hand side (check valves, the friction band's corner). At these tolerances it agrees
+/// with RK4 at 0.1 ms to 1e-6 relative on every response, where RK4 at the paper's 1 ms is 2e-5
+/// off, with a third of RK4's evaluations (docs/models/quarter-car-hp.md, Integrator).
+pub const ROAD_STEP_METHOD: Method = Method::DormandPrince54 {
+    rtol: 1e-8,
+    atol: 1e-11,
+    max_step_s: 0.05,
+};
+
+/// Quarter car at static equilibrium under a road step at t = 0 ([`ROAD_STEP_METHOD`]).
 pub fn road_step(
     v: &Vehicle,
     d: &Design,
     load: LoadCase,
     step: RoadStep,
 ) -> Result<StepRun, SimError> {
-    quarter_car(v, d, load, step, [0.0; STATES])
+    quarter_car(v, d, load, step, [0.0; STATES], &ROAD_STEP_METHOD)
 }
 
 /// Quarter car from `initial` = (z_s, ż_s, z_u, ż_u) relative to static equilibrium, with the
-/// road following `step` from t = 0.
+/// road following `step` from t = 0, integrated by `method`.
 pub fn quarter_car(
     v: &Vehicle,
     d: &Design,
     load: LoadCase,
     step: RoadStep,
     initial: [f64; STATES],
+    method: &Method,
 ) -> Result<StepRun, SimError> {
     let mut run = StepRun::default();
     let strut = quarter_car_on(
@@ -603,6 +623,7 @@ pub fn quarter_car(
         load,
         |t| step.at(t),
         initial,
+        method,
         v.duration_s,
         |s| {
             run.times_s.push(s.t_s);
@@ -636,15 +657,18 @@ pub struct Sample {
     pub road_m: f64,
 }
 
-/// The quarter-car integration: RK4 at `v.time_step_s` over `duration_s` from `initial`, the road
-/// elevation and its rate `(z_r, ż_r)` given by `road(t)` (relative to the static state), each
-/// output sample handed to `observe`. Returns the strut's static state.
+/// The quarter-car integration by `method` on the output grid `v.time_step_s` over
+/// `duration_s` from `initial`, the road elevation and its rate `(z_r, ż_r)` given by `road(t)`
+/// (relative to the static state), each output sample handed to `observe`. Returns the strut's
+/// static state.
+#[allow(clippy::too_many_arguments)]
 pub fn quarter_car_on(
     v: &Vehicle,
     d: &Design,
     load: LoadCase,
     road: impl Fn(f64) -> (f64, f64),
     initial: [f64; STATES],
+    method: &Method,
     duration_s: f64,
     mut observe: impl FnMut(&Sample),
 ) -> Result<Strut, SimError> {
@@ -655,8 +679,13 @@ pub fn quarter_car_on(
     let tyre_static = (ms + mu) * GRAVITY_M_PER_S2;
     let p1 = std::cell::Cell::new(strut.static_pressure_pa);
     let failed = std::cell::Cell::new(false);
-    // Returns (rod force minus static, tyre force, road elevation).
-    let accel = |t: f64, y: &[f64], dy: &mut [f64]| -> (f64, f64, f64) {
+    let tyre_force = |zr: f64, zr_dot: f64, y: &[f64]| {
+        (v.tyre_stiffness_n_per_m * (zr - y[2])
+            + v.tyre_damping_n_s_per_m * (zr_dot - y[3])
+            + tyre_static)
+            .max(0.0)
+    };
+    let rhs = |t: f64, y: &[f64], dy: &mut [f64]| {
         let (zr, zr_dot) = road(t);
         let x = y[2] - y[0];
         let xd = y[3] - y[1];
@@ -670,43 +699,35 @@ pub fn quarter_car_on(
                 f0
             }
         };
-        let tyre = (v.tyre_stiffness_n_per_m * (zr - y[2])
-            + v.tyre_damping_n_s_per_m * (zr_dot - y[3])
-            + tyre_static)
-            .max(0.0);
+        let tyre = tyre_force(zr, zr_dot, y);
         dy[0] = y[1];
         dy[1] = (f - f0) / ms;
         dy[2] = y[3];
         dy[3] = (-f + tyre - mu * GRAVITY_M_PER_S2) / mu;
-        (f - f0, tyre, zr)
-    };
-    let rhs = |t: f64, y: &[f64], dy: &mut [f64]| {
-        accel(t, y, dy);
     };
     let dt = v.time_step_s;
     let steps = (duration_s / dt).round() as usize;
-    let mut dy = [0.0; STATES];
-    let method = Method::Rk4 { step_s: dt };
-    integrate_observed(
-        &method,
+    integrate_observed_rates(
+        method,
         rhs,
         0.0,
         &initial,
         steps as f64 * dt,
         dt,
-        |t, y| {
+        |t, y, dy| {
             if y.iter().any(|s| !s.is_finite()) || failed.get() {
                 return Err(SimError::Diverged { t_s: t });
             }
-            let (f, tyre, zr) = accel(t, y, &mut dy);
+            let (zr, zr_dot) = road(t);
             let mut state = [0.0; STATES];
             state.copy_from_slice(y);
             observe(&Sample {
                 t_s: t,
                 state,
                 sprung_acceleration_m_per_s2: dy[1],
-                rod_force_n: f,
-                tyre_force_n: tyre,
+                // dy[1] = (f - f0) / m_s: the rod force the step's own evaluation found.
+                rod_force_n: ms * dy[1],
+                tyre_force_n: tyre_force(zr, zr_dot, y),
                 road_m: zr,
             });
             Ok(())
@@ -880,6 +901,11 @@ pub fn road_profile(
         load,
         |t| drive.at(t),
         [0.0; STATES],
+        // RK4 at the output step: the profile is linear between its points, a kink at each
+        // one, which an adaptive step would have to find one by one.
+        &Method::Rk4 {
+            step_s: v.time_step_s,
+        },
         duration_s,
         |s| {
             accel.push(s.sprung_acceleration_m_per_s2);
@@ -1388,6 +1414,7 @@ impl Model for QuarterCarHp {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::core::sim::integrate::integrate_observed;
     use crate::core::sim::registry::SettingValue;
 
     #[test]
@@ -1480,6 +1507,7 @@ mod tests {
             LoadCase::FullLoad,
             RoadStep::FLAT,
             [0.0; STATES],
+            &ROAD_STEP_METHOD,
         )
         .unwrap();
         let drift = r
@@ -1560,6 +1588,9 @@ mod tests {
             load,
             RoadStep::FLAT,
             [0.04, 0.0, 0.0, 0.0],
+            &Method::Rk4 {
+                step_s: v.time_step_s,
+            },
         )
         .unwrap();
         let energy = |i: usize| {
@@ -1632,7 +1663,17 @@ mod tests {
                 duration_s: 2.0,
                 ..PAPER_VEHICLE
             };
-            let r = road_step(&v, &PAPER_DESIGN, LoadCase::FullLoad, DEFAULT_STEP).unwrap();
+            // RK4 at the output step, as road-profile integrates the same quarter car.
+            let rk4 = Method::Rk4 { step_s: dt };
+            let r = quarter_car(
+                &v,
+                &PAPER_DESIGN,
+                LoadCase::FullLoad,
+                DEFAULT_STEP,
+                [0.0; STATES],
+                &rk4,
+            )
+            .unwrap();
             *r.sprung_speed_m_per_s.last().unwrap()
         };
         let (a, b, c) = (at(2e-3), at(1e-3), at(5e-4));
@@ -1643,6 +1684,36 @@ mod tests {
         // difference shrinks on halving and is small at the paper's 1 ms.
         assert!(ratio > 1.3, "ratio {ratio}: {a} {b} {c}");
         assert!((b - c).abs() < 5e-3 * c.abs().max(1e-3), "{b} vs {c}");
+    }
+
+    #[test]
+    fn the_road_step_integrator_agrees_with_a_fine_rk4() {
+        // DP54 on the 1 ms grid against RK4 at 0.1 ms (ten steps per output) on the same grid:
+        // the setting time, peak and weighted acceleration of both load cases at the paper's
+        // design and at the smallest and largest holes of Tables 4-5, and the largest
+        // compression. Measured: within 9e-7 relative (RK4 at 1 ms: 2e-5 on the setting time).
+        let fine = Method::Rk4 {
+            step_s: PAPER_VEHICLE.time_step_s / 10.0,
+        };
+        for load in [LoadCase::NoLoad, LoadCase::FullLoad] {
+            for hole in [PAPER_DESIGN.damping_hole_diameter_m, 0.0045, 0.0067] {
+                let d = Design {
+                    damping_hole_diameter_m: hole,
+                    ..PAPER_DESIGN
+                };
+                let a = road_step(&PAPER_VEHICLE, &d, load, DEFAULT_STEP).unwrap();
+                let b = quarter_car(&PAPER_VEHICLE, &d, load, DEFAULT_STEP, [0.0; STATES], &fine)
+                    .unwrap();
+                let dt = PAPER_VEHICLE.time_step_s;
+                let (ma, mb) = (step_metrics(&a, dt).unwrap(), step_metrics(&b, dt).unwrap());
+                let largest = |r: &StepRun| r.compression_m.iter().fold(f64::MIN, |m, &x| m.max(x));
+                for (k, (x, y)) in ma.iter().zip(&mb).chain([(&largest(&a), &largest(&b))]).enumerate() {
+                    let rel = (x - y).abs() / y.abs();
+                    println!("{load:?} hole {hole}: metric {k} {x} vs {y} ({rel:.1e})");
+                    assert!(rel < 2e-6, "{load:?} hole {hole}: metric {k} {x} vs {y}");
+                }
+            }
+        }
     }
 
     /// Rod force on the bench with the annulus compressible: p2 a state,

@@ -168,8 +168,10 @@ pub struct Inputs {
     pub road_m: [f64; 6],
 }
 
-/// Lateral tyre force from slip angle (ISO sign: F_y = -C α for small α) and vertical load.
-pub type TyreLaw<'a> = &'a dyn Fn(f64, f64) -> f64;
+/// Lateral tyre force per newton of vertical load at a slip angle (ISO sign: F_y = -C α for
+/// small α), `F_y = F_z μ_y(α)`: the tyre's curve has no load dependence, so the two wheels of
+/// an axle, at one slip angle, share one evaluation.
+pub type TyreLaw<'a> = &'a dyn Fn(f64) -> f64;
 
 /// Static strut loads per axle and side: the Table 2 pressures times the piston area, scaled
 /// to carry exactly `M g / 2` per side, then corrected by the least change that zeroes the
@@ -336,7 +338,7 @@ impl Plant {
     /// m a_y - M h φ''     = Σ F_y,i,   a_y = v' + u r,   m = M + 6 m_t
     /// I_z r'              = Σ x_i F_y,i
     /// m_t z_t,i''         = F_z,i - m_t g - F_i
-    /// F_y,i = tyre(α_i, F_z,i),  α_i = atan((v + x_i r)/u) - δ_i  (δ on the front axle only)
+    /// F_y,i = F_z,i μ_y(α_i),  α_i = atan((v + x_i r)/u) - δ_i  (δ on the front axle only)
     /// ```
     pub fn rhs(&self, tyre: TyreLaw<'_>, inp: &Inputs, y: &[f64], dy: &mut [f64]) {
         let v = &self.vehicle;
@@ -345,18 +347,25 @@ impl Plant {
         let fz = self.tyre_loads_n(&inp.road_m, y);
         let u = inp.speed_m_per_s;
         let (mut heave, mut pitch, mut roll, mut lat, mut yaw) = (0.0, 0.0, 0.0, 0.0, 0.0);
+        let mut per_load = 0.0;
         for i in 0..6 {
             let d = f[i] - self.static_strut_load_n[i];
             heave += d;
             pitch -= self.x_m[i] * d;
             roll += self.y_m[i] * d;
-            let steer = if i < 2 { inp.steer_rad } else { 0.0 };
-            let alpha = if u > 0.0 {
-                (y[V] + self.x_m[i] * y[R]).atan2(u) - steer
-            } else {
-                0.0
-            };
-            let fy = tyre(alpha, fz[i]);
+            if i % 2 == 0 {
+                // Both wheels of an axle run at its slip angle.
+                let steer = if i < 2 { inp.steer_rad } else { 0.0 };
+                let alpha = if u > 0.0 {
+                    // atan2(v + x r, u) for u > 0, at the cost of one division and an atan.
+                    ((y[V] + self.x_m[i] * y[R]) / u).atan() - steer
+                } else {
+                    0.0
+                };
+                per_load = tyre(alpha);
+            }
+            // A lifted wheel (F_z = 0) carries no lateral force.
+            let fy = fz[i] * per_load;
             lat += fy;
             yaw += self.x_m[i] * fy;
             dy[ZT + i] = y[ZT + 6 + i];

@@ -9,8 +9,9 @@
 //! accumulator, and a laminar conductor from each annulus to the piston chamber of another unit
 //! (the ring FL→RR, FR→RL, ML→FR, MR→FL, RL→MR, RR→ML of the `R_4` conductor names). Oil is
 //! incompressible, so the strut forces are algebraic in the strut extensions and rates and the
-//! system is not stiff: fixed-step RK4 at `time_step_s` (1 ms) integrates it (convergence on
-//! halving the step is a test).
+//! system is not stiff: fixed-step RK4 at `time_step_s` (1 ms) integrates the random road and
+//! the steering series (convergence on halving the step is a test), Dormand-Prince 5(4) the
+//! built-in lane changes onto the same output grid ([`LANE_CHANGE_METHOD`]).
 //!
 //! ```text
 //! V_i = V_s,i + A_p x_i - A_pr,j x_j                (j feeds i)
@@ -30,7 +31,8 @@ mod tests;
 
 use crate::core::score::{Objectives, Sense, Term};
 use crate::core::sim::error::SimError;
-use crate::core::sim::integrate::{Method, integrate_observed};
+use crate::core::sim::integrate::{Method, integrate_observed_rates};
+use std::cell::Cell;
 use crate::core::sim::iso2631::{Weighting, ride_metrics, weighted};
 use crate::core::sim::manoeuvre::Steering;
 use crate::core::sim::inputs::{choice, settings};
@@ -38,7 +40,7 @@ use crate::core::sim::registry::{
     Model, ModelInfo, ParamInfo, ResponseInfo, ScenarioInfo, ScenarioRun, Series, SettingKind,
     StateWarning, Trace, VehicleDatum, check_inputs, check_run,
 };
-use crate::core::sim::road::{RandomRoad, RandomRoadSpec, RoadClass, Side, TrackCorrelation};
+use crate::core::sim::road::{RandomRoad, RandomRoadSpec, RoadClass, TrackCorrelation};
 use crate::core::sim::signal::rms_time;
 use crate::core::sim::tyre::{MfTyre, Tyre};
 use dynamics::{AxleDesign, Configuration, Inputs, PHI, Plant, R, STATES, V, Vehicle};
@@ -94,6 +96,16 @@ pub const COHERENCE_CUTOFF_CYCLES_PER_M: f64 = 0.01;
 pub const LANE_CHANGE_START_S: f64 = 0.5;
 /// Time simulated after the steering input ends.
 pub const LANE_CHANGE_TAIL_S: f64 = 3.0;
+/// The built-in lane changes' integrator, on the `time_step_s` output grid: DP54. Their
+/// path-derived steer is smooth but for the curvature steps where the path starts and ends,
+/// where the error control shortens the steps, and it lasts seconds, so no step can stride
+/// over it. At the defaults it agrees with RK4 at 0.1 ms to 1e-4 relative, where RK4 at 1 ms
+/// is 1e-3 off, in two thirds of RK4's time (docs/models/three-axle-ihp.md, Integrator).
+pub const LANE_CHANGE_METHOD: Method = Method::DormandPrince54 {
+    rtol: 1e-6,
+    atol: 1e-9,
+    max_step_s: 0.05,
+};
 
 /// Most points of a user's steering series (the registry's series limit).
 pub const STEERING_SERIES_MAX_POINTS: usize = 20_000;
@@ -450,30 +462,72 @@ pub struct LaneChangeResult {
     pub roll_trace: (Vec<f64>, Vec<f64>),
 }
 
-/// The Magic Formula bus/truck tyre (dyn block), lateral force at slip angle and load.
-fn tyre_law() -> impl Fn(f64, f64) -> f64 {
+/// The Magic Formula bus/truck tyre (dyn block): lateral force per newton of vertical load at
+/// a slip angle (its curve has no load dependence: `F_y = F_z μ_y(α)`).
+fn tyre_law() -> impl Fn(f64) -> f64 {
     let tyre = Tyre::MagicFormula(MfTyre::bus_truck());
-    move |alpha, fz| tyre.lateral_force_n(alpha, fz)
+    move |alpha| tyre.lateral_force_n(alpha, 1.0)
 }
 
-/// Integrates `plant` from static equilibrium for `steps` steps of `dt`, calling `sample`
-/// with the time, state and derivative at every step (including t = 0).
-fn run<I, S>(plant: &Plant, inputs: I, dt: f64, steps: usize, mut sample: S) -> Result<(), SimError>
+/// The inputs of a run at the last two times asked for: RK4 asks for each time more than once
+/// (its two middle stages share one, and each step's end is the next one's start), and the
+/// random road under six wheels is the costly part of them.
+struct RecentInputs<I> {
+    inputs: I,
+    last: Cell<[(f64, Inputs); 2]>,
+}
+
+impl<I: Fn(f64) -> Inputs> RecentInputs<I> {
+    fn new(inputs: I) -> Self {
+        let none = Inputs {
+            speed_m_per_s: 0.0,
+            steer_rad: 0.0,
+            road_m: [0.0; 6],
+        };
+        Self {
+            inputs,
+            last: Cell::new([(f64::NAN, none); 2]),
+        }
+    }
+
+    fn at(&self, t: f64) -> Inputs {
+        let [older, newer] = self.last.get();
+        if newer.0 == t {
+            return newer.1;
+        }
+        if older.0 == t {
+            return older.1;
+        }
+        let now = (self.inputs)(t);
+        self.last.set([newer, (t, now)]);
+        now
+    }
+}
+
+/// Integrates `plant` from static equilibrium for `steps` output steps of `dt` with `method`,
+/// calling `sample` with the time, state, derivative and inputs at every output time
+/// (including t = 0).
+fn run<I, S>(
+    plant: &Plant,
+    inputs: I,
+    method: &Method,
+    dt: f64,
+    steps: usize,
+    mut sample: S,
+) -> Result<(), SimError>
 where
     I: Fn(f64) -> Inputs,
-    S: FnMut(f64, &[f64], &[f64]),
+    S: FnMut(f64, &[f64], &[f64], &Inputs),
 {
     let tyre = tyre_law();
-    let f = |t: f64, y: &[f64], dy: &mut [f64]| plant.rhs(&tyre, &inputs(t), y, dy);
-    let mut dy = [0.0; STATES];
-    let method = Method::Rk4 { step_s: dt };
+    let inputs = RecentInputs::new(inputs);
+    let f = |t: f64, y: &[f64], dy: &mut [f64]| plant.rhs(&tyre, &inputs.at(t), y, dy);
     let t_end = steps as f64 * dt;
-    integrate_observed(&method, &f, 0.0, &[0.0; STATES], t_end, dt, |t, y| {
-        f(t, y, &mut dy);
-        if y.iter().chain(&dy).any(|x| !x.is_finite()) {
+    integrate_observed_rates(method, f, 0.0, &[0.0; STATES], t_end, dt, |t, y, dy| {
+        if y.iter().chain(dy).any(|x| !x.is_finite()) {
             return Err(SimError::Diverged { t_s: t });
         }
-        sample(t, y, &dy);
+        sample(t, y, dy, &inputs.at(t));
         Ok(())
     })?;
     Ok(())
@@ -483,7 +537,7 @@ where
 /// following `duration_s`. Wheel i sees the road at `x = u t - l_i` (l_i behind the front
 /// axle), which gives the axle delays.
 pub fn ride(plant: &Plant, s: &RideSettings, dt: f64) -> Result<RideResult, SimError> {
-    let road = RandomRoad::new(&RandomRoadSpec {
+    let road = RandomRoad::shared(&RandomRoadSpec {
         class: s.class,
         n_min_cycles_per_m: ROAD_BAND_CYCLES_PER_M.0,
         n_max_cycles_per_m: ROAD_BAND_CYCLES_PER_M.1,
@@ -502,10 +556,16 @@ pub fn ride(plant: &Plant, s: &RideSettings, dt: f64) -> Result<RideResult, SimE
         Inputs {
             speed_m_per_s: u,
             steer_rad: 0.0,
-            road_m: std::array::from_fn(|i| {
-                let side = if i % 2 == 0 { Side::Left } else { Side::Right };
-                fade * road.elevation_m(side, u * t - behind[i])
-            }),
+            road_m: {
+                // Wheels 2k (left) and 2k + 1 (right) share axle k's distance.
+                let mut z = [0.0; 6];
+                for k in 0..3 {
+                    let [left, right] = road.elevations_m(u * t - behind[2 * k]);
+                    z[2 * k] = fade * left;
+                    z[2 * k + 1] = fade * right;
+                }
+                z
+            },
         }
     };
     let steps = ((RIDE_WARM_UP_S + s.duration_s) / dt).round() as usize;
@@ -515,7 +575,8 @@ pub fn ride(plant: &Plant, s: &RideSettings, dt: f64) -> Result<RideResult, SimE
     let mut tyre_dyn: [Vec<f64>; 6] = std::array::from_fn(|_| Vec::new());
     let warm = (RIDE_WARM_UP_S / dt).round() as usize;
     let mut n = 0usize;
-    run(plant, inputs, dt, steps, |t, y, dy| {
+    let method = Method::Rk4 { step_s: dt };
+    run(plant, inputs, &method, dt, steps, |_, y, dy, now| {
         let mut total = 0.0;
         for (i, p) in points.iter_mut().enumerate() {
             let a = plant.point_acceleration(i, dy);
@@ -527,7 +588,7 @@ pub fn ride(plant: &Plant, s: &RideSettings, dt: f64) -> Result<RideResult, SimE
             roll_acc.push(dy[PHI + 1]);
             pitch_acc.push(dy[dynamics::THETA + 1]);
             roll.push(y[PHI]);
-            let fz = plant.tyre_loads_n(&inputs(t).road_m, y);
+            let fz = plant.tyre_loads_n(&now.road_m, y);
             for i in 0..6 {
                 tyre_dyn[i].push(fz[i] / plant.static_tyre_load_n[i] - 1.0);
             }
@@ -566,7 +627,7 @@ pub fn lane_change_steering(plant: &Plant, s: &LaneChangeSettings) -> Result<Ste
     let c_axle: [f64; 3] = std::array::from_fn(|k| {
         let fz = plant.static_tyre_load_n[2 * k];
         let h = 1e-5;
-        2.0 * (tyre(-h, fz) - tyre(h, fz)) / (2.0 * h)
+        2.0 * fz * (tyre(-h) - tyre(h)) / (2.0 * h)
     });
     let (wheelbase, understeer) = plant.steady_steer_gains(c_axle);
     let steering = if s.double {
@@ -597,7 +658,7 @@ pub fn lane_change(
     dt: f64,
 ) -> Result<LaneChangeResult, SimError> {
     let steering = lane_change_steering(plant, s)?;
-    steered(plant, &steering, s.speed_m_per_s, dt)
+    steered(plant, &steering, s.speed_m_per_s, &LANE_CHANGE_METHOD, dt)
 }
 
 /// A run steered by the user's road-wheel angle series (time from the start of the run), on a
@@ -612,15 +673,19 @@ pub fn steering_series(
         angles_rad: s.steering_angle.y.clone(),
     };
     steering.validate()?;
-    steered(plant, &steering, s.speed_m_per_s, dt)
+    // RK4 at the output step: a user's series may hold kinks and pulses an adaptive step could
+    // stride over.
+    steered(plant, &steering, s.speed_m_per_s, &Method::Rk4 { step_s: dt }, dt)
 }
 
 /// Runs `steering` at speed `u` on a flat road from rest until [`LANE_CHANGE_TAIL_S`] after
-/// the steering input ends, and takes the lane-change responses.
+/// the steering input ends, integrated by `method` on the output grid `dt`, and takes the
+/// lane-change responses.
 pub fn steered(
     plant: &Plant,
     steering: &Steering,
     u: f64,
+    method: &Method,
     dt: f64,
 ) -> Result<LaneChangeResult, SimError> {
     let end = steering
@@ -642,7 +707,7 @@ pub fn steered(
         min_tyre_load_ratio: 1.0,
         roll_trace: (Vec::with_capacity(steps + 1), Vec::with_capacity(steps + 1)),
     };
-    run(plant, inputs, dt, steps, |t, y, dy| {
+    run(plant, inputs, method, dt, steps, |t, y, dy, _| {
         out.max_roll_rad = out.max_roll_rad.max(y[PHI].abs());
         out.max_roll_rate_rad_per_s = out.max_roll_rate_rad_per_s.max(y[PHI + 1].abs());
         out.max_lateral_acc_m_per_s2 = out.max_lateral_acc_m_per_s2.max((dy[V] + u * y[R]).abs());
@@ -1054,7 +1119,7 @@ impl ThreeAxleIhp {
             d(
                 "time_step_s",
                 "s",
-                "RK4 integration and output step (1 kHz)",
+                "output step (1 kHz), and RK4's step on the random road and in the steering series (the built-in lane changes integrate adaptively, DP54, onto this grid)",
                 TIME_STEP_S,
                 1e-4,
                 2e-3,

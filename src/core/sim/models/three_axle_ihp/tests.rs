@@ -277,7 +277,7 @@ fn the_steady_steer_gains_reproduce_the_bicycle_model_steady_state() {
     let tyre = tyre_law();
     let c_axle: [f64; 3] = std::array::from_fn(|k| {
         let fz = p.static_tyre_load_n[2 * k];
-        2.0 * (tyre(-1e-5, fz) - tyre(1e-5, fz)) / 2e-5
+        2.0 * fz * (tyre(-1e-5) - tyre(1e-5)) / 2e-5
     });
     let (l, k_us) = p.steady_steer_gains(c_axle);
     let (u, delta) = (15.0, 0.2f64.to_radians());
@@ -289,9 +289,10 @@ fn the_steady_steer_gains_reproduce_the_bicycle_model_steady_state() {
             steer_rad: delta,
             road_m: [0.0; 6],
         },
+        &Method::Rk4 { step_s: 1e-3 },
         1e-3,
         15_000,
-        |_, y, _| last = (y[R], y[PHI]),
+        |_, y, _, _| last = (y[R], y[PHI]),
     )
     .unwrap();
     let kappa = last.0 / u;
@@ -678,7 +679,35 @@ fn sampled_lane_change(h_s: f64, capture_steps: bool) -> (Vec<f64>, Vec<f64>) {
 
 #[test]
 fn steering_series_of_the_sampled_lane_change_reproduces_the_lane_change() {
-    let reference = responses(LANE, UNCON, 1.0, 1.0, 1.0);
+    // The lane change integrated as a series is (RK4 at the output step), so that the two
+    // differ by the steer alone (the scenario's DP54 is 3.7e-4 closer to the converged roll).
+    let reference = {
+        let m = ThreeAxleIhp::new();
+        let mut run = m.info.default_run(LANE);
+        m.info
+            .set_setting(&mut run, "configuration", SettingValue::Choice(UNCON))
+            .unwrap();
+        let s = Scenario::of(&m.info, &run).unwrap().job().lane_change.unwrap();
+        let (v, dt) = vehicle_from_slice(&default_vehicle());
+        let mut p = nominal_params();
+        p[..3].copy_from_slice(&[1.0, 1.0, 1.0]);
+        let plant = Plant::new(&v, &axle_designs(&p).unwrap(), Configuration::Unconnected).unwrap();
+        let steering = lane_change_steering(&plant, &s).unwrap();
+        let r = steered(&plant, &steering, s.speed_m_per_s, &Method::Rk4 { step_s: dt }, dt).unwrap();
+        [
+            r.max_roll_rad,
+            r.max_lateral_acc_m_per_s2,
+            r.max_yaw_rate_rad_per_s,
+            r.max_roll_rate_rad_per_s,
+            r.min_tyre_load_ratio,
+        ]
+    };
+    // The scenario's own run (DP54) differs from it by RK4's error at 1 ms: 1.0e-3 on the peak
+    // lateral acceleration (first order, on the curvature step), 3.7e-4 on the roll.
+    let scenario = responses(LANE, UNCON, 1.0, 1.0, 1.0);
+    for (a, b) in scenario.iter().zip(&reference) {
+        assert!((a - b).abs() <= 2e-3 * b.abs(), "{a} vs {b}");
+    }
     // With the steps kept, the series differs from the path steer only by linear
     // interpolation of δ = δ_0 cos(π u (t - t_0)/X) between 10 ms samples: at most
     // δ_0 (π u h/X)² / 8 = 4.7e-5 δ_0 (u = 16.67 m/s, X = 27 m), plus two 1 µs ramps (impulse
@@ -882,4 +911,40 @@ fn the_catalogue_and_the_decoded_settings_agree_name_by_name() {
         settings: vec![],
     };
     assert!(Scenario::of(&m.info, &unknown).is_err());
+}
+
+#[test]
+fn the_lane_change_integrator_agrees_with_a_fine_rk4() {
+    // The built-in lane changes run DP54 on the 1 ms grid; RK4 at 0.1 ms (ten steps per
+    // output) on the same grid is the reference. Measured: within 1.3e-4 relative, the peak
+    // lateral acceleration (on the curvature step at the path's start, where RK4 at 1 ms is
+    // 1e-3 off); the others within 8.5e-5.
+    let (v, dt) = vehicle_from_slice(&default_vehicle());
+    let designs = axle_designs(&nominal_params()).unwrap();
+    for (config, double) in [(Configuration::Unconnected, false), (Configuration::Interconnected, true)] {
+        let plant = Plant::new(&v, &designs, config).unwrap();
+        let s = LaneChangeSettings {
+            speed_m_per_s: 16.67,
+            double,
+            lateral_offset_m: 3.5,
+            length_m: DEFAULT_LANE_CHANGE_LENGTH_M,
+        };
+        let steering = lane_change_steering(&plant, &s).unwrap();
+        let fast = steered(&plant, &steering, s.speed_m_per_s, &LANE_CHANGE_METHOD, dt).unwrap();
+        let fine = Method::Rk4 { step_s: dt / 10.0 };
+        let reference = steered(&plant, &steering, s.speed_m_per_s, &fine, dt).unwrap();
+        let pairs = [
+            (fast.max_roll_rad, reference.max_roll_rad),
+            (fast.max_lateral_acc_m_per_s2, reference.max_lateral_acc_m_per_s2),
+            (fast.max_yaw_rate_rad_per_s, reference.max_yaw_rate_rad_per_s),
+            (fast.max_roll_rate_rad_per_s, reference.max_roll_rate_rad_per_s),
+            (fast.min_tyre_load_ratio, reference.min_tyre_load_ratio),
+        ];
+        for (k, (a, b)) in pairs.into_iter().enumerate() {
+            let rel = (a - b).abs() / b.abs();
+            println!("{config:?} double {double} response {k}: {a} vs {b} ({rel:.2e})");
+            assert!(rel < 3e-4, "{config:?} double {double} response {k}: {a} vs {b}");
+        }
+        assert_eq!(fast.roll_trace.0, reference.roll_trace.0);
+    }
 }
