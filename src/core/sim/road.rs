@@ -843,12 +843,15 @@ mod tests {
     #[test]
     fn a_shared_road_is_the_road_of_its_spec_built_once() {
         // Seeds no other test uses; another test would have to share four other roads
-        // between two of these lines to evict one.
+        // between the two calls on one line to evict this one.
         let s = spec(RoadClass::C, 0.05, 2.0, 200, TrackCorrelation::Independent);
         let s = RandomRoadSpec { seed: 90_001, ..s };
-        let a = RandomRoad::shared(&s).unwrap();
+        let (a, again) = (
+            RandomRoad::shared(&s).unwrap(),
+            RandomRoad::shared(&s).unwrap(),
+        );
+        assert!(std::sync::Arc::ptr_eq(&a, &again));
         assert_eq!(*a, RandomRoad::new(&s).unwrap());
-        assert!(std::sync::Arc::ptr_eq(&a, &RandomRoad::shared(&s).unwrap()));
         let other = RandomRoad::shared(&RandomRoadSpec {
             seed: 90_002,
             ..s.clone()
