@@ -371,15 +371,20 @@ async fn a_worker_killed_mid_sample_loses_nothing_and_the_results_equal_an_in_pr
     wait_workers(&server.base, &["w1", "w2", "w3"]).await;
     let client = reqwest::Client::new();
     let id = submit_job(&client, &server.base, &sim_job(12)).await;
-    // Kill the worker running the first sample, mid-run.
+    // Kill a worker mid-run: one whose task started under 0.15 s ago (its last heartbeat's
+    // running_s plus how old that heartbeat is) of the 0.4 s the script sleeps. A worker
+    // still listed as running between publishing its result and its next heartbeat has no
+    // task left to redeliver.
     let t = Instant::now();
     let victim = loop {
         let w = get_json(&client, &server.base, "/v1/workers").await;
-        let busy = w["workers"]
-            .as_array()
-            .unwrap()
-            .iter()
-            .find(|x| x["running"].as_array().is_some_and(|r| !r.is_empty()));
+        let busy = w["workers"].as_array().unwrap().iter().find(|x| {
+            let seen = x["last_seen_s"].as_f64().unwrap_or(f64::INFINITY);
+            x["running"].as_array().is_some_and(|r| {
+                r.iter()
+                    .any(|task| task["running_s"].as_f64().unwrap_or(f64::INFINITY) + seen < 0.15)
+            })
+        });
         if let Some(b) = busy {
             break b["id"].as_str().unwrap().to_string();
         }
