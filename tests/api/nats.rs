@@ -898,12 +898,16 @@ async fn workers_on_separate_hosts_survive_a_network_partition_of_one() {
     assert_eq!(seen_hosts, ["host-0", "host-1", "host-2"], "{w}");
 
     let id = submit_job(&client, &server.base, &sim_job(12)).await;
-    // Cut off the first worker seen running a task.
+    // Cut off the first worker seen running a task that started under 0.2 s ago of the
+    // script's 0.6 s (running_s plus the heartbeat's age), so that it is still running.
     let t = Instant::now();
     let (victim, sample, done_before) = loop {
         let w = get_json(&client, &server.base, "/v1/workers").await;
         let busy = w["workers"].as_array().unwrap().iter().find_map(|x| {
             let r = x["running"].as_array()?.first()?;
+            if r["running_s"].as_f64()? + x["last_seen_s"].as_f64()? >= 0.2 {
+                return None;
+            }
             Some((
                 x["id"].as_str()?.to_string(),
                 r["sample"].as_i64()?,
