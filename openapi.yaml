@@ -2965,6 +2965,15 @@ components:
         gain_standard_error:
           type: [number, "null"]
           description: Standard error of that mean (sample sd of the differences over √n).
+        cv_gain_over_reference:
+          type: [number, "null"]
+          description: "This candidate's gain over the reference in the guard's refitted cross-validation (`guard.cv_folds` folds, both models refitted without each fold): the mean over training points of the paired differences of held-out log density. Null when the guard did not need it (the reference, a riskier candidate that failed the first test, or one ranked below the chosen model). Absent in fits stored before the cross-validation existed."
+        cv_gain_standard_error:
+          type: [number, "null"]
+          description: Standard error of that mean.
+        cv_standardised_rms:
+          type: [number, "null"]
+          description: "The rms of this candidate's standardised residuals (y - mean) / sd on the held-out points of that cross-validation: 1 for calibrated intervals. Null when it was not run."
 
     ModelSelection:
       type: object
@@ -2992,7 +3001,7 @@ components:
           description: "With more than 300 samples the candidates are compared on a seeded random subset of 300 (their criterion values are then of that subset) and only the chosen model is fitted to every sample, from the subset's optimum; null when they were compared on all the samples."
         guard:
           type: object
-          description: "How the guard against over-confident models decided (absent in fits stored before it existed): a candidate smoother than the reference (the squared exponential) or with more mean terms (linear) replaces it only when its gain exceeds `threshold_standard_errors` standard errors (a one-sided paired t test at 5 %); the chosen model is the highest criterion value that clears the guard."
+          description: "How the guard against over-confident models decided (absent in fits stored before it existed): a candidate riskier than the reference (a smoother kernel, a product form where the reference is isotropic, or more mean terms) replaces it only when its gain exceeds `threshold_standard_errors` standard errors (a one-sided paired t test at 5 %) and it passes that test on the held-out log densities of a refitted `cv_folds`-fold cross-validation too, with held-out standardised residuals of rms at most `cv_rms_limit` (or the reference's, if larger); a rougher kernel (Matérn 3/2) needs only a positive gain in that cross-validation; the chosen model is the highest criterion value that clears the guard. Fits stored before 2026-12-17 guarded only smoother kernels and linear means, without the cross-validation."
           required: [rule, reference, best_by_criterion, gain, standard_error, threshold_standard_errors, decided, kept_reference, refitted_loo]
           properties:
             rule:
@@ -3023,6 +3032,16 @@ components:
             refitted_loo:
               type: boolean
               description: Whether the LOO densities were computed with the hyperparameters re-estimated without each point (up to 40 points) rather than in closed form.
+            refitted_cv:
+              type: boolean
+              description: Whether the guard ran its refitted cross-validation for at least one candidate (absent in fits stored before it existed).
+            cv_folds:
+              type: integer
+              minimum: 2
+              description: Folds of that cross-validation (a seeded random partition of the training points).
+            cv_rms_limit:
+              type: number
+              description: "The largest held-out rms a riskier candidate may have (or the reference's, if larger): 1.96 / 1.645 = 1.19, the rms at which Gaussian errors fall within ±1.96 sd 90 % of the time."
 
     SurrogateList:
       type: object

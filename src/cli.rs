@@ -1125,9 +1125,21 @@ fn selection_text(sel: &Value) -> String {
     };
     let guard = &sel["guard"];
     let kept = if guard["decided"].as_bool() == Some(true) {
+        let best = &guard["best_by_criterion"];
+        let cv = if best["cv_gain_over_reference"].is_number() {
+            format!(
+                "; refitted {}-fold cross-validation {:.4} ± {:.4}, held-out rms {:.3}",
+                guard["cv_folds"].as_u64().unwrap_or(0),
+                f(&best["cv_gain_over_reference"]),
+                f(&best["cv_gain_standard_error"]),
+                f(&best["cv_standardised_rms"])
+            )
+        } else {
+            String::new()
+        };
         format!(
-            "; the guard passed over {} (gain over the reference {:.4} ± {:.4} per point)",
-            one(&guard["best_by_criterion"]),
+            "; the guard passed over {} (gain over the reference {:.4} ± {:.4} per point{cv})",
+            one(best),
             f(&guard["gain"]),
             f(&guard["standard_error"])
         )

@@ -129,6 +129,9 @@ pub fn selection_json(sel: &ModelSelection) -> Value {
             "log_marginal_likelihood": c.log_marginal_likelihood,
             "gain_over_reference": c.gain_over_reference,
             "gain_standard_error": c.gain_standard_error,
+            "cv_gain_over_reference": c.cv_gain_over_reference,
+            "cv_gain_standard_error": c.cv_gain_standard_error,
+            "cv_standardised_rms": c.cv_standardised_rms,
         })
     };
     let best = &sel.candidates[sel.best_by_criterion];
@@ -141,7 +144,7 @@ pub fn selection_json(sel: &ModelSelection) -> Value {
         "selected_on_samples": sel.selected_on_samples,
         "guard": {
             "rule": crate::core::gp::SELECTION_GUARD,
-            "description": "the reference (the first candidate) is replaced only by a candidate whose gain in LOO log predictive density over it (mean of the paired per-point differences) exceeds threshold_standard_errors standard errors of that mean: a one-sided paired t test at 5 %",
+            "description": "a riskier candidate than the reference (the first candidate), that is a smoother kernel, a product form or a linear mean, replaces it only when its gain in LOO log predictive density over it (mean of the paired per-point differences) exceeds threshold_standard_errors standard errors of that mean (a one-sided paired t test at 5 %), and the same holds for the held-out log densities of a cross-validation with cv_folds folds in which both models are refitted without each fold, with held-out standardised residuals of rms at most cv_rms_limit (or the reference's, if larger); a rougher kernel (Matérn 3/2) needs only a positive gain in that cross-validation",
             "threshold_standard_errors": sel.guard_threshold,
             "reference": sel.reference.map(|i| one(&sel.candidates[i])),
             "best_by_criterion": one(best),
@@ -150,6 +153,9 @@ pub fn selection_json(sel: &ModelSelection) -> Value {
             "decided": sel.chosen != sel.best_by_criterion,
             "kept_reference": sel.guard_kept_reference,
             "refitted_loo": sel.refitted_loo,
+            "refitted_cv": sel.refitted_cv,
+            "cv_folds": crate::core::gp::GUARD_CV_FOLDS,
+            "cv_rms_limit": crate::core::gp::GUARD_CV_RMS_LIMIT,
         },
     })
 }

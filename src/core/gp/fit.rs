@@ -158,17 +158,57 @@ pub struct CandidateScore {
     pub gain_over_reference: Option<f64>,
     /// The standard error of that gain: the sample sd of the paired differences over `√n`.
     pub gain_standard_error: Option<f64>,
+    /// Its gain over the reference in the guard's refitted cross-validation
+    /// ([`GUARD_CV_FOLDS`] folds, hyperparameters re-estimated without each fold): the mean
+    /// over training points of the paired differences of held-out log density. `None` when the
+    /// guard did not need it (the reference, a riskier candidate that failed the first test,
+    /// or one ranked below the chosen model).
+    pub cv_gain_over_reference: Option<f64>,
+    /// The standard error of that gain.
+    pub cv_gain_standard_error: Option<f64>,
+    /// The rms of its standardised residuals `(y - mean) / sd` on the held-out points of that
+    /// cross-validation (1 for calibrated intervals; see [`GUARD_CV_RMS_LIMIT`]).
+    pub cv_standardised_rms: Option<f64>,
 }
 
-/// The guard of the automatic model choice, as stored: a candidate riskier than the reference
-/// (the first tried, Matérn 5/2 with a constant mean by default), that is a smoother kernel
-/// (the squared exponential) or more mean terms (linear), replaces it only when its gain in LOO
-/// log predictive density is significant by a one-sided paired t test at 5 %: the mean
-/// of the per-point differences exceeds `t(0.95, n - 1)` (1.73 at n = 20, 1.645 for large n)
-/// of its standard errors ([`guard_threshold`]). One standard error is not enough: on paper
-/// 003's 20 samples the over-confident squared exponential gains 1.33 and 1.38 of them (closed
-/// form). A rougher kernel (Matérn 3/2) errs on the side of wider intervals and is not guarded.
+/// The guard of the automatic model choice, as stored. A candidate riskier than the
+/// reference (the first tried, Matérn 5/2 with a constant mean by default), that is a smoother
+/// kernel, a product form where the reference is isotropic, or more mean terms, replaces it
+/// only when it passes two one-sided paired t tests at 5 %.
+/// - Its gain in LOO log predictive density: the mean of the per-point differences exceeds
+///   `t(0.95, n - 1)` (1.73 at n = 20, 1.645 for large n) of its standard errors
+///   ([`guard_threshold`]). One standard error is not enough: on paper 003's 20 samples the
+///   over-confident squared exponential gains 1.33 and 1.38 of them (closed form).
+/// - The same test on held-out log densities of a [`GUARD_CV_FOLDS`]-fold cross-validation
+///   in which both it and the reference are refitted without each fold, where its held-out
+///   standardised residuals must also have an rms within [`GUARD_CV_RMS_LIMIT`]. The LOO
+///   criterion cannot see that kind of overconfidence, because its hyperparameters have seen
+///   the point left out. On the peers' suite (docs/peers/surrogates.md, 2026-12-17) the
+///   squared exponential won the criterion on Borehole, OTL and piston from 50 points. There
+///   its LOO standardised residuals had an rms of 1.1-1.2, but on 2000 test points 1.9-3.3
+///   (95 % coverage 0.48-0.73). The refitted 5-fold cross-validation put it below Matérn 5/2
+///   on each of them (gains -0.07 to -2.1 per point), and above it on Branin (+3.5 and +5.0,
+///   at 20 or more standard errors), where its intervals held (coverage 0.99-1.0).
+///
+/// A rougher kernel (Matérn 3/2) errs on the side of wider intervals: it needs only a
+/// positive gain in that cross-validation. Requiring the t tests of it too left data from a
+/// Matérn 3/2 process fitted as Matérn 3/2 in 4 of 10 seeds (8 with this rule).
 pub const SELECTION_GUARD: &str = "paired_t_test_one_sided_5_percent";
+
+/// Folds of the guard's refitted cross-validation (see [`SELECTION_GUARD`]). Each fold fit
+/// starts from the candidate's own optimum, so the check costs this many single-start fits on
+/// `(1 - 1/K)` of the points per candidate tested. Five folds hold out a fifth of the design,
+/// so the held-out points sit farther from the rest, as new points do.
+pub const GUARD_CV_FOLDS: usize = 5;
+
+/// The largest rms of a riskier candidate's held-out standardised residuals in the guard's
+/// cross-validation (or the reference's own, when that is larger): `1.96 / 1.645`, the rms at
+/// which Gaussian errors would fall within ±1.96 sd only 90 % of the time, the bottom of the
+/// coverage the surrogates promise (0.90-0.99). A gain in log density can come from
+/// accuracy alone: on 200 Borehole points the squared exponential gained 0.36 ± 0.18 per
+/// point over Matérn 5/2 in that cross-validation while its held-out rms was 1.77 (the
+/// reference's 0.88), and 2.84 on 2000 test points (95 % coverage 0.66).
+pub const GUARD_CV_RMS_LIMIT: f64 = 1.96 / 1.644_853_626_951_472_2;
 
 /// Up to this many training points the automatic choice scores every candidate by the LOO log
 /// density with its hyperparameters re-estimated without each point (one warm-started fit per
@@ -230,6 +270,9 @@ pub struct ModelSelection {
     /// Whether the LOO densities were computed with hyperparameters re-estimated without each
     /// point (up to [`REFIT_LOO_UP_TO`] points) rather than in closed form.
     pub refitted_loo: bool,
+    /// Whether the guard ran its refitted cross-validation (see [`SELECTION_GUARD`]) for at
+    /// least one candidate.
+    pub refitted_cv: bool,
 }
 
 impl Default for GpSettings {
@@ -874,11 +917,13 @@ impl Gp {
     /// overfits (too short scales, overconfident) or underfits (too smooth) loses. Ties go to
     /// the earlier candidate. Guard: the first candidate (`settings.kernel` with
     /// `settings.mean`, Matérn 5/2 with a constant mean by default) is the reference, and
-    /// another replaces it only when its gain (the mean of the paired per-point differences of
+    /// a riskier one replaces it only when its gain (the mean of the paired per-point differences of
     /// LOO log density) is significant ([`SELECTION_GUARD`], [`guard_threshold`] standard
-    /// errors of that mean). On few points the mean density is decided by one or two points (paper 003's 20
-    /// samples chose an over-confident squared exponential by a gain of 0.12 per point), so a
-    /// gain within its own noise is no evidence against the reference.
+    /// errors of that mean). On few points the mean density is decided by one or two points
+    /// (paper 003's 20 samples chose an over-confident squared exponential by a gain of 0.12
+    /// per point), so a gain within its own noise is no evidence against the reference. A
+    /// riskier candidate must also gain significantly in a refitted [`GUARD_CV_FOLDS`]-fold
+    /// cross-validation, and a rougher one must gain there at all ([`SELECTION_GUARD`]).
     ///
     /// With more than [`SELECTION_SAMPLES`] points the candidates are compared on a seeded
     /// random subset of that many, and the chosen one is then fitted to all the points from the
@@ -966,6 +1011,9 @@ impl Gp {
                         log_marginal_likelihood: Some(lml),
                         gain_over_reference: None,
                         gain_standard_error: None,
+                        cv_gain_over_reference: None,
+                        cv_gain_standard_error: None,
+                        cv_standardised_rms: None,
                     });
                     densities.push(lpd.is_finite().then_some(each));
                     fitted.push(Some(gp));
@@ -979,6 +1027,9 @@ impl Gp {
                         log_marginal_likelihood: None,
                         gain_over_reference: None,
                         gain_standard_error: None,
+                        cv_gain_over_reference: None,
+                        cv_gain_standard_error: None,
+                        cv_standardised_rms: None,
                     });
                     densities.push(None);
                     fitted.push(None);
@@ -1007,22 +1058,55 @@ impl Gp {
                 }
             }
         }
-        // The highest criterion value whose gain over the reference clears the guard (the
-        // reference itself always does); without a fitted reference, the highest.
+        // The highest criterion value that clears the guard (the reference itself always does):
+        // a significant gain over the reference, and for a riskier candidate a significant gain
+        // in the refitted cross-validation too; without a fitted reference, the highest.
         let threshold = guard_threshold(x.len());
+        let significant = |g: Option<f64>, se: Option<f64>| matches!((g, se), (Some(g), Some(se)) if g > threshold * se);
+        let mut refitted_cv = false;
         let chosen = match reference {
             None => best,
-            Some(r) => *order
-                .iter()
-                .find(|&&i| {
-                    i == r
-                        || !riskier(&candidates[i], &candidates[r])
-                        || matches!(
-                            (candidates[i].gain_over_reference, candidates[i].gain_standard_error),
-                            (Some(g), Some(se)) if g > threshold * se
-                        )
-                })
-                .unwrap_or(&r),
+            Some(r) => {
+                let mut reference_cv: Option<(Vec<f64>, Option<f64>)> = None;
+                let mut pick = r;
+                for &i in &order {
+                    if i == r {
+                        break;
+                    }
+                    let c = &candidates[i];
+                    let risky = riskier(c, &candidates[r]);
+                    if risky && !significant(c.gain_over_reference, c.gain_standard_error) {
+                        continue;
+                    }
+                    refitted_cv = true;
+                    let cv = |k: usize| {
+                        fitted[k]
+                            .as_ref()
+                            .expect("a fitted candidate")
+                            .refitted_cv_log_densities(settings, &range, GUARD_CV_FOLDS)
+                    };
+                    let (base, base_rms) = reference_cv.get_or_insert_with(|| cv(r));
+                    let (each, rms) = cv(i);
+                    let (gain, se) = paired_gain(&each, base);
+                    let c = &mut candidates[i];
+                    c.cv_gain_over_reference = Some(gain);
+                    c.cv_gain_standard_error = Some(se);
+                    c.cv_standardised_rms = rms;
+                    let calibrated = rms.is_some_and(|v| {
+                        v <= GUARD_CV_RMS_LIMIT.max(base_rms.unwrap_or(GUARD_CV_RMS_LIMIT))
+                    });
+                    let passes = if risky {
+                        significant(Some(gain), Some(se)) && calibrated
+                    } else {
+                        gain > 0.0
+                    };
+                    if passes {
+                        pick = i;
+                        break;
+                    }
+                }
+                pick
+            }
         };
         let mut gp = fitted[chosen].take().expect("a fitted candidate");
         gp.selection = Some(ModelSelection {
@@ -1030,6 +1114,7 @@ impl Gp {
             guard_kept_reference: reference == Some(chosen) && best != chosen,
             guard_threshold: threshold,
             refitted_loo: refit,
+            refitted_cv,
             reference,
             best_by_criterion: best,
             candidates,
@@ -1117,40 +1202,107 @@ impl Gp {
     ) -> Vec<f64> {
         let n = self.data.n;
         let closed = self.loo_log_densities();
-        let mean = self.mean_function();
         (0..n)
             .map(|i| {
-                let others = (0..n).filter(|&j| j != i);
-                let xm: Vec<Vec<f64>> = others.clone().map(|j| self.data.row(j).to_vec()).collect();
-                let pick = |v: &[f64]| -> Vec<f64> { others.clone().map(|j| v[j]).collect() };
-                let data = Data::new(&xm, pick(&self.data.ys), mean);
-                let ym = pick(&self.y);
-                match optimise(self.kernel, &data, settings, range, &[theta.to_vec()]) {
-                    Ok(o) => {
-                        let gp = Self::from_optimum(
-                            self.kernel,
-                            data,
-                            &ym,
-                            self.y_mean,
-                            self.y_std,
-                            self.noise,
-                            o,
-                        );
-                        // The density of the observation: the latent sd and the noise (or
-                        // jitter) together, as in the closed form's `σ²/Q_ii`.
-                        let p = gp.predict(self.data.row(i));
-                        let var = p.sd * p.sd + gp.noise_variance();
-                        let (e, s) = ((self.y[i] - p.mean) / self.y_std, var.sqrt() / self.y_std);
-                        if s > 0.0 {
-                            -0.5 * (2.0 * std::f64::consts::PI * s * s).ln() - 0.5 * (e / s).powi(2)
-                        } else {
-                            f64::NEG_INFINITY
-                        }
-                    }
-                    Err(_) => closed[i],
+                let others: Vec<usize> = (0..n).filter(|&j| j != i).collect();
+                match self.refit_on(&others, settings, range, theta) {
+                    Some(gp) => gp.observation_score(self.data.row(i), self.y[i]).0,
+                    None => closed[i],
                 }
             })
             .collect()
+    }
+
+    /// Each training point's held-out log predictive density (standardised outputs) in a
+    /// `folds`-fold cross-validation with the hyperparameters re-estimated without each fold
+    /// (one fit per fold, started from this fit's optimum). The folds are a random partition
+    /// seeded by `settings.seed`, so two candidates scored with the same settings are paired
+    /// point by point. A fold whose refit fails keeps its points' closed-form LOO densities.
+    /// Also returns the rms of the held-out standardised residuals `(y - mean) / sd` (`None`
+    /// when no fold could be refitted).
+    fn refitted_cv_log_densities(
+        &self,
+        settings: &GpSettings,
+        range: &LengthScaleRange,
+        folds: usize,
+    ) -> (Vec<f64>, Option<f64>) {
+        use rand::SeedableRng;
+        use rand::seq::SliceRandom;
+        let n = self.data.n;
+        let mut theta: Vec<f64> = self.length_scales.iter().map(|l| l.ln()).collect();
+        if self.noise == Noise::Estimated {
+            theta.push(self.nugget.ln());
+        }
+        let mut perm: Vec<usize> = (0..n).collect();
+        perm.shuffle(&mut rand_chacha::ChaCha8Rng::seed_from_u64(
+            settings.seed ^ 0xcf01_d5ee,
+        ));
+        let mut fold_of = vec![0; n];
+        for (k, &i) in perm.iter().enumerate() {
+            fold_of[i] = k % folds;
+        }
+        let closed = self.loo_log_densities();
+        let mut out = closed.clone();
+        let mut z2 = Vec::new();
+        for f in 0..folds.min(n) {
+            let rest: Vec<usize> = (0..n).filter(|&j| fold_of[j] != f).collect();
+            if let Some(gp) = self.refit_on(&rest, settings, range, &theta) {
+                for i in (0..n).filter(|&j| fold_of[j] == f) {
+                    let (density, z) = gp.observation_score(self.data.row(i), self.y[i]);
+                    out[i] = density;
+                    z2.push(z * z);
+                }
+            }
+        }
+        let rms = (!z2.is_empty()).then(|| (z2.iter().sum::<f64>() / z2.len() as f64).sqrt());
+        (out, rms)
+    }
+
+    /// This model refitted to the training points `keep` (same kernel, mean and noise
+    /// treatment, one start from `theta`, outputs standardised as in this fit); `None` when the
+    /// fit fails.
+    fn refit_on(
+        &self,
+        keep: &[usize],
+        settings: &GpSettings,
+        range: &LengthScaleRange,
+        theta: &[f64],
+    ) -> Option<Self> {
+        let xm: Vec<Vec<f64>> = keep.iter().map(|&j| self.data.row(j).to_vec()).collect();
+        let pick = |v: &[f64]| -> Vec<f64> { keep.iter().map(|&j| v[j]).collect() };
+        let data = Data::new(&xm, pick(&self.data.ys), self.mean_function());
+        let ym = pick(&self.y);
+        optimise(self.kernel, &data, settings, range, &[theta.to_vec()])
+            .ok()
+            .map(|o| {
+                Self::from_optimum(
+                    self.kernel,
+                    data,
+                    &ym,
+                    self.y_mean,
+                    self.y_std,
+                    self.noise,
+                    o,
+                )
+            })
+    }
+
+    /// The log density of observing `y` (original units) at the unit-box point `p`, of the
+    /// standardised outputs, and the standardised residual `(y - mean) / sd`: the latent sd
+    /// and the noise (or jitter) together, as in the closed-form LOO's `σ²/Q_ii`.
+    fn observation_score(&self, p: &[f64], y: f64) -> (f64, f64) {
+        let pred = self.predict(p);
+        let var = pred.sd * pred.sd + self.noise_variance();
+        let (e, s) = ((y - pred.mean) / self.y_std, var.sqrt() / self.y_std);
+        if s > 0.0 {
+            let z = e / s;
+            (
+                -0.5 * (2.0 * std::f64::consts::PI * s * s).ln() - 0.5 * z * z,
+                z,
+            )
+        } else {
+            (f64::NEG_INFINITY, f64::INFINITY)
+        }
     }
 
     /// Each training point's leave-one-out log predictive density `log N(e_i; 0, s_i²)` of the
@@ -1693,8 +1845,12 @@ impl Gp {
 }
 
 /// Whether candidate `c` errs further than `reference` towards over-confidence: a smoother
-/// kernel (Matérn 3/2 < Matérn 5/2 < squared exponential, product forms as their factors) or
-/// more mean terms.
+/// kernel (Matérn 3/2 < Matérn 5/2 < squared exponential, product forms as their factors), a
+/// product form where the reference is isotropic, or more mean terms. A product kernel has
+/// a sharper correlation along the diagonals than an isotropic one of the same length
+/// scales. On 20 points in 6 and 8 inputs (OTL and Borehole, docs/peers) the product Matérn
+/// 3/2 won the criterion within one of its standard errors, with 95 % coverage of 0.74 and
+/// 0.89 on test points.
 fn riskier(c: &CandidateScore, reference: &CandidateScore) -> bool {
     let smoothness = |k: Kernel| match k {
         Kernel::Matern32 | Kernel::Matern32Product => 1,
@@ -1705,7 +1861,9 @@ fn riskier(c: &CandidateScore, reference: &CandidateScore) -> bool {
         MeanFunction::Constant => 0,
         MeanFunction::Linear => 1,
     };
-    smoothness(c.kernel) > smoothness(reference.kernel) || terms(c.mean) > terms(reference.mean)
+    smoothness(c.kernel) > smoothness(reference.kernel)
+        || (c.kernel.is_product() && !reference.kernel.is_product())
+        || terms(c.mean) > terms(reference.mean)
 }
 
 /// The mean of the paired differences `a_i - b_i` and its standard error (sample sd over
@@ -2053,8 +2211,8 @@ mod tests {
         // without the guard put it first in all ten seeds, by 2.2-4.9 standard errors in eight
         // (on 300 held-out points: median log density -1.27 against -0.07 for Matern 5/2,
         // median 95 % coverage 0.60 against 0.87). With the refitted LOO and the guard it is
-        // chosen in two (measured),
-        // and where it leads by a gain within the guard the reference is kept (two seeds).
+        // chosen in one (measured; two before the guard's refitted cross-validation), and in
+        // five seeds the guard keeps the reference over a candidate of higher criterion.
         let mut kept_by_guard = 0;
         let mut chosen = Vec::new();
         for seed in 0..10u64 {
@@ -2081,8 +2239,11 @@ mod tests {
                     best.gain_over_reference.unwrap(),
                     best.gain_standard_error.unwrap(),
                 );
-                assert!(g > 0.0 && g <= sel.guard_threshold * se, "{g} ± {se}");
-                assert!(riskier(best, &sel.candidates[0]));
+                // Stopped by the first test (a riskier candidate whose gain is within the
+                // threshold) or by the refitted cross-validation, which then recorded its gain.
+                let by_gain = riskier(best, &sel.candidates[0]) && g <= sel.guard_threshold * se;
+                let by_cv = best.cv_gain_over_reference.is_some();
+                assert!(g > 0.0 && (by_gain || by_cv), "{g} ± {se}: {best:?}");
             }
             chosen.push((gp.kernel(), gp.mean_function()));
         }
@@ -2136,6 +2297,91 @@ mod tests {
             auto.kernel(),
             rmse(&auto),
             rmse(&reference)
+        );
+    }
+
+    /// The borehole function (Harper and Gupta 1983; Virtual Library of Simulation
+    /// Experiments, Surjanovic and Bingham), water flow in m³/yr, of inputs scaled to the unit
+    /// box: rw, r, Tu, Hu, Tl, Hl, L, Kw on their usual ranges.
+    fn borehole(u: &[f64]) -> f64 {
+        let s = |k: usize, lo: f64, hi: f64| lo + u[k] * (hi - lo);
+        let (rw, r, tu, hu) = (
+            s(0, 0.05, 0.15),
+            s(1, 100.0, 50_000.0),
+            s(2, 63_070.0, 115_600.0),
+            s(3, 990.0, 1110.0),
+        );
+        let (tl, hl, l, kw) = (
+            s(4, 63.1, 116.0),
+            s(5, 700.0, 820.0),
+            s(6, 1120.0, 1680.0),
+            s(7, 9855.0, 12_045.0),
+        );
+        let lr = (r / rw).ln();
+        2.0 * std::f64::consts::PI * tu * (hu - hl)
+            / (lr * (1.0 + 2.0 * l * tu / (lr * rw * rw * kw) + tu / tl))
+    }
+
+    #[test]
+    fn the_refitted_cross_validation_stops_an_over_confident_squared_exponential() {
+        // 50 points of the borehole function in 8 inputs: the squared exponential has the
+        // highest LOO density by a significant gain, but its intervals are too narrow on new
+        // points, which only a cross-validation with refitted hyperparameters shows. Checked
+        // on 1000 uniform random points of the true function: the choice covers at least 0.90
+        // of them with its 95 % intervals, the squared exponential fitted alone under 0.85
+        // (measured: Matérn 5/2 chosen, 0.911 against 0.779).
+        use rand::{Rng, SeedableRng};
+        let x = maximin(50, 8, 3);
+        let y: Vec<f64> = x.iter().map(|p| borehole(p)).collect();
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(8);
+        let test: Vec<Vec<f64>> = (0..1000)
+            .map(|_| (0..8).map(|_| rng.random::<f64>()).collect())
+            .collect();
+        let coverage = |gp: &Gp| {
+            test.iter()
+                .filter(|p| {
+                    let q = gp.predict(p);
+                    (q.mean - borehole(p)).abs() <= 1.96 * q.sd
+                })
+                .count() as f64
+                / test.len() as f64
+        };
+        let auto = Gp::fit(
+            &x,
+            &y,
+            &GpSettings {
+                choose: ModelChoice::AUTO,
+                ..GpSettings::default()
+            },
+        )
+        .unwrap();
+        let sel = auto.selection().unwrap();
+        let best = &sel.candidates[sel.best_by_criterion];
+        assert_eq!(best.kernel, Kernel::SquaredExponential, "{sel:?}");
+        assert!(
+            best.gain_over_reference.unwrap()
+                > sel.guard_threshold * best.gain_standard_error.unwrap(),
+            "{best:?}"
+        );
+        assert!(
+            sel.refitted_cv && best.cv_gain_over_reference.is_some(),
+            "{sel:?}"
+        );
+        assert_ne!(auto.kernel(), Kernel::SquaredExponential);
+        let se = Gp::fit(
+            &x,
+            &y,
+            &GpSettings {
+                kernel: Kernel::SquaredExponential,
+                ..GpSettings::default()
+            },
+        )
+        .unwrap();
+        let (chosen, smooth) = (coverage(&auto), coverage(&se));
+        assert!(
+            chosen >= 0.90 && smooth < 0.85,
+            "{:?}: {chosen} vs {smooth}",
+            auto.kernel()
         );
     }
 

@@ -8,9 +8,9 @@ pub mod linalg;
 pub mod sensitivity;
 
 pub use fit::{
-    CandidateScore, Diagnostics, Gp, GpError, GpSettings, Hyperparameters, MeanFunction,
-    ModelChoice, ModelSelection, Noise, Prediction, SELECTION_CRITERION, SELECTION_GUARD,
-    guard_threshold, lml_with_gradient,
+    CandidateScore, Diagnostics, GUARD_CV_FOLDS, GUARD_CV_RMS_LIMIT, Gp, GpError, GpSettings,
+    Hyperparameters, MeanFunction, ModelChoice, ModelSelection, Noise, Prediction,
+    SELECTION_CRITERION, SELECTION_GUARD, guard_threshold, lml_with_gradient,
 };
 pub use kernel::Kernel;
 pub use sensitivity::{MainEffect, Sensitivity, SensitivitySettings, sensitivity};
