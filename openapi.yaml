@@ -2700,8 +2700,9 @@ components:
           description: |
             States of a done sample's run outside the range where the built-in model's physics
             hold, read from its responses (so samples stored before this field get them too):
-            `cavitation` when his-full-car's lowest line pressure is below the 1 kPa at which oil
-            cavitates; `tyre_lift_off` when a wheel's load fell to 0 (quarter-car-hp's road
+            `cavitation` when his-full-car's oil cavitated: a line or chamber stood at the 1 kPa
+            floor holding vapour (or, with its `oil` setting `tension` and in samples stored before
+            the floor, went below it); `tyre_lift_off` when a wheel's load fell to 0 (quarter-car-hp's road
             profile, three-axle-ihp's lane changes); `strut_at_stop` when quarter-car-hp's strut
             went past its stroke or below full extension onto its (assumed) end stops. Empty for most samples, and for simulator-command and external jobs. The
             samples CSV lists their names in its `warnings` column, `;` between them.

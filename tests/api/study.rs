@@ -795,12 +795,13 @@ async fn a_road_profile_of_the_users_own_runs_through_http_and_a_bad_point_is_na
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
-async fn samples_whose_his_line_pressure_falls_below_the_cavitation_pressure_carry_a_warning() {
+async fn samples_whose_his_circuits_cavitate_carry_a_warning() {
     // Issue 15: with all four HIS valves at 60 % (paper 001's closed end) a 10 cm left-front
-    // step draws the lines far below zero absolute (docs/models/his-full-car.md: -2.26 MPa).
-    // Each done sample carries `cavitation` exactly when its min_circuit_pressure_pa is below
-    // the 1 kPa floor, in the JSON and in the CSV's warnings column; an ev-cornering sample
-    // carries none.
+    // step would draw the circuits far below zero absolute (docs/models/his-full-car.md:
+    // -4.4 MPa with oil in tension); with the default floor they stand at 1 kPa with vapour.
+    // No sample goes below the floor; each done sample carries `cavitation` exactly when its
+    // min_circuit_pressure_pa is at the floor, in the JSON and in the CSV's warnings column; an
+    // ev-cornering sample carries none.
     let (app, _dir) = spawn_app().await;
     let valve = |name: &str| serde_json::json!({"name": name, "low": 0.6, "high": 0.62});
     let job = serde_json::json!({
@@ -834,19 +835,20 @@ async fn samples_whose_his_line_pressure_falls_below_the_cavitation_pressure_car
             .as_f64()
             .unwrap();
         let w = smp["warnings"].as_array().unwrap();
-        if p < 1_000.0 {
+        assert!(p >= 1_000.0, "below the floor: {smp}");
+        if p == 1_000.0 {
             warned += 1;
             assert_eq!(w.len(), 1, "{smp}");
             assert_eq!(w[0]["name"], "cavitation");
-            assert!(w[0]["message"].as_str().unwrap().contains("kPa"), "{smp}");
+            assert!(
+                w[0]["message"].as_str().unwrap().contains("1 kPa floor"),
+                "{smp}"
+            );
         } else {
             assert!(w.is_empty(), "{smp}");
         }
     }
-    assert!(
-        warned > 0,
-        "no sample below the cavitation pressure: {list}"
-    );
+    assert!(warned > 0, "no sample at the cavitation floor: {list}");
     let r = reqwest::get(app.url(&format!("/v1/jobs/{id}/samples?format=csv")))
         .await
         .unwrap();

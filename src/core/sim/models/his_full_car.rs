@@ -69,6 +69,18 @@ choice! {
     }
 }
 
+choice! {
+    /// How the oil behaves at low pressure (the `oil` setting).
+    pub enum Oil {
+        /// Cavitates at [`CAVITATION_PRESSURE_PA`]: lines and chambers stand at that floor while
+        /// vapour fills what the flows cannot.
+        Cavitating = "cavitating",
+        /// Goes into tension below it, as paper 001's linear valves have it (pressures below zero
+        /// absolute are states that cannot exist; such samples carry the `cavitation` warning).
+        Tension = "tension",
+    }
+}
+
 parameters! {
     /// Design parameters.
     pub struct Design {
@@ -177,8 +189,13 @@ const YAW: usize = 15;
 const PL: usize = 16;
 /// Oil volume that has entered accumulators a and b since the static state, in litres.
 const VG: usize = 18;
+/// Oil surplus of the eight chambers (top chambers of wheels 0..3, then bottom chambers), in
+/// litres: minus the vapour volume a cavitating chamber holds, zero otherwise (see
+/// [`CAVITATION_PRESSURE_PA`]). Vapour is negative so that the stiff method's forward-difference
+/// Jacobian, perturbing a state upwards, never creates vapour at a state that has none.
+const VC: usize = 20;
 /// Number of states.
-pub const STATES: usize = 20;
+pub const STATES: usize = 28;
 /// Scale of the line-pressure states.
 const PRESSURE_UNIT_PA: f64 = 1.0e6;
 /// Scale of the accumulator-volume states.
@@ -191,9 +208,17 @@ const MIN_ACCUMULATOR_VALVE_PA_S_PER_M3: f64 = 1.0e5;
 /// The lowest absolute pressure oil holds: below it the oil cavitates (dissolved air and
 /// vapour come out) instead of going into tension. Mineral oil's vapour pressure is of order
 /// 10 Pa, and dissolved air comes out one to two orders of magnitude above it (Totten, Sun and
-/// Bishop, ASME IMECE2000); 1 kPa sits in that span. The model does not floor its pressures at
-/// it (with all valves at 60 % the lowest line pressure reaches -2.26 MPa); samples that go below
-/// carry a `cavitation` warning ([`Model::state_warnings`]).
+/// Bishop, ASME IMECE2000); 1 kPa sits in that span.
+///
+/// The circuits are floored at it. A line whose oil would fall below it stands at the floor and
+/// the rest of the volume drawn from it is vapour: its pressure state keeps counting the oil it
+/// holds, `C_L (P_raw - P_s)`, so the vapour is `C_L (floor - P_raw)` (incompressible: a vapour
+/// state of its own). A chamber whose valve cannot feed its piston stands at the floor, its
+/// valve passes `(floor - P_L)/R`, and the difference from the piston's flow is vapour (one state
+/// per chamber, [`VC`]). Vapour stays at the floor until the flows have refilled it; only then
+/// can the pressure rise. With all valves at 60 % a 10 cm step used to draw the lines to
+/// -2.26 MPa; now they stand at the floor, and such samples carry a `cavitation` warning
+/// ([`Model::state_warnings`]).
 pub const CAVITATION_PRESSURE_PA: f64 = 1.0e3;
 
 /// Chambers of each circuit: `(wheel, top?)`.
@@ -236,6 +261,9 @@ pub struct Car {
     gas_volume_static_m3: f64,
     /// Line compliance V_L/β per circuit; 0 for the incompressible limit.
     line_compliance_m3_per_pa: f64,
+    /// The lowest pressure the oil takes: [`CAVITATION_PRESSURE_PA`], or -inf for oil in
+    /// tension ([`Oil::Tension`]).
+    floor_pa: f64,
 }
 
 /// HIS state at one instant.
@@ -249,9 +277,86 @@ pub struct Hydraulics {
     pub force_n: [f64; 4],
     /// Power dissipated in the valves.
     pub dissipation_w: f64,
-    /// Derivatives of the hydraulic states (line pressures in MPa/s, accumulator volumes in
-    /// L/s); zero in the incompressible limit, where the pressures are algebraic.
-    pub state_rate: [f64; 4],
+    /// Pressure of the top and the bottom chamber of each wheel.
+    pub chamber_pa: [[f64; 2]; 4],
+    /// Vapour in each circuit (its line and its four chambers; zero unless it cavitates).
+    pub vapour_m3: [f64; 2],
+    /// Whether some line or chamber stands at [`CAVITATION_PRESSURE_PA`].
+    pub cavitating: bool,
+    /// Derivatives of the hydraulic states: line pressures in MPa/s (incompressible: the lines'
+    /// oil surplus in L/s), accumulator volumes in L/s (zero when incompressible, where they are
+    /// algebraic), and the chambers' oil surplus in L/s.
+    pub state_rate: [f64; HYDRAULIC_STATES],
+}
+
+/// Hydraulic states: two lines, two accumulators, eight chambers.
+const HYDRAULIC_STATES: usize = STATES - PL;
+
+/// A chamber: its piston's outflow `q_piston`, its valve `r` and its oil surplus `surplus_m3`
+/// (minus its vapour) beside a line at `line_pa`.
+#[derive(Debug, Clone, Copy)]
+struct Chamber {
+    q_piston: f64,
+    r: f64,
+    surplus_m3: f64,
+    /// The circuit's floor ([`Car::floor_pa`]).
+    floor_pa: f64,
+}
+
+impl Chamber {
+    /// Whether it stands at the floor with its line at `line_pa`: it holds vapour, or its valve
+    /// would need a pressure below the floor to pass the piston's flow. A valve of zero
+    /// resistance makes the chamber part of the line (which has its own floor).
+    fn at_floor(&self, line_pa: f64) -> bool {
+        self.r > 0.0
+            && (self.surplus_m3 < 0.0 || line_pa + self.r * self.q_piston < self.floor_pa)
+    }
+
+    /// Its valve's outflow into the line at `line_pa` and its pressure.
+    fn flow(&self, line_pa: f64) -> (f64, f64) {
+        if self.at_floor(line_pa) {
+            ((self.floor_pa - line_pa) / self.r, self.floor_pa)
+        } else {
+            (self.q_piston, line_pa + self.r * self.q_piston)
+        }
+    }
+}
+
+/// The line pressure of an incompressible circuit with gas at `gas_pa` behind a valve `r_acc`:
+/// the root of `P - p_g - R_acc Q_c(P) = 0`, where the chambers' outflow `Q_c(P)` is piecewise
+/// linear and non-increasing (a chamber at the floor passes `(floor - P)/R`), so the left side
+/// increases strictly and the root is found exactly, segment by segment.
+fn incompressible_line_pa(gas_pa: f64, r_acc: f64, chambers: &[Chamber]) -> f64 {
+    let g = |p: f64| p - gas_pa - r_acc * chambers.iter().map(|c| c.flow(p).0).sum::<f64>();
+    // Breakpoints: where a vapour-free chamber's valve reaches the floor.
+    let mut cuts: Vec<f64> = chambers
+        .iter()
+        .filter(|c| c.r > 0.0 && c.surplus_m3 >= 0.0)
+        .map(|c| c.floor_pa - c.r * c.q_piston)
+        .collect();
+    cuts.sort_by(f64::total_cmp);
+    // The segment holding the root: below the first cut whose g is positive (g increases).
+    let upper = cuts.iter().position(|&p| g(p) > 0.0);
+    let (lo, hi) = match upper {
+        Some(0) => (f64::NEG_INFINITY, cuts[0]),
+        Some(k) => (cuts[k - 1], cuts[k]),
+        None => (cuts.last().copied().unwrap_or(f64::NEG_INFINITY), f64::INFINITY),
+    };
+    // On the segment the chambers at the floor are fixed: g(P) = P (1 + R_acc Σ 1/R) - b.
+    let probe = match (lo.is_finite(), hi.is_finite()) {
+        (true, true) => 0.5 * (lo + hi),
+        (true, false) => lo + 1.0,
+        (false, true) => hi - 1.0,
+        (false, false) => gas_pa,
+    };
+    let slope: f64 = 1.0
+        + r_acc
+            * chambers
+                .iter()
+                .filter(|c| c.at_floor(probe))
+                .map(|c| 1.0 / c.r)
+                .sum::<f64>();
+    probe - g(probe) / slope
 }
 
 impl Car {
@@ -317,7 +422,17 @@ impl Car {
             gas_volume_static_m3: v.accumulator_volume_m3
                 * (d.accumulator_precharge_pa / static_pressure_pa).powf(1.0 / n),
             line_compliance_m3_per_pa: v.line_volume_m3 / v.oil_bulk_modulus_pa,
+            floor_pa: CAVITATION_PRESSURE_PA,
         }
+    }
+
+    /// The same car with oil that cavitates at the floor or that goes into tension.
+    pub fn with_oil(mut self, oil: Oil) -> Self {
+        self.floor_pa = match oil {
+            Oil::Cavitating => CAVITATION_PRESSURE_PA,
+            Oil::Tension => f64::NEG_INFINITY,
+        };
+        self
     }
 
     /// Strut compressions and their rates.
@@ -365,46 +480,103 @@ impl Car {
         (flow, displaced)
     }
 
+    /// The chambers of circuit `c` (its four, in [`CIRCUIT_A`]/[`CIRCUIT_B`] order) for strut
+    /// rates `sd` and the hydraulic states `hyd`.
+    fn chambers(&self, c: usize, sd: &[f64; 4], hyd: &[f64]) -> [Chamber; 4] {
+        let v = &self.vehicle;
+        let circuit = if c == 0 { CIRCUIT_A } else { CIRCUIT_B };
+        circuit.map(|(i, top)| {
+            let (q_piston, r, k) = if top {
+                (v.cylinder_bore_area_m2 * sd[i], self.r_top[i], i)
+            } else {
+                (-v.cylinder_annulus_area_m2 * sd[i], self.r_bottom[i], 4 + i)
+            };
+            Chamber {
+                q_piston,
+                r,
+                surplus_m3: hyd[VC - PL + k] * VOLUME_UNIT_M3,
+                floor_pa: self.floor_pa,
+            }
+        })
+    }
+
     /// HIS pressures and forces for strut compressions `s`, rates `sd` and the hydraulic states
-    /// `hyd` (line pressure deviations in MPa, accumulator volumes in L; ignored when incompressible).
+    /// `hyd` (line pressure deviations in MPa, accumulator volumes in L, chamber oil surplus in
+    /// L; see [`VC`]).
     ///
     /// Compressible: `C_L dP_L/dt = Q_c - Q_acc`, `Q_acc = (P_L - p_g)/R_acc`, `dV_acc/dt = Q_acc`,
     /// `p_g = P_s (V_s/(V_s - V_acc))^n`, `C_L = V_L/β`. Incompressible (`V_L = 0`): `V_acc = D_c(s)`
-    /// and `P_L = p_g + R_acc Q_c`.
+    /// and `P_L = p_g + R_acc Q_c`. Both floored at [`CAVITATION_PRESSURE_PA`] with vapour, and
+    /// `Q_c` is the chambers' valve flows, which differ from their pistons' in a chamber that
+    /// cavitates.
     pub fn hydraulics(&self, s: &[f64; 4], sd: &[f64; 4], hyd: &[f64]) -> Hydraulics {
-        let v = &self.vehicle;
-        let (at, ab) = (v.cylinder_bore_area_m2, v.cylinder_annulus_area_m2);
+        let floor = self.floor_pa;
         let mut h = Hydraulics::default();
-        let (flow, displaced) = self.circuit_flows(s, sd);
+        let (_, displaced) = self.circuit_flows(s, sd);
         let ps = self.static_pressure_pa;
         for c in 0..2 {
-            if self.compressible() {
-                let p_line = ps + hyd[c] * PRESSURE_UNIT_PA;
+            let chambers = self.chambers(c, sd, hyd);
+            let circuit = if c == 0 { CIRCUIT_A } else { CIRCUIT_B };
+            let chamber_vapour: f64 = chambers.iter().map(|ch| -ch.surplus_m3).sum();
+            let (p_line, q_acc) = if self.compressible() {
+                let raw = ps + hyd[c] * PRESSURE_UNIT_PA;
+                let p_line = raw.max(floor);
+                h.vapour_m3[c] = self.line_compliance_m3_per_pa * (floor - raw).max(0.0);
                 let gas =
                     self.gas_pressure(self.gas_volume_static_m3 - hyd[2 + c] * VOLUME_UNIT_M3);
                 let r = self.r_acc[c].max(MIN_ACCUMULATOR_VALVE_PA_S_PER_M3);
-                let q_acc = (p_line - gas) / r;
                 h.gas_pa[c] = gas;
-                h.line_pa[c] = p_line;
-                h.dissipation_w += r * q_acc * q_acc;
-                h.state_rate[c] =
-                    (flow[c] - q_acc) / self.line_compliance_m3_per_pa / PRESSURE_UNIT_PA;
-                h.state_rate[2 + c] = q_acc / VOLUME_UNIT_M3;
+                (p_line, (p_line - gas) / r)
             } else {
-                h.gas_pa[c] = self.gas_pressure(self.gas_volume_static_m3 - displaced[c]);
-                h.line_pa[c] = h.gas_pa[c] + self.r_acc[c] * flow[c];
-                h.dissipation_w += self.r_acc[c] * flow[c] * flow[c];
+                // The accumulator holds the displaced oil and whatever vapour stands for.
+                let line_surplus = hyd[c] * VOLUME_UNIT_M3;
+                h.vapour_m3[c] = -line_surplus;
+                let into_gas = displaced[c] - line_surplus + chamber_vapour;
+                let gas = self.gas_pressure(self.gas_volume_static_m3 - into_gas);
+                h.gas_pa[c] = gas;
+                let r = self.r_acc[c];
+                let free = incompressible_line_pa(gas, r, &chambers);
+                if line_surplus < 0.0 || free < floor {
+                    (floor, if r > 0.0 { (floor - gas) / r } else { 0.0 })
+                } else {
+                    let q: f64 = chambers.iter().map(|ch| ch.flow(free).0).sum();
+                    (free, q)
+                }
+            };
+            h.line_pa[c] = p_line;
+            h.cavitating |= h.vapour_m3[c] > 0.0 || p_line <= floor;
+            h.vapour_m3[c] = h.vapour_m3[c].max(0.0) + chamber_vapour.max(0.0);
+            let r_acc = if self.compressible() {
+                self.r_acc[c].max(MIN_ACCUMULATOR_VALVE_PA_S_PER_M3)
+            } else {
+                self.r_acc[c]
+            };
+            h.dissipation_w += r_acc * q_acc * q_acc;
+            let mut q_c = 0.0;
+            for (ch, &(i, top)) in chambers.iter().zip(circuit.iter()) {
+                let (q, p) = ch.flow(p_line);
+                q_c += q;
+                h.chamber_pa[i][usize::from(!top)] = p;
+                h.cavitating |= p <= floor;
+                h.dissipation_w += ch.r * q * q;
+                let k = if top { i } else { 4 + i };
+                if ch.at_floor(p_line) {
+                    h.state_rate[VC - PL + k] = (ch.q_piston - q) / VOLUME_UNIT_M3;
+                }
+            }
+            if self.compressible() {
+                h.state_rate[c] = (q_c - q_acc) / self.line_compliance_m3_per_pa / PRESSURE_UNIT_PA;
+                h.state_rate[2 + c] = q_acc / VOLUME_UNIT_M3;
+            } else if p_line <= floor {
+                // The line's oil surplus: what the chambers send less what the accumulator takes.
+                h.state_rate[c] = (q_c - q_acc) / VOLUME_UNIT_M3;
             }
         }
+        let v = &self.vehicle;
+        let (at, ab) = (v.cylinder_bore_area_m2, v.cylinder_annulus_area_m2);
         for i in 0..4 {
-            let (ct, cb) = if i % 2 == 0 { (0, 1) } else { (1, 0) };
-            let q_top = at * sd[i];
-            let q_bottom = -ab * sd[i];
-            let p_top = h.line_pa[ct] + self.r_top[i] * q_top;
-            let p_bottom = h.line_pa[cb] + self.r_bottom[i] * q_bottom;
+            let [p_top, p_bottom] = h.chamber_pa[i];
             h.force_n[i] = at * (p_top - ps) - ab * (p_bottom - ps);
-            h.dissipation_w +=
-                self.r_top[i] * q_top * q_top + self.r_bottom[i] * q_bottom * q_bottom;
         }
         h
     }
@@ -420,8 +592,8 @@ impl Car {
         s: &[f64; 4],
         sd: &[f64; 4],
         hyd: &[f64],
-    ) -> ([f64; 4], [f64; 4]) {
-        let mut rates = [0.0; 4];
+    ) -> ([f64; 4], [f64; HYDRAULIC_STATES]) {
+        let mut rates = [0.0; HYDRAULIC_STATES];
         let mut f = [0.0; 4];
         for i in 0..4 {
             f[i] = self.k[i] * s[i] + self.c[i] * sd[i];
@@ -545,17 +717,34 @@ impl Car {
                 // Work done on the gas beyond the static pressure: U(V) - U(V_s) + P_s (V - V_s),
                 // U = pV/(n - 1).
                 // Compressed line oil (linear compliance): ∫ (P - P_s) dV = C_L (P_L - P_s)²/2.
+                // Vapour at the floor: ∫ (P_s - floor) dV_vapour = (P_s - floor) V_vapour.
                 let n = v.polytropic_index;
                 let vs = self.gas_volume_static_m3;
                 let ps = self.static_pressure_pa;
+                let floor = self.floor_pa;
+                // Zero without vapour (and so for oil in tension, whose floor is -inf).
+                let vapour_energy = |v: f64| if v == 0.0 { 0.0 } else { (ps - floor) * v };
                 let (_, displaced) = self.circuit_flows(&s, &[0.0; 4]);
+                let chamber_vapour = |c: usize| -> f64 {
+                    let circuit = if c == 0 { CIRCUIT_A } else { CIRCUIT_B };
+                    circuit
+                        .iter()
+                        .map(|&(i, top)| -y[VC + if top { i } else { 4 + i }] * VOLUME_UNIT_M3)
+                        .sum()
+                };
                 for c in 0..2 {
+                    let vapour_ch = chamber_vapour(c);
+                    e += vapour_energy(vapour_ch);
                     let into_gas = if self.compressible() {
-                        let dp = y[PL + c] * PRESSURE_UNIT_PA;
-                        e += 0.5 * self.line_compliance_m3_per_pa * dp * dp;
+                        let cl = self.line_compliance_m3_per_pa;
+                        let raw = ps + y[PL + c] * PRESSURE_UNIT_PA;
+                        let dp = raw.max(floor) - ps;
+                        e += 0.5 * cl * dp * dp + vapour_energy(cl * (floor - raw).max(0.0));
                         y[VG + c] * VOLUME_UNIT_M3
                     } else {
-                        displaced[c]
+                        let line_vapour = -y[PL + c] * VOLUME_UNIT_M3;
+                        e += vapour_energy(line_vapour);
+                        displaced[c] + line_vapour + vapour_ch
                     };
                     let vol = vs - into_gas;
                     let p = self.gas_pressure(vol);
@@ -595,6 +784,11 @@ pub struct Run {
     pub vertical_acc_m_per_s2: Vec<f64>,
     /// Line pressures of circuits a and b (static pressure when there is no HIS).
     pub line_pa: Vec<[f64; 2]>,
+    /// The lowest pressure in the circuits, lines and chambers (static pressure without HIS):
+    /// [`CAVITATION_PRESSURE_PA`] where some part cavitates.
+    pub lowest_pa: Vec<f64>,
+    /// Vapour in circuits a and b (lines and chambers).
+    pub vapour_m3: Vec<[f64; 2]>,
     /// The integrator's work.
     pub stats: SolverStats,
 }
@@ -708,13 +902,24 @@ where
         run.lateral_acc_m_per_s2
             .push(car.lateral_acceleration(&y, &inp));
         run.vertical_acc_m_per_s2.push(dy[NQ + Z]);
-        let line = if car.configuration == Configuration::His {
+        let (line, lowest, vapour) = if car.configuration == Configuration::His {
             let (s, sd) = car.struts(&y[..NQ], &y[NQ..2 * NQ]);
-            car.hydraulics(&s, &sd, &y[PL..STATES]).line_pa
+            let h = car.hydraulics(&s, &sd, &y[PL..STATES]);
+            let lowest = h
+                .chamber_pa
+                .iter()
+                .flatten()
+                .chain(h.line_pa.iter())
+                .copied()
+                .fold(f64::INFINITY, f64::min);
+            (h.line_pa, lowest, h.vapour_m3)
         } else {
-            [car.static_pressure_pa; 2]
+            let ps = car.static_pressure_pa;
+            ([ps; 2], ps, [0.0; 2])
         };
         run.line_pa.push(line);
+        run.lowest_pa.push(lowest);
+        run.vapour_m3.push(vapour);
     }
     Ok(run)
 }
@@ -728,7 +933,7 @@ where
 pub fn static_equilibrium(car: &Car, inputs: &Inputs) -> [f64; STATES] {
     let hydraulic = car.compressible() && car.configuration == Configuration::His;
     let unknowns: Vec<usize> = if hydraulic {
-        (0..NQ).chain(PL..STATES).collect()
+        (0..NQ).chain(PL..VC).collect()
     } else {
         (0..NQ).collect()
     };
@@ -815,9 +1020,11 @@ pub fn log_decrement(time_s: &[f64], y: &[f64], about: f64, t_from_s: f64) -> Op
 /// pitch (I_y|θ|²) and the wheels; each body mode is the pair with the largest share of its
 /// motion. `OVERDAMPED` when no oscillatory pair has that motion as its largest share.
 pub fn body_modes(car: &Car) -> [ModeEstimate; 3] {
-    // The vertical states, and the hydraulic ones when the lines are compressible.
+    // The vertical states, and the line and accumulator ones when the lines are compressible
+    // (the chambers' vapour is none at equilibrium, and a vapour state is not differentiable
+    // there: any vapour puts its chamber at the floor).
     let states: Vec<usize> = if car.compressible() && car.configuration == Configuration::His {
-        (0..2 * NQ).chain(PL..STATES).collect()
+        (0..2 * NQ).chain(PL..VC).collect()
     } else {
         (0..2 * NQ).collect()
     };
@@ -990,6 +1197,10 @@ settings! {
         static_circuit_pressure_pa: f64, "Pa", pressure(1.0e6);
         /// simulated time
         duration_s: f64, "s", number(4.0, 0.5, 30.0);
+        /// oil at low pressure: cavitates at 1 kPa absolute (lines and chambers stand at that
+        /// floor while vapour fills what the flows cannot), or goes into tension as paper 001's
+        /// linear valves have it
+        oil: Oil, "", Oil::kind(Oil::Cavitating);
     }
 }
 
@@ -1009,6 +1220,10 @@ settings! {
         static_circuit_pressure_pa: f64, "Pa", pressure(1.0e6);
         /// simulated time
         duration_s: f64, "s", number(4.0, 0.5, 30.0);
+        /// oil at low pressure: cavitates at 1 kPa absolute (lines and chambers stand at that
+        /// floor while vapour fills what the flows cannot), or goes into tension as paper 001's
+        /// linear valves have it
+        oil: Oil, "", Oil::kind(Oil::Cavitating);
     }
 }
 
@@ -1028,6 +1243,10 @@ settings! {
         pylons: f64, "1", number(6.0, 1.0, 40.0);
         /// circuit pressure with the car loaded (paper 002: 40 bar precharge rises to 47 bar)
         static_circuit_pressure_pa: f64, "Pa", pressure(4.7e6);
+        /// oil at low pressure: cavitates at 1 kPa absolute (lines and chambers stand at that
+        /// floor while vapour fills what the flows cannot), or goes into tension as paper 001's
+        /// linear valves have it
+        oil: Oil, "", Oil::kind(Oil::Cavitating);
     }
 }
 
@@ -1062,6 +1281,15 @@ impl Scenario {
 
     /// The roll-control system, static circuit pressure (Pa) and forward speed (m/s; 0 on the
     /// rig) of the run.
+    /// How the oil behaves at low pressure.
+    fn oil(&self) -> Oil {
+        match self {
+            Self::LeftFrontStep(s) => s.oil,
+            Self::HalfBump(s) => s.oil,
+            Self::Slalom(s) => s.oil,
+        }
+    }
+
     fn car_settings(&self) -> (Configuration, f64, f64) {
         match self {
             Self::LeftFrontStep(s) => (s.configuration, s.static_circuit_pressure_pa, 0.0),
@@ -1133,11 +1361,15 @@ fn peak_abs_of(x: &[f64]) -> f64 {
     x.iter().map(|v| v.abs()).fold(0.0, f64::max)
 }
 
+/// The highest line pressure and the lowest pressure in the circuits (lines and chambers).
 fn pressure_extremes(run: &Run) -> (f64, f64) {
-    let all = || run.line_pa.iter().flat_map(|p| p.iter()).copied();
     (
-        all().fold(f64::NEG_INFINITY, f64::max),
-        all().fold(f64::INFINITY, f64::min),
+        run.line_pa
+            .iter()
+            .flatten()
+            .copied()
+            .fold(f64::NEG_INFINITY, f64::max),
+        run.lowest_pa.iter().copied().fold(f64::INFINITY, f64::min),
     )
 }
 
@@ -1271,7 +1503,7 @@ impl HisFullCar {
             r(
                 "min_circuit_pressure_pa",
                 "Pa",
-                "lowest line pressure (below vapour pressure means cavitation, not modelled)",
+                "lowest pressure in the circuits' lines and chambers (1 kPa, the cavitation floor, where the oil cavitated)",
             ),
             r(
                 "roll_eigen_frequency_hz",
@@ -1314,7 +1546,11 @@ impl HisFullCar {
                 "peak |body vertical acceleration| at the CG",
             ),
             r("max_circuit_pressure_pa", "Pa", "highest line pressure"),
-            r("min_circuit_pressure_pa", "Pa", "lowest line pressure"),
+            r(
+                "min_circuit_pressure_pa",
+                "Pa",
+                "lowest pressure in the circuits' lines and chambers (1 kPa where the oil cavitated)",
+            ),
         ];
         let slalom_responses = vec![
             r("max_roll_angle_rad", "rad", "peak |roll angle|"),
@@ -1326,7 +1562,11 @@ impl HisFullCar {
             ),
             r("max_yaw_rate_rad_per_s", "rad/s", "peak |yaw rate|"),
             r("max_circuit_pressure_pa", "Pa", "highest line pressure"),
-            r("min_circuit_pressure_pa", "Pa", "lowest line pressure"),
+            r(
+                "min_circuit_pressure_pa",
+                "Pa",
+                "lowest pressure in the circuits' lines and chambers (1 kPa where the oil cavitated)",
+            ),
             r(
                 "max_circuit_pressure_difference_pa",
                 "Pa",
@@ -1433,7 +1673,7 @@ impl HisFullCar {
             });
         }
         Ok(Setup {
-            car: Car::new(v, design, configuration, ps, speed),
+            car: Car::new(v, design, configuration, ps, speed).with_oil(scenario.oil()),
             scenario,
         })
     }
@@ -1444,8 +1684,9 @@ impl Model for HisFullCar {
         &self.info
     }
 
-    /// `cavitation` when the lowest line pressure is below [`CAVITATION_PRESSURE_PA`]: oil
-    /// cannot hold such a pressure (it cavitates), and the model's linear valves do not stop it.
+    /// `cavitation` when the lowest pressure in the circuits reached [`CAVITATION_PRESSURE_PA`]:
+    /// with the floor, some line or chamber stood at it holding vapour; with oil in tension (and
+    /// in samples stored before the floor), it went below, onto states that cannot exist.
     fn state_warnings(
         &self,
         run: &ScenarioRun,
@@ -1459,10 +1700,19 @@ impl Model for HisFullCar {
             Some(p) if p < CAVITATION_PRESSURE_PA => vec![StateWarning {
                 name: "cavitation",
                 message: format!(
-                    "the lowest line pressure is {:.0} kPa absolute, below the {:.0} kPa at which \
-                     oil cavitates: the model does not represent cavitation, so this sample's \
-                     responses stand on a state that cannot exist",
+                    "the lowest circuit pressure is {:.0} kPa absolute, below the {:.0} kPa at \
+                     which oil cavitates: with oil in tension (paper 001's linear valves) this \
+                     sample's responses stand on a state that cannot exist",
                     p / 1e3,
+                    CAVITATION_PRESSURE_PA / 1e3
+                ),
+            }],
+            Some(p) if p == CAVITATION_PRESSURE_PA => vec![StateWarning {
+                name: "cavitation",
+                message: format!(
+                    "the oil cavitated: some line or chamber stood at the {:.0} kPa floor holding \
+                     vapour until the valves refilled it (a lumped picture: no dissolved-air lag, \
+                     no collapse pressure peaks)",
                     CAVITATION_PRESSURE_PA / 1e3
                 ),
             }],
@@ -1571,9 +1821,12 @@ mod tests {
                 }
             }
             run.settings[0] = SettingValue::Choice(Configuration::AntiRollBar.index());
+            let oil = sc.settings.iter().position(|s| s.name == "oil").unwrap();
+            run.settings[oil] = SettingValue::Choice(Oil::Tension.index());
             let decoded = Scenario::of(&m.info, &run).unwrap();
             let (configuration, ps, speed) = decoded.car_settings();
             assert_eq!(configuration, Configuration::AntiRollBar);
+            assert_eq!(decoded.oil(), Oil::Tension);
             let at = |name: &str| {
                 1000.0 + sc.settings.iter().position(|s| s.name == name).unwrap() as f64
             };
@@ -1635,8 +1888,56 @@ mod tests {
     const BOUNCE_F: usize = 4;
     const MAX_ROLL: usize = 6;
 
+    /// Paper 001's 10 cm left-front step with oil in tension, as the paper's linear valves have
+    /// it: the tables' trends are those of that model. With the floor (the default) the same
+    /// steps stand at 1 kPa for 0.1-0.4 s, and five of the trends fail (the doc's Validation
+    /// gives the figures).
     fn step(design: Design, configuration: Configuration) -> Vec<f64> {
-        step_responses(&car(design, configuration, 1.0e6), 0.1, 4.0).unwrap()
+        step_with(design, configuration, Oil::Tension)
+    }
+
+    fn step_with(design: Design, configuration: Configuration, oil: Oil) -> Vec<f64> {
+        step_responses(&car(design, configuration, 1.0e6).with_oil(oil), 0.1, 4.0).unwrap()
+    }
+
+    #[test]
+    fn a_cavitating_step_conserves_each_circuits_oil_and_refills_its_vapour() {
+        // Paper 001's 10 cm step with every valve at 60 %: in tension the circuits fall to
+        // -4.4 MPa absolute; with the floor no sample goes below 1 kPa, some stand at it with
+        // vapour, and the vapour is refilled before the end. Throughout, each circuit's oil is
+        // conserved, D_c(s) + V_vapour,chambers = V_acc + C_L (P_raw - P_s) (a linear invariant
+        // of the equations, which Runge-Kutta methods keep to rounding).
+        let design = open_valves(0.6, 0.6, 500_000.0);
+        let tension = step_with(design, Configuration::His, Oil::Tension);
+        assert!(tension[10] < -4.0e6, "{}", tension[10]);
+        let c = car(design, Configuration::His, 1.0e6);
+        let run = simulate(&c, left_front_step(0.1), [0.0; STATES], 4.0).unwrap();
+        let floor = CAVITATION_PRESSURE_PA;
+        assert!(run.lowest_pa.iter().all(|&p| p >= floor));
+        let at_floor = run.lowest_pa.iter().filter(|&&p| p == floor).count();
+        assert!(at_floor > 50, "{at_floor} samples at the floor");
+        let most = run.vapour_m3.iter().flatten().copied().fold(0.0, f64::max);
+        assert!(most > 1e-6, "{most} m^3 of vapour");
+        assert_eq!(run.vapour_m3.last().unwrap(), &[0.0; 2]);
+        let cl = c.line_compliance_m3_per_pa;
+        for y in &run.states {
+            let (s, _) = c.struts(&y[..NQ], &y[NQ..2 * NQ]);
+            let (_, displaced) = c.circuit_flows(&s, &[0.0; 4]);
+            for (k, circuit) in [CIRCUIT_A, CIRCUIT_B].iter().enumerate() {
+                let vapour: f64 = circuit
+                    .iter()
+                    .map(|&(i, top)| -y[VC + if top { i } else { 4 + i }] * VOLUME_UNIT_M3)
+                    .sum();
+                let stored = y[VG + k] * VOLUME_UNIT_M3 + cl * y[PL + k] * PRESSURE_UNIT_PA;
+                // Rounding of states of order 1e-3 L over 4 000 steps: 1e-12 of the 0.1 L
+                // the step displaces.
+                assert!(
+                    (displaced[k] + vapour - stored).abs() < 1e-12 * 1e-4,
+                    "{k}: {} + {vapour} vs {stored}",
+                    displaced[k]
+                );
+            }
+        }
     }
 
     #[test]
@@ -1776,7 +2077,7 @@ mod tests {
         // Gas law curvature at a 1e-5 rad roll: relative error ~ (n+1)/2 ΔV/V_s ≈ 1e-4.
         let rigid = rigid_car(NOMINAL_DESIGN, Configuration::His, ps);
         let s: [f64; 4] = std::array::from_fn(|i| -rigid.y[i] * phi);
-        let h = rigid.hydraulics(&s, &[0.0; 4], &[0.0; 4]);
+        let h = rigid.hydraulics(&s, &[0.0; 4], &[0.0; HYDRAULIC_STATES]);
         let moment: f64 = (0..4).map(|i| h.force_n[i] * rigid.y[i]).sum();
         let k_rigid = 2.0 * g * g / c_gas;
         assert!(
@@ -1788,12 +2089,13 @@ mod tests {
         // hydraulic rate ~0) and the series-compliance moment.
         let soft = car(NOMINAL_DESIGN, Configuration::His, ps);
         let dp = g * phi / (c_gas + c_line);
-        let hyd = [
+        let mut hyd = [0.0; HYDRAULIC_STATES];
+        hyd[..4].copy_from_slice(&[
             -dp / PRESSURE_UNIT_PA,
             dp / PRESSURE_UNIT_PA,
             -c_gas * dp / VOLUME_UNIT_M3,
             c_gas * dp / VOLUME_UNIT_M3,
-        ];
+        ]);
         let h = soft.hydraulics(&s, &[0.0; 4], &hyd);
         let moment: f64 = (0..4).map(|i| h.force_n[i] * soft.y[i]).sum();
         let k_soft = 2.0 * g * g / (c_gas + c_line);
@@ -1805,6 +2107,10 @@ mod tests {
         // Rates relative to the pressure (MPa) and volume (L) scales of the state: the gas law's
         // curvature leaves ~1e-4 of Δp as an imbalance.
         for (k, r) in h.state_rate.iter().enumerate() {
+            if k >= 4 {
+                assert_eq!(*r, 0.0, "chamber {k}: no vapour");
+                continue;
+            }
             let scale = if k < 2 {
                 dp / PRESSURE_UNIT_PA
             } else {
@@ -1818,7 +2124,7 @@ mod tests {
             assert!(r.abs() * tau < 1e-3 * scale, "rate {k}: {r}");
         }
         // Bounce displaces only the rod volume: Δp equal in both circuits, no roll moment.
-        let hb = rigid.hydraulics(&[1e-4; 4], &[0.0; 4], &[0.0; 4]);
+        let hb = rigid.hydraulics(&[1e-4; 4], &[0.0; 4], &[0.0; HYDRAULIC_STATES]);
         let roll_moment: f64 = (0..4).map(|i| hb.force_n[i] * rigid.y[i]).sum();
         assert!(roll_moment.abs() < 1e-9 * hb.force_n[0].abs());
         assert!((hb.gas_pa[0] - hb.gas_pa[1]).abs() < 1e-9 * ps);
@@ -1960,6 +2266,163 @@ mod tests {
             assert_eq!(matches!(c.method(), Method::Stiff { .. }), compressible);
             let a = step_responses(&c, 0.1, 4.0).unwrap();
             assert_responses_close(&a, &rigid, 1e-3, &format!("{volume}"));
+        }
+    }
+
+    /// Integrates the hydraulic states alone (RK4 at 0.1 ms) with the struts at rest apart from
+    /// wheel 0, compressed at `-speed` (drawing) until `t1_s` and at `speed` after it, holding
+    /// the states `held` at zero; the samples' times and hydraulic states. Two integrations, so
+    /// that no RK4 stage straddles the reversal.
+    fn hydraulics_only(
+        car: &Car,
+        speed: f64,
+        t1_s: f64,
+        held: &[usize],
+        t_end_s: f64,
+    ) -> Vec<(f64, Hydraulics)> {
+        let dt = 1e-4;
+        let mut out = Vec::new();
+        let mut y0 = vec![0.0; HYDRAULIC_STATES];
+        for (rate, t0, t1) in [(-speed, 0.0, t1_s), (speed, t1_s, t_end_s)] {
+            let rhs = |_t: f64, y: &[f64], dy: &mut [f64]| {
+                let h = car.hydraulics(&[0.0; 4], &[rate, 0.0, 0.0, 0.0], y);
+                dy.copy_from_slice(&h.state_rate);
+                for &k in held {
+                    dy[k] = 0.0;
+                }
+            };
+            let traj = integrate(&Method::Rk4 { step_s: dt }, rhs, t0, &y0, t1, dt).unwrap();
+            for (k, &t) in traj.times_s.iter().enumerate() {
+                let h = car.hydraulics(&[0.0; 4], &[rate, 0.0, 0.0, 0.0], traj.state(k));
+                out.push((t, h));
+            }
+            y0 = traj.state(traj.times_s.len() - 1).to_vec();
+        }
+        out
+    }
+
+    #[test]
+    fn a_piston_drawing_oil_from_a_shut_line_cavitates_at_the_floor_and_refills_before_rising() {
+        // Closed form: one top chamber (valve resistance 0: the chamber is the line) draws oil
+        // at Q = A_T v from its line of compliance C = V_L/β at P_s, the accumulator valve shut.
+        // The pressure falls as P_s - Q t / C until the floor at t* = C (P_s - floor) / Q; then
+        // the oil stays at the floor and vapour grows as Q (t - t*). Pushed back at Q from t1,
+        // the vapour is refilled at 2 t1 - t*, and only then does the pressure rise, at Q / C.
+        let ps = 1.0e6;
+        let floor = CAVITATION_PRESSURE_PA;
+        let mut car = car(NOMINAL_DESIGN, Configuration::His, ps);
+        car.r_acc = [1e300; 2];
+        car.r_top = [0.0; 4];
+        car.r_bottom = [0.0; 4];
+        let c = car.line_compliance_m3_per_pa;
+        let speed = 0.2;
+        let q = car.vehicle.cylinder_bore_area_m2 * speed;
+        let t_star = c * (ps - floor) / q;
+        let t1 = 0.05;
+        let refilled = 2.0 * t1 - t_star;
+        // Until 0.11 s: wheel 0's annulus, in circuit b, draws that line back below P_s after
+        // t1 and would reach the floor itself at 2 t1 + C P_s/(A_B v) ≈ 0.12 s.
+        assert!(t_star < t1 && refilled < 0.1, "t* = {t_star}");
+        let dt = 1e-4;
+        let mut floored = 0;
+        for (t, h) in hydraulics_only(&car, speed, t1, &[], 0.11) {
+            let drawn = q * if t <= t1 { t } else { 2.0 * t1 - t };
+            let want_p = (ps - drawn / c).max(floor);
+            let want_vapour = (drawn - c * (ps - floor)).max(0.0);
+            // The rates are constant between switches, so RK4 is exact up to rounding.
+            assert!(
+                (h.line_pa[0] - want_p).abs() < 1e-6 * ps,
+                "t = {t}: {} vs {want_p}",
+                h.line_pa[0]
+            );
+            assert!(
+                (h.vapour_m3[0] - want_vapour).abs() < 1e-9 * q,
+                "t = {t}: vapour {} vs {want_vapour}",
+                h.vapour_m3[0]
+            );
+            // The chamber is the line, so its pressure and force follow the floored line.
+            assert_eq!(h.chamber_pa[0][0], h.line_pa[0]);
+            if t > t_star + dt && t < refilled - dt {
+                assert!(h.cavitating, "t = {t}");
+                floored += 1;
+            } else if t < t_star - dt || t > refilled + dt {
+                assert!(!h.cavitating, "t = {t}");
+            }
+        }
+        assert!(floored > 100, "{floored} samples at the floor");
+    }
+
+    #[test]
+    fn a_chamber_whose_valve_cannot_feed_its_piston_holds_vapour_until_the_piston_returns() {
+        // Closed form: the line held at P_s, the top chamber of wheel 0 behind a valve R with
+        // R Q = 2 (P_s - floor) for its piston's draw Q. The chamber stands at the floor, the
+        // valve passes (P_s - floor)/R = Q/2 and vapour grows at Q/2 up to Q t1/2. Pushed back
+        // at Q from t1, the valve still feeds Q/2 in while the piston takes Q of volume, so the
+        // vapour shrinks at 3Q/2 and is gone at t1 + t1/3; then the chamber stands at P_s + R Q.
+        let ps = 1.0e6;
+        let floor = CAVITATION_PRESSURE_PA;
+        let mut car = car(NOMINAL_DESIGN, Configuration::His, ps);
+        let speed = 0.2;
+        let q = car.vehicle.cylinder_bore_area_m2 * speed;
+        let r = 2.0 * (ps - floor) / q;
+        car.r_top[0] = r;
+        let t1 = 0.03;
+        let refilled = t1 + t1 / 3.0;
+        let held: Vec<usize> = (0..HYDRAULIC_STATES).filter(|&k| k != VC - PL).collect();
+        let dt = 1e-4;
+        for (t, h) in hydraulics_only(&car, speed, t1, &held, 0.06) {
+            let want_vapour = if t <= t1 {
+                0.5 * q * t
+            } else {
+                (0.5 * q * t1 - 1.5 * q * (t - t1)).max(0.0)
+            };
+            // Piecewise-constant rates: RK4 is exact but for the step holding the refill,
+            // which can end up to 1.5 Q dt away.
+            assert!(
+                (h.vapour_m3[0] - want_vapour).abs() < 1.5 * q * dt,
+                "t = {t}: vapour {} vs {want_vapour}",
+                h.vapour_m3[0]
+            );
+            assert_eq!(h.line_pa[0], ps);
+            let p = h.chamber_pa[0][0];
+            if t < refilled - dt {
+                assert_eq!(p, floor, "t = {t}");
+                // The force sees the floor: A_T (floor - P_s), not the tension -R Q would give.
+                let at = car.vehicle.cylinder_bore_area_m2;
+                let ab = car.vehicle.cylinder_annulus_area_m2;
+                let bottom = h.chamber_pa[0][1] - ps;
+                assert!((h.force_n[0] - (at * (floor - ps) - ab * bottom)).abs() < 1e-9 * at * ps);
+            } else if t > refilled + dt {
+                assert!((p - (ps + r * q)).abs() < 1e-9 * ps, "t = {t}: {p}");
+            }
+        }
+    }
+
+    #[test]
+    fn an_incompressible_circuit_floors_its_line_as_the_compressible_one_does() {
+        // The incompressible line's pressure is the root of P - p_g - R_acc Q_c(P) = 0 with the
+        // chambers' valve flows; checked against bisection of the same equation, for chambers
+        // on either side of their floor, and with the line itself below it.
+        let ch = |q_piston: f64, r: f64| Chamber {
+            q_piston,
+            r,
+            surplus_m3: 0.0,
+            floor_pa: CAVITATION_PRESSURE_PA,
+        };
+        let cases = [
+            (1.0e6, 1e8, vec![ch(-1e-3, 4e8), ch(2e-4, 4e8), ch(-2e-4, 1e9), ch(0.0, 4e8)]),
+            (1.0e6, 1e9, vec![ch(-5e-3, 4e8), ch(-5e-3, 4e8), ch(1e-4, 4e8), ch(0.0, 0.0)]),
+            (5.0e5, 3e9, vec![ch(-1e-3, 1e9), ch(-1e-4, 1e8), ch(1e-3, 4e8), ch(0.0, 4e8)]),
+        ];
+        for (gas, r_acc, chambers) in cases {
+            let g = |p: f64| p - gas - r_acc * chambers.iter().map(|c| c.flow(p).0).sum::<f64>();
+            let (mut lo, mut hi) = (-1e12, 1e12);
+            for _ in 0..200 {
+                let mid = 0.5 * (lo + hi);
+                if g(mid) > 0.0 { hi = mid } else { lo = mid }
+            }
+            let p = incompressible_line_pa(gas, r_acc, &chambers);
+            assert!((p - lo).abs() < 1e-6 * gas, "{p} vs {lo}");
         }
     }
 
@@ -2116,6 +2579,41 @@ mod tests {
         for r in [&his, &arb, &none] {
             assert!((r[2] / target - 1.0).abs() < 0.15, "{} vs {target}", r[2]);
         }
+    }
+
+    #[test]
+    fn the_warning_says_whether_the_oil_stood_at_the_floor_or_went_below_it() {
+        // All valves at 60 %, the default 10 cm step: the floor holds the circuits at 1 kPa
+        // (the default), tension takes them below zero; gentle valves on a 1 cm step neither.
+        let m = HisFullCar::new();
+        let info = m.info();
+        let veh: Vec<f64> = info.vehicle.iter().map(|d| d.default).collect();
+        let mut params: Vec<f64> = info.parameters.iter().map(|p| p.nominal).collect();
+        for k in 0..4 {
+            params[k] = 0.6;
+        }
+        let (idx, sc) = info.scenario(STEP).unwrap();
+        let at = |name: &str| sc.settings.iter().position(|s| s.name == name).unwrap();
+        let warnings = |oil: Oil, height_m: f64, params: &[f64]| {
+            let mut run = info.default_run(idx);
+            run.settings[at("oil")] = SettingValue::Choice(oil.index());
+            run.settings[at("step_height_m")] = SettingValue::Number(height_m);
+            let r = m.simulate(&run, params, &veh).unwrap();
+            let lowest = info.response_value(&run, &r, "min_circuit_pressure_pa").unwrap();
+            (lowest, m.state_warnings(&run, &veh, &r))
+        };
+        let (p, w) = warnings(Oil::Cavitating, 0.1, &params);
+        assert_eq!(p, CAVITATION_PRESSURE_PA);
+        assert_eq!(w.len(), 1);
+        assert_eq!(w[0].name, "cavitation");
+        assert!(w[0].message.contains("stood at the 1 kPa floor"), "{}", w[0].message);
+        let (p, w) = warnings(Oil::Tension, 0.1, &params);
+        assert!(p < -4.0e6, "{p}");
+        assert_eq!(w.len(), 1);
+        assert!(w[0].message.contains("cannot exist"), "{}", w[0].message);
+        let nominal: Vec<f64> = info.parameters.iter().map(|p| p.nominal).collect();
+        let (p, w) = warnings(Oil::Cavitating, 0.01, &nominal);
+        assert!(p > 1e5 && w.is_empty(), "{p} {w:?}");
     }
 
     #[test]
