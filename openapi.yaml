@@ -2220,12 +2220,9 @@ components:
             overhead_p99_ms: {type: [number, "null"]}
     Progress:
       type: object
+      description: How far a job's samples are.
       required: [samples_pending, samples_done, samples_failed, samples_total, fraction]
       properties:
-        samples_in_flight:
-          type: integer
-          minimum: 0
-          description: "With `--nats`, in `GET /v1/jobs/{id}` only: pending samples a worker is evaluating now."
         samples_pending:
           type: integer
           minimum: 0
@@ -2247,9 +2244,14 @@ components:
           minimum: 0
           maximum: 1
           description: (done + failed) / total; 0 when nothing is planned.
+        samples_in_flight:
+          type: integer
+          minimum: 0
+          description: 'With `--nats`, in `GET /v1/jobs/{id}` only: pending samples a worker is evaluating now.'
 
     JobLinks:
       type: object
+      description: Where a job's parts are.
       required: [self, samples, surrogates, recommendations, pareto]
       properties:
         self:
@@ -2279,33 +2281,20 @@ components:
 
     Job:
       type: object
+      description: |-
+        A job: its state, progress, stored request and links (`GET /v1/jobs/{id}`, and the job
+        in the answers of `POST /v1/jobs`, cancel, extend and result posts).
       required: [id, status, model, progress, seed, request, request_error, sprung_version, error, cancel_requested, created_at, started_at, finished_at, updated_at, links]
-      # `request` is a JobSpec unless this sprung cannot read it (`request_error`).
-      if:
-        properties:
-          request_error:
-            type: string
-        required: [request_error]
-      then:
-        properties:
-          request:
-            type: object
-            description: The request as stored by the sprung that created the job.
-      else:
-        properties:
-          request:
-            $ref: "#/components/schemas/JobSpec"
       properties:
         id:
           type: integer
-          format: int64
           minimum: 1
         status:
-          $ref: "#/components/schemas/JobStatus"
+          $ref: '#/components/schemas/JobStatus'
         model:
           type: string
         progress:
-          $ref: "#/components/schemas/Progress"
+          $ref: '#/components/schemas/Progress'
         seed:
           type: integer
           minimum: 0
@@ -2325,9 +2314,6 @@ components:
           description: Why the job failed; null otherwise.
         cancel_requested:
           type: boolean
-        awaiting_results:
-          type: boolean
-          description: An external job that is running, i.e. waiting for results to be posted.
         created_at:
           type: string
           format: date-time
@@ -2344,17 +2330,35 @@ components:
           type: string
           format: date-time
         links:
-          $ref: "#/components/schemas/JobLinks"
+          $ref: '#/components/schemas/JobLinks'
+        awaiting_results:
+          type: boolean
+          description: An external job that is running, i.e. waiting for results to be posted.
+      if:
+        required: [request_error]
+        properties:
+          request_error:
+            type: string
+      then:
+        properties:
+          request:
+            type: object
+            description: The request as stored by the sprung that created the job.
+      else:
+        properties:
+          request:
+            $ref: '#/components/schemas/JobSpec'
 
     JobList:
       type: object
+      description: A page of the caller's jobs (`GET /v1/jobs`).
       required: [jobs, total, limit, offset]
       properties:
         jobs:
           type: array
           description: Newest first.
           items:
-            $ref: "#/components/schemas/Job"
+            $ref: '#/components/schemas/Job'
         total:
           type: integer
           minimum: 0

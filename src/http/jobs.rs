@@ -14,6 +14,7 @@ use super::cache::Cached;
 use super::etag::{etag_of, json_with_etag, tagged_as};
 use super::{ApiError, AppState, Caller, RawBody, blocking, check_query, from_value, parse_value};
 use crate::auth::sha256_hex;
+use crate::runner::bodies;
 use crate::runner::spec::{
     EXTERNAL_MODEL, JobRequest, check_shapes, min_fit_samples, parse_ratio_list,
 };
@@ -30,46 +31,9 @@ fn parse_id(s: &str) -> Result<i64, ApiError> {
         .ok_or_else(|| ApiError::NotFound(format!("no job with id '{s}'")))
 }
 
+/// A job's body (`runner::bodies::Job`) as JSON.
 pub fn job_json(j: &JobRow) -> Value {
-    let fraction = if j.samples_total > 0 {
-        (j.samples_done + j.samples_failed) as f64 / j.samples_total as f64
-    } else {
-        0.0
-    };
-    let base = format!("/v1/jobs/{}", j.id);
-    let pending = (j.samples_total - j.samples_done - j.samples_failed).max(0);
-    let mut links = json!({
-        "self": base,
-        "samples": format!("{base}/samples"),
-        "surrogates": format!("{base}/surrogates"),
-        "recommendations": format!("{base}/recommendations"),
-        "pareto": format!("{base}/pareto"),
-    });
-    let external = j.model == EXTERNAL_MODEL;
-    if external {
-        links["pending_samples"] = json!(format!("{base}/samples?status=pending"));
-        links["responses"] = json!(format!("{base}/responses"));
-    }
-    json!({
-        "id": j.id,
-        "status": j.status,
-        "model": j.model,
-        "progress": {"samples_pending": pending, "samples_done": j.samples_done, "samples_failed": j.samples_failed, "samples_total": j.samples_total, "fraction": fraction},
-        "awaiting_results": external && j.status == JobStatus::Running && pending > 0,
-        "seed": j.seed,
-        "request": j.request,
-        // A job stored by a sprung whose options this one does not know is served as stored,
-        // saying why (the 409 of its queries, or the runner's reason for failing it).
-        "request_error": crate::runner::job_spec(j.id, &j.request).err().map(|e| e.to_string()),
-        "sprung_version": j.sprung_version,
-        "error": j.error,
-        "cancel_requested": j.cancel_requested,
-        "created_at": j.created_at,
-        "started_at": j.started_at,
-        "finished_at": j.finished_at,
-        "updated_at": j.updated_at,
-        "links": links,
-    })
+    bodies::to_json(&bodies::Job::new(j))
 }
 
 /// Longest accepted `Idempotency-Key`.
@@ -179,9 +143,12 @@ pub async fn list(
     let db = st.db.clone();
     let (jobs, total) =
         blocking(move || Ok(db.list_jobs(caller.team(), status, limit, offset)?)).await?;
-    Ok(Json(
-        json!({"jobs": jobs.iter().map(job_json).collect::<Vec<_>>(), "total": total, "limit": limit, "offset": offset}),
-    ))
+    Ok(Json(bodies::to_json(&bodies::JobList {
+        jobs: jobs.iter().map(bodies::Job::new).collect(),
+        total,
+        limit,
+        offset,
+    })))
 }
 
 /// The caller's job: another team's job answers exactly like a missing one.
@@ -210,12 +177,10 @@ pub async fn get_one(
     headers: axum::http::HeaderMap,
 ) -> Result<Response, ApiError> {
     let job = load_job(&st, caller, &id).await?;
-    let mut body = job_json(&job);
+    let mut body = bodies::Job::new(&job);
     // With --nats: the samples a worker is evaluating now.
-    if let Some(d) = &st.dist {
-        body["progress"]["samples_in_flight"] = json!(d.in_flight(job.id));
-    }
-    Ok(json_with_etag(&headers, body.to_string().into_bytes()))
+    body.progress.samples_in_flight = st.dist.as_ref().map(|d| d.in_flight(job.id) as u64);
+    Ok(json_with_etag(&headers, bodies::bytes(&body)))
 }
 
 /// The caller's job and its stored result bodies of one kind, read together.

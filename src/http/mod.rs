@@ -241,7 +241,8 @@ where
 #[cfg(test)]
 mod tests {
     /// Every API route is mounted by `api_routes!`, so it is in `ROUTES`, which the contract
-    /// test holds to openapi.yaml: no other `.route(` in http/ but the browser pages' own.
+    /// test holds to openapi.yaml: no other `.route(` (nor `.route_service(`, `.nest(`,
+    /// `.nest_service(`) in http/ but the browser pages' own.
     #[test]
     fn api_routes_are_mounted_only_from_the_routes_table() {
         let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("src/http");
@@ -253,9 +254,14 @@ mod tests {
             for (n, line) in text.lines().enumerate() {
                 let code = line.split("//").next().unwrap_or("");
                 // Split so that this test does not name them.
-                let mounts = [concat!(".ro", "ute("), concat!(".ne", "st(")]
-                    .iter()
-                    .any(|m| code.contains(m));
+                let mounts = [
+                    concat!(".ro", "ute("),
+                    concat!(".ro", "ute_service("),
+                    concat!(".ne", "st("),
+                    concat!(".ne", "st_service("),
+                ]
+                .iter()
+                .any(|m| code.contains(m));
                 if !mounts {
                     continue;
                 }

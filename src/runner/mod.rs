@@ -7,6 +7,7 @@
 //! pending samples are evaluated, stored ones are not, and the fit reads the stored responses,
 //! so the results equal those of an uninterrupted run with the same seed.
 
+pub mod bodies;
 pub mod catalogue;
 pub mod command;
 pub mod csv;
