@@ -2758,6 +2758,7 @@ components:
 
     Diagnostics:
       type: object
+      description: How well a surrogate predicts its own training samples.
       required: [loo_q2, loo_rmse, loo_max_abs_error, loo_coverage_95, variance_adequacy, log_marginal_likelihood, loo]
       properties:
         loo_q2:
@@ -2781,56 +2782,34 @@ components:
         log_marginal_likelihood:
           type: number
           description: Concentrated log marginal likelihood of the standardised outputs.
+        loo:
+          type: array
+          items:
+            $ref: '#/components/schemas/LooPoint'
         supported:
           type: boolean
           description: Whether the data support the fit (no `warnings`).
         warnings:
           type: array
-          description: "Why the data may not support the fit: fewer than 2 samples per parameter + 1, training values that barely vary (relative spread below 1e-6), or LOO Q2 below 0.5."
+          description: 'Why the data may not support the fit: fewer than 2 samples per parameter + 1, training values that barely vary (relative spread below 1e-6), or LOO Q2 below 0.5.'
           items:
             type: string
-        loo:
-          type: array
-          items:
-            $ref: "#/components/schemas/LooPoint"
 
     Surrogate:
       type: object
+      description: 'A fitted Gaussian process: its settings, hyperparameters, sensitivity and diagnostics, as stored at the fit and served.'
       required: [objective, kernel, mean_function, n_samples, inputs, length_scales_unit_box, nugget, process_variance, mean_constant, output_unit, diagnostics]
       properties:
         objective:
           type: string
-          description: "`handling` or `comfort` for a score's process, or the response's name in `per_response` mode."
-        target:
-          type: string
-          enum: [score, response]
-        surrogate_mode:
-          type: string
-          enum: [per_score, per_response]
+          description: '`handling` or `comfort` for a score''s process, or the response''s name in `per_response` mode.'
         kernel:
           type: string
+          description: Correlation; the `_product` kernels are products over inputs of one-dimensional Matérn correlations.
           enum: [matern52, matern32, se, matern52_product, matern32_product]
-          description: "Correlation; the `_product` kernels are products over inputs of one-dimensional Matérn correlations."
         mean_function:
           type: string
           enum: [constant, linear]
-        mean_function_description:
-          type: string
-        mean_coefficients:
-          type: array
-          description: "`[β0]` for a constant mean, `[β0, β1..βd]` (per unit-box input) for a linear one, in `output_unit`."
-          items:
-            type: number
-        noise:
-          type: string
-          enum: [fixed, estimated]
-          description: "`fixed`: the nugget is a jitter for deterministic simulations; `estimated`: the nugget is the noise-to-signal variance ratio estimated by maximum likelihood."
-        noise_variance:
-          type: number
-          minimum: 0
-          description: Nugget times the process variance, in `noise_variance_unit`; with estimated noise, the variance of the measurement noise.
-        noise_variance_unit:
-          type: string
         n_samples:
           type: integer
           minimum: 0
@@ -2848,14 +2827,6 @@ components:
         nugget:
           type: number
           description: Nugget relative to the process variance.
-        nugget_raised_from:
-          type: [number, "null"]
-          description: The requested jitter when the Cholesky factorisation failed with it and the fit raised it (×100 at a time) to `nugget`; null when the requested value was used or the noise was estimated.
-        model_selection:
-          oneOf:
-            - type: "null"
-            - $ref: "#/components/schemas/ModelSelection"
-          description: The automatic model choice (kernel `auto` or mean `auto`); null when the job named both.
         process_variance:
           type: number
           description: Process variance, in `output_unit` squared.
@@ -2865,10 +2836,41 @@ components:
         output_unit:
           type: string
           description: What the surrogate's output (a score, or a response in per_response mode) is measured in.
-        sensitivity:
-          $ref: "#/components/schemas/Sensitivity"
         diagnostics:
-          $ref: "#/components/schemas/Diagnostics"
+          $ref: '#/components/schemas/Diagnostics'
+        mean_coefficients:
+          type: array
+          description: '`[β0]` for a constant mean, `[β0, β1..βd]` (per unit-box input) for a linear one, in `output_unit`.'
+          items:
+            type: number
+        mean_function_description:
+          type: string
+        model_selection:
+          description: The automatic model choice (kernel `auto` or mean `auto`); null when the job named both.
+          anyOf:
+          - $ref: '#/components/schemas/ModelSelection'
+          - type: 'null'
+        noise:
+          type: string
+          description: '`fixed`: the nugget is a jitter for deterministic simulations; `estimated`: the nugget is the noise-to-signal variance ratio estimated by maximum likelihood.'
+          enum: [fixed, estimated]
+        noise_variance:
+          type: number
+          minimum: 0
+          description: Nugget times the process variance, in `noise_variance_unit`; with estimated noise, the variance of the measurement noise.
+        noise_variance_unit:
+          type: string
+        nugget_raised_from:
+          type: [number, "null"]
+          description: The requested jitter when the Cholesky factorisation failed with it and the fit raised it (×100 at a time) to `nugget`; null when the requested value was used or the noise was estimated.
+        sensitivity:
+          $ref: '#/components/schemas/Sensitivity'
+        surrogate_mode:
+          type: string
+          enum: [per_score, per_response]
+        target:
+          type: string
+          enum: [score, response]
 
     Sensitivity:
       type: object
@@ -2916,6 +2918,7 @@ components:
 
     MainEffect:
       type: object
+      description: One curve of a main effect.
       required: [input, unit, x, x_unit_box, mean, lo, hi]
       properties:
         input:
@@ -2934,22 +2937,23 @@ components:
             type: number
         mean:
           type: array
-          description: "Posterior mean of the surrogate averaged over the other parameters with this one at `x`, in `output_unit`."
+          description: Posterior mean of the surrogate averaged over the other parameters with this one at `x`, in `output_unit`.
           items:
             type: [number, "null"]
         lo:
           type: array
-          description: "`mean` - 1.96 posterior sd of that average."
+          description: '`mean` - 1.96 posterior sd of that average.'
           items:
             type: [number, "null"]
         hi:
           type: array
-          description: "`mean` + 1.96 posterior sd of that average."
+          description: '`mean` + 1.96 posterior sd of that average.'
           items:
             type: [number, "null"]
 
     ModelCandidate:
       type: object
+      description: A model the automatic choice tried, with its criterion values.
       required: [kernel, mean_function, loo_log_predictive_density, log_marginal_likelihood]
       properties:
         kernel:
@@ -2964,65 +2968,60 @@ components:
         log_marginal_likelihood:
           type: [number, "null"]
           description: The candidate's concentrated log marginal likelihood, for comparison (not the criterion).
-        gain_over_reference:
-          type: [number, "null"]
-          description: "Mean over training points of the paired differences of LOO log density between this candidate and the reference (the first candidate, Matérn 5/2 with a constant mean); null for the reference itself and for candidates that could not be fitted. Absent in fits stored before the guard existed."
-        gain_standard_error:
-          type: [number, "null"]
-          description: Standard error of that mean (sample sd of the differences over √n).
         cv_gain_over_reference:
           type: [number, "null"]
-          description: "This candidate's gain over the reference in the guard's refitted cross-validation (`guard.cv_folds` folds, both models refitted without each fold): the mean over training points of the paired differences of held-out log density. Null when the guard did not need it (the reference, a riskier candidate that failed the first test, or one ranked below the chosen model). Absent in fits stored before the cross-validation existed."
+          description: 'This candidate''s gain over the reference in the guard''s refitted cross-validation (`guard.cv_folds` folds, both models refitted without each fold): the mean over training points of the paired differences of held-out log density. Null when the guard did not need it (the reference, a riskier candidate that failed the first test, or one ranked below the chosen model). Absent in fits stored before the cross-validation existed.'
         cv_gain_standard_error:
           type: [number, "null"]
           description: Standard error of that mean.
         cv_standardised_rms:
           type: [number, "null"]
-          description: "The rms of this candidate's standardised residuals (y - mean) / sd on the held-out points of that cross-validation: 1 for calibrated intervals. Null when it was not run."
+          description: 'The rms of this candidate''s standardised residuals (y - mean) / sd on the held-out points of that cross-validation: 1 for calibrated intervals. Null when it was not run.'
+        gain_over_reference:
+          type: [number, "null"]
+          description: Mean over training points of the paired differences of LOO log density between this candidate and the reference (the first candidate, Matérn 5/2 with a constant mean); null for the reference itself and for candidates that could not be fitted. Absent in fits stored before the guard existed.
+        gain_standard_error:
+          type: [number, "null"]
+          description: Standard error of that mean (sample sd of the differences over √n).
 
     ModelSelection:
       type: object
+      description: The automatic model choice of a process.
       required: [criterion, chosen, runner_up, candidates]
       properties:
         criterion:
           type: string
           enum: [loo_log_predictive_density]
-        criterion_description:
-          type: string
         chosen:
-          $ref: "#/components/schemas/ModelCandidate"
+          $ref: '#/components/schemas/ModelCandidate'
         runner_up:
-          oneOf:
-            - type: "null"
-            - $ref: "#/components/schemas/ModelCandidate"
+          anyOf:
+          - $ref: '#/components/schemas/ModelCandidate'
+          - type: 'null'
         candidates:
           type: array
           description: Every candidate, in the order tried.
           items:
-            $ref: "#/components/schemas/ModelCandidate"
-        selected_on_samples:
-          type: [integer, "null"]
-          minimum: 1
-          description: "With more than 300 samples the candidates are compared on a seeded random subset of 300 (their criterion values are then of that subset) and only the chosen model is fitted to every sample, from the subset's optimum; null when they were compared on all the samples."
+            $ref: '#/components/schemas/ModelCandidate'
+        criterion_description:
+          type: string
         guard:
           type: object
-          description: "How the guard against over-confident models decided (absent in fits stored before it existed): a candidate riskier than the reference (a smoother kernel, a product form where the reference is isotropic, or more mean terms) replaces it only when its gain exceeds `threshold_standard_errors` standard errors (a one-sided paired t test at 5 %) and it passes that test on the held-out log densities of a refitted `cv_folds`-fold cross-validation too, with held-out standardised residuals of rms at most `cv_rms_limit` (or the reference's, if larger); a rougher kernel (Matérn 3/2) needs only a positive gain in that cross-validation; the chosen model is the highest criterion value that clears the guard. Fits stored before 2026-12-17 guarded only smoother kernels and linear means, without the cross-validation."
-          required: [rule, reference, best_by_criterion, gain, standard_error, threshold_standard_errors, decided, kept_reference, refitted_loo]
+          description: 'How the guard against over-confident models decided (absent in fits stored before it existed): a candidate riskier than the reference (a smoother kernel, a product form where the reference is isotropic, or more mean terms) replaces it only when its gain exceeds `threshold_standard_errors` standard errors (a one-sided paired t test at 5 %) and it passes that test on the held-out log densities of a refitted `cv_folds`-fold cross-validation too, with held-out standardised residuals of rms at most `cv_rms_limit` (or the reference''s, if larger); a rougher kernel (Matérn 3/2) needs only a positive gain in that cross-validation; the chosen model is the highest criterion value that clears the guard. Fits stored before 2026-12-17 guarded only smoother kernels and linear means, without the cross-validation.'
+          required: [rule, threshold_standard_errors, reference, best_by_criterion, gain, standard_error, decided, kept_reference, refitted_loo]
           properties:
             rule:
               type: string
               enum: [paired_t_test_one_sided_5_percent]
-            description:
-              type: string
             threshold_standard_errors:
               type: number
               description: The 0.95 quantile of Student's t with n - 1 degrees of freedom.
             reference:
-              oneOf:
-                - type: "null"
-                - $ref: "#/components/schemas/ModelCandidate"
+              anyOf:
+              - $ref: '#/components/schemas/ModelCandidate'
+              - type: 'null'
             best_by_criterion:
-              $ref: "#/components/schemas/ModelCandidate"
+              $ref: '#/components/schemas/ModelCandidate'
             gain:
               type: [number, "null"]
               description: The best candidate's gain over the reference (null when it is the reference).
@@ -3037,28 +3036,34 @@ components:
             refitted_loo:
               type: boolean
               description: Whether the LOO densities were computed with the hyperparameters re-estimated without each point (up to 40 points) rather than in closed form.
-            refitted_cv:
-              type: boolean
-              description: Whether the guard ran its refitted cross-validation for at least one candidate (absent in fits stored before it existed).
+            description:
+              type: string
             cv_folds:
               type: integer
               minimum: 2
               description: Folds of that cross-validation (a seeded random partition of the training points).
             cv_rms_limit:
               type: number
-              description: "The largest held-out rms a riskier candidate may have (or the reference's, if larger): 1.96 / 1.645 = 1.19, the rms at which Gaussian errors fall within ±1.96 sd 90 % of the time."
+              description: 'The largest held-out rms a riskier candidate may have (or the reference''s, if larger): 1.96 / 1.645 = 1.19, the rms at which Gaussian errors fall within ±1.96 sd 90 % of the time.'
+            refitted_cv:
+              type: boolean
+              description: Whether the guard ran its refitted cross-validation for at least one candidate (absent in fits stored before it existed).
+        selected_on_samples:
+          type: [integer, "null"]
+          minimum: 1
+          description: With more than 300 samples the candidates are compared on a seeded random subset of 300 (their criterion values are then of that subset) and only the chosen model is fitted to every sample, from the subset's optimum; null when they were compared on all the samples.
 
     SurrogateList:
       type: object
+      description: '`GET /v1/jobs/{id}/surrogates`: the stored surrogates, as their sprung stored them.'
       required: [job_id, surrogates]
       properties:
         job_id:
           type: integer
-          format: int64
         surrogates:
           type: array
           items:
-            $ref: "#/components/schemas/Surrogate"
+            $ref: '#/components/schemas/Surrogate'
 
     # ---------------------------------------------------------------- recommendations
 
@@ -3143,57 +3148,51 @@ components:
 
     Recommendation:
       type: object
+      description: The recommended setting for one ratio, as stored at the fit and served.
       required: [ratio, method, surrogate_mode, parameters, predicted, best_sample, verification, baseline, improvement_over_baseline, score_unit]
       properties:
         ratio:
-          $ref: "#/components/schemas/Ratio"
+          $ref: '#/components/schemas/Ratio'
         method:
           type: string
-          enum: [weighted_sum, tchebycheff, achievement]
           description: Scalarisation that chose the point (the job's recommendation_method).
-        method_description:
-          type: string
-        reference_point:
-          description: The utopia point (tchebycheff) or aspiration point (achievement) the scalarisation measured from; null for the weighted sum.
-          anyOf:
-            - $ref: "#/components/schemas/ScoresSpec"
-            - type: "null"
+          enum: [weighted_sum, tchebycheff, achievement]
         surrogate_mode:
           type: string
           enum: [per_score, per_response]
-        surrogate_mode_description:
-          type: string
         parameters:
           type: array
           description: Recommended values of the varied parameters, each in its unit.
           items:
-            $ref: "#/components/schemas/ParameterValue"
+            $ref: '#/components/schemas/ParameterValue'
         predicted:
-          $ref: "#/components/schemas/PredictedScores"
+          $ref: '#/components/schemas/PredictedScores'
         best_sample:
-          $ref: "#/components/schemas/BestSample"
+          $ref: '#/components/schemas/BestSample'
         verification:
           description: Scores of a simulation at the recommended point (with the samples' normalisation); null when that simulation failed.
           anyOf:
-            - $ref: "#/components/schemas/Scores"
-            - type: "null"
-        verification_note:
-          type: [string, "null"]
-          description: External jobs and jobs on a simulator command; why there is no verification, baseline or improvement (sprung cannot run an external model, and does not run a command at recommended settings).
-        n_samples:
-          type: integer
-          minimum: 3
-          description: Samples the surrogates behind this recommendation were fitted to.
-        probability_better_than_baseline:
-          type: number
-          minimum: 0
-          maximum: 1
-          description: Probability under the surrogates that the weighted total at the recommended point exceeds the nominal point's, from each process's posterior covariance between the two points (handling and comfort processes taken as independent).
+          - $ref: '#/components/schemas/Scores'
+          - type: 'null'
+        baseline:
+          description: Null when the baseline simulation failed.
+          anyOf:
+          - $ref: '#/components/schemas/Baseline'
+          - type: 'null'
+        improvement_over_baseline:
+          description: Null when there is no baseline.
+          anyOf:
+          - $ref: '#/components/schemas/Improvement'
+          - type: 'null'
+        score_unit:
+          type: string
+          description: What every score is measured in (dimensionless, min-max normalised).
         constraints:
           type: array
           description: The job's constraints at the recommended point (empty without constraints). The point meets each with the constraint's confidence on the surrogate (a quadratic-penalty continuation on mean + Φ⁻¹(confidence)·sd); with the default 0.5 a point on a bound holds it with probability about 0.5, so read `probability_satisfied` and `verified_violated`, or ask for a higher `confidence`.
           items:
             type: object
+            description: A constraint of the job at a recommended point.
             required: [response, unit, bound, value, predicted, predicted_margin, probability_satisfied, confidence, margin_at_confidence, verified_value, verified_violated]
             properties:
               response:
@@ -3207,7 +3206,7 @@ components:
                 type: number
                 description: The bound, in the response's unit.
               predicted:
-                $ref: "#/components/schemas/Prediction"
+                $ref: '#/components/schemas/Prediction'
               predicted_margin:
                 type: number
                 description: bound - mean (max) or mean - bound (min), in the response's unit; positive when it holds.
@@ -3232,42 +3231,53 @@ components:
         feasible_on_surrogate:
           type: boolean
           description: False when no point of the space meets the constraints on the surrogate; the point is then the least infeasible found.
-        baseline:
-          description: Null when the baseline simulation failed.
-          anyOf:
-            - $ref: "#/components/schemas/Baseline"
-            - type: "null"
-        improvement_over_baseline:
-          description: Null when there is no baseline.
-          anyOf:
-            - $ref: "#/components/schemas/Improvement"
-            - type: "null"
-        score_unit:
+        method_description:
           type: string
-          description: What every score is measured in (dimensionless, min-max normalised).
+        n_samples:
+          type: integer
+          minimum: 3
+          description: Samples the surrogates behind this recommendation were fitted to.
+        probability_better_than_baseline:
+          type: number
+          minimum: 0
+          maximum: 1
+          description: Probability under the surrogates that the weighted total at the recommended point exceeds the nominal point's, from each process's posterior covariance between the two points (handling and comfort processes taken as independent).
+        reference_point:
+          description: The utopia point (tchebycheff) or aspiration point (achievement) the scalarisation measured from; null for the weighted sum.
+          anyOf:
+          - $ref: '#/components/schemas/ScoresSpec'
+          - type: 'null'
+        surrogate_mode_description:
+          type: string
+        verification_note:
+          type: [string, "null"]
+          description: External jobs and jobs on a simulator command; why there is no verification, baseline or improvement (sprung cannot run an external model, and does not run a command at recommended settings).
 
     RecommendationList:
       type: object
+      description: |-
+        `GET /v1/jobs/{id}/recommendations`: the stored recommendations (as their sprung stored
+        them), or those of the asked `ratios`.
       required: [job_id, recommendations]
       properties:
         job_id:
           type: integer
-          format: int64
         recommendations:
           type: array
           items:
-            $ref: "#/components/schemas/Recommendation"
+            $ref: '#/components/schemas/Recommendation'
 
     # ---------------------------------------------------------------- Pareto front
 
     FrontPoint:
       type: object
+      description: 'A point of the front: an evaluated sample or a surrogate optimum of the ratio sweep.'
       required: [source, sample_index, ratio_handling, parameters, handling, comfort]
       properties:
         source:
           type: string
+          description: '`evaluated`: a simulated sample; `predicted`: a surrogate optimum of the ratio sweep.'
           enum: [evaluated, predicted]
-          description: "`evaluated`: a simulated sample; `predicted`: a surrogate optimum of the ratio sweep."
         sample_index:
           type: [integer, "null"]
           minimum: 0
@@ -3277,57 +3287,78 @@ components:
           minimum: 0
           maximum: 1
           description: Handling weight whose optimum a predicted point is; null for evaluated points.
-        method:
-          type: [string, "null"]
-          enum: [weighted_sum, tchebycheff, null]
-          description: Scalarisation that found a predicted point; null for evaluated points.
         parameters:
           type: array
           description: Varied parameters, each in its unit.
           items:
-            $ref: "#/components/schemas/ParameterValue"
+            $ref: '#/components/schemas/ParameterValue'
         handling:
           type: number
           description: Handling score (dimensionless; predicted mean for predicted points).
         comfort:
           type: number
           description: Comfort score (dimensionless; predicted mean for predicted points).
+        method:
+          type: [string, "null"]
+          description: Scalarisation that found a predicted point; null for evaluated points.
+          enum: [weighted_sum, tchebycheff, null]
 
     ParetoFront:
       type: object
+      description: |-
+        `GET /v1/jobs/{id}/pareto`: the stored front with its job's id (the schema of what
+        `http` writes: `"job_id"` put before the stored front's keys).
       required: [job_id, score_unit, sweep_ratios, points]
       properties:
         job_id:
           type: integer
-          format: int64
         score_unit:
           type: string
+        sweep_ratios:
+          type: integer
+          minimum: 0
+          example: 51
+          description: Number of handling weights in the sweep (0, 0.02, ..., 1).
+        points:
+          type: array
+          items:
+            $ref: '#/components/schemas/FrontPoint'
         n_samples:
           type: integer
           minimum: 3
           description: Samples the surrogates behind the front were fitted to.
-        sweep_ratios:
-          type: integer
-          description: Number of handling weights in the sweep (0, 0.02, ..., 1).
-          example: 51
-        points:
-          type: array
-          items:
-            $ref: "#/components/schemas/FrontPoint"
         weighted_sum_gaps:
           type: array
           description: Stretches between two adjacent sweep ratios that the weighted sum jumps over, where Tchebycheff finds non-dominated points below the chord joining the two weighted-sum optima (unreachable by any weighted sum).
           items:
             type: object
+            description: A stretch between two adjacent sweep ratios that the weighted sum jumps over.
             required: [ratio_handling_from, ratio_handling_to, from, to, unsupported_points]
             properties:
-              ratio_handling_from: {type: number}
-              ratio_handling_to: {type: number}
+              ratio_handling_from:
+                type: number
+              ratio_handling_to:
+                type: number
               from:
                 type: object
-                properties: {handling: {type: number}, comfort: {type: number}}
+                description: A handling and a comfort score (dimensionless).
+                required: [handling, comfort]
+                properties:
+                  handling:
+                    type: number
+                  comfort:
+                    type: number
               to:
                 type: object
-                properties: {handling: {type: number}, comfort: {type: number}}
-              unsupported_points: {type: integer, minimum: 1}
-              detail: {type: string}
+                description: A handling and a comfort score (dimensionless).
+                required: [handling, comfort]
+                properties:
+                  handling:
+                    type: number
+                  comfort:
+                    type: number
+              unsupported_points:
+                type: integer
+                minimum: 1
+              detail:
+                type: string

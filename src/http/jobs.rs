@@ -766,8 +766,11 @@ pub async fn recommendations(
         let body = json_csv(&recommendation_columns(&job.request), &recs);
         return Ok(csv_response(&headers, job.id, "recommendations", body));
     }
-    let body = json!({"job_id": job.id, "recommendations": recs});
-    Ok(json_with_etag(&headers, body.to_string().into_bytes()))
+    let body = bodies::RecommendationList {
+        job_id: job.id,
+        recommendations: recs,
+    };
+    Ok(json_with_etag(&headers, bodies::bytes(&body)))
 }
 
 pub async fn pareto(

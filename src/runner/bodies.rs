@@ -1,5 +1,6 @@
 //! The API's response bodies as typed structs, made here from the store's rows and served by
-//! `http`. Their JSON Schemas are derived from these types (schemars, doc comments as the
+//! `http` (the stored results, built at the fit, are served as stored: [`SurrogateList`],
+//! [`RecommendationList`] and [`ParetoFront`] describe what `http` writes around them). Their JSON Schemas are derived from these types (schemars, doc comments as the
 //! descriptions) and are openapi.yaml's `components/schemas` of the same names:
 //! `tests/api/openapi.rs` fails when the committed document differs from [`component_schemas`]
 //! (`UPDATE_OPENAPI=1` rewrites those schemas in it).
@@ -13,6 +14,8 @@ use serde::Serialize;
 use serde_json::Value;
 
 use super::spec::EXTERNAL_MODEL;
+use crate::core::gp::{Kernel, MeanFunction, Noise};
+use crate::core::study::{Scalarisation, SurrogateMode};
 use crate::store::{JobRow, JobStatus};
 
 /// The JSON value of a body (object keys sorted).
@@ -34,6 +37,9 @@ pub fn component_schemas() -> serde_json::Map<String, Value> {
         .into_generator();
     generator.subschema_for::<Job>();
     generator.subschema_for::<JobList>();
+    generator.subschema_for::<RecommendationList>();
+    generator.subschema_for::<ParetoFront>();
+    generator.subschema_for::<SurrogateList>();
     let mut schemas = generator.take_definitions(true);
     schemas.values_mut().for_each(drop_number_formats);
     schemas
@@ -252,4 +258,497 @@ pub struct JobList {
     pub limit: i64,
     #[schemars(range(min = 0))]
     pub offset: i64,
+}
+
+// ------------------------------------------------------------------ recommendations and front
+
+fn names_schema(names: &[&str], nullable: bool) -> Schema {
+    let mut names: Vec<Value> = names.iter().map(|n| Value::from(*n)).collect();
+    if nullable {
+        names.push(Value::Null);
+        json_schema!({"type": ["string", "null"], "enum": names})
+    } else {
+        json_schema!({"type": "string", "enum": names})
+    }
+}
+
+fn scalarisation_name(_: &mut SchemaGenerator) -> Schema {
+    names_schema(&Scalarisation::NAMES, false)
+}
+
+fn surrogate_mode_name(_: &mut SchemaGenerator) -> Schema {
+    names_schema(&SurrogateMode::NAMES, false)
+}
+
+/// The scores' shape of the request's `reference_point` (`ScoresSpec`), or null.
+fn scores_spec_or_null(_: &mut SchemaGenerator) -> Schema {
+    json_schema!({"anyOf": [{"$ref": "#/components/schemas/ScoresSpec"}, {"type": "null"}]})
+}
+
+/// A handling:comfort weight pair summing to 1.
+#[derive(Debug, Clone, Copy, Serialize, JsonSchema)]
+pub struct Ratio {
+    #[schemars(range(min = 0, max = 1))]
+    pub handling: f64,
+    #[schemars(range(min = 0, max = 1))]
+    pub comfort: f64,
+}
+
+/// A handling and a comfort score (dimensionless).
+#[derive(Debug, Clone, Copy, Serialize, JsonSchema)]
+#[schemars(inline)]
+pub struct ScorePair {
+    pub handling: f64,
+    pub comfort: f64,
+}
+
+impl From<(f64, f64)> for ScorePair {
+    fn from((handling, comfort): (f64, f64)) -> Self {
+        ScorePair { handling, comfort }
+    }
+}
+
+/// A varied parameter's value in its unit.
+#[derive(Debug, Clone, Serialize, JsonSchema)]
+pub struct ParameterValue {
+    pub name: String,
+    /// Value in `unit`.
+    pub value: f64,
+    /// SI unit symbol, e.g. `N/m`.
+    pub unit: String,
+}
+
+/// Surrogate posterior mean and standard deviation of a score (dimensionless).
+#[derive(Debug, Clone, Copy, Serialize, JsonSchema)]
+pub struct Prediction {
+    pub mean: f64,
+    #[schemars(range(min = 0))]
+    pub sd: f64,
+}
+
+#[derive(Debug, Clone, Copy, Serialize, JsonSchema)]
+pub struct PredictedScores {
+    pub handling: Prediction,
+    pub comfort: Prediction,
+    pub total: Prediction,
+}
+
+/// Scores (dimensionless); `total` is the ratio-weighted sum.
+#[derive(Debug, Clone, Copy, Serialize, JsonSchema)]
+pub struct Scores {
+    pub handling: f64,
+    pub comfort: f64,
+    pub total: f64,
+}
+
+/// The best evaluated sample for this ratio, with its scores (dimensionless).
+#[derive(Debug, Clone, Copy, Serialize, JsonSchema)]
+pub struct BestSample {
+    pub sample_index: usize,
+    pub handling: f64,
+    pub comfort: f64,
+    pub total: f64,
+}
+
+/// The centre of the design box (the paper's baseline), simulated, with its scores (dimensionless).
+#[derive(Debug, Clone, Serialize, JsonSchema)]
+pub struct Baseline {
+    pub parameters: Vec<ParameterValue>,
+    pub handling: f64,
+    pub comfort: f64,
+    pub total: f64,
+}
+
+/// Percent change over the baseline, `100 * (new - baseline) / |baseline|`; null when the baseline score is 0 or the recommendation could not be verified.
+#[derive(Debug, Clone, Copy, Serialize, JsonSchema)]
+pub struct Improvement {
+    pub predicted_total_percent: Option<f64>,
+    pub verified_total_percent: Option<f64>,
+    pub verified_handling_percent: Option<f64>,
+    pub verified_comfort_percent: Option<f64>,
+}
+
+/// A constraint of the job at a recommended point.
+#[derive(Debug, Clone, Serialize, JsonSchema)]
+#[schemars(inline)]
+pub struct ConstraintAtPoint {
+    pub response: String,
+    pub unit: String,
+    #[schemars(extend("enum" = ["max", "min"]))]
+    pub bound: &'static str,
+    /// The bound, in the response's unit.
+    pub value: f64,
+    pub predicted: Prediction,
+    /// bound - mean (max) or mean - bound (min), in the response's unit; positive when it holds.
+    pub predicted_margin: f64,
+    #[schemars(range(min = 0, max = 1))]
+    pub probability_satisfied: f64,
+    /// The constraint's required probability (0.5 unless the job set it).
+    #[schemars(range(min = 0.5, max = 1))]
+    pub confidence: f64,
+    /// predicted_margin - Φ⁻¹(confidence)·sd, in the response's unit; the point meets the constraint on the surrogate when it is not negative (within 1e-4 of the response's span over the samples).
+    pub margin_at_confidence: f64,
+    /// The verification run's value (null for external models).
+    pub verified_value: Option<f64>,
+    /// True when the verification run broke the constraint.
+    pub verified_violated: Option<bool>,
+}
+
+/// The recommended setting for one ratio, as stored at the fit and served.
+#[derive(Debug, Clone, Serialize, JsonSchema)]
+#[schemars(transform = not_required(&[
+    "method_description",
+    "reference_point",
+    "surrogate_mode_description",
+    "verification_note",
+    "n_samples",
+    "probability_better_than_baseline",
+    "constraints",
+    "feasible_on_surrogate",
+]))]
+pub struct Recommendation {
+    pub ratio: Ratio,
+    /// Scalarisation that chose the point (the job's recommendation_method).
+    #[schemars(schema_with = "scalarisation_name")]
+    pub method: &'static str,
+    pub method_description: &'static str,
+    /// The utopia point (tchebycheff) or aspiration point (achievement) the scalarisation measured from; null for the weighted sum.
+    #[schemars(schema_with = "scores_spec_or_null")]
+    pub reference_point: Option<ScorePair>,
+    #[schemars(schema_with = "surrogate_mode_name")]
+    pub surrogate_mode: &'static str,
+    pub surrogate_mode_description: &'static str,
+    /// Recommended values of the varied parameters, each in its unit.
+    pub parameters: Vec<ParameterValue>,
+    pub predicted: PredictedScores,
+    pub best_sample: BestSample,
+    /// Scores of a simulation at the recommended point (with the samples' normalisation); null when that simulation failed.
+    pub verification: Option<Scores>,
+    /// External jobs and jobs on a simulator command; why there is no verification, baseline or improvement (sprung cannot run an external model, and does not run a command at recommended settings).
+    pub verification_note: Option<&'static str>,
+    /// Samples the surrogates behind this recommendation were fitted to.
+    #[schemars(range(min = 3))]
+    pub n_samples: usize,
+    /// Probability under the surrogates that the weighted total at the recommended point exceeds the nominal point's, from each process's posterior covariance between the two points (handling and comfort processes taken as independent).
+    #[schemars(range(min = 0, max = 1))]
+    pub probability_better_than_baseline: f64,
+    /// The job's constraints at the recommended point (empty without constraints). The point meets each with the constraint's confidence on the surrogate (a quadratic-penalty continuation on mean + Φ⁻¹(confidence)·sd); with the default 0.5 a point on a bound holds it with probability about 0.5, so read `probability_satisfied` and `verified_violated`, or ask for a higher `confidence`.
+    pub constraints: Vec<ConstraintAtPoint>,
+    /// False when no point of the space meets the constraints on the surrogate; the point is then the least infeasible found.
+    pub feasible_on_surrogate: bool,
+    /// Null when the baseline simulation failed.
+    pub baseline: Option<Baseline>,
+    /// Null when there is no baseline.
+    pub improvement_over_baseline: Option<Improvement>,
+    /// What every score is measured in (dimensionless, min-max normalised).
+    pub score_unit: &'static str,
+}
+
+/// `GET /v1/jobs/{id}/recommendations`: the stored recommendations (as their sprung stored
+/// them), or those of the asked `ratios`.
+#[derive(Debug, Clone, Serialize, JsonSchema)]
+pub struct RecommendationList {
+    pub job_id: i64,
+    #[schemars(with = "Vec<Recommendation>")]
+    pub recommendations: Vec<Value>,
+}
+
+/// A point of the front: an evaluated sample or a surrogate optimum of the ratio sweep.
+#[derive(Debug, Clone, Serialize, JsonSchema)]
+#[schemars(transform = not_required(&["method"]))]
+pub struct FrontPoint {
+    /// `evaluated`: a simulated sample; `predicted`: a surrogate optimum of the ratio sweep.
+    #[schemars(extend("enum" = ["evaluated", "predicted"]))]
+    pub source: &'static str,
+    /// Plan index of an evaluated point; null for predicted points.
+    #[schemars(range(min = 0))]
+    pub sample_index: Option<usize>,
+    /// Handling weight whose optimum a predicted point is; null for evaluated points.
+    #[schemars(range(min = 0, max = 1))]
+    pub ratio_handling: Option<f64>,
+    /// Scalarisation that found a predicted point; null for evaluated points.
+    #[schemars(extend("enum" = ["weighted_sum", "tchebycheff", null]))]
+    pub method: Option<&'static str>,
+    /// Varied parameters, each in its unit.
+    pub parameters: Vec<ParameterValue>,
+    /// Handling score (dimensionless; predicted mean for predicted points).
+    pub handling: f64,
+    /// Comfort score (dimensionless; predicted mean for predicted points).
+    pub comfort: f64,
+}
+
+/// A stretch between two adjacent sweep ratios that the weighted sum jumps over.
+#[derive(Debug, Clone, Serialize, JsonSchema)]
+#[schemars(inline, transform = not_required(&["detail"]))]
+pub struct WeightedSumGap {
+    pub ratio_handling_from: f64,
+    pub ratio_handling_to: f64,
+    pub from: ScorePair,
+    pub to: ScorePair,
+    #[schemars(range(min = 1))]
+    pub unsupported_points: usize,
+    pub detail: &'static str,
+}
+
+/// The front as stored at the fit (served with `job_id` first, as [`ParetoFront`]).
+#[derive(Debug, Clone, Serialize, JsonSchema)]
+#[schemars(transform = not_required(&["n_samples", "weighted_sum_gaps"]))]
+pub struct Front {
+    pub score_unit: &'static str,
+    /// Samples the surrogates behind the front were fitted to.
+    #[schemars(range(min = 3))]
+    pub n_samples: usize,
+    /// Number of handling weights in the sweep (0, 0.02, ..., 1).
+    #[schemars(extend("example" = 51))]
+    pub sweep_ratios: usize,
+    pub points: Vec<FrontPoint>,
+    /// Stretches between two adjacent sweep ratios that the weighted sum jumps over, where Tchebycheff finds non-dominated points below the chord joining the two weighted-sum optima (unreachable by any weighted sum).
+    pub weighted_sum_gaps: Vec<WeightedSumGap>,
+}
+
+/// `GET /v1/jobs/{id}/pareto`: the stored front with its job's id (the schema of what
+/// `http` writes: `"job_id"` put before the stored front's keys).
+#[derive(Debug, Clone, Serialize, JsonSchema)]
+pub struct ParetoFront {
+    pub job_id: i64,
+    #[serde(flatten)]
+    pub front: Front,
+}
+
+// ------------------------------------------------------------------ surrogates
+
+fn kernel_name(_: &mut SchemaGenerator) -> Schema {
+    names_schema(&Kernel::NAMES, false)
+}
+
+fn mean_function_name(_: &mut SchemaGenerator) -> Schema {
+    names_schema(&MeanFunction::NAMES, false)
+}
+
+fn noise_name(_: &mut SchemaGenerator) -> Schema {
+    names_schema(&Noise::NAMES, false)
+}
+
+/// Leave-one-out prediction of one training sample, in the surrogate's `output_unit`.
+#[derive(Debug, Clone, Copy, Serialize, JsonSchema)]
+pub struct LooPoint {
+    pub sample_index: usize,
+    pub observed: f64,
+    pub predicted: f64,
+    pub sd: f64,
+    pub standardised_residual: f64,
+}
+
+/// How well a surrogate predicts its own training samples.
+#[derive(Debug, Clone, Serialize, JsonSchema)]
+#[schemars(transform = not_required(&["supported", "warnings"]))]
+pub struct Diagnostics {
+    /// Leave-one-out coefficient of determination; null when the training scores do not vary.
+    #[schemars(with = "Option<f64>")]
+    pub loo_q2: f64,
+    /// Leave-one-out root mean square error, in `output_unit`.
+    pub loo_rmse: f64,
+    /// Largest absolute leave-one-out error, in `output_unit`.
+    pub loo_max_abs_error: f64,
+    /// Fraction of samples inside their leave-one-out 95 % interval.
+    #[schemars(range(min = 0, max = 1))]
+    pub loo_coverage_95: f64,
+    /// Mean squared standardised leave-one-out residual; about 1 when the predicted variances are calibrated.
+    #[schemars(range(min = 0))]
+    pub variance_adequacy: f64,
+    /// Concentrated log marginal likelihood of the standardised outputs.
+    pub log_marginal_likelihood: f64,
+    /// Whether the data support the fit (no `warnings`).
+    pub supported: bool,
+    /// Why the data may not support the fit: fewer than 2 samples per parameter + 1, training values that barely vary (relative spread below 1e-6), or LOO Q2 below 0.5.
+    pub warnings: Vec<String>,
+    pub loo: Vec<LooPoint>,
+}
+
+/// One curve of a main effect.
+#[derive(Debug, Clone, Serialize, JsonSchema)]
+pub struct MainEffect {
+    pub input: String,
+    /// The parameter's unit, that of `x`.
+    pub unit: String,
+    /// Grid of the parameter's values (21 evenly spaced unit-box points, or each level of a discrete parameter), in `unit`.
+    pub x: Vec<f64>,
+    pub x_unit_box: Vec<f64>,
+    /// Posterior mean of the surrogate averaged over the other parameters with this one at `x`, in `output_unit`.
+    #[schemars(with = "Vec<Option<f64>>")]
+    pub mean: Vec<f64>,
+    /// `mean` - 1.96 posterior sd of that average.
+    #[schemars(with = "Vec<Option<f64>>")]
+    pub lo: Vec<f64>,
+    /// `mean` + 1.96 posterior sd of that average.
+    #[schemars(with = "Vec<Option<f64>>")]
+    pub hi: Vec<f64>,
+}
+
+/// Variance-based sensitivity of the surrogate's posterior mean over the job's parameter box, each parameter uniform on its unit-box coordinate (over its levels when discrete) and independent (`method` says how it is estimated). Absent in fits stored before it existed.
+#[derive(Debug, Clone, Serialize, JsonSchema)]
+pub struct Sensitivity {
+    pub method: &'static str,
+    /// Parameter names, the order of every array below.
+    pub inputs: Vec<String>,
+    /// First-order Sobol index S_i of each parameter: the share of the output variance its main effect explains (dimensionless, 0 to 1 up to estimation error).
+    #[schemars(with = "Vec<Option<f64>>")]
+    pub first_order: Vec<f64>,
+    /// Standard deviation of each S_i: the surrogate's uncertainty (posterior sample paths) and the Monte Carlo error (bootstrap) combined.
+    #[schemars(with = "Vec<Option<f64>>")]
+    pub first_order_sd: Vec<f64>,
+    /// Total Sobol index ST_i: the share of the variance that involves the parameter, interactions included (dimensionless).
+    #[schemars(with = "Vec<Option<f64>>")]
+    pub total: Vec<f64>,
+    #[schemars(with = "Vec<Option<f64>>")]
+    pub total_sd: Vec<f64>,
+    /// Variance of the posterior mean over the box, in `output_unit` squared.
+    #[schemars(with = "Option<f64>")]
+    pub variance: f64,
+    /// Base rows of the pick-freeze estimates.
+    pub base_rows: usize,
+    /// One curve per parameter, in `inputs` order.
+    pub main_effects: Vec<MainEffect>,
+}
+
+/// A model the automatic choice tried, with its criterion values.
+#[derive(Debug, Clone, Copy, Serialize, JsonSchema)]
+#[schemars(transform = not_required(&[
+    "gain_over_reference",
+    "gain_standard_error",
+    "cv_gain_over_reference",
+    "cv_gain_standard_error",
+    "cv_standardised_rms",
+]))]
+pub struct ModelCandidate {
+    #[schemars(schema_with = "kernel_name")]
+    pub kernel: &'static str,
+    #[schemars(schema_with = "mean_function_name")]
+    pub mean_function: &'static str,
+    /// Mean leave-one-out log predictive density per training point, of the standardised outputs (the criterion; higher is better); null when the candidate could not be fitted.
+    pub loo_log_predictive_density: Option<f64>,
+    /// The candidate's concentrated log marginal likelihood, for comparison (not the criterion).
+    pub log_marginal_likelihood: Option<f64>,
+    /// Mean over training points of the paired differences of LOO log density between this candidate and the reference (the first candidate, Matérn 5/2 with a constant mean); null for the reference itself and for candidates that could not be fitted. Absent in fits stored before the guard existed.
+    pub gain_over_reference: Option<f64>,
+    /// Standard error of that mean (sample sd of the differences over √n).
+    pub gain_standard_error: Option<f64>,
+    /// This candidate's gain over the reference in the guard's refitted cross-validation (`guard.cv_folds` folds, both models refitted without each fold): the mean over training points of the paired differences of held-out log density. Null when the guard did not need it (the reference, a riskier candidate that failed the first test, or one ranked below the chosen model). Absent in fits stored before the cross-validation existed.
+    pub cv_gain_over_reference: Option<f64>,
+    /// Standard error of that mean.
+    pub cv_gain_standard_error: Option<f64>,
+    /// The rms of this candidate's standardised residuals (y - mean) / sd on the held-out points of that cross-validation: 1 for calibrated intervals. Null when it was not run.
+    pub cv_standardised_rms: Option<f64>,
+}
+
+/// How the guard against over-confident models decided (absent in fits stored before it existed): a candidate riskier than the reference (a smoother kernel, a product form where the reference is isotropic, or more mean terms) replaces it only when its gain exceeds `threshold_standard_errors` standard errors (a one-sided paired t test at 5 %) and it passes that test on the held-out log densities of a refitted `cv_folds`-fold cross-validation too, with held-out standardised residuals of rms at most `cv_rms_limit` (or the reference's, if larger); a rougher kernel (Matérn 3/2) needs only a positive gain in that cross-validation; the chosen model is the highest criterion value that clears the guard. Fits stored before 2026-12-17 guarded only smoother kernels and linear means, without the cross-validation.
+#[derive(Debug, Clone, Serialize, JsonSchema)]
+#[schemars(inline, transform = not_required(&["description", "refitted_cv", "cv_folds", "cv_rms_limit"]))]
+pub struct SelectionGuard {
+    #[schemars(extend("enum" = [crate::core::gp::SELECTION_GUARD]))]
+    pub rule: &'static str,
+    pub description: &'static str,
+    /// The 0.95 quantile of Student's t with n - 1 degrees of freedom.
+    pub threshold_standard_errors: f64,
+    pub reference: Option<ModelCandidate>,
+    pub best_by_criterion: ModelCandidate,
+    /// The best candidate's gain over the reference (null when it is the reference).
+    pub gain: Option<f64>,
+    pub standard_error: Option<f64>,
+    /// Whether the guard passed over the best candidate by the criterion.
+    pub decided: bool,
+    /// Whether the chosen model is the reference although another had a higher criterion value.
+    pub kept_reference: bool,
+    /// Whether the LOO densities were computed with the hyperparameters re-estimated without each point (up to 40 points) rather than in closed form.
+    pub refitted_loo: bool,
+    /// Whether the guard ran its refitted cross-validation for at least one candidate (absent in fits stored before it existed).
+    pub refitted_cv: bool,
+    /// Folds of that cross-validation (a seeded random partition of the training points).
+    #[schemars(range(min = 2))]
+    pub cv_folds: usize,
+    /// The largest held-out rms a riskier candidate may have (or the reference's, if larger): 1.96 / 1.645 = 1.19, the rms at which Gaussian errors fall within ±1.96 sd 90 % of the time.
+    pub cv_rms_limit: f64,
+}
+
+/// The automatic model choice of a process.
+#[derive(Debug, Clone, Serialize, JsonSchema)]
+#[schemars(transform = not_required(&["criterion_description", "selected_on_samples", "guard"]))]
+pub struct ModelSelection {
+    #[schemars(extend("enum" = [crate::core::gp::SELECTION_CRITERION]))]
+    pub criterion: &'static str,
+    pub criterion_description: &'static str,
+    pub chosen: ModelCandidate,
+    pub runner_up: Option<ModelCandidate>,
+    /// Every candidate, in the order tried.
+    pub candidates: Vec<ModelCandidate>,
+    /// With more than 300 samples the candidates are compared on a seeded random subset of 300 (their criterion values are then of that subset) and only the chosen model is fitted to every sample, from the subset's optimum; null when they were compared on all the samples.
+    #[schemars(range(min = 1))]
+    pub selected_on_samples: Option<usize>,
+    pub guard: SelectionGuard,
+}
+
+/// A fitted Gaussian process: its settings, hyperparameters, sensitivity and diagnostics, as stored at the fit and served.
+#[derive(Debug, Clone, Serialize, JsonSchema)]
+#[schemars(transform = not_required(&[
+    "target",
+    "surrogate_mode",
+    "mean_function_description",
+    "mean_coefficients",
+    "noise",
+    "noise_variance",
+    "noise_variance_unit",
+    "nugget_raised_from",
+    "model_selection",
+    "sensitivity",
+]))]
+pub struct Surrogate {
+    /// `handling` or `comfort` for a score's process, or the response's name in `per_response` mode.
+    pub objective: String,
+    #[schemars(extend("enum" = ["score", "response"]))]
+    pub target: &'static str,
+    #[schemars(schema_with = "surrogate_mode_name")]
+    pub surrogate_mode: &'static str,
+    /// Correlation; the `_product` kernels are products over inputs of one-dimensional Matérn correlations.
+    #[schemars(schema_with = "kernel_name")]
+    pub kernel: &'static str,
+    /// The automatic model choice (kernel `auto` or mean `auto`); null when the job named both.
+    pub model_selection: Option<ModelSelection>,
+    #[schemars(schema_with = "mean_function_name")]
+    pub mean_function: &'static str,
+    pub mean_function_description: &'static str,
+    /// `[β0]` for a constant mean, `[β0, β1..βd]` (per unit-box input) for a linear one, in `output_unit`.
+    pub mean_coefficients: Vec<f64>,
+    /// `fixed`: the nugget is a jitter for deterministic simulations; `estimated`: the nugget is the noise-to-signal variance ratio estimated by maximum likelihood.
+    #[schemars(schema_with = "noise_name")]
+    pub noise: &'static str,
+    /// Nugget times the process variance, in `noise_variance_unit`; with estimated noise, the variance of the measurement noise.
+    #[schemars(range(min = 0))]
+    pub noise_variance: f64,
+    pub noise_variance_unit: String,
+    /// Training samples (successfully evaluated).
+    pub n_samples: usize,
+    /// Varied parameter names, in the order of `length_scales_unit_box`.
+    pub inputs: Vec<String>,
+    /// Length scales in unit-box coordinates (dimensionless).
+    pub length_scales_unit_box: Vec<f64>,
+    /// Nugget relative to the process variance.
+    pub nugget: f64,
+    /// The requested jitter when the Cholesky factorisation failed with it and the fit raised it (×100 at a time) to `nugget`; null when the requested value was used or the noise was estimated.
+    pub nugget_raised_from: Option<f64>,
+    /// Process variance, in `output_unit` squared.
+    pub process_variance: f64,
+    /// The mean's constant term β0, in `output_unit`.
+    pub mean_constant: f64,
+    /// What the surrogate's output (a score, or a response in per_response mode) is measured in.
+    pub output_unit: String,
+    pub sensitivity: Sensitivity,
+    pub diagnostics: Diagnostics,
+}
+
+/// `GET /v1/jobs/{id}/surrogates`: the stored surrogates, as their sprung stored them.
+#[derive(Debug, Clone, Serialize, JsonSchema)]
+pub struct SurrogateList {
+    pub job_id: i64,
+    #[schemars(with = "Vec<Surrogate>")]
+    pub surrogates: Vec<Value>,
 }

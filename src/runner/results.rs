@@ -1,9 +1,10 @@
 //! The fitting phase: turns stored samples into surrogates, recommendations and a front, and
 //! their stored JSON form (the shapes `openapi.yaml` documents).
 
-use serde_json::{Value, json};
+use serde_json::Value;
 
 use super::RunError;
+use super::bodies;
 use super::spec::{JobSpec, MIN_SAMPLES, RatioSpec, min_fit_samples};
 use crate::core::gp::{
     Gp, GpSettings, Hyperparameters, MeanFunction, ModelSelection, Noise, SELECTION_CRITERION,
@@ -121,43 +122,45 @@ pub fn gp_settings(spec: &JobSpec) -> GpSettings {
 /// The automatic model choice as stored and served: the criterion, the chosen model and the
 /// runner-up with their criterion values, and every candidate tried.
 pub fn selection_json(sel: &ModelSelection) -> Value {
-    let one = |c: &crate::core::gp::CandidateScore| {
-        json!({
-            "kernel": c.kernel.name(),
-            "mean_function": c.mean.name(),
-            "loo_log_predictive_density": c.loo_log_density,
-            "log_marginal_likelihood": c.log_marginal_likelihood,
-            "gain_over_reference": c.gain_over_reference,
-            "gain_standard_error": c.gain_standard_error,
-            "cv_gain_over_reference": c.cv_gain_over_reference,
-            "cv_gain_standard_error": c.cv_gain_standard_error,
-            "cv_standardised_rms": c.cv_standardised_rms,
-        })
+    bodies::to_json(&model_selection(sel))
+}
+
+fn model_selection(sel: &ModelSelection) -> bodies::ModelSelection {
+    let one = |c: &crate::core::gp::CandidateScore| bodies::ModelCandidate {
+        kernel: c.kernel.name(),
+        mean_function: c.mean.name(),
+        loo_log_predictive_density: c.loo_log_density,
+        log_marginal_likelihood: c.log_marginal_likelihood,
+        gain_over_reference: c.gain_over_reference,
+        gain_standard_error: c.gain_standard_error,
+        cv_gain_over_reference: c.cv_gain_over_reference,
+        cv_gain_standard_error: c.cv_gain_standard_error,
+        cv_standardised_rms: c.cv_standardised_rms,
     };
     let best = &sel.candidates[sel.best_by_criterion];
-    json!({
-        "criterion": SELECTION_CRITERION,
-        "criterion_description": "mean leave-one-out log predictive density per training point, of the standardised outputs, with the hyperparameters re-estimated without each point up to 40 points and in closed form above; higher is better",
-        "chosen": one(&sel.candidates[sel.chosen]),
-        "runner_up": sel.runner_up.map(|i| one(&sel.candidates[i])),
-        "candidates": sel.candidates.iter().map(one).collect::<Vec<_>>(),
-        "selected_on_samples": sel.selected_on_samples,
-        "guard": {
-            "rule": crate::core::gp::SELECTION_GUARD,
-            "description": "a riskier candidate than the reference (the first candidate), that is a smoother kernel, a product form or a linear mean, replaces it only when its gain in LOO log predictive density over it (mean of the paired per-point differences) exceeds threshold_standard_errors standard errors of that mean (a one-sided paired t test at 5 %), and the same holds for the held-out log densities of a cross-validation with cv_folds folds in which both models are refitted without each fold, with held-out standardised residuals of rms at most cv_rms_limit (or the reference's, if larger); a rougher kernel (Matérn 3/2) needs only a positive gain in that cross-validation",
-            "threshold_standard_errors": sel.guard_threshold,
-            "reference": sel.reference.map(|i| one(&sel.candidates[i])),
-            "best_by_criterion": one(best),
-            "gain": best.gain_over_reference,
-            "standard_error": best.gain_standard_error,
-            "decided": sel.chosen != sel.best_by_criterion,
-            "kept_reference": sel.guard_kept_reference,
-            "refitted_loo": sel.refitted_loo,
-            "refitted_cv": sel.refitted_cv,
-            "cv_folds": crate::core::gp::GUARD_CV_FOLDS,
-            "cv_rms_limit": crate::core::gp::GUARD_CV_RMS_LIMIT,
+    bodies::ModelSelection {
+        criterion: SELECTION_CRITERION,
+        criterion_description: "mean leave-one-out log predictive density per training point, of the standardised outputs, with the hyperparameters re-estimated without each point up to 40 points and in closed form above; higher is better",
+        chosen: one(&sel.candidates[sel.chosen]),
+        runner_up: sel.runner_up.map(|i| one(&sel.candidates[i])),
+        candidates: sel.candidates.iter().map(one).collect(),
+        selected_on_samples: sel.selected_on_samples,
+        guard: bodies::SelectionGuard {
+            rule: crate::core::gp::SELECTION_GUARD,
+            description: "a riskier candidate than the reference (the first candidate), that is a smoother kernel, a product form or a linear mean, replaces it only when its gain in LOO log predictive density over it (mean of the paired per-point differences) exceeds threshold_standard_errors standard errors of that mean (a one-sided paired t test at 5 %), and the same holds for the held-out log densities of a cross-validation with cv_folds folds in which both models are refitted without each fold, with held-out standardised residuals of rms at most cv_rms_limit (or the reference's, if larger); a rougher kernel (Matérn 3/2) needs only a positive gain in that cross-validation",
+            threshold_standard_errors: sel.guard_threshold,
+            reference: sel.reference.map(|i| one(&sel.candidates[i])),
+            best_by_criterion: one(best),
+            gain: best.gain_over_reference,
+            standard_error: best.gain_standard_error,
+            decided: sel.chosen != sel.best_by_criterion,
+            kept_reference: sel.guard_kept_reference,
+            refitted_loo: sel.refitted_loo,
+            refitted_cv: sel.refitted_cv,
+            cv_folds: crate::core::gp::GUARD_CV_FOLDS,
+            cv_rms_limit: crate::core::gp::GUARD_CV_RMS_LIMIT,
         },
-    })
+    }
 }
 
 /// A process's stored name (a score's or a response's), whether it is a score, and its unit.
@@ -178,44 +181,58 @@ fn surrogate_json(spec: &JobSpec, process: &Process, ev: &Evaluated, observed: &
     let d = gp.diagnostics();
     let loo = gp.loo();
     let warnings = support_warnings(spec.parameters.len(), observed, d.loo_q2);
-    json!({
-        "objective": objective,
-        "target": kind,
-        "surrogate_mode": spec.surrogate_mode().name(),
-        "kernel": gp.kernel().name(),
-        "model_selection": gp.selection().map(selection_json),
-        "mean_function": gp.mean_function().name(),
-        "mean_function_description": match gp.mean_function() {
+    let body = bodies::Surrogate {
+        objective,
+        target: kind,
+        surrogate_mode: spec.surrogate_mode().name(),
+        kernel: gp.kernel().name(),
+        model_selection: gp.selection().map(model_selection),
+        mean_function: gp.mean_function().name(),
+        mean_function_description: match gp.mean_function() {
             MeanFunction::Constant => "constant, estimated by generalised least squares",
-            MeanFunction::Linear => "linear in the unit-box inputs, estimated by generalised least squares",
+            MeanFunction::Linear => {
+                "linear in the unit-box inputs, estimated by generalised least squares"
+            }
         },
-        "mean_coefficients": gp.mean_coefficients(),
-        "noise": gp.noise().name(),
-        "noise_variance": gp.noise_variance(),
-        "noise_variance_unit": format!("({unit})²"),
-        "n_samples": d.n_samples,
-        "inputs": spec.parameters.iter().map(|p| &p.name).collect::<Vec<_>>(),
-        "length_scales_unit_box": gp.length_scales(),
-        "nugget": gp.nugget(),
-        "nugget_raised_from": gp.nugget_raised_from(),
-        "process_variance": gp.process_variance(),
-        "mean_constant": gp.mean_constant(),
-        "output_unit": unit,
-        "sensitivity": sensitivity_json(spec, gp),
-        "diagnostics": {
-            "loo_q2": d.loo_q2,
-            "loo_rmse": d.loo_rmse,
-            "loo_max_abs_error": d.loo_max_abs_error,
-            "loo_coverage_95": d.loo_coverage_95,
-            "variance_adequacy": d.variance_adequacy,
-            "log_marginal_likelihood": d.log_marginal_likelihood,
-            "supported": warnings.is_empty(),
-            "warnings": warnings,
-            "loo": ev.index.iter().zip(&loo).zip(observed).zip(&d.loo_standardised_residuals).map(|(((i, (e, sd)), y), z)| json!({
-                "sample_index": i, "observed": y, "predicted": y - e, "sd": sd, "standardised_residual": z
-            })).collect::<Vec<_>>(),
-        }
-    })
+        mean_coefficients: gp.mean_coefficients(),
+        noise: gp.noise().name(),
+        noise_variance: gp.noise_variance(),
+        noise_variance_unit: format!("({unit})²"),
+        n_samples: d.n_samples,
+        inputs: spec.parameters.iter().map(|p| p.name.clone()).collect(),
+        length_scales_unit_box: gp.length_scales().to_vec(),
+        nugget: gp.nugget(),
+        nugget_raised_from: gp.nugget_raised_from(),
+        process_variance: gp.process_variance(),
+        mean_constant: gp.mean_constant(),
+        output_unit: unit,
+        sensitivity: sensitivity_of(spec, gp),
+        diagnostics: bodies::Diagnostics {
+            loo_q2: d.loo_q2,
+            loo_rmse: d.loo_rmse,
+            loo_max_abs_error: d.loo_max_abs_error,
+            loo_coverage_95: d.loo_coverage_95,
+            variance_adequacy: d.variance_adequacy,
+            log_marginal_likelihood: d.log_marginal_likelihood,
+            supported: warnings.is_empty(),
+            warnings,
+            loo: ev
+                .index
+                .iter()
+                .zip(&loo)
+                .zip(observed)
+                .zip(&d.loo_standardised_residuals)
+                .map(|(((i, (e, sd)), y), z)| bodies::LooPoint {
+                    sample_index: *i,
+                    observed: *y,
+                    predicted: y - e,
+                    sd: *sd,
+                    standardised_residual: *z,
+                })
+                .collect(),
+        },
+    };
+    bodies::to_json(&body)
 }
 
 /// What the served indices are, in one sentence.
@@ -224,7 +241,7 @@ pub const SENSITIVITY_METHOD: &str = "variance-based (Sobol) indices of the surr
 /// Sobol indices and main effects of a process over the job's parameter box (seeded from the
 /// job's seed, so a refit gives the same numbers), as stored and served: the shape the job
 /// page plots (`ui/js/pages/job.js`, `drawSensitivity`).
-pub fn sensitivity_json(spec: &JobSpec, gp: &Gp) -> Value {
+pub fn sensitivity_of(spec: &JobSpec, gp: &Gp) -> bodies::Sensitivity {
     let space = spec.space();
     let levels: Vec<Option<usize>> = space.dims().iter().map(|d| d.level_count()).collect();
     let s = sensitivity(
@@ -235,25 +252,31 @@ pub fn sensitivity_json(spec: &JobSpec, gp: &Gp) -> Value {
             ..SensitivitySettings::default()
         },
     );
-    json!({
-        "method": SENSITIVITY_METHOD,
-        "inputs": spec.parameters.iter().map(|p| &p.name).collect::<Vec<_>>(),
-        "first_order": s.first_order,
-        "first_order_sd": s.first_order_sd,
-        "total": s.total,
-        "total_sd": s.total_sd,
-        "variance": s.variance,
-        "base_rows": s.base_rows,
-        "main_effects": s.main_effects.iter().zip(space.dims()).zip(&spec.parameters).map(|((m, dim), p)| json!({
-            "input": p.name,
-            "unit": p.unit,
-            "x": m.x.iter().map(|u| dim.to_real(*u)).collect::<Vec<_>>(),
-            "x_unit_box": m.x,
-            "mean": m.mean,
-            "lo": m.lo,
-            "hi": m.hi,
-        })).collect::<Vec<_>>(),
-    })
+    bodies::Sensitivity {
+        method: SENSITIVITY_METHOD,
+        inputs: spec.parameters.iter().map(|p| p.name.clone()).collect(),
+        first_order: s.first_order,
+        first_order_sd: s.first_order_sd,
+        total: s.total,
+        total_sd: s.total_sd,
+        variance: s.variance,
+        base_rows: s.base_rows,
+        main_effects: s
+            .main_effects
+            .iter()
+            .zip(space.dims())
+            .zip(&spec.parameters)
+            .map(|((m, dim), p)| bodies::MainEffect {
+                input: p.name.clone(),
+                unit: p.unit.clone(),
+                x: m.x.iter().map(|u| dim.to_real(*u)).collect(),
+                x_unit_box: m.x.clone(),
+                mean: m.mean.clone(),
+                lo: m.lo.clone(),
+                hi: m.hi.clone(),
+            })
+            .collect(),
+    }
 }
 
 /// Why the data may not support a fit: too few samples for the parameters, training values that
@@ -286,22 +309,20 @@ pub fn support_warnings(parameters: usize, observed: &[f64], loo_q2: f64) -> Vec
     out
 }
 
-fn params_json(spec: &JobSpec, values: &[f64]) -> Value {
-    Value::Array(
-        spec.parameters
-            .iter()
-            .zip(values)
-            .map(|(p, v)| json!({"name": p.name, "value": v, "unit": p.unit}))
-            .collect(),
-    )
+fn parameter_values(spec: &JobSpec, values: &[f64]) -> Vec<bodies::ParameterValue> {
+    spec.parameters
+        .iter()
+        .zip(values)
+        .map(|(p, v)| bodies::ParameterValue {
+            name: p.name.clone(),
+            value: *v,
+            unit: p.unit.clone(),
+        })
+        .collect()
 }
 
-fn pct(new: f64, old: f64) -> Value {
-    if old.abs() > 0.0 {
-        json!(100.0 * (new - old) / old.abs())
-    } else {
-        Value::Null
-    }
+fn pct(new: f64, old: f64) -> Option<f64> {
+    (old.abs() > 0.0).then(|| 100.0 * (new - old) / old.abs())
 }
 
 /// Scores of the nominal point (the paper's baseline: the middle of each range).
@@ -320,30 +341,35 @@ fn baseline(
 
 /// Each constraint at a recommendation: bound, predicted value with its sd and margin, the
 /// probability it holds, and what the verification run measured.
-fn constraints_json(spec: &JobSpec, r: &Recommendation) -> Value {
+fn constraints_at(spec: &JobSpec, r: &Recommendation) -> Vec<bodies::ConstraintAtPoint> {
     let responses = spec.responses();
-    Value::Array(
-        r.constraints
-            .iter()
-            .map(|c| {
-                let p = c.predicted;
-                let name = &responses[p.constraint.response];
-                json!({
-                    "response": name.name,
-                    "unit": name.unit,
-                    "bound": if p.constraint.upper { "max" } else { "min" },
-                    "value": p.constraint.bound,
-                    "predicted": {"mean": p.value.mean, "sd": p.value.sd},
-                    "predicted_margin": p.margin,
-                    "probability_satisfied": p.probability_feasible,
-                    "confidence": p.constraint.confidence,
-                    "margin_at_confidence": p.margin_at_confidence,
-                    "verified_value": c.verified_value,
-                    "verified_violated": c.verified_violated(),
-                })
-            })
-            .collect(),
-    )
+    r.constraints
+        .iter()
+        .map(|c| {
+            let p = c.predicted;
+            let name = &responses[p.constraint.response];
+            bodies::ConstraintAtPoint {
+                response: name.name.clone(),
+                unit: name.unit.clone(),
+                bound: if p.constraint.upper { "max" } else { "min" },
+                value: p.constraint.bound,
+                predicted: prediction(p.value),
+                predicted_margin: p.margin,
+                probability_satisfied: p.probability_feasible,
+                confidence: p.constraint.confidence,
+                margin_at_confidence: p.margin_at_confidence,
+                verified_value: c.verified_value,
+                verified_violated: c.verified_violated(),
+            }
+        })
+        .collect()
+}
+
+fn prediction(x: crate::core::gp::Prediction) -> bodies::Prediction {
+    bodies::Prediction {
+        mean: x.mean,
+        sd: x.sd,
+    }
 }
 
 fn recommendation_json(
@@ -353,58 +379,84 @@ fn recommendation_json(
     n_samples: usize,
 ) -> Value {
     let total = |s: (f64, f64)| r.ratio.handling * s.0 + r.ratio.comfort * s.1;
-    let p = |x: crate::core::gp::Prediction| json!({"mean": x.mean, "sd": x.sd});
-    let verified = r
-        .verified
-        .map(|s| json!({"handling": s.0, "comfort": s.1, "total": total(s)}));
-    let base_json = base.as_ref().map(|(x, s)| {
-        json!({
-            "parameters": params_json(spec, x),
-            "handling": s.0, "comfort": s.1, "total": total(*s),
-        })
+    let scores = |s: (f64, f64)| bodies::Scores {
+        handling: s.0,
+        comfort: s.1,
+        total: total(s),
+    };
+    let baseline = base.as_ref().map(|(x, s)| bodies::Baseline {
+        parameters: parameter_values(spec, x),
+        handling: s.0,
+        comfort: s.1,
+        total: total(*s),
     });
     let improvement = base.as_ref().map(|(_, s)| {
         let b = total(*s);
-        json!({
-            "predicted_total_percent": pct(r.predicted.total.mean, b),
-            "verified_total_percent": r.verified.map(|v| pct(total(v), b)).unwrap_or(Value::Null),
-            "verified_handling_percent": r.verified.map(|v| pct(v.0, s.0)).unwrap_or(Value::Null),
-            "verified_comfort_percent": r.verified.map(|v| pct(v.1, s.1)).unwrap_or(Value::Null),
-        })
+        bodies::Improvement {
+            predicted_total_percent: pct(r.predicted.total.mean, b),
+            verified_total_percent: r.verified.and_then(|v| pct(total(v), b)),
+            verified_handling_percent: r.verified.and_then(|v| pct(v.0, s.0)),
+            verified_comfort_percent: r.verified.and_then(|v| pct(v.1, s.1)),
+        }
     });
-    json!({
-        "ratio": {"handling": r.ratio.handling, "comfort": r.ratio.comfort},
-        "method": r.method.name(),
-        "method_description": match r.method {
-            Scalarisation::WeightedSum => "weighted sum of the surrogate means, maximised by multi-start spectral projected gradient within the bounds",
-            Scalarisation::Tchebycheff => "augmented Tchebycheff distance of the surrogate means to the utopia point, minimised by multi-start spectral projected gradient within the bounds",
-            Scalarisation::Achievement => "augmented achievement scalarisation: weighted max-distance of the surrogate means to the aspiration point (reference_point), minimised by multi-start spectral projected gradient within the bounds; an attainable aspiration gives a point that dominates it",
+    let body = bodies::Recommendation {
+        ratio: bodies::Ratio {
+            handling: r.ratio.handling,
+            comfort: r.ratio.comfort,
         },
-        "reference_point": r.reference.map(|(h, c)| json!({"handling": h, "comfort": c})),
-        "surrogate_mode": spec.surrogate_mode().name(),
-        "surrogate_mode_description": match spec.surrogate_mode() {
-            SurrogateMode::PerScore => "one process per score, trained on the samples' scores (the paper's way)",
-            SurrogateMode::PerResponse => "one process per response; scores computed from the predicted responses with the samples' normalisation, processes taken as independent",
+        method: r.method.name(),
+        method_description: match r.method {
+            Scalarisation::WeightedSum => {
+                "weighted sum of the surrogate means, maximised by multi-start spectral projected gradient within the bounds"
+            }
+            Scalarisation::Tchebycheff => {
+                "augmented Tchebycheff distance of the surrogate means to the utopia point, minimised by multi-start spectral projected gradient within the bounds"
+            }
+            Scalarisation::Achievement => {
+                "augmented achievement scalarisation: weighted max-distance of the surrogate means to the aspiration point (reference_point), minimised by multi-start spectral projected gradient within the bounds; an attainable aspiration gives a point that dominates it"
+            }
         },
-        "parameters": params_json(spec, &r.params),
-        "predicted": {"handling": p(r.predicted.handling), "comfort": p(r.predicted.comfort), "total": p(r.predicted.total)},
-        "best_sample": {"sample_index": r.best_sample.0, "handling": r.best_sample.1.0, "comfort": r.best_sample.1.1, "total": total(r.best_sample.1)},
-        "verification": verified,
-        "verification_note": if spec.is_external() {
-            Value::from("external model: sprung cannot run the recommended setting; measure it on your car or simulator before trusting it (baseline and improvement are null for the same reason)")
+        reference_point: r.reference.map(bodies::ScorePair::from),
+        surrogate_mode: spec.surrogate_mode().name(),
+        surrogate_mode_description: match spec.surrogate_mode() {
+            SurrogateMode::PerScore => {
+                "one process per score, trained on the samples' scores (the paper's way)"
+            }
+            SurrogateMode::PerResponse => {
+                "one process per response; scores computed from the predicted responses with the samples' normalisation, processes taken as independent"
+            }
+        },
+        parameters: parameter_values(spec, &r.params),
+        predicted: bodies::PredictedScores {
+            handling: prediction(r.predicted.handling),
+            comfort: prediction(r.predicted.comfort),
+            total: prediction(r.predicted.total),
+        },
+        best_sample: bodies::BestSample {
+            sample_index: r.best_sample.0,
+            handling: r.best_sample.1.0,
+            comfort: r.best_sample.1.1,
+            total: total(r.best_sample.1),
+        },
+        verification: r.verified.map(scores),
+        verification_note: if spec.is_external() {
+            Some(
+                "external model: sprung cannot run the recommended setting; measure it on your car or simulator before trusting it (baseline and improvement are null for the same reason)",
+            )
         } else if spec.is_command() {
-            Value::from(COMMAND_VERIFICATION_NOTE)
+            Some(COMMAND_VERIFICATION_NOTE)
         } else {
-            Value::Null
+            None
         },
-        "n_samples": n_samples,
-        "probability_better_than_baseline": r.probability_better_than_baseline,
-        "constraints": constraints_json(spec, r),
-        "feasible_on_surrogate": r.feasible_on_surrogate,
-        "baseline": base_json,
-        "improvement_over_baseline": improvement,
-        "score_unit": SCORE_UNIT,
-    })
+        n_samples,
+        probability_better_than_baseline: r.probability_better_than_baseline,
+        constraints: constraints_at(spec, r),
+        feasible_on_surrogate: r.feasible_on_surrogate,
+        baseline,
+        improvement_over_baseline: improvement,
+        score_unit: SCORE_UNIT,
+    };
+    bodies::to_json(&body)
 }
 
 /// Fits the surrogates and computes recommendations and the front for a job whose samples are in.
@@ -451,27 +503,39 @@ fn assemble(
         .collect();
     let front = if with_front {
         let front = study::pareto_front(sur, &space, ev, spec.seed);
-        json!({
-            "score_unit": SCORE_UNIT,
-            "n_samples": ev.index.len(),
-            "sweep_ratios": study::FRONT_SWEEP_RATIOS,
-            "points": front.points.iter().map(|p| json!({
-                "source": if p.source == FrontSource::Evaluated { "evaluated" } else { "predicted" },
-                "sample_index": p.sample_index,
-                "ratio_handling": p.ratio_handling,
-                "method": p.method.map(Scalarisation::name),
-                "parameters": params_json(spec, &p.params),
-                "handling": p.handling,
-                "comfort": p.comfort,
-            })).collect::<Vec<_>>(),
-            "weighted_sum_gaps": front.weighted_sum_gaps.iter().map(|g| json!({
-                "ratio_handling_from": g.ratio_handling.0,
-                "ratio_handling_to": g.ratio_handling.1,
-                "from": {"handling": g.ends.0.0, "comfort": g.ends.0.1},
-                "to": {"handling": g.ends.1.0, "comfort": g.ends.1.1},
-                "unsupported_points": g.unsupported_points,
-                "detail": "the weighted sum jumps between these two optima; the front between them is reachable only by the Tchebycheff scalarisation (recommendation_method: tchebycheff)",
-            })).collect::<Vec<_>>(),
+        bodies::to_json(&bodies::Front {
+            score_unit: SCORE_UNIT,
+            n_samples: ev.index.len(),
+            sweep_ratios: study::FRONT_SWEEP_RATIOS,
+            points: front
+                .points
+                .iter()
+                .map(|p| bodies::FrontPoint {
+                    source: if p.source == FrontSource::Evaluated {
+                        "evaluated"
+                    } else {
+                        "predicted"
+                    },
+                    sample_index: p.sample_index,
+                    ratio_handling: p.ratio_handling,
+                    method: p.method.map(Scalarisation::name),
+                    parameters: parameter_values(spec, &p.params),
+                    handling: p.handling,
+                    comfort: p.comfort,
+                })
+                .collect(),
+            weighted_sum_gaps: front
+                .weighted_sum_gaps
+                .iter()
+                .map(|g| bodies::WeightedSumGap {
+                    ratio_handling_from: g.ratio_handling.0,
+                    ratio_handling_to: g.ratio_handling.1,
+                    from: g.ends.0.into(),
+                    to: g.ends.1.into(),
+                    unsupported_points: g.unsupported_points,
+                    detail: "the weighted sum jumps between these two optima; the front between them is reachable only by the Tchebycheff scalarisation (recommendation_method: tchebycheff)",
+                })
+                .collect(),
         })
     } else {
         Value::Null
@@ -584,6 +648,7 @@ pub fn stored_surrogates(
 mod tests {
     use super::*;
     use crate::core::gp::Kernel;
+    use serde_json::json;
 
     #[test]
     fn a_stored_surrogates_option_reads_absent_as_before_and_unknown_as_an_error() {
