@@ -20,7 +20,7 @@ use serde::Deserialize;
 use crate::core::doe::ScaleKind;
 use serde_json::{Value, json};
 
-use super::spec::{
+use super::declare::{
     ExternalParamRequest, ExternalResponseRequest, FieldError, ObjectivesSpec, ParamSpec,
     ResponseSpec, declared_parameters, declared_responses,
 };
@@ -144,8 +144,8 @@ fn centre(p: &ParamSpec) -> f64 {
 impl SimulatorEntry {
     /// Validates the entry; fields in errors are relative to the entry (`parameters[1].low`).
     pub fn validate(&self) -> Result<SimulatorDef, FieldError> {
-        super::spec::check_name("name", &self.name)?;
-        if self.name == super::spec::EXTERNAL_MODEL {
+        super::declare::check_name("name", &self.name)?;
+        if self.name == super::declare::EXTERNAL_MODEL {
             return field_err("name".into(), "'external' is reserved for ask/tell jobs");
         }
         if crate::core::sim::find_model(&self.name).is_some() {
@@ -223,7 +223,7 @@ impl SimulatorEntry {
         }
         let responses = declared_responses("responses", &self.responses)?;
         if let Some(o) = &self.default_objectives {
-            super::spec::check_objectives("default_objectives", o, &responses)?;
+            super::declare::check_objectives("default_objectives", o, &responses)?;
         }
         Ok(SimulatorDef {
             name: self.name.clone(),

@@ -3,7 +3,7 @@
 //! comma-separated cells, surrounding quotes and spaces trimmed, no quoted commas (the tables
 //! are numeric). Errors name `header[k]` or `line[n]`, `n` the 1-based line of the text.
 
-use super::spec::FieldError;
+use super::declare::FieldError;
 
 /// One header cell: a column name and the unit written after it in brackets, if any.
 #[derive(Debug, Clone, PartialEq)]

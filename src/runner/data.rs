@@ -8,7 +8,7 @@ use std::collections::HashMap;
 use serde_json::Value;
 
 use super::csv;
-use super::spec::{FieldError, ParamSpec, ResponseSpec};
+use super::declare::{FieldError, ParamSpec, ResponseSpec};
 use crate::core::doe::ScaleKind;
 
 /// One row of data, in the declaration's order.

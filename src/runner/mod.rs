@@ -12,6 +12,7 @@ pub mod catalogue;
 pub mod command;
 pub mod csv;
 pub mod data;
+pub mod declare;
 pub mod extend;
 pub mod external;
 pub mod results;

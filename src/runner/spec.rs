@@ -8,10 +8,10 @@ use std::collections::BTreeMap;
 
 use serde::{Deserialize, Serialize};
 
-use crate::core::doe::{Dimension, LhsCriterion, MAX_LEVELS, Scale, ScaleKind, Space};
+use crate::core::doe::{LhsCriterion, ScaleKind, Space};
 use crate::core::gp::{Kernel, MeanFunction, ModelChoice, Noise};
 use crate::core::names::Auto;
-use crate::core::score::{Constraint, Objectives, Sense, Term};
+use crate::core::score::{Constraint, Objectives, Term};
 use crate::core::sim::{
     Model, ModelInfo, ScenarioInfo, ScenarioRun, Series, SettingKind, SettingValue, find_model,
     models,
@@ -20,6 +20,13 @@ use crate::core::study::{Ratio, Scalarisation, SurrogateMode, paper_ratios};
 
 use super::command::{SimulatorDef, Simulators};
 pub use super::data::ImportedSample;
+pub use super::declare::{
+    EXTERNAL_MODEL, ExternalParamRequest, ExternalResponseRequest, FieldError,
+    MAX_EXTERNAL_RESPONSES, MAX_EXTERNAL_VALUE, MAX_NAME_LEN, MAX_UNIT_LEN, ObjectivesSpec,
+    ParamRequest, ParamSpec, ResponseSpec, TermSpec, check_objectives, declared_parameters,
+    declared_responses,
+};
+use super::declare::{check_range, declared_parameter, err, param_spec};
 
 mod checks;
 mod model;
@@ -28,17 +35,13 @@ mod simulate;
 mod stored;
 mod validate;
 mod wire;
-pub(crate) use checks::check_name;
-pub use checks::{
-    check_objectives, declared_parameters, declared_responses, parse_ratio_list, validate_ratios,
-};
+pub use checks::{parse_ratio_list, validate_ratios};
 pub use names::{DATA_CRITERION, PlanCriterion};
 pub use simulate::{SimulateInput, SimulateRequest};
-pub use stored::{DataSummary, ExternalSpec, JobSpec, ParamSpec, ResponseSpec, SimulatorSpec};
+pub use stored::{DataSummary, ExternalSpec, JobSpec, SimulatorSpec};
 pub use wire::{
-    ConstraintSpec, ExternalParamRequest, ExternalRequest, ExternalResponseRequest, JobRequest,
-    ObjectivesSpec, ParamRequest, PlanRequest, RatioSpec, ScoresSpec, SeriesSpec, SettingSpec,
-    SurrogateRequest, TermSpec, check_shapes, read_body, read_job_request,
+    ConstraintSpec, ExternalRequest, JobRequest, PlanRequest, RatioSpec, ScoresSpec, SeriesSpec,
+    SettingSpec, SurrogateRequest, check_shapes, read_body, read_job_request,
 };
 #[cfg(test)]
 mod reliability_tests;
@@ -102,21 +105,6 @@ pub const MAX_CONSTRAINTS: usize = 8;
 /// new jobs).
 pub const AUTO: &str = crate::core::names::AUTO;
 
-/// The model name of a job whose samples are evaluated outside sprung (ask/tell).
-pub const EXTERNAL_MODEL: &str = "external";
-
-/// Most responses an external model may declare.
-pub const MAX_EXTERNAL_RESPONSES: usize = 32;
-
-/// Longest name of an external parameter or response.
-pub const MAX_NAME_LEN: usize = 64;
-
-/// Longest unit of an external parameter or response.
-pub const MAX_UNIT_LEN: usize = 32;
-
-/// Largest magnitude of an external parameter's bound or level.
-pub const MAX_EXTERNAL_VALUE: f64 = 1e12;
-
 /// Fewest successful samples before surrogates are fitted: three, and one more than the number
 /// of varied parameters (a constant mean and one length scale per parameter need that much).
 pub fn min_fit_samples(parameters: usize) -> usize {
@@ -126,33 +114,3 @@ pub fn min_fit_samples(parameters: usize) -> usize {
 /// Largest magnitude of an aspiration score: scores are O(1) (1 = best sample on every term),
 /// so anything beyond this is a mistake rather than an aspiration.
 pub const MAX_REFERENCE_SCORE: f64 = 1e3;
-
-/// A request field that is not acceptable, and why.
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
-#[error("{field}: {message}")]
-pub struct FieldError {
-    /// Path of the field, e.g. `parameters[1].low`.
-    pub field: String,
-    /// What is wrong and what is allowed.
-    pub message: String,
-}
-
-fn err<T>(field: impl Into<String>, message: impl Into<String>) -> Result<T, FieldError> {
-    Err(FieldError {
-        field: field.into(),
-        message: message.into(),
-    })
-}
-
-fn check_range(field: &str, v: f64, min: f64, max: f64) -> Result<(), FieldError> {
-    if !v.is_finite() {
-        return err(field, "must be a finite number");
-    }
-    if v < min || v > max {
-        return err(
-            field,
-            format!("{v} is outside the allowed range [{min}, {max}]"),
-        );
-    }
-    Ok(())
-}

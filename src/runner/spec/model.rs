@@ -2,7 +2,6 @@
 //! nominal), vehicle data, scenario and settings, responses and default objectives, for an
 //! external model, a configured simulator command or a built-in model.
 
-use super::checks::{declared_parameter, declared_responses};
 use super::*;
 use crate::core::sim::ParamInfo;
 use crate::runner::command::SimParam;
@@ -38,119 +37,6 @@ pub(super) fn objectives_to_spec(o: &Objectives) -> ObjectivesSpec {
         handling: t(&o.handling),
         comfort: t(&o.comfort),
     }
-}
-
-/// Validates one varied parameter's bounds and scale against the model's limits.
-pub(super) fn param_spec(
-    f: &str,
-    p: &ParamRequest,
-    unit: &str,
-    defaults: Option<(f64, f64)>,
-    (min_allowed, max_allowed): (f64, f64),
-) -> Result<ParamSpec, FieldError> {
-    let scale = p.scale.unwrap_or(if p.levels.is_some() {
-        ScaleKind::Levels
-    } else {
-        ScaleKind::Linear
-    });
-    let (low, high, levels) = match scale {
-        ScaleKind::Linear | ScaleKind::Log | ScaleKind::Integer => {
-            if p.levels.is_some() {
-                return err(
-                    format!("{f}.levels"),
-                    format!("levels need scale 'levels' (or no scale), not '{scale}'"),
-                );
-            }
-            let (low, high) = match (p.low, p.high, defaults) {
-                (Some(l), Some(h), _) => (l, h),
-                (l, h, Some((dl, dh))) => (l.unwrap_or(dl), h.unwrap_or(dh)),
-                (None, _, None) => {
-                    return err(
-                        format!("{f}.low"),
-                        "needs low and high (or a list of levels)",
-                    );
-                }
-                (_, None, None) => {
-                    return err(
-                        format!("{f}.high"),
-                        "needs low and high (or a list of levels)",
-                    );
-                }
-            };
-            check_range(&format!("{f}.low"), low, min_allowed, max_allowed)?;
-            check_range(&format!("{f}.high"), high, min_allowed, max_allowed)?;
-            if low >= high {
-                return err(
-                    format!("{f}.low"),
-                    format!("low ({low}) must be below high ({high})"),
-                );
-            }
-            if scale == ScaleKind::Log && low <= 0.0 {
-                return err(
-                    format!("{f}.low"),
-                    format!("a log scale needs low > 0, got {low}"),
-                );
-            }
-            if scale == ScaleKind::Integer {
-                for (name, v) in [("low", low), ("high", high)] {
-                    if v.fract() != 0.0 {
-                        return err(
-                            format!("{f}.{name}"),
-                            format!("an integer scale needs whole-number bounds, got {v}"),
-                        );
-                    }
-                }
-                if high - low >= MAX_LEVELS as f64 {
-                    return err(
-                        format!("{f}.high"),
-                        format!("an integer scale may have at most {MAX_LEVELS} levels"),
-                    );
-                }
-            }
-            (low, high, None)
-        }
-        ScaleKind::Levels => {
-            if p.low.is_some() || p.high.is_some() {
-                return err(
-                    format!("{f}.levels"),
-                    "a levels parameter takes its bounds from its levels; leave low and high out",
-                );
-            }
-            let Some(levels) = p.levels.clone() else {
-                return err(
-                    format!("{f}.levels"),
-                    "scale 'levels' needs the list of levels",
-                );
-            };
-            if !(2..=MAX_LEVELS).contains(&levels.len()) {
-                return err(
-                    format!("{f}.levels"),
-                    format!(
-                        "give between 2 and {MAX_LEVELS} levels, got {}",
-                        levels.len()
-                    ),
-                );
-            }
-            for (k, v) in levels.iter().enumerate() {
-                check_range(&format!("{f}.levels[{k}]"), *v, min_allowed, max_allowed)?;
-            }
-            if let Some(k) = levels.windows(2).position(|w| w[0] >= w[1]) {
-                return err(
-                    format!("{f}.levels[{}]", k + 1),
-                    "levels must be strictly increasing",
-                );
-            }
-            (levels[0], levels[levels.len() - 1], Some(levels))
-        }
-    };
-    Ok(ParamSpec {
-        name: p.name.clone(),
-        unit: unit.into(),
-        low,
-        high,
-        scale,
-        levels,
-    })
 }
 
 /// Checks that a listed parameter (field `f`) is not listed twice and, when it is held at a

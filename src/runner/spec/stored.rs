@@ -74,52 +74,6 @@ pub struct JobSpec {
     pub simulator: Option<SimulatorSpec>,
 }
 
-/// A varied parameter with its bounds and unit.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct ParamSpec {
-    /// Name.
-    pub name: String,
-    /// Unit.
-    pub unit: String,
-    /// Lower bound.
-    pub low: f64,
-    /// Upper bound.
-    pub high: f64,
-    /// `linear`, `log`, `integer` or `levels` (absent in jobs stored before scales existed).
-    #[serde(default)]
-    pub scale: ScaleKind,
-    /// The allowed values of a `levels` parameter.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub levels: Option<Vec<f64>>,
-}
-
-impl ParamSpec {
-    /// The parameter as a design dimension.
-    pub fn dimension(&self) -> Dimension {
-        let scale = match self.scale {
-            ScaleKind::Log => Scale::Log,
-            ScaleKind::Integer => Scale::Integer,
-            ScaleKind::Levels => Scale::Levels(self.levels.clone().unwrap_or_default()),
-            ScaleKind::Linear => Scale::Linear,
-        };
-        Dimension {
-            name: self.name.clone(),
-            low: self.low,
-            high: self.high,
-            scale,
-        }
-    }
-}
-
-/// A declared response with its unit, as stored.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct ResponseSpec {
-    /// Name.
-    pub name: String,
-    /// Unit.
-    pub unit: String,
-}
-
 /// What an external job stores beyond its parameters.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct ExternalSpec {

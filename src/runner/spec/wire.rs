@@ -120,24 +120,6 @@ pub struct JobRequest {
     pub constraints: Option<Vec<ConstraintSpec>>,
 }
 
-/// A parameter to vary, as sent.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct ParamRequest {
-    /// Model parameter name.
-    pub name: String,
-    /// Lower bound (defaults to the model's).
-    pub low: Option<f64>,
-    /// Upper bound (defaults to the model's).
-    pub high: Option<f64>,
-    /// `linear` (default), `log`, `integer` or `levels`.
-    pub scale: Option<ScaleKind>,
-    /// The allowed values, strictly increasing (scale `levels`, implied when given).
-    pub levels: Option<Vec<f64>>,
-    /// Holds the parameter at this value instead of varying it.
-    pub value: Option<f64>,
-}
-
 /// Plan settings, as sent.
 #[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -153,28 +135,6 @@ pub struct PlanRequest {
     /// Seed; filled in when absent.
     #[serde(default, deserialize_with = "whole_number")]
     pub seed: Option<u64>,
-}
-
-/// One weighted response term, as sent and stored.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct TermSpec {
-    /// Response name.
-    pub response: String,
-    /// Weight, finite and non-negative.
-    pub weight: f64,
-    /// `maximize` or `minimize`.
-    pub sense: Sense,
-}
-
-/// Objectives, as sent and stored.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct ObjectivesSpec {
-    /// Handling terms.
-    pub handling: Vec<TermSpec>,
-    /// Comfort terms.
-    pub comfort: Vec<TermSpec>,
 }
 
 /// A bound on a response that recommendations must respect, as sent and stored.
@@ -232,34 +192,6 @@ pub struct ExternalRequest {
     pub parameters: Vec<ExternalParamRequest>,
     /// Responses the team measures.
     pub responses: Vec<ExternalResponseRequest>,
-}
-
-/// A parameter of an external model, as sent.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct ExternalParamRequest {
-    /// Name (letters, digits, `_`, `-`, `.`).
-    pub name: String,
-    /// Unit symbol (`1` for a dimensionless index).
-    pub unit: Option<String>,
-    /// Lower bound.
-    pub low: Option<f64>,
-    /// Upper bound.
-    pub high: Option<f64>,
-    /// `linear` (default), `log`, `integer` or `levels`.
-    pub scale: Option<ScaleKind>,
-    /// The allowed values, strictly increasing.
-    pub levels: Option<Vec<f64>>,
-}
-
-/// A response of an external model, as sent.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct ExternalResponseRequest {
-    /// Name (letters, digits, `_`, `-`, `.`).
-    pub name: String,
-    /// Unit symbol.
-    pub unit: Option<String>,
 }
 
 /// A scenario setting's value as sent and stored: a number, an option's name, or a curve.

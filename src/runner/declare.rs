@@ -1,0 +1,438 @@
+//! What jobs, simulator commands and tables of data declare, and its checks: parameters
+//! (`ParamRequest` as sent, `ParamSpec` as validated and stored) and responses, external
+//! declarations, objectives, and `FieldError`, the request field that is not acceptable.
+//! Below `spec`, `command`, `data` and `csv`, and importing none of them, so that none of
+//! those imports in a circle: `spec` validates jobs that use simulator commands and data
+//! tables, which declare their parameters and responses with the checks here.
+
+use serde::{Deserialize, Serialize};
+
+use crate::core::doe::{Dimension, MAX_LEVELS, Scale, ScaleKind};
+use crate::core::score::Sense;
+
+/// The model name of a job whose samples are evaluated outside sprung (ask/tell); no simulator
+/// command may take it.
+pub const EXTERNAL_MODEL: &str = "external";
+
+/// Most responses an external model may declare.
+pub const MAX_EXTERNAL_RESPONSES: usize = 32;
+
+/// Longest name of an external parameter or response.
+pub const MAX_NAME_LEN: usize = 64;
+
+/// Longest unit of an external parameter or response.
+pub const MAX_UNIT_LEN: usize = 32;
+
+/// Largest magnitude of an external parameter's bound or level.
+pub const MAX_EXTERNAL_VALUE: f64 = 1e12;
+
+/// A request field that is not acceptable, and why.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("{field}: {message}")]
+pub struct FieldError {
+    /// Path of the field, e.g. `parameters[1].low`.
+    pub field: String,
+    /// What is wrong and what is allowed.
+    pub message: String,
+}
+
+pub(crate) fn err<T>(
+    field: impl Into<String>,
+    message: impl Into<String>,
+) -> Result<T, FieldError> {
+    Err(FieldError {
+        field: field.into(),
+        message: message.into(),
+    })
+}
+
+pub(crate) fn check_range(field: &str, v: f64, min: f64, max: f64) -> Result<(), FieldError> {
+    if !v.is_finite() {
+        return err(field, "must be a finite number");
+    }
+    if v < min || v > max {
+        return err(
+            field,
+            format!("{v} is outside the allowed range [{min}, {max}]"),
+        );
+    }
+    Ok(())
+}
+
+/// A varied parameter with its bounds and unit.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ParamSpec {
+    /// Name.
+    pub name: String,
+    /// Unit.
+    pub unit: String,
+    /// Lower bound.
+    pub low: f64,
+    /// Upper bound.
+    pub high: f64,
+    /// `linear`, `log`, `integer` or `levels` (absent in jobs stored before scales existed).
+    #[serde(default)]
+    pub scale: ScaleKind,
+    /// The allowed values of a `levels` parameter.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub levels: Option<Vec<f64>>,
+}
+
+impl ParamSpec {
+    /// The parameter as a design dimension.
+    pub fn dimension(&self) -> Dimension {
+        let scale = match self.scale {
+            ScaleKind::Log => Scale::Log,
+            ScaleKind::Integer => Scale::Integer,
+            ScaleKind::Levels => Scale::Levels(self.levels.clone().unwrap_or_default()),
+            ScaleKind::Linear => Scale::Linear,
+        };
+        Dimension {
+            name: self.name.clone(),
+            low: self.low,
+            high: self.high,
+            scale,
+        }
+    }
+}
+
+/// A declared response with its unit, as stored.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ResponseSpec {
+    /// Name.
+    pub name: String,
+    /// Unit.
+    pub unit: String,
+}
+
+/// A parameter to vary, as sent.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ParamRequest {
+    /// Model parameter name.
+    pub name: String,
+    /// Lower bound (defaults to the model's).
+    pub low: Option<f64>,
+    /// Upper bound (defaults to the model's).
+    pub high: Option<f64>,
+    /// `linear` (default), `log`, `integer` or `levels`.
+    pub scale: Option<ScaleKind>,
+    /// The allowed values, strictly increasing (scale `levels`, implied when given).
+    pub levels: Option<Vec<f64>>,
+    /// Holds the parameter at this value instead of varying it.
+    pub value: Option<f64>,
+}
+
+/// One weighted response term, as sent and stored.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TermSpec {
+    /// Response name.
+    pub response: String,
+    /// Weight, finite and non-negative.
+    pub weight: f64,
+    /// `maximize` or `minimize`.
+    pub sense: Sense,
+}
+
+/// Objectives, as sent and stored.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ObjectivesSpec {
+    /// Handling terms.
+    pub handling: Vec<TermSpec>,
+    /// Comfort terms.
+    pub comfort: Vec<TermSpec>,
+}
+
+/// A parameter of an external model, as sent.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ExternalParamRequest {
+    /// Name (letters, digits, `_`, `-`, `.`).
+    pub name: String,
+    /// Unit symbol (`1` for a dimensionless index).
+    pub unit: Option<String>,
+    /// Lower bound.
+    pub low: Option<f64>,
+    /// Upper bound.
+    pub high: Option<f64>,
+    /// `linear` (default), `log`, `integer` or `levels`.
+    pub scale: Option<ScaleKind>,
+    /// The allowed values, strictly increasing.
+    pub levels: Option<Vec<f64>>,
+}
+
+/// A response of an external model, as sent.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ExternalResponseRequest {
+    /// Name (letters, digits, `_`, `-`, `.`).
+    pub name: String,
+    /// Unit symbol.
+    pub unit: Option<String>,
+}
+
+pub(crate) fn check_name(field: &str, name: &str) -> Result<(), FieldError> {
+    if name.is_empty()
+        || name.len() > MAX_NAME_LEN
+        || !name
+            .chars()
+            .all(|c| c.is_ascii_alphanumeric() || "_-.".contains(c))
+    {
+        return err(
+            field,
+            format!("'{name}' is not a name: 1 to {MAX_NAME_LEN} letters, digits, '_', '-' or '.'"),
+        );
+    }
+    Ok(())
+}
+
+pub(crate) fn check_unit(field: &str, unit: &Option<String>) -> Result<String, FieldError> {
+    let Some(u) = unit else {
+        return err(field, "needs a unit (use \"1\" for a dimensionless index)");
+    };
+    if u.is_empty()
+        || u.len() > MAX_UNIT_LEN
+        || u.trim() != u
+        || u.chars().any(|c| c.is_control() || ",[]\"".contains(c))
+    {
+        return err(
+            field,
+            format!(
+                "'{u}' is not a unit: 1 to {MAX_UNIT_LEN} characters without commas, brackets, quotes or surrounding spaces (\"1\" for dimensionless)"
+            ),
+        );
+    }
+    Ok(u.clone())
+}
+
+/// One declared parameter (field `f`) of an external model or a configured simulator
+/// command: its name (not one of `earlier`) and unit checked, and its unit and its bounds,
+/// scale and levels as a request, which `param_spec` checks (for an external job, once its
+/// data has given the bounds the declaration leaves out).
+pub(crate) fn declared_parameter<'a>(
+    f: &str,
+    p: &ExternalParamRequest,
+    mut earlier: impl Iterator<Item = &'a str>,
+) -> Result<(String, ParamRequest), FieldError> {
+    check_name(&format!("{f}.name"), &p.name)?;
+    if earlier.any(|q| q == p.name) {
+        return err(
+            format!("{f}.name"),
+            format!("parameter '{}' is declared twice", p.name),
+        );
+    }
+    let unit = check_unit(&format!("{f}.unit"), &p.unit)?;
+    let req = ParamRequest {
+        name: p.name.clone(),
+        low: p.low,
+        high: p.high,
+        scale: p.scale,
+        levels: p.levels.clone(),
+        value: None,
+    };
+    Ok((unit, req))
+}
+
+/// Validates declared parameters (of an external model or a configured simulator command):
+/// names, units, bounds, scales and levels; fields are named `{prefix}[i].field`.
+pub fn declared_parameters(
+    prefix: &str,
+    params: &[ExternalParamRequest],
+) -> Result<Vec<ParamSpec>, FieldError> {
+    let mut parameters: Vec<ParamSpec> = Vec::new();
+    for (i, p) in params.iter().enumerate() {
+        let f = format!("{prefix}[{i}]");
+        let (unit, req) = declared_parameter(&f, p, parameters.iter().map(|q| q.name.as_str()))?;
+        parameters.push(param_spec(
+            &f,
+            &req,
+            &unit,
+            None,
+            (-MAX_EXTERNAL_VALUE, MAX_EXTERNAL_VALUE),
+        )?);
+    }
+    Ok(parameters)
+}
+
+/// Validates declared responses: between 1 and [`MAX_EXTERNAL_RESPONSES`], named, with units,
+/// none twice and none called `sample_index`.
+pub fn declared_responses(
+    prefix: &str,
+    list: &[ExternalResponseRequest],
+) -> Result<Vec<ResponseSpec>, FieldError> {
+    if !(1..=MAX_EXTERNAL_RESPONSES).contains(&list.len()) {
+        return err(
+            prefix,
+            format!(
+                "declare between 1 and {MAX_EXTERNAL_RESPONSES} responses, got {}",
+                list.len()
+            ),
+        );
+    }
+    let mut responses: Vec<ResponseSpec> = Vec::new();
+    for (i, r) in list.iter().enumerate() {
+        let f = format!("{prefix}[{i}]");
+        check_name(&format!("{f}.name"), &r.name)?;
+        if responses.iter().any(|q| q.name == r.name) || r.name == "sample_index" {
+            return err(
+                format!("{f}.name"),
+                format!("response '{}' is declared twice or reserved", r.name),
+            );
+        }
+        let unit = check_unit(&format!("{f}.unit"), &r.unit)?;
+        responses.push(ResponseSpec {
+            name: r.name.clone(),
+            unit,
+        });
+    }
+    Ok(responses)
+}
+
+/// Validates one varied parameter's bounds and scale against the model's limits.
+pub(crate) fn param_spec(
+    f: &str,
+    p: &ParamRequest,
+    unit: &str,
+    defaults: Option<(f64, f64)>,
+    (min_allowed, max_allowed): (f64, f64),
+) -> Result<ParamSpec, FieldError> {
+    let scale = p.scale.unwrap_or(if p.levels.is_some() {
+        ScaleKind::Levels
+    } else {
+        ScaleKind::Linear
+    });
+    let (low, high, levels) = match scale {
+        ScaleKind::Linear | ScaleKind::Log | ScaleKind::Integer => {
+            if p.levels.is_some() {
+                return err(
+                    format!("{f}.levels"),
+                    format!("levels need scale 'levels' (or no scale), not '{scale}'"),
+                );
+            }
+            let (low, high) = match (p.low, p.high, defaults) {
+                (Some(l), Some(h), _) => (l, h),
+                (l, h, Some((dl, dh))) => (l.unwrap_or(dl), h.unwrap_or(dh)),
+                (None, _, None) => {
+                    return err(
+                        format!("{f}.low"),
+                        "needs low and high (or a list of levels)",
+                    );
+                }
+                (_, None, None) => {
+                    return err(
+                        format!("{f}.high"),
+                        "needs low and high (or a list of levels)",
+                    );
+                }
+            };
+            check_range(&format!("{f}.low"), low, min_allowed, max_allowed)?;
+            check_range(&format!("{f}.high"), high, min_allowed, max_allowed)?;
+            if low >= high {
+                return err(
+                    format!("{f}.low"),
+                    format!("low ({low}) must be below high ({high})"),
+                );
+            }
+            if scale == ScaleKind::Log && low <= 0.0 {
+                return err(
+                    format!("{f}.low"),
+                    format!("a log scale needs low > 0, got {low}"),
+                );
+            }
+            if scale == ScaleKind::Integer {
+                for (name, v) in [("low", low), ("high", high)] {
+                    if v.fract() != 0.0 {
+                        return err(
+                            format!("{f}.{name}"),
+                            format!("an integer scale needs whole-number bounds, got {v}"),
+                        );
+                    }
+                }
+                if high - low >= MAX_LEVELS as f64 {
+                    return err(
+                        format!("{f}.high"),
+                        format!("an integer scale may have at most {MAX_LEVELS} levels"),
+                    );
+                }
+            }
+            (low, high, None)
+        }
+        ScaleKind::Levels => {
+            if p.low.is_some() || p.high.is_some() {
+                return err(
+                    format!("{f}.levels"),
+                    "a levels parameter takes its bounds from its levels; leave low and high out",
+                );
+            }
+            let Some(levels) = p.levels.clone() else {
+                return err(
+                    format!("{f}.levels"),
+                    "scale 'levels' needs the list of levels",
+                );
+            };
+            if !(2..=MAX_LEVELS).contains(&levels.len()) {
+                return err(
+                    format!("{f}.levels"),
+                    format!(
+                        "give between 2 and {MAX_LEVELS} levels, got {}",
+                        levels.len()
+                    ),
+                );
+            }
+            for (k, v) in levels.iter().enumerate() {
+                check_range(&format!("{f}.levels[{k}]"), *v, min_allowed, max_allowed)?;
+            }
+            if let Some(k) = levels.windows(2).position(|w| w[0] >= w[1]) {
+                return err(
+                    format!("{f}.levels[{}]", k + 1),
+                    "levels must be strictly increasing",
+                );
+            }
+            (levels[0], levels[levels.len() - 1], Some(levels))
+        }
+    };
+    Ok(ParamSpec {
+        name: p.name.clone(),
+        unit: unit.into(),
+        low,
+        high,
+        scale,
+        levels,
+    })
+}
+
+/// Checks objectives against the responses they may use: at least one term per score, known
+/// responses, weights in [0, 1e6], senses `maximize` or `minimize`.
+pub fn check_objectives(
+    prefix: &str,
+    o: &ObjectivesSpec,
+    responses: &[ResponseSpec],
+) -> Result<(), FieldError> {
+    let part_responses = responses;
+    for (which, terms) in [("handling", &o.handling), ("comfort", &o.comfort)] {
+        if terms.is_empty() {
+            return err(format!("{prefix}.{which}"), "needs at least one term");
+        }
+        for (i, t) in terms.iter().enumerate() {
+            let f = format!("{prefix}.{which}[{i}]");
+            if !part_responses.iter().any(|r| r.name == t.response) {
+                return err(
+                    format!("{f}.response"),
+                    format!(
+                        "unknown response '{}'; known: {}",
+                        t.response,
+                        part_responses
+                            .iter()
+                            .map(|r| r.name.as_str())
+                            .collect::<Vec<_>>()
+                            .join(", ")
+                    ),
+                );
+            }
+            check_range(&format!("{f}.weight"), t.weight, 0.0, 1e6)?;
+        }
+    }
+    Ok(())
+}
