@@ -35,10 +35,10 @@ use crate::core::sim::integrate::{Method, integrate_observed_rates};
 use std::cell::Cell;
 use crate::core::sim::iso2631::{Weighting, ride_metrics, weighted};
 use crate::core::sim::manoeuvre::Steering;
-use crate::core::sim::inputs::{choice, settings};
+use crate::core::sim::inputs::{choice, parameters, settings, vehicle_data};
 use crate::core::sim::registry::{
-    Model, ModelInfo, ParamInfo, ResponseInfo, ScenarioInfo, ScenarioRun, Series, SettingKind,
-    StateWarning, Trace, VehicleDatum, check_inputs, check_run,
+    Model, ModelInfo, ResponseInfo, ScenarioInfo, ScenarioRun, Series, SettingKind, StateWarning,
+    Trace, check_inputs, check_run,
 };
 use crate::core::sim::road::{RandomRoad, RandomRoadSpec, RoadClass, TrackCorrelation};
 use crate::core::sim::signal::rms_time;
@@ -832,6 +832,144 @@ fn lane_change_responses() -> Vec<ResponseInfo> {
     ]
 }
 
+parameters! {
+    /// The twelve design parameters: three ratios common to all axles and a per-axle factor on
+    /// each (the effective ratio of an axle is their product, [`axle_designs`]).
+    pub struct Suspension {
+        /// n_V30, all axles: static gas volume over the nominal 1.9 L (eq. 8); multiplies the per-axle ratios
+        gas_volume_ratio: "1",
+            bounds [0.4, 2.5], nominal 1.0, allowed [0.1, 10.0];
+        /// n_Damp, all axles: orifice pressure-drop scale (eq. 9; 1 = the nominal orifice, higher = more damping); multiplies the per-axle ratios
+        damping_ratio: "1",
+            bounds [0.4, 2.5], nominal 1.0, allowed [0.05, 20.0];
+        /// n_Ar, all axles: rod area over piston area (eq. 10; 1 = no annulus = unconnected); multiplies the per-axle ratios; ignored when unconnected
+        piston_rod_area_ratio: "1",
+            bounds [0.6, 1.0], nominal 0.8, allowed [0.05, 1.0];
+        /// per-axle factor on gas_volume_ratio (Tables 7, 8: hold gas_volume_ratio at 1 and vary these)
+        front_gas_volume_ratio: "1",
+            bounds [0.4, 2.5], nominal 1.0, allowed [0.1, 10.0];
+        /// per-axle factor on gas_volume_ratio (Tables 7, 8: hold gas_volume_ratio at 1 and vary these)
+        intermediate_gas_volume_ratio: "1",
+            bounds [0.4, 2.5], nominal 1.0, allowed [0.1, 10.0];
+        /// per-axle factor on gas_volume_ratio (Tables 7, 8: hold gas_volume_ratio at 1 and vary these)
+        rear_gas_volume_ratio: "1",
+            bounds [0.4, 2.5], nominal 1.0, allowed [0.1, 10.0];
+        /// per-axle factor on damping_ratio
+        front_damping_ratio: "1",
+            bounds [0.4, 2.5], nominal 1.0, allowed [0.05, 20.0];
+        /// per-axle factor on damping_ratio
+        intermediate_damping_ratio: "1",
+            bounds [0.4, 2.5], nominal 1.0, allowed [0.05, 20.0];
+        /// per-axle factor on damping_ratio
+        rear_damping_ratio: "1",
+            bounds [0.4, 2.5], nominal 1.0, allowed [0.05, 20.0];
+        /// per-axle factor on piston_rod_area_ratio (hold piston_rod_area_ratio at 1 to vary these in 0.6-1)
+        front_piston_rod_area_ratio: "1",
+            bounds [0.6, 1.0], nominal 1.0, allowed [0.05, 1.0];
+        /// per-axle factor on piston_rod_area_ratio (hold piston_rod_area_ratio at 1 to vary these in 0.6-1)
+        intermediate_piston_rod_area_ratio: "1",
+            bounds [0.6, 1.0], nominal 1.0, allowed [0.05, 1.0];
+        /// per-axle factor on piston_rod_area_ratio (hold piston_rod_area_ratio at 1 to vary these in 0.6-1)
+        rear_piston_rod_area_ratio: "1",
+            bounds [0.6, 1.0], nominal 1.0, allowed [0.05, 1.0];
+    }
+}
+
+vehicle_data! {
+    /// The catalogue's vehicle data: [`PAPER_VEHICLE`] by name, and the output step.
+    pub struct VehicleData {
+        /// sprung mass M (Table 2)
+        sprung_mass_kg: "kg", default PAPER_VEHICLE.sprung_mass_kg, allowed [100.0, 100_000.0];
+        /// sprung roll inertia about the CG (not in the paper; physics.md §5.1: MAN 7t scaled, 4-6e3)
+        roll_inertia_kg_m2: "kg m^2", default PAPER_VEHICLE.roll_inertia_kg_m2, allowed [10.0, 1e6];
+        /// sprung pitch inertia about the CG (not in the paper; physics.md §5.1: 2.1-3.6e4)
+        pitch_inertia_kg_m2: "kg m^2", default PAPER_VEHICLE.pitch_inertia_kg_m2, allowed [10.0, 1e7];
+        /// yaw inertia of the vehicle (not in the paper; physics.md §5.1: MAN 7t Izz 3.4e4 for 8.3 t)
+        yaw_inertia_kg_m2: "kg m^2", default PAPER_VEHICLE.yaw_inertia_kg_m2, allowed [10.0, 1e7];
+        /// a: front axle ahead of the CG (Table 2)
+        cg_to_front_axle_m: "m", default PAPER_VEHICLE.cg_to_front_axle_m, allowed [0.1, 10.0];
+        /// b: intermediate axle behind the CG (Table 2; 'behind' from the static moment balance of the Table 2 pressures)
+        cg_to_intermediate_axle_m: "m", default PAPER_VEHICLE.cg_to_intermediate_axle_m, allowed [-5.0, 10.0];
+        /// c: rear axle behind the CG (Table 2)
+        cg_to_rear_axle_m: "m", default PAPER_VEHICLE.cg_to_rear_axle_m, allowed [0.1, 10.0];
+        /// track width, struts at the wheel stations (Table 2)
+        track_width_m: "m", default PAPER_VEHICLE.track_width_m, allowed [0.5, 5.0];
+        /// CG height above ground (not in the paper; physics.md §5.1: 1.2-1.5)
+        cg_height_m: "m", default PAPER_VEHICLE.cg_height_m, allowed [0.1, 5.0];
+        /// roll-axis height above ground (not in the paper; about axle height)
+        roll_axis_height_m: "m", default PAPER_VEHICLE.roll_axis_height_m, allowed [0.0, 5.0];
+        /// mass per wheel station M_t (Table 2)
+        unsprung_mass_kg: "kg", default PAPER_VEHICLE.unsprung_mass_kg, allowed [1.0, 5_000.0];
+        /// tyre vertical stiffness k_t (Table 2)
+        tyre_stiffness_n_per_m: "N/m", default PAPER_VEHICLE.tyre_stiffness_n_per_m, allowed [1e4, 1e8];
+        /// piston area A_p (Table 2)
+        piston_area_m2: "m^2", default PAPER_VEHICLE.piston_area_m2, allowed [1e-4, 0.5];
+        /// polytropic gas constant κ (Table 2: 1.4, adiabatic)
+        polytropic_index: "1", default PAPER_VEHICLE.polytropic_index, allowed [1.0, 1.67];
+        /// nominal static gas volume V_30n of every unit (Table 2: 1.9 L)
+        nominal_gas_volume_m3: "m^3", default PAPER_VEHICLE.nominal_gas_volume_m3, allowed [1e-5, 0.1];
+        /// Table 2 front static gas pressure (23.7 bar); with the others it sets the static load distribution
+        front_static_pressure_pa: "Pa", default PAPER_VEHICLE.table_pressure_pa[0], allowed [1e4, 1e8];
+        /// Table 2 intermediate static gas pressure (21.9 bar)
+        intermediate_static_pressure_pa: "Pa", default PAPER_VEHICLE.table_pressure_pa[1], allowed [1e4, 1e8];
+        /// Table 2 rear static gas pressure (20.6 bar)
+        rear_static_pressure_pa: "Pa", default PAPER_VEHICLE.table_pressure_pa[2], allowed [1e4, 1e8];
+        /// oil density ρ (Table 2)
+        oil_density_kg_per_m3: "kg/m^3", default PAPER_VEHICLE.oil_density_kg_per_m3, allowed [100.0, 2000.0];
+        /// orifice damping loss factor C_D (Table 2)
+        discharge_coefficient: "1", default PAPER_VEHICLE.discharge_coefficient, allowed [0.1, 1.0];
+        /// nominal orifice diameter (not in the paper: 15 mm puts the unconnected ride minimum at n_Damp = 1, inside the range as the paper's section 3.1 says; see the docs)
+        orifice_diameter_m: "m", default PAPER_VEHICLE.orifice_diameter_m, allowed [1e-4, 0.1];
+        /// conductor R_4FL1RR = R_4FR1RL (Table 2, a conductance)
+        front_conductance_m3_per_pa_s: "m^3/(Pa s)", default PAPER_VEHICLE.conductance_m3_per_pa_s[0], allowed [1e-12, 1e-3];
+        /// conductor R_4ML1FR = R_4MR1FL (Table 2)
+        intermediate_conductance_m3_per_pa_s: "m^3/(Pa s)", default PAPER_VEHICLE.conductance_m3_per_pa_s[1], allowed [1e-12, 1e-3];
+        /// conductor R_4RL1MR = R_4RR1ML (Table 2)
+        rear_conductance_m3_per_pa_s: "m^3/(Pa s)", default PAPER_VEHICLE.conductance_m3_per_pa_s[2], allowed [1e-12, 1e-3];
+        /// output step (1 kHz), and RK4's step on the random road and in the steering series (the built-in lane changes integrate adaptively, DP54, onto this grid)
+        time_step_s: "s", default TIME_STEP_S, allowed [1e-4, 2e-3];
+    }
+}
+
+impl VehicleData {
+    /// The dynamics' vehicle and the output step.
+    pub const fn vehicle(&self) -> (Vehicle, f64) {
+        (
+            Vehicle {
+                sprung_mass_kg: self.sprung_mass_kg,
+                roll_inertia_kg_m2: self.roll_inertia_kg_m2,
+                pitch_inertia_kg_m2: self.pitch_inertia_kg_m2,
+                yaw_inertia_kg_m2: self.yaw_inertia_kg_m2,
+                cg_to_front_axle_m: self.cg_to_front_axle_m,
+                cg_to_intermediate_axle_m: self.cg_to_intermediate_axle_m,
+                cg_to_rear_axle_m: self.cg_to_rear_axle_m,
+                track_width_m: self.track_width_m,
+                cg_height_m: self.cg_height_m,
+                roll_axis_height_m: self.roll_axis_height_m,
+                unsprung_mass_kg: self.unsprung_mass_kg,
+                tyre_stiffness_n_per_m: self.tyre_stiffness_n_per_m,
+                piston_area_m2: self.piston_area_m2,
+                polytropic_index: self.polytropic_index,
+                nominal_gas_volume_m3: self.nominal_gas_volume_m3,
+                table_pressure_pa: [
+                    self.front_static_pressure_pa,
+                    self.intermediate_static_pressure_pa,
+                    self.rear_static_pressure_pa,
+                ],
+                oil_density_kg_per_m3: self.oil_density_kg_per_m3,
+                discharge_coefficient: self.discharge_coefficient,
+                orifice_diameter_m: self.orifice_diameter_m,
+                conductance_m3_per_pa_s: [
+                    self.front_conductance_m3_per_pa_s,
+                    self.intermediate_conductance_m3_per_pa_s,
+                    self.rear_conductance_m3_per_pa_s,
+                ],
+            },
+            self.time_step_s,
+        )
+    }
+}
+
 fn term(response: &str, weight: f64, sense: Sense) -> Term {
     Term {
         response: response.into(),
@@ -843,288 +981,8 @@ fn term(response: &str, weight: f64, sense: Sense) -> Term {
 impl ThreeAxleIhp {
     /// Builds the catalogue entry.
     pub fn new() -> Self {
-        let p = |name, description, lo, hi, nominal, min, max| ParamInfo {
-            name,
-            unit: "1",
-            description,
-            default_low: lo,
-            default_high: hi,
-            nominal,
-            min_allowed: min,
-            max_allowed: max,
-        };
-        let mut parameters = vec![
-            p(
-                "gas_volume_ratio",
-                "n_V30, all axles: static gas volume over the nominal 1.9 L (eq. 8); multiplies the per-axle ratios",
-                0.4,
-                2.5,
-                1.0,
-                0.1,
-                10.0,
-            ),
-            p(
-                "damping_ratio",
-                "n_Damp, all axles: orifice pressure-drop scale (eq. 9; 1 = the nominal orifice, higher = more damping); multiplies the per-axle ratios",
-                0.4,
-                2.5,
-                1.0,
-                0.05,
-                20.0,
-            ),
-            p(
-                "piston_rod_area_ratio",
-                "n_Ar, all axles: rod area over piston area (eq. 10; 1 = no annulus = unconnected); multiplies the per-axle ratios; ignored when unconnected",
-                0.6,
-                1.0,
-                0.8,
-                0.05,
-                1.0,
-            ),
-        ];
-        const GAS: [&str; 3] = [
-            "front_gas_volume_ratio",
-            "intermediate_gas_volume_ratio",
-            "rear_gas_volume_ratio",
-        ];
-        const DAMP: [&str; 3] = [
-            "front_damping_ratio",
-            "intermediate_damping_ratio",
-            "rear_damping_ratio",
-        ];
-        const ROD: [&str; 3] = [
-            "front_piston_rod_area_ratio",
-            "intermediate_piston_rod_area_ratio",
-            "rear_piston_rod_area_ratio",
-        ];
-        for name in GAS {
-            parameters.push(p(name, "per-axle factor on gas_volume_ratio (Tables 7, 8: hold gas_volume_ratio at 1 and vary these)", 0.4, 2.5, 1.0, 0.1, 10.0));
-        }
-        for name in DAMP {
-            parameters.push(p(
-                name,
-                "per-axle factor on damping_ratio",
-                0.4,
-                2.5,
-                1.0,
-                0.05,
-                20.0,
-            ));
-        }
-        for name in ROD {
-            parameters.push(p(name, "per-axle factor on piston_rod_area_ratio (hold piston_rod_area_ratio at 1 to vary these in 0.6-1)", 0.6, 1.0, 1.0, 0.05, 1.0));
-        }
-        let d = |name, unit, description, default, min, max| VehicleDatum {
-            name,
-            unit,
-            description,
-            default,
-            min_allowed: min,
-            max_allowed: max,
-        };
-        let v = PAPER_VEHICLE;
-        let vehicle = vec![
-            d(
-                "sprung_mass_kg",
-                "kg",
-                "sprung mass M (Table 2)",
-                v.sprung_mass_kg,
-                100.0,
-                100_000.0,
-            ),
-            d(
-                "roll_inertia_kg_m2",
-                "kg m^2",
-                "sprung roll inertia about the CG (not in the paper; physics.md §5.1: MAN 7t scaled, 4-6e3)",
-                v.roll_inertia_kg_m2,
-                10.0,
-                1e6,
-            ),
-            d(
-                "pitch_inertia_kg_m2",
-                "kg m^2",
-                "sprung pitch inertia about the CG (not in the paper; physics.md §5.1: 2.1-3.6e4)",
-                v.pitch_inertia_kg_m2,
-                10.0,
-                1e7,
-            ),
-            d(
-                "yaw_inertia_kg_m2",
-                "kg m^2",
-                "yaw inertia of the vehicle (not in the paper; physics.md §5.1: MAN 7t Izz 3.4e4 for 8.3 t)",
-                v.yaw_inertia_kg_m2,
-                10.0,
-                1e7,
-            ),
-            d(
-                "cg_to_front_axle_m",
-                "m",
-                "a: front axle ahead of the CG (Table 2)",
-                v.cg_to_front_axle_m,
-                0.1,
-                10.0,
-            ),
-            d(
-                "cg_to_intermediate_axle_m",
-                "m",
-                "b: intermediate axle behind the CG (Table 2; 'behind' from the static moment balance of the Table 2 pressures)",
-                v.cg_to_intermediate_axle_m,
-                -5.0,
-                10.0,
-            ),
-            d(
-                "cg_to_rear_axle_m",
-                "m",
-                "c: rear axle behind the CG (Table 2)",
-                v.cg_to_rear_axle_m,
-                0.1,
-                10.0,
-            ),
-            d(
-                "track_width_m",
-                "m",
-                "track width, struts at the wheel stations (Table 2)",
-                v.track_width_m,
-                0.5,
-                5.0,
-            ),
-            d(
-                "cg_height_m",
-                "m",
-                "CG height above ground (not in the paper; physics.md §5.1: 1.2-1.5)",
-                v.cg_height_m,
-                0.1,
-                5.0,
-            ),
-            d(
-                "roll_axis_height_m",
-                "m",
-                "roll-axis height above ground (not in the paper; about axle height)",
-                v.roll_axis_height_m,
-                0.0,
-                5.0,
-            ),
-            d(
-                "unsprung_mass_kg",
-                "kg",
-                "mass per wheel station M_t (Table 2)",
-                v.unsprung_mass_kg,
-                1.0,
-                5_000.0,
-            ),
-            d(
-                "tyre_stiffness_n_per_m",
-                "N/m",
-                "tyre vertical stiffness k_t (Table 2)",
-                v.tyre_stiffness_n_per_m,
-                1e4,
-                1e8,
-            ),
-            d(
-                "piston_area_m2",
-                "m^2",
-                "piston area A_p (Table 2)",
-                v.piston_area_m2,
-                1e-4,
-                0.5,
-            ),
-            d(
-                "polytropic_index",
-                "1",
-                "polytropic gas constant κ (Table 2: 1.4, adiabatic)",
-                v.polytropic_index,
-                1.0,
-                1.67,
-            ),
-            d(
-                "nominal_gas_volume_m3",
-                "m^3",
-                "nominal static gas volume V_30n of every unit (Table 2: 1.9 L)",
-                v.nominal_gas_volume_m3,
-                1e-5,
-                0.1,
-            ),
-            d(
-                "front_static_pressure_pa",
-                "Pa",
-                "Table 2 front static gas pressure (23.7 bar); with the others it sets the static load distribution",
-                v.table_pressure_pa[0],
-                1e4,
-                1e8,
-            ),
-            d(
-                "intermediate_static_pressure_pa",
-                "Pa",
-                "Table 2 intermediate static gas pressure (21.9 bar)",
-                v.table_pressure_pa[1],
-                1e4,
-                1e8,
-            ),
-            d(
-                "rear_static_pressure_pa",
-                "Pa",
-                "Table 2 rear static gas pressure (20.6 bar)",
-                v.table_pressure_pa[2],
-                1e4,
-                1e8,
-            ),
-            d(
-                "oil_density_kg_per_m3",
-                "kg/m^3",
-                "oil density ρ (Table 2)",
-                v.oil_density_kg_per_m3,
-                100.0,
-                2000.0,
-            ),
-            d(
-                "discharge_coefficient",
-                "1",
-                "orifice damping loss factor C_D (Table 2)",
-                v.discharge_coefficient,
-                0.1,
-                1.0,
-            ),
-            d(
-                "orifice_diameter_m",
-                "m",
-                "nominal orifice diameter (not in the paper: 15 mm puts the unconnected ride minimum at n_Damp = 1, inside the range as the paper's section 3.1 says; see the docs)",
-                v.orifice_diameter_m,
-                1e-4,
-                0.1,
-            ),
-            d(
-                "front_conductance_m3_per_pa_s",
-                "m^3/(Pa s)",
-                "conductor R_4FL1RR = R_4FR1RL (Table 2, a conductance)",
-                v.conductance_m3_per_pa_s[0],
-                1e-12,
-                1e-3,
-            ),
-            d(
-                "intermediate_conductance_m3_per_pa_s",
-                "m^3/(Pa s)",
-                "conductor R_4ML1FR = R_4MR1FL (Table 2)",
-                v.conductance_m3_per_pa_s[1],
-                1e-12,
-                1e-3,
-            ),
-            d(
-                "rear_conductance_m3_per_pa_s",
-                "m^3/(Pa s)",
-                "conductor R_4RL1MR = R_4RR1ML (Table 2)",
-                v.conductance_m3_per_pa_s[2],
-                1e-12,
-                1e-3,
-            ),
-            d(
-                "time_step_s",
-                "s",
-                "output step (1 kHz), and RK4's step on the random road and in the steering series (the built-in lane changes integrate adaptively, DP54, onto this grid)",
-                TIME_STEP_S,
-                1e-4,
-                2e-3,
-            ),
-        ];
+        let parameters = Suspension::catalogue();
+        let vehicle = VehicleData::catalogue();
         let mut both_responses = ride_responses();
         both_responses.extend(lane_change_responses());
         let info = ModelInfo {
@@ -1194,7 +1052,22 @@ impl ThreeAxleIhp {
 
 /// Effective per-axle designs (common × per-axle) from the twelve parameters; refuses an
 /// effective ratio outside what the model accepts, naming the per-axle parameter.
-pub fn axle_designs(params: &[f64]) -> Result<[AxleDesign; 3], SimError> {
+pub fn axle_designs(p: &Suspension) -> Result<[AxleDesign; 3], SimError> {
+    let gas = [
+        p.front_gas_volume_ratio,
+        p.intermediate_gas_volume_ratio,
+        p.rear_gas_volume_ratio,
+    ];
+    let damping = [
+        p.front_damping_ratio,
+        p.intermediate_damping_ratio,
+        p.rear_damping_ratio,
+    ];
+    let rod = [
+        p.front_piston_rod_area_ratio,
+        p.intermediate_piston_rod_area_ratio,
+        p.rear_piston_rod_area_ratio,
+    ];
     let mut out = [AxleDesign {
         gas_volume_ratio: 1.0,
         damping_ratio: 1.0,
@@ -1214,49 +1087,20 @@ pub fn axle_designs(params: &[f64]) -> Result<[AxleDesign; 3], SimError> {
             }
         };
         out[k] = AxleDesign {
-            gas_volume_ratio: check("gas_volume_ratio", params[0] * params[3 + k], GAS_EFFECTIVE)?,
-            damping_ratio: check(
-                "damping_ratio",
-                params[1] * params[6 + k],
-                DAMPING_EFFECTIVE,
+            gas_volume_ratio: check(
+                "gas_volume_ratio",
+                p.gas_volume_ratio * gas[k],
+                GAS_EFFECTIVE,
             )?,
+            damping_ratio: check("damping_ratio", p.damping_ratio * damping[k], DAMPING_EFFECTIVE)?,
             piston_rod_area_ratio: check(
                 "piston_rod_area_ratio",
-                params[2] * params[9 + k],
+                p.piston_rod_area_ratio * rod[k],
                 ROD_EFFECTIVE,
             )?,
         };
     }
     Ok(out)
-}
-
-/// Vehicle data and time step from the catalogue's vehicle list.
-pub fn vehicle_from_slice(x: &[f64]) -> (Vehicle, f64) {
-    (
-        Vehicle {
-            sprung_mass_kg: x[0],
-            roll_inertia_kg_m2: x[1],
-            pitch_inertia_kg_m2: x[2],
-            yaw_inertia_kg_m2: x[3],
-            cg_to_front_axle_m: x[4],
-            cg_to_intermediate_axle_m: x[5],
-            cg_to_rear_axle_m: x[6],
-            track_width_m: x[7],
-            cg_height_m: x[8],
-            roll_axis_height_m: x[9],
-            unsprung_mass_kg: x[10],
-            tyre_stiffness_n_per_m: x[11],
-            piston_area_m2: x[12],
-            polytropic_index: x[13],
-            nominal_gas_volume_m3: x[14],
-            table_pressure_pa: [x[15], x[16], x[17]],
-            oil_density_kg_per_m3: x[18],
-            discharge_coefficient: x[19],
-            orifice_diameter_m: x[20],
-            conductance_m3_per_pa_s: [x[21], x[22], x[23]],
-        },
-        x[24],
-    )
 }
 
 /// What one run asks for, decoded from its settings.
@@ -1277,8 +1121,8 @@ pub type Evaluation = (Vec<f64>, Option<RideResult>, Option<LaneChangeResult>);
 
 /// All responses of one run, in the scenario's order, with the results for traces.
 pub fn evaluate(job: &Job, params: &[f64], vehicle: &[f64]) -> Result<Evaluation, SimError> {
-    let designs = axle_designs(params)?;
-    let (v, dt) = vehicle_from_slice(vehicle);
+    let designs = axle_designs(&Suspension::from_slice(params)?)?;
+    let (v, dt) = VehicleData::from_slice(vehicle)?.vehicle();
     let plant = Plant::new(&v, &designs, job.configuration)?;
     let mut out = Vec::new();
     let ride_result = match &job.ride {

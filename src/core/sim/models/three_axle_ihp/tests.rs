@@ -23,6 +23,49 @@ fn plant(config: Configuration, gas: f64, damp: f64, rod: f64) -> Plant {
     Plant::new(&PAPER_VEHICLE, &uniform(gas, damp, rod), config).unwrap()
 }
 
+/// A run's responses with the names of its scenario's catalogue, read by name.
+#[derive(Debug, Clone)]
+struct Named {
+    names: Vec<&'static str>,
+    values: Vec<f64>,
+}
+
+impl Named {
+    fn of(scenario: usize, values: Vec<f64>) -> Self {
+        let info = ThreeAxleIhp::new().info;
+        let names: Vec<&'static str> = info.scenarios[scenario]
+            .responses
+            .iter()
+            .map(|r| r.name)
+            .collect();
+        assert_eq!(names.len(), values.len());
+        Self { names, values }
+    }
+
+    /// Every response with its name.
+    fn iter(&self) -> impl Iterator<Item = (&'static str, f64)> + '_ {
+        self.names.iter().copied().zip(self.values.iter().copied())
+    }
+}
+
+impl std::ops::Index<&str> for Named {
+    type Output = f64;
+    fn index(&self, name: &str) -> &f64 {
+        let k = self.names.iter().position(|n| *n == name);
+        &self.values[k.unwrap_or_else(|| panic!("no response {name} in {:?}", self.names))]
+    }
+}
+
+/// The nominal design with the three common ratios set.
+fn common(gas: f64, damp: f64, rod: f64) -> Suspension {
+    Suspension {
+        gas_volume_ratio: gas,
+        damping_ratio: damp,
+        piston_rod_area_ratio: rod,
+        ..Suspension::NOMINAL
+    }
+}
+
 fn nominal_params() -> Vec<f64> {
     ThreeAxleIhp::new()
         .info
@@ -42,27 +85,24 @@ fn default_vehicle() -> Vec<f64> {
 }
 
 /// Runs a scenario (0 both, 1 ride, 2 lane change) with common ratios and a configuration.
-fn responses(scenario: usize, config: usize, gas: f64, damp: f64, rod: f64) -> Vec<f64> {
+fn responses(scenario: usize, config: usize, gas: f64, damp: f64, rod: f64) -> Named {
     let m = ThreeAxleIhp::new();
-    let mut p = nominal_params();
-    p[0] = gas;
-    p[1] = damp;
-    p[2] = rod;
+    let p = common(gas, damp, rod).to_vec();
     let mut run = m.info.default_run(scenario);
     m.info
         .set_setting(&mut run, "configuration", SettingValue::Choice(config))
         .unwrap();
-    m.simulate(&run, &p, &default_vehicle()).unwrap()
+    Named::of(scenario, m.simulate(&run, &p, &default_vehicle()).unwrap())
 }
 
 const INTER: usize = 0;
 const UNCON: usize = 1;
-/// Response indices in the `ride-and-lane-change` scenario.
-const SUM: usize = 6;
-const ROLL_ACC: usize = 7;
-const PITCH_ACC: usize = 8;
-const MAX_ROLL: usize = 11;
-const MAX_LAT_ACC: usize = 12;
+/// Responses of the ride (and of `ride-and-lane-change`).
+const SUM: &str = "weighted_rms_vertical_acceleration_sum_m_per_s2";
+const ROLL_ACC: &str = "rms_roll_acceleration_rad_per_s2";
+const PITCH_ACC: &str = "rms_pitch_acceleration_rad_per_s2";
+const MAX_ROLL: &str = "max_roll_angle_rad";
+const MAX_LAT_ACC: &str = "max_lateral_acceleration_m_per_s2";
 
 #[test]
 fn static_loads_carry_the_weight_with_no_pitch_moment_for_every_rod_ratio() {
@@ -310,12 +350,14 @@ fn halving_the_step_changes_the_responses_by_less_than_a_thousandth() {
     let p = nominal_params();
     let run = m.info.default_run(0);
     let at = |dt: f64| {
-        let mut veh = default_vehicle();
-        veh[24] = dt;
-        m.simulate(&run, &p, &veh).unwrap()
+        let veh = VehicleData {
+            time_step_s: dt,
+            ..VehicleData::DEFAULT
+        };
+        Named::of(0, m.simulate(&run, &p, &veh.to_vec()).unwrap())
     };
     let (r2, r1, r05) = (at(2e-3), at(1e-3), at(5e-4));
-    for k in 0..r1.len() {
+    for (k, _) in r1.iter() {
         let d1 = (r2[k] - r1[k]).abs();
         let d05 = (r1[k] - r05[k]).abs();
         if k == MAX_LAT_ACC {
@@ -374,7 +416,7 @@ fn validation_section_3_1_trends_of_the_ride_responses() {
 
 #[test]
 fn validation_section_3_1_trends_of_the_lane_change_roll_angle() {
-    let roll = |gas, damp, rod| responses(2, INTER, gas, damp, rod)[0];
+    let roll = |gas, damp, rod| responses(2, INTER, gas, damp, rod)[LC_MAX_ROLL];
     let base = roll(1.0, 1.0, 0.8);
     assert!(roll(0.5, 1.0, 0.8) < base, "lower gas volume, less roll");
     assert!(roll(1.0, 2.0, 0.8) < base, "more damping, less roll");
@@ -424,22 +466,27 @@ fn validation_tables_4_and_6_interconnected_beats_unconnected_at_the_same_roll_l
 }
 
 /// The paper's optimum sets (Tables 5, 7, 8) as per-axle (gas, damping, rod) triples.
-fn per_axle(config: usize, axles: [[f64; 3]; 3], scenario: usize) -> Vec<f64> {
+fn per_axle(config: usize, axles: [[f64; 3]; 3], scenario: usize) -> Named {
     let m = ThreeAxleIhp::new();
-    let mut p = nominal_params();
-    p[0] = 1.0;
-    p[1] = 1.0;
-    p[2] = 1.0;
-    for k in 0..3 {
-        p[3 + k] = axles[k][0];
-        p[6 + k] = axles[k][1];
-        p[9 + k] = axles[k][2];
+    let [front, intermediate, rear] = axles;
+    let p = Suspension {
+        front_gas_volume_ratio: front[0],
+        intermediate_gas_volume_ratio: intermediate[0],
+        rear_gas_volume_ratio: rear[0],
+        front_damping_ratio: front[1],
+        intermediate_damping_ratio: intermediate[1],
+        rear_damping_ratio: rear[1],
+        front_piston_rod_area_ratio: front[2],
+        intermediate_piston_rod_area_ratio: intermediate[2],
+        rear_piston_rod_area_ratio: rear[2],
+        ..common(1.0, 1.0, 1.0)
     }
+    .to_vec();
     let mut run = m.info.default_run(scenario);
     m.info
         .set_setting(&mut run, "configuration", SettingValue::Choice(config))
         .unwrap();
-    m.simulate(&run, &p, &default_vehicle()).unwrap()
+    Named::of(scenario, m.simulate(&run, &p, &default_vehicle()).unwrap())
 }
 
 #[test]
@@ -482,7 +529,7 @@ fn validation_table_4_roll_angle_of_the_unconnected_ride_optimum() {
     // Table 4/5: n_V30 1.47, n_Damp 0.83 unconnected rolls 7.9° in the paper's lane change.
     // This is the calibration point of the default lane-change length (27 m); the tolerance is
     // the paper's last digit plus the 0.28°/m of a 1 m step in the length.
-    let roll = responses(2, UNCON, 1.47, 0.83, 1.0)[0].to_degrees();
+    let roll = responses(2, UNCON, 1.47, 0.83, 1.0)[LC_MAX_ROLL].to_degrees();
     assert!((roll - 7.9).abs() < 0.35, "{roll}°");
 }
 
@@ -575,16 +622,17 @@ fn validation_tables_4_to_8_accelerations_and_gains_at_the_papers_optimum_sets()
 fn the_model_rejects_bad_inputs_with_named_errors() {
     let m = ThreeAxleIhp::new();
     let veh = default_vehicle();
-    let mut p = nominal_params();
     let run = m.info.default_run(1);
-    p[0] = 0.0;
+    let p = common(0.0, 1.0, 0.8).to_vec();
     assert!(matches!(
         m.simulate(&run, &p, &veh),
         Err(SimError::OutOfRange { .. })
     ));
-    let mut p = nominal_params();
-    p[0] = 8.0;
-    p[3] = 8.0; // effective 64 > 10
+    let p = Suspension {
+        front_gas_volume_ratio: 8.0, // effective 64 > 10
+        ..common(8.0, 1.0, 0.8)
+    }
+    .to_vec();
     match m.simulate(&run, &p, &veh) {
         Err(SimError::OutOfRange { name, .. }) => assert!(name.contains("front_gas_volume_ratio")),
         other => panic!("{other:?}"),
@@ -593,6 +641,70 @@ fn the_model_rejects_bad_inputs_with_named_errors() {
         m.simulate(&run, &p[..5], &veh),
         Err(SimError::Arity { .. })
     ));
+}
+
+#[test]
+fn the_parameters_and_vehicle_data_decode_by_name() {
+    // The catalogue is the structs' (same names, same order), and each value given in the
+    // catalogue's order lands in the field of its name; the default vehicle data are the
+    // paper's vehicle and the 1 kHz step.
+    let info = ThreeAxleIhp::new().info;
+    let names = |list: Vec<&'static str>| list;
+    assert_eq!(
+        names(info.parameters.iter().map(|p| p.name).collect()),
+        Suspension::NAMES
+    );
+    assert_eq!(
+        names(info.vehicle.iter().map(|d| d.name).collect()),
+        VehicleData::NAMES
+    );
+    let distinct = |n: usize| (0..n).map(|k| 1000.0 + k as f64).collect::<Vec<f64>>();
+    let p = Suspension::from_slice(&distinct(info.parameters.len())).unwrap();
+    for (k, entry) in info.parameters.iter().enumerate() {
+        assert_eq!(p.get(entry.name), Some(1000.0 + k as f64), "{}", entry.name);
+    }
+    let v = VehicleData::from_slice(&distinct(info.vehicle.len())).unwrap();
+    for (k, entry) in info.vehicle.iter().enumerate() {
+        assert_eq!(v.get(entry.name), Some(1000.0 + k as f64), "{}", entry.name);
+    }
+    // The dynamics' vehicle reads the named fields: the three static pressures and the three
+    // conductances front to rear.
+    let (plant_vehicle, dt) = v.vehicle();
+    let at = |name: &str| v.get(name).unwrap();
+    assert_eq!(
+        plant_vehicle.table_pressure_pa,
+        [
+            at("front_static_pressure_pa"),
+            at("intermediate_static_pressure_pa"),
+            at("rear_static_pressure_pa")
+        ]
+    );
+    assert_eq!(
+        plant_vehicle.conductance_m3_per_pa_s,
+        [
+            at("front_conductance_m3_per_pa_s"),
+            at("intermediate_conductance_m3_per_pa_s"),
+            at("rear_conductance_m3_per_pa_s")
+        ]
+    );
+    assert_eq!(plant_vehicle.orifice_diameter_m, at("orifice_diameter_m"));
+    assert_eq!(dt, at("time_step_s"));
+    assert_eq!(VehicleData::DEFAULT.vehicle(), (PAPER_VEHICLE, TIME_STEP_S));
+    // The per-axle designs multiply the common ratio by the axle's own factor.
+    let d = axle_designs(&Suspension {
+        gas_volume_ratio: 2.0,
+        rear_gas_volume_ratio: 0.5,
+        intermediate_damping_ratio: 1.5,
+        front_piston_rod_area_ratio: 0.75,
+        ..Suspension::NOMINAL
+    })
+    .unwrap();
+    assert_eq!(
+        [d[0].gas_volume_ratio, d[1].gas_volume_ratio, d[2].gas_volume_ratio],
+        [2.0, 2.0, 1.0]
+    );
+    assert_eq!(d[1].damping_ratio, 1.5);
+    assert_eq!(d[0].piston_rod_area_ratio, 0.8 * 0.75);
 }
 
 #[test]
@@ -617,15 +729,15 @@ fn every_scenario_returns_its_declared_responses() {
     }
 }
 
-/// Index of the `steering-series` scenario and of its responses (the lane-change ones).
+/// Index of the `steering-series` and `lane-change` scenarios, and the lane-change responses.
 const SERIES: usize = 3;
 const LANE: usize = 2;
-const LC_MAX_ROLL: usize = 0;
-const LC_MAX_LAT_ACC: usize = 1;
-const LC_MIN_TYRE: usize = 4;
+const LC_MAX_ROLL: &str = "max_roll_angle_rad";
+const LC_MAX_LAT_ACC: &str = "max_lateral_acceleration_m_per_s2";
+const LC_MIN_TYRE: &str = "min_tyre_load_ratio";
 
 /// Runs `steering-series` unconnected at the nominal design with this curve at 60 km/h.
-fn series_evaluation(x: Vec<f64>, y: Vec<f64>) -> (Vec<f64>, LaneChangeResult) {
+fn series_evaluation(x: Vec<f64>, y: Vec<f64>) -> (Named, LaneChangeResult) {
     let m = ThreeAxleIhp::new();
     let mut run = m.info.default_run(SERIES);
     m.info
@@ -637,7 +749,7 @@ fn series_evaluation(x: Vec<f64>, y: Vec<f64>) -> (Vec<f64>, LaneChangeResult) {
     check_run(&m.info, &run).unwrap();
     let job = Scenario::of(&m.info, &run).unwrap().job();
     let (r, _, lane) = evaluate(&job, &nominal_params(), &default_vehicle()).unwrap();
-    (r, lane.unwrap())
+    (Named::of(SERIES, r), lane.unwrap())
 }
 
 /// The default single lane change (unconnected, nominal design) sampled every `h_s` from 0 to
@@ -650,8 +762,8 @@ fn sampled_lane_change(h_s: f64, capture_steps: bool) -> (Vec<f64>, Vec<f64>) {
         .set_setting(&mut run, "configuration", SettingValue::Choice(UNCON))
         .unwrap();
     let s = Scenario::of(&m.info, &run).unwrap().job().lane_change.unwrap();
-    let (v, _) = vehicle_from_slice(&default_vehicle());
-    let designs = axle_designs(&nominal_params()).unwrap();
+    let (v, _) = VehicleData::DEFAULT.vehicle();
+    let designs = axle_designs(&Suspension::NOMINAL).unwrap();
     let plant = Plant::new(&v, &designs, Configuration::Unconnected).unwrap();
     let steering = lane_change_steering(&plant, &s).unwrap();
     let end = steering.duration_s().unwrap();
@@ -688,25 +800,35 @@ fn steering_series_of_the_sampled_lane_change_reproduces_the_lane_change() {
             .set_setting(&mut run, "configuration", SettingValue::Choice(UNCON))
             .unwrap();
         let s = Scenario::of(&m.info, &run).unwrap().job().lane_change.unwrap();
-        let (v, dt) = vehicle_from_slice(&default_vehicle());
-        let mut p = nominal_params();
-        p[..3].copy_from_slice(&[1.0, 1.0, 1.0]);
-        let plant = Plant::new(&v, &axle_designs(&p).unwrap(), Configuration::Unconnected).unwrap();
+        let (v, dt) = VehicleData::DEFAULT.vehicle();
+        let designs = axle_designs(&common(1.0, 1.0, 1.0)).unwrap();
+        let plant = Plant::new(&v, &designs, Configuration::Unconnected).unwrap();
         let steering = lane_change_steering(&plant, &s).unwrap();
         let r = steered(&plant, &steering, s.speed_m_per_s, &Method::Rk4 { step_s: dt }, dt).unwrap();
-        [
-            r.max_roll_rad,
-            r.max_lateral_acc_m_per_s2,
-            r.max_yaw_rate_rad_per_s,
-            r.max_roll_rate_rad_per_s,
-            r.min_tyre_load_ratio,
-        ]
+        Named {
+            names: vec![
+                LC_MAX_ROLL,
+                LC_MAX_LAT_ACC,
+                "max_yaw_rate_rad_per_s",
+                "max_roll_rate_rad_per_s",
+                LC_MIN_TYRE,
+            ],
+            values: vec![
+                r.max_roll_rad,
+                r.max_lateral_acc_m_per_s2,
+                r.max_yaw_rate_rad_per_s,
+                r.max_roll_rate_rad_per_s,
+                r.min_tyre_load_ratio,
+            ],
+        }
     };
     // The scenario's own run (DP54) differs from it by RK4's error at 1 ms: 1.0e-3 on the peak
     // lateral acceleration (first order, on the curvature step), 3.7e-4 on the roll.
     let scenario = responses(LANE, UNCON, 1.0, 1.0, 1.0);
-    for (a, b) in scenario.iter().zip(&reference) {
-        assert!((a - b).abs() <= 2e-3 * b.abs(), "{a} vs {b}");
+    assert_eq!(scenario.names.len(), reference.names.len());
+    for (name, b) in reference.iter() {
+        let a = scenario[name];
+        assert!((a - b).abs() <= 2e-3 * b.abs(), "{name}: {a} vs {b}");
     }
     // With the steps kept, the series differs from the path steer only by linear
     // interpolation of δ = δ_0 cos(π u (t - t_0)/X) between 10 ms samples: at most
@@ -718,19 +840,10 @@ fn steering_series_of_the_sampled_lane_change_reproduces_the_lane_change() {
     // ratio relative to its drop from 1). Measured: at most 3.8e-5 (the roll rate).
     let (x, y) = sampled_lane_change(0.01, true);
     let (r, _) = series_evaluation(x, y);
-    for k in 0..reference.len() {
-        let scale = if k == LC_MIN_TYRE {
-            1.0 - reference[k]
-        } else {
-            reference[k]
-        };
-        let d = (r[k] - reference[k]).abs();
-        assert!(
-            d <= 1e-4 * scale,
-            "response {k}: {} vs {}",
-            r[k],
-            reference[k]
-        );
+    for (name, want) in reference.iter() {
+        let scale = if name == LC_MIN_TYRE { 1.0 - want } else { want };
+        let d = (r[name] - want).abs();
+        assert!(d <= 1e-4 * scale, "{name}: {} vs {want}", r[name]);
     }
     // Plain sampling ramps each curvature step over one interval: a missing triangle of
     // δ_0 h/2 at the start and end, against the half period's δ_0 X/(π u): π u h/(2 X) = 1 % of
@@ -767,8 +880,13 @@ fn a_zero_steering_series_keeps_the_truck_straight() {
     // force, and the vehicle is left/right symmetric, so roll comes only from round-off in
     // summing mirror strut forces (~1e-12 of ~1e4 N loads); rest residual accelerations
     // are < 1e-8 (the equilibrium test), so over 5 s angles and rates stay below 1e-7.
-    for (k, v) in r[..4].iter().enumerate() {
-        assert!(v.abs() < 1e-7, "response {k}: {v}");
+    for name in [
+        LC_MAX_ROLL,
+        LC_MAX_LAT_ACC,
+        "max_yaw_rate_rad_per_s",
+        "max_roll_rate_rad_per_s",
+    ] {
+        assert!(r[name].abs() < 1e-7, "{name}: {}", r[name]);
     }
     assert!((r[LC_MIN_TYRE] - 1.0).abs() < 1e-7, "{}", r[LC_MIN_TYRE]);
     // Run length: the series' end (2 s) plus the 3 s tail, at 1 ms.
@@ -793,12 +911,11 @@ fn negating_the_steering_series_mirrors_the_roll_response() {
     // The vehicle, its struts' ring (FL→RR mirrors FR→RL, ML→FR mirrors MR→FL, RL→MR mirrors
     // RR→ML) and the odd tyre law are mirror symmetric: the mirrored run is the same run with
     // y → -y, up to round-off in sums taken in a different order (1e-9 of the peaks).
-    for k in 0..r.len() {
+    for (name, v) in r.iter() {
         assert!(
-            (r[k] - rn[k]).abs() <= 1e-9 * r[k].abs(),
-            "response {k}: {} vs {}",
-            r[k],
-            rn[k]
+            (v - rn[name]).abs() <= 1e-9 * v.abs(),
+            "{name}: {v} vs {}",
+            rn[name]
         );
     }
     let peak = r[LC_MAX_ROLL];
@@ -919,8 +1036,8 @@ fn the_lane_change_integrator_agrees_with_a_fine_rk4() {
     // output) on the same grid is the reference. Measured: within 1.3e-4 relative, the peak
     // lateral acceleration (on the curvature step at the path's start, where RK4 at 1 ms is
     // 1e-3 off); the others within 8.5e-5.
-    let (v, dt) = vehicle_from_slice(&default_vehicle());
-    let designs = axle_designs(&nominal_params()).unwrap();
+    let (v, dt) = VehicleData::DEFAULT.vehicle();
+    let designs = axle_designs(&Suspension::NOMINAL).unwrap();
     for (config, double) in [(Configuration::Unconnected, false), (Configuration::Interconnected, true)] {
         let plant = Plant::new(&v, &designs, config).unwrap();
         let s = LaneChangeSettings {
