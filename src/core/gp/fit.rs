@@ -186,9 +186,12 @@ pub struct CandidateScore {
 ///   the point left out. On the peers' suite (docs/peers/surrogates.md, 2026-12-17) the
 ///   squared exponential won the criterion on Borehole, OTL and piston from 50 points. There
 ///   its LOO standardised residuals had an rms of 1.1-1.2, but on 2000 test points 1.9-3.3
-///   (95 % coverage 0.48-0.73). The refitted 5-fold cross-validation put it below Matérn 5/2
-///   on each of them (gains -0.07 to -2.1 per point), and above it on Branin (+3.5 and +5.0,
-///   at 20 or more standard errors), where its intervals held (coverage 0.99-1.0).
+///   (95 % coverage 0.48-0.73). A 5-fold cross-validation with every fold refitted from
+///   fresh starts (a script over `sprung fit`) put it below Matérn 5/2 on each of them (gains
+///   -0.07 to -2.1 per point), and above it on Branin (+3.5 and +5.0, at 20 or more standard
+///   errors), where its intervals held (coverage 0.99-1.0). The guard's refits start from
+///   each model's own optimum, which is cheaper and less pessimistic (Borehole 200: +0.36 ±
+///   0.18), so the held-out rms decides there (1.77 against the limit of 1.19).
 ///
 /// A rougher kernel (Matérn 3/2) errs on the side of wider intervals: it needs only a
 /// positive gain in that cross-validation. Requiring the t tests of it too left data from a
