@@ -1,6 +1,9 @@
 //! Criterion benchmarks of the numerical core and of a whole job. Constant seeds throughout.
 //! Run with `cargo bench`; medians are recorded in docs/BENCHMARKS.md.
 
+#[path = "../src/core/gp/test_functions.rs"]
+mod test_functions;
+
 use std::hint::black_box;
 use std::sync::atomic::AtomicBool;
 
@@ -21,6 +24,7 @@ use sprung::core::study::{
 };
 use sprung::runner::execute_job;
 use sprung::runner::spec::JobRequest;
+use test_functions::borehole;
 
 fn paper_space() -> Space {
     let d = |name: &str, low, high| Dimension::linear(name, low, high);
@@ -217,27 +221,6 @@ fn bench(c: &mut Criterion) {
         })
     });
     group.finish();
-}
-
-/// The borehole function (Morris, Mitchell and Ylvisaker 1993), a standard 8-input test of
-/// surrogates, at a unit-box point mapped to its physical ranges.
-fn borehole(u: &[f64]) -> f64 {
-    let s = |k: usize, lo: f64, hi: f64| lo + u[k] * (hi - lo);
-    let (rw, r, tu, hu) = (
-        s(0, 0.05, 0.15),
-        s(1, 100.0, 50_000.0),
-        s(2, 63_070.0, 115_600.0),
-        s(3, 990.0, 1_110.0),
-    );
-    let (tl, hl, l, kw) = (
-        s(4, 63.1, 116.0),
-        s(5, 700.0, 820.0),
-        s(6, 1_120.0, 1_680.0),
-        s(7, 9_855.0, 12_045.0),
-    );
-    let lr = (r / rw).ln();
-    2.0 * std::f64::consts::PI * tu * (hu - hl)
-        / (lr * (1.0 + 2.0 * l * tu / (lr * rw * rw * kw) + tu / tl))
 }
 
 fn random_points(n: usize, d: usize, seed: u64) -> Vec<Vec<f64>> {

@@ -2303,28 +2303,6 @@ mod tests {
         );
     }
 
-    /// The borehole function (Harper and Gupta 1983; Virtual Library of Simulation
-    /// Experiments, Surjanovic and Bingham), water flow in m³/yr, of inputs scaled to the unit
-    /// box: rw, r, Tu, Hu, Tl, Hl, L, Kw on their usual ranges.
-    fn borehole(u: &[f64]) -> f64 {
-        let s = |k: usize, lo: f64, hi: f64| lo + u[k] * (hi - lo);
-        let (rw, r, tu, hu) = (
-            s(0, 0.05, 0.15),
-            s(1, 100.0, 50_000.0),
-            s(2, 63_070.0, 115_600.0),
-            s(3, 990.0, 1110.0),
-        );
-        let (tl, hl, l, kw) = (
-            s(4, 63.1, 116.0),
-            s(5, 700.0, 820.0),
-            s(6, 1120.0, 1680.0),
-            s(7, 9855.0, 12_045.0),
-        );
-        let lr = (r / rw).ln();
-        2.0 * std::f64::consts::PI * tu * (hu - hl)
-            / (lr * (1.0 + 2.0 * l * tu / (lr * rw * rw * kw) + tu / tl))
-    }
-
     #[test]
     fn the_refitted_cross_validation_stops_an_over_confident_squared_exponential() {
         // 50 points of the borehole function in 8 inputs: the squared exponential has the
@@ -2333,6 +2311,7 @@ mod tests {
         // on 1000 uniform random points of the true function: the choice covers at least 0.90
         // of them with its 95 % intervals, the squared exponential fitted alone under 0.85
         // (measured: Matérn 5/2 chosen, 0.911 against 0.779).
+        use super::super::test_functions::borehole;
         use rand::{Rng, SeedableRng};
         let x = maximin(50, 8, 3);
         let y: Vec<f64> = x.iter().map(|p| borehole(p)).collect();

@@ -6,6 +6,8 @@ pub mod fit;
 pub mod kernel;
 pub mod linalg;
 pub mod sensitivity;
+#[cfg(test)]
+mod test_functions;
 
 pub use fit::{
     CandidateScore, Diagnostics, GUARD_CV_FOLDS, GUARD_CV_RMS_LIMIT, Gp, GpError, GpSettings,
