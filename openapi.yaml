@@ -1293,13 +1293,15 @@ components:
       properties:
         type:
           type: string
-          description: Always `about:blank`.
           example: about:blank
+          description: Always `about:blank`.
         title:
           type: string
           description: Short summary of the status, e.g. `Invalid request`.
         status:
           type: integer
+          minimum: 0
+          maximum: 65535
           description: The HTTP status code.
         detail:
           type: string
@@ -1310,6 +1312,7 @@ components:
 
     Health:
       type: object
+      description: '`GET /healthz`: the process answers.'
       required: [status]
       properties:
         status:
@@ -1318,6 +1321,7 @@ components:
 
     Readiness:
       type: object
+      description: '`GET /readyz` (200 when both are true, 503 otherwise).'
       required: [database, runner]
       properties:
         database:
@@ -2155,6 +2159,7 @@ components:
 
     Workers:
       type: object
+      description: '`GET /v1/workers`: the workers connected over NATS, the queue of tasks and recent latency.'
       required: [nats, workers, queue, results_stored, duplicates_dropped, publish_to_stored]
       properties:
         nats:
@@ -2164,60 +2169,113 @@ components:
           type: array
           items:
             type: object
+            description: A connected worker, from its last heartbeat.
             required: [id, host, pid, version, models, concurrency, running, tasks_done, uptime_s, last_seen_s]
             properties:
-              id: {type: string, description: "`--name`, default HOST:PID."}
-              host: {type: string}
-              pid: {type: integer}
-              version: {type: string, description: sprung version of the worker.}
-              models: {type: array, items: {type: string}, description: Models it takes tasks of.}
-              concurrency: {type: integer, description: Tasks of each model it runs at once.}
+              id:
+                type: string
+                description: '`--name`, default HOST:PID.'
+              host:
+                type: string
+              pid:
+                type: integer
+                minimum: 0
+              version:
+                type: string
+                description: sprung version of the worker.
+              models:
+                type: array
+                description: Models it takes tasks of.
+                items:
+                  type: string
+              concurrency:
+                type: integer
+                minimum: 0
+                description: Tasks of each model it runs at once.
               running:
                 type: array
                 items:
                   type: object
+                  description: A task a worker is running.
                   required: [job, sample, model, running_s]
                   properties:
-                    job: {type: integer}
-                    sample: {type: integer}
-                    model: {type: string}
-                    running_s: {type: number}
-              tasks_done: {type: integer, description: Tasks it reported (responses or failure) since it started.}
-              uptime_s: {type: number}
-              last_seen_s: {type: number, description: Seconds since its last heartbeat.}
+                    job:
+                      type: integer
+                    sample:
+                      type: integer
+                    model:
+                      type: string
+                    running_s:
+                      type: number
+              tasks_done:
+                type: integer
+                minimum: 0
+                description: Tasks it reported (responses or failure) since it started.
+              uptime_s:
+                type: number
+              last_seen_s:
+                type: number
+                description: Seconds since its last heartbeat.
         queue:
           type: object
+          description: The tasks queued in JetStream.
           required: [pending, in_flight, by_model]
           properties:
-            pending: {type: integer, description: Tasks not yet delivered to a worker.}
-            in_flight: {type: integer, description: Tasks delivered and not yet acknowledged.}
+            pending:
+              type: integer
+              minimum: 0
+              description: Tasks not yet delivered to a worker.
+            in_flight:
+              type: integer
+              minimum: 0
+              description: Tasks delivered and not yet acknowledged.
             by_model:
               type: array
               items:
                 type: object
+                description: One model's task consumer.
                 required: [model, pending, in_flight, redelivered, waiting_pulls]
                 properties:
-                  model: {type: string}
-                  pending: {type: integer}
-                  in_flight: {type: integer}
-                  redelivered: {type: integer, description: In-flight tasks delivered more than once.}
-                  waiting_pulls: {type: integer, description: Workers' pull requests waiting for a task.}
+                  model:
+                    type: string
+                  pending:
+                    type: integer
+                    minimum: 0
+                  in_flight:
+                    type: integer
+                    minimum: 0
+                  redelivered:
+                    type: integer
+                    minimum: 0
+                    description: In-flight tasks delivered more than once.
+                  waiting_pulls:
+                    type: integer
+                    minimum: 0
+                    description: Workers' pull requests waiting for a task.
         results_stored:
           type: integer
+          minimum: 0
           description: Results stored since the server started.
         duplicates_dropped:
           type: integer
+          minimum: 0
           description: Results dropped since the server started (a duplicate of a stored sample, a cancelled or deleted job).
         publish_to_stored:
           type: object
-          required: [results, p50_ms, p99_ms, overhead_p50_ms, overhead_p99_ms]
           description: Time from publishing a task to storing its result, over the last 10 000 results; `overhead` excludes the worker's evaluation time. Null without results.
+          required: [results, p50_ms, p99_ms, overhead_p50_ms, overhead_p99_ms]
           properties:
-            results: {type: integer}
-            p50_ms: {type: [number, "null"]}
-            p99_ms: {type: [number, "null"]}
-            overhead_p50_ms: {type: [number, "null"]}
-            overhead_p99_ms: {type: [number, "null"]}
+            results:
+              type: integer
+              minimum: 0
+            p50_ms:
+              type: [number, "null"]
+            p99_ms:
+              type: [number, "null"]
+            overhead_p50_ms:
+              type: [number, "null"]
+            overhead_p99_ms:
+              type: [number, "null"]
     Progress:
       type: object
       description: How far a job's samples are.
@@ -2630,6 +2688,7 @@ components:
       properties:
         name:
           type: string
+          description: Response name.
         value:
           type: number
           description: Value in `unit`.
@@ -2639,6 +2698,7 @@ components:
 
     Sample:
       type: object
+      description: A planned sample and, once evaluated, its responses.
       required: [index, status, params, parameters, unit, responses, error, evaluated_at]
       properties:
         index:
@@ -2646,7 +2706,7 @@ components:
           minimum: 0
           description: Index in the plan.
         status:
-          $ref: "#/components/schemas/SampleStatus"
+          $ref: '#/components/schemas/SampleStatus'
         params:
           type: object
           description: Varied parameters by name, each in its unit (see `parameter_units`).
@@ -2654,11 +2714,9 @@ components:
             type: number
         parameters:
           type: array
-          description: |
-            The same setting as `params`, as a list of `{name, unit, value}` in the job's
-            parameter order: the shape recommendations and the front use.
+          description: 'The same setting as `params`, as a list of `{name, unit, value}` in the job''s parameter order: the shape recommendations and the front use.'
           items:
-            $ref: "#/components/schemas/ParameterValue"
+            $ref: '#/components/schemas/ParameterValue'
         unit:
           type: array
           description: Unit-box coordinates as planned (dimensionless, one per varied parameter).
@@ -2668,7 +2726,7 @@ components:
           type: array
           description: Raw responses; empty until the sample is done.
           items:
-            $ref: "#/components/schemas/ResponseValue"
+            $ref: '#/components/schemas/ResponseValue'
         error:
           type: [string, "null"]
           description: Why the simulation failed; null otherwise.
@@ -2676,56 +2734,44 @@ components:
           type: [string, "null"]
           format: date-time
           description: When the sample was evaluated; null while pending.
+        feasible:
+          type: [boolean, "null"]
+          description: Whether a done sample's responses meet every constraint of the job (true when it has none); null when `scores` is.
         repeats:
           type: integer
           minimum: 1
           description: External jobs, once measured; how many measurements were posted. `responses` are their means.
         scores:
-          description: |
-            A done sample's handling and comfort scores under the job's objectives (dimensionless:
-            weighted sums of responses min-max normalised over the job's done samples, 1 = best
-            sample on every term); the scores the fit is trained on. Null for pending and failed
-            samples, and when the list is filtered by a status other than `done` (the
-            normalisation needs every done sample).
-          anyOf:
-            - type: object
-              required: [handling, comfort]
-              properties:
-                handling:
-                  type: number
-                comfort:
-                  type: number
-            - type: "null"
-        feasible:
-          type: [boolean, "null"]
-          description: Whether a done sample's responses meet every constraint of the job (true when it has none); null when `scores` is.
+          type: [object, "null"]
+          description: 'A done sample''s handling and comfort scores under the job''s objectives (dimensionless: weighted sums of responses min-max normalised over the job''s done samples, 1 = best sample on every term); the scores the fit is trained on. Null for pending and failed samples, and when the list is filtered by a status other than `done` (the normalisation needs every done sample).'
+          required: [handling, comfort]
+          properties:
+            handling:
+              type: number
+            comfort:
+              type: number
         warnings:
           type: array
-          description: |
-            States of a done sample's run outside the range where the built-in model's physics
-            hold, read from its responses (so samples stored before this field get them too):
-            `cavitation` when his-full-car's oil cavitated: a line or chamber stood at the 1 kPa
-            floor holding vapour (or, with its `oil` setting `tension` and in samples stored before
-            the floor, went below it); `tyre_lift_off` when a wheel's load fell to 0 (quarter-car-hp's road
-            profile, three-axle-ihp's lane changes); `strut_at_stop` when quarter-car-hp's strut
-            went past its stroke or below full extension onto its (assumed) end stops. Empty for most samples, and for simulator-command and external jobs. The
-            samples CSV lists their names in its `warnings` column, `;` between them.
+          description: 'States of a done sample''s run outside the range where the built-in model''s physics hold, read from its responses (so samples stored before this field get them too): `cavitation` when his-full-car''s oil cavitated: a line or chamber stood at the 1 kPa floor holding vapour (or, with its `oil` setting `tension` and in samples stored before the floor, went below it); `tyre_lift_off` when a wheel''s load fell to 0 (quarter-car-hp''s road profile, three-axle-ihp''s lane changes); `strut_at_stop` when quarter-car-hp''s strut went past its stroke or below full extension onto its (assumed) end stops. Empty for most samples, and for simulator-command and external jobs. The samples CSV lists their names in its `warnings` column, `;` between them.'
           items:
             type: object
+            description: A state of the sample's run outside the model's valid range.
             required: [name, message]
             properties:
               name:
                 type: string
+                description: What left its range, e.g. `cavitation`.
               message:
                 type: string
+                description: What happened, with the value and the limit.
 
     SampleList:
       type: object
+      description: '`GET /v1/jobs/{id}/samples`.'
       required: [job_id, parameter_units, samples]
       properties:
         job_id:
           type: integer
-          format: int64
         parameter_units:
           type: [object, "null"]
           description: Unit symbol of each varied parameter, by name.
@@ -2735,7 +2781,7 @@ components:
           type: array
           description: By plan index.
           items:
-            $ref: "#/components/schemas/Sample"
+            $ref: '#/components/schemas/Sample'
 
     # ---------------------------------------------------------------- surrogates
 

@@ -19,6 +19,7 @@ use super::{
     DEAD_STREAM, Heartbeat, NatsSection, RESULT_STREAM, ResultMessage, SERVER_CONSUMER,
     TASK_STREAM, TaskMessage, TaskOutcome, WORKER_GONE_AFTER,
 };
+use crate::runner::bodies;
 use crate::runner::spec::JobSpec;
 use crate::runner::{ProgressFn, RemoteEnd, RemoteEvaluator, RunError};
 use crate::store::{Db, JobStatus, ResponseValue, StoreError};
@@ -198,8 +199,8 @@ impl Dispatcher {
 
     /// The body of `GET /v1/workers`: connected workers, the queue of each model, and the
     /// publish-to-stored latency of recent results.
-    pub async fn workers_view(&self) -> Value {
-        let workers: Vec<Value> = {
+    pub async fn workers_view(&self) -> bodies::Workers {
+        let workers: Vec<bodies::Worker> = {
             let w = self
                 .shared
                 .workers
@@ -211,13 +212,26 @@ impl Dispatcher {
                 .collect();
             list.sort_by(|a, b| a.1.id.cmp(&b.1.id));
             list.iter()
-                .map(|(seen, h)| {
-                    json!({
-                        "id": h.id, "host": h.host, "pid": h.pid, "version": h.version,
-                        "models": h.models, "concurrency": h.concurrency,
-                        "running": h.running, "tasks_done": h.tasks_done,
-                        "uptime_s": h.uptime_s, "last_seen_s": seen.elapsed().as_secs_f64(),
-                    })
+                .map(|(seen, h)| bodies::Worker {
+                    id: h.id.clone(),
+                    host: h.host.clone(),
+                    pid: h.pid,
+                    version: h.version.clone(),
+                    models: h.models.clone(),
+                    concurrency: h.concurrency,
+                    running: h
+                        .running
+                        .iter()
+                        .map(|r| bodies::RunningTask {
+                            job: r.job,
+                            sample: r.sample,
+                            model: r.model.clone(),
+                            running_s: r.running_s,
+                        })
+                        .collect(),
+                    tasks_done: h.tasks_done,
+                    uptime_s: h.uptime_s,
+                    last_seen_s: seen.elapsed().as_secs_f64(),
                 })
                 .collect()
         };
@@ -229,18 +243,20 @@ impl Dispatcher {
                 Ok(info) => {
                     pending += info.num_pending;
                     in_flight += info.num_ack_pending as u64;
-                    by_model.push(json!({
-                        "model": m, "pending": info.num_pending,
-                        "in_flight": info.num_ack_pending, "redelivered": info.num_redelivered,
-                        "waiting_pulls": info.num_waiting,
-                    }));
+                    by_model.push(bodies::ModelQueue {
+                        model: m.clone(),
+                        pending: info.num_pending,
+                        in_flight: info.num_ack_pending,
+                        redelivered: info.num_redelivered,
+                        waiting_pulls: info.num_waiting,
+                    });
                 }
                 Err(e) => {
                     tracing::warn!(model = %m, error = %e, "reading the task consumer failed")
                 }
             }
         }
-        let lat = {
+        let publish_to_stored = {
             let l = self
                 .shared
                 .latency
@@ -248,20 +264,26 @@ impl Dispatcher {
                 .unwrap_or_else(|p| p.into_inner());
             let mut total: Vec<f64> = l.iter().map(|x| x.0).collect();
             let mut net: Vec<f64> = l.iter().map(|x| (x.0 - x.1).max(0.0)).collect();
-            json!({
-                "results": total.len(),
-                "p50_ms": quantile(&mut total, 0.5), "p99_ms": quantile(&mut total, 0.99),
-                "overhead_p50_ms": quantile(&mut net, 0.5), "overhead_p99_ms": quantile(&mut net, 0.99),
-            })
+            bodies::PublishToStored {
+                results: total.len(),
+                p50_ms: quantile(&mut total, 0.5),
+                p99_ms: quantile(&mut total, 0.99),
+                overhead_p50_ms: quantile(&mut net, 0.5),
+                overhead_p99_ms: quantile(&mut net, 0.99),
+            }
         };
-        json!({
-            "nats": true,
-            "workers": workers,
-            "queue": {"pending": pending, "in_flight": in_flight, "by_model": by_model},
-            "results_stored": self.shared.results_stored.load(Ordering::Relaxed),
-            "duplicates_dropped": self.shared.duplicates_dropped.load(Ordering::Relaxed),
-            "publish_to_stored": lat,
-        })
+        bodies::Workers {
+            nats: true,
+            workers,
+            queue: bodies::TaskQueue {
+                pending,
+                in_flight,
+                by_model,
+            },
+            results_stored: self.shared.results_stored.load(Ordering::Relaxed),
+            duplicates_dropped: self.shared.duplicates_dropped.load(Ordering::Relaxed),
+            publish_to_stored,
+        }
     }
 
     fn stored_generation(&self) -> u64 {

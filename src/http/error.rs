@@ -3,7 +3,6 @@
 
 use axum::http::{HeaderValue, StatusCode, header};
 use axum::response::{IntoResponse, Response};
-use serde_json::json;
 
 use crate::runner::RunError;
 use crate::runner::spec::FieldError;
@@ -142,7 +141,7 @@ impl IntoResponse for ApiError {
             ApiError::NotReady { database, runner } => {
                 return (
                     StatusCode::SERVICE_UNAVAILABLE,
-                    axum::Json(json!({"database": database, "runner": runner})),
+                    axum::Json(crate::runner::bodies::Readiness { database, runner }),
                 )
                     .into_response();
             }
@@ -212,18 +211,19 @@ impl IntoResponse for ApiError {
 /// A problem+json response.
 fn problem(
     status: StatusCode,
-    title: &str,
+    title: &'static str,
     detail: &str,
     field: Option<&str>,
     retry_after_s: Option<u64>,
     authenticate: bool,
 ) -> Response {
-    let mut body =
-        json!({"type": "about:blank", "title": title, "status": status.as_u16(), "detail": detail});
-    if let Some(f) = field {
-        body["field"] = json!(f);
-    }
-    let mut resp = (status, body.to_string()).into_response();
+    let body = crate::runner::bodies::Problem::new(
+        status.as_u16(),
+        title,
+        detail.to_string(),
+        field.map(str::to_string),
+    );
+    let mut resp = (status, crate::runner::bodies::bytes(&body)).into_response();
     let h = resp.headers_mut();
     h.insert(
         header::CONTENT_TYPE,

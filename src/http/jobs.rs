@@ -8,7 +8,7 @@ use axum::body::Bytes;
 use axum::extract::{Path, Query, State};
 use axum::http::{StatusCode, header};
 use axum::response::{IntoResponse, Response};
-use serde_json::{Value, json};
+use serde_json::Value;
 
 use super::cache::Cached;
 use super::etag::{etag_of, json_with_etag, tagged_as};
@@ -303,20 +303,6 @@ pub async fn samples(
     let db = st.db.clone();
     let filter = status.clone();
     let rows = blocking(move || Ok(db.samples(job.id, filter.as_deref())?)).await?;
-    let units: Value = job.request["parameters"]
-        .as_array()
-        .map(|ps| {
-            ps.iter()
-                .map(|p| {
-                    (
-                        p["name"].as_str().unwrap_or("").to_string(),
-                        p["unit"].clone(),
-                    )
-                })
-                .collect::<serde_json::Map<_, _>>()
-                .into()
-        })
-        .unwrap_or(Value::Null);
     if csv {
         let responses = match crate::runner::job_spec(job.id, &job.request) {
             Ok(spec) => spec.responses(),
@@ -328,34 +314,10 @@ pub async fn samples(
         let body = samples_csv(&job.request, &responses, &rows, &warnings);
         return Ok(csv_response(&headers, job.id, "samples", body));
     }
-    // Each done sample's scores under the job's objectives (an addition: the browser's front
-    // plot draws every sample beside the front). Normalised over the done samples, so only
-    // when all of them are listed: no status filter, or `done`.
-    let scores = match status.as_deref() {
-        None | Some("done") => crate::runner::sample_scores::sample_scores(&job.request, &rows),
-        _ => None,
-    };
-    let declared = request_params(&job.request);
-    // States outside the model's valid range (an addition: `[]` for most samples).
-    let warnings = crate::runner::sample_scores::sample_warnings(&job.request, &rows);
-    let samples: Vec<Value> = rows
-        .iter()
-        .enumerate()
-        .map(|(i, r)| {
-            let mut v = serde_json::to_value(r).unwrap_or(Value::Null);
-            v["parameters"] = parameter_list(&declared, &r.params);
-            let s = scores.as_ref().and_then(|s| s[i]);
-            v["scores"] = s.map_or(
-                Value::Null,
-                |s| json!({"handling": s.handling, "comfort": s.comfort}),
-            );
-            v["feasible"] = s.map_or(Value::Null, |s| json!(s.feasible));
-            v["warnings"] = json!(warnings[i]);
-            v
-        })
-        .collect();
-    let body = json!({"job_id": job.id, "parameter_units": units, "samples": samples});
-    Ok(json_with_etag(&headers, body.to_string().into_bytes()))
+    // Scores are normalised over the done samples, so only when all of them are listed.
+    let all_done = matches!(status.as_deref(), None | Some("done"));
+    let body = bodies::SampleList::new(&job, rows, all_done);
+    Ok(json_with_etag(&headers, bodies::bytes(&body)))
 }
 
 use crate::runner::csv::quote as csv_cell;
@@ -444,31 +406,7 @@ fn json_csv(columns: &[CsvColumn], rows: &[Value]) -> String {
     out
 }
 
-/// The varied parameters of a stored request: `(name, unit)`.
-fn request_params(request: &Value) -> Vec<(String, String)> {
-    request["parameters"]
-        .as_array()
-        .into_iter()
-        .flatten()
-        .map(|p| {
-            (
-                p["name"].as_str().unwrap_or_default().to_string(),
-                p["unit"].as_str().unwrap_or_default().to_string(),
-            )
-        })
-        .collect()
-}
-
-/// A setting as a list of `{name, unit, value}` in the job's parameter order: the shape of
-/// the parameters of recommendations and of the front, so one client helper reads all three.
-fn parameter_list(declared: &[(String, String)], params: &Value) -> Value {
-    Value::Array(
-        declared
-            .iter()
-            .map(|(name, unit)| json!({"name": name, "unit": unit, "value": params[name.as_str()]}))
-            .collect(),
-    )
-}
+use crate::runner::bodies::request_params;
 
 fn col(header: &str, pointer: &str) -> CsvColumn {
     (header.to_string(), pointer.to_string())
@@ -860,6 +798,7 @@ async fn stored_json(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use serde_json::json;
 
     #[test]
     fn stored_rows_are_served_as_serde_would_write_them_parsed() {

@@ -86,7 +86,7 @@ macro_rules! api_routes {
 }
 
 api_routes! {
-    get "/healthz" => || async { axum::Json(serde_json::json!({"status": "ok"})) },
+    get "/healthz" => || async { axum::Json(crate::runner::bodies::Health::OK) },
     get "/readyz" => models::readyz,
     get "/v1/models" => models::list,
     get "/v1/models/{name}" => models::one,

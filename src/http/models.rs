@@ -5,6 +5,7 @@ use axum::extract::{Path, State};
 use serde_json::Value;
 
 use super::{ApiError, AppState, RawBody, blocking, from_value, parse_value};
+use crate::runner::bodies::Readiness;
 use crate::runner::catalogue;
 use crate::runner::spec::{FieldError, SimulateRequest};
 
@@ -62,14 +63,14 @@ pub async fn simulate(
     .await
 }
 
-pub async fn readyz(State(st): State<AppState>) -> Result<Json<Value>, ApiError> {
+pub async fn readyz(State(st): State<AppState>) -> Result<Json<Readiness>, ApiError> {
     let db = st.db.clone();
     let database = blocking(move || db.ping().map_err(ApiError::from))
         .await
         .is_ok();
     let runner = st.runner.is_running();
     if database && runner {
-        Ok(Json(serde_json::json!({"database": true, "runner": true})))
+        Ok(Json(Readiness { database, runner }))
     } else {
         Err(ApiError::NotReady { database, runner })
     }

@@ -13,6 +13,15 @@ use schemars::{JsonSchema, Schema, SchemaGenerator, generate::SchemaSettings, js
 use serde::Serialize;
 use serde_json::Value;
 
+mod samples;
+mod service;
+
+pub use samples::{Sample, SampleList, SampleParameter, SampleStatus, request_params};
+pub use service::{
+    Health, ModelQueue, Problem, PublishToStored, Readiness, RunningTask, TaskQueue, Worker,
+    Workers,
+};
+
 use super::spec::EXTERNAL_MODEL;
 use crate::core::gp::{Kernel, MeanFunction, Noise};
 use crate::core::study::{Scalarisation, SurrogateMode};
@@ -40,6 +49,11 @@ pub fn component_schemas() -> serde_json::Map<String, Value> {
     generator.subschema_for::<RecommendationList>();
     generator.subschema_for::<ParetoFront>();
     generator.subschema_for::<SurrogateList>();
+    generator.subschema_for::<SampleList>();
+    generator.subschema_for::<Problem>();
+    generator.subschema_for::<Health>();
+    generator.subschema_for::<Readiness>();
+    generator.subschema_for::<Workers>();
     let mut schemas = generator.take_definitions(true);
     schemas.values_mut().for_each(drop_number_formats);
     schemas

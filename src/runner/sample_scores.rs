@@ -59,9 +59,10 @@ pub fn sample_scores(
     )
 }
 
-/// A state of a sample's run outside the model's valid range (see
-/// [`crate::core::sim::StateWarning`]), as served with the sample.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+/// A state of the sample's run outside the model's valid range.
+// `crate::core::sim::StateWarning`, as served with the sample.
+#[derive(Debug, Clone, PartialEq, Serialize, schemars::JsonSchema)]
+#[schemars(inline)]
 pub struct SampleWarning {
     /// What left its range, e.g. `cavitation`.
     pub name: String,

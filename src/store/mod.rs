@@ -146,14 +146,14 @@ pub struct JobRow {
     pub updated_at: String,
 }
 
-/// One raw response value with its unit.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+/// One raw response value.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct ResponseValue {
     /// Response name.
     pub name: String,
     /// Value in `unit`.
     pub value: f64,
-    /// Unit symbol.
+    /// SI unit symbol.
     pub unit: String,
 }
 
