@@ -19,6 +19,10 @@ macro_rules! register {
     };
 }
 
+/// Helpers the models' tests share (a run's responses read by name).
+#[cfg(test)]
+pub(crate) mod testing;
+
 // Registering a model is one line here (its module, then its type).
 register! {
     /// Paper 003: Formula-style EV cornering.

@@ -5,6 +5,7 @@ use super::dynamics::*;
 use super::scenarios::*;
 use crate::core::sim::integrate::{Method, integrate};
 use super::*;
+use crate::core::sim::models::testing::Named;
 use crate::core::sim::registry::SettingValue;
 
 #[test]
@@ -21,9 +22,10 @@ fn every_scenario_decodes_its_settings_by_name() {
                 *x = 1000.0 + k as f64;
             }
         }
-        run.settings[0] = SettingValue::Choice(Configuration::AntiRollBar.index());
-        let oil = sc.settings.iter().position(|s| s.name == "oil").unwrap();
-        run.settings[oil] = SettingValue::Choice(Oil::Tension.index());
+        let arb = SettingValue::Choice(Configuration::AntiRollBar.index());
+        m.info.set_setting(&mut run, "configuration", arb).unwrap();
+        let tension = SettingValue::Choice(Oil::Tension.index());
+        m.info.set_setting(&mut run, "oil", tension).unwrap();
         let decoded = Scenario::of(&m.info, &run).unwrap();
         let (configuration, ps, speed) = decoded.car_settings();
         assert_eq!(configuration, Configuration::AntiRollBar);
@@ -82,23 +84,34 @@ fn open_valves(cyl: f64, acc: f64, precharge_pa: f64) -> Design {
     }
 }
 
-/// Response indices of the left-front step.
-const ROLL_F: usize = 0;
-const ROLL_Z: usize = 1;
-const PITCH_F: usize = 2;
-const BOUNCE_F: usize = 4;
-const MAX_ROLL: usize = 6;
+/// Response names of the left-front step.
+const ROLL_F: &str = "roll_frequency_hz";
+const ROLL_Z: &str = "roll_damping_ratio";
+const PITCH_F: &str = "pitch_frequency_hz";
+const PITCH_Z: &str = "pitch_damping_ratio";
+const BOUNCE_F: &str = "bounce_frequency_hz";
+const BOUNCE_Z: &str = "bounce_damping_ratio";
+const MAX_ROLL: &str = "max_roll_angle_rad";
+const MIN_PRESSURE: &str = "min_circuit_pressure_pa";
+const ROLL_EIGEN_F: &str = "roll_eigen_frequency_hz";
+const ROLL_EIGEN_Z: &str = "roll_eigen_damping_ratio";
+
+/// A run's responses of the scenario named `scenario`, read by name.
+fn named(scenario: &str, values: Vec<f64>) -> Named {
+    Named::of_scenario(&HisFullCar::new().info, scenario, values)
+}
 
 /// Paper 001's 10 cm left-front step with oil in tension, as the paper's linear valves have
 /// it: the tables' trends are those of that model. With the floor (the default) the same
 /// steps stand at 1 kPa for 0.1-0.4 s, and five of the trends fail (the doc's Validation
 /// gives the figures).
-fn step(design: Design, configuration: Configuration) -> Vec<f64> {
+fn step(design: Design, configuration: Configuration) -> Named {
     step_with(design, configuration, Oil::Tension)
 }
 
-fn step_with(design: Design, configuration: Configuration, oil: Oil) -> Vec<f64> {
-    step_responses(&car(design, configuration, 1.0e6).with_oil(oil), 0.1, 4.0).unwrap()
+fn step_with(design: Design, configuration: Configuration, oil: Oil) -> Named {
+    let car = car(design, configuration, 1.0e6).with_oil(oil);
+    named(STEP, step_responses(&car, 0.1, 4.0).unwrap())
 }
 
 #[test]
@@ -110,7 +123,7 @@ fn a_cavitating_step_conserves_each_circuits_oil_and_refills_its_vapour() {
     // of the equations, which Runge-Kutta methods keep to rounding).
     let design = open_valves(0.6, 0.6, 500_000.0);
     let tension = step_with(design, Configuration::His, Oil::Tension);
-    assert!(tension[10] < -4.0e6, "{}", tension[10]);
+    assert!(tension[MIN_PRESSURE] < -4.0e6, "{}", tension[MIN_PRESSURE]);
     let c = car(design, Configuration::His, 1.0e6);
     let run = simulate(&c, left_front_step(0.1), [0.0; STATES], 4.0).unwrap();
     let floor = CAVITATION_PRESSURE_PA;
@@ -147,7 +160,7 @@ fn table2_cylinder_valves_add_pitch_and_bounce_damping() {
     // 100 % to 60 % raises pitch and bounce damping and lowers their damped frequencies.
     let open = step(open_valves(1.0, 0.6, 500_000.0), Configuration::His);
     let shut = step(open_valves(0.6, 0.6, 500_000.0), Configuration::His);
-    for (f, z) in [(PITCH_F, PITCH_F + 1), (BOUNCE_F, BOUNCE_F + 1)] {
+    for (f, z) in [(PITCH_F, PITCH_Z), (BOUNCE_F, BOUNCE_Z)] {
         assert!(shut[z] > 1.1 * open[z], "{z}: {} vs {}", open[z], shut[z]);
         assert!(shut[f] < open[f], "{f}: {} vs {}", open[f], shut[f]);
     }
@@ -362,15 +375,10 @@ fn energy_lost_in_a_free_decay_equals_the_energy_dissipated() {
 /// Every response of `a` within `tol` of `b`'s, relative to `b` (floored at 1e-6 for the
 /// responses that are zero by symmetry).
 fn assert_responses_close(a: &[f64], b: &[f64], tol: f64, what: &str) {
-    assert_eq!(a.len(), b.len());
-    for k in 0..a.len() {
-        let scale = b[k].abs().max(1e-6);
-        assert!(
-            (a[k] - b[k]).abs() / scale < tol,
-            "{what}: response {k}: {} vs {}",
-            a[k],
-            b[k]
-        );
+    let (a, b) = (named(STEP, a.to_vec()), named(STEP, b.to_vec()));
+    for ((name, x), (_, y)) in a.iter().zip(b.iter()) {
+        let scale = y.abs().max(1e-6);
+        assert!((x - y).abs() / scale < tol, "{what}: {name}: {x} vs {y}");
     }
 }
 
@@ -655,7 +663,7 @@ fn log_decrement_of_roll_agrees_with_the_linearised_roll_mode() {
     // nearly a single mode (the antisymmetric wheel hop is 10x faster and damped out).
     for configuration in [Configuration::None, Configuration::AntiRollBar] {
         let r = step(NOMINAL_DESIGN, configuration);
-        let (f, z, fe, ze) = (r[ROLL_F], r[ROLL_Z], r[11], r[12]);
+        let (f, z, fe, ze) = (r[ROLL_F], r[ROLL_Z], r[ROLL_EIGEN_F], r[ROLL_EIGEN_Z]);
         assert!(
             (f / fe - 1.0).abs() < 0.05,
             "{configuration:?}: {f} vs {fe}"
@@ -666,7 +674,7 @@ fn log_decrement_of_roll_agrees_with_the_linearised_roll_mode() {
     // valves adds a real mode, which the decrement of the roll signal mixes in. With the
     // valves closed (60/60) that mode is slow and small and the frequency still agrees.
     let r = step(open_valves(0.6, 0.6, 500_000.0), Configuration::His);
-    assert!((r[ROLL_F] / r[11] - 1.0).abs() < 0.05, "{r:?}");
+    assert!((r[ROLL_F] / r[ROLL_EIGEN_F] - 1.0).abs() < 0.05, "{r:?}");
 }
 
 #[test]
@@ -680,8 +688,8 @@ fn table1_closing_the_accumulator_valves_raises_roll_frequency_and_lowers_its_da
     let shut = step(open_valves(0.6, 0.6, 500_000.0), Configuration::His);
     assert!(shut[ROLL_F] > 1.1 * open[ROLL_F], "{open:?} {shut:?}");
     assert!(shut[ROLL_Z] < 0.8 * open[ROLL_Z], "{open:?} {shut:?}");
-    assert!(shut[11] > 1.1 * open[11], "{open:?} {shut:?}");
-    assert!(shut[12] < 0.8 * open[12], "{open:?} {shut:?}");
+    assert!(shut[ROLL_EIGEN_F] > 1.1 * open[ROLL_EIGEN_F], "{open:?} {shut:?}");
+    assert!(shut[ROLL_EIGEN_Z] < 0.8 * open[ROLL_EIGEN_Z], "{open:?} {shut:?}");
     assert!(shut[MAX_ROLL] > 1.05 * open[MAX_ROLL], "{open:?} {shut:?}");
 }
 
@@ -761,24 +769,32 @@ fn slalom_roll_orders_none_above_anti_roll_bar_above_his() {
     let model = HisFullCar::new();
     let info = model.info();
     let veh: Vec<f64> = info.vehicle.iter().map(|d| d.default).collect();
-    let mut params: Vec<f64> = info.parameters.iter().map(|p| p.nominal).collect();
-    params[4] = 4.0e6;
-    let (idx, _) = info.scenario("slalom").unwrap();
-    let roll = |config: usize| {
+    let params = Design {
+        accumulator_precharge_pa: 4.0e6,
+        ..NOMINAL_DESIGN
+    }
+    .to_vec();
+    let (idx, _) = info.scenario(SLALOM).unwrap();
+    let roll = |config: Configuration| {
         let mut run = info.default_run(idx);
-        run.settings[0] = SettingValue::Choice(config);
-        model.simulate(&run, &params, &veh).unwrap()
+        let config = SettingValue::Choice(config.index());
+        info.set_setting(&mut run, "configuration", config).unwrap();
+        named(SLALOM, model.simulate(&run, &params, &veh).unwrap())
     };
-    let (his, arb, none) = (roll(0), roll(1), roll(2));
+    let his = roll(Configuration::His);
+    let arb = roll(Configuration::AntiRollBar);
+    let none = roll(Configuration::None);
+    let max_roll = "max_roll_angle_rad";
     assert!(
-        none[0] > arb[0] && arb[0] > his[0],
+        none[max_roll] > arb[max_roll] && arb[max_roll] > his[max_roll],
         "{none:?} {arb:?} {his:?}"
     );
     // Path-derived steering: peak lateral acceleration A (πu/d)² = 7.88 m/s² (0.8 g);
     // the open-loop linear car reaches it within 15 % (tyre lag and understeer estimate).
     let target = 1.15 * (std::f64::consts::PI * (30.0 / 3.6) / 10.0).powi(2);
     for r in [&his, &arb, &none] {
-        assert!((r[2] / target - 1.0).abs() < 0.15, "{} vs {target}", r[2]);
+        let a = r["max_lateral_acceleration_m_per_s2"];
+        assert!((a / target - 1.0).abs() < 0.15, "{a} vs {target}");
     }
 }
 
@@ -789,16 +805,16 @@ fn the_warning_says_whether_the_oil_stood_at_the_floor_or_went_below_it() {
     let m = HisFullCar::new();
     let info = m.info();
     let veh: Vec<f64> = info.vehicle.iter().map(|d| d.default).collect();
-    let mut params: Vec<f64> = info.parameters.iter().map(|p| p.nominal).collect();
-    for k in 0..4 {
-        params[k] = 0.6;
-    }
-    let (idx, sc) = info.scenario(STEP).unwrap();
-    let at = |name: &str| sc.settings.iter().position(|s| s.name == name).unwrap();
+    // Every valve at 60 %, the rest nominal.
+    let params = open_valves(0.6, 0.6, NOMINAL_DESIGN.accumulator_precharge_pa).to_vec();
+    let (idx, _) = info.scenario(STEP).unwrap();
     let warnings = |oil: Oil, height_m: f64, params: &[f64]| {
         let mut run = info.default_run(idx);
-        run.settings[at("oil")] = SettingValue::Choice(oil.index());
-        run.settings[at("step_height_m")] = SettingValue::Number(height_m);
+        let set = |run: &mut ScenarioRun, name: &str, value| {
+            info.set_setting(run, name, value).unwrap();
+        };
+        set(&mut run, "oil", SettingValue::Choice(oil.index()));
+        set(&mut run, "step_height_m", SettingValue::Number(height_m));
         let r = m.simulate(&run, params, &veh).unwrap();
         let lowest = info.response_value(&run, &r, "min_circuit_pressure_pa").unwrap();
         (lowest, m.state_warnings(&run, &veh, &r))
@@ -822,8 +838,14 @@ fn the_model_rejects_a_precharge_above_the_static_pressure_and_bad_arity() {
     let m = HisFullCar::new();
     let info = m.info();
     let veh: Vec<f64> = info.vehicle.iter().map(|d| d.default).collect();
-    let mut params: Vec<f64> = info.parameters.iter().map(|p| p.nominal).collect();
-    params[4] = 2.0e6; // above the step scenario's 1 MPa
+    let precharged = |accumulator_precharge_pa| {
+        Design {
+            accumulator_precharge_pa,
+            ..NOMINAL_DESIGN
+        }
+        .to_vec()
+    };
+    let params = precharged(2.0e6); // above the step scenario's 1 MPa
     assert!(matches!(
         m.evaluate(&params, &veh),
         Err(SimError::OutOfRange { ref name, .. }) if name == "accumulator_precharge_pa"
@@ -832,7 +854,7 @@ fn the_model_rejects_a_precharge_above_the_static_pressure_and_bad_arity() {
         m.evaluate(&params[..8], &veh),
         Err(SimError::Arity { .. })
     ));
-    params[4] = 3.0e5;
+    let params = precharged(3.0e5);
     for (i, sc) in info.scenarios.iter().enumerate() {
         let out = m.simulate(&info.default_run(i), &params, &veh).unwrap();
         assert_eq!(out.len(), sc.responses.len(), "{}", sc.name);

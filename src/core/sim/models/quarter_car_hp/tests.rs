@@ -7,7 +7,13 @@ use super::scenarios::*;
 use super::*;
 use crate::core::sim::integrate::{Method, integrate_observed};
 use std::f64::consts::PI;
+use crate::core::sim::models::testing::Named;
 use crate::core::sim::registry::SettingValue;
+
+/// A run's responses of the scenario named `scenario`, read by name.
+fn named(scenario: &str, values: Vec<f64>) -> Named {
+    Named::of_scenario(&QuarterCarHp::new().info, scenario, values)
+}
 
 #[test]
 fn every_scenario_decodes_its_default_run_into_its_own_variant() {
@@ -32,11 +38,16 @@ fn every_scenario_decodes_its_default_run_into_its_own_variant() {
         };
         assert_eq!(variant, *name);
     }
-    // The sine scenario's first setting is the signal, the others' the load case: the
-    // fourth signal is decoded as the signal, not as a load case.
+    // The sine scenario's settings set by name land in the fields of their names: the
+    // fourth signal is decoded as the signal, the full load as the load case.
     let mut run = m.info.default_run(1);
-    run.settings[0] = SettingValue::Choice(3);
-    run.settings[1] = SettingValue::Choice(1);
+    let choice = |i: usize| SettingValue::Choice(i);
+    m.info
+        .set_setting(&mut run, "signal", choice(Signal::Four.index()))
+        .unwrap();
+    m.info
+        .set_setting(&mut run, "load_case", choice(LoadCase::FullLoad.index()))
+        .unwrap();
     let Scenario::SineDisplacement(s) = Scenario::of(&m.info, &run).unwrap() else {
         panic!("scenario 1 is {SINE_DISPLACEMENT}");
     };
@@ -238,12 +249,14 @@ fn halving_the_step_from_1ms_barely_moves_the_responses() {
         )
         .unwrap()
     };
-    let (r1, r2) = (run(1e-3), run(5e-4));
+    let (r1, r2) = (named(ROAD_STEP, run(1e-3)), named(ROAD_STEP, run(5e-4)));
     // Setting time is read on the output grid: it can move by about one step (1 ms).
-    assert!((r1[0] - r2[0]).abs() <= 2.5e-3, "{} vs {}", r1[0], r2[0]);
-    for k in 1..r1.len() {
-        let rel = (r1[k] - r2[k]).abs() / r2[k].abs();
-        assert!(rel < 1e-2, "response {k}: {} vs {} ({rel})", r1[k], r2[k]);
+    let settle = "setting_time_s";
+    assert!((r1[settle] - r2[settle]).abs() <= 2.5e-3, "{} vs {}", r1[settle], r2[settle]);
+    for (name, a) in r1.iter().filter(|(name, _)| *name != settle) {
+        let b = r2[name];
+        let rel = (a - b).abs() / b.abs();
+        assert!(rel < 1e-2, "{name}: {a} vs {b} ({rel})");
     }
 }
 
@@ -419,28 +432,32 @@ fn larger_holes_settle_slower_and_peak_lower_as_tables_4_and_5() {
     for load in [LoadCase::NoLoad, LoadCase::FullLoad] {
         let mut holes = load.paper_hole_diameters_m();
         holes.sort_by(f64::total_cmp);
-        let r: Vec<Vec<f64>> = holes
+        let r: Vec<Named> = holes
             .iter()
             .map(|&h| {
                 let d = Design {
                     damping_hole_diameter_m: h,
                     ..PAPER_DESIGN
                 };
-                road_step_responses(&PAPER_VEHICLE, &d, load, DEFAULT_STEP).unwrap()
+                named(
+                    ROAD_STEP,
+                    road_step_responses(&PAPER_VEHICLE, &d, load, DEFAULT_STEP).unwrap(),
+                )
             })
             .collect();
+        let (settle, peak) = ("setting_time_s", "peak_vertical_acceleration_m_per_s2");
         for w in r.windows(2) {
             assert!(
-                w[1][0] > w[0][0],
+                w[1][settle] > w[0][settle],
                 "{load:?}: setting time {} then {}",
-                w[0][0],
-                w[1][0]
+                w[0][settle],
+                w[1][settle]
             );
             assert!(
-                w[1][1] < w[0][1],
+                w[1][peak] < w[0][peak],
                 "{load:?}: peak {} then {}",
-                w[0][1],
-                w[1][1]
+                w[0][peak],
+                w[1][peak]
             );
         }
     }
@@ -452,16 +469,17 @@ fn rod_force_grows_with_amplitude_and_frequency_as_fig6() {
         let (a, f) = TABLE2_SIGNALS[i];
         let (x, y) =
             bench_loop(&PAPER_VEHICLE, &PAPER_DESIGN, LoadCase::NoLoad, a, f, 2).unwrap();
-        loop_metrics(&x, &y)
+        named(SINE_DISPLACEMENT, loop_metrics(&x, &y).to_vec())
     };
-    let r: Vec<[f64; 3]> = (0..5).map(m).collect();
+    let r: Vec<Named> = (0..5).map(m).collect();
+    let (force, work) = ("max_rod_force_n", "dissipated_energy_per_cycle_j");
     // Same amplitude 2.7 mm: force and loop area grow with frequency (1, 2.5, 4.5 Hz).
-    assert!(r[0][0] < r[1][0] && r[1][0] < r[2][0]);
-    assert!(r[0][2] < r[1][2] && r[1][2] < r[2][2]);
+    assert!(r[0][force] < r[1][force] && r[1][force] < r[2][force]);
+    assert!(r[0][work] < r[1][work] && r[1][work] < r[2][work]);
     // Same frequency 1 Hz: force grows with amplitude (2.7, 6, 15 mm).
-    assert!(r[0][0] < r[3][0] && r[3][0] < r[4][0]);
+    assert!(r[0][force] < r[3][force] && r[3][force] < r[4][force]);
     // Energy is dissipated, never produced.
-    assert!(r.iter().all(|m| m[2] > 0.0));
+    assert!(r.iter().all(|m| m[work] > 0.0));
 }
 
 #[test]
@@ -481,8 +499,11 @@ fn the_model_checks_its_inputs_and_returns_every_response() {
         );
     }
     // A precharge above the no-load static pressure leaves the strut on its stop.
-    let mut p = nominal.clone();
-    p[2] = 3.0e6;
+    let p = Design {
+        precharge_pressure_pa: 3.0e6,
+        ..PAPER_DESIGN
+    }
+    .to_vec();
     assert!(matches!(
         m.simulate(&info.default_run(0), &p, &veh),
         Err(SimError::OutOfRange { ref name, .. }) if name == "precharge_pressure_pa"
@@ -568,7 +589,8 @@ fn full_load_setting_times(v: &Vehicle) -> Vec<f64> {
                 ..PAPER_DESIGN
             };
             let r = road_step(v, &d, LoadCase::FullLoad, DEFAULT_STEP).unwrap();
-            step_metrics(&r, v.time_step_s).unwrap()[0]
+            let [setting_time_s, ..] = step_metrics(&r, v.time_step_s).unwrap();
+            setting_time_s
         })
         .collect()
 }
@@ -609,7 +631,8 @@ fn fig6_forces_need_a_static_friction_that_would_stop_the_road_ringing() {
             .map(|&i| {
                 let (a, f) = TABLE2_SIGNALS[i];
                 let (x, y) = bench_loop(v, &PAPER_DESIGN, LoadCase::NoLoad, a, f, 2).unwrap();
-                loop_metrics(&x, &y)[0]
+                let [max_rod_force_n, ..] = loop_metrics(&x, &y);
+                max_rod_force_n
             })
             .fold(f64::NEG_INFINITY, f64::max)
     };
@@ -672,8 +695,9 @@ mod road_profile {
         .unwrap()
     }
 
-    fn responses(load: LoadCase, drive: &ProfileDrive) -> Vec<f64> {
-        road_profile_responses(&PAPER_VEHICLE, &PAPER_DESIGN, load, drive).unwrap()
+    fn responses(load: LoadCase, drive: &ProfileDrive) -> Named {
+        let r = road_profile_responses(&PAPER_VEHICLE, &PAPER_DESIGN, load, drive).unwrap();
+        named(ROAD_PROFILE, r)
     }
 
     #[test]
@@ -688,11 +712,17 @@ mod road_profile {
             // As a_quarter_car_left_at_static_equilibrium_stays_there: Newton balances the
             // forces to ~1e-12 of the load, so accelerations stay below 1e-8 m/s², forces
             // (loads of 5e4-1e5 N) within 1e-4 N.
-            assert!(r[0] < 1e-8 && r[1] < 1e-8, "{r:?}");
-            assert!(r[2] < 1e-9, "travel {}", r[2]);
-            assert!(r[5].abs() < 1e-4 && r[6].abs() < 1e-4, "rod {r:?}");
-            assert!((r[7] - static_tyre).abs() < 1e-4 && (r[8] - static_tyre).abs() < 1e-4);
-            assert!(r[9] < 1e-4, "tyre rms {}", r[9]);
+            let peak = r["peak_vertical_acceleration_m_per_s2"];
+            let weighted = r["weighted_rms_vertical_acceleration_m_per_s2"];
+            assert!(peak < 1e-8 && weighted < 1e-8, "{r:?}");
+            let travel = r["max_suspension_travel_m"];
+            assert!(travel < 1e-9, "travel {travel}");
+            let (rod_max, rod_min) = (r["max_rod_force_n"], r["min_rod_force_n"]);
+            assert!(rod_max.abs() < 1e-4 && rod_min.abs() < 1e-4, "rod {r:?}");
+            let (tyre_max, tyre_min) = (r["max_tyre_force_n"], r["min_tyre_force_n"]);
+            assert!((tyre_max - static_tyre).abs() < 1e-4 && (tyre_min - static_tyre).abs() < 1e-4);
+            let tyre_rms = r["rms_dynamic_tyre_force_n"];
+            assert!(tyre_rms < 1e-4, "tyre rms {tyre_rms}");
         }
     }
 
@@ -732,10 +762,13 @@ mod road_profile {
                 .fold(0.0f64, |m, (p, q)| m.max((p - q).abs()));
             assert!(diff < tol * peak, "{load:?}: {diff} of {peak}");
             let r = responses(load, &drive);
-            assert!((r[0] / peak - 1.0).abs() < tol, "{} vs {peak}", r[0]);
-            assert!((r[1] / rms - 1.0).abs() < tol, "{} vs {rms}", r[1]);
+            let ours = r["peak_vertical_acceleration_m_per_s2"];
+            assert!((ours / peak - 1.0).abs() < tol, "{ours} vs {peak}");
+            let ours = r["weighted_rms_vertical_acceleration_m_per_s2"];
+            assert!((ours / rms - 1.0).abs() < tol, "{ours} vs {rms}");
             let travel = a.compression_m.iter().fold(0.0f64, |m, &x| m.max(x.abs()));
-            assert!((r[2] / travel - 1.0).abs() < tol, "{} vs {travel}", r[2]);
+            let ours = r["max_suspension_travel_m"];
+            assert!((ours / travel - 1.0).abs() < tol, "{ours} vs {travel}");
         }
     }
 
@@ -756,10 +789,10 @@ mod road_profile {
         for load in [LoadCase::NoLoad, LoadCase::FullLoad] {
             let a = responses(load, &default_drive(DEFAULT_SPEED_M_PER_S));
             let b = responses(load, &fine);
-            for (k, (p, q)) in a.iter().zip(&b).enumerate() {
+            for ((name, p), (_, q)) in a.iter().zip(b.iter()) {
                 assert!(
                     (p - q).abs() <= 1e-12 * q.abs().max(1.0),
-                    "{load:?} response {k}: {p} vs {q}"
+                    "{load:?} {name}: {p} vs {q}"
                 );
             }
         }
@@ -771,24 +804,27 @@ mod road_profile {
         // 5.65 / 9.97 / 10.1. From 5 m/s the wheel leaves the ground on the bump's far side
         // (min tyre force 0), which flattens the growth.
         for load in [LoadCase::NoLoad, LoadCase::FullLoad] {
-            let r: Vec<Vec<f64>> = [2.5, 5.0, 10.0]
+            let r: Vec<Named> = [2.5, 5.0, 10.0]
                 .iter()
                 .map(|&v| responses(load, &default_drive(v)))
                 .collect();
+            let peak = "peak_vertical_acceleration_m_per_s2";
             assert!(
-                r[1][0] > 1.5 * r[0][0],
+                r[1][peak] > 1.5 * r[0][peak],
                 "{load:?}: {} then {}",
-                r[0][0],
-                r[1][0]
+                r[0][peak],
+                r[1][peak]
             );
-            assert!(r[2][0] > r[1][0], "{load:?}: {} then {}", r[1][0], r[2][0]);
+            assert!(r[2][peak] > r[1][peak], "{load:?}: {} then {}", r[1][peak], r[2][peak]);
+            let contact = "min_tyre_force_n";
             assert!(
-                r[0][8] > 0.0 && r[1][8] == 0.0,
+                r[0][contact] > 0.0 && r[1][contact] == 0.0,
                 "{load:?}: contact {:?}",
-                [r[0][8], r[1][8]]
+                [r[0][contact], r[1][contact]]
             );
             // The comfort measure grows with speed too.
-            assert!(r[0][1] < r[1][1] && r[1][1] < r[2][1]);
+            let comfort = "weighted_rms_vertical_acceleration_m_per_s2";
+            assert!(r[0][comfort] < r[1][comfort] && r[1][comfort] < r[2][comfort]);
         }
     }
 
@@ -821,15 +857,16 @@ mod road_profile {
         let mut run = info.default_run(index);
         assert_eq!(
             m.simulate(&run, &nominal, &veh).unwrap(),
-            responses(LoadCase::NoLoad, &default_drive(DEFAULT_SPEED_M_PER_S))
+            responses(LoadCase::NoLoad, &default_drive(DEFAULT_SPEED_M_PER_S)).values
         );
-        run.settings[2] =
-            crate::core::sim::registry::SettingValue::Series(crate::core::sim::registry::Series {
-                x: vec![0.0, 30.0],
-                y: vec![0.0, 0.0],
-            });
-        let flat = m.simulate(&run, &nominal, &veh).unwrap();
-        assert!(flat[0] < 1e-8);
+        let flat_road = crate::core::sim::registry::Series {
+            x: vec![0.0, 30.0],
+            y: vec![0.0, 0.0],
+        };
+        info.set_setting(&mut run, "road_profile", SettingValue::Series(flat_road))
+            .unwrap();
+        let flat = named(ROAD_PROFILE, m.simulate(&run, &nominal, &veh).unwrap());
+        assert!(flat["peak_vertical_acceleration_m_per_s2"] < 1e-8);
         let traces = m.traces(&run, &nominal, &veh).unwrap();
         assert_eq!(traces[0].name, "sprung_acceleration");
         // 30 m at 5 m/s plus the 5 s tail at 1 ms.
@@ -850,8 +887,10 @@ mod road_profile {
         }
         x.push(12.0 + length_m);
         y.push(0.0);
-        run.settings[1] = SettingValue::Number(speed);
-        run.settings[2] = SettingValue::Series(Series { x, y });
+        info.set_setting(&mut run, "speed_m_per_s", SettingValue::Number(speed))
+            .unwrap();
+        info.set_setting(&mut run, "road_profile", SettingValue::Series(Series { x, y }))
+            .unwrap();
         run
     }
 

@@ -9,6 +9,7 @@
 use super::dynamics::*;
 use super::*;
 use crate::core::sim::SettingValue;
+use crate::core::sim::models::testing::Named;
 use crate::core::sim::integrate::{Method, integrate_observed};
 
 fn uniform(gas: f64, damp: f64, rod: f64) -> [AxleDesign; 3] {
@@ -21,39 +22,6 @@ fn uniform(gas: f64, damp: f64, rod: f64) -> [AxleDesign; 3] {
 
 fn plant(config: Configuration, gas: f64, damp: f64, rod: f64) -> Plant {
     Plant::new(&PAPER_VEHICLE, &uniform(gas, damp, rod), config).unwrap()
-}
-
-/// A run's responses with the names of its scenario's catalogue, read by name.
-#[derive(Debug, Clone)]
-struct Named {
-    names: Vec<&'static str>,
-    values: Vec<f64>,
-}
-
-impl Named {
-    fn of(scenario: usize, values: Vec<f64>) -> Self {
-        let info = ThreeAxleIhp::new().info;
-        let names: Vec<&'static str> = info.scenarios[scenario]
-            .responses
-            .iter()
-            .map(|r| r.name)
-            .collect();
-        assert_eq!(names.len(), values.len());
-        Self { names, values }
-    }
-
-    /// Every response with its name.
-    fn iter(&self) -> impl Iterator<Item = (&'static str, f64)> + '_ {
-        self.names.iter().copied().zip(self.values.iter().copied())
-    }
-}
-
-impl std::ops::Index<&str> for Named {
-    type Output = f64;
-    fn index(&self, name: &str) -> &f64 {
-        let k = self.names.iter().position(|n| *n == name);
-        &self.values[k.unwrap_or_else(|| panic!("no response {name} in {:?}", self.names))]
-    }
 }
 
 /// The nominal design with the three common ratios set.
@@ -92,7 +60,7 @@ fn responses(scenario: usize, config: usize, gas: f64, damp: f64, rod: f64) -> N
     m.info
         .set_setting(&mut run, "configuration", SettingValue::Choice(config))
         .unwrap();
-    Named::of(scenario, m.simulate(&run, &p, &default_vehicle()).unwrap())
+    Named::of(&m.info, scenario, m.simulate(&run, &p, &default_vehicle()).unwrap())
 }
 
 const INTER: usize = 0;
@@ -354,7 +322,7 @@ fn halving_the_step_changes_the_responses_by_less_than_a_thousandth() {
             time_step_s: dt,
             ..VehicleData::DEFAULT
         };
-        Named::of(0, m.simulate(&run, &p, &veh.to_vec()).unwrap())
+        Named::of(&m.info, 0, m.simulate(&run, &p, &veh.to_vec()).unwrap())
     };
     let (r2, r1, r05) = (at(2e-3), at(1e-3), at(5e-4));
     for (k, _) in r1.iter() {
@@ -486,7 +454,7 @@ fn per_axle(config: usize, axles: [[f64; 3]; 3], scenario: usize) -> Named {
     m.info
         .set_setting(&mut run, "configuration", SettingValue::Choice(config))
         .unwrap();
-    Named::of(scenario, m.simulate(&run, &p, &default_vehicle()).unwrap())
+    Named::of(&m.info, scenario, m.simulate(&run, &p, &default_vehicle()).unwrap())
 }
 
 #[test]
@@ -749,7 +717,7 @@ fn series_evaluation(x: Vec<f64>, y: Vec<f64>) -> (Named, LaneChangeResult) {
     check_run(&m.info, &run).unwrap();
     let job = Scenario::of(&m.info, &run).unwrap().job();
     let (r, _, lane) = evaluate(&job, &nominal_params(), &default_vehicle()).unwrap();
-    (Named::of(SERIES, r), lane.unwrap())
+    (Named::of(&m.info, SERIES, r), lane.unwrap())
 }
 
 /// The default single lane change (unconnected, nominal design) sampled every `h_s` from 0 to
