@@ -156,8 +156,10 @@ pub fn mul(m: &Mat2, v: [f64; 2]) -> [f64; 2] {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::core::sim::integrate::{Method, integrate};
 
-    /// Plain RK4 with tiny steps: an independent check of the closed forms.
+    /// RK4 with 20 000 steps through `integrate::integrate` (the models' one integration
+    /// path): an independent check of the closed forms.
     fn rk4_reference(
         sys: &Lti2,
         omega: f64,
@@ -165,26 +167,18 @@ mod tests {
         x0: [f64; 2],
         t_end: f64,
     ) -> [f64; 2] {
-        let f = |t: f64, x: [f64; 2]| {
+        let rhs = |t: f64, x: &[f64], dx: &mut [f64]| {
             let u = dot(c, &basis(omega, t));
-            let ax = mul(&sys.a, x);
-            [ax[0] + sys.b[0] * u, ax[1] + sys.b[1] * u]
+            let ax = mul(&sys.a, [x[0], x[1]]);
+            dx[0] = ax[0] + sys.b[0] * u;
+            dx[1] = ax[1] + sys.b[1] * u;
         };
-        let n = 20_000;
-        let h = t_end / n as f64;
-        let mut x = x0;
-        for i in 0..n {
-            let t = i as f64 * h;
-            let add = |x: [f64; 2], k: [f64; 2], s: f64| [x[0] + s * k[0], x[1] + s * k[1]];
-            let k1 = f(t, x);
-            let k2 = f(t + h / 2.0, add(x, k1, h / 2.0));
-            let k3 = f(t + h / 2.0, add(x, k2, h / 2.0));
-            let k4 = f(t + h, add(x, k3, h));
-            for j in 0..2 {
-                x[j] += h / 6.0 * (k1[j] + 2.0 * k2[j] + 2.0 * k3[j] + k4[j]);
-            }
-        }
-        x
+        let method = Method::Rk4 {
+            step_s: t_end / 20_000.0,
+        };
+        let tr = integrate(&method, rhs, 0.0, &x0, t_end, t_end).unwrap();
+        let end = tr.states.len() - 2;
+        [tr.states[end], tr.states[end + 1]]
     }
 
     fn closed_form(sys: &Lti2, omega: f64, c: &[f64; BASIS], x0: [f64; 2], t: f64) -> [f64; 2] {
