@@ -210,43 +210,7 @@ paths:
           content:
             application/json:
               schema:
-                type: object
-                required: [model, scenario, parameters, responses, traces, elapsed_ms]
-                properties:
-                  model:
-                    type: string
-                  scenario:
-                    type: string
-                  parameters:
-                    type: array
-                    items:
-                      $ref: "#/components/schemas/ResponseValue"
-                  responses:
-                    type: array
-                    items:
-                      $ref: "#/components/schemas/ResponseValue"
-                  traces:
-                    type: array
-                    items:
-                      type: object
-                      required: [name, x_label, y_label, x, y]
-                      properties:
-                        name:
-                          type: string
-                        x_label:
-                          type: string
-                        y_label:
-                          type: string
-                        x:
-                          type: array
-                          items:
-                            type: number
-                        y:
-                          type: array
-                          items:
-                            type: number
-                  elapsed_ms:
-                    type: number
+                $ref: "#/components/schemas/SimulateResult"
         "400":
           $ref: "#/components/responses/BadRequest"
         "401":
@@ -1610,16 +1574,19 @@ components:
 
     ResultsRecorded:
       type: object
+      description: The answer of results posted for samples (`POST .../responses`).
       required: [job_id, recorded, job]
       properties:
         job_id:
           type: integer
-          format: int64
         recorded:
           type: array
           description: One entry per stored row, in order.
           items:
             type: object
+            description: |-
+              One stored measurement of a result post, as answered (`recorded`, one per stored row, in
+              order) and replayed for its Idempotency-Key.
             required: [sample_index, repeat]
             properties:
               sample_index:
@@ -1630,17 +1597,18 @@ components:
                 minimum: 1
                 description: 1 for a sample's first measurement, 2 for its first repeat, ...
         job:
-          $ref: "#/components/schemas/Job"
+          $ref: '#/components/schemas/Job'
 
     SampleFailed:
       type: object
+      description: The answer of `POST .../samples/{idx}/fail`.
       required: [job_id, recorded, job]
       properties:
         job_id:
           type: integer
-          format: int64
         recorded:
           type: object
+          description: A sample marked failed, as answered and replayed.
           required: [sample_index, status, error]
           properties:
             sample_index:
@@ -1652,7 +1620,7 @@ components:
             error:
               type: string
         job:
-          $ref: "#/components/schemas/Job"
+          $ref: '#/components/schemas/Job'
 
     ExtendRequest:
       type: object
@@ -1681,6 +1649,7 @@ components:
 
     Extension:
       type: object
+      description: One extension of a job, as its `POST .../extend` answered it and `GET .../extensions` lists it.
       required: [round, method, ratio, samples, seed, sample_indices, created_at]
       properties:
         round:
@@ -1691,9 +1660,9 @@ components:
           type: string
           enum: [space_filling, max_variance, expected_improvement]
         ratio:
-          oneOf:
-            - $ref: "#/components/schemas/Ratio"
-            - type: "null"
+          anyOf:
+          - $ref: '#/components/schemas/Ratio'
+          - type: 'null'
         samples:
           type: integer
           minimum: 1
@@ -1711,11 +1680,11 @@ components:
 
     ExtensionList:
       type: object
+      description: '`GET /v1/jobs/{id}/extensions`: the job''s extensions, oldest first.'
       required: [job_id, samples_planned_first, extensions]
       properties:
         job_id:
           type: integer
-          format: int64
         samples_planned_first:
           type: integer
           minimum: 0
@@ -1723,19 +1692,19 @@ components:
         extensions:
           type: array
           items:
-            $ref: "#/components/schemas/Extension"
+            $ref: '#/components/schemas/Extension'
 
     ExtensionCreated:
       type: object
+      description: '`POST /v1/jobs/{id}/extend` (202): the extension and the job it re-queued.'
       required: [job_id, extension, job]
       properties:
         job_id:
           type: integer
-          format: int64
         extension:
-          $ref: "#/components/schemas/Extension"
+          $ref: '#/components/schemas/Extension'
         job:
-          $ref: "#/components/schemas/Job"
+          $ref: '#/components/schemas/Job'
 
     ScoresSpec:
       type: object
@@ -1926,6 +1895,7 @@ components:
 
     Term:
       type: object
+      description: A weighted response of a score.
       required: [response, weight, sense]
       properties:
         response:
@@ -1941,16 +1911,17 @@ components:
 
     Objectives:
       type: object
+      description: A score's terms.
       required: [handling, comfort]
       properties:
         handling:
           type: array
           items:
-            $ref: "#/components/schemas/Term"
+            $ref: '#/components/schemas/Term'
         comfort:
           type: array
           items:
-            $ref: "#/components/schemas/Term"
+            $ref: '#/components/schemas/Term'
 
     ParameterValue:
       type: object
@@ -2433,6 +2404,7 @@ components:
 
     ModelParameter:
       type: object
+      description: A parameter a job may vary.
       required: [name, unit, description, default_low, default_high, nominal, min_allowed, max_allowed]
       properties:
         name:
@@ -2440,8 +2412,8 @@ components:
           example: front_spring_stiffness_n_per_m
         unit:
           type: string
-          description: SI unit symbol of every value below.
           example: N/m
+          description: SI unit symbol of every value below.
         description:
           type: string
         default_low:
@@ -2459,18 +2431,19 @@ components:
         max_allowed:
           type: number
           description: Largest accepted bound, in `unit`.
-        scale:
-          type: string
-          enum: [linear, log, integer, levels]
-          description: Simulator commands only; the configured scale, used when a job does not give one.
         levels:
           type: array
+          description: Simulator commands with scale `levels` only; the configured levels.
           items:
             type: number
-          description: Simulator commands with scale `levels` only; the configured levels.
+        scale:
+          type: string
+          description: Simulator commands only; the configured scale, used when a job does not give one.
+          enum: [linear, log, integer, levels]
 
     VehicleDatum:
       type: object
+      description: A vehicle datum a job may override.
       required: [name, unit, description, default, min_allowed, max_allowed]
       properties:
         name:
@@ -2507,31 +2480,15 @@ components:
 
     Model:
       type: object
+      description: 'A model: its parameters, vehicle data, scenarios, responses and defaults.'
       required: [name, kind, title, source, parameters, vehicle, scenarios, responses, default_objectives, default_ratios]
       properties:
         name:
           type: string
           example: ev-cornering
         kind:
-          type: string
-          enum: [builtin, command]
-          description: |
-            `builtin`: compiled into sprung. `command`: a simulator command registered by the
-            operator in the server's configuration file (`[[simulator]]`), run once per sample
-            with the parameters as JSON on stdin and the responses read as JSON from stdout;
-            its command line is never shown. A command's sample fails, with the reason in the
-            sample's `error`, on a non-zero exit ("the simulator exited with status N; stderr:
-            ..."), a timeout ("timed out after T s: the simulator was killed"), or unreadable
-            output ("unreadable simulator output: ..."); such a model has no vehicle data, its
-            parameters' allowed range is the configured one, and its `default_objectives` are
-            null when the configuration gives none (jobs must then give objectives).
-        timeout_s:
-          type: number
-          description: Commands only; seconds one run may take before it is killed.
-        concurrency:
-          type: integer
-          minimum: 1
-          description: Commands only; most runs at once across all jobs.
+          $ref: '#/components/schemas/ModelKind'
+          description: '`builtin`: compiled into sprung. `command`: a simulator command registered by the operator in the server''s configuration file (`[[simulator]]`), run once per sample with the parameters as JSON on stdin and the responses read as JSON from stdout; its command line is never shown. A command''s sample fails, with the reason in the sample''s `error`, on a non-zero exit ("the simulator exited with status N; stderr: ..."), a timeout ("timed out after T s: the simulator was killed"), or unreadable output ("unreadable simulator output: ..."); such a model has no vehicle data, its parameters'' allowed range is the configured one, and its `default_objectives` are null when the configuration gives none (jobs must then give objectives).'
         title:
           type: string
         source:
@@ -2540,19 +2497,39 @@ components:
         parameters:
           type: array
           items:
-            $ref: "#/components/schemas/ModelParameter"
+            $ref: '#/components/schemas/ModelParameter'
         vehicle:
           type: array
           items:
-            $ref: "#/components/schemas/VehicleDatum"
+            $ref: '#/components/schemas/VehicleDatum'
+        scenarios:
+          type: array
+          description: The model's scenarios (manoeuvres, road inputs), the first being the default; each has its own settings, responses and default objectives.
+          items:
+            $ref: '#/components/schemas/Scenario'
+        responses:
+          type: array
+          description: The default scenario's responses.
+          items:
+            $ref: '#/components/schemas/ModelResponse'
+        default_objectives:
+          anyOf:
+          - $ref: '#/components/schemas/Objectives'
+          - type: 'null'
+        default_ratios:
+          type: array
+          items:
+            $ref: '#/components/schemas/Ratio'
+        concurrency:
+          type: integer
+          minimum: 1
+          description: Commands only; most runs at once across all jobs.
         studies:
           type: array
-          description: |
-            Built-in models: the papers' studies as `POST /v1/jobs` bodies (the files of
-            `examples/`), the model's main one first. The browser's study form starts from the
-            first, so that submitting it unchanged runs the paper's study.
+          description: 'Built-in models: the papers'' studies as `POST /v1/jobs` bodies (the files of `examples/`), the model''s main one first. The browser''s study form starts from the first, so that submitting it unchanged runs the paper''s study.'
           items:
             type: object
+            description: A paper's study as a job body.
             required: [name, title, job]
             properties:
               name:
@@ -2564,27 +2541,13 @@ components:
               job:
                 type: object
                 description: The job body.
-        scenarios:
-          type: array
-          description: The model's scenarios (manoeuvres, road inputs), the first being the default; each has its own settings, responses and default objectives.
-          items:
-            $ref: "#/components/schemas/Scenario"
-        responses:
-          type: array
-          description: The default scenario's responses.
-          items:
-            $ref: "#/components/schemas/ModelResponse"
-        default_objectives:
-          anyOf:
-            - $ref: "#/components/schemas/Objectives"
-            - type: "null"
-        default_ratios:
-          type: array
-          items:
-            $ref: "#/components/schemas/Ratio"
+        timeout_s:
+          type: number
+          description: Commands only; seconds one run may take before it is killed.
 
     Scenario:
       type: object
+      description: A scenario of a built-in model (a manoeuvre, a road input).
       required: [name, description, settings, responses, default_objectives]
       properties:
         name:
@@ -2595,44 +2558,70 @@ components:
         settings:
           type: array
           items:
-            type: object
-            required: [name, description, kind, default]
-            properties:
-              name:
-                type: string
-              unit:
-                type: string
-              description:
-                type: string
-              kind:
-                type: string
-                enum: [number, choice, series]
-              default:
-                oneOf:
-                  - type: number
-                  - type: string
-                  - $ref: "#/components/schemas/Curve"
-              x:
-                $ref: "#/components/schemas/CurveAxis"
-              y:
-                $ref: "#/components/schemas/CurveAxis"
-              max_points:
-                type: integer
-                minimum: 2
-              min_allowed:
-                type: number
-              max_allowed:
-                type: number
-              options:
-                type: array
-                items:
+            description: A scenario setting a job may give (`scenario_settings`), by its kind.
+            oneOf:
+            - type: object
+              description: A number in `unit`.
+              required: [kind, name, unit, description, default, min_allowed, max_allowed]
+              properties:
+                kind:
                   type: string
+                  const: number
+                name:
+                  type: string
+                unit:
+                  type: string
+                description:
+                  type: string
+                default:
+                  type: number
+                min_allowed:
+                  type: number
+                max_allowed:
+                  type: number
+            - type: object
+              description: One of `options`.
+              required: [kind, name, description, options, default]
+              properties:
+                kind:
+                  type: string
+                  const: choice
+                name:
+                  type: string
+                description:
+                  type: string
+                options:
+                  type: array
+                  items:
+                    type: string
+                default:
+                  type: string
+            - type: object
+              description: A curve y(x) (see `Curve`).
+              required: [kind, name, description, x, y, max_points, default]
+              properties:
+                kind:
+                  type: string
+                  const: series
+                name:
+                  type: string
+                description:
+                  type: string
+                x:
+                  $ref: '#/components/schemas/CurveAxis'
+                y:
+                  $ref: '#/components/schemas/CurveAxis'
+                max_points:
+                  type: integer
+                  minimum: 2
+                default:
+                  $ref: '#/components/schemas/Curve'
         responses:
           type: array
           items:
-            $ref: "#/components/schemas/ModelResponse"
+            $ref: '#/components/schemas/ModelResponse'
         default_objectives:
-          $ref: "#/components/schemas/Objectives"
+          $ref: '#/components/schemas/Objectives'
 
     Curve:
       type: object
@@ -2653,6 +2642,7 @@ components:
 
     CurveAxis:
       type: object
+      description: 'An axis of a `series` setting: its name, unit and accepted range.'
       required: [name, unit, min_allowed, max_allowed]
       properties:
         name:
@@ -2668,12 +2658,13 @@ components:
 
     ModelList:
       type: object
+      description: '`GET /v1/models`: the built-in models, then the configured simulator commands.'
       required: [models]
       properties:
         models:
           type: array
           items:
-            $ref: "#/components/schemas/Model"
+            $ref: '#/components/schemas/Model'
 
     # ---------------------------------------------------------------- samples
 
@@ -3408,3 +3399,49 @@ components:
                 minimum: 1
               detail:
                 type: string
+
+    ModelKind:
+      type: string
+      description: Built-in models are compiled in; `command` models are run as configured processes.
+      enum: [builtin, command]
+
+    SimulateResult:
+      type: object
+      description: '`POST /v1/models/{name}/simulate`: one run''s parameters and responses in their units, its traces when asked, and the time it took.'
+      required: [model, scenario, parameters, responses, traces, elapsed_ms]
+      properties:
+        model:
+          type: string
+        scenario:
+          type: string
+        parameters:
+          type: array
+          items:
+            $ref: '#/components/schemas/ResponseValue'
+        responses:
+          type: array
+          items:
+            $ref: '#/components/schemas/ResponseValue'
+        traces:
+          type: array
+          items:
+            type: object
+            description: A time or distance history of a run.
+            required: [name, x_label, y_label, x, y]
+            properties:
+              name:
+                type: string
+              x_label:
+                type: string
+              y_label:
+                type: string
+              x:
+                type: array
+                items:
+                  type: number
+              y:
+                type: array
+                items:
+                  type: number
+        elapsed_ms:
+          type: number

@@ -7,12 +7,11 @@ use axum::Json;
 use axum::extract::{Path, State};
 use axum::http::{HeaderMap, StatusCode, header};
 use axum::response::{IntoResponse, Response};
-use serde_json::json;
 
-use super::jobs::{idempotency_key, job_json, load_job};
+use super::jobs::{idempotency_key, load_job};
 use super::{ApiError, AppState, Caller, RawBody, blocking, parse_value};
 use crate::auth::sha256_hex;
-use crate::runner::extend;
+use crate::runner::{bodies, extend};
 
 /// `POST /v1/jobs/{id}/extend`: adds samples to a job (built-in: evaluated like the first
 /// ones; external: pending until their results are posted).
@@ -52,7 +51,11 @@ pub async fn extend_job(
     .await?;
     let mut resp = (
         StatusCode::ACCEPTED,
-        Json(json!({"job_id": job.id, "extension": extension, "job": job_json(&job)})),
+        Json(bodies::to_json(&bodies::ExtensionCreated {
+            job_id: job.id,
+            extension,
+            job: bodies::Job::new(&job),
+        })),
     )
         .into_response();
     resp.headers_mut().insert(
@@ -78,14 +81,6 @@ pub async fn list_extensions(
     let job = load_job(&st, caller, &id).await?;
     let db = st.db.clone();
     let extensions = blocking(move || Ok(db.extensions(job.id)?)).await?;
-    Ok(Json(json!({
-        "job_id": job.id,
-        "samples_planned_first": job.samples_total
-            - extensions
-                .iter()
-                .map(|e| e["samples"].as_i64().unwrap_or(0))
-                .sum::<i64>(),
-        "extensions": extensions,
-    }))
-    .into_response())
+    let body = bodies::ExtensionList::new(job.id, job.samples_total, extensions);
+    Ok(Json(bodies::to_json(&body)).into_response())
 }

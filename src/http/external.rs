@@ -7,11 +7,12 @@ use axum::Json;
 use axum::extract::{Path, State};
 use axum::http::{HeaderMap, StatusCode, header};
 use axum::response::{IntoResponse, Response};
-use serde_json::{Value, json};
+use serde_json::Value;
 
-use super::jobs::{idempotency_key, job_json, load_job};
+use super::jobs::{idempotency_key, load_job};
 use super::{ApiError, AppState, Caller, RawBody, blocking, parse_value};
 use crate::auth::sha256_hex;
+use crate::runner::bodies;
 use crate::runner::external::{self, Row};
 use crate::store::JobRow;
 
@@ -46,6 +47,7 @@ fn format_of(headers: &HeaderMap, csv_allowed: bool) -> Result<Format, ApiError>
 }
 
 /// What a post does once its body is read.
+#[derive(Clone, Copy)]
 enum Post {
     /// Rows of measurements; `single` when the path names the sample.
     Record { single: bool },
@@ -141,7 +143,18 @@ async fn handle(
     .await?;
     let mut resp = (
         StatusCode::OK,
-        Json(json!({"job_id": job.id, "recorded": answer, "job": job_json(&job)})),
+        Json(match post {
+            Post::Record { .. } => bodies::to_json(&bodies::ResultsRecorded {
+                job_id: job.id,
+                recorded: answer,
+                job: bodies::Job::new(&job),
+            }),
+            Post::Fail => bodies::to_json(&bodies::SampleFailed {
+                job_id: job.id,
+                recorded: answer,
+                job: bodies::Job::new(&job),
+            }),
+        }),
     )
         .into_response();
     if !created {

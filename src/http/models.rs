@@ -5,12 +5,12 @@ use axum::extract::{Path, State};
 use serde_json::Value;
 
 use super::{ApiError, AppState, RawBody, blocking, from_value, parse_value};
-use crate::runner::bodies::Readiness;
+use crate::runner::bodies::{self, Readiness};
 use crate::runner::catalogue;
 use crate::runner::spec::{FieldError, SimulateRequest};
 
 pub async fn list(State(st): State<AppState>) -> Json<Value> {
-    Json(catalogue::all_models(&st.simulators))
+    Json(bodies::to_json(&catalogue::all_models(&st.simulators)))
 }
 
 pub async fn one(
@@ -18,7 +18,7 @@ pub async fn one(
     Path(name): Path<String>,
 ) -> Result<Json<Value>, ApiError> {
     catalogue::one_model(&st.simulators, &name)
-        .map(Json)
+        .map(|m| Json(bodies::to_json(&m)))
         .ok_or_else(|| ApiError::NotFound(format!("no model named '{name}'")))
 }
 
@@ -54,7 +54,7 @@ pub async fn simulate(
     let input = req.validate(model).map_err(ApiError::field)?;
     blocking(move || {
         catalogue::simulate(&input)
-            .map(Json)
+            .map(|r| Json(bodies::to_json(&r)))
             .map_err(|e| ApiError::Unprocessable {
                 detail: format!("the simulation failed: {e}"),
                 field: None,

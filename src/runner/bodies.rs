@@ -13,9 +13,16 @@ use schemars::{JsonSchema, Schema, SchemaGenerator, generate::SchemaSettings, js
 use serde::Serialize;
 use serde_json::Value;
 
+mod answers;
+mod models;
 mod samples;
 mod service;
 
+pub use answers::{ExtensionCreated, ExtensionList, ResultsRecorded, SampleFailed};
+pub use models::{
+    Curve, CurveAxis, Model, ModelKind, ModelList, ModelParameter, ModelResponse, Objectives,
+    Scenario, Setting, SimulateResult, Study, Term, Trace, VehicleDatum,
+};
 pub use samples::{Sample, SampleList, SampleParameter, SampleStatus, request_params};
 pub use service::{
     Health, ModelQueue, Problem, PublishToStored, Readiness, RunningTask, TaskQueue, Worker,
@@ -54,6 +61,12 @@ pub fn component_schemas() -> serde_json::Map<String, Value> {
     generator.subschema_for::<Health>();
     generator.subschema_for::<Readiness>();
     generator.subschema_for::<Workers>();
+    generator.subschema_for::<ModelList>();
+    generator.subschema_for::<SimulateResult>();
+    generator.subschema_for::<ExtensionList>();
+    generator.subschema_for::<ExtensionCreated>();
+    generator.subschema_for::<ResultsRecorded>();
+    generator.subschema_for::<SampleFailed>();
     let mut schemas = generator.take_definitions(true);
     schemas.values_mut().for_each(drop_number_formats);
     schemas

@@ -2,10 +2,47 @@
 //! the round, raises the planned count and re-queues the job, all in one transaction.
 
 use rusqlite::{OptionalExtension, params};
-use serde_json::{Value, json};
+use schemars::JsonSchema;
+use serde::Serialize;
+use serde_json::Value;
 
 use super::external::{PostKey, remember, replayed};
 use super::{Db, NOW, PlannedSample, StoreError};
+
+/// One extension of a job, as its `POST .../extend` answered it and `GET .../extensions` lists it.
+// Stored as JSON (`body_json`) and served as stored.
+#[derive(Debug, Clone, Serialize, JsonSchema)]
+pub struct Extension {
+    /// 1 for the job's first extension, 2 for the next, ...
+    #[schemars(range(min = 1))]
+    pub round: i64,
+    // The acquisition methods' name table (`core::acquire::Method`; a test holds every
+    // `method` enum of openapi.yaml to one of the name tables).
+    #[schemars(extend("enum" = ["space_filling", "max_variance", "expected_improvement"]))]
+    pub method: String,
+    #[schemars(schema_with = "ratio_or_null")]
+    pub ratio: Option<Weights>,
+    #[schemars(range(min = 1))]
+    pub samples: i64,
+    #[schemars(range(min = 0))]
+    pub seed: i64,
+    #[schemars(with = "Vec<u64>")]
+    pub sample_indices: Vec<i64>,
+    #[schemars(extend("format" = "date-time"))]
+    pub created_at: String,
+}
+
+/// The handling and comfort weights of expected improvement.
+#[derive(Debug, Clone, Copy, Serialize)]
+pub struct Weights {
+    pub handling: f64,
+    pub comfort: f64,
+}
+
+/// The schema of `ratio`: a `Ratio` (the response bodies' weight pair) or null.
+fn ratio_or_null(_: &mut schemars::SchemaGenerator) -> schemars::Schema {
+    schemars::json_schema!({"anyOf": [{"$ref": "#/components/schemas/Ratio"}, {"type": "null"}]})
+}
 
 /// An extension to store.
 #[derive(Debug, Clone, Copy)]
@@ -118,15 +155,18 @@ impl Db {
         }
         let k = new.samples.len() as i64;
         let created_at: String = tx.query_row(&format!("SELECT {NOW}"), [], |r| r.get(0))?;
-        let answer = json!({
-            "round": new.round,
-            "method": new.method,
-            "ratio": new.ratio.map(|(h, c)| json!({"handling": h, "comfort": c})),
-            "samples": k,
-            "seed": new.seed,
-            "sample_indices": (new.first_idx..new.first_idx + k).collect::<Vec<_>>(),
-            "created_at": created_at,
-        });
+        let answer = serde_json::to_value(Extension {
+            round: new.round,
+            method: new.method.to_string(),
+            ratio: new
+                .ratio
+                .map(|(handling, comfort)| Weights { handling, comfort }),
+            samples: k,
+            seed: new.seed,
+            sample_indices: (new.first_idx..new.first_idx + k).collect(),
+            created_at: created_at.clone(),
+        })
+        .expect("an extension serialises");
         tx.execute(
             "INSERT INTO extensions (job_id, round, method, ratio_handling, ratio_comfort, k, seed, first_idx, body_json, created_at) VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10)",
             params![job_id, new.round, new.method, new.ratio.map(|r| r.0), new.ratio.map(|r| r.1), k, new.seed, new.first_idx, answer.to_string(), created_at],
@@ -155,6 +195,7 @@ impl Db {
 mod tests {
     use super::*;
     use crate::store::{JobStatus, NewJob, in_memory};
+    use serde_json::json;
 
     fn done_job(db: &Db, team_id: Option<i64>) -> i64 {
         let req = json!({});

@@ -3,6 +3,7 @@
 //! measurements they used.
 
 use rusqlite::{OptionalExtension, params};
+use serde::Serialize;
 use serde_json::Value;
 
 use super::{Db, FitResults, NOW, ResponseValue, StoreError, json_col, replace_fit};
@@ -120,6 +121,29 @@ fn require_waiting(tx: &rusqlite::Transaction<'_>, job_id: i64) -> Result<(), St
     }
 }
 
+/// One stored measurement of a result post, as answered (`recorded`, one per stored row, in
+/// order) and replayed for its Idempotency-Key.
+#[derive(Debug, Clone, Copy, Serialize, schemars::JsonSchema)]
+#[schemars(inline)]
+pub struct Recorded {
+    #[schemars(range(min = 0))]
+    pub sample_index: i64,
+    /// 1 for a sample's first measurement, 2 for its first repeat, ...
+    #[schemars(range(min = 1))]
+    pub repeat: i64,
+}
+
+/// A sample marked failed, as answered and replayed.
+#[derive(Debug, Clone, Serialize, schemars::JsonSchema)]
+#[schemars(inline)]
+pub struct FailedSample {
+    #[schemars(range(min = 0))]
+    pub sample_index: i64,
+    #[schemars(extend("enum" = ["failed"]))]
+    pub status: &'static str,
+    pub error: String,
+}
+
 impl Db {
     /// Counts of a job's samples by status, and of its measurements.
     pub fn sample_counts(&self, job_id: i64) -> Result<SampleCounts, StoreError> {
@@ -189,9 +213,12 @@ impl Db {
                 Some(_) => {}
             }
             let repeat = add_measurement(&tx, job_id, m)?;
-            recorded.push(serde_json::json!({"sample_index": m.index, "repeat": repeat}));
+            recorded.push(Recorded {
+                sample_index: m.index,
+                repeat,
+            });
         }
-        let answer = Value::Array(recorded);
+        let answer = serde_json::to_value(recorded).expect("rows serialise");
         remember(&tx, key, job_id, &answer)?;
         tx.execute(
             &format!("UPDATE jobs SET updated_at = {NOW} WHERE id = ?1"),
@@ -225,7 +252,12 @@ impl Db {
                 "sample {idx} of job {job_id} is not pending"
             )));
         }
-        let answer = serde_json::json!({"sample_index": idx, "status": "failed", "error": reason});
+        let answer = serde_json::to_value(FailedSample {
+            sample_index: idx,
+            status: "failed",
+            error: reason.to_string(),
+        })
+        .expect("an answer serialises");
         remember(&tx, key, job_id, &answer)?;
         tx.execute(
             &format!("UPDATE jobs SET updated_at = {NOW} WHERE id = ?1"),
