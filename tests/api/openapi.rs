@@ -137,6 +137,52 @@ fn openapi_yaml_holds_the_schemas_derived_from_the_body_types() {
     );
 }
 
+/// Every JSON body that openapi.yaml's paths document (each operation's responses, shared
+/// responses resolved) is a `$ref` to a schema derived from `sprung::runner::bodies`, so no
+/// response body is described by hand: the test above then holds each to its type.
+#[test]
+fn every_json_response_of_the_paths_is_a_schema_derived_from_a_body_type() {
+    let doc: Value = serde_yaml_ng::from_str(
+        &std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/openapi.yaml"))
+            .expect("read openapi.yaml"),
+    )
+    .expect("openapi.yaml parses");
+    let derived = sprung::runner::bodies::component_schemas();
+    let mut checked = 0;
+    let mut hand_written = Vec::new();
+    for (path, item) in doc["paths"].as_object().unwrap() {
+        for (method, op) in item.as_object().unwrap() {
+            let Some(responses) = op["responses"].as_object() else {
+                continue;
+            };
+            for (code, mut response) in responses {
+                if let Some(r) = response["$ref"].as_str() {
+                    let name = r.trim_start_matches("#/components/responses/");
+                    response = &doc["components"]["responses"][name];
+                }
+                let Some(content) = response["content"].as_object() else {
+                    continue;
+                };
+                for (media, body) in content.iter().filter(|(m, _)| m.contains("json")) {
+                    let name = body["schema"]["$ref"]
+                        .as_str()
+                        .and_then(|r| r.strip_prefix("#/components/schemas/"));
+                    match name {
+                        Some(n) if derived.contains_key(n) => checked += 1,
+                        _ => hand_written.push(format!("{method} {path} {code} {media}")),
+                    }
+                }
+            }
+        }
+    }
+    assert!(
+        hand_written.is_empty(),
+        "not a derived schema: {hand_written:?}"
+    );
+    // 20 routes, each with its problems: well over a hundred bodies.
+    assert!(checked >= 100, "{checked}");
+}
+
 /// `text` (openapi.yaml) with each of `schemas` written in place of the schema of its name in
 /// `components/schemas` (or appended to them): the lines from `    Name:` to the next line
 /// indented four spaces or less, trailing blank lines kept.
