@@ -5,8 +5,9 @@
 
 use serde_json::Value;
 
+use super::job::{RunError, job_spec, planned_sample};
+use super::results;
 use super::spec::{FieldError, Limits, MAX_SEED, RATIO_SUM_TOLERANCE};
-use super::{RunError, job_spec, planned_sample, results};
 use crate::core::acquire::{self, AcquireError, Acquisition, METHOD_NAMES, Method};
 use crate::core::study::Ratio;
 use crate::store::extend::NewExtension;
@@ -519,7 +520,7 @@ mod tests {
         let (mut sample_wins, mut sums_sampled) = (0, (0.0, 0.0));
         for seed in 0..SEEDS {
             let one = ev_cornering(20, seed);
-            let units: Vec<Vec<f64>> = super::super::plan(&one)
+            let units: Vec<Vec<f64>> = super::super::job::plan(&one)
                 .into_iter()
                 .map(|p| p.unit)
                 .collect();
@@ -527,7 +528,7 @@ mod tests {
             let (t_one, s_one, p_one) = best_simulated_total(&one, &units, &resp, &fixed, ratio);
 
             let seq = ev_cornering(12, seed);
-            let mut units: Vec<Vec<f64>> = super::super::plan(&seq)
+            let mut units: Vec<Vec<f64>> = super::super::job::plan(&seq)
                 .into_iter()
                 .map(|p| p.unit)
                 .collect();

@@ -5,8 +5,9 @@
 
 use serde_json::Value;
 
+use super::job::{Outcome, RunError, job_spec, plan};
+use super::results;
 use super::spec::{JobSpec, ResponseSpec, min_fit_samples};
-use super::{Outcome, RunError, plan, results};
 use crate::store::external::{Measurement, PostKey};
 use crate::store::{Db, JobRow, JobStatus, ResponseValue};
 
@@ -249,7 +250,7 @@ pub fn rows_from_csv(text: &str, declared: &[ResponseSpec]) -> Result<Vec<Row>, 
 
 /// The spec of a job that takes results, or why it takes none.
 pub fn waiting_spec(job: &JobRow) -> Result<JobSpec, RunError> {
-    let spec = super::job_spec(job.id, &job.request)?;
+    let spec = job_spec(job.id, &job.request)?;
     if !spec.is_external() {
         return Err(RunError::Conflict {
             detail: format!(

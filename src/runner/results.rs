@@ -3,8 +3,8 @@
 
 use serde_json::Value;
 
-use super::RunError;
 use super::bodies;
+use super::job::RunError;
 use super::spec::{JobSpec, MIN_SAMPLES, RatioSpec, min_fit_samples};
 use crate::core::gp::{
     Gp, GpSettings, Hyperparameters, MeanFunction, ModelSelection, Noise, SELECTION_CRITERION,

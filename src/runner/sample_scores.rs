@@ -4,8 +4,8 @@
 
 use serde::Serialize;
 
+use super::job::stored_spec;
 use super::results::{resolved_objectives, response_row};
-use super::stored_spec;
 use crate::core::score::Normalisation;
 use crate::store::SampleRow;
 

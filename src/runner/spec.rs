@@ -44,8 +44,6 @@ pub use wire::{
     SettingSpec, SurrogateRequest, check_shapes, read_body, read_job_request,
 };
 #[cfg(test)]
-mod reliability_tests;
-#[cfg(test)]
 mod stored_tests;
 
 /// Default most samples a job may plan (`--max-samples`). The GP fit is O(n³) per likelihood

@@ -8,8 +8,8 @@
 
 use serde_json::{Value, json};
 
-use super::*;
-use crate::runner::RunError;
+use super::job::RunError;
+use super::spec::*;
 
 /// The problem a body gets, or a panic naming the body when it is accepted.
 fn problem(body: Value) -> FieldError {
