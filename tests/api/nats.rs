@@ -143,15 +143,24 @@ impl Nats {
 
 /// The test simulator: responses a = (x - 0.3)² + y, b = (y - 0.6)² + x (as products); every run appends
 /// "job sample pid" to RUNLOG, then sleeps SLEEP_S. GARBAGE=1 prints garbage instead of JSON;
-/// CRASH_SAMPLE=i kills the worker that runs sample i (as a dying machine would).
+/// CRASH_SAMPLE=i kills the worker that runs sample i (as a dying machine would). HOLD_SAMPLE=i
+/// holds the first run of sample i for HOLD_S seconds, after writing "worker-pid host-name" to
+/// HOLD_FILE: while that file names it, a worker is provably mid-task, which a fault test
+/// needs (later runs of sample i find the file and go on as any other).
 const SIMULATOR: &str = r#"
-import json, os, sys, time
+import json, os, socket, sys, time
 d = json.load(sys.stdin)
 with open(os.environ["RUNLOG"], "a") as f:
     f.write("%d %d %d\n" % (d["job"], d["sample"], os.getpid()))
 if os.environ.get("CRASH_SAMPLE") == str(d["sample"]):
     os.kill(os.getppid(), 9)
     sys.exit(1)
+hold = os.environ.get("HOLD_FILE", "")
+if os.environ.get("HOLD_SAMPLE") == str(d["sample"]) and not os.path.exists(hold):
+    with open(hold + ".tmp", "w") as f:
+        f.write("%d %s\n" % (os.getppid(), socket.gethostname()))
+    os.rename(hold + ".tmp", hold)
+    time.sleep(float(os.environ["HOLD_S"]))
 time.sleep(float(os.environ.get("SLEEP_S", "0")))
 if os.environ.get("GARBAGE"):
     print("Segmentation fault (core dumped) -- garbage, not JSON")
@@ -163,6 +172,7 @@ print(json.dumps({"responses": {"a": (x - 0.3) * (x - 0.3) + y, "b": (y - 0.6) *
 struct Setup {
     dir: tempfile::TempDir,
     runlog: PathBuf,
+    hold: PathBuf,
 }
 
 impl Setup {
@@ -171,7 +181,8 @@ impl Setup {
         std::fs::write(dir.path().join("sim.py"), SIMULATOR).unwrap();
         let runlog = dir.path().join("runs.log");
         std::fs::write(&runlog, "").unwrap();
-        Setup { dir, runlog }
+        let hold = dir.path().join("held");
+        Setup { dir, runlog, hold }
     }
 
     /// A configuration file with the `sim` simulator (its extra environment `env`), the NATS
@@ -185,7 +196,7 @@ name = "sim"
 command = ["python3", "sim.py"]
 timeout_s = 60
 concurrency = 4
-env = {{ RUNLOG = "{}"{env} }}
+env = {{ RUNLOG = "{}", HOLD_FILE = "{}"{env} }}
 parameters = [
   {{ name = "x", unit = "1", low = 0, high = 1 }},
   {{ name = "y", unit = "1", low = 0, high = 1 }},
@@ -193,7 +204,8 @@ parameters = [
 responses = [{{ name = "a", unit = "1" }}, {{ name = "b", unit = "1" }}]
 default_objectives = {{ handling = [{{ response = "a", weight = 1, sense = "minimize" }}], comfort = [{{ response = "b", weight = 1, sense = "minimize" }}] }}
 "#,
-                self.runlog.display()
+                self.runlog.display(),
+                self.hold.display()
             )
         } else {
             String::new()
@@ -205,6 +217,22 @@ default_objectives = {{ handling = [{{ response = "a", weight = 1, sense = "mini
         )
         .unwrap();
         path
+    }
+
+    /// The (worker pid, host name) holding HOLD_SAMPLE's first run, once it has started.
+    async fn held(&self) -> (u32, String) {
+        let t = Instant::now();
+        loop {
+            if let Ok(text) = std::fs::read_to_string(&self.hold) {
+                let (pid, host) = text.trim().split_once(' ').unwrap();
+                return (pid.parse().unwrap(), host.to_string());
+            }
+            assert!(
+                t.elapsed() < Duration::from_secs(30),
+                "the held sample never started"
+            );
+            tokio::time::sleep(Duration::from_millis(20)).await;
+        }
     }
 
     /// (job, sample, pid) of every run so far.
@@ -362,7 +390,12 @@ async fn a_worker_killed_mid_sample_loses_nothing_and_the_results_equal_an_in_pr
     let Some(bin) = nats_server_bin() else { return };
     let s = Setup::new();
     let nats = Nats::start(bin, s.dir.path());
-    let cfg = s.config("slow", ", SLEEP_S = \"0.4\"", true);
+    // Sample 4's first run holds its worker until the test kills it.
+    let cfg = s.config(
+        "slow",
+        ", SLEEP_S = \"0.2\", HOLD_SAMPLE = \"4\", HOLD_S = \"60\"",
+        true,
+    );
     let server = start_server(&s.dir.path().join("db.sqlite"), &nats.url(), &cfg).await;
     let mut workers: Vec<Option<Proc>> = ["w1", "w2", "w3"]
         .iter()
@@ -371,30 +404,12 @@ async fn a_worker_killed_mid_sample_loses_nothing_and_the_results_equal_an_in_pr
     wait_workers(&server.base, &["w1", "w2", "w3"]).await;
     let client = reqwest::Client::new();
     let id = submit_job(&client, &server.base, &sim_job(12)).await;
-    // Kill a worker mid-run: one whose task started under 0.15 s ago (its last heartbeat's
-    // running_s plus how old that heartbeat is) of the 0.4 s the script sleeps. A worker
-    // still listed as running between publishing its result and its next heartbeat has no
-    // task left to redeliver.
-    let t = Instant::now();
-    let victim = loop {
-        let w = get_json(&client, &server.base, "/v1/workers").await;
-        let busy = w["workers"].as_array().unwrap().iter().find(|x| {
-            let seen = x["last_seen_s"].as_f64().unwrap_or(f64::INFINITY);
-            x["running"].as_array().is_some_and(|r| {
-                r.iter()
-                    .any(|task| task["running_s"].as_f64().unwrap_or(f64::INFINITY) + seen < 0.15)
-            })
-        });
-        if let Some(b) = busy {
-            break b["id"].as_str().unwrap().to_string();
-        }
-        assert!(
-            t.elapsed() < Duration::from_secs(20),
-            "no worker started a task"
-        );
-        tokio::time::sleep(Duration::from_millis(20)).await;
-    };
-    let k: usize = victim[1..].parse::<usize>().unwrap() - 1;
+    // Kill the worker that is running sample 4 (its simulator is still sleeping).
+    let (pid, _) = s.held().await;
+    let k = workers
+        .iter()
+        .position(|w| w.as_ref().is_some_and(|w| w.0.id() == pid))
+        .expect("the held sample's worker is one of ours");
     let killed = workers[k].take().unwrap();
     drop(killed); // SIGKILL to the worker and its simulator
     let j = poll_job(&client, &server.base, id, Duration::from_secs(60), |j| {
@@ -404,9 +419,10 @@ async fn a_worker_killed_mid_sample_loses_nothing_and_the_results_equal_an_in_pr
     assert_eq!(j["status"], "done", "{j}");
     let got = results(&client, &server.base, id).await;
     assert_stored_once(&got["samples"], 12);
-    // The killed sample ran twice (redelivered after the ack wait), every other one once.
+    // The killed sample ran twice (redelivered after the ack wait).
     let runs = s.runs();
-    assert!(runs.len() > 12, "no redelivery seen: {runs:?}");
+    let runs_of_4 = runs.iter().filter(|r| r.1 == 4).count();
+    assert_eq!(runs_of_4, 2, "sample 4 not redelivered once: {runs:?}");
     let w = get_json(&client, &server.base, "/v1/workers").await;
     assert_eq!(w["results_stored"], 12, "{w}");
 
@@ -879,7 +895,13 @@ async fn workers_on_separate_hosts_survive_a_network_partition_of_one() {
     };
     let s = Setup::new();
     let nats = Nats::start_on(bin, s.dir.path(), &hosts.nats_host());
-    let cfg = s.config("slow", ", SLEEP_S = \"0.6\"", true);
+    // Sample 3's first run holds its worker for 8 s: four ack waits, time enough to cut it off
+    // while it runs, and to see its task redelivered before its own result is ready.
+    let cfg = s.config(
+        "slow",
+        ", SLEEP_S = \"0.2\", HOLD_SAMPLE = \"3\", HOLD_S = \"8\"",
+        true,
+    );
     let server = start_server(&s.dir.path().join("db.sqlite"), &nats.url(), &cfg).await;
     let names = ["h0", "h1", "h2"];
     let _workers: Vec<Proc> = (0..3)
@@ -898,29 +920,36 @@ async fn workers_on_separate_hosts_survive_a_network_partition_of_one() {
     assert_eq!(seen_hosts, ["host-0", "host-1", "host-2"], "{w}");
 
     let id = submit_job(&client, &server.base, &sim_job(12)).await;
-    // Cut off the first worker seen running a task that started under 0.2 s ago of the
-    // script's 0.6 s (running_s plus the heartbeat's age), so that it is still running.
+    // Cut off the host whose worker runs sample 3 (its simulator is still sleeping).
+    let (_, host) = s.held().await;
+    let k: usize = host.strip_prefix("host-").unwrap().parse().unwrap();
+    let (victim, sample) = (names[k].to_string(), 3);
+    // Its count of tasks done from the first heartbeat that shows it running sample 3, so that
+    // the count is not older than the task.
     let t = Instant::now();
-    let (victim, sample, done_before) = loop {
+    let done_before = loop {
         let w = get_json(&client, &server.base, "/v1/workers").await;
-        let busy = w["workers"].as_array().unwrap().iter().find_map(|x| {
-            let r = x["running"].as_array()?.first()?;
-            if r["running_s"].as_f64()? + x["last_seen_s"].as_f64()? >= 0.2 {
-                return None;
+        let done = w["workers"].as_array().unwrap().iter().find_map(|x| {
+            let on_it = x["id"] == victim.as_str()
+                && x["running"]
+                    .as_array()?
+                    .iter()
+                    .any(|r| r["sample"] == sample);
+            if on_it {
+                x["tasks_done"].as_u64()
+            } else {
+                None
             }
-            Some((
-                x["id"].as_str()?.to_string(),
-                r["sample"].as_i64()?,
-                x["tasks_done"].as_u64()?,
-            ))
         });
-        if let Some(b) = busy {
-            break b;
+        if let Some(d) = done {
+            break d;
         }
-        assert!(t.elapsed() < Duration::from_secs(20), "no task started");
-        tokio::time::sleep(Duration::from_millis(20)).await;
+        assert!(
+            t.elapsed() < Duration::from_secs(6),
+            "{victim}'s heartbeat never showed sample {sample}: {w}"
+        );
+        tokio::time::sleep(Duration::from_millis(50)).await;
     };
-    let k: usize = victim[1..].parse().unwrap();
     hosts.link(k, false);
     let j = poll_job(&client, &server.base, id, Duration::from_secs(60), |j| {
         j["status"] != "running" && j["status"] != "queued" && j["status"] != "fitting"
