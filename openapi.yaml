@@ -2908,6 +2908,25 @@ components:
         target:
           type: string
           enum: [score, response]
+        variance_calibration:
+          type: [object, "null"]
+          description: 'How the automatically chosen model''s variance was calibrated: it is refitted without each fold of a `cv_folds`-fold cross-validation, and when the rms of its held-out standardised residuals is above 1 its whole covariance is multiplied by that rms squared (a cross-validation estimate of the variance, Bachoc 2013, on refitted folds; the mean is unchanged). Null (or absent, in fits stored before 2026-12-17) when the job named both kernel and mean: the variance is then the likelihood''s.'
+          required: [method, cv_folds, cv_standardised_rms, variance_factor]
+          properties:
+            method:
+              type: string
+              enum: [refitted_cross_validation]
+            cv_folds:
+              type: integer
+              minimum: 2
+            cv_standardised_rms:
+              type: [number, "null"]
+              minimum: 0
+              description: The rms of the held-out standardised residuals `(y - mean) / sd` before calibration (1 for calibrated intervals); null when no fold could be refitted.
+            variance_factor:
+              type: number
+              minimum: 1
+              description: What the likelihood's process variance was multiplied by, `max(1, cv_standardised_rms²)`; `process_variance`, `noise_variance` and every served sd include it.
 
     Sensitivity:
       type: object

@@ -1,6 +1,8 @@
 //! Criterion benchmarks of the numerical core and of a whole job. Constant seeds throughout.
 //! Run with `cargo bench`; medians are recorded in docs/BENCHMARKS.md.
 
+// The unit tests use more of these functions than the benches do.
+#[allow(dead_code)]
 #[path = "../src/core/gp/test_functions.rs"]
 mod test_functions;
 
@@ -267,6 +269,7 @@ fn bench_gp_scale(c: &mut Criterion) {
         length_scales: vec![0.8, 2.0, 3.0, 1.5, 3.0, 1.5, 1.5, 3.0],
         nugget: 1e-8,
         noise: Noise::Fixed,
+        variance_factor: 1.0,
     };
     group.bench_function("gp_lml_grad_200x8", |b| {
         b.iter(|| lml_with_gradient(black_box(&x), black_box(&y), &h).unwrap())

@@ -986,6 +986,8 @@ pub fn fit_csv(
         "noise_estimated": dg.noise_estimated,
         "noise_variance": dg.noise_variance,
         "process_variance": dg.process_variance,
+        "variance_factor": dg.variance_factor,
+        "variance_calibration_cv_rms": gp.selection().and_then(|s| s.calibration.cv_standardised_rms),
         "mean_coefficients_unit_box": dg.mean_coefficients,
         "log_marginal_likelihood": dg.log_marginal_likelihood,
         "loo_q2": dg.loo_q2,
@@ -1044,7 +1046,7 @@ fn diagnostics_text(d: &Value) -> String {
     format!(
         "fit of {} on {} samples: kernel {}, mean {}, noise {}, {} starts (seed {}), {:.2} s\n\
          length scales (unit box): [{}]\n\
-         process variance {:.4e}, nugget {:.3e}, noise variance {:.4e}{}\n\
+         process variance {:.4e}{}, nugget {:.3e}, noise variance {:.4e}{}\n\
          mean coefficients (unit box): [{}]\n\
          log marginal likelihood {:.3}\n\
          LOO: Q2 {:.4}, RMSE {:.4e}, max |e| {:.4e}, 95 % coverage {:.2}, variance adequacy {:.3}\n",
@@ -1058,6 +1060,14 @@ fn diagnostics_text(d: &Value) -> String {
         f(&d["fit_seconds"]),
         list(&d["length_scales_unit_box"]),
         f(&d["process_variance"]),
+        match d["variance_factor"].as_f64() {
+            Some(k) if k > 1.0 => format!(
+                " (the likelihood's x {k:.3}: refitted {}-fold CV standardised rms {:.3})",
+                crate::core::gp::GUARD_CV_FOLDS,
+                f(&d["variance_calibration_cv_rms"])
+            ),
+            _ => String::new(),
+        },
         f(&d["nugget"]),
         f(&d["noise_variance"]),
         if d["noise_estimated"].as_bool() == Some(true) {

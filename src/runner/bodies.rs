@@ -726,6 +726,7 @@ pub struct ModelSelection {
     "noise_variance_unit",
     "nugget_raised_from",
     "model_selection",
+    "variance_calibration",
     "sensitivity",
 ]))]
 pub struct Surrogate {
@@ -740,6 +741,8 @@ pub struct Surrogate {
     pub kernel: &'static str,
     /// The automatic model choice (kernel `auto` or mean `auto`); null when the job named both.
     pub model_selection: Option<ModelSelection>,
+    /// How the automatically chosen model's variance was calibrated: it is refitted without each fold of a `cv_folds`-fold cross-validation, and when the rms of its held-out standardised residuals is above 1 its whole covariance is multiplied by that rms squared (a cross-validation estimate of the variance, Bachoc 2013, on refitted folds; the mean is unchanged). Null (or absent, in fits stored before 2026-12-17) when the job named both kernel and mean: the variance is then the likelihood's.
+    pub variance_calibration: Option<VarianceCalibration>,
     #[schemars(schema_with = "mean_function_name")]
     pub mean_function: &'static str,
     pub mean_function_description: &'static str,
@@ -770,6 +773,22 @@ pub struct Surrogate {
     pub output_unit: String,
     pub sensitivity: Sensitivity,
     pub diagnostics: Diagnostics,
+}
+
+/// The calibration of an automatically chosen model's variance: the chosen model is refitted without each fold of a `cv_folds`-fold cross-validation, and when the rms of its held-out standardised residuals is above 1 its whole covariance is multiplied by that rms squared (a cross-validation estimate of the variance, Bachoc 2013, on refitted folds). The mean is unchanged; the factor is never below 1, because each fold's fit sees only part of the points.
+#[derive(Debug, Clone, Serialize, JsonSchema)]
+#[schemars(inline)]
+pub struct VarianceCalibration {
+    #[schemars(extend("enum" = ["refitted_cross_validation"]))]
+    pub method: &'static str,
+    #[schemars(range(min = 2))]
+    pub cv_folds: usize,
+    /// The rms of the held-out standardised residuals `(y - mean) / sd` before calibration (1 for calibrated intervals); null when no fold could be refitted.
+    #[schemars(range(min = 0))]
+    pub cv_standardised_rms: Option<f64>,
+    /// What the likelihood's process variance was multiplied by, `max(1, cv_standardised_rms²)`; `process_variance`, `noise_variance` and every served sd include it.
+    #[schemars(range(min = 1))]
+    pub variance_factor: f64,
 }
 
 /// `GET /v1/jobs/{id}/surrogates`: the stored surrogates, as their sprung stored them.

@@ -187,6 +187,12 @@ fn surrogate_json(spec: &JobSpec, process: &Process, ev: &Evaluated, observed: &
         surrogate_mode: spec.surrogate_mode().name(),
         kernel: gp.kernel().name(),
         model_selection: gp.selection().map(model_selection),
+        variance_calibration: gp.selection().map(|sel| bodies::VarianceCalibration {
+            method: "refitted_cross_validation",
+            cv_folds: crate::core::gp::GUARD_CV_FOLDS,
+            cv_standardised_rms: sel.calibration.cv_standardised_rms,
+            variance_factor: sel.calibration.variance_factor,
+        }),
         mean_function: gp.mean_function().name(),
         mean_function_description: match gp.mean_function() {
             MeanFunction::Constant => "constant, estimated by generalised least squares",
@@ -632,6 +638,19 @@ pub fn stored_surrogates(
             length_scales: l,
             nugget: g,
             noise: stored_name(body, "noise", Noise::Fixed, id, name)?,
+            // Fits stored before the calibration existed used the likelihood's variance.
+            variance_factor: match body.pointer("/variance_calibration/variance_factor") {
+                None | Some(Value::Null) => 1.0,
+                Some(v) => v
+                    .as_f64()
+                    .filter(|f| f.is_finite() && *f > 0.0)
+                    .ok_or_else(|| RunError::StoredSpec {
+                        job_id: id,
+                        reason: format!(
+                            "its stored {name} surrogate's variance_factor {v} is not a positive number"
+                        ),
+                    })?,
+            },
         })
     };
     let mode = spec.surrogate_mode();

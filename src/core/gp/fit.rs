@@ -276,6 +276,9 @@ pub struct ModelSelection {
     /// Whether the guard ran its refitted cross-validation (see [`SELECTION_GUARD`]) for at
     /// least one candidate.
     pub refitted_cv: bool,
+    /// How the chosen model's variance was calibrated (of the subset's fit, when the choice
+    /// was made on a subset).
+    pub calibration: VarianceCalibration,
 }
 
 impl Default for GpSettings {
@@ -306,6 +309,47 @@ pub struct Hyperparameters {
     pub nugget: f64,
     /// Whether the nugget was estimated (it then models noise) or a fixed jitter.
     pub noise: Noise,
+    /// What the maximum-likelihood process variance is multiplied by (1 when uncalibrated; see
+    /// [`VarianceCalibration`]).
+    pub variance_factor: f64,
+}
+
+/// How the automatic model choice calibrated the chosen model's variance. The likelihood's
+/// process variance is estimated with the hyperparameters that fit the data best, so on few
+/// points it is often too small: the intervals are then too narrow where the data are thin.
+/// The chosen model is refitted without each fold of a [`GUARD_CV_FOLDS`]-fold
+/// cross-validation (the guard's), and when the rms of its held-out standardised residuals is
+/// above 1 its whole covariance (process variance, and the noise, which is a ratio of it) is
+/// multiplied by that rms squared: Bachoc's (2013) cross-validation estimate of the variance,
+/// on refitted folds. The mean does not change. The factor is never below 1: a fold fit sees
+/// four fifths of the points, so its errors overstate the full fit's, and a factor below 1
+/// would narrow intervals on that biased evidence. The folds are the guard's, and so are
+/// their fits when the guard has made them: each starts from the chosen model's optimum. On
+/// the peers' suite (docs/peers, 2026-12-17, 2000 test points) the 95 % coverage rose from
+/// 0.773 to 0.839 on 50 piston points (factor 1.45) and from 0.887 to 0.914 on 1000 borehole
+/// points (1.30), by 0.01-0.02 on the other 200- and 1000-point rows whose factor was
+/// 1.09-1.28, and stayed where it was on Hartmann-6 at 50 points (0.865, factor 1: these
+/// warm-started folds do not see its overconfidence; more fresh starts per fold did not
+/// either). On 20 points the factors are 1.6-4.6 and the coverage 0.85-1.0 (from
+/// 0.67-0.97): wider than needed on Borehole (1.000), but no longer 0.67 on Hartmann-6.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct VarianceCalibration {
+    /// The rms of the chosen model's held-out standardised residuals in the refitted
+    /// cross-validation (`None` when no fold could be refitted; the factor is then 1).
+    pub cv_standardised_rms: Option<f64>,
+    /// `max(1, rms²)`: what the process variance was multiplied by.
+    pub variance_factor: f64,
+}
+
+impl VarianceCalibration {
+    fn of_rms(rms: Option<f64>) -> Self {
+        Self {
+            cv_standardised_rms: rms,
+            variance_factor: rms
+                .filter(|r| r.is_finite())
+                .map_or(1.0, |r| (r * r).max(1.0)),
+        }
+    }
 }
 
 /// Why a fit failed.
@@ -366,8 +410,11 @@ pub struct Diagnostics {
     pub nugget_raised_from: Option<f64>,
     /// The automatic model choice, when the model was chosen.
     pub model_selection: Option<ModelSelection>,
-    /// Process variance in output units².
+    /// Process variance in output units² (calibrated: the likelihood's estimate times
+    /// `variance_factor`).
     pub process_variance: f64,
+    /// What the likelihood's process variance was multiplied by (see [`VarianceCalibration`]).
+    pub variance_factor: f64,
     /// Mean coefficients in output units: `[β0]` or `[β0, β1..βd]` per unit-box coordinate.
     pub mean_coefficients: Vec<f64>,
 }
@@ -672,6 +719,8 @@ pub struct Gp {
     nugget_raised_from: Option<f64>,
     /// The automatic model choice that gave this process, if any.
     selection: Option<ModelSelection>,
+    /// What `core.sigma2` (the likelihood's estimate) was multiplied by.
+    variance_factor: f64,
 }
 
 /// Length-scale bounds and the range of the optimiser's starts, from the design; and the
@@ -906,6 +955,7 @@ impl Gp {
             core: o.core,
             nugget_raised_from: o.raised_from,
             selection: None,
+            variance_factor: 1.0,
         }
     }
 
@@ -1067,10 +1117,12 @@ impl Gp {
         let threshold = guard_threshold(x.len());
         let significant = |g: Option<f64>, se: Option<f64>| matches!((g, se), (Some(g), Some(se)) if g > threshold * se);
         let mut refitted_cv = false;
+        let mut reference_cv: Option<(Vec<f64>, Option<f64>)> = None;
+        // The chosen candidate's held-out rms, when the guard computed it.
+        let mut chosen_cv_rms: Option<Option<f64>> = None;
         let chosen = match reference {
             None => best,
             Some(r) => {
-                let mut reference_cv: Option<(Vec<f64>, Option<f64>)> = None;
                 let mut pick = r;
                 for &i in &order {
                     if i == r {
@@ -1105,13 +1157,23 @@ impl Gp {
                     };
                     if passes {
                         pick = i;
+                        chosen_cv_rms = Some(rms);
                         break;
                     }
+                }
+                if pick == r {
+                    chosen_cv_rms = reference_cv.as_ref().map(|(_, rms)| *rms);
                 }
                 pick
             }
         };
         let mut gp = fitted[chosen].take().expect("a fitted candidate");
+        let rms = chosen_cv_rms.unwrap_or_else(|| {
+            gp.refitted_cv_log_densities(settings, &range, GUARD_CV_FOLDS)
+                .1
+        });
+        let calibration = VarianceCalibration::of_rms(rms);
+        gp.scale_variance(calibration.variance_factor);
         gp.selection = Some(ModelSelection {
             runner_up: order.iter().copied().find(|&i| i != chosen),
             guard_kept_reference: reference == Some(chosen) && best != chosen,
@@ -1123,8 +1185,16 @@ impl Gp {
             candidates,
             chosen,
             selected_on_samples: None,
+            calibration,
         });
         Ok(gp)
+    }
+
+    /// Multiplies the process variance (and with it the noise, a ratio of it) by `factor`
+    /// over the likelihood's estimate.
+    fn scale_variance(&mut self, factor: f64) {
+        self.core.sigma2 *= factor / self.variance_factor;
+        self.variance_factor = factor;
     }
 
     /// [`Gp::fit_candidates`] for more than [`SELECTION_SAMPLES`] points: the choice on a
@@ -1172,6 +1242,7 @@ impl Gp {
         let data = Data::new(x, ys_all, mean);
         let o = optimise(kernel, &data, settings, &range, &starts)?;
         let mut gp = Self::from_optimum(kernel, data, y, y_mean, y_std, settings.noise, o);
+        gp.scale_variance(sel.calibration.variance_factor);
         gp.selection = Some(ModelSelection {
             selected_on_samples: Some(pick.len()),
             ..sel
@@ -1343,6 +1414,7 @@ impl Gp {
                 length_scales: length_scales.to_vec(),
                 nugget,
                 noise: Noise::Fixed,
+                variance_factor: 1.0,
             },
         )
     }
@@ -1374,7 +1446,14 @@ impl Gp {
             h.nugget,
             false,
         );
-        let core = build_core(&data, r).ok_or(GpError::NotPositiveDefinite { nugget: h.nugget })?;
+        if !(h.variance_factor.is_finite() && h.variance_factor > 0.0) {
+            return Err(GpError::InvalidData(
+                "the variance factor must be finite, > 0".into(),
+            ));
+        }
+        let mut core =
+            build_core(&data, r).ok_or(GpError::NotPositiveDefinite { nugget: h.nugget })?;
+        core.sigma2 *= h.variance_factor;
         Ok(Self {
             kernel: h.kernel,
             data,
@@ -1387,6 +1466,7 @@ impl Gp {
             core,
             nugget_raised_from: None,
             selection: None,
+            variance_factor: h.variance_factor,
         })
     }
 
@@ -1433,6 +1513,7 @@ impl Gp {
             length_scales: self.length_scales.clone(),
             nugget: self.nugget,
             noise: self.noise,
+            variance_factor: self.variance_factor,
         }
     }
 
@@ -1842,6 +1923,7 @@ impl Gp {
             nugget_raised_from: self.nugget_raised_from,
             model_selection: self.selection.clone(),
             process_variance: self.process_variance(),
+            variance_factor: self.variance_factor,
             mean_coefficients: self.mean_coefficients(),
         }
     }
@@ -2368,6 +2450,78 @@ mod tests {
     }
 
     #[test]
+    fn the_calibrated_variance_widens_overconfident_intervals_and_keeps_the_mean() {
+        // 50 points of Hartmann-6: the likelihood's variance of the chosen model is too small
+        // (its refitted cross-validation residuals have an rms above 1), so intervals from it
+        // miss the true function on new points more often than 5 % of the time. Checked on
+        // 1000 uniform random points of the true function: the calibrated intervals cover at
+        // least 0.90 of them and more than the likelihood's variance does, the mean is the
+        // same, and every sd is the uncalibrated one times the square root of the factor
+        // (measured: Matérn 5/2, rms 1.38, coverage 0.948 against 0.896).
+        use super::super::test_functions::hartmann6;
+        use rand::{Rng, SeedableRng};
+        let x = maximin(50, 6, 5);
+        let y: Vec<f64> = x.iter().map(|p| hartmann6(p)).collect();
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(9);
+        let test: Vec<Vec<f64>> = (0..1000)
+            .map(|_| (0..6).map(|_| rng.random::<f64>()).collect())
+            .collect();
+        let coverage = |gp: &Gp| {
+            gp.predict_batch(&test)
+                .iter()
+                .zip(&test)
+                .filter(|(q, p)| (q.mean - hartmann6(p)).abs() <= 1.96 * q.sd)
+                .count() as f64
+                / test.len() as f64
+        };
+        let auto = Gp::fit(
+            &x,
+            &y,
+            &GpSettings {
+                choose: ModelChoice::AUTO,
+                ..GpSettings::default()
+            },
+        )
+        .unwrap();
+        let cal = auto.selection().unwrap().calibration;
+        let rms = cal.cv_standardised_rms.unwrap();
+        assert!(rms > 1.0, "{cal:?}");
+        assert_eq!(cal.variance_factor, rms * rms);
+        assert_eq!(auto.hyperparameters().variance_factor, cal.variance_factor);
+        let plain = Gp::from_hyperparameters(
+            &x,
+            &y,
+            &Hyperparameters {
+                variance_factor: 1.0,
+                ..auto.hyperparameters()
+            },
+        )
+        .unwrap();
+        for p in &test[..50] {
+            let (a, b) = (auto.predict(p), plain.predict(p));
+            // The mean does not depend on the variance; the sd is a product (round-off only).
+            assert!(
+                (a.mean - b.mean).abs() <= 1e-12 * (1.0 + b.mean.abs()),
+                "{a:?} {b:?}"
+            );
+            assert!(
+                (a.sd - b.sd * rms).abs() <= 1e-12 * b.sd * rms,
+                "{a:?} {b:?}"
+            );
+        }
+        // Rebuilt from the stored hyperparameters, the calibrated process is the same.
+        let again = Gp::from_hyperparameters(&x, &y, &auto.hyperparameters()).unwrap();
+        assert_eq!(again.predict(&test[0]), auto.predict(&test[0]));
+        let (calibrated, likelihood) = (coverage(&auto), coverage(&plain));
+        assert!(
+            calibrated >= 0.90 && calibrated > likelihood,
+            "{:?} factor {}: {calibrated} vs {likelihood}",
+            auto.kernel(),
+            cal.variance_factor
+        );
+    }
+
+    #[test]
     fn above_the_selection_size_the_choice_uses_a_subset_and_the_fit_all_points() {
         let f = |p: &[f64]| (3.0 * p[0]).sin() + p[1] * p[1] - 0.5 * p[2] + p[0] * p[2];
         let points = |n, seed| {
@@ -2511,6 +2665,7 @@ mod tests {
                 length_scales: vec![0.4, 0.7, 1.1],
                 nugget: 1e-8,
                 noise: Noise::Fixed,
+                variance_factor: 1.0,
             };
             let gp = Gp::from_hyperparameters(&x, &y, &h).unwrap();
             let loo = gp.loo();

@@ -12,7 +12,7 @@ mod test_functions;
 pub use fit::{
     CandidateScore, Diagnostics, GUARD_CV_FOLDS, GUARD_CV_RMS_LIMIT, Gp, GpError, GpSettings,
     Hyperparameters, MeanFunction, ModelChoice, ModelSelection, Noise, Prediction,
-    SELECTION_CRITERION, SELECTION_GUARD, guard_threshold, lml_with_gradient,
+    SELECTION_CRITERION, SELECTION_GUARD, VarianceCalibration, guard_threshold, lml_with_gradient,
 };
 pub use kernel::Kernel;
 pub use sensitivity::{MainEffect, Sensitivity, SensitivitySettings, sensitivity};

@@ -22,3 +22,28 @@ pub fn borehole(u: &[f64]) -> f64 {
     2.0 * std::f64::consts::PI * tu * (hu - hl)
         / (lr * (1.0 + 2.0 * l * tu / (lr * rw * rw * kw) + tu / tl))
 }
+
+/// The Hartmann 6-input function on the unit box (Virtual Library of Simulation Experiments,
+/// Surjanovic and Bingham): `-Σ_i α_i exp(-Σ_j A_ij (x_j - P_ij)²)`, four peaked bumps, a
+/// standard hard case for surrogates from few points.
+pub fn hartmann6(u: &[f64]) -> f64 {
+    const ALPHA: [f64; 4] = [1.0, 1.2, 3.0, 3.2];
+    const A: [[f64; 6]; 4] = [
+        [10.0, 3.0, 17.0, 3.5, 1.7, 8.0],
+        [0.05, 10.0, 17.0, 0.1, 8.0, 14.0],
+        [3.0, 3.5, 1.7, 10.0, 17.0, 8.0],
+        [17.0, 8.0, 0.05, 10.0, 0.1, 14.0],
+    ];
+    const P: [[f64; 6]; 4] = [
+        [0.1312, 0.1696, 0.5569, 0.0124, 0.8283, 0.5886],
+        [0.2329, 0.4135, 0.8307, 0.3736, 0.1004, 0.9991],
+        [0.2348, 0.1451, 0.3522, 0.2883, 0.3047, 0.6650],
+        [0.4047, 0.8828, 0.8732, 0.5743, 0.1091, 0.0381],
+    ];
+    -(0..4)
+        .map(|i| {
+            let inner: f64 = (0..6).map(|j| A[i][j] * (u[j] - P[i][j]).powi(2)).sum();
+            ALPHA[i] * (-inner).exp()
+        })
+        .sum::<f64>()
+}
