@@ -862,7 +862,7 @@ paths:
             text/csv:
               schema:
                 type: string
-                description: "One row per process: `objective,target,kernel,mean_function,noise,output_unit,n_samples`, `length_scale_<parameter> [1]` per parameter (unit box), `nugget [1]`, `process_variance [output_unit^2]`, `noise_variance [output_unit^2]`, `mean_constant [output_unit]`, `loo_q2 [1]`, `loo_rmse [output_unit]`, `loo_max_abs_error [output_unit]`, `loo_coverage_95 [1]`, `variance_adequacy [1]`, `log_marginal_likelihood [1]`, `supported`, `warnings` (joined by `; `), then per parameter `sobol_first_order_<parameter> [1]`, `sobol_first_order_sd_<parameter> [1]`, `sobol_total_<parameter> [1]`, `sobol_total_sd_<parameter> [1]` (empty for fits stored before sensitivity existed). `output_unit` names the row's unit (scores are dimensionless, a per-response process is in its response's unit). The per-sample leave-one-out table is JSON only."
+                description: "One row per process: `objective,target,kernel,mean_function,noise,output_unit,n_samples`, `length_scale_<parameter> [1]` per parameter (unit box), `nugget [1]`, `process_variance [output_unit^2]`, `noise_variance [output_unit^2]`, `mean_constant [output_unit]`, `loo_q2 [1]`, `loo_rmse [output_unit]`, `loo_max_abs_error [output_unit]`, `loo_coverage_95 [1]`, `variance_adequacy [1]`, `log_marginal_likelihood [1]`, `supported`, `warnings` (joined by `; `), then per parameter `sobol_first_order_<parameter> [1]`, `sobol_first_order_sd_<parameter> [1]`, `sobol_total_<parameter> [1]`, `sobol_total_sd_<parameter> [1]` (empty for fits stored before sensitivity existed), and last `variance_factor [1]`, what the variance calibration multiplied the likelihood's process variance by (empty when the job named both kernel and mean, and for fits stored before the calibration existed). `output_unit` names the row's unit (scores are dimensionless, a per-response process is in its response's unit). The per-sample leave-one-out table is JSON only."
         "304":
           $ref: "#/components/responses/NotModified"
         "400":
@@ -2915,7 +2915,7 @@ components:
           properties:
             method:
               type: string
-              enum: [refitted_cross_validation]
+              description: '`refitted_cross_validation`.'
             cv_folds:
               type: integer
               minimum: 2

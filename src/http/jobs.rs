@@ -542,6 +542,12 @@ pub fn surrogate_columns(request: &Value) -> Vec<CsvColumn> {
             ));
         }
     }
+    // Last, so that the columns before keep their places (empty for a named kernel and mean,
+    // and for fits stored before the calibration existed).
+    c.push(col(
+        "variance_factor [1]",
+        "/variance_calibration/variance_factor",
+    ));
     c
 }
 

@@ -779,7 +779,7 @@ pub struct Surrogate {
 #[derive(Debug, Clone, Serialize, JsonSchema)]
 #[schemars(inline)]
 pub struct VarianceCalibration {
-    #[schemars(extend("enum" = ["refitted_cross_validation"]))]
+    /// `refitted_cross_validation`.
     pub method: &'static str,
     #[schemars(range(min = 2))]
     pub cv_folds: usize,

@@ -215,6 +215,7 @@ fn surrogate_pointer(params: &[String]) -> impl Fn(&str) -> String + '_ {
             | "log_marginal_likelihood"
             | "supported"
             | "warnings" => format!("/diagnostics/{name}"),
+            "variance_factor" => "/variance_calibration/variance_factor".into(),
             n => format!("/{n}"),
         }
     }
@@ -482,6 +483,7 @@ async fn a_job_from_existing_data_recommends_what_the_built_in_job_on_the_same_p
     assert!(rh.contains(&"verified_total [1]".to_string()), "{rh:?}");
     assert!(rh.contains(&"n_samples".to_string()), "{rh:?}");
     assert!(sh.contains(&"loo_q2 [1]".to_string()), "{sh:?}");
+    assert_eq!(sh.last().map(String::as_str), Some("variance_factor [1]"));
     let [rh_d, ..] = check_exports(&app, id, &params).await;
     assert_eq!(
         rh_d, rh,
