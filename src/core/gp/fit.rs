@@ -2271,6 +2271,39 @@ mod tests {
         })
     }
 
+    /// The default fit with the automatic model choice.
+    fn fit_auto(x: &[Vec<f64>], y: &[f64]) -> Gp {
+        Gp::fit(
+            x,
+            y,
+            &GpSettings {
+                choose: ModelChoice::AUTO,
+                ..GpSettings::default()
+            },
+        )
+        .unwrap()
+    }
+
+    /// `n` uniform random points of the unit box in `d` inputs.
+    fn uniform_points(n: usize, d: usize, seed: u64) -> Vec<Vec<f64>> {
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+        (0..n)
+            .map(|_| (0..d).map(|_| rng.random::<f64>()).collect())
+            .collect()
+    }
+
+    /// The fraction of the points `test` where the true function `f` lies within the
+    /// process's 95 % interval (mean ± 1.96 sd).
+    fn coverage_95(gp: &Gp, test: &[Vec<f64>], f: fn(&[f64]) -> f64) -> f64 {
+        gp.predict_batch(test)
+            .iter()
+            .zip(test)
+            .filter(|(q, p)| (q.mean - f(p)).abs() <= 1.96 * q.sd)
+            .count() as f64
+            / test.len() as f64
+    }
+
     #[test]
     fn guard_threshold_is_the_student_t_quantile() {
         // scipy.stats.t.ppf(0.95, ν) for ν = 1, 4, 10, 11, 19, 40, 999 (SciPy 1.17).
@@ -2357,15 +2390,7 @@ mod tests {
                 / test.len() as f64)
                 .sqrt()
         };
-        let auto = Gp::fit(
-            &x,
-            &y,
-            &GpSettings {
-                choose: ModelChoice::AUTO,
-                ..GpSettings::default()
-            },
-        )
-        .unwrap();
+        let auto = fit_auto(&x, &y);
         let sel = auto.selection().unwrap();
         assert_ne!(sel.chosen, 0, "kept the reference: {sel:?}");
         assert!(!sel.guard_kept_reference);
@@ -2394,31 +2419,11 @@ mod tests {
         // of them with its 95 % intervals, the squared exponential fitted alone under 0.85
         // (measured: Matérn 5/2 chosen, 0.911 against 0.779).
         use super::super::test_functions::borehole;
-        use rand::{Rng, SeedableRng};
         let x = maximin(50, 8, 3);
         let y: Vec<f64> = x.iter().map(|p| borehole(p)).collect();
-        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(8);
-        let test: Vec<Vec<f64>> = (0..1000)
-            .map(|_| (0..8).map(|_| rng.random::<f64>()).collect())
-            .collect();
-        let coverage = |gp: &Gp| {
-            test.iter()
-                .filter(|p| {
-                    let q = gp.predict(p);
-                    (q.mean - borehole(p)).abs() <= 1.96 * q.sd
-                })
-                .count() as f64
-                / test.len() as f64
-        };
-        let auto = Gp::fit(
-            &x,
-            &y,
-            &GpSettings {
-                choose: ModelChoice::AUTO,
-                ..GpSettings::default()
-            },
-        )
-        .unwrap();
+        let test = uniform_points(1000, 8, 8);
+        let coverage = |gp: &Gp| coverage_95(gp, &test, borehole);
+        let auto = fit_auto(&x, &y);
         let sel = auto.selection().unwrap();
         let best = &sel.candidates[sel.best_by_criterion];
         assert_eq!(best.kernel, Kernel::SquaredExponential, "{sel:?}");
@@ -2459,30 +2464,11 @@ mod tests {
         // same, and every sd is the uncalibrated one times the square root of the factor
         // (measured: Matérn 5/2, rms 1.38, coverage 0.948 against 0.896).
         use super::super::test_functions::hartmann6;
-        use rand::{Rng, SeedableRng};
         let x = maximin(50, 6, 5);
         let y: Vec<f64> = x.iter().map(|p| hartmann6(p)).collect();
-        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(9);
-        let test: Vec<Vec<f64>> = (0..1000)
-            .map(|_| (0..6).map(|_| rng.random::<f64>()).collect())
-            .collect();
-        let coverage = |gp: &Gp| {
-            gp.predict_batch(&test)
-                .iter()
-                .zip(&test)
-                .filter(|(q, p)| (q.mean - hartmann6(p)).abs() <= 1.96 * q.sd)
-                .count() as f64
-                / test.len() as f64
-        };
-        let auto = Gp::fit(
-            &x,
-            &y,
-            &GpSettings {
-                choose: ModelChoice::AUTO,
-                ..GpSettings::default()
-            },
-        )
-        .unwrap();
+        let test = uniform_points(1000, 6, 9);
+        let coverage = |gp: &Gp| coverage_95(gp, &test, hartmann6);
+        let auto = fit_auto(&x, &y);
         let cal = auto.selection().unwrap().calibration;
         let rms = cal.cv_standardised_rms.unwrap();
         assert!(rms > 1.0, "{cal:?}");
