@@ -53,6 +53,19 @@ pub fn idempotency_key(headers: &axum::http::HeaderMap) -> Result<Option<String>
     })
 }
 
+/// The query parameters `GET /v1/jobs` accepts (the documented ones: `openapi`'s test).
+pub(super) const LIST_QUERY: &[&str] = &["status", "limit", "offset"];
+/// The page size of `GET /v1/jobs` without `limit`.
+pub(super) const DEFAULT_PAGE: i64 = 20;
+/// The largest `offset` of `GET /v1/jobs`.
+pub(super) const MAX_OFFSET: i64 = i64::MAX / 2;
+/// The query parameters `GET .../samples` accepts.
+pub(super) const SAMPLES_QUERY: &[&str] = &["status", "format"];
+/// The query parameters `GET .../recommendations` accepts.
+pub(super) const RECOMMENDATIONS_QUERY: &[&str] = &["ratios", "format"];
+/// The query parameters `GET .../surrogates` and `GET .../pareto` accept.
+pub(super) const FORMAT_QUERY: &[&str] = &["format"];
+
 pub async fn create(
     State(st): State<AppState>,
     Extension(caller): Extension<Caller>,
@@ -128,7 +141,7 @@ pub async fn list(
     Extension(caller): Extension<Caller>,
     Query(q): Query<HashMap<String, String>>,
 ) -> Result<Json<Value>, ApiError> {
-    check_query(&q, &["status", "limit", "offset"])?;
+    check_query(&q, LIST_QUERY)?;
     let status = match q.get("status") {
         None => None,
         Some(s) => Some(JobStatus::parse(s).ok_or_else(|| ApiError::BadRequest {
@@ -138,8 +151,8 @@ pub async fn list(
             field: Some("status".into()),
         })?),
     };
-    let limit = parse_int(&q, "limit", 20, 1, MAX_PAGE)?;
-    let offset = parse_int(&q, "offset", 0, 0, i64::MAX / 2)?;
+    let limit = parse_int(&q, "limit", DEFAULT_PAGE, 1, MAX_PAGE)?;
+    let offset = parse_int(&q, "offset", 0, 0, MAX_OFFSET)?;
     let db = st.db.clone();
     let (jobs, total) =
         blocking(move || Ok(db.list_jobs(caller.team(), status, limit, offset)?)).await?;
@@ -287,7 +300,7 @@ pub async fn samples(
     Query(q): Query<HashMap<String, String>>,
     headers: axum::http::HeaderMap,
 ) -> Result<Response, ApiError> {
-    check_query(&q, &["status", "format"])?;
+    check_query(&q, SAMPLES_QUERY)?;
     let csv = wants_csv(&q, &headers)?;
     let status = match q.get("status").map(String::as_str) {
         None => None,
@@ -665,7 +678,7 @@ pub async fn surrogates(
     Query(q): Query<HashMap<String, String>>,
     headers: axum::http::HeaderMap,
 ) -> Result<Response, ApiError> {
-    check_query(&q, &["format"])?;
+    check_query(&q, FORMAT_QUERY)?;
     if !wants_csv(&q, &headers)? {
         return stored_json(&st, caller, &id, ResultPart::Surrogates, &headers).await;
     }
@@ -682,7 +695,7 @@ pub async fn recommendations(
     Query(q): Query<HashMap<String, String>>,
     headers: axum::http::HeaderMap,
 ) -> Result<Response, ApiError> {
-    check_query(&q, &["ratios", "format"])?;
+    check_query(&q, RECOMMENDATIONS_QUERY)?;
     let csv = wants_csv(&q, &headers)?;
     let ratios = match q.get("ratios") {
         None => None,
@@ -724,7 +737,7 @@ pub async fn pareto(
     Query(q): Query<HashMap<String, String>>,
     headers: axum::http::HeaderMap,
 ) -> Result<Response, ApiError> {
-    check_query(&q, &["format"])?;
+    check_query(&q, FORMAT_QUERY)?;
     if !wants_csv(&q, &headers)? {
         return stored_json(&st, caller, &id, ResultPart::Front, &headers).await;
     }

@@ -9,6 +9,7 @@ mod external;
 pub mod guard;
 mod jobs;
 mod models;
+pub mod openapi;
 pub mod ui;
 mod workers;
 
@@ -71,13 +72,18 @@ pub struct HttpSettings {
 }
 
 /// Declares the API's routes once: `ROUTES` (every routed (method, path), in openapi.yaml's
-/// path syntax, which axum 0.8 shares) and `api_routes`, which mounts exactly those on the
-/// router. The contract test checks `ROUTES` against openapi.yaml, so a route cannot be
-/// routed without being documented, nor documented without being routed.
+/// path syntax, which axum 0.8 shares), `OPERATIONS` (each route's operation, from
+/// `openapi::operations`, which `openapi::document` makes the document's paths of) and
+/// `api_routes`, which mounts exactly those on the router. So a route cannot be routed without
+/// being documented, nor documented without being routed.
 macro_rules! api_routes {
-    ($($method:ident $path:literal => $handler:expr),* $(,)?) => {
+    ($($method:ident $path:literal ($operation:ident) => $handler:expr),* $(,)?) => {
         /// Every routed (method, path) of the API, in openapi.yaml's path syntax.
         pub const ROUTES: &[(&str, &str)] = &[$((stringify!($method), $path)),*];
+
+        /// Every route's operation, in `ROUTES`' order.
+        pub(crate) const OPERATIONS: &[(&str, &str, fn() -> openapi::Operation)] =
+            &[$((stringify!($method), $path, openapi::operations::$operation)),*];
 
         fn api_routes(router: Router<AppState>) -> Router<AppState> {
             router$(.route($path, axum::routing::$method($handler)))*
@@ -86,26 +92,26 @@ macro_rules! api_routes {
 }
 
 api_routes! {
-    get "/healthz" => || async { axum::Json(crate::runner::bodies::Health::OK) },
-    get "/readyz" => models::readyz,
-    get "/v1/models" => models::list,
-    get "/v1/models/{name}" => models::one,
-    post "/v1/models/{name}/simulate" => models::simulate,
-    get "/v1/jobs" => jobs::list,
-    post "/v1/jobs" => jobs::create,
-    get "/v1/jobs/{id}" => jobs::get_one,
-    delete "/v1/jobs/{id}" => jobs::delete,
-    post "/v1/jobs/{id}/cancel" => jobs::cancel,
-    post "/v1/jobs/{id}/extend" => extend::extend_job,
-    get "/v1/jobs/{id}/extensions" => extend::list_extensions,
-    get "/v1/jobs/{id}/samples" => jobs::samples,
-    post "/v1/jobs/{id}/samples/{idx}/responses" => external::post_sample,
-    post "/v1/jobs/{id}/samples/{idx}/fail" => external::fail_sample,
-    post "/v1/jobs/{id}/responses" => external::post_many,
-    get "/v1/jobs/{id}/surrogates" => jobs::surrogates,
-    get "/v1/jobs/{id}/recommendations" => jobs::recommendations,
-    get "/v1/jobs/{id}/pareto" => jobs::pareto,
-    get "/v1/workers" => workers::list,
+    get "/healthz" (healthz) => || async { axum::Json(crate::runner::bodies::Health::OK) },
+    get "/readyz" (readyz) => models::readyz,
+    get "/v1/models" (list_models) => models::list,
+    get "/v1/models/{name}" (get_model) => models::one,
+    post "/v1/models/{name}/simulate" (simulate_model) => models::simulate,
+    get "/v1/jobs" (list_jobs) => jobs::list,
+    post "/v1/jobs" (create_job) => jobs::create,
+    get "/v1/jobs/{id}" (get_job) => jobs::get_one,
+    delete "/v1/jobs/{id}" (delete_job) => jobs::delete,
+    post "/v1/jobs/{id}/cancel" (cancel_job) => jobs::cancel,
+    post "/v1/jobs/{id}/extend" (extend_job) => extend::extend_job,
+    get "/v1/jobs/{id}/extensions" (list_extensions) => extend::list_extensions,
+    get "/v1/jobs/{id}/samples" (list_samples) => jobs::samples,
+    post "/v1/jobs/{id}/samples/{idx}/responses" (post_sample_responses) => external::post_sample,
+    post "/v1/jobs/{id}/samples/{idx}/fail" (fail_sample) => external::fail_sample,
+    post "/v1/jobs/{id}/responses" (post_responses) => external::post_many,
+    get "/v1/jobs/{id}/surrogates" (list_surrogates) => jobs::surrogates,
+    get "/v1/jobs/{id}/recommendations" (list_recommendations) => jobs::recommendations,
+    get "/v1/jobs/{id}/pareto" (get_pareto) => jobs::pareto,
+    get "/v1/workers" (list_workers) => workers::list,
 }
 
 /// The router with all middleware.
@@ -249,6 +255,9 @@ mod tests {
         let mut tables = 0;
         for entry in std::fs::read_dir(&dir).unwrap() {
             let path = entry.unwrap().path();
+            if path.extension().is_none_or(|e| e != "rs") {
+                continue;
+            }
             let name = path.file_name().unwrap().to_str().unwrap().to_string();
             let text = std::fs::read_to_string(&path).unwrap();
             for (n, line) in text.lines().enumerate() {

@@ -103,38 +103,61 @@ async fn a_response_breaking_openapi_yaml_is_reported() {
     app.stop().await;
 }
 
-/// The schemas of the typed bodies (`sprung::runner::bodies`) are derived from the types, doc
-/// comments included; openapi.yaml's schemas of those names must equal them, compared parsed
-/// (so formatting and key order do not matter). `UPDATE_OPENAPI=1` rewrites those schemas in
-/// the file (in the manner of rust-analyzer's `ensure_file_contents`), leaving the rest of it
-/// as written.
+/// openapi.yaml is the document generated from the code (`sprung::http::openapi::document`:
+/// the router's operations, the schemas derived from the body types, the shared parts), as
+/// [`write_yaml`] writes it (line endings aside); `UPDATE_OPENAPI=1` rewrites the file (in the
+/// manner of rust-analyzer's `ensure_file_contents`). The failure names where the parsed
+/// documents differ.
 #[test]
-fn openapi_yaml_holds_the_schemas_derived_from_the_body_types() {
+fn openapi_yaml_is_the_document_generated_from_the_code() {
     let path = concat!(env!("CARGO_MANIFEST_DIR"), "/openapi.yaml");
     let text = std::fs::read_to_string(path).expect("read openapi.yaml");
-    let doc: Value = serde_yaml_ng::from_str(&text).expect("openapi.yaml parses");
-    let generated = sprung::runner::bodies::component_schemas();
-    assert!(generated.len() >= 5, "{:?}", generated.keys());
-    let stale: Vec<&str> = generated
-        .iter()
-        .filter(|(name, schema)| doc["components"]["schemas"].get(name.as_str()) != Some(schema))
-        .map(|(name, _)| name.as_str())
-        .collect();
-    if stale.is_empty() {
+    let generated = sprung::http::openapi::document();
+    let written = write_yaml(&generated);
+    let reread: Value = serde_yaml_ng::from_str(&written).expect("the written YAML parses");
+    assert_eq!(reread, generated, "the YAML writer loses something");
+    if text.replace("\r\n", "\n") == written {
         return;
     }
+    let mut differences = Vec::new();
+    match serde_yaml_ng::from_str::<Value>(&text) {
+        Ok(committed) => differ("", &committed, &generated, &mut differences),
+        Err(e) => differences.push(format!("openapi.yaml does not parse: {e}")),
+    }
+    if differences.is_empty() {
+        differences.push("formatting only".into());
+    }
     if std::env::var_os("UPDATE_OPENAPI").is_some() {
-        let stale = generated
-            .iter()
-            .filter(|(name, _)| stale.contains(&name.as_str()))
-            .map(|(n, s)| (n.clone(), s.clone()))
-            .collect();
-        std::fs::write(path, with_schemas(&text, &stale)).expect("write openapi.yaml");
+        std::fs::write(path, written).expect("write openapi.yaml");
     }
     panic!(
-        "openapi.yaml's schemas {stale:?} differ from those derived from sprung::runner::bodies: \
-         run `UPDATE_OPENAPI=1 cargo test --test api openapi_yaml` and commit openapi.yaml"
+        "openapi.yaml differs from the document generated from the code at {:?}: run \
+         `UPDATE_OPENAPI=1 cargo test --test api openapi_yaml` and commit openapi.yaml",
+        &differences[..differences.len().min(20)]
     );
+}
+
+/// The JSON pointers where `a` and `b` differ (first differing level).
+fn differ(at: &str, a: &Value, b: &Value, out: &mut Vec<String>) {
+    match (a, b) {
+        (Value::Object(x), Value::Object(y)) => {
+            for k in x.keys().chain(y.keys().filter(|k| !x.contains_key(*k))) {
+                let here = format!("{at}/{}", k.replace('~', "~0").replace('/', "~1"));
+                match (x.get(k), y.get(k)) {
+                    (Some(u), Some(v)) => differ(&here, u, v, out),
+                    (Some(_), None) => out.push(format!("{here} (only in the file)")),
+                    _ => out.push(format!("{here} (only generated)")),
+                }
+            }
+        }
+        (Value::Array(x), Value::Array(y)) if x.len() == y.len() => {
+            for (i, (u, v)) in x.iter().zip(y).enumerate() {
+                differ(&format!("{at}/{i}"), u, v, out);
+            }
+        }
+        (a, b) if a != b => out.push(at.to_string()),
+        _ => {}
+    }
 }
 
 /// Every JSON body that openapi.yaml's paths document (each operation's responses, shared
@@ -142,11 +165,7 @@ fn openapi_yaml_holds_the_schemas_derived_from_the_body_types() {
 /// response body is described by hand: the test above then holds each to its type.
 #[test]
 fn every_json_response_of_the_paths_is_a_schema_derived_from_a_body_type() {
-    let doc: Value = serde_yaml_ng::from_str(
-        &std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/openapi.yaml"))
-            .expect("read openapi.yaml"),
-    )
-    .expect("openapi.yaml parses");
+    let doc = sprung::http::openapi::document();
     let derived = sprung::runner::bodies::component_schemas();
     let mut checked = 0;
     let mut hand_written = Vec::new();
@@ -183,60 +202,87 @@ fn every_json_response_of_the_paths_is_a_schema_derived_from_a_body_type() {
     assert!(checked >= 100, "{checked}");
 }
 
-/// `text` (openapi.yaml) with each of `schemas` written in place of the schema of its name in
-/// `components/schemas` (or appended to them): the lines from `    Name:` to the next line
-/// indented four spaces or less, trailing blank lines kept.
-fn with_schemas(text: &str, schemas: &serde_json::Map<String, Value>) -> String {
-    let mut lines: Vec<String> = text.lines().map(str::to_string).collect();
-    let start = lines
-        .iter()
-        .position(|l| l == "  schemas:")
-        .expect("components/schemas");
-    for (name, schema) in schemas {
-        let mut block = vec![format!("    {name}:")];
-        yaml_lines(schema, 6, &mut block);
-        let indent = |l: &str| l.len() - l.trim_start().len();
-        let end_of_schemas = (start + 1..lines.len())
-            .find(|&i| !lines[i].trim().is_empty() && indent(&lines[i]) < 4)
-            .unwrap_or(lines.len());
-        match (start + 1..end_of_schemas).find(|&i| lines[i] == format!("    {name}:")) {
-            Some(at) => {
-                let mut end = (at + 1..lines.len())
-                    .find(|&i| !lines[i].trim().is_empty() && indent(&lines[i]) <= 4)
-                    .unwrap_or(lines.len());
-                while end > at + 1 && lines[end - 1].trim().is_empty() {
-                    end -= 1;
-                }
-                lines.splice(at..end, block);
-            }
-            None => {
-                block.insert(0, String::new());
-                lines.splice(end_of_schemas..end_of_schemas, block);
-            }
+/// The document as block YAML: a header comment, then the top-level sections separated by
+/// blank lines, the paths in the router's order, each object's keys in [`KEY_ORDER`].
+fn write_yaml(doc: &Value) -> String {
+    let mut lines = vec![
+        "# Generated from the code (sprung::http::openapi::document) by".to_string(),
+        "# `UPDATE_OPENAPI=1 cargo test --test api openapi_yaml`: edit the code, not this file."
+            .to_string(),
+    ];
+    let top: Vec<Value> = TOP_ORDER.iter().map(|k| Value::from(*k)).collect();
+    let mut body = Vec::new();
+    yaml_lines_in(doc, &top, 0, &mut body);
+    for line in body {
+        let section = !line.starts_with(' ') && !line.starts_with('-') && lines.len() > 2;
+        let path = line.starts_with("  /") && lines.last().is_some_and(|l| l != "paths:");
+        if section || path {
+            lines.push(String::new());
         }
+        // Blank lines of block scalars carry no indentation.
+        lines.push(line.trim_end().to_string());
     }
     lines.join("\n") + "\n"
 }
 
-/// Where a schema keyword goes among its siblings when written: the usual reading order of
-/// openapi.yaml's hand-written schemas; others after these, sorted.
-const KEY_ORDER: [&str; 24] = [
+/// The top-level sections in the order written.
+const TOP_ORDER: &[&str] = &[
+    "openapi",
+    "info",
+    "servers",
+    "security",
+    "tags",
+    "paths",
+    "components",
+];
+
+/// The sections of `components` in the order written.
+const COMPONENTS_ORDER: &[&str] = &[
+    "securitySchemes",
+    "parameters",
+    "headers",
+    "responses",
+    "schemas",
+];
+
+/// Where a key goes among its siblings when written: the usual reading order of an OpenAPI
+/// document and of its schemas; others after these, sorted.
+const KEY_ORDER: &[&str] = &[
+    "tags",
+    "name",
+    "in",
+    "required",
+    "url",
+    "operationId",
+    "summary",
     "$ref",
     "type",
+    "scheme",
     "format",
     "title",
+    "version",
     "minimum",
     "maximum",
     "exclusiveMinimum",
     "exclusiveMaximum",
+    "minLength",
+    "maxLength",
+    "pattern",
     "minItems",
     "maxItems",
     "default",
-    "example",
     "description",
+    "security",
+    "parameters",
+    "requestBody",
+    "headers",
+    "content",
+    "responses",
+    "schema",
+    "example",
+    "examples",
     "enum",
     "const",
-    "required",
     "items",
     "properties",
     "additionalProperties",
@@ -245,11 +291,14 @@ const KEY_ORDER: [&str; 24] = [
     "else",
     "anyOf",
     "oneOf",
+    "value",
+    "license",
 ];
 
 /// Appends a JSON value as block YAML at `indent` spaces (an object's keys in [`KEY_ORDER`],
-/// `properties` in the order of `required` (the fields' order), then the others sorted; arrays
-/// of scalars in flow style, each scalar as serde_yaml_ng writes it).
+/// `properties` in the order of `required` (the fields' order) and `paths` in the router's,
+/// then the others sorted; arrays of scalars in flow style, each scalar as serde_yaml_ng
+/// writes it).
 fn yaml_lines(value: &Value, indent: usize, out: &mut Vec<String>) {
     yaml_lines_in(value, &[], indent, out)
 }
@@ -271,13 +320,24 @@ fn yaml_lines_in(value: &Value, order: &[Value], indent: usize, out: &mut Vec<St
             let required = map
                 .get("required")
                 .and_then(Value::as_array)
-                .map_or(&[][..], Vec::as_slice);
+                .cloned()
+                .unwrap_or_default();
+            let routes: Vec<Value> = sprung::http::ROUTES
+                .iter()
+                .map(|(_, p)| Value::from(*p))
+                .collect();
+            let components: Vec<Value> = COMPONENTS_ORDER.iter().map(|k| Value::from(*k)).collect();
             for k in keys {
                 let key = yaml_scalar(&Value::String(k.clone()));
                 match &map[k] {
                     v @ Value::Object(m) if !m.is_empty() => {
                         out.push(format!("{pad}{key}:"));
-                        let order = if k == "properties" { required } else { &[] };
+                        let order: &[Value] = match k.as_str() {
+                            "properties" => &required,
+                            "paths" if indent == 0 => &routes,
+                            "components" if indent == 0 => &components,
+                            _ => &[],
+                        };
                         yaml_lines_in(v, order, indent + 2, out);
                     }
                     Value::Array(a) if a.iter().any(|v| v.is_object() || v.is_array()) => {
@@ -295,7 +355,11 @@ fn yaml_lines_in(value: &Value, order: &[Value], indent: usize, out: &mut Vec<St
         Value::Array(items) => {
             for item in items {
                 let mut inner = Vec::new();
-                yaml_lines(item, indent + 2, &mut inner);
+                match item {
+                    Value::Object(m) if !m.is_empty() => yaml_lines(item, indent + 2, &mut inner),
+                    Value::Array(a) if !a.is_empty() => yaml_lines(item, indent + 2, &mut inner),
+                    v => inner.push(format!("{pad}  {}", flow(v))),
+                }
                 if let Some(first) = inner.first_mut() {
                     first.replace_range(indent..indent + 2, "- ");
                 }
