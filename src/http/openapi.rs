@@ -97,6 +97,8 @@ pub struct Operation {
     op: Map<String, Value>,
     parameters: Vec<Param>,
     responses: Map<String, Value>,
+    /// The statuses given to [`Operation::problems`].
+    listed: Vec<u16>,
 }
 
 impl Operation {
@@ -110,6 +112,7 @@ impl Operation {
             op,
             parameters: Vec::new(),
             responses: Map::new(),
+            listed: Vec::new(),
         }
     }
 
@@ -147,22 +150,60 @@ impl Operation {
         self
     }
 
-    /// The shared responses ([`SHARED_RESPONSES`]) of these statuses.
+    /// The shared responses ([`SHARED_RESPONSES`]) of these statuses: those the handler
+    /// answers itself; the ones the router and the extractors answer are added by
+    /// [`Operation::implied`].
     ///
     /// # Panics
     /// For a status that has no shared response.
     pub fn problems(mut self, statuses: &[u16]) -> Self {
         for status in statuses {
-            let problem = SHARED_RESPONSES
-                .iter()
-                .find(|p| p.status == *status)
-                .unwrap_or_else(|| panic!("no shared response for {status}"));
-            self.responses.insert(
-                status.to_string(),
-                json!({"$ref": format!("#/components/responses/{}", problem.name)}),
-            );
+            self.listed.push(*status);
+            self.shared(*status);
         }
         self
+    }
+
+    fn shared(&mut self, status: u16) {
+        let problem = SHARED_RESPONSES
+            .iter()
+            .find(|p| p.status == status)
+            .unwrap_or_else(|| panic!("no shared response for {status}"));
+        self.responses.insert(
+            status.to_string(),
+            json!({"$ref": format!("#/components/responses/{}", problem.name)}),
+        );
+    }
+
+    /// The statuses that the router's layers and the handlers' extractors answer, from what
+    /// the operation takes: 408 for every route (`REQUEST_TIMEOUT`); 401 and 429 unless it is
+    /// public (`guard::authenticate`); 400, 413 and 422 with a body (`RawBody`,
+    /// `parse_value`, `from_value`); 400 with query parameters (`check_query`); 404 with path
+    /// parameters (no such job, model or sample); 304 with `If-None-Match` (`etag`).
+    fn implied(&self) -> Vec<u16> {
+        let mut statuses = vec![408];
+        if self.op.get("security").is_none() {
+            statuses.extend([401, 429]);
+        }
+        if self.op.contains_key("requestBody") {
+            statuses.extend([400, 413, 422]);
+        }
+        if !self.query_names().is_empty() {
+            statuses.push(400);
+        }
+        if self.parameters.iter().any(|p| p.path_name().is_some()) {
+            statuses.push(404);
+        }
+        if self
+            .parameters
+            .iter()
+            .any(|p| p.0["$ref"] == "#/components/parameters/IfNoneMatch")
+        {
+            statuses.push(304);
+        }
+        statuses.sort_unstable();
+        statuses.dedup();
+        statuses
     }
 
     /// The operation's query parameters, by name.
@@ -191,8 +232,21 @@ impl Operation {
             .filter_map(|p| p.path_name())
             .collect();
         assert_eq!(declared, in_path, "path parameters of {}", self.id());
-        assert!(!self.responses.is_empty(), "{} answers nothing", self.id());
-        self
+        let implied = self.implied();
+        for status in &self.listed {
+            assert!(
+                !implied.contains(status),
+                "{}: {status} is implied by what the operation takes; leave it out",
+                self.id()
+            );
+        }
+        let mut op = self;
+        for status in implied {
+            if !op.responses.contains_key(&status.to_string()) {
+                op.shared(status);
+            }
+        }
+        op
     }
 
     fn into_value(mut self) -> Value {

@@ -2,8 +2,8 @@
 //! `http` (the stored results, built at the fit, are served as stored: [`SurrogateList`],
 //! [`RecommendationList`] and [`ParetoFront`] describe what `http` writes around them). Their JSON Schemas are derived from these types (schemars, doc comments as the
 //! descriptions) and are openapi.yaml's `components/schemas` of the same names:
-//! `tests/api/openapi.rs` fails when the committed document differs from [`component_schemas`]
-//! (`UPDATE_OPENAPI=1` rewrites those schemas in it).
+//! `http::openapi::document` takes them from [`component_schemas`], and `tests/api/openapi.rs`
+//! fails when the committed document differs (`UPDATE_OPENAPI=1` rewrites it).
 //!
 //! Served bytes: every body is written through a `serde_json::Value` ([`to_json`], [`bytes`]),
 //! whose object keys are sorted, as the `json!` bodies of earlier releases were; so a struct's

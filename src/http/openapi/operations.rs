@@ -20,7 +20,6 @@ pub(in crate::http) fn healthz() -> Operation {
             200,
             Response::new("The server is alive.").json(schema::<bodies::Health>()),
         )
-        .problems(&[408])
 }
 
 /// `GET /readyz`.
@@ -40,7 +39,6 @@ pub(in crate::http) fn readyz() -> Operation {
             Response::new("Not ready; the body says which part is down.")
                 .json(schema::<bodies::Readiness>()),
         )
-        .problems(&[408])
 }
 
 /// `GET /v1/models`.
@@ -59,7 +57,6 @@ pub(in crate::http) fn list_models() -> Operation {
         )
         .json(schema::<bodies::ModelList>()),
     )
-    .problems(&[401, 408, 429])
 }
 
 /// `GET /v1/models/{name}`.
@@ -78,7 +75,6 @@ pub(in crate::http) fn get_model() -> Operation {
         200,
         Response::new("The model.").json(schema::<bodies::Model>()),
     )
-    .problems(&[401, 404, 408, 429])
 }
 
 /// `POST /v1/models/{name}/simulate`.
@@ -123,7 +119,6 @@ pub(in crate::http) fn simulate_model() -> Operation {
             .example(json!({"parameters": {"front_spring_stiffness_n_per_m": 30000}})))
         .answer(200, Response::new("The run's responses.")
             .json(schema::<bodies::SimulateResult>()))
-        .problems(&[400, 401, 404, 408, 413, 422, 429])
 }
 
 /// `GET /v1/jobs`.
@@ -138,7 +133,7 @@ pub(in crate::http) fn list_jobs() -> Operation {
             .describe("Number of jobs to skip."))
         .answer(200, Response::new("A page of jobs and the total count matching the filter.")
             .json(schema::<bodies::JobList>()))
-        .problems(&[400, 401, 408, 429, 500])
+        .problems(&[500])
 }
 
 /// `POST /v1/jobs`.
@@ -192,7 +187,6 @@ pub(in crate::http) fn create_job() -> Operation {
             the `Idempotency-Key` header is not 1 to 255 visible ASCII characters (`field`\n\
             `Idempotency-Key`).\n")
             .problem())
-        .problems(&[401, 408, 413, 422])
         .answer(429, Response::new("Too many requests for this key (rate limit, `--rate-limit-per-s`), or the team\n\
             already has `--max-queued-jobs` unfinished (queued, running or fitting) jobs.\n\
             `Retry-After` says when to try again.\n")
@@ -212,7 +206,7 @@ pub(in crate::http) fn get_job() -> Operation {
                 .header("ETag", Header::shared("ETag"))
                 .json(schema::<bodies::Job>()),
         )
-        .problems(&[304, 401, 404, 408, 429, 500])
+        .problems(&[500])
 }
 
 /// `DELETE /v1/jobs/{id}`.
@@ -225,7 +219,7 @@ pub(in crate::http) fn delete_job() -> Operation {
     .describe("Refused with 409 while the job is `running` or `fitting`; cancel it first.")
     .param(Param::shared("JobId"))
     .answer(204, Response::new("Deleted (no body)."))
-    .problems(&[401, 404, 408, 409, 429, 500, 503, 507])
+    .problems(&[409, 500, 503, 507])
 }
 
 /// `POST /v1/jobs/{id}/cancel`.
@@ -237,7 +231,7 @@ pub(in crate::http) fn cancel_job() -> Operation {
         .param(Param::shared("JobId"))
         .answer(202, Response::new("Cancel recorded; the job after the change.")
             .json(schema::<bodies::Job>()))
-        .problems(&[401, 404, 408, 409, 429, 500, 503, 507])
+        .problems(&[409, 500, 503, 507])
 }
 
 /// `POST /v1/jobs/{id}/extend`.
@@ -279,7 +273,7 @@ pub(in crate::http) fn extend_job() -> Operation {
                 "schema": {"type": "string", "enum": ["true"]},
             })))
             .json(schema::<bodies::ExtensionCreated>()))
-        .problems(&[400, 401, 404, 408, 409, 413, 422, 429, 500, 503, 507])
+        .problems(&[409, 500, 503, 507])
 }
 
 /// `GET /v1/jobs/{id}/extensions`.
@@ -300,7 +294,7 @@ pub(in crate::http) fn list_extensions() -> Operation {
         Response::new("The extensions (empty for a job never extended).")
             .json(schema::<bodies::ExtensionList>()),
     )
-    .problems(&[401, 404, 408, 429, 500])
+    .problems(&[500])
 }
 
 /// `GET /v1/jobs/{id}/samples`.
@@ -325,7 +319,7 @@ pub(in crate::http) fn list_samples() -> Operation {
             }))
             .example(json!("sample_index,status,front_spring_stiffness_n_per_m [N/m],roll_angle_rms [rad],repeats,error,warnings\n\
             0,done,26500,0.0123,,,\n")))
-        .problems(&[304, 400, 401, 404, 408, 429, 500])
+        .problems(&[500])
 }
 
 /// `POST /v1/jobs/{id}/samples/{idx}/responses`.
@@ -429,7 +423,7 @@ pub(in crate::http) fn list_surrogates() -> Operation {
                     process is in its response's unit). The per-sample leave-one-out table is JSON \
                     only.",
             })))
-        .problems(&[304, 400, 401, 404, 408, 409, 429, 500])
+        .problems(&[409, 500])
 }
 
 /// `GET /v1/jobs/{id}/recommendations`.
@@ -467,7 +461,7 @@ pub(in crate::http) fn list_recommendations() -> Operation {
             }))
             .example(json!("ratio_handling [1],ratio_comfort [1],method,surrogate_mode,front_spring_stiffness_n_per_m [N/m],...,n_samples\n\
             0.8,0.2,weighted_sum,per_score,35000,...,20\n")))
-        .problems(&[304, 400, 401, 404, 408, 409, 429, 500, 503, 507])
+        .problems(&[409, 500, 503, 507])
 }
 
 /// `GET /v1/jobs/{id}/pareto`.
@@ -492,7 +486,7 @@ pub(in crate::http) fn get_pareto() -> Operation {
             }))
             .example(json!("source,sample_index,ratio_handling [1],method,front_spring_stiffness_n_per_m [N/m],...,handling [1],comfort [1],n_samples\n\
             evaluated,4,,,33725,...,0.91,0.35,20\n")))
-        .problems(&[304, 400, 401, 404, 408, 409, 429, 500])
+        .problems(&[409, 500])
 }
 
 /// `GET /v1/workers`.
@@ -512,7 +506,6 @@ pub(in crate::http) fn list_workers() -> Operation {
         200,
         Response::new("Workers and queue.").json(schema::<bodies::Workers>()),
     )
-    .problems(&[401, 408, 429])
 }
 
 /// The paper's study, `examples/ev-cornering.json`, as the example job.
@@ -545,5 +538,5 @@ fn result_post_answer() -> Response {
     )
 }
 
-/// What a result post may answer besides its own 200.
-const RESULT_POST_PROBLEMS: &[u16] = &[400, 401, 404, 408, 409, 413, 415, 422, 429, 500, 503, 507];
+/// What a result post's handler may answer besides its own 200.
+const RESULT_POST_PROBLEMS: &[u16] = &[409, 415, 500, 503, 507];
