@@ -182,32 +182,7 @@ paths:
         content:
           application/json:
             schema:
-              type: object
-              properties:
-                parameters:
-                  type: [object, "null"]
-                  description: Parameter values by name, each within the parameter's allowed range.
-                  additionalProperties:
-                    type: number
-                scenario:
-                  type: [string, "null"]
-                  maxLength: 64
-                scenario_settings:
-                  type: [object, "null"]
-                  additionalProperties:
-                    oneOf:
-                    - type: number
-                    - type: string
-                      maxLength: 64
-                    - $ref: '#/components/schemas/Curve'
-                traces:
-                  type: [boolean, "null"]
-                vehicle:
-                  type: [object, "null"]
-                  description: Vehicle-data overrides by name.
-                  additionalProperties:
-                    type: number
-              additionalProperties: false
+              $ref: '#/components/schemas/SimulateRequest'
             example:
               parameters:
                 front_spring_stiffness_n_per_m: 30000
@@ -3084,6 +3059,37 @@ components:
           description: One curve per parameter, in `inputs` order.
           items:
             $ref: '#/components/schemas/MainEffect'
+    SimulateRequest:
+      type: object
+      description: '`POST /v1/models/{name}/simulate` body: one run of a built-in model.'
+      properties:
+        parameters:
+          type: [object, "null"]
+          description: Parameter values by name, each within the parameter's allowed range.
+          additionalProperties:
+            type: number
+        scenario:
+          type: [string, "null"]
+          maxLength: 64
+          description: The scenario (see `scenarios` of GET /v1/models/{name}); default its first.
+        scenario_settings:
+          type: [object, "null"]
+          description: 'The scenario''s settings by name: a number, an option''s name, or a curve.'
+          additionalProperties:
+            oneOf:
+            - type: number
+            - type: string
+              maxLength: 64
+            - $ref: '#/components/schemas/Curve'
+        traces:
+          type: [boolean, "null"]
+          description: Whether to return the model's traces (curves for plots).
+        vehicle:
+          type: [object, "null"]
+          description: Vehicle-data overrides by name.
+          additionalProperties:
+            type: number
+      additionalProperties: false
     SimulateResult:
       required: [model, scenario, parameters, responses, traces, elapsed_ms]
       type: object

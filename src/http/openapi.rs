@@ -1,20 +1,23 @@
 //! The OpenAPI document (the committed `openapi.yaml`), generated from the code: its paths
 //! from the router's table (`api_routes!` names each route's [`Operation`], declared in
 //! `openapi/operations.rs`), its response schemas derived from the body types
-//! (`runner::bodies::component_schemas`), its shared problem responses from one table
-//! ([`SHARED_RESPONSES`]), and the prose (the API's description, tags, parameters and headers) in
-//! `openapi/components.rs` and `openapi/info.md`. The request bodies' schemas are still
-//! written by hand (`openapi/requests.rs`). `tests/api/openapi.rs` fails when the committed
-//! file differs from [`document`] (`UPDATE_OPENAPI=1` rewrites it).
+//! (`runner::bodies::component_schemas`), its request schemas derived from the types the
+//! handlers deserialise where those exist ([`request_schemas`]) and written by hand otherwise
+//! (`openapi/requests.rs`), its shared problem responses from one table
+//! ([`SHARED_RESPONSES`]), and the prose (the API's description, tags, parameters and
+//! headers) in `openapi/components.rs` and `openapi/info.md`. `tests/api/openapi.rs` fails
+//! when the committed file differs from [`document`] (`UPDATE_OPENAPI=1` rewrites it).
 
 mod components;
 pub(super) mod operations;
 mod requests;
 
 use schemars::JsonSchema;
+use schemars::generate::SchemaSettings;
 use serde_json::{Map, Value, json};
 
 use crate::runner::bodies;
+use crate::runner::spec::SimulateRequest;
 
 pub use components::SHARED_RESPONSES;
 
@@ -34,7 +37,7 @@ pub fn document() -> Value {
         item[*method] = op.into_value();
     }
     let mut schemas = bodies::component_schemas();
-    for (name, schema) in requests::schemas() {
+    for (name, schema) in request_schemas().into_iter().chain(requests::schemas()) {
         assert!(
             schemas.insert(name.clone(), schema).is_none(),
             "{name} is both derived and written by hand"
@@ -65,6 +68,19 @@ pub fn document() -> Value {
     });
     check_refs(&doc.clone(), &mut doc);
     doc
+}
+
+/// The schemas derived from the request types the handlers deserialise (as read, so an
+/// `Option` field is not required), by name.
+fn request_schemas() -> Map<String, Value> {
+    let mut generator = SchemaSettings::draft2020_12()
+        .for_deserialize()
+        .with(|s| s.definitions_path = "/components/schemas".into())
+        .into_generator();
+    generator.subschema_for::<SimulateRequest>();
+    let mut schemas = generator.take_definitions(true);
+    schemas.values_mut().for_each(bodies::drop_number_formats);
+    schemas
 }
 
 /// A `$ref` to the schema derived from a body type.

@@ -74,7 +74,7 @@ pub fn component_schemas() -> serde_json::Map<String, Value> {
 
 /// Removes the `format`s schemars gives Rust's number types (`uint64`, `double`, ...): the
 /// JSON says nothing of them, and the ranges that matter are `minimum`/`maximum`.
-fn drop_number_formats(schema: &mut Value) {
+pub fn drop_number_formats(schema: &mut Value) {
     const RUST_NUMBERS: [&str; 12] = [
         "int8", "int16", "int32", "int64", "int", "uint8", "uint16", "uint32", "uint64", "uint",
         "float", "double",

@@ -6,6 +6,7 @@ use serde_json::json;
 use super::super::jobs;
 use super::{Body, Header, Operation, Param, Response, request, schema};
 use crate::runner::bodies;
+use crate::runner::spec::SimulateRequest;
 use crate::store::JobStatus;
 
 /// `GET /healthz`.
@@ -88,34 +89,7 @@ pub(in crate::http) fn simulate_model() -> Operation {
         .param(Param::path("name", json!({"type": "string"}))
             .example(json!("ev-cornering")))
         .body(Body::new()
-            .json(json!({
-                "type": "object",
-                "additionalProperties": false,
-                "properties": {
-                    "scenario": {"type": ["string", "null"], "maxLength": 64},
-                    "scenario_settings": {
-                        "type": ["object", "null"],
-                        "additionalProperties": {
-                            "oneOf": [
-                                {"type": "number"},
-                                {"type": "string", "maxLength": 64},
-                                {"$ref": "#/components/schemas/Curve"},
-                            ],
-                        },
-                    },
-                    "parameters": {
-                        "type": ["object", "null"],
-                        "description": "Parameter values by name, each within the parameter's allowed range.",
-                        "additionalProperties": {"type": "number"},
-                    },
-                    "vehicle": {
-                        "type": ["object", "null"],
-                        "description": "Vehicle-data overrides by name.",
-                        "additionalProperties": {"type": "number"},
-                    },
-                    "traces": {"type": ["boolean", "null"]},
-                },
-            }))
+            .json(schema::<SimulateRequest>())
             .example(json!({"parameters": {"front_spring_stiffness_n_per_m": 30000}})))
         .answer(200, Response::new("The run's responses.")
             .json(schema::<bodies::SimulateResult>()))

@@ -1,6 +1,8 @@
-//! The schemas of the request bodies (and of the stored request, `JobSpec`, which a job
-//! serves as its `request`), written by hand: the one part of the document not yet derived
-//! from the types (`runner::spec`'s wire structs) the handlers read. The enum lists of their
+//! The schemas of the request bodies that are not derived from a type (and of the stored
+//! request, `JobSpec`, which a job serves as its `request`), written by hand: the one part of
+//! the document not yet derived from the types. `JobRequest` and its parts could derive theirs
+//! from `runner::spec`'s wire structs; the result posts and extensions are read field by field
+//! from a `serde_json::Value`, so they have no type to derive from yet. The enum lists of their
 //! options are held to the name tables by `runner::spec::names`'s test.
 
 use serde_json::{Map, Value, json};

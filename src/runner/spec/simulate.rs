@@ -5,14 +5,16 @@ use super::model::{find_scenario, scenario_run, scenario_settings, vehicle_data}
 use super::*;
 
 /// `POST /v1/models/{name}/simulate` body: one run of a built-in model.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+// Its schema in openapi.yaml is derived from this type, doc comments as the descriptions.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct SimulateRequest {
-    /// Scenario (default: the model's first).
+    /// The scenario (see `scenarios` of GET /v1/models/{name}); default its first.
+    #[schemars(length(max = 64))]
     pub scenario: Option<String>,
-    /// Scenario settings by name.
+    /// The scenario's settings by name: a number, an option's name, or a curve.
     pub scenario_settings: Option<BTreeMap<String, SettingSpec>>,
-    /// Parameter values by name (the others at their nominal values).
+    /// Parameter values by name, each within the parameter's allowed range.
     pub parameters: Option<BTreeMap<String, f64>>,
     /// Vehicle-data overrides by name.
     pub vehicle: Option<BTreeMap<String, f64>>,

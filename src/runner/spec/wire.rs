@@ -206,6 +206,28 @@ pub enum SettingSpec {
     Series(SeriesSpec),
 }
 
+/// A setting's value in a schema: a number, an option's name (at most 64 characters), or a
+/// curve (schema `Curve`, which the model catalogue's bodies derive).
+impl schemars::JsonSchema for SettingSpec {
+    fn schema_name() -> std::borrow::Cow<'static, str> {
+        "SettingSpec".into()
+    }
+
+    fn inline_schema() -> bool {
+        true
+    }
+
+    fn json_schema(_: &mut schemars::SchemaGenerator) -> schemars::Schema {
+        schemars::json_schema!({
+            "oneOf": [
+                {"type": "number"},
+                {"type": "string", "maxLength": 64},
+                {"$ref": "#/components/schemas/Curve"},
+            ]
+        })
+    }
+}
+
 /// A curve as sent and stored.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
