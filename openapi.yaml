@@ -2477,7 +2477,14 @@ components:
         criterion:
           type: [string, "null"]
           default: maximin
-          description: '`maximin` optimises the design for its smallest inter-point distance (Morris-Mitchell φ_p), `correlation` for the smallest sum of squared column correlations, `discrepancy` for the smallest centred L2 discrepancy, each by the enhanced stochastic evolutionary algorithm (Jin, Chen and Sudjianto 2005); `random` keeps the first draw (a random point in each stratum); `centered` puts every point at the centre of its strata. Every design has one point per stratum in every dimension.'
+          description: |-
+            `maximin` optimises the design for its smallest inter-point distance
+            (Morris-Mitchell φ_p), `correlation` for the smallest sum of squared column
+            correlations, `discrepancy` for the smallest centred L2 discrepancy, each by the
+            enhanced stochastic evolutionary algorithm (Jin, Chen and Sudjianto 2005); `random`
+            keeps the first draw (a random point in each stratum); `centered` puts every point
+            at the centre of its strata. Every design has one point per stratum in every
+            dimension.
           enum: [maximin, correlation, discrepancy, random, centered, null]
         iterations:
           type: [integer, "null"]
@@ -2490,7 +2497,7 @@ components:
           minimum: 0
           maximum: 1000
           default: 20
-          description: |
+          description: |-
             Number of samples to plan and simulate, at least 3. The server's maximum is configurable
             (`--max-samples`, default 200, never above 1000); more answer 422. A job created
             from `data` has no plan: leave it out or give 0.
@@ -2498,7 +2505,9 @@ components:
           type: [integer, "null"]
           minimum: 0
           maximum: 9007199254740991
-          description: Random seed (at most 2^53 - 1). Default is a fresh seed, which is stored and returned so the job stays reproducible.
+          description: |-
+            Random seed (at most 2^53 - 1). Default is a fresh seed, which is stored and
+            returned so the job stays reproducible.
       additionalProperties: false
     PredictedScores:
       required: [handling, comfort, total]
@@ -2595,10 +2604,12 @@ components:
           type: number
           minimum: 0
           maximum: 1
+          description: Handling weight.
         comfort:
           type: number
           minimum: 0
           maximum: 1
+          description: Comfort weight.
       additionalProperties: false
     Readiness:
       required: [database, runner]
@@ -3005,16 +3016,20 @@ components:
     ScoresSpec:
       required: [handling, comfort]
       type: object
-      description: Handling and comfort scores (dimensionless, min-max normalised over the samples; 1 = best sample on every term).
+      description: |-
+        Handling and comfort scores (dimensionless, min-max normalised over the samples; 1 = best
+        sample on every term).
       properties:
         handling:
           type: number
-          minimum: -1000
-          maximum: 1000
+          minimum: -1000.0
+          maximum: 1000.0
+          description: Handling score.
         comfort:
           type: number
-          minimum: -1000
-          maximum: 1000
+          minimum: -1000.0
+          maximum: 1000.0
+          description: Comfort score.
       additionalProperties: false
     Sensitivity:
       required: [method, inputs, first_order, first_order_sd, total, total_sd, variance, base_rows, main_effects]
@@ -3243,21 +3258,37 @@ components:
         kernel:
           type: [string, "null"]
           default: auto
-          description: '`auto` (the default): each process fits every kernel below and keeps the one of highest leave-one-out log predictive density (the surrogate''s `model_selection` names it and the runner-up); `matern52` (Matérn 5/2), `matern32` (Matérn 3/2) or `se` (squared exponential) of the length-scaled Euclidean distance; `matern52_product` / `matern32_product`: product over inputs of one-dimensional Matérn correlations (as in SMT and egobox).'
+          description: |-
+            `auto` (the default): each process fits every kernel below and keeps the one of
+            highest leave-one-out log predictive density (the surrogate's `model_selection`
+            names it and the runner-up); `matern52` (Matérn 5/2), `matern32` (Matérn 3/2) or
+            `se` (squared exponential) of the length-scaled Euclidean distance;
+            `matern52_product` / `matern32_product`: product over inputs of one-dimensional
+            Matérn correlations (as in SMT and egobox).
           enum: [auto, matern52, matern32, se, matern52_product, matern32_product, null]
         mean:
           type: [string, "null"]
-          description: 'The processes'' mean function, estimated by generalised least squares; `auto` chooses it with the kernel. Default: `auto` when the kernel is `auto`, else `constant`.'
+          description: |-
+            The processes' mean function, estimated by generalised least squares; `auto` chooses
+            it with the kernel. Default: `auto` when the kernel is `auto`, else `constant`.
           enum: [auto, constant, linear, null]
         mode:
           type: [string, "null"]
           default: per_score
-          description: '`per_score` fits one process to each score (the paper''s way); `per_response` fits one process per raw response the objectives use and computes the scores from the predicted responses with the samples'' normalisation.'
+          description: |-
+            `per_score` fits one process to each score (the paper's way); `per_response` fits
+            one process per raw response the objectives use and computes the scores from the
+            predicted responses with the samples' normalisation.
           enum: [per_score, per_response, null]
         noise:
           type: [string, "null"]
           default: fixed
-          description: '`fixed` (a jitter of 1e-12 of the process variance, raised ×100 only if the factorisation fails, the raise recorded in the surrogate''s `nugget_raised_from`: built-in simulations are deterministic) or `estimated` (a noise variance by maximum likelihood, for measured data). Default: `fixed` for built-in models, `estimated` for external ones.'
+          description: |-
+            `fixed` (a jitter of 1e-12 of the process variance, raised ×100 only if the
+            factorisation fails, the raise recorded in the surrogate's `nugget_raised_from`:
+            built-in simulations are deterministic) or `estimated` (a noise variance by maximum
+            likelihood, for measured data). Default: `fixed` for built-in models, `estimated`
+            for external ones.
           enum: [fixed, estimated, null]
         starts:
           type: [integer, "null"]

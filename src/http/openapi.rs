@@ -17,7 +17,7 @@ use schemars::generate::SchemaSettings;
 use serde_json::{Map, Value, json};
 
 use crate::runner::bodies;
-use crate::runner::spec::SimulateRequest;
+use crate::runner::spec::{PlanRequest, RatioSpec, ScoresSpec, SimulateRequest, SurrogateRequest};
 
 pub use components::SHARED_RESPONSES;
 
@@ -78,9 +78,29 @@ fn request_schemas() -> Map<String, Value> {
         .with(|s| s.definitions_path = "/components/schemas".into())
         .into_generator();
     generator.subschema_for::<SimulateRequest>();
+    generator.subschema_for::<PlanRequest>();
+    generator.subschema_for::<SurrogateRequest>();
+    generator.subschema_for::<RatioSpec>();
+    generator.subschema_for::<ScoresSpec>();
     let mut schemas = generator.take_definitions(true);
     schemas.values_mut().for_each(bodies::drop_number_formats);
+    schemas.values_mut().for_each(drop_null_defaults);
     schemas
+}
+
+/// Removes the `"default": null` that schemars gives a `#[serde(default)]` `Option` field:
+/// an absent optional field says as much.
+fn drop_null_defaults(schema: &mut Value) {
+    match schema {
+        Value::Object(map) => {
+            if map.get("default") == Some(&Value::Null) {
+                map.remove("default");
+            }
+            map.values_mut().for_each(drop_null_defaults);
+        }
+        Value::Array(items) => items.iter_mut().for_each(drop_null_defaults),
+        _ => {}
+    }
 }
 
 /// A `$ref` to the schema derived from a body type.

@@ -1,9 +1,10 @@
 //! The schemas of the request bodies that are not derived from a type (and of the stored
 //! request, `JobSpec`, which a job serves as its `request`), written by hand: the one part of
-//! the document not yet derived from the types. `JobRequest` and its parts could derive theirs
-//! from `runner::spec`'s wire structs; the result posts and extensions are read field by field
-//! from a `serde_json::Value`, so they have no type to derive from yet. The enum lists of their
-//! options are held to the name tables by `runner::spec::names`'s test.
+//! the document not yet derived from the types. `JobRequest` and its other parts could derive
+//! theirs from `runner::spec`'s wire structs, as its plan, surrogate, ratios and scores do;
+//! the result posts and extensions are read field by field from a `serde_json::Value`, so
+//! they have no type to derive from yet. The enum lists of their options are held to the name
+//! tables by `runner::spec::names`'s test.
 
 use serde_json::{Map, Value, json};
 
@@ -20,13 +21,9 @@ pub(super) fn schemas() -> Map<String, Value> {
         ("ResultsBatchRequest", results_batch_request()),
         ("FailSampleRequest", fail_sample_request()),
         ("ExtendRequest", extend_request()),
-        ("ScoresSpec", scores_spec()),
         ("ParamRequest", param_request()),
-        ("PlanRequest", plan_request()),
         ("ObjectivesSpec", objectives_spec()),
         ("TermSpec", term_spec()),
-        ("RatioSpec", ratio_spec()),
-        ("SurrogateRequest", surrogate_request()),
         ("ParamSpec", param_spec()),
         ("JobSpec", job_spec()),
     ]
@@ -413,21 +410,6 @@ fn extend_request() -> Value {
     })
 }
 
-/// `ScoresSpec`.
-fn scores_spec() -> Value {
-    json!({
-        "type": "object",
-        "description": "Handling and comfort scores (dimensionless, min-max normalised over the samples; \
-            1 = best sample on every term).",
-        "additionalProperties": false,
-        "required": ["handling", "comfort"],
-        "properties": {
-            "handling": {"type": "number", "minimum": -1000, "maximum": 1000},
-            "comfort": {"type": "number", "minimum": -1000, "maximum": 1000},
-        },
-    })
-}
-
 /// `ParamRequest`.
 fn param_request() -> Value {
     json!({
@@ -486,52 +468,6 @@ fn param_request() -> Value {
     })
 }
 
-/// `PlanRequest`.
-fn plan_request() -> Value {
-    json!({
-        "type": "object",
-        "description": "Latin-hypercube plan settings.",
-        "additionalProperties": false,
-        "properties": {
-            "samples": {
-                "type": ["integer", "null"],
-                "minimum": 0,
-                "maximum": 1000,
-                "default": 20,
-                "description": "Number of samples to plan and simulate, at least 3. The server's maximum is configurable\n\
-                (`--max-samples`, default 200, never above 1000); more answer 422. A job created\n\
-                from `data` has no plan: leave it out or give 0.\n",
-            },
-            "criterion": {
-                "type": ["string", "null"],
-                "enum": ["maximin", "correlation", "discrepancy", "random", "centered", null],
-                "default": "maximin",
-                "description": "`maximin` optimises the design for its smallest inter-point distance \
-                    (Morris-Mitchell φ_p), `correlation` for the smallest sum of squared column \
-                    correlations, `discrepancy` for the smallest centred L2 discrepancy, each by the \
-                    enhanced stochastic evolutionary algorithm (Jin, Chen and Sudjianto 2005); \
-                    `random` keeps the first draw (a random point in each stratum); `centered` puts \
-                    every point at the centre of its strata. Every design has one point per stratum \
-                    in every dimension.",
-            },
-            "iterations": {
-                "type": ["integer", "null"],
-                "minimum": 0,
-                "maximum": 1000000,
-                "default": 10000,
-                "description": "Candidate exchanges the plan optimiser evaluates (its budget).",
-            },
-            "seed": {
-                "type": ["integer", "null"],
-                "minimum": 0,
-                "maximum": MAX_SEED,
-                "description": "Random seed (at most 2^53 - 1). Default is a fresh seed, which is stored and \
-                    returned so the job stays reproducible.",
-            },
-        },
-    })
-}
-
 /// `ObjectivesSpec`.
 fn objectives_spec() -> Value {
     json!({
@@ -574,82 +510,6 @@ fn term_spec() -> Value {
                 "description": "Weight of the term (dimensionless).",
             },
             "sense": {"type": "string", "enum": ["maximize", "minimize"]},
-        },
-    })
-}
-
-/// `RatioSpec`.
-fn ratio_spec() -> Value {
-    json!({
-        "type": "object",
-        "description": "A handling:comfort weight pair; the two weights must sum to 1 (tolerance 1e-9).",
-        "additionalProperties": false,
-        "required": ["handling", "comfort"],
-        "properties": {
-            "handling": {"type": "number", "minimum": 0, "maximum": 1},
-            "comfort": {"type": "number", "minimum": 0, "maximum": 1},
-        },
-    })
-}
-
-/// `SurrogateRequest`.
-fn surrogate_request() -> Value {
-    json!({
-        "type": "object",
-        "description": "Gaussian-process surrogate settings.",
-        "additionalProperties": false,
-        "properties": {
-            "kernel": {
-                "type": ["string", "null"],
-                "enum": [
-                    "auto",
-                    "matern52",
-                    "matern32",
-                    "se",
-                    "matern52_product",
-                    "matern32_product",
-                    null,
-                ],
-                "default": "auto",
-                "description": "`auto` (the default): each process fits every kernel below and keeps the one of \
-                    highest leave-one-out log predictive density (the surrogate's `model_selection` \
-                    names it and the runner-up); `matern52` (Matérn 5/2), `matern32` (Matérn 3/2) or \
-                    `se` (squared exponential) of the length-scaled Euclidean distance; \
-                    `matern52_product` / `matern32_product`: product over inputs of one-dimensional \
-                    Matérn correlations (as in SMT and egobox).",
-            },
-            "starts": {
-                "type": ["integer", "null"],
-                "minimum": 1,
-                "maximum": 64,
-                "default": 8,
-                "description": "Likelihood optimiser starts.",
-            },
-            "mode": {
-                "type": ["string", "null"],
-                "enum": ["per_score", "per_response", null],
-                "default": "per_score",
-                "description": "`per_score` fits one process to each score (the paper's way); `per_response` \
-                    fits one process per raw response the objectives use and computes the scores \
-                    from the predicted responses with the samples' normalisation.",
-            },
-            "noise": {
-                "type": ["string", "null"],
-                "enum": ["fixed", "estimated", null],
-                "default": "fixed",
-                "description": "`fixed` (a jitter of 1e-12 of the process variance, raised ×100 only if the \
-                    factorisation fails, the raise recorded in the surrogate's `nugget_raised_from`: \
-                    built-in simulations are deterministic) or `estimated` (a noise variance by \
-                    maximum likelihood, for measured data). Default: `fixed` for built-in models, \
-                    `estimated` for external ones.",
-            },
-            "mean": {
-                "type": ["string", "null"],
-                "enum": ["auto", "constant", "linear", null],
-                "description": "The processes' mean function, estimated by generalised least squares; `auto` \
-                    chooses it with the kernel. Default: `auto` when the kernel is `auto`, else \
-                    `constant`.",
-            },
         },
     })
 }

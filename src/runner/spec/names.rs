@@ -40,6 +40,18 @@ macro_rules! serde_by_name {
                 deserialize_named(d)
             }
         }
+        /// A string of the name table (the OpenAPI document's enum list of the option).
+        impl schemars::JsonSchema for $ty {
+            fn inline_schema() -> bool {
+                true
+            }
+            fn schema_name() -> std::borrow::Cow<'static, str> {
+                stringify!($ty).replace(' ', "").into()
+            }
+            fn json_schema(_: &mut schemars::SchemaGenerator) -> schemars::Schema {
+                schemars::json_schema!({"type": "string", "enum": <$ty as Named>::names()})
+            }
+        }
     )+};
 }
 

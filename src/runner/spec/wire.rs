@@ -120,20 +120,39 @@ pub struct JobRequest {
     pub constraints: Option<Vec<ConstraintSpec>>,
 }
 
-/// Plan settings, as sent.
-#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+/// Latin-hypercube plan settings.
+// The schemas of this and the other request structs deriving `JsonSchema` are openapi.yaml's
+// (`http::openapi`), their doc comments the descriptions.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct PlanRequest {
-    /// Number of samples (default 20).
+    /// Number of samples to plan and simulate, at least 3. The server's maximum is configurable
+    /// (`--max-samples`, default 200, never above 1000); more answer 422. A job created
+    /// from `data` has no plan: leave it out or give 0.
     #[serde(default, deserialize_with = "whole_number")]
+    #[schemars(with = "Option<u64>", range(min = 0, max = 1000), extend("default" = 20))]
     pub samples: Option<u64>,
-    /// `maximin` (default), `correlation`, `discrepancy`, `random` or `centered`.
+    /// `maximin` optimises the design for its smallest inter-point distance
+    /// (Morris-Mitchell φ_p), `correlation` for the smallest sum of squared column
+    /// correlations, `discrepancy` for the smallest centred L2 discrepancy, each by the
+    /// enhanced stochastic evolutionary algorithm (Jin, Chen and Sudjianto 2005); `random`
+    /// keeps the first draw (a random point in each stratum); `centered` puts every point
+    /// at the centre of its strata. Every design has one point per stratum in every
+    /// dimension.
+    #[schemars(extend("default" = "maximin"))]
     pub criterion: Option<LhsCriterion>,
-    /// Optimiser swaps (default 10 000, the paper's).
+    /// Candidate exchanges the plan optimiser evaluates (its budget).
     #[serde(default, deserialize_with = "whole_number")]
+    #[schemars(
+        with = "Option<u64>",
+        range(min = 0, max = MAX_PLAN_ITERATIONS),
+        extend("default" = 10000)
+    )]
     pub iterations: Option<u64>,
-    /// Seed; filled in when absent.
+    /// Random seed (at most 2^53 - 1). Default is a fresh seed, which is stored and
+    /// returned so the job stays reproducible.
     #[serde(default, deserialize_with = "whole_number")]
+    #[schemars(with = "Option<u64>", range(min = 0, max = MAX_SEED))]
     pub seed: Option<u64>,
 }
 
@@ -156,31 +175,48 @@ pub struct ConstraintSpec {
     pub confidence: Option<f64>,
 }
 
-/// A ratio, as sent and stored.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+/// A handling:comfort weight pair; the two weights must sum to 1 (tolerance 1e-9).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct RatioSpec {
     /// Handling weight.
+    #[schemars(range(min = 0, max = 1))]
     pub handling: f64,
     /// Comfort weight.
+    #[schemars(range(min = 0, max = 1))]
     pub comfort: f64,
 }
 
-/// Surrogate settings, as sent.
-#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+/// Gaussian-process surrogate settings.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct SurrogateRequest {
-    /// `auto` (default: chosen per process by leave-one-out predictive density), `matern52`,
-    /// `matern32`, `se`, `matern52_product` or `matern32_product`.
+    /// `auto` (the default): each process fits every kernel below and keeps the one of
+    /// highest leave-one-out log predictive density (the surrogate's `model_selection`
+    /// names it and the runner-up); `matern52` (Matérn 5/2), `matern32` (Matérn 3/2) or
+    /// `se` (squared exponential) of the length-scaled Euclidean distance;
+    /// `matern52_product` / `matern32_product`: product over inputs of one-dimensional
+    /// Matérn correlations (as in SMT and egobox).
+    #[schemars(extend("default" = "auto"))]
     pub kernel: Option<Auto<Kernel>>,
-    /// Likelihood optimiser starts (default 8).
+    /// Likelihood optimiser starts.
     #[serde(default, deserialize_with = "whole_number")]
+    #[schemars(with = "Option<u64>", range(min = 1, max = MAX_STARTS), extend("default" = 8))]
     pub starts: Option<u64>,
-    /// `per_score` (default, the paper's) or `per_response`.
+    /// `per_score` fits one process to each score (the paper's way); `per_response` fits
+    /// one process per raw response the objectives use and computes the scores from the
+    /// predicted responses with the samples' normalisation.
+    #[schemars(extend("default" = "per_score"))]
     pub mode: Option<SurrogateMode>,
-    /// `fixed` (default: a jitter for deterministic simulations) or `estimated`.
+    /// `fixed` (a jitter of 1e-12 of the process variance, raised ×100 only if the
+    /// factorisation fails, the raise recorded in the surrogate's `nugget_raised_from`:
+    /// built-in simulations are deterministic) or `estimated` (a noise variance by maximum
+    /// likelihood, for measured data). Default: `fixed` for built-in models, `estimated`
+    /// for external ones.
+    #[schemars(extend("default" = "fixed"))]
     pub noise: Option<Noise>,
-    /// `auto` (default with kernel `auto`), `constant` (default with a named kernel) or `linear`.
+    /// The processes' mean function, estimated by generalised least squares; `auto` chooses
+    /// it with the kernel. Default: `auto` when the kernel is `auto`, else `constant`.
     pub mean: Option<Auto<MeanFunction>>,
 }
 
@@ -238,12 +274,15 @@ pub struct SeriesSpec {
     pub y: Vec<f64>,
 }
 
-/// A `(handling, comfort)` pair of scores, as sent and stored.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+/// Handling and comfort scores (dimensionless, min-max normalised over the samples; 1 = best
+/// sample on every term).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct ScoresSpec {
     /// Handling score.
+    #[schemars(range(min = -MAX_REFERENCE_SCORE, max = MAX_REFERENCE_SCORE))]
     pub handling: f64,
     /// Comfort score.
+    #[schemars(range(min = -MAX_REFERENCE_SCORE, max = MAX_REFERENCE_SCORE))]
     pub comfort: f64,
 }
