@@ -2317,18 +2317,20 @@ components:
     ObjectivesSpec:
       required: [handling, comfort]
       type: object
-      description: |
+      description: |-
         Handling and comfort scores, each a weighted sum of min-max normalised responses
         (dimensionless). A `minimize` term contributes `weight * (1 - normalised)`.
       properties:
         handling:
           type: array
           minItems: 1
+          description: Handling terms.
           items:
             $ref: '#/components/schemas/TermSpec'
         comfort:
           type: array
           minItems: 1
+          description: Comfort terms.
           items:
             $ref: '#/components/schemas/TermSpec'
       additionalProperties: false
@@ -3315,6 +3317,7 @@ components:
     TermSpec:
       required: [response, weight, sense]
       type: object
+      description: One weighted response term, as sent and stored.
       properties:
         response:
           type: string
@@ -3323,10 +3326,11 @@ components:
         weight:
           type: number
           minimum: 0
-          maximum: 1000000
+          maximum: 1000000.0
           description: Weight of the term (dimensionless).
         sense:
           type: string
+          description: '`maximize` or `minimize`.'
           enum: [maximize, minimize]
       additionalProperties: false
     VehicleDatum:

@@ -17,7 +17,9 @@ use schemars::generate::SchemaSettings;
 use serde_json::{Map, Value, json};
 
 use crate::runner::bodies;
-use crate::runner::spec::{PlanRequest, RatioSpec, ScoresSpec, SimulateRequest, SurrogateRequest};
+use crate::runner::spec::{
+    ObjectivesSpec, PlanRequest, RatioSpec, ScoresSpec, SimulateRequest, SurrogateRequest,
+};
 
 pub use components::SHARED_RESPONSES;
 
@@ -82,6 +84,7 @@ fn request_schemas() -> Map<String, Value> {
     generator.subschema_for::<SurrogateRequest>();
     generator.subschema_for::<RatioSpec>();
     generator.subschema_for::<ScoresSpec>();
+    generator.subschema_for::<ObjectivesSpec>();
     let mut schemas = generator.take_definitions(true);
     schemas.values_mut().for_each(bodies::drop_number_formats);
     schemas.values_mut().for_each(drop_null_defaults);

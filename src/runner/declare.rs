@@ -123,25 +123,35 @@ pub struct ParamRequest {
     pub value: Option<f64>,
 }
 
+/// The largest weight of an objective's term.
+pub const MAX_TERM_WEIGHT: f64 = 1e6;
+
 /// One weighted response term, as sent and stored.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+// Its schema and `ObjectivesSpec`'s in openapi.yaml are derived from these types, doc
+// comments as the descriptions.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct TermSpec {
-    /// Response name.
+    /// Name of one of the model's responses, e.g. `roll_angle_rms`.
+    #[schemars(extend("example" = "roll_angle_rms"))]
     pub response: String,
-    /// Weight, finite and non-negative.
+    /// Weight of the term (dimensionless).
+    #[schemars(range(min = 0, max = MAX_TERM_WEIGHT))]
     pub weight: f64,
     /// `maximize` or `minimize`.
     pub sense: Sense,
 }
 
-/// Objectives, as sent and stored.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+/// Handling and comfort scores, each a weighted sum of min-max normalised responses
+/// (dimensionless). A `minimize` term contributes `weight * (1 - normalised)`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct ObjectivesSpec {
     /// Handling terms.
+    #[schemars(length(min = 1))]
     pub handling: Vec<TermSpec>,
     /// Comfort terms.
+    #[schemars(length(min = 1))]
     pub comfort: Vec<TermSpec>,
 }
 
@@ -431,7 +441,7 @@ pub fn check_objectives(
                     ),
                 );
             }
-            check_range(&format!("{f}.weight"), t.weight, 0.0, 1e6)?;
+            check_range(&format!("{f}.weight"), t.weight, 0.0, MAX_TERM_WEIGHT)?;
         }
     }
     Ok(())

@@ -22,8 +22,6 @@ pub(super) fn schemas() -> Map<String, Value> {
         ("FailSampleRequest", fail_sample_request()),
         ("ExtendRequest", extend_request()),
         ("ParamRequest", param_request()),
-        ("ObjectivesSpec", objectives_spec()),
-        ("TermSpec", term_spec()),
         ("ParamSpec", param_spec()),
         ("JobSpec", job_spec()),
     ]
@@ -464,52 +462,6 @@ fn param_request() -> Value {
                 "description": "Holds the parameter at this value (in its unit) instead of varying it; then give \
                     no low, high, scale or levels. Returned in the job's `request.fixed`.",
             },
-        },
-    })
-}
-
-/// `ObjectivesSpec`.
-fn objectives_spec() -> Value {
-    json!({
-        "type": "object",
-        "description": "Handling and comfort scores, each a weighted sum of min-max normalised responses\n\
-        (dimensionless). A `minimize` term contributes `weight * (1 - normalised)`.\n",
-        "additionalProperties": false,
-        "required": ["handling", "comfort"],
-        "properties": {
-            "handling": {
-                "type": "array",
-                "minItems": 1,
-                "items": {"$ref": "#/components/schemas/TermSpec"},
-            },
-            "comfort": {
-                "type": "array",
-                "minItems": 1,
-                "items": {"$ref": "#/components/schemas/TermSpec"},
-            },
-        },
-    })
-}
-
-/// `TermSpec`.
-fn term_spec() -> Value {
-    json!({
-        "type": "object",
-        "additionalProperties": false,
-        "required": ["response", "weight", "sense"],
-        "properties": {
-            "response": {
-                "type": "string",
-                "description": "Name of one of the model's responses, e.g. `roll_angle_rms`.",
-                "example": "roll_angle_rms",
-            },
-            "weight": {
-                "type": "number",
-                "minimum": 0,
-                "maximum": 1000000,
-                "description": "Weight of the term (dimensionless).",
-            },
-            "sense": {"type": "string", "enum": ["maximize", "minimize"]},
         },
     })
 }
