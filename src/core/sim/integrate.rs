@@ -202,6 +202,48 @@ where
     Ok(stats)
 }
 
+/// [`integrate_observed_rates`] whose observer, with [`Method::DormandPrince54`], receives at
+/// each output time the derivative of the method's continuous extension instead of `rhs`
+/// evaluated there: the dense output is a polynomial in time, its derivative costs a few
+/// operations per state and is `rhs` itself at both ends of each step (the stages `k_1` and
+/// `k_7`), so a run on a grid finer than its steps costs no evaluation per output time. It is
+/// an approximation of the same order as the interpolated state, for rates that are responses
+/// of their own (accelerations), not for quantities that must equal `rhs` at the output state.
+/// The other methods behave as in [`integrate_observed_rates`].
+pub fn integrate_observed_interpolated_rates<F, O>(
+    method: &Method,
+    mut rhs: F,
+    t0_s: f64,
+    y0: &[f64],
+    t_end_s: f64,
+    output_step_s: f64,
+    mut observe: O,
+) -> Result<SolverStats, SimError>
+where
+    F: FnMut(f64, &[f64], &mut [f64]),
+    O: FnMut(f64, &[f64], &[f64]) -> Result<(), SimError>,
+{
+    let Method::DormandPrince54 {
+        rtol,
+        atol,
+        max_step_s,
+    } = *method
+    else {
+        return integrate_observed_rates(method, rhs, t0_s, y0, t_end_s, output_step_s, observe);
+    };
+    check_grid(t0_s, y0, t_end_s, output_step_s)?;
+    check_tolerances(rtol, atol, max_step_s)?;
+    let mut dy = vec![0.0; y0.len()];
+    rhs(t0_s, y0, &mut dy);
+    observe(t0_s, y0, &dy)?;
+    let mut out = Output::new(grid(t0_s, t_end_s, output_step_s), y0.len(), None);
+    out.rates = Some(&mut observe);
+    out.rows = 1;
+    let mut stats = dopri54(rhs, y0, Tol { rtol, atol }, max_step_s, &mut out)?;
+    stats.rhs_evaluations += 1;
+    Ok(stats)
+}
+
 /// The output times `t0 + k·output_step_s` up to `t_end` (within 1e-9 of a step).
 fn grid(t0_s: f64, t_end_s: f64, output_step_s: f64) -> Vec<f64> {
     let n_out = ((t_end_s - t0_s) / output_step_s + 1e-9).floor() as usize + 1;
@@ -299,7 +341,8 @@ struct Output<'a> {
     /// Rows completed.
     rows: usize,
     observer: Option<Observer<'a>>,
-    /// Set instead of `observer` by [`integrate_observed_rates`] (fixed-step RK4 only).
+    /// Set instead of `observer` by [`integrate_observed_rates`] (fixed-step RK4) and
+    /// [`integrate_observed_interpolated_rates`] (DP54).
     rates: Option<RatesObserver<'a>>,
 }
 
@@ -607,6 +650,12 @@ fn dopri54<F: FnMut(f64, &[f64], &mut [f64])>(
     let mut ynew = vec![0.0; n];
     let mut err = vec![0.0; n];
     let mut rcont: [Vec<f64>; 5] = std::array::from_fn(|_| vec![0.0; n]);
+    // The state and its rate at an output time, for a rates observer.
+    let (mut yq, mut dyq) = if out.rates.is_some() {
+        (vec![0.0; n], vec![0.0; n])
+    } else {
+        (Vec::new(), Vec::new())
+    };
     rhs(t, &y, &mut k[0]);
     stats.rhs_evaluations += 1;
     diverged(t, &k[0])?;
@@ -683,6 +732,21 @@ fn dopri54<F: FnMut(f64, &[f64], &mut [f64])>(
                 let tq = out.times_s[out.next()];
                 let theta = ((tq - t) / h).clamp(0.0, 1.0);
                 let theta1 = 1.0 - theta;
+                if out.rates.is_some() {
+                    // The state and d/dt of the dense output (below), written out by the
+                    // product rule: with a = r3 + θ₁r4, b = r2 + θa, c = r1 + θ₁b,
+                    // y = r0 + θc and dy/dθ = c + θ(θ₁(a - θr4) - b).
+                    #[allow(clippy::needless_range_loop)] // five arrays indexed alike
+                    for i in 0..n {
+                        let a = rcont[3][i] + theta1 * rcont[4][i];
+                        let b = rcont[2][i] + theta * a;
+                        let c = rcont[1][i] + theta1 * b;
+                        yq[i] = rcont[0][i] + theta * c;
+                        dyq[i] = (c + theta * (theta1 * (a - theta * rcont[4][i]) - b)) / h;
+                    }
+                    out.push_row_rates(&yq, &dyq)?;
+                    continue;
+                }
                 #[allow(clippy::needless_range_loop)] // five arrays indexed alike
                 for i in 0..n {
                     let v = rcont[0][i]
@@ -1058,6 +1122,60 @@ mod tests {
             .fold(0.0, f64::max);
         // The 4th-order interpolant's error is of the order of the local error (~tol).
         assert!(worst < 1e-6, "{worst}");
+    }
+
+    #[test]
+    fn interpolated_rates_are_the_dense_outputs_derivative_and_cost_no_evaluation() {
+        // The oscillator y = (cos t, -sin t) with DP54 steps far longer than the 1 ms grid: the
+        // observer sees the states of `integrate` (the same dense output) and rates within the
+        // interpolant's error of the exact y' = (-sin t, -cos t), for no rhs call per output.
+        let m = Method::DormandPrince54 {
+            rtol: 1e-8,
+            atol: 1e-11,
+            max_step_s: 10.0,
+        };
+        let stored = integrate(&m, oscillator, 0.0, &[1.0, 0.0], 10.0, 0.001).unwrap();
+        let (mut rows, mut worst) = (0, 0.0_f64);
+        let stats = integrate_observed_interpolated_rates(
+            &m,
+            oscillator,
+            0.0,
+            &[1.0, 0.0],
+            10.0,
+            0.001,
+            |t, y, dy| {
+                let want = stored.state(rows);
+                for (a, b) in y.iter().zip(want) {
+                    assert!((a - b).abs() <= 1e-15, "{t}: {a} vs {b}");
+                }
+                worst = worst.max((dy[0] + t.sin()).abs().max((dy[1] + t.cos()).abs()));
+                rows += 1;
+                Ok(())
+            },
+        )
+        .unwrap();
+        assert_eq!(rows, stored.len());
+        // Steps of ~0.5 s against a 1e-8 tolerance: the derivative of the fourth-order
+        // interpolant is within ~1e-7 (measured 2e-8), where the state is within ~1e-8.
+        assert!(worst < 1e-6, "{worst}");
+        // One evaluation at t0 for the observer beyond the integration's own.
+        assert_eq!(stats.rhs_evaluations, stored.stats.rhs_evaluations + 1);
+        // Other methods: as integrate_observed_rates.
+        let rk4 = Method::Rk4 { step_s: 0.005 };
+        let a = integrate_observed_interpolated_rates(
+            &rk4,
+            oscillator,
+            0.0,
+            &[1.0, 0.0],
+            1.0,
+            0.01,
+            |_, _, _| Ok(()),
+        );
+        let b =
+            integrate_observed_rates(&rk4, oscillator, 0.0, &[1.0, 0.0], 1.0, 0.01, |_, _, _| {
+                Ok(())
+            });
+        assert_eq!(a.unwrap(), b.unwrap());
     }
 
     /// y' = A y with eigenvalues -1 and -1e6: A = [[-1, 0], [1e6 - 1, -1e6]]... written so that
