@@ -432,7 +432,17 @@ impl Car {
         sd: &[f64; 4],
         hyd: &[f64],
     ) -> ([f64; 4], [f64; HYDRAULIC_STATES]) {
-        let mut rates = [0.0; HYDRAULIC_STATES];
+        let (f, h) = self.strut_forces_and_hydraulics(s, sd, hyd);
+        (f, h.map_or([0.0; HYDRAULIC_STATES], |h| h.state_rate))
+    }
+
+    /// Strut forces and the HIS state they come from (`None` without the HIS).
+    fn strut_forces_and_hydraulics(
+        &self,
+        s: &[f64; 4],
+        sd: &[f64; 4],
+        hyd: &[f64],
+    ) -> ([f64; 4], Option<Hydraulics>) {
         let mut f = [0.0; 4];
         for i in 0..4 {
             f[i] = self.k[i] * s[i] + self.c[i] * sd[i];
@@ -443,7 +453,7 @@ impl Car {
                 for i in 0..4 {
                     f[i] += h.force_n[i];
                 }
-                rates = h.state_rate;
+                return (f, Some(h));
             }
             Configuration::AntiRollBar => {
                 let v = &self.vehicle;
@@ -458,7 +468,7 @@ impl Car {
             }
             Configuration::None => {}
         }
-        (f, rates)
+        (f, None)
     }
 
     /// Tyre vertical force deviation (zero total load on lift-off).
@@ -494,11 +504,24 @@ impl Car {
 
     /// Derivatives of the state.
     pub fn rhs(&self, y: &[f64], inp: &Inputs, dy: &mut [f64]) {
+        self.rhs_observed(y, inp, dy);
+    }
+
+    /// [`Car::rhs`], returning what a sample records beside the derivative: the lateral
+    /// acceleration ([`Car::lateral_acceleration`]) and the HIS state ([`Car::hydraulics`] at
+    /// the state's struts; `None` without the HIS), so that a sample computes neither twice.
+    pub(super) fn rhs_observed(
+        &self,
+        y: &[f64],
+        inp: &Inputs,
+        dy: &mut [f64],
+    ) -> (f64, Option<Hydraulics>) {
         let v = &self.vehicle;
         let (q, vel) = (&y[..NQ], &y[NQ..2 * NQ]);
         let (s, sd) = self.struts(q, vel);
         let hyd = &y[PL..STATES];
-        let (f, rates) = self.strut_forces_and_rates(&s, &sd, hyd);
+        let (f, h) = self.strut_forces_and_hydraulics(&s, &sd, hyd);
+        let rates = h.map_or([0.0; HYDRAULIC_STATES], |h| h.state_rate);
         let fy = self.lateral_forces(y, inp);
         let m = self.total_mass_kg();
         let a_y = fy.iter().sum::<f64>() / m;
@@ -518,6 +541,7 @@ impl Car {
         dy[YAW] = (v.cg_to_front_axle_m * (fy[0] + fy[1]) - v.cg_to_rear_axle_m * (fy[2] + fy[3]))
             / v.yaw_inertia_kg_m2;
         dy[PL..STATES].copy_from_slice(&rates);
+        (a_y, h)
     }
 
     /// Understeer gradient K_us = m/L (b/C_f - a/C_r), rad per m/s² (axle cornering stiffnesses).
@@ -726,24 +750,29 @@ where
         duration_s,
         dt,
     )?;
+    let n = traj.len();
     let mut run = Run {
         stats: traj.stats,
-        ..Run::default()
+        time_s: Vec::with_capacity(n),
+        states: Vec::with_capacity(n),
+        lateral_acc_m_per_s2: Vec::with_capacity(n),
+        vertical_acc_m_per_s2: Vec::with_capacity(n),
+        line_pa: Vec::with_capacity(n),
+        lowest_pa: Vec::with_capacity(n),
+        vapour_m3: Vec::with_capacity(n),
     };
     let mut dy = [0.0; STATES];
     for (k, &t) in traj.times_s.iter().enumerate() {
         let mut y = [0.0; STATES];
         y.copy_from_slice(traj.state(k));
         let inp = inputs(t);
-        car.rhs(&y, &inp, &mut dy);
+        // One evaluation gives the accelerations and the HIS state of the sample.
+        let (lateral_acc, hydraulics) = car.rhs_observed(&y, &inp, &mut dy);
         run.time_s.push(t);
         run.states.push(y);
-        run.lateral_acc_m_per_s2
-            .push(car.lateral_acceleration(&y, &inp));
+        run.lateral_acc_m_per_s2.push(lateral_acc);
         run.vertical_acc_m_per_s2.push(dy[NQ + Z]);
-        let (line, lowest, vapour) = if car.configuration == Configuration::His {
-            let (s, sd) = car.struts(&y[..NQ], &y[NQ..2 * NQ]);
-            let h = car.hydraulics(&s, &sd, &y[PL..STATES]);
+        let (line, lowest, vapour) = if let Some(h) = hydraulics {
             let lowest = h
                 .chamber_pa
                 .iter()
