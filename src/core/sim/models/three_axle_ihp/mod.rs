@@ -33,7 +33,7 @@ use crate::core::score::{Objectives, Sense, Term};
 use crate::core::sim::error::SimError;
 use crate::core::sim::integrate::{Method, integrate_observed_interpolated_rates};
 use std::cell::Cell;
-use crate::core::sim::iso2631::{Weighting, ride_metrics, weighted};
+use crate::core::sim::iso2631::{Weighting, weighted};
 use crate::core::sim::manoeuvre::Steering;
 use crate::core::sim::inputs::{choice, parameters, settings, vehicle_data};
 use crate::core::sim::registry::{
@@ -573,7 +573,11 @@ pub fn ride(plant: &Plant, s: &RideSettings, dt: f64) -> Result<RideResult, SimE
         }
     };
     let steps = ((RIDE_WARM_UP_S + s.duration_s) / dt).round() as usize;
-    let mut points: [Vec<f64>; 6] = std::array::from_fn(|_| Vec::with_capacity(steps + 1));
+    // The body's heave, pitch and roll accelerations: every seat point's vertical acceleration
+    // is `z'' - x_i θ'' + y_i φ''`, and the weighting filter is linear, so the points' weighted
+    // accelerations are the same combination of the three weighted ones (three filter passes
+    // for the six points and their sum, to rounding).
+    let mut body: [Vec<f64>; 3] = std::array::from_fn(|_| Vec::with_capacity(steps + 1));
     let mut sum = Vec::with_capacity(steps + 1);
     let (mut roll_acc, mut pitch_acc, mut roll) = (Vec::new(), Vec::new(), Vec::new());
     let mut tyre_dyn: [Vec<f64>; 6] = std::array::from_fn(|_| Vec::new());
@@ -581,13 +585,10 @@ pub fn ride(plant: &Plant, s: &RideSettings, dt: f64) -> Result<RideResult, SimE
     let mut n = 0usize;
     let method = Method::Rk4 { step_s: dt };
     run(plant, inputs, &method, dt, steps, |_, y, dy, now| {
-        let mut total = 0.0;
-        for (i, p) in points.iter_mut().enumerate() {
-            let a = plant.point_acceleration(i, dy);
-            p.push(a);
-            total += a;
-        }
-        sum.push(total);
+        sum.push((0..6).map(|i| plant.point_acceleration(i, dy)).sum::<f64>());
+        body[0].push(dy[dynamics::Z + 1]);
+        body[1].push(dy[dynamics::THETA + 1]);
+        body[2].push(dy[PHI + 1]);
         if n >= warm {
             roll_acc.push(dy[PHI + 1]);
             pitch_acc.push(dy[dynamics::THETA + 1]);
@@ -605,17 +606,25 @@ pub fn ride(plant: &Plant, s: &RideSettings, dt: f64) -> Result<RideResult, SimE
         Weighting::WkZuoNayfeh => Weighting::WkZuoNayfeh,
         _ => Weighting::Wk,
     };
-    let eval = |x: &[f64]| -> Result<f64, SimError> {
-        let aw = weighted(w, x, dt)?;
-        Ok(ride_metrics(&aw[warm..], dt).rms)
+    let [heave_w, pitch_w, roll_w] = [
+        weighted(w, &body[0], dt)?,
+        weighted(w, &body[1], dt)?,
+        weighted(w, &body[2], dt)?,
+    ];
+    let point_w = |i: usize, k: usize| {
+        heave_w[k] - plant.x_m[i] * pitch_w[k] + plant.y_m[i] * roll_w[k]
     };
     let mut point_rms = [0.0; 6];
-    for (r, p) in point_rms.iter_mut().zip(&points) {
-        *r = eval(p)?;
+    for (i, r) in point_rms.iter_mut().enumerate() {
+        let aw: Vec<f64> = (warm..heave_w.len()).map(|k| point_w(i, k)).collect();
+        *r = rms_time(&aw, dt);
     }
+    let sum_w: Vec<f64> = (warm..heave_w.len())
+        .map(|k| (0..6).map(|i| point_w(i, k)).sum::<f64>())
+        .collect();
     Ok(RideResult {
         point_weighted_rms_m_per_s2: point_rms,
-        sum_weighted_rms_m_per_s2: eval(&sum)?,
+        sum_weighted_rms_m_per_s2: rms_time(&sum_w, dt),
         roll_acc_rms_rad_per_s2: rms_time(&roll_acc, dt),
         pitch_acc_rms_rad_per_s2: rms_time(&pitch_acc, dt),
         roll_rms_rad: rms_time(&roll, dt),
