@@ -331,22 +331,14 @@ impl RandomRoad {
     ///
     /// [`elevation_m`]: Self::elevation_m
     pub fn elevations_m(&self, x_m: f64) -> [f64; 2] {
-        if !x_m.is_finite() {
+        let Some((k, k1, t)) = self.table_position(x_m) else {
             return [0.0; 2];
-        }
-        let m = self.s[0].len();
-        let u = x_m.rem_euclid(self.period_m) / self.dx_m;
-        let k = (u.floor() as usize).min(m - 1);
-        let t = (u - k as f64).clamp(0.0, 1.0);
-        let k1 = (k + 1) % m;
-        let h = self.dx_m;
-        let (t2, t3) = (t * t, t * t * t);
-        let (b0, b1) = (2.0 * t3 - 3.0 * t2 + 1.0, (t3 - 2.0 * t2 + t) * h);
-        let (b2, b3) = (-2.0 * t3 + 3.0 * t2, (t3 - t2) * h);
+        };
+        let b = hermite_basis(t, self.dx_m);
         let carrier = Complex::from_polar(1.0, 2.0 * PI * self.carrier_cycles_per_m * x_m);
         [0, 1].map(|i| {
             let (s, ds) = (&self.s[i], &self.ds[i]);
-            let value = s[k] * b0 + ds[k] * b1 + s[k1] * b2 + ds[k1] * b3;
+            let value = s[k] * b[0] + ds[k] * b[1] + s[k1] * b[2] + ds[k1] * b[3];
             (carrier * value).re
         })
     }
@@ -380,21 +372,14 @@ impl RandomRoad {
     }
 
     fn hermite(&self, side: Side, x_m: f64) -> (f64, f64) {
-        if !x_m.is_finite() {
+        let Some((k, k1, t)) = self.table_position(x_m) else {
             return (0.0, 0.0);
-        }
+        };
         let (s, ds) = (&self.s[side.index()], &self.ds[side.index()]);
-        let m = s.len();
-        let u = x_m.rem_euclid(self.period_m) / self.dx_m;
-        let k = (u.floor() as usize).min(m - 1);
-        let t = (u - k as f64).clamp(0.0, 1.0);
-        let k1 = (k + 1) % m;
         let h = self.dx_m;
-        let (t2, t3) = (t * t, t * t * t);
-        let value = s[k] * (2.0 * t3 - 3.0 * t2 + 1.0)
-            + ds[k] * ((t3 - 2.0 * t2 + t) * h)
-            + s[k1] * (-2.0 * t3 + 3.0 * t2)
-            + ds[k1] * ((t3 - t2) * h);
+        let b = hermite_basis(t, h);
+        let value = s[k] * b[0] + ds[k] * b[1] + s[k1] * b[2] + ds[k1] * b[3];
+        let t2 = t * t;
         let deriv = s[k] * ((6.0 * t2 - 6.0 * t) / h)
             + ds[k] * (3.0 * t2 - 4.0 * t + 1.0)
             + s[k1] * ((-6.0 * t2 + 6.0 * t) / h)
@@ -405,6 +390,31 @@ impl RandomRoad {
         let dz = (carrier * (value * Complex::new(0.0, w) + deriv)).re;
         (z, dz)
     }
+
+    /// The table interval holding distance `x_m` (the road repeats every period): its ends `k`
+    /// and `k1` and the position `t` in [0, 1] between them; `None` for a non-finite distance.
+    fn table_position(&self, x_m: f64) -> Option<(usize, usize, f64)> {
+        if !x_m.is_finite() {
+            return None;
+        }
+        let m = self.s[0].len();
+        let u = x_m.rem_euclid(self.period_m) / self.dx_m;
+        let k = (u.floor() as usize).min(m - 1);
+        let t = (u - k as f64).clamp(0.0, 1.0);
+        Some((k, (k + 1) % m, t))
+    }
+}
+
+/// The cubic Hermite basis at `t` in [0, 1] of an interval of length `h`: the weights of the
+/// values and slopes at its two ends, `[h00, h h10, h01, h h11]`.
+fn hermite_basis(t: f64, h: f64) -> [f64; 4] {
+    let (t2, t3) = (t * t, t * t * t);
+    [
+        2.0 * t3 - 3.0 * t2 + 1.0,
+        (t3 - 2.0 * t2 + t) * h,
+        -2.0 * t3 + 3.0 * t2,
+        (t3 - t2) * h,
+    ]
 }
 
 fn out_of_range(name: &str, value: f64, min: f64, max: f64) -> SimError {
