@@ -250,7 +250,7 @@ impl Job {
             request: j.request.clone(),
             // A job stored by a sprung whose options this one does not know is served as
             // stored, saying why (the 409 of its queries, or the runner's reason for failing it).
-            request_error: super::job_spec(j.id, &j.request)
+            request_error: super::job::job_spec(j.id, &j.request)
                 .err()
                 .map(|e| e.to_string()),
             sprung_version: j.sprung_version.clone(),
