@@ -159,7 +159,7 @@ where
 /// evaluate `rhs` once more at each output time.
 pub fn integrate_observed_rates<F, O>(
     method: &Method,
-    mut rhs: F,
+    rhs: F,
     t0_s: f64,
     y0: &[f64],
     t_end_s: f64,
@@ -171,18 +171,13 @@ where
     O: FnMut(f64, &[f64], &[f64]) -> Result<(), SimError>,
 {
     check_grid(t0_s, y0, t_end_s, output_step_s)?;
-    let mut dy = vec![0.0; y0.len()];
     if let Method::Rk4 { step_s } = *method {
-        let times_s = grid(t0_s, t_end_s, output_step_s);
-        rhs(t0_s, y0, &mut dy);
-        observe(t0_s, y0, &dy)?;
-        let mut out = Output::new(times_s, y0.len(), None);
-        out.rates = Some(&mut observe);
-        out.rows = 1;
-        let mut stats = rk4(rhs, step_s, y0, output_step_s, &mut out, Some(dy))?;
-        stats.rhs_evaluations += 1;
-        return Ok(stats);
+        let span = (t0_s, y0, t_end_s, output_step_s);
+        return observed_from_t0(rhs, span, observe, |rhs, out, dy| {
+            rk4(rhs, step_s, y0, output_step_s, out, Some(dy))
+        });
     }
+    let mut dy = vec![0.0; y0.len()];
     let rhs = std::cell::RefCell::new(rhs);
     let mut extra = 0;
     let mut stats = integrate_observed(
@@ -212,12 +207,12 @@ where
 /// The other methods behave as in [`integrate_observed_rates`].
 pub fn integrate_observed_interpolated_rates<F, O>(
     method: &Method,
-    mut rhs: F,
+    rhs: F,
     t0_s: f64,
     y0: &[f64],
     t_end_s: f64,
     output_step_s: f64,
-    mut observe: O,
+    observe: O,
 ) -> Result<SolverStats, SimError>
 where
     F: FnMut(f64, &[f64], &mut [f64]),
@@ -233,13 +228,34 @@ where
     };
     check_grid(t0_s, y0, t_end_s, output_step_s)?;
     check_tolerances(rtol, atol, max_step_s)?;
+    let span = (t0_s, y0, t_end_s, output_step_s);
+    observed_from_t0(rhs, span, observe, |rhs, out, _| {
+        dopri54(rhs, y0, Tol { rtol, atol }, max_step_s, out)
+    })
+}
+
+/// The start of a run with a rates observer: `observe` sees `y0` and `rhs` there, then `method`
+/// runs on the output grid `(t0, y0, t_end, output step)` from its second row, handing each
+/// row and its derivative to `observe`, and is given `rhs` at `t0` (its first stage). The
+/// evaluation at `t0` is counted.
+fn observed_from_t0<F, O, M>(
+    mut rhs: F,
+    (t0_s, y0, t_end_s, output_step_s): (f64, &[f64], f64, f64),
+    mut observe: O,
+    method: M,
+) -> Result<SolverStats, SimError>
+where
+    F: FnMut(f64, &[f64], &mut [f64]),
+    O: FnMut(f64, &[f64], &[f64]) -> Result<(), SimError>,
+    M: FnOnce(F, &mut Output<'_>, Vec<f64>) -> Result<SolverStats, SimError>,
+{
     let mut dy = vec![0.0; y0.len()];
     rhs(t0_s, y0, &mut dy);
     observe(t0_s, y0, &dy)?;
     let mut out = Output::new(grid(t0_s, t_end_s, output_step_s), y0.len(), None);
     out.rates = Some(&mut observe);
     out.rows = 1;
-    let mut stats = dopri54(rhs, y0, Tol { rtol, atol }, max_step_s, &mut out)?;
+    let mut stats = method(rhs, &mut out, dy)?;
     stats.rhs_evaluations += 1;
     Ok(stats)
 }
