@@ -3,7 +3,7 @@
 
 use crate::core::doe::{LhsCriterion, LhsSettings, Space, latin_hypercube};
 use crate::core::gp::{Gp, GpError, GpSettings, Hyperparameters, Prediction};
-use crate::core::optim::{minimize_box, non_dominated};
+use crate::core::optim::{BoundedResult, LbfgsbSettings, minimize_lbfgsb, non_dominated};
 use crate::core::score::{Affine, Constraint, Normalisation, ResolvedObjectives};
 
 /// A handling:comfort weight pair, summing to 1.
@@ -405,11 +405,9 @@ impl Surrogates {
         let m = self.map(of);
         let (mut mean, mut grad) = (m.offset, vec![0.0; u.len()]);
         for &(k, c) in &m.terms {
-            let (pm, pg) = self.processes[k].gp.mean_and_gradient(u);
-            mean += c * pm;
-            for (g, v) in grad.iter_mut().zip(pg) {
-                *g += c * v;
-            }
+            mean += self.processes[k]
+                .gp
+                .add_weighted_mean_and_gradient(u, c, &mut grad);
         }
         (mean, grad)
     }
@@ -640,7 +638,7 @@ impl Surrogates {
         if !self.is_constrained() {
             let relaxed = starts
                 .iter()
-                .filter_map(|s| minimize_box(objective, s, &lo, &hi, 500, 1e-9))
+                .filter_map(|s| local_minimum(objective, s, &lo, &hi))
                 .min_by(|a, b| a.value.total_cmp(&b.value))
                 .map(|r| r.x)
                 .unwrap_or_else(|| starts[0].clone());
@@ -651,7 +649,7 @@ impl Surrogates {
                 space,
                 &relaxed,
                 |u| objective(u).map_or(f64::INFINITY, |v| v.0),
-                |u, lo, hi| minimize_box(objective, u, lo, hi, 500, 1e-9).map(|r| r.x),
+                |u, lo, hi| local_minimum(objective, u, lo, hi).map(|r| r.x),
             );
         }
         // Constrained: a penalty continuation from every start, warm-started weight by weight.
@@ -669,7 +667,7 @@ impl Surrogates {
             .filter_map(|s| {
                 let mut x = s.clone();
                 for w in PENALTY_WEIGHTS {
-                    x = minimize_box(penalised(w), &x, &lo, &hi, 500, 1e-9)?.x;
+                    x = local_minimum(penalised(w), &x, &lo, &hi)?.x;
                 }
                 f(&x).map(|(v, _)| (v, x))
             })
@@ -683,7 +681,7 @@ impl Surrogates {
             space,
             &relaxed,
             |u| f(u).map_or(f64::INFINITY, |v| v.0),
-            |u, lo, hi| minimize_box(f, u, lo, hi, 500, 1e-9).map(|r| r.x),
+            |u, lo, hi| local_minimum(f, u, lo, hi).map(|r| r.x),
         )
     }
 }
@@ -747,6 +745,27 @@ const LEVEL_SEARCH_ROUNDS: usize = 50;
 /// Rounds a relaxed optimum's discrete coordinates to levels: nearest level, then greedy
 /// moves to a neighbouring level of one parameter while they lower `value`, then `polish`
 /// re-optimises the continuous coordinates within bounds that pin the discrete ones.
+/// One local optimisation of a scalarised surrogate objective over the box (or a level's
+/// interval): quasi-Newton, stopped where the projected gradient is below 1e-9 (score units
+/// per unit box) or the relative decrease below 1e-15.
+fn local_minimum<F>(f: F, x0: &[f64], lo: &[f64], hi: &[f64]) -> Option<BoundedResult>
+where
+    F: FnMut(&[f64]) -> Option<(f64, Vec<f64>)>,
+{
+    minimize_lbfgsb(
+        f,
+        x0,
+        lo,
+        hi,
+        &LbfgsbSettings {
+            memory: 10,
+            max_iter: 500,
+            ftol: 1e-15,
+            gtol: 1e-9,
+        },
+    )
+}
+
 fn round_to_levels(
     space: &Space,
     relaxed: &[f64],

@@ -8,7 +8,7 @@ use super::job::RunError;
 use super::spec::{JobSpec, MIN_SAMPLES, RatioSpec, min_fit_samples};
 use crate::core::gp::{
     Gp, GpSettings, Hyperparameters, MeanFunction, ModelSelection, Noise, SELECTION_CRITERION,
-    SensitivitySettings, sensitivity,
+    SensitivityDesign, SensitivitySettings, sensitivity_with,
 };
 use crate::core::names::Named;
 use crate::core::score::ResolvedObjectives;
@@ -175,7 +175,13 @@ fn target_label(spec: &JobSpec, target: Target) -> (String, &'static str, String
     }
 }
 
-fn surrogate_json(spec: &JobSpec, process: &Process, ev: &Evaluated, observed: &[f64]) -> Value {
+fn surrogate_json(
+    spec: &JobSpec,
+    process: &Process,
+    ev: &Evaluated,
+    observed: &[f64],
+    design: &SensitivityDesign,
+) -> Value {
     let gp = &process.gp;
     let (objective, kind, unit) = target_label(spec, process.target);
     let d = gp.diagnostics();
@@ -212,7 +218,7 @@ fn surrogate_json(spec: &JobSpec, process: &Process, ev: &Evaluated, observed: &
         process_variance: gp.process_variance(),
         mean_constant: gp.mean_constant(),
         output_unit: unit,
-        sensitivity: sensitivity_of(spec, gp),
+        sensitivity: sensitivity_of(spec, gp, design),
         diagnostics: bodies::Diagnostics {
             loo_q2: d.loo_q2,
             loo_rmse: d.loo_rmse,
@@ -244,20 +250,28 @@ fn surrogate_json(spec: &JobSpec, process: &Process, ev: &Evaluated, observed: &
 /// What the served indices are, in one sentence.
 pub const SENSITIVITY_METHOD: &str = "variance-based (Sobol) indices of the surrogate's posterior mean over the parameter box, each parameter uniform on its unit-box coordinate (over its levels when discrete) and independent: first order by Saltelli's 2010 pick-freeze estimator, total by Jansen's; sd = the surrogate's uncertainty (the same estimators over joint posterior sample paths) and the Monte Carlo error (a bootstrap over the base rows) combined; main effects = the posterior mean of the process averaged over the other parameters with one held at each grid value, band = ±1.96 posterior sd of that average";
 
-/// Sobol indices and main effects of a process over the job's parameter box (seeded from the
-/// job's seed, so a refit gives the same numbers), as stored and served: the shape the job
-/// page plots (`ui/js/pages/job.js`, `drawSensitivity`).
-pub fn sensitivity_of(spec: &JobSpec, gp: &Gp) -> bodies::Sensitivity {
+/// The sensitivity analysis's designs for a job's processes of `n` training points (seeded
+/// from the job's seed, so a refit gives the same numbers; the same for all its surrogates).
+fn sensitivity_design(spec: &JobSpec, n: usize) -> SensitivityDesign {
     let space = spec.space();
     let levels: Vec<Option<usize>> = space.dims().iter().map(|d| d.level_count()).collect();
-    let s = sensitivity(
-        gp,
+    SensitivityDesign::new(
+        spec.parameters.len(),
+        n,
         &levels,
         &SensitivitySettings {
             seed: spec.seed ^ 0x50b0_1000,
             ..SensitivitySettings::default()
         },
-    );
+    )
+}
+
+/// Sobol indices and main effects of a process over the job's parameter box, on the job's
+/// [`sensitivity_design`], as stored and served: the shape the job page plots
+/// (`ui/js/pages/job.js`, `drawSensitivity`).
+fn sensitivity_of(spec: &JobSpec, gp: &Gp, design: &SensitivityDesign) -> bodies::Sensitivity {
+    let space = spec.space();
+    let s = sensitivity_with(gp, design);
     bodies::Sensitivity {
         method: SENSITIVITY_METHOD,
         inputs: spec.parameters.iter().map(|p| p.name.clone()).collect(),
@@ -548,19 +562,29 @@ fn assemble(
     };
     // Only a full fit stores surrogates; recommendations for more ratios (`with_front` false)
     // return only theirs, so they skip the sensitivity analysis.
-    let surrogates = sur
-        .processes
-        .iter()
-        .filter(|_| with_front)
-        .map(|p| {
-            (
-                target_label(spec, p.target).0,
-                p.gp.kernel().name().to_string(),
-                ev.index.len() as i64,
-                surrogate_json(spec, p, ev, &p.target.training_values(ev, &sur.scores)),
-            )
-        })
-        .collect();
+    let mut designs: Vec<SensitivityDesign> = Vec::new();
+    let mut surrogates = Vec::new();
+    for p in sur.processes.iter().filter(|_| with_front) {
+        let k = match designs.iter().position(|d| d.fits(&p.gp)) {
+            Some(k) => k,
+            None => {
+                designs.push(sensitivity_design(spec, p.gp.n_samples()));
+                designs.len() - 1
+            }
+        };
+        surrogates.push((
+            target_label(spec, p.target).0,
+            p.gp.kernel().name().to_string(),
+            ev.index.len() as i64,
+            surrogate_json(
+                spec,
+                p,
+                ev,
+                &p.target.training_values(ev, &sur.scores),
+                &designs[k],
+            ),
+        ));
+    }
     FitResults {
         surrogates,
         recommendations,

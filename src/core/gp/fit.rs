@@ -721,6 +721,26 @@ pub struct Gp {
     selection: Option<ModelSelection>,
     /// What `core.sigma2` (the likelihood's estimate) was multiplied by.
     variance_factor: f64,
+    /// The training inputs divided by the length scales (row-major `n × d`) and the length
+    /// scales' reciprocals: the per-point evaluations (the optimisers' objectives) then need
+    /// no division and no allocation.
+    scaled: Scaled,
+}
+
+/// [`Gp`]'s inputs in length-scale units.
+#[derive(Debug, Clone, PartialEq)]
+struct Scaled {
+    x: Vec<f64>,
+    inv_length_scales: Vec<f64>,
+}
+
+impl Scaled {
+    fn new(data: &Data, length_scales: &[f64]) -> Self {
+        Self {
+            x: data.scaled(length_scales),
+            inv_length_scales: length_scales.iter().map(|l| 1.0 / l).collect(),
+        }
+    }
 }
 
 /// Length-scale bounds and the range of the optimiser's starts, from the design; and the
@@ -945,6 +965,7 @@ impl Gp {
     ) -> Self {
         Self {
             kernel,
+            scaled: Scaled::new(&data, &o.length_scales),
             data,
             y: y.to_vec(),
             y_mean,
@@ -1456,6 +1477,7 @@ impl Gp {
         core.sigma2 *= h.variance_factor;
         Ok(Self {
             kernel: h.kernel,
+            scaled: Scaled::new(&data, &h.length_scales),
             data,
             y: y.to_vec(),
             y_mean,
@@ -1757,9 +1779,14 @@ impl Gp {
                 *a += f / m;
             }
         }
-        let kk = mean_correlation;
-        let mean_s = self.mean_std(&fbar, &kbar);
-        let u = self.mean_residual(&fbar, &kbar);
+        self.average_from(kbar, &fbar, mean_correlation)
+    }
+
+    /// The average's prediction from its averaged correlations to the data `kbar`, averaged
+    /// basis `fbar` and mean correlation `kk` (the formulas of [`Gp::average_over`]).
+    fn average_from(&self, kbar: Vec<f64>, fbar: &[f64], kk: f64) -> Prediction {
+        let mean_s = self.mean_std(fbar, &kbar);
+        let u = self.mean_residual(fbar, &kbar);
         let mut v = kbar;
         self.core.factor.lower_solve_in_place(&mut v, 1);
         let var_s = self.core.sigma2
@@ -1768,6 +1795,164 @@ impl Gp {
             mean: self.y_mean + self.y_std * mean_s,
             sd: self.y_std * var_s.max(0.0).sqrt(),
         }
+    }
+
+    /// The main-effect curve of input `i`: [`Gp::average_over_with`] of `points` with their
+    /// coordinate `i` set to each of `values`, given the [`Gp::mean_correlation`] of such a
+    /// set (the same for every value). The points' distances to the data over the other
+    /// inputs are computed once (for a product kernel, the other inputs' factors averaged
+    /// once), so each value costs one kernel evaluation per point and datum (per datum).
+    pub fn averages_along(
+        &self,
+        points: &[Vec<f64>],
+        i: usize,
+        values: &[f64],
+        mean_correlation: f64,
+    ) -> Vec<Prediction> {
+        let (n, d, m) = (self.data.n, self.data.d, points.len());
+        let inv = &self.scaled.inv_length_scales;
+        let xs = &self.scaled.x;
+        let mut fbar = vec![0.0; self.data.p];
+        fbar[0] = 1.0;
+        if self.data.mean == MeanFunction::Linear {
+            for p in points {
+                for k in 0..d {
+                    fbar[k + 1] += p[k] / m as f64;
+                }
+            }
+        }
+        let curve = |kbar_at: &dyn Fn(f64) -> Vec<f64>| -> Vec<Prediction> {
+            values
+                .iter()
+                .map(|&g| {
+                    let mut f = fbar.clone();
+                    if self.data.mean == MeanFunction::Linear {
+                        f[i + 1] = g;
+                    }
+                    self.average_from(kbar_at(g), &f, mean_correlation)
+                })
+                .collect()
+        };
+        if self.kernel.is_product() {
+            // k = g(s_i) Π_{k≠i} g(s_k): the average over the points of the other factors,
+            // times the one factor of the value.
+            let other: Vec<f64> = (0..n)
+                .map(|j| {
+                    let x = &xs[j * d..(j + 1) * d];
+                    points
+                        .iter()
+                        .map(|p| {
+                            self.kernel.product_corr(
+                                (0..d).filter(|&k| k != i).map(|k| p[k] * inv[k] - x[k]),
+                            )
+                        })
+                        .sum::<f64>()
+                        / m as f64
+                })
+                .collect();
+            curve(&|g| {
+                (0..n)
+                    .map(|j| other[j] * self.kernel.corr((g * inv[i] - xs[j * d + i]).abs()))
+                    .collect()
+            })
+        } else {
+            // Squared scaled distances over the other inputs, point-major.
+            let partial: Vec<f64> = points
+                .iter()
+                .flat_map(|p| {
+                    (0..n).map(move |j| {
+                        (0..d)
+                            .filter(|&k| k != i)
+                            .map(|k| (p[k] * inv[k] - xs[j * d + k]).powi(2))
+                            .sum::<f64>()
+                    })
+                })
+                .collect();
+            curve(&|g| {
+                let mut kbar = vec![0.0; n];
+                for row in partial.chunks_exact(n) {
+                    for (j, (a, r2)) in kbar.iter_mut().zip(row).enumerate() {
+                        let t = (g * inv[i] - xs[j * d + i]).powi(2);
+                        *a += self.kernel.corr((r2 + t).sqrt());
+                    }
+                }
+                kbar.iter().map(|a| a / m as f64).collect()
+            })
+        }
+    }
+
+    /// The posterior means at the points of a pick-freeze (Saltelli) design: rows `a` and `b`
+    /// (unit box, `d` coordinates each), and for each input `i` the rows of `a` with
+    /// coordinate `i` taken from `b`, returned as `(f(A), f(B), [f(AB_i)])`. Equal to
+    /// [`Gp::predict_mean_batch`] at those points, but each row's distances to the data are
+    /// assembled from per-input terms computed once for `a` and `b`.
+    pub fn pick_freeze_means(
+        &self,
+        a: &[Vec<f64>],
+        b: &[Vec<f64>],
+    ) -> (Vec<f64>, Vec<f64>, Vec<Vec<f64>>) {
+        let (n, d, rows) = (self.data.n, self.data.d, a.len());
+        let inv = &self.scaled.inv_length_scales;
+        let beta = &self.core.beta;
+        let linear = self.data.mean == MeanFunction::Linear;
+        let mut fa = vec![0.0; rows];
+        let mut fb = vec![0.0; rows];
+        let mut fab = vec![vec![0.0; rows]; d];
+        let (mut ta, mut tb, mut acc) = (vec![0.0; d], vec![0.0; d], vec![0.0; d]);
+        for r in 0..rows {
+            let (pa, pb) = (&a[r], &b[r]);
+            let (mut sa, mut sb) = (0.0, 0.0);
+            acc.fill(0.0);
+            for (j, x) in self.scaled.x.chunks_exact(d).enumerate() {
+                let alpha = self.core.alpha[j];
+                for k in 0..d {
+                    ta[k] = pa[k] * inv[k] - x[k];
+                    tb[k] = pb[k] * inv[k] - x[k];
+                }
+                if self.kernel.is_product() {
+                    sa += alpha * self.kernel.product_corr(ta.iter().copied());
+                    sb += alpha * self.kernel.product_corr(tb.iter().copied());
+                    for (i, c) in acc.iter_mut().enumerate() {
+                        *c += alpha
+                            * self
+                                .kernel
+                                .product_corr((0..d).map(|k| if k == i { tb[k] } else { ta[k] }));
+                    }
+                } else {
+                    for k in 0..d {
+                        ta[k] *= ta[k];
+                        tb[k] *= tb[k];
+                    }
+                    let ra: f64 = ta.iter().sum();
+                    let rb: f64 = tb.iter().sum();
+                    sa += alpha * self.kernel.corr(ra.sqrt());
+                    sb += alpha * self.kernel.corr(rb.sqrt());
+                    for (i, c) in acc.iter_mut().enumerate() {
+                        *c += alpha * self.kernel.corr((ra - ta[i] + tb[i]).max(0.0).sqrt());
+                    }
+                }
+            }
+            let trend = |p: &[f64]| -> f64 {
+                if linear {
+                    beta[0] + (0..d).map(|k| beta[k + 1] * p[k]).sum::<f64>()
+                } else {
+                    beta[0]
+                }
+            };
+            let ma = trend(pa);
+            fa[r] = self.y_mean + self.y_std * (ma + sa);
+            fb[r] = self.y_mean + self.y_std * (trend(pb) + sb);
+            for i in 0..d {
+                let shift = if linear {
+                    beta[i + 1] * (pb[i] - pa[i])
+                } else {
+                    0.0
+                };
+                fab[i][r] = self.y_mean + self.y_std * (ma + shift + acc[i]);
+            }
+        }
+        debug_assert_eq!(self.scaled.x.len(), n * d);
+        (fa, fb, fab)
     }
 
     /// Posterior covariance of the process at two unit-box points, in output units².
@@ -1790,37 +1975,49 @@ impl Gp {
 
     /// Posterior mean and its gradient with respect to the unit-box coordinates.
     pub fn mean_and_gradient(&self, p: &[f64]) -> (f64, Vec<f64>) {
-        let f = self.basis(p);
-        let mut mean: f64 = f.iter().zip(&self.core.beta).map(|(a, b)| a * b).sum();
         let mut grad = vec![0.0; p.len()];
+        let mean = self.add_weighted_mean_and_gradient(p, 1.0, &mut grad);
+        (mean, grad)
+    }
+
+    /// `weight` times the posterior mean at `p`, with `weight` times its gradient added to
+    /// `grad`: [`Gp::mean_and_gradient`] without allocating, for objectives that sum
+    /// several processes.
+    pub fn add_weighted_mean_and_gradient(&self, p: &[f64], weight: f64, grad: &mut [f64]) -> f64 {
+        let d = p.len();
+        let beta = &self.core.beta;
+        let s = weight * self.y_std;
+        let mut mean = beta[0];
         if self.data.mean == MeanFunction::Linear {
-            grad.copy_from_slice(&self.core.beta[1..]);
+            for k in 0..d {
+                mean += beta[k + 1] * p[k];
+                grad[k] += s * beta[k + 1];
+            }
         }
-        let l = &self.length_scales;
-        for i in 0..self.data.n {
-            let xi = self.data.row(i);
+        let inv = &self.scaled.inv_length_scales;
+        for (i, xs) in self.scaled.x.chunks_exact(d).enumerate() {
             let a = self.core.alpha[i];
             if self.kernel.is_product() {
                 // ∂k/∂p_k = k g'(s_k)/g(s_k) / l_k, s_k = (p_k - x_ik)/l_k.
-                let c = self.kernel.corr_between(p, xi, l);
+                let c = self
+                    .kernel
+                    .product_corr((0..d).map(|k| p[k] * inv[k] - xs[k]));
                 mean += a * c;
-                for k in 0..p.len() {
-                    let sk = (p[k] - xi[k]) / l[k];
-                    grad[k] += a * c * self.kernel.factor_dlog(sk) / l[k];
+                for k in 0..d {
+                    let sk = p[k] * inv[k] - xs[k];
+                    grad[k] += s * a * c * self.kernel.factor_dlog(sk) * inv[k];
                 }
             } else {
-                let r = Kernel::scaled_distance(p, xi, l);
-                let (c, w) = self.kernel.corr_and_dcorr_over_r(r);
+                // ∂k/∂p_k = (1/r dk/dr) (p_k - x_ik) / l_k².
+                let r2: f64 = (0..d).map(|k| (p[k] * inv[k] - xs[k]).powi(2)).sum();
+                let (c, w) = self.kernel.corr_and_dcorr_over_r(r2.sqrt());
                 mean += a * c;
-                for k in 0..p.len() {
-                    grad[k] += a * w * (p[k] - xi[k]) / (l[k] * l[k]);
+                for k in 0..d {
+                    grad[k] += s * a * w * (p[k] * inv[k] - xs[k]) * inv[k];
                 }
             }
         }
-        (
-            self.y_mean + self.y_std * mean,
-            grad.into_iter().map(|g| g * self.y_std).collect(),
-        )
+        weight * (self.y_mean + self.y_std * mean)
     }
 
     /// Posterior standard deviation (as [`Gp::predict`]'s) and its gradient with respect to
@@ -2282,6 +2479,82 @@ mod tests {
             },
         )
         .unwrap()
+    }
+
+    /// The pick-freeze means (distances assembled from per-input terms) and the main-effect
+    /// averages (distances over the other inputs computed once) equal the direct formulas
+    /// (`predict_mean_batch` at every point, `average_over_with` at every value) to
+    /// round-off, for a radial and a product kernel, with a constant and a linear mean.
+    #[test]
+    fn the_sensitivity_shortcuts_equal_the_direct_formulas() {
+        let f = |p: &[f64]| p[0].sin() + 2.0 * p[1] * p[2] + (3.0 * p[3]).cos();
+        let x = uniform_points(25, 4, 11);
+        let y: Vec<f64> = x.iter().map(|p| f(p)).collect();
+        let a = uniform_points(40, 4, 12);
+        let b = uniform_points(40, 4, 13);
+        for kernel in [Kernel::Matern52, Kernel::Matern32Product] {
+            for mean in [MeanFunction::Constant, MeanFunction::Linear] {
+                let gp = Gp::fit(
+                    &x,
+                    &y,
+                    &GpSettings {
+                        kernel,
+                        mean,
+                        ..GpSettings::default()
+                    },
+                )
+                .unwrap();
+                let (fa, fb, fab) = gp.pick_freeze_means(&a, &b);
+                // Both sum n terms α_j k_j of either sign: round-off of a few ulps of Σ|α_j|
+                // (in output units) apart.
+                let tol = 16.0
+                    * f64::EPSILON
+                    * gp.y_std
+                    * (1.0 + gp.core.alpha.iter().map(|a| a.abs()).sum::<f64>());
+                let close = |p: f64, q: f64| (p - q).abs() <= tol;
+                let direct_a = gp.predict_mean_batch(&a);
+                let direct_b = gp.predict_mean_batch(&b);
+                assert!(fa.iter().zip(&direct_a).all(|(p, q)| close(*p, *q)));
+                assert!(fb.iter().zip(&direct_b).all(|(p, q)| close(*p, *q)));
+                for (i, got) in fab.iter().enumerate() {
+                    let mixed: Vec<Vec<f64>> = a
+                        .iter()
+                        .zip(&b)
+                        .map(|(pa, pb)| {
+                            let mut p = pa.clone();
+                            p[i] = pb[i];
+                            p
+                        })
+                        .collect();
+                    let direct = gp.predict_mean_batch(&mixed);
+                    assert!(
+                        got.iter().zip(&direct).all(|(p, q)| close(*p, *q)),
+                        "{kernel:?} {mean:?} input {i}"
+                    );
+                }
+                let values = [0.0, 0.3, 1.0];
+                for i in 0..4 {
+                    let at = |g: f64| -> Vec<Vec<f64>> {
+                        a.iter()
+                            .map(|p| {
+                                let mut q = p.clone();
+                                q[i] = g;
+                                q
+                            })
+                            .collect()
+                    };
+                    let kk = gp.mean_correlation(&at(0.0));
+                    let along = gp.averages_along(&a, i, &values, kk);
+                    for (g, got) in values.iter().zip(&along) {
+                        let direct = gp.average_over_with(&at(*g), kk);
+                        assert!(
+                            close(got.mean, direct.mean) && close(got.sd, direct.sd),
+                            "{kernel:?} {mean:?} input {i} at {g}: {got:?} vs {direct:?}"
+                        );
+                    }
+                }
+            }
+        }
     }
 
     /// `n` uniform random points of the unit box in `d` inputs.

@@ -55,7 +55,7 @@ impl Kernel {
     /// exponential of `Σ|s_k|`. Each factor is at most `exp(c |s_k|)`, so the polynomial product
     /// stays finite while the exponent is below ~700; beyond, the factors are multiplied
     /// one by one.
-    fn product_corr(self, s: impl Iterator<Item = f64> + Clone) -> f64 {
+    pub(super) fn product_corr(self, s: impl Iterator<Item = f64> + Clone) -> f64 {
         let c = if self == Kernel::Matern52Product {
             SQRT5
         } else {

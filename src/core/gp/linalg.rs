@@ -111,10 +111,26 @@ impl Factor {
                 .as_slice()
                 .to_vec(),
             Factor::Large(c) => {
-                let p = c.L() * faer::MatRef::from_column_major_slice(b, n, m);
-                let mut out = Vec::with_capacity(n * m);
-                for j in 0..m {
-                    out.extend_from_slice(p.col_as_slice(j));
+                // The product by columns of L here, not faer's matrix product: that product
+                // (gemm's AVX-512 kernels) returns with the vector registers' upper halves
+                // in use, after which every libm `exp` of the process ran about 15x slower
+                // until some other faer routine cleared them (measured on this machine's
+                // Xeon, docs/BENCHMARKS.md, 2026-12-17 night). Column k of L, in L1, is
+                // added to every output column in turn.
+                let l = c.L();
+                let mut out = vec![0.0; n * m];
+                let mut col = Vec::with_capacity(n);
+                for k in 0..n {
+                    col.clear();
+                    col.extend((k..n).map(|i| l[(i, k)]));
+                    for j in 0..m {
+                        let z = b[k + j * n];
+                        if z != 0.0 {
+                            for (o, v) in out[j * n + k..(j + 1) * n].iter_mut().zip(&col) {
+                                *o += v * z;
+                            }
+                        }
+                    }
                 }
                 out
             }

@@ -15,4 +15,6 @@ pub use fit::{
     SELECTION_CRITERION, SELECTION_GUARD, VarianceCalibration, guard_threshold, lml_with_gradient,
 };
 pub use kernel::Kernel;
-pub use sensitivity::{MainEffect, Sensitivity, SensitivitySettings, sensitivity};
+pub use sensitivity::{
+    MainEffect, Sensitivity, SensitivityDesign, SensitivitySettings, sensitivity, sensitivity_with,
+};

@@ -127,15 +127,20 @@ fn estimates(fa: &[f64], fb: &[f64], fab: &[Vec<f64>], rows: &[usize]) -> (Vec<f
     (first, total)
 }
 
-/// The base matrices `A`, `B` (rows of `d`) and the points `A, B, AB_1..AB_d` in that order.
-fn pick_freeze(rows: usize, d: usize, seed: u64) -> Vec<Vec<f64>> {
-    let ab = latin_hypercube(&LhsSettings {
+/// The base matrices `A`, `B` (rows of `d`): one Latin hypercube of `2d` columns.
+fn base_rows(rows: usize, d: usize, seed: u64) -> Vec<Vec<f64>> {
+    latin_hypercube(&LhsSettings {
         samples: rows.max(2),
         dims: 2 * d,
         criterion: LhsCriterion::Random,
         iterations: 0,
         seed,
-    });
+    })
+}
+
+/// The points `A, B, AB_1..AB_d` of [`base_rows`], in that order.
+fn pick_freeze(rows: usize, d: usize, seed: u64) -> Vec<Vec<f64>> {
+    let ab = base_rows(rows, d, seed);
     let mut pts: Vec<Vec<f64>> = ab.iter().map(|r| r[..d].to_vec()).collect();
     pts.extend(ab.iter().map(|r| r[d..].to_vec()));
     for i in 0..d {
@@ -195,6 +200,163 @@ fn grid_of(levels: Option<usize>, grid: usize) -> Vec<f64> {
     }
 }
 
+/// The designs and random draws of a sensitivity analysis, which depend on the inputs, the
+/// number of training points and the settings but not on the process: one job's surrogates
+/// (fitted to the same samples) share them, so they are drawn once.
+#[derive(Debug, Clone)]
+pub struct SensitivityDesign {
+    d: usize,
+    n: usize,
+    /// Base rows `A` and `B` of the point estimates.
+    a: Vec<Vec<f64>>,
+    b: Vec<Vec<f64>>,
+    /// The bootstrap's resamples of the base rows, as multiplicities.
+    bootstrap_weights: Vec<Vec<f64>>,
+    /// Rows of the small pick-freeze design of the posterior paths, and its points.
+    small_rows: usize,
+    small_points: Vec<Vec<f64>>,
+    /// The paths' standard normals, path after path.
+    normals: Vec<f64>,
+    posterior_samples: usize,
+    /// The centred Latin hypercube of the main effects, and each input's grid.
+    main_effect_base: Vec<Vec<f64>>,
+    grids: Vec<Vec<f64>>,
+}
+
+impl SensitivityDesign {
+    /// The design for processes of `n` training points over `d` inputs; `levels[i]` is the
+    /// number of levels of a discrete input (`None` when continuous; a shorter slice leaves
+    /// the rest continuous).
+    pub fn new(
+        d: usize,
+        n: usize,
+        levels: &[Option<usize>],
+        settings: &SensitivitySettings,
+    ) -> Self {
+        let levels: Vec<Option<usize>> = (0..d).map(|i| levels.get(i).copied().flatten()).collect();
+        let rows = (settings.mean_budget / ((d + 2) * n.max(1)))
+            .clamp(256, settings.max_base_rows.max(256));
+        let ab = base_rows(rows, d, settings.seed);
+        let part = |cols: std::ops::Range<usize>| -> Vec<Vec<f64>> {
+            ab.iter()
+                .map(|r| {
+                    let mut p = r[cols.clone()].to_vec();
+                    snap(&mut p, &levels);
+                    p
+                })
+                .collect()
+        };
+        let (a, b) = (part(0..d), part(d..2 * d));
+        let mut rng = ChaCha8Rng::seed_from_u64(settings.seed ^ 0xb007);
+        let bootstrap_weights = (0..settings.bootstrap)
+            .map(|_| {
+                let mut w = vec![0.0; rows];
+                for _ in 0..rows {
+                    w[rng.random_range(0..rows)] += 1.0;
+                }
+                w
+            })
+            .collect();
+        let small_rows = (settings.posterior_points / (d + 2)).max(8);
+        let mut small_points = pick_freeze(small_rows, d, settings.seed.wrapping_add(1));
+        for p in &mut small_points {
+            snap(p, &levels);
+        }
+        let normals = (0..small_points.len() * settings.posterior_samples)
+            .map(|_| normal(&mut rng))
+            .collect();
+        let mut main_effect_base = latin_hypercube(&LhsSettings {
+            samples: settings.main_effect_rows.max(2),
+            dims: d,
+            criterion: LhsCriterion::Centered,
+            iterations: 0,
+            seed: settings.seed.wrapping_add(2),
+        });
+        for p in &mut main_effect_base {
+            snap(p, &levels);
+        }
+        let grids = (0..d).map(|i| grid_of(levels[i], settings.grid)).collect();
+        Self {
+            d,
+            n,
+            a,
+            b,
+            bootstrap_weights,
+            small_rows,
+            small_points,
+            normals,
+            posterior_samples: settings.posterior_samples,
+            main_effect_base,
+            grids,
+        }
+    }
+
+    /// Whether this design was drawn for `gp`'s inputs and training size.
+    pub fn fits(&self, gp: &Gp) -> bool {
+        gp.length_scales().len() == self.d && gp.n_samples() == self.n
+    }
+}
+
+/// The pick-freeze estimates as weighted sums of per-row terms, for a bootstrap: the same
+/// quantities as [`estimates`] over rows repeated `w[r]` times, with the values centred on the
+/// full sample's mean first so that the sums of squares do not cancel.
+struct RowTerms {
+    /// `fa' + fb'` and `fa'² + fb'²` (`f' = f - mean`).
+    sum: Vec<f64>,
+    sum_sq: Vec<f64>,
+    /// Per input: `D_i = f(AB_i) - f(A)`, `fb' D_i` and `D_i²`.
+    diff: Vec<Vec<f64>>,
+    fb_diff: Vec<Vec<f64>>,
+    diff_sq: Vec<Vec<f64>>,
+}
+
+impl RowTerms {
+    fn new(fa: &[f64], fb: &[f64], fab: &[Vec<f64>]) -> Self {
+        let rows = fa.len();
+        let m0 = (fa.iter().sum::<f64>() + fb.iter().sum::<f64>()) / (2 * rows) as f64;
+        let (ca, cb): (Vec<f64>, Vec<f64>) = (
+            fa.iter().map(|v| v - m0).collect(),
+            fb.iter().map(|v| v - m0).collect(),
+        );
+        let diff: Vec<Vec<f64>> = fab
+            .iter()
+            .map(|f| f.iter().zip(fa).map(|(x, y)| x - y).collect())
+            .collect();
+        Self {
+            sum: ca.iter().zip(&cb).map(|(x, y)| x + y).collect(),
+            sum_sq: ca.iter().zip(&cb).map(|(x, y)| x * x + y * y).collect(),
+            fb_diff: diff
+                .iter()
+                .map(|d| d.iter().zip(&cb).map(|(x, y)| x * y).collect())
+                .collect(),
+            diff_sq: diff
+                .iter()
+                .map(|d| d.iter().map(|x| x * x).collect())
+                .collect(),
+            diff,
+        }
+    }
+
+    fn estimates(&self, w: &[f64]) -> (Vec<f64>, Vec<f64>) {
+        let dot = |t: &[f64]| t.iter().zip(w).map(|(a, b)| a * b).sum::<f64>();
+        let d = self.diff.len();
+        let m = w.iter().sum::<f64>();
+        let delta = dot(&self.sum) / (2.0 * m);
+        let var = (dot(&self.sum_sq) - 2.0 * delta * dot(&self.sum) + 2.0 * m * delta * delta)
+            / (2.0 * m - 1.0);
+        if var.partial_cmp(&0.0) != Some(std::cmp::Ordering::Greater) {
+            return (vec![0.0; d], vec![0.0; d]);
+        }
+        let first = (0..d)
+            .map(|i| (dot(&self.fb_diff[i]) - delta * dot(&self.diff[i])) / m / var)
+            .collect();
+        let total = (0..d)
+            .map(|i| dot(&self.diff_sq[i]) / (2.0 * m) / var)
+            .collect();
+        (first, total)
+    }
+}
+
 /// Sensitivity of `gp` over the unit box of its `d` inputs, each uniform and independent;
 /// `levels[i]` is the number of levels of a discrete input (`None` when continuous; a shorter
 /// slice leaves the rest continuous).
@@ -203,47 +365,49 @@ pub fn sensitivity(
     levels: &[Option<usize>],
     settings: &SensitivitySettings,
 ) -> Sensitivity {
-    let d = gp.length_scales().len();
-    let levels: Vec<Option<usize>> = (0..d).map(|i| levels.get(i).copied().flatten()).collect();
-    let n = gp.n_samples();
+    let design = SensitivityDesign::new(gp.length_scales().len(), gp.n_samples(), levels, settings);
+    sensitivity_with(gp, &design)
+}
+
+/// [`sensitivity`] on a design drawn for `gp` ([`SensitivityDesign::fits`]).
+///
+/// # Panics
+/// If the design was drawn for other inputs or another training size.
+pub fn sensitivity_with(gp: &Gp, design: &SensitivityDesign) -> Sensitivity {
+    assert!(
+        design.fits(gp),
+        "a sensitivity design drawn for another process"
+    );
+    let d = design.d;
     // Point estimates on the posterior mean.
-    let rows =
-        (settings.mean_budget / ((d + 2) * n.max(1))).clamp(256, settings.max_base_rows.max(256));
-    let mut pts = pick_freeze(rows, d, settings.seed);
-    for p in &mut pts {
-        snap(p, &levels);
-    }
-    let values = gp.predict_mean_batch(&pts);
-    let (fa, fb, fab) = split(&values, rows, d);
+    let rows = design.a.len();
+    let (fa, fb, fab) = gp.pick_freeze_means(&design.a, &design.b);
     let all: Vec<usize> = (0..rows).collect();
     let (first_order, total) = estimates(&fa, &fb, &fab, &all);
-    let mean = values[..2 * rows].iter().sum::<f64>() / (2 * rows) as f64;
-    let variance = values[..2 * rows]
+    let mean = (fa.iter().sum::<f64>() + fb.iter().sum::<f64>()) / (2 * rows) as f64;
+    let variance = fa
         .iter()
+        .chain(&fb)
         .map(|v| (v - mean).powi(2))
         .sum::<f64>()
         / (2 * rows - 1) as f64;
     // Monte Carlo error: bootstrap over the base rows.
-    let mut rng = ChaCha8Rng::seed_from_u64(settings.seed ^ 0xb007);
+    let terms = RowTerms::new(&fa, &fb, &fab);
     let mut boot_s = vec![Vec::new(); d];
     let mut boot_t = vec![Vec::new(); d];
-    for _ in 0..settings.bootstrap {
-        let pick: Vec<usize> = (0..rows).map(|_| rng.random_range(0..rows)).collect();
-        let (s, t) = estimates(&fa, &fb, &fab, &pick);
+    for w in &design.bootstrap_weights {
+        let (s, t) = terms.estimates(w);
         for i in 0..d {
             boot_s[i].push(s[i]);
             boot_t[i].push(t[i]);
         }
     }
     // The surrogate's uncertainty: the estimators over joint posterior paths.
-    let small = (settings.posterior_points / (d + 2)).max(8);
-    let mut spts = pick_freeze(small, d, settings.seed.wrapping_add(1));
-    for p in &mut spts {
-        snap(p, &levels);
-    }
+    let small = design.small_rows;
+    let spts = &design.small_points;
     let m = spts.len();
-    let cov = gp.posterior_covariance(&spts);
-    let smean = gp.predict_mean_batch(&spts);
+    let cov = gp.posterior_covariance(spts);
+    let smean = gp.predict_mean_batch(spts);
     let scale = (0..m).map(|i| cov[i + i * m]).fold(0.0f64, f64::max);
     let mut jitter = 1e-10 * scale.max(f64::MIN_POSITIVE);
     let factor = loop {
@@ -263,15 +427,13 @@ pub fn sensitivity(
     let mut post_s = vec![Vec::new(); d];
     let mut post_t = vec![Vec::new(); d];
     if let Some(factor) = factor {
-        // Every path's normals first, path after path (the order of one draw at a time),
-        // then all the paths in one product.
-        let count = settings.posterior_samples;
-        let z: Vec<f64> = (0..m * count).map(|_| normal(&mut rng)).collect();
-        let paths = factor.lower_mul(&z, count);
+        // All the paths in one product.
+        let paths = factor.lower_mul(&design.normals, design.posterior_samples);
+        let small_rows: Vec<usize> = (0..small).collect();
         for path in paths.chunks(m) {
             let f: Vec<f64> = smean.iter().zip(path).map(|(a, b)| a + b).collect();
             let (fa, fb, fab) = split(&f, small, d);
-            let (s, t) = estimates(&fa, &fb, &fab, &(0..small).collect::<Vec<_>>());
+            let (s, t) = estimates(&fa, &fb, &fab, &small_rows);
             for i in 0..d {
                 post_s[i].push(s[i]);
                 post_t[i].push(t[i]);
@@ -284,45 +446,27 @@ pub fn sensitivity(
     // Main effects over a centred Latin hypercube of the other inputs: each margin at its
     // strata's midpoints, so every term of one other input averages out by the midpoint rule
     // (a random subset of the base rows left 6 (x1 - 1/2) (x3 - 1/2) a slope of 0.1 in x3).
-    let me_rows = settings.main_effect_rows.max(2);
-    let mut me_base = latin_hypercube(&LhsSettings {
-        samples: me_rows,
-        dims: d,
-        criterion: LhsCriterion::Centered,
-        iterations: 0,
-        seed: settings.seed.wrapping_add(2),
-    });
-    for p in &mut me_base {
-        snap(p, &levels);
-    }
+    let me_base = &design.main_effect_base;
     let main_effects = (0..d)
         .map(|i| {
-            let grid = grid_of(levels[i], settings.grid);
-            let (mut mean, mut lo, mut hi) = (Vec::new(), Vec::new(), Vec::new());
-            let at = |g: f64| -> Vec<Vec<f64>> {
-                me_base
-                    .iter()
-                    .map(|p| {
-                        let mut q = p.clone();
-                        q[i] = g;
-                        q
-                    })
-                    .collect()
-            };
+            let grid = design.grids[i].clone();
             // The points of every grid value share coordinate i and nothing else changes:
             // one mean correlation serves the whole curve (Gp::mean_correlation).
-            let kk = gp.mean_correlation(&at(grid[0]));
-            for &g in &grid {
-                let avg = gp.average_over_with(&at(g), kk);
-                mean.push(avg.mean);
-                lo.push(avg.mean - 1.96 * avg.sd);
-                hi.push(avg.mean + 1.96 * avg.sd);
-            }
+            let at0: Vec<Vec<f64>> = me_base
+                .iter()
+                .map(|p| {
+                    let mut q = p.clone();
+                    q[i] = grid[0];
+                    q
+                })
+                .collect();
+            let kk = gp.mean_correlation(&at0);
+            let avg = gp.averages_along(me_base, i, &grid, kk);
             MainEffect {
+                mean: avg.iter().map(|a| a.mean).collect(),
+                lo: avg.iter().map(|a| a.mean - 1.96 * a.sd).collect(),
+                hi: avg.iter().map(|a| a.mean + 1.96 * a.sd).collect(),
                 x: grid,
-                mean,
-                lo,
-                hi,
             }
         })
         .collect();
@@ -373,6 +517,37 @@ mod tests {
                 st[i]
             );
             assert!(got.first_order_sd[i].is_finite() && got.total_sd[i].is_finite());
+        }
+    }
+
+    /// The bootstrap's weighted sums give the estimates of the rows repeated by their
+    /// weights, to round-off, also for values far from zero (centring keeps the sums of
+    /// squares from cancelling): values of spread 1 at an offset of 1e4 carry about
+    /// 1e4 · 2.2e-16 = 2e-12 of rounding each, so the two agree to 1e-9 where uncentred sums
+    /// of squares (1e8 each) would not.
+    #[test]
+    fn weighted_row_terms_equal_the_estimates_over_repeated_rows() {
+        let mut rng = ChaCha8Rng::seed_from_u64(4);
+        let rows = 300;
+        let mut draw =
+            |offset: f64| -> Vec<f64> { (0..rows).map(|_| offset + rng.random::<f64>()).collect() };
+        let (fa, fb) = (draw(1e4), draw(1e4));
+        let fab: Vec<Vec<f64>> = (0..3)
+            .map(|i| fa.iter().map(|v| v + 0.3 * i as f64 * (v - 1e4)).collect())
+            .collect();
+        let terms = RowTerms::new(&fa, &fb, &fab);
+        let pick: Vec<usize> = (0..rows).map(|_| rng.random_range(0..rows)).collect();
+        let mut w = vec![0.0; rows];
+        for &r in &pick {
+            w[r] += 1.0;
+        }
+        let (s, t) = estimates(&fa, &fb, &fab, &pick);
+        let (sw, tw) = terms.estimates(&w);
+        for i in 0..3 {
+            assert!(
+                (s[i] - sw[i]).abs() < 1e-9 && (t[i] - tw[i]).abs() < 1e-9,
+                "{i}: {s:?} {sw:?} {t:?} {tw:?}"
+            );
         }
     }
 
