@@ -742,9 +742,6 @@ impl Surrogates {
 /// parameter); it stops earlier as soon as a round improves nothing.
 const LEVEL_SEARCH_ROUNDS: usize = 50;
 
-/// Rounds a relaxed optimum's discrete coordinates to levels: nearest level, then greedy
-/// moves to a neighbouring level of one parameter while they lower `value`, then `polish`
-/// re-optimises the continuous coordinates within bounds that pin the discrete ones.
 /// One local optimisation of a scalarised surrogate objective over the box (or a level's
 /// interval): quasi-Newton, stopped where the projected gradient is below 1e-9 (score units
 /// per unit box) or the relative decrease below 1e-15.
@@ -766,6 +763,9 @@ where
     )
 }
 
+/// Rounds a relaxed optimum's discrete coordinates to levels: nearest level, then greedy
+/// moves to a neighbouring level of one parameter while they lower `value`, then `polish`
+/// re-optimises the continuous coordinates within bounds that pin the discrete ones.
 fn round_to_levels(
     space: &Space,
     relaxed: &[f64],
