@@ -1640,7 +1640,7 @@ impl Gp {
     pub fn predict_batch(&self, points: &[Vec<f64>]) -> Vec<Prediction> {
         const BLOCK: usize = 256;
         let (n, d) = (self.data.n, self.data.d);
-        let xs = self.data.scaled(&self.length_scales);
+        let xs = &self.scaled.x;
         let mut out = Vec::with_capacity(points.len());
         let mut ps = vec![0.0; d];
         for chunk in points.chunks(BLOCK) {
@@ -1679,11 +1679,11 @@ impl Gp {
         out
     }
 
-    /// [`Gp::predict_mean`] at many points, with the training points scaled once and no
+    /// [`Gp::predict_mean`] at many points, with the training points scaled once per fit and no
     /// allocation per point (the sensitivity estimates evaluate tens of thousands).
     pub fn predict_mean_batch(&self, points: &[Vec<f64>]) -> Vec<f64> {
         let (n, d) = (self.data.n, self.data.d);
-        let xs = self.data.scaled(&self.length_scales);
+        let xs = &self.scaled.x;
         let (mut ps, mut r, mut f) = (vec![0.0; d], vec![0.0; n], vec![0.0; self.data.p]);
         points
             .iter()
@@ -2197,6 +2197,7 @@ fn validate_and_standardise(x: &[Vec<f64>], y: &[f64]) -> Result<(Vec<f64>, f64,
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::core::gp::sensitivity::with_coordinate;
 
     const KERNELS: [Kernel; 5] = Kernel::ALL;
     /// The identities below hold for any nugget; their tolerances need round-off (about the
@@ -2288,15 +2289,7 @@ mod tests {
             )
             .unwrap();
             for i in 0..3 {
-                let at = |g: f64| -> Vec<Vec<f64>> {
-                    base.iter()
-                        .map(|p| {
-                            let mut q = p.clone();
-                            q[i] = g;
-                            q
-                        })
-                        .collect()
-                };
+                let at = |g: f64| with_coordinate(&base, i, g);
                 let kk = gp.mean_correlation(&at(0.0));
                 // A correlation average: positive, and below 1 unless the points coincide.
                 assert!(kk > 0.0 && kk < 1.0, "{kernel:?}: {kk}");
@@ -2534,15 +2527,7 @@ mod tests {
                 }
                 let values = [0.0, 0.3, 1.0];
                 for i in 0..4 {
-                    let at = |g: f64| -> Vec<Vec<f64>> {
-                        a.iter()
-                            .map(|p| {
-                                let mut q = p.clone();
-                                q[i] = g;
-                                q
-                            })
-                            .collect()
-                    };
+                    let at = |g: f64| with_coordinate(&a, i, g);
                     let kk = gp.mean_correlation(&at(0.0));
                     let along = gp.averages_along(&a, i, &values, kk);
                     for (g, got) in values.iter().zip(&along) {

@@ -97,36 +97,6 @@ pub struct Sensitivity {
     pub main_effects: Vec<MainEffect>,
 }
 
-/// The pick-freeze estimates from values at `A` (`fa`), `B` (`fb`) and each `AB_i` (`fab[i]`)
-/// over the rows `rows` (with repeats for a bootstrap).
-fn estimates(fa: &[f64], fb: &[f64], fab: &[Vec<f64>], rows: &[usize]) -> (Vec<f64>, Vec<f64>) {
-    let m = rows.len() as f64;
-    let mean = rows.iter().map(|&r| fa[r] + fb[r]).sum::<f64>() / (2.0 * m);
-    let var = rows
-        .iter()
-        .map(|&r| (fa[r] - mean).powi(2) + (fb[r] - mean).powi(2))
-        .sum::<f64>()
-        / (2.0 * m - 1.0);
-    if var.partial_cmp(&0.0) != Some(std::cmp::Ordering::Greater) {
-        return (vec![0.0; fab.len()], vec![0.0; fab.len()]);
-    }
-    let first = fab
-        .iter()
-        .map(|f| {
-            rows.iter()
-                .map(|&r| (fb[r] - mean) * (f[r] - fa[r]))
-                .sum::<f64>()
-                / m
-                / var
-        })
-        .collect();
-    let total = fab
-        .iter()
-        .map(|f| rows.iter().map(|&r| (fa[r] - f[r]).powi(2)).sum::<f64>() / (2.0 * m) / var)
-        .collect();
-    (first, total)
-}
-
 /// The base matrices `A`, `B` (rows of `d`): one Latin hypercube of `2d` columns.
 fn base_rows(rows: usize, d: usize, seed: u64) -> Vec<Vec<f64>> {
     latin_hypercube(&LhsSettings {
@@ -172,6 +142,18 @@ fn normal(rng: &mut ChaCha8Rng) -> f64 {
     // Box-Muller.
     let (u1, u2): (f64, f64) = (rng.random::<f64>().max(1e-300), rng.random());
     (-2.0 * u1.ln()).sqrt() * (2.0 * std::f64::consts::PI * u2).cos()
+}
+
+/// `points` with coordinate `i` set to `value`: the points a main-effect average runs over.
+pub(super) fn with_coordinate(points: &[Vec<f64>], i: usize, value: f64) -> Vec<Vec<f64>> {
+    points
+        .iter()
+        .map(|p| {
+            let mut q = p.clone();
+            q[i] = value;
+            q
+        })
+        .collect()
 }
 
 /// Moves each discrete input's coordinate to the centre of its level's interval (`levels[i]`
@@ -297,9 +279,10 @@ impl SensitivityDesign {
     }
 }
 
-/// The pick-freeze estimates as weighted sums of per-row terms, for a bootstrap: the same
-/// quantities as [`estimates`] over rows repeated `w[r]` times, with the values centred on the
-/// full sample's mean first so that the sums of squares do not cancel.
+/// The pick-freeze estimators from values at `A` (`fa`), `B` (`fb`) and each `AB_i` (`fab[i]`)
+/// as weighted sums of per-row terms: the estimates over the rows repeated `w[r]` times (all
+/// ones for the point estimate, multiplicities for a bootstrap resample), with the values
+/// centred on the full sample's mean first so that the sums of squares do not cancel.
 struct RowTerms {
     /// `fa' + fb'` and `fa'² + fb'²` (`f' = f - mean`).
     sum: Vec<f64>,
@@ -337,21 +320,35 @@ impl RowTerms {
         }
     }
 
+    fn dot(t: &[f64], w: &[f64]) -> f64 {
+        t.iter().zip(w).map(|(a, b)| a * b).sum()
+    }
+
+    /// The variance of `f` over the weighted rows of `A` and `B`, and the mean's offset from
+    /// the full sample's.
+    fn variance_and_offset(&self, w: &[f64]) -> (f64, f64) {
+        let m = w.iter().sum::<f64>();
+        let delta = Self::dot(&self.sum, w) / (2.0 * m);
+        let var = (Self::dot(&self.sum_sq, w) - 2.0 * delta * Self::dot(&self.sum, w)
+            + 2.0 * m * delta * delta)
+            / (2.0 * m - 1.0);
+        (var, delta)
+    }
+
     fn estimates(&self, w: &[f64]) -> (Vec<f64>, Vec<f64>) {
-        let dot = |t: &[f64]| t.iter().zip(w).map(|(a, b)| a * b).sum::<f64>();
         let d = self.diff.len();
         let m = w.iter().sum::<f64>();
-        let delta = dot(&self.sum) / (2.0 * m);
-        let var = (dot(&self.sum_sq) - 2.0 * delta * dot(&self.sum) + 2.0 * m * delta * delta)
-            / (2.0 * m - 1.0);
+        let (var, delta) = self.variance_and_offset(w);
         if var.partial_cmp(&0.0) != Some(std::cmp::Ordering::Greater) {
             return (vec![0.0; d], vec![0.0; d]);
         }
         let first = (0..d)
-            .map(|i| (dot(&self.fb_diff[i]) - delta * dot(&self.diff[i])) / m / var)
+            .map(|i| {
+                (Self::dot(&self.fb_diff[i], w) - delta * Self::dot(&self.diff[i], w)) / m / var
+            })
             .collect();
         let total = (0..d)
-            .map(|i| dot(&self.diff_sq[i]) / (2.0 * m) / var)
+            .map(|i| Self::dot(&self.diff_sq[i], w) / (2.0 * m) / var)
             .collect();
         (first, total)
     }
@@ -382,17 +379,11 @@ pub fn sensitivity_with(gp: &Gp, design: &SensitivityDesign) -> Sensitivity {
     // Point estimates on the posterior mean.
     let rows = design.a.len();
     let (fa, fb, fab) = gp.pick_freeze_means(&design.a, &design.b);
-    let all: Vec<usize> = (0..rows).collect();
-    let (first_order, total) = estimates(&fa, &fb, &fab, &all);
-    let mean = (fa.iter().sum::<f64>() + fb.iter().sum::<f64>()) / (2 * rows) as f64;
-    let variance = fa
-        .iter()
-        .chain(&fb)
-        .map(|v| (v - mean).powi(2))
-        .sum::<f64>()
-        / (2 * rows - 1) as f64;
-    // Monte Carlo error: bootstrap over the base rows.
     let terms = RowTerms::new(&fa, &fb, &fab);
+    let all = vec![1.0; rows];
+    let (first_order, total) = terms.estimates(&all);
+    let variance = terms.variance_and_offset(&all).0;
+    // Monte Carlo error: bootstrap over the base rows.
     let mut boot_s = vec![Vec::new(); d];
     let mut boot_t = vec![Vec::new(); d];
     for w in &design.bootstrap_weights {
@@ -429,11 +420,11 @@ pub fn sensitivity_with(gp: &Gp, design: &SensitivityDesign) -> Sensitivity {
     if let Some(factor) = factor {
         // All the paths in one product.
         let paths = factor.lower_mul(&design.normals, design.posterior_samples);
-        let small_rows: Vec<usize> = (0..small).collect();
+        let once = vec![1.0; small];
         for path in paths.chunks(m) {
             let f: Vec<f64> = smean.iter().zip(path).map(|(a, b)| a + b).collect();
             let (fa, fb, fab) = split(&f, small, d);
-            let (s, t) = estimates(&fa, &fb, &fab, &small_rows);
+            let (s, t) = RowTerms::new(&fa, &fb, &fab).estimates(&once);
             for i in 0..d {
                 post_s[i].push(s[i]);
                 post_t[i].push(t[i]);
@@ -452,15 +443,7 @@ pub fn sensitivity_with(gp: &Gp, design: &SensitivityDesign) -> Sensitivity {
             let grid = design.grids[i].clone();
             // The points of every grid value share coordinate i and nothing else changes:
             // one mean correlation serves the whole curve (Gp::mean_correlation).
-            let at0: Vec<Vec<f64>> = me_base
-                .iter()
-                .map(|p| {
-                    let mut q = p.clone();
-                    q[i] = grid[0];
-                    q
-                })
-                .collect();
-            let kk = gp.mean_correlation(&at0);
+            let kk = gp.mean_correlation(&with_coordinate(me_base, i, grid[0]));
             let avg = gp.averages_along(me_base, i, &grid, kk);
             MainEffect {
                 mean: avg.iter().map(|a| a.mean).collect(),
@@ -485,6 +468,36 @@ pub fn sensitivity_with(gp: &Gp, design: &SensitivityDesign) -> Sensitivity {
 mod tests {
     use super::*;
     use crate::core::gp::{GpSettings, ModelChoice};
+
+    /// The pick-freeze estimates written out from their definitions, over the rows `rows`
+    /// (with repeats): the reference for [`RowTerms::estimates`].
+    fn estimates(fa: &[f64], fb: &[f64], fab: &[Vec<f64>], rows: &[usize]) -> (Vec<f64>, Vec<f64>) {
+        let m = rows.len() as f64;
+        let mean = rows.iter().map(|&r| fa[r] + fb[r]).sum::<f64>() / (2.0 * m);
+        let var = rows
+            .iter()
+            .map(|&r| (fa[r] - mean).powi(2) + (fb[r] - mean).powi(2))
+            .sum::<f64>()
+            / (2.0 * m - 1.0);
+        if var.partial_cmp(&0.0) != Some(std::cmp::Ordering::Greater) {
+            return (vec![0.0; fab.len()], vec![0.0; fab.len()]);
+        }
+        let first = fab
+            .iter()
+            .map(|f| {
+                rows.iter()
+                    .map(|&r| (fb[r] - mean) * (f[r] - fa[r]))
+                    .sum::<f64>()
+                    / m
+                    / var
+            })
+            .collect();
+        let total = fab
+            .iter()
+            .map(|f| rows.iter().map(|&r| (fa[r] - f[r]).powi(2)).sum::<f64>() / (2.0 * m) / var)
+            .collect();
+        (first, total)
+    }
 
     fn fit(f: impl Fn(&[f64]) -> f64, n: usize, d: usize, seed: u64) -> Gp {
         let x = latin_hypercube(&LhsSettings {
