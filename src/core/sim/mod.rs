@@ -16,11 +16,14 @@ pub mod registry;
 /// ISO 8608 random roads and deterministic road profiles.
 pub mod road;
 pub mod signal;
+/// The valid ranges of a model's states and the named warnings of a run that left one.
+pub mod states;
 pub mod tyre;
 
 pub use error::SimError;
 pub use models::{all as models, find as find_model};
 pub use registry::{
     Model, ModelInfo, ParamInfo, ResponseInfo, ScenarioInfo, ScenarioRun, Series, SettingInfo,
-    SettingKind, SettingValue, StateWarning, Trace, VehicleDatum,
+    SettingKind, SettingValue, Trace, VehicleDatum,
 };
+pub use states::StateWarning;

@@ -1,6 +1,9 @@
 //! The model catalogue: what each built-in model takes and returns.
 
 use super::error::SimError;
+use super::states::{self, StateRange};
+// Declared beside the ranges; re-exported where the models and the runner import it.
+pub use super::states::StateWarning;
 use crate::core::score::Objectives;
 
 /// A design parameter of a model.
@@ -346,17 +349,6 @@ impl ModelInfo {
     }
 }
 
-/// A sample whose run left the range where the model's physics hold (the oil cavitating, a
-/// tyre off the ground, a strut at its stop): its responses exist but stand on a state that
-/// cannot. Derived from the responses, so stored samples carry it too.
-#[derive(Debug, Clone, PartialEq)]
-pub struct StateWarning {
-    /// What left its range, e.g. `cavitation`.
-    pub name: &'static str,
-    /// What happened, with the value, its unit and the limit.
-    pub message: String,
-}
-
 /// A simulation model.
 pub trait Model: Send + Sync {
     /// The catalogue entry.
@@ -376,16 +368,24 @@ pub trait Model: Send + Sync {
         self.simulate(&self.info().default_run(0), params, vehicle)
     }
 
+    /// The valid ranges of the states this model's runs record in their responses, in the
+    /// order their warnings are given (none unless the model declares them).
+    fn state_ranges(&self) -> &[StateRange] {
+        &[]
+    }
+
     /// The states of a run outside their valid range, read from its responses (in the order of
-    /// the scenario's `responses`) and its vehicle data (in the catalogue's order). None unless
-    /// the model declares such ranges.
+    /// the scenario's `responses`) and its vehicle data (in the catalogue's order) by
+    /// [`states::warnings`] over [`Model::state_ranges`].
     fn state_warnings(
         &self,
-        _run: &ScenarioRun,
-        _vehicle: &[f64],
-        _responses: &[f64],
+        run: &ScenarioRun,
+        vehicle: &[f64],
+        responses: &[f64],
     ) -> Vec<StateWarning> {
-        Vec::new()
+        states::warnings(self.state_ranges(), vehicle, |name| {
+            self.info().response_value(run, responses, name)
+        })
     }
 
     /// Time series or curves of one run for plots (none unless the model provides them).

@@ -51,9 +51,10 @@ pub use scenarios::*;
 use crate::core::score::{Objectives, Sense, Term};
 use crate::core::sim::error::SimError;
 use crate::core::sim::inputs::{choice, parameters, vehicle_data};
+use crate::core::sim::states::{Side, StateRange};
 use crate::core::sim::registry::{
     Model, ModelInfo, ResponseInfo, ScenarioInfo, ScenarioRun,
-    StateWarning, Trace, check_inputs, check_run,
+    Trace, check_inputs, check_run,
 };
 
 choice! {
@@ -423,45 +424,45 @@ impl HisFullCar {
     }
 }
 
+/// The oil's valid range: `cavitation` when the lowest pressure in the circuits reached
+/// [`CAVITATION_PRESSURE_PA`]. With the floor, some line or chamber stood at it holding vapour;
+/// with oil in tension (and in samples stored before the floor), it went below, onto states
+/// that cannot exist.
+const STATE_RANGES: [StateRange; 1] = [StateRange {
+    warning: "cavitation",
+    response: "min_circuit_pressure_pa",
+    side: Side::Above,
+    limit: |_| CAVITATION_PRESSURE_PA,
+    message: cavitation_message,
+}];
+
+/// What the lowest pressure `p` at the cavitation floor `floor_pa` says.
+fn cavitation_message(p: f64, floor_pa: f64) -> String {
+    if p < floor_pa {
+        format!(
+            "the lowest circuit pressure is {:.0} kPa absolute, below the {:.0} kPa at \
+             which oil cavitates: with oil in tension (paper 001's linear valves) this \
+             sample's responses stand on a state that cannot exist",
+            p / 1e3,
+            floor_pa / 1e3
+        )
+    } else {
+        format!(
+            "the oil cavitated: some line or chamber stood at the {:.0} kPa floor holding \
+             vapour until the valves refilled it (a lumped picture: no dissolved-air lag, \
+             no collapse pressure peaks)",
+            floor_pa / 1e3
+        )
+    }
+}
+
 impl Model for HisFullCar {
     fn info(&self) -> &ModelInfo {
         &self.info
     }
 
-    /// `cavitation` when the lowest pressure in the circuits reached [`CAVITATION_PRESSURE_PA`]:
-    /// with the floor, some line or chamber stood at it holding vapour; with oil in tension (and
-    /// in samples stored before the floor), it went below, onto states that cannot exist.
-    fn state_warnings(
-        &self,
-        run: &ScenarioRun,
-        _vehicle: &[f64],
-        responses: &[f64],
-    ) -> Vec<StateWarning> {
-        let lowest = self
-            .info
-            .response_value(run, responses, "min_circuit_pressure_pa");
-        match lowest {
-            Some(p) if p < CAVITATION_PRESSURE_PA => vec![StateWarning {
-                name: "cavitation",
-                message: format!(
-                    "the lowest circuit pressure is {:.0} kPa absolute, below the {:.0} kPa at \
-                     which oil cavitates: with oil in tension (paper 001's linear valves) this \
-                     sample's responses stand on a state that cannot exist",
-                    p / 1e3,
-                    CAVITATION_PRESSURE_PA / 1e3
-                ),
-            }],
-            Some(p) if p == CAVITATION_PRESSURE_PA => vec![StateWarning {
-                name: "cavitation",
-                message: format!(
-                    "the oil cavitated: some line or chamber stood at the {:.0} kPa floor holding \
-                     vapour until the valves refilled it (a lumped picture: no dissolved-air lag, \
-                     no collapse pressure peaks)",
-                    CAVITATION_PRESSURE_PA / 1e3
-                ),
-            }],
-            _ => Vec::new(),
-        }
+    fn state_ranges(&self) -> &[StateRange] {
+        &STATE_RANGES
     }
 
     fn simulate(

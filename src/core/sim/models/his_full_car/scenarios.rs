@@ -298,15 +298,18 @@ pub(super) fn peak_abs_of(x: &[f64]) -> f64 {
     x.iter().map(|v| v.abs()).fold(0.0, f64::max)
 }
 
-/// The highest line pressure and the lowest pressure in the circuits (lines and chambers).
+/// The highest line pressure and the lowest pressure in the circuits (lines and chambers),
+/// the oil's declared state (`min_circuit_pressure_pa`).
 pub(super) fn pressure_extremes(run: &Run) -> (f64, f64) {
+    let mut lowest = super::STATE_RANGES[0].extreme();
+    run.lowest_pa.iter().for_each(|&p| lowest.observe(p));
     (
         run.line_pa
             .iter()
             .flatten()
             .copied()
             .fold(f64::NEG_INFINITY, f64::max),
-        run.lowest_pa.iter().copied().fold(f64::INFINITY, f64::min),
+        lowest.value(),
     )
 }
 

@@ -46,8 +46,9 @@ pub use scenarios::*;
 use crate::core::score::{Objectives, Sense, Term};
 use crate::core::sim::error::SimError;
 use crate::core::sim::inputs::{parameters, vehicle_data};
+use crate::core::sim::states::{Side, StateRange};
 use crate::core::sim::registry::{
-    Model, ModelInfo, ResponseInfo, ScenarioInfo, ScenarioRun, StateWarning, Trace, check_inputs,
+    Model, ModelInfo, ResponseInfo, ScenarioInfo, ScenarioRun, Trace, check_inputs,
     check_run,
 };
 use scenarios::{ROAD_PROFILE, ROAD_STEP, SINE_DISPLACEMENT};
@@ -361,57 +362,64 @@ impl QuarterCarHp {
     }
 }
 
+/// The states' valid ranges: `tyre_lift_off` when the smallest tyre force is 0 (the tyre left
+/// the road), and `strut_at_stop` when the strut went past its stroke onto the compression stop
+/// or below full extension onto the extension stop (the end stops are an assumption: the paper
+/// has none, so responses from there on rest on [`END_STOP_N_PER_M`]). The stroke is the
+/// sample's (the paper's when its vehicle data do not decode).
+const STATE_RANGES: [StateRange; 3] = [
+    StateRange {
+        warning: "tyre_lift_off",
+        response: "min_tyre_force_n",
+        side: Side::Above,
+        limit: |_| 0.0,
+        message: |_, _| {
+            "the tyre force fell to 0 N: the wheel left the road, so for that time the tyre \
+             neither holds the road nor carries load"
+                .into()
+        },
+    },
+    StateRange {
+        warning: "strut_at_stop",
+        response: "max_strut_compression_m",
+        side: Side::AtMost,
+        limit: |vehicle| {
+            Vehicle::from_slice(vehicle)
+                .map_or(PAPER_VEHICLE.cylinder_stroke_m, |v| v.cylinder_stroke_m)
+        },
+        message: |x, stroke_m| {
+            format!(
+                "the strut compressed {:.1} mm, past its {:.0} mm stroke onto the compression \
+                 stop (an assumed {:.0} MN/m spring)",
+                x * 1e3,
+                stroke_m * 1e3,
+                END_STOP_N_PER_M / 1e6
+            )
+        },
+    },
+    StateRange {
+        warning: "strut_at_stop",
+        response: "min_strut_compression_m",
+        side: Side::AtLeast,
+        limit: |_| 0.0,
+        message: |x, _| {
+            format!(
+                "the strut extended {:.1} mm beyond full extension onto the extension stop \
+                 (an assumed {:.0} MN/m spring)",
+                -x * 1e3,
+                END_STOP_N_PER_M / 1e6
+            )
+        },
+    },
+];
+
 impl Model for QuarterCarHp {
     fn info(&self) -> &ModelInfo {
         &self.info
     }
 
-    /// `tyre_lift_off` when the smallest tyre force is 0 (the tyre left the road), and
-    /// `strut_at_stop` when the strut went past its stroke onto the compression stop or below
-    /// full extension onto the extension stop (the end stops are an assumption: the paper has
-    /// none, so responses from there on rest on [`END_STOP_N_PER_M`]).
-    fn state_warnings(
-        &self,
-        run: &ScenarioRun,
-        vehicle: &[f64],
-        responses: &[f64],
-    ) -> Vec<StateWarning> {
-        let get = |name: &str| self.info.response_value(run, responses, name);
-        let stroke_m = Vehicle::from_slice(vehicle)
-            .map_or(PAPER_VEHICLE.cylinder_stroke_m, |v| v.cylinder_stroke_m);
-        let mut out = Vec::new();
-        if get("min_tyre_force_n").is_some_and(|f| f <= 0.0) {
-            out.push(StateWarning {
-                name: "tyre_lift_off",
-                message: "the tyre force fell to 0 N: the wheel left the road, so for that time \
-                          the tyre neither holds the road nor carries load"
-                    .into(),
-            });
-        }
-        if let Some(x) = get("max_strut_compression_m").filter(|x| *x > stroke_m) {
-            out.push(StateWarning {
-                name: "strut_at_stop",
-                message: format!(
-                    "the strut compressed {:.1} mm, past its {:.0} mm stroke onto the compression \
-                     stop (an assumed {:.0} MN/m spring)",
-                    x * 1e3,
-                    stroke_m * 1e3,
-                    END_STOP_N_PER_M / 1e6
-                ),
-            });
-        }
-        if let Some(x) = get("min_strut_compression_m").filter(|x| *x < 0.0) {
-            out.push(StateWarning {
-                name: "strut_at_stop",
-                message: format!(
-                    "the strut extended {:.1} mm beyond full extension onto the extension stop \
-                     (an assumed {:.0} MN/m spring)",
-                    -x * 1e3,
-                    END_STOP_N_PER_M / 1e6
-                ),
-            });
-        }
-        out
+    fn state_ranges(&self) -> &[StateRange] {
+        &STATE_RANGES
     }
 
     fn simulate(

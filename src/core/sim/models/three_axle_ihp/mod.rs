@@ -37,11 +37,12 @@ use crate::core::sim::iso2631::{Weighting, weighted};
 use crate::core::sim::manoeuvre::Steering;
 use crate::core::sim::inputs::{choice, parameters, settings, vehicle_data};
 use crate::core::sim::registry::{
-    Model, ModelInfo, ResponseInfo, ScenarioInfo, ScenarioRun, Series, SettingKind, StateWarning,
-    Trace, check_inputs, check_run,
+    Model, ModelInfo, ResponseInfo, ScenarioInfo, ScenarioRun, Series, SettingKind, Trace,
+    check_inputs, check_run,
 };
 use crate::core::sim::road::{RandomRoad, RandomRoadSpec, RoadClass, TrackCorrelation};
 use crate::core::sim::signal::rms_time;
+use crate::core::sim::states::{Side, StateRange};
 use crate::core::sim::tyre::{MfTyre, Tyre};
 use dynamics::{AxleDesign, Configuration, Inputs, PHI, Plant, R, STATES, V, Vehicle};
 
@@ -720,6 +721,8 @@ pub fn steered(
         min_tyre_load_ratio: 1.0,
         roll_trace: (Vec::with_capacity(steps + 1), Vec::with_capacity(steps + 1)),
     };
+    // The run starts from static, every ratio 1.
+    let mut lowest_load = STATE_RANGES[0].extreme().starting_at(1.0);
     run(plant, inputs, method, dt, steps, |t, y, dy, _| {
         out.max_roll_rad = out.max_roll_rad.max(y[PHI].abs());
         out.max_roll_rate_rad_per_s = out.max_roll_rate_rad_per_s.max(y[PHI + 1].abs());
@@ -727,11 +730,12 @@ pub fn steered(
         out.max_yaw_rate_rad_per_s = out.max_yaw_rate_rad_per_s.max(y[R].abs());
         let fz = plant.tyre_loads_n(&[0.0; 6], y);
         for (f, s0) in fz.iter().zip(&plant.static_tyre_load_n) {
-            out.min_tyre_load_ratio = out.min_tyre_load_ratio.min(f / s0);
+            lowest_load.observe(f / s0);
         }
         out.roll_trace.0.push(t);
         out.roll_trace.1.push(y[PHI]);
     })?;
+    out.min_tyre_load_ratio = lowest_load.value();
     Ok(out)
 }
 
@@ -1174,33 +1178,27 @@ pub fn evaluate(job: &Job, params: &[f64], vehicle: &[f64]) -> Result<Evaluation
     Ok((out, ride_result, lane_result))
 }
 
+/// The tyres' valid range: `tyre_lift_off` when a wheel's load fell to 0 in a lane change
+/// (the tyres carry no tension: the wheel left the road, and its lateral force with it).
+const STATE_RANGES: [StateRange; 1] = [StateRange {
+    warning: "tyre_lift_off",
+    response: "min_tyre_load_ratio",
+    side: Side::Above,
+    limit: |_| 0.0,
+    message: |_, _| {
+        "a wheel's load fell to 0 in the lane change: it left the road, so for that time it \
+         gave no lateral force and the roll responses stand on five wheels"
+            .into()
+    },
+}];
+
 impl Model for ThreeAxleIhp {
     fn info(&self) -> &ModelInfo {
         &self.info
     }
 
-    /// `tyre_lift_off` when a wheel's load fell to 0 in a lane change (the tyres carry no
-    /// tension: the wheel left the road, and its lateral force with it).
-    fn state_warnings(
-        &self,
-        run: &ScenarioRun,
-        _vehicle: &[f64],
-        responses: &[f64],
-    ) -> Vec<StateWarning> {
-        let lowest = self
-            .info
-            .response_value(run, responses, "min_tyre_load_ratio");
-        if lowest.is_some_and(|r| r <= 0.0) {
-            vec![StateWarning {
-                name: "tyre_lift_off",
-                message: "a wheel's load fell to 0 in the lane change: it left the road, so for \
-                          that time it gave no lateral force and the roll responses stand on \
-                          five wheels"
-                    .into(),
-            }]
-        } else {
-            Vec::new()
-        }
+    fn state_ranges(&self) -> &[StateRange] {
+        &STATE_RANGES
     }
 
     fn simulate(
