@@ -12,6 +12,8 @@ pub mod iso2631;
 pub mod linear;
 pub mod manoeuvre;
 pub mod models;
+/// `x^κ` for a gas law's fixed exponent, within round-off of `powf` at a fraction of its cost.
+pub mod polytrope;
 pub mod registry;
 /// ISO 8608 random roads and deterministic road profiles.
 pub mod road;

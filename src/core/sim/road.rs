@@ -173,6 +173,16 @@ pub struct RandomRoad {
     ds: [Vec<Complex<f64>>; 2],
 }
 
+/// Wheels that follow each other along one path at fixed distances behind the first (a
+/// vehicle's axles): [`RandomRoad::elevations_following_m`] takes the road's carrier once for
+/// all of them.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Followers<const N: usize> {
+    behind_m: [f64; N],
+    /// `e^{-j2π n_c l_k}`: the carrier's turn over each follower's distance behind.
+    turn: [Complex<f64>; N],
+}
+
 impl RandomRoad {
     /// Synthesises the road of `spec`; refuses bad bands, component counts or cutoffs.
     pub fn new(spec: &RandomRoadSpec) -> Result<Self, SimError> {
@@ -331,11 +341,43 @@ impl RandomRoad {
     ///
     /// [`elevation_m`]: Self::elevation_m
     pub fn elevations_m(&self, x_m: f64) -> [f64; 2] {
+        let carrier = Complex::from_polar(1.0, 2.0 * PI * self.carrier_cycles_per_m * x_m);
+        self.tracks_at(x_m, carrier)
+    }
+
+    /// Wheels that follow a leader along one path `behind_m[k]` behind it (a vehicle's axles),
+    /// for [`elevations_following_m`](Self::elevations_following_m).
+    pub fn followers<const N: usize>(&self, behind_m: [f64; N]) -> Followers<N> {
+        let w = 2.0 * PI * self.carrier_cycles_per_m;
+        Followers {
+            behind_m,
+            turn: behind_m.map(|l| Complex::from_polar(1.0, -(w * l))),
+        }
+    }
+
+    /// Elevations (m) of both tracks under each follower when the leader is at `x_m`:
+    /// [`elevations_m`](Self::elevations_m) at `x_m - l_k`, with the carrier evaluated once,
+    /// at the leader, and turned by each follower's fixed offset
+    /// (`e^{j2π n_c (x - l)} = e^{j2π n_c x} e^{-j2π n_c l}`): one `sincos` a position for all
+    /// of them. Equal to rounding of the carrier's angle (a few ulp of `2π n_c x`); exactly
+    /// equal for a follower at 0.
+    pub fn elevations_following_m<const N: usize>(
+        &self,
+        x_m: f64,
+        followers: &Followers<N>,
+    ) -> [[f64; 2]; N] {
+        let lead = Complex::from_polar(1.0, 2.0 * PI * self.carrier_cycles_per_m * x_m);
+        std::array::from_fn(|k| {
+            self.tracks_at(x_m - followers.behind_m[k], lead * followers.turn[k])
+        })
+    }
+
+    /// Both tracks' elevations at `x_m` given the carrier there.
+    fn tracks_at(&self, x_m: f64, carrier: Complex<f64>) -> [f64; 2] {
         let Some((k, k1, t)) = self.table_position(x_m) else {
             return [0.0; 2];
         };
         let b = hermite_basis(t, self.dx_m);
-        let carrier = Complex::from_polar(1.0, 2.0 * PI * self.carrier_cycles_per_m * x_m);
         [0, 1].map(|i| {
             let (s, ds) = (&self.s[i], &self.ds[i]);
             let value = s[k] * b[0] + ds[k] * b[1] + s[k1] * b[2] + ds[k1] * b[3];
@@ -848,6 +890,36 @@ mod tests {
             );
         }
         assert_eq!(r.elevations_m(f64::NAN), [0.0; 2]);
+    }
+
+    #[test]
+    fn followers_see_the_road_at_their_distance_behind_to_rounding_of_the_carrier() {
+        let r = RandomRoad::new(&spec(
+            RoadClass::B,
+            0.02,
+            2.83,
+            1024,
+            TrackCorrelation::Independent,
+        ))
+        .unwrap();
+        let behind = [0.0, 2.3, 4.0, 117.9];
+        let f = r.followers(behind);
+        // The carrier's angle 2π n_c x is rounded to an ulp of itself (2.8e-14 rad at
+        // x = 2000 m, n_c = 0.0214 /m), once in each form and in the turn's angle: a few
+        // times that, times the largest |S| (a few rms), bounds the difference.
+        let tol = 1e-12 * r.rms_expected_m();
+        for k in 0..400 {
+            let x = -3.0 + 0.0125 * k as f64 * k as f64;
+            let all = r.elevations_following_m(x, &f);
+            assert_eq!(all[0], r.elevations_m(x), "the leader itself, x = {x}");
+            for (l, got) in behind.iter().zip(all) {
+                let want = r.elevations_m(x - l);
+                for side in 0..2 {
+                    assert!((got[side] - want[side]).abs() <= tol, "x = {x}, l = {l}");
+                }
+            }
+        }
+        assert_eq!(r.elevations_following_m(f64::NAN, &f), [[0.0; 2]; 4]);
     }
 
     #[test]

@@ -7,6 +7,7 @@
 
 use crate::core::sim::error::SimError;
 use crate::core::sim::inputs::choice;
+use crate::core::sim::polytrope::Polytrope;
 
 /// Front left, front right, intermediate left, intermediate right, rear left, rear right.
 pub const STATION_NAMES: [&str; 6] = ["fl", "fr", "ml", "mr", "rl", "rr"];
@@ -155,6 +156,9 @@ pub struct Plant {
     pub behind_front_m: [f64; 6],
     /// Inverse of the lateral/roll mass matrix `[[m, -M h], [-M h, I_xx + M h²]]`.
     lat_roll_inverse: [[f64; 2]; 2],
+    /// `x^κ` of the gas law at the vehicle's polytropic index: `powf` to round-off (1e-15
+    /// relative) in a fraction of its time, which was 30 % of a ride's.
+    gas_law: Polytrope,
 }
 
 /// What drives the vehicle at one instant.
@@ -264,6 +268,7 @@ impl Plant {
             static_tyre_load_n: std::array::from_fn(|i| load[i] + v.unsprung_mass_kg * G_M_PER_S2),
             behind_front_m: std::array::from_fn(|i| v.cg_to_front_axle_m - x_m[i]),
             lat_roll_inverse: [[a22 / det, -a12 / det], [-a12 / det, a11 / det]],
+            gas_law: Polytrope::new(v.polytropic_index),
         })
     }
 
@@ -288,13 +293,12 @@ impl Plant {
     /// ```
     pub fn strut_forces_n(&self, ext: &[f64; 6], rate: &[f64; 6]) -> [f64; 6] {
         let ap = self.vehicle.piston_area_m2;
-        let kappa = self.vehicle.polytropic_index;
         let vol = self.gas_volumes_m3(ext);
         let chamber: [f64; 6] = std::array::from_fn(|i| {
             let s = &self.struts[i];
             let j = FED_BY[i];
             let v = vol[i].max(MIN_VOLUME_FRACTION * s.static_volume_m3);
-            let gas = s.static_pressure_pa * (s.static_volume_m3 / v).powf(kappa);
+            let gas = s.static_pressure_pa * self.gas_law.pow(s.static_volume_m3 / v);
             let q = ap * rate[i] - self.struts[j].annulus_area_m2 * rate[j];
             gas - s.orifice_pa_s2_per_m6 * q * q.abs()
         });

@@ -551,7 +551,11 @@ pub fn ride(plant: &Plant, s: &RideSettings, dt: f64) -> Result<RideResult, SimE
         seed: s.seed,
     })?;
     let u = s.speed_m_per_s;
-    let behind = plant.behind_front_m;
+    // Wheels 2k (left) and 2k + 1 (right) share axle k's distance, and the axles follow the
+    // front one: the road's carrier is taken once per time for the three.
+    let axles = road.followers(std::array::from_fn::<_, 3, _>(|k| {
+        plant.behind_front_m[2 * k]
+    }));
     let inputs = |t: f64| {
         let fade = if t < RIDE_WARM_UP_S {
             0.5 * (1.0 - (std::f64::consts::PI * t / RIDE_WARM_UP_S).cos())
@@ -562,14 +566,8 @@ pub fn ride(plant: &Plant, s: &RideSettings, dt: f64) -> Result<RideResult, SimE
             speed_m_per_s: u,
             steer_rad: 0.0,
             road_m: {
-                // Wheels 2k (left) and 2k + 1 (right) share axle k's distance.
-                let mut z = [0.0; 6];
-                for k in 0..3 {
-                    let [left, right] = road.elevations_m(u * t - behind[2 * k]);
-                    z[2 * k] = fade * left;
-                    z[2 * k + 1] = fade * right;
-                }
-                z
+                let under = road.elevations_following_m(u * t, &axles);
+                std::array::from_fn(|i| fade * under[i / 2][i % 2])
             },
         }
     };
