@@ -251,13 +251,8 @@ mod tests {
     /// `.nest_service(`) in http/ but the browser pages' own.
     #[test]
     fn api_routes_are_mounted_only_from_the_routes_table() {
-        let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("src/http");
         let mut tables = 0;
-        for entry in std::fs::read_dir(&dir).unwrap() {
-            let path = entry.unwrap().path();
-            if path.extension().is_none_or(|e| e != "rs") {
-                continue;
-            }
+        for path in http_sources() {
             let name = path.file_name().unwrap().to_str().unwrap().to_string();
             let text = std::fs::read_to_string(&path).unwrap();
             for (n, line) in text.lines().enumerate() {
@@ -290,27 +285,48 @@ mod tests {
     /// store (a tidy check in the manner of rust-analyzer's `tidy.rs`).
     #[test]
     fn http_reaches_numerics_and_sql_only_through_runner_and_store() {
-        let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("src/http");
-        let mut checked = 0;
-        for entry in std::fs::read_dir(&dir).unwrap() {
-            let path = entry.unwrap().path();
-            if path.extension().is_none_or(|e| e != "rs") {
-                continue;
-            }
+        let mut checked = Vec::new();
+        for path in http_sources() {
             let text = std::fs::read_to_string(&path).unwrap();
             for (n, line) in text.lines().enumerate() {
                 let code = line.split("//").next().unwrap_or("");
-                // Split so that this file does not name them.
+                // Split so that this file does not name them; `crate::{core, ..}` too.
                 let banned = [concat!("crate::", "core"), concat!("rus", "qlite")];
+                let grouped = code.contains("crate::{")
+                    && code
+                        .split(['{', ',', '}'])
+                        .any(|p| p.trim().starts_with("core"));
                 assert!(
-                    !banned.iter().any(|b| code.contains(b)),
+                    !grouped && !banned.iter().any(|b| code.contains(b)),
                     "{}:{}: {line}",
                     path.display(),
                     n + 1
                 );
             }
-            checked += 1;
+            checked.push(path);
         }
-        assert!(checked >= 8, "{checked} files");
+        assert!(checked.len() >= 15, "{checked:?}");
+        assert!(
+            checked.iter().any(|p| p.ends_with("openapi/operations.rs")),
+            "{checked:?}"
+        );
+    }
+
+    /// Every `.rs` file under `src/http/`, its subfolders (`openapi/`) included.
+    fn http_sources() -> Vec<std::path::PathBuf> {
+        let mut dirs = vec![std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("src/http")];
+        let mut files = Vec::new();
+        while let Some(dir) = dirs.pop() {
+            for entry in std::fs::read_dir(&dir).unwrap() {
+                let path = entry.unwrap().path();
+                if path.is_dir() {
+                    dirs.push(path);
+                } else if path.extension().is_some_and(|e| e == "rs") {
+                    files.push(path);
+                }
+            }
+        }
+        files.sort();
+        files
     }
 }
