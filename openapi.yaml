@@ -1287,6 +1287,34 @@ components:
           type: number
         total:
           type: number
+    ConstraintSpec:
+      required: [response]
+      type: object
+      description: A bound on a response that recommendations must respect, as sent and stored.
+      properties:
+        response:
+          type: string
+          description: Response name.
+        confidence:
+          type: [number, "null"]
+          minimum: 0.5
+          maximum: 0.999
+          description: |-
+            Posterior probability with which recommendations and predicted front points must
+            meet the bounds (default 0.5, the surrogate mean meets them; 0.95 keeps the mean
+            1.645 sd inside). Outside [0.5, 0.999] answers 422 naming
+            `constraints[i].confidence`.
+        max:
+          type: [number, "null"]
+          minimum: -1000000000000.0
+          maximum: 1000000000000.0
+          description: Largest allowed value, in the response's unit.
+        min:
+          type: [number, "null"]
+          minimum: -1000000000000.0
+          maximum: 1000000000000.0
+          description: Smallest allowed value, in the response's unit.
+      additionalProperties: false
     Curve:
       required: [x, y]
       type: object
@@ -1318,6 +1346,34 @@ components:
           type: number
         max_allowed:
           type: number
+    DataSummary:
+      required: [format, rows, samples, repeated_rows, inferred_bounds]
+      type: object
+      description: What a job's data held, as stored with the job.
+      properties:
+        format:
+          type: string
+          description: '`csv` or `rows`.'
+          enum: [csv, rows]
+        rows:
+          type: integer
+          minimum: 1
+          description: Rows given.
+        samples:
+          type: integer
+          minimum: 1
+          description: Distinct parameter settings, the job's samples.
+        repeated_rows:
+          type: integer
+          minimum: 0
+          description: Rows that repeat an earlier row's parameter values, stored as repeated measurements.
+        inferred_bounds:
+          type: array
+          description: |-
+            Parameters that declared no bounds and took the smallest and largest value of the
+            data.
+          items:
+            type: string
     Diagnostics:
       required: [loo_q2, loo_rmse, loo_max_abs_error, loo_coverage_95, variance_adequacy, log_marginal_likelihood, loo]
       type: object
@@ -1439,6 +1495,7 @@ components:
     ExternalModel:
       required: [parameters, responses]
       type: object
+      description: The declaration of an external model, as sent.
       example:
         parameters:
         - name: compression_knob
@@ -1470,32 +1527,46 @@ components:
           type: array
           minItems: 1
           maxItems: 32
+          description: Responses the team measures.
           items:
             $ref: '#/components/schemas/ExternalResponse'
       additionalProperties: false
     ExternalParameter:
       required: [name, unit]
       type: object
-      description: Either `low` and `high` (with an optional `scale`) or `levels`; bounds and levels within ±1e12. In a job created from `data`, missing bounds are the data's smallest and largest value.
+      description: |-
+        Either `low` and `high` (with an optional `scale`) or `levels`; bounds and levels within
+        ±1e12. In a job created from `data`, missing bounds are the data's smallest and largest
+        value.
       properties:
         name:
           type: string
           pattern: ^[A-Za-z0-9_.-]{1,64}$
+          description: Name (letters, digits, `_`, `-`, `.`).
         unit:
           type: string
           minLength: 1
           maxLength: 32
-          description: Unit symbol; `1` for a dimensionless index such as a knob position. No commas, brackets or quotes.
+          description: |-
+            Unit symbol; `1` for a dimensionless index such as a knob position. No commas,
+            brackets or quotes.
         high:
           type: [number, "null"]
+          minimum: -1000000000000.0
+          maximum: 1000000000000.0
+          description: Upper bound.
         levels:
           type: [array, "null"]
           minItems: 2
+          maxItems: 10000
           description: The allowed values, strictly increasing.
           items:
             type: number
         low:
           type: [number, "null"]
+          minimum: -1000000000000.0
+          maximum: 1000000000000.0
+          description: Lower bound.
         scale:
           type: [string, "null"]
           description: As for built-in parameters; `integer` plans whole numbers only (knob positions).
@@ -1504,6 +1575,7 @@ components:
     ExternalResponse:
       required: [name, unit]
       type: object
+      description: A response of an external model, as sent.
       properties:
         name:
           type: string
@@ -1513,8 +1585,20 @@ components:
           type: string
           minLength: 1
           maxLength: 32
-          description: Unit symbol (no commas, brackets or quotes); results in CSV may repeat it in the header as `name [unit]`.
+          description: |-
+            Unit symbol (no commas, brackets or quotes); results in CSV may repeat it in the
+            header as `name [unit]`.
       additionalProperties: false
+    ExternalSpec:
+      required: [responses]
+      type: object
+      description: What an external job stores beyond its parameters.
+      properties:
+        responses:
+          type: array
+          description: The declared responses, in order.
+          items:
+            $ref: '#/components/schemas/ResponseSpec'
     FailSampleRequest:
       required: [reason]
       type: object
@@ -1702,7 +1786,7 @@ components:
     JobRequest:
       required: [model]
       type: object
-      description: |
+      description: |-
         Body of `POST /v1/jobs`. Only `model` is required; every other field may be left out
         (or be null) to take the model's or the service's default. Unknown fields, and arrays
         or other values where an object belongs, are rejected (422). Integer fields also
@@ -1710,7 +1794,7 @@ components:
       properties:
         model:
           type: string
-          description: |
+          description: |-
             Model name, as listed by `GET /v1/models`: a built-in model (`ev-cornering`), a
             simulator command of the server's configuration file (its `name`, kind `command`;
             none unless the operator registered one), or `external` for a model the team runs
@@ -1718,41 +1802,28 @@ components:
             name is refused (422) with the known ones listed.
           examples: [ev-cornering, external]
         parameters:
-          description: |
+          type: [array, "null"]
+          minItems: 1
+          description: |-
             Parameters to vary (at least one, each at most once, and at most the server's
             `--max-parameters`, default 16; more answer 422). Default: all of the model's
             parameters with their default bounds. Parameters not listed are held at their
             nominal value (returned as the job's `request.fixed`).
-          anyOf:
-          - type: array
-            minItems: 1
-            items:
-              $ref: '#/components/schemas/ParamRequest'
-          - type: 'null'
+          items:
+            $ref: '#/components/schemas/ParamRequest'
         constraints:
           type: [array, "null"]
           maxItems: 8
-          description: Bounds on responses that recommendations and the front must respect (paper 000 minimises vibration subject to a maximum roll angle). Each constrained response gets its own surrogate unless the objectives already model it. 422 names an unknown response, an entry with neither max nor min, min >= max, a response listed twice, or more than 8 entries.
+          description: |-
+            Bounds on responses that recommendations and the front must respect (paper 000
+            minimises vibration subject to a maximum roll angle). Each constrained response gets
+            its own surrogate unless the objectives already model it. 422 names an unknown
+            response, an entry with neither max nor min, min >= max, a response listed twice, or
+            more than 8 entries.
           items:
-            required: [response]
-            type: object
-            properties:
-              response:
-                type: string
-              confidence:
-                type: number
-                minimum: 0.5
-                maximum: 0.999
-                description: Posterior probability with which recommendations and predicted front points must meet the bounds (default 0.5, the surrogate mean meets them; 0.95 keeps the mean 1.645 sd inside). Outside [0.5, 0.999] answers 422 naming `constraints[i].confidence`.
-              max:
-                type: number
-                description: Largest allowed value, in the response's unit.
-              min:
-                type: number
-                description: Smallest allowed value, in the response's unit.
-            additionalProperties: false
+            $ref: '#/components/schemas/ConstraintSpec'
         data:
-          description: |
+          description: |-
             Data the team already has, for model `external` only (422 `data` with any other
             model): the job is created from it instead of a plan. Either CSV text with a
             header row naming each declared parameter and response once (as `name` or `name
@@ -1786,7 +1857,7 @@ components:
                 type: number
           - type: 'null'
         external:
-          description: |
+          description: |-
             Required with model `external` (422 with any other model): the parameters the team
             sets and the responses it measures. An external job takes no `parameters` or
             `vehicle` and needs `objectives` over its declared responses; its plan needs at
@@ -1802,42 +1873,51 @@ components:
           - $ref: '#/components/schemas/ObjectivesSpec'
           - type: 'null'
         plan:
+          description: Plan settings.
           anyOf:
           - $ref: '#/components/schemas/PlanRequest'
           - type: 'null'
         ratios:
-          description: |
+          type: [array, "null"]
+          minItems: 1
+          maxItems: 101
+          description: |-
             Handling:comfort ratios to recommend for: between 1 and 101, each summing to 1
             (tolerance 1e-9). Default: the nine ratios 0.1:0.9, 0.2:0.8, ..., 0.9:0.1.
-          anyOf:
-          - type: array
-            minItems: 1
-            maxItems: 101
-            items:
-              $ref: '#/components/schemas/RatioSpec'
-          - type: 'null'
+          items:
+            $ref: '#/components/schemas/RatioSpec'
         recommendation_method:
           type: [string, "null"]
           default: weighted_sum
-          description: '`weighted_sum` (the paper''s: maximise w_h handling + w_c comfort), `tchebycheff` (augmented Tchebycheff distance to the utopia point, which also reaches concave stretches of the front) or `achievement` (augmented achievement scalarisation from the aspiration `reference_point`: an attainable aspiration gives a point that dominates it).'
+          description: |-
+            `weighted_sum` (the paper's: maximise w_h handling + w_c comfort), `tchebycheff`
+            (augmented Tchebycheff distance to the utopia point, which also reaches concave
+            stretches of the front) or `achievement` (augmented achievement scalarisation from
+            the aspiration `reference_point`: an attainable aspiration gives a point that
+            dominates it).
           enum: [weighted_sum, tchebycheff, achievement, null]
         reference_point:
-          description: Aspiration scores for `recommendation_method` `achievement` (422 with any other method). Default is the nominal point's predicted scores.
+          description: |-
+            Aspiration scores for `recommendation_method` `achievement` (422 with any other
+            method). Default is the nominal point's predicted scores.
           anyOf:
           - $ref: '#/components/schemas/ScoresSpec'
           - type: 'null'
         scenario:
           type: [string, "null"]
           maxLength: 64
-          description: The built-in model's scenario (see `scenarios` of GET /v1/models/{name}); default its first. 422 for an unknown one or with model `external`.
+          description: |-
+            The built-in model's scenario (see `scenarios` of GET /v1/models/{name}); default its
+            first. 422 for an unknown one or with model `external`.
         scenario_settings:
           type: [object, "null"]
-          description: |
-            The scenario's settings by name, each a number in the setting's range, the name of one of
-            its options, or for a `series` setting a curve `{"x": [...], "y": [...]}` (x strictly
-            increasing; both within the setting's allowed ranges; 2 to `max_points` points); the
-            others take their defaults. 422 names an unknown setting, a value of the wrong kind or out
-            of range, and for a curve the point (`scenario_settings.road_profile.x[3]`).
+          description: |-
+            The scenario's settings by name, each a number in the setting's range, the name of one
+            of its options, or for a `series` setting a curve `{"x": [...], "y": [...]}` (x
+            strictly increasing; both within the setting's allowed ranges; 2 to `max_points`
+            points); the others take their defaults. 422 names an unknown setting, a value of the
+            wrong kind or out of range, and for a curve the point
+            (`scenario_settings.road_profile.x[3]`).
           additionalProperties:
             oneOf:
             - type: number
@@ -1845,20 +1925,19 @@ components:
               maxLength: 64
             - $ref: '#/components/schemas/Curve'
         surrogate:
+          description: Surrogate settings.
           anyOf:
           - $ref: '#/components/schemas/SurrogateRequest'
           - type: 'null'
         vehicle:
-          description: |
+          type: [object, "null"]
+          description: |-
             Vehicle and scenario data overrides by name (see the model's `vehicle` list), each
             in that datum's unit and within its `min_allowed`..`max_allowed`.
           example:
             sprung_mass_kg: 250
-          anyOf:
-          - type: object
-            additionalProperties:
-              type: number
-          - type: 'null'
+          additionalProperties:
+            type: number
       additionalProperties: false
     JobSpec:
       required: [model, parameters, fixed, vehicle, samples, criterion, iterations, seed, objectives, ratios, kernel, starts]
@@ -1867,6 +1946,7 @@ components:
       properties:
         model:
           type: string
+          description: Model name.
         parameters:
           type: array
           description: Varied parameters, in plan-dimension order.
@@ -1874,7 +1954,9 @@ components:
             $ref: '#/components/schemas/ParamSpec'
         fixed:
           type: object
-          description: Parameters not varied, held at the value given in the request or else at their nominal value, by name, each in its unit.
+          description: |-
+            Parameters not varied, held at the value given in the request or else at their
+            nominal value, by name, each in its unit.
           additionalProperties:
             type: number
         vehicle:
@@ -1886,6 +1968,7 @@ components:
           type: integer
           minimum: 3
           maximum: 1000
+          description: Number of samples.
         criterion:
           type: string
           description: The plan criterion; `data` for a job created from data (no plan, `iterations` 0).
@@ -1894,94 +1977,76 @@ components:
           type: integer
           minimum: 0
           maximum: 1000000
+          description: Plan optimiser swaps.
         seed:
           type: integer
           minimum: 0
           maximum: 9007199254740991
           description: Seed actually used.
         objectives:
-          $ref: '#/components/schemas/Objectives'
+          $ref: '#/components/schemas/ObjectivesSpec'
+          description: Objectives.
         ratios:
           type: array
+          description: Ratios.
           items:
-            $ref: '#/components/schemas/Ratio'
+            $ref: '#/components/schemas/RatioSpec'
         kernel:
           type: string
-          description: 'Correlation; `auto`: chosen per process (see the surrogates'' `model_selection`); the `_product` kernels are products over inputs of one-dimensional Matérn correlations. Jobs stored before `auto` existed keep the kernel they name.'
+          description: |-
+            Correlation; `auto`: chosen per process (see the surrogates' `model_selection`); the
+            `_product` kernels are products over inputs of one-dimensional Matérn correlations.
+            Jobs stored before `auto` existed keep the kernel they name.
           enum: [auto, matern52, matern32, se, matern52_product, matern32_product]
         starts:
           type: integer
           minimum: 1
           maximum: 64
+          description: GP optimiser starts.
         constraints:
           type: array
           description: The job's constraints on responses (absent when none).
           items:
-            required: [response]
-            type: object
-            properties:
-              response:
-                type: string
-              confidence:
-                type: number
-              max:
-                type: number
-              min:
-                type: number
+            $ref: '#/components/schemas/ConstraintSpec'
         data:
-          required: [format, rows, samples, repeated_rows, inferred_bounds]
-          type: object
           description: What the data of a job created from data held (absent for planned jobs).
-          properties:
-            format:
-              type: string
-              enum: [csv, rows]
-            rows:
-              type: integer
-              minimum: 1
-            samples:
-              type: integer
-              minimum: 1
-              description: Distinct parameter settings, the job's samples.
-            repeated_rows:
-              type: integer
-              minimum: 0
-              description: Rows that repeat an earlier row's parameter values, stored as repeated measurements.
-            inferred_bounds:
-              type: array
-              description: Parameters that declared no bounds and took the smallest and largest value of the data.
-              items:
-                type: string
+          anyOf:
+          - $ref: '#/components/schemas/DataSummary'
+          - type: 'null'
         external:
-          required: [responses]
-          type: object
-          description: The declared responses of an external job (absent for built-in models); its parameters are in `parameters`.
-          properties:
-            responses:
-              type: array
-              items:
-                required: [name, unit]
-                type: object
-                properties:
-                  name:
-                    type: string
-                  unit:
-                    type: string
+          description: |-
+            The declared responses of an external job (absent for built-in models); its
+            parameters are in `parameters`.
+          anyOf:
+          - $ref: '#/components/schemas/ExternalSpec'
+          - type: 'null'
         mean_function:
           type: string
+          default: constant
+          description: '`auto`, `constant` or `linear` (absent in jobs stored before it existed).'
           enum: [auto, constant, linear]
         noise:
           type: string
+          default: fixed
+          description: '`fixed` or `estimated` (absent in jobs stored before it existed).'
           enum: [fixed, estimated]
         recommendation_method:
           type: string
-          description: Scalarisation used for recommendations (absent in jobs stored by older versions, meaning weighted_sum).
+          default: weighted_sum
+          description: |-
+            Scalarisation used for recommendations (absent in jobs stored by older versions,
+            meaning weighted_sum).
           enum: [weighted_sum, tchebycheff, achievement]
         reference_point:
-          $ref: '#/components/schemas/ScoresSpec'
+          description: Aspiration scores of the achievement method, when given.
+          anyOf:
+          - $ref: '#/components/schemas/ScoresSpec'
+          - type: 'null'
         scenario:
-          type: string
-          description: The built-in model's scenario (absent when the job took the default, the model's first).
+          type: [string, "null"]
+          description: |-
+            The built-in model's scenario (absent when the job took the default, the model's
+            first).
         scenario_settings:
           type: object
           description: Every setting of the scenario, defaults filled in (absent when it has none).
@@ -1989,28 +2054,21 @@ components:
             oneOf:
             - type: number
             - type: string
+              maxLength: 64
             - $ref: '#/components/schemas/Curve'
         simulator:
-          required: [kind, responses]
-          type: object
-          description: Jobs on a simulator command of the server's configuration file (absent otherwise). The command line is never stored with the job nor shown.
-          properties:
-            kind:
-              type: string
-              enum: [command]
-            responses:
-              type: array
-              items:
-                required: [name, unit]
-                type: object
-                properties:
-                  name:
-                    type: string
-                  unit:
-                    type: string
+          description: |-
+            Jobs on a simulator command of the server's configuration file (absent otherwise).
+            The command line is never stored with the job nor shown.
+          anyOf:
+          - $ref: '#/components/schemas/SimulatorSpec'
+          - type: 'null'
         surrogate_mode:
           type: string
-          description: What the processes are fitted to (absent in jobs stored by older versions, meaning per_score).
+          default: per_score
+          description: |-
+            What the processes are fitted to (absent in jobs stored by older versions, meaning
+            per_score).
           enum: [per_score, per_response]
     JobStatus:
       type: string
@@ -2337,7 +2395,7 @@ components:
     ParamRequest:
       required: [name]
       type: object
-      description: |
+      description: |-
         A model parameter to vary, or to hold at a `value`. Bounds are in the parameter's unit
         (see the model's `parameters[].unit`), must lie within its `min_allowed`..`max_allowed`,
         and `low` must be below `high`. A `levels` parameter takes one of the listed values
@@ -2352,27 +2410,31 @@ components:
           example: front_spring_stiffness_n_per_m
         value:
           type: [number, "null"]
-          description: Holds the parameter at this value (in its unit) instead of varying it; then give no low, high, scale or levels. Returned in the job's `request.fixed`.
+          description: |-
+            Holds the parameter at this value (in its unit) instead of varying it; then give
+            no low, high, scale or levels. Returned in the job's `request.fixed`.
         high:
           type: [number, "null"]
           description: Upper bound in the parameter's unit. Default is the model's `default_high`.
         levels:
+          type: [array, "null"]
+          minItems: 2
+          maxItems: 10000
           description: Allowed values in the parameter's unit, strictly increasing.
           example: [20000, 25000, 30000]
-          anyOf:
-          - type: array
-            minItems: 2
-            maxItems: 10000
-            items:
-              type: number
-          - type: 'null'
+          items:
+            type: number
         low:
           type: [number, "null"]
           description: Lower bound in the parameter's unit. Default is the model's `default_low`.
         scale:
           type: [string, "null"]
           default: linear
-          description: '`linear` (uniform between the bounds), `log` (uniform in the logarithm, for a quantity spanning decades; needs low > 0), `integer` (whole numbers low..high; whole-number bounds), `levels` (the values in `levels`; implied when `levels` is given).'
+          description: |-
+            `linear` (uniform between the bounds), `log` (uniform in the logarithm, for a
+            quantity spanning decades; needs low > 0), `integer` (whole numbers low..high;
+            whole-number bounds), `levels` (the values in `levels`; implied when `levels` is
+            given).
           enum: [linear, log, integer, levels, null]
       additionalProperties: false
     ParamSpec:
@@ -2382,6 +2444,7 @@ components:
       properties:
         name:
           type: string
+          description: Name.
         unit:
           type: string
           description: SI unit symbol of the bounds.
@@ -2392,13 +2455,16 @@ components:
           type: number
           description: Upper bound in `unit`.
         levels:
-          type: array
+          type: [array, "null"]
           description: The allowed values of a `levels` parameter, in `unit`.
           items:
             type: number
         scale:
           type: string
-          description: How the plan's unit interval maps to the parameter (absent in jobs stored by older versions, meaning linear).
+          default: linear
+          description: |-
+            How the plan's unit interval maps to the parameter (absent in jobs stored by older
+            versions, meaning linear).
           enum: [linear, log, integer, levels]
     ParameterValue:
       required: [name, value, unit]
@@ -2743,6 +2809,17 @@ components:
           type: array
           items:
             $ref: '#/components/schemas/Recommendation'
+    ResponseSpec:
+      required: [name, unit]
+      type: object
+      description: A declared response with its unit, as stored.
+      properties:
+        name:
+          type: string
+          description: Name.
+        unit:
+          type: string
+          description: Unit.
     ResponseValue:
       required: [name, value, unit]
       type: object
@@ -3147,6 +3224,22 @@ components:
                   type: number
         elapsed_ms:
           type: number
+    SimulatorSpec:
+      required: [kind, responses]
+      type: object
+      description: |-
+        What a job on a configured simulator command stores beyond its parameters: the command's
+        responses (never the command line, which stays in the configuration file).
+      properties:
+        kind:
+          type: string
+          description: Always `command`.
+          enum: [command]
+        responses:
+          type: array
+          description: The responses, in the configured order.
+          items:
+            $ref: '#/components/schemas/ResponseSpec'
     Surrogate:
       required: [objective, kernel, mean_function, n_samples, inputs, length_scales_unit_box, nugget, process_variance, mean_constant, output_unit, diagnostics]
       type: object

@@ -17,9 +17,7 @@ use schemars::generate::SchemaSettings;
 use serde_json::{Map, Value, json};
 
 use crate::runner::bodies;
-use crate::runner::spec::{
-    ObjectivesSpec, PlanRequest, RatioSpec, ScoresSpec, SimulateRequest, SurrogateRequest,
-};
+use crate::runner::spec::{JobRequest, JobSpec, SimulateRequest};
 
 pub use components::SHARED_RESPONSES;
 
@@ -72,19 +70,18 @@ pub fn document() -> Value {
     doc
 }
 
-/// The schemas derived from the request types the handlers deserialise (as read, so an
-/// `Option` field is not required), by name.
+/// The schemas derived from the request types the handlers deserialise, and of the stored
+/// request (`JobSpec`, which a job serves as its `request`), by name: as read, so an `Option`
+/// field is not required, nor a stored field that older versions lack. The types they name
+/// (`PlanRequest`, `ParamSpec`, ...) come with them.
 fn request_schemas() -> Map<String, Value> {
     let mut generator = SchemaSettings::draft2020_12()
         .for_deserialize()
         .with(|s| s.definitions_path = "/components/schemas".into())
         .into_generator();
     generator.subschema_for::<SimulateRequest>();
-    generator.subschema_for::<PlanRequest>();
-    generator.subschema_for::<SurrogateRequest>();
-    generator.subschema_for::<RatioSpec>();
-    generator.subschema_for::<ScoresSpec>();
-    generator.subschema_for::<ObjectivesSpec>();
+    generator.subschema_for::<JobRequest>();
+    generator.subschema_for::<JobSpec>();
     let mut schemas = generator.take_definitions(true);
     schemas.values_mut().for_each(bodies::drop_number_formats);
     schemas.values_mut().for_each(drop_null_defaults);

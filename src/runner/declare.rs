@@ -59,21 +59,24 @@ pub(crate) fn check_range(field: &str, v: f64, min: f64, max: f64) -> Result<(),
     Ok(())
 }
 
-/// A varied parameter with its bounds and unit.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+/// A varied parameter with its bounds in `unit`.
+// Its schema in openapi.yaml is derived from this type (as read: what a stored job may hold),
+// doc comments as the descriptions; so are the request structs' below.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct ParamSpec {
     /// Name.
     pub name: String,
-    /// Unit.
+    /// SI unit symbol of the bounds.
     pub unit: String,
-    /// Lower bound.
+    /// Lower bound in `unit`.
     pub low: f64,
-    /// Upper bound.
+    /// Upper bound in `unit`.
     pub high: f64,
-    /// `linear`, `log`, `integer` or `levels` (absent in jobs stored before scales existed).
+    /// How the plan's unit interval maps to the parameter (absent in jobs stored by older
+    /// versions, meaning linear).
     #[serde(default)]
     pub scale: ScaleKind,
-    /// The allowed values of a `levels` parameter.
+    /// The allowed values of a `levels` parameter, in `unit`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub levels: Option<Vec<f64>>,
 }
@@ -97,7 +100,7 @@ impl ParamSpec {
 }
 
 /// A declared response with its unit, as stored.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct ResponseSpec {
     /// Name.
     pub name: String,
@@ -105,21 +108,37 @@ pub struct ResponseSpec {
     pub unit: String,
 }
 
-/// A parameter to vary, as sent.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+/// A model parameter to vary, or to hold at a `value`. Bounds are in the parameter's unit
+/// (see the model's `parameters[].unit`), must lie within its `min_allowed`..`max_allowed`,
+/// and `low` must be below `high`. A `levels` parameter takes one of the listed values
+/// (strictly increasing, 2 to 10000 of them; give no `low`/`high`); an `integer` one any
+/// whole number from `low` to `high`. The plan puts each discrete parameter's samples on
+/// its levels as evenly as the sample count allows (distinct levels when there are at
+/// least as many levels as samples), and recommendations are rounded to levels.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct ParamRequest {
-    /// Model parameter name.
+    /// Model parameter name, e.g. `front_spring_stiffness_n_per_m`.
+    #[schemars(extend("example" = "front_spring_stiffness_n_per_m"))]
     pub name: String,
-    /// Lower bound (defaults to the model's).
+    /// Lower bound in the parameter's unit. Default is the model's `default_low`.
     pub low: Option<f64>,
-    /// Upper bound (defaults to the model's).
+    /// Upper bound in the parameter's unit. Default is the model's `default_high`.
     pub high: Option<f64>,
-    /// `linear` (default), `log`, `integer` or `levels`.
+    /// `linear` (uniform between the bounds), `log` (uniform in the logarithm, for a
+    /// quantity spanning decades; needs low > 0), `integer` (whole numbers low..high;
+    /// whole-number bounds), `levels` (the values in `levels`; implied when `levels` is
+    /// given).
+    #[schemars(extend("default" = "linear"))]
     pub scale: Option<ScaleKind>,
-    /// The allowed values, strictly increasing (scale `levels`, implied when given).
+    /// Allowed values in the parameter's unit, strictly increasing.
+    #[schemars(
+        length(min = 2, max = MAX_LEVELS),
+        extend("example" = [20000, 25000, 30000])
+    )]
     pub levels: Option<Vec<f64>>,
-    /// Holds the parameter at this value instead of varying it.
+    /// Holds the parameter at this value (in its unit) instead of varying it; then give
+    /// no low, high, scale or levels. Returned in the job's `request.fixed`.
     pub value: Option<f64>,
 }
 
@@ -155,32 +174,52 @@ pub struct ObjectivesSpec {
     pub comfort: Vec<TermSpec>,
 }
 
-/// A parameter of an external model, as sent.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+/// Either `low` and `high` (with an optional `scale`) or `levels`; bounds and levels within
+/// ±1e12. In a job created from `data`, missing bounds are the data's smallest and largest
+/// value.
+// Its `unit` is an `Option` so that a missing one is refused by `check_unit` with its own
+// message, and required in the schema, as the check has it.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
+#[schemars(rename = "ExternalParameter")]
 pub struct ExternalParamRequest {
     /// Name (letters, digits, `_`, `-`, `.`).
+    #[schemars(extend("pattern" = name_pattern()))]
     pub name: String,
-    /// Unit symbol (`1` for a dimensionless index).
+    /// Unit symbol; `1` for a dimensionless index such as a knob position. No commas,
+    /// brackets or quotes.
+    #[schemars(required, length(min = 1, max = MAX_UNIT_LEN))]
     pub unit: Option<String>,
     /// Lower bound.
+    #[schemars(range(min = -MAX_EXTERNAL_VALUE, max = MAX_EXTERNAL_VALUE))]
     pub low: Option<f64>,
     /// Upper bound.
+    #[schemars(range(min = -MAX_EXTERNAL_VALUE, max = MAX_EXTERNAL_VALUE))]
     pub high: Option<f64>,
-    /// `linear` (default), `log`, `integer` or `levels`.
+    /// As for built-in parameters; `integer` plans whole numbers only (knob positions).
     pub scale: Option<ScaleKind>,
     /// The allowed values, strictly increasing.
+    #[schemars(length(min = 2, max = MAX_LEVELS))]
     pub levels: Option<Vec<f64>>,
 }
 
 /// A response of an external model, as sent.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
+#[schemars(rename = "ExternalResponse")]
 pub struct ExternalResponseRequest {
-    /// Name (letters, digits, `_`, `-`, `.`).
+    /// Any name but `sample_index`, each once.
+    #[schemars(extend("pattern" = name_pattern()))]
     pub name: String,
-    /// Unit symbol.
+    /// Unit symbol (no commas, brackets or quotes); results in CSV may repeat it in the
+    /// header as `name [unit]`.
+    #[schemars(required, length(min = 1, max = MAX_UNIT_LEN))]
     pub unit: Option<String>,
+}
+
+/// The names [`check_name`] accepts, as a regular expression (the schemas' `pattern`).
+fn name_pattern() -> String {
+    format!("^[A-Za-z0-9_.-]{{1,{MAX_NAME_LEN}}}$")
 }
 
 pub(crate) fn check_name(field: &str, name: &str) -> Result<(), FieldError> {

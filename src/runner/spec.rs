@@ -50,6 +50,9 @@ mod stored_tests;
 /// evaluation; at 200 points a job still fits in seconds on two cores.
 pub const MAX_SAMPLES: u64 = 200;
 
+/// The most samples `--max-samples` may allow.
+pub const MAX_SAMPLES_CEILING: u64 = 1000;
+
 /// Configurable limits on a job.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Limits {

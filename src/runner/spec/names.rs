@@ -182,10 +182,11 @@ mod tests {
         round_trips::<Sense>(&["maximize", "minimize"]);
     }
 
-    /// The request schemas of the OpenAPI document are still written by hand
-    /// (`http/openapi/requests.rs`): each enum list of a property that carries one of these
-    /// options must be exactly its name table (with `null` where the field is optional), so a
-    /// new variant fails here until the document lists it.
+    /// Each enum list of a property of openapi.yaml that carries one of these options must be
+    /// exactly its name table (with `null` where the field is optional): the derived schemas
+    /// take theirs from the tables, and this holds the ones still written by hand
+    /// (`http/openapi/requests.rs`) and the bodies' to them too, so a new variant fails here
+    /// until the document lists it.
     #[test]
     fn every_enum_list_of_an_option_in_openapi_yaml_is_its_name_table() {
         use serde_yaml_ng::Value as Y;

@@ -6,35 +6,44 @@ use super::model::scenario_run;
 
 use super::*;
 
-/// The validated, defaulted job, stored as the job's request.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+/// The validated, fully defaulted job request, as stored and executed.
+// Its schema in openapi.yaml is derived from this type as read (what a stored job may hold:
+// the fields older versions lack are not required), doc comments as the descriptions.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct JobSpec {
     /// Model name.
     pub model: String,
-    /// Varied parameters.
+    /// Varied parameters, in plan-dimension order.
     pub parameters: Vec<ParamSpec>,
-    /// Parameters held at their nominal value.
+    /// Parameters not varied, held at the value given in the request or else at their
+    /// nominal value, by name, each in its unit.
     pub fixed: BTreeMap<String, f64>,
-    /// Full vehicle data (defaults with overrides applied).
+    /// Full vehicle and scenario data (defaults with overrides), by name, each in its unit.
     pub vehicle: BTreeMap<String, f64>,
     /// Number of samples.
+    #[schemars(range(min = MIN_SAMPLES, max = MAX_SAMPLES_CEILING))]
     pub samples: u64,
-    /// `maximin`, `correlation`, `discrepancy`, `random` or `centered` (`data` for a job
-    /// created from data).
+    /// The plan criterion; `data` for a job created from data (no plan, `iterations` 0).
     pub criterion: PlanCriterion,
     /// Plan optimiser swaps.
+    #[schemars(range(max = MAX_PLAN_ITERATIONS))]
     pub iterations: u64,
     /// Seed actually used.
+    #[schemars(range(max = MAX_SEED))]
     pub seed: u64,
     /// Objectives.
     pub objectives: ObjectivesSpec,
     /// Ratios.
     pub ratios: Vec<RatioSpec>,
-    /// `auto` (new jobs' default) or a kernel name.
+    /// Correlation; `auto`: chosen per process (see the surrogates' `model_selection`); the
+    /// `_product` kernels are products over inputs of one-dimensional Matérn correlations.
+    /// Jobs stored before `auto` existed keep the kernel they name.
     pub kernel: Auto<Kernel>,
     /// GP optimiser starts.
+    #[schemars(range(min = 1, max = MAX_STARTS))]
     pub starts: u64,
-    /// `per_score` or `per_response` (absent in jobs stored before it existed).
+    /// What the processes are fitted to (absent in jobs stored by older versions, meaning
+    /// per_score).
     #[serde(default = "default_surrogate_mode")]
     pub surrogate_mode: SurrogateMode,
     /// `fixed` or `estimated` (absent in jobs stored before it existed).
@@ -43,65 +52,72 @@ pub struct JobSpec {
     /// `auto`, `constant` or `linear` (absent in jobs stored before it existed).
     #[serde(default = "default_mean")]
     pub mean_function: Auto<MeanFunction>,
-    /// `weighted_sum`, `tchebycheff` or `achievement` (absent in jobs stored before it existed).
+    /// Scalarisation used for recommendations (absent in jobs stored by older versions,
+    /// meaning weighted_sum).
     #[serde(default = "default_method")]
     pub recommendation_method: Scalarisation,
     /// Aspiration scores of the achievement method, when given.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub reference_point: Option<ScoresSpec>,
-    /// The declared responses of model `external` (absent for built-in models).
+    /// The declared responses of an external job (absent for built-in models); its
+    /// parameters are in `parameters`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub external: Option<ExternalSpec>,
-    /// The built-in model's scenario (absent in jobs stored before scenarios existed: the
-    /// model's first).
+    /// The built-in model's scenario (absent when the job took the default, the model's
+    /// first).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub scenario: Option<String>,
-    /// Every setting of the scenario, defaults filled in.
+    /// Every setting of the scenario, defaults filled in (absent when it has none).
     #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
     pub scenario_settings: BTreeMap<String, SettingSpec>,
-    /// Bounds on responses that recommendations must respect.
+    /// The job's constraints on responses (absent when none).
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub constraints: Vec<ConstraintSpec>,
-    /// What the job's data held, for a job created from data (absent for planned jobs).
+    /// What the data of a job created from data held (absent for planned jobs).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub data: Option<DataSummary>,
     /// The samples read from the data, carried from validation to the job's creation; never
     /// stored in the request (they are the job's samples).
     #[serde(skip)]
     pub imported: Option<Vec<ImportedSample>>,
-    /// The responses of a simulator command from the configuration file (absent otherwise).
+    /// Jobs on a simulator command of the server's configuration file (absent otherwise).
+    /// The command line is never stored with the job nor shown.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub simulator: Option<SimulatorSpec>,
 }
 
 /// What an external job stores beyond its parameters.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct ExternalSpec {
     /// The declared responses, in order.
     pub responses: Vec<ResponseSpec>,
 }
 
 /// What a job's data held, as stored with the job.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct DataSummary {
     /// `csv` or `rows`.
+    #[schemars(extend("enum" = ["csv", "rows"]))]
     pub format: String,
     /// Rows given.
+    #[schemars(range(min = 1))]
     pub rows: u64,
-    /// Distinct parameter settings (the job's samples).
+    /// Distinct parameter settings, the job's samples.
+    #[schemars(range(min = 1))]
     pub samples: u64,
-    /// Rows that repeat an earlier row's parameter values (stored as repeats).
+    /// Rows that repeat an earlier row's parameter values, stored as repeated measurements.
     pub repeated_rows: u64,
-    /// Parameters that declared no bounds and took them from the data's smallest and largest
-    /// values.
+    /// Parameters that declared no bounds and took the smallest and largest value of the
+    /// data.
     pub inferred_bounds: Vec<String>,
 }
 
 /// What a job on a configured simulator command stores beyond its parameters: the command's
 /// responses (never the command line, which stays in the configuration file).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct SimulatorSpec {
     /// Always `command`.
+    #[schemars(extend("enum" = ["command"]))]
     pub kind: String,
     /// The responses, in the configured order.
     pub responses: Vec<ResponseSpec>,

@@ -85,39 +85,120 @@ pub fn read_job_request(v: serde_json::Value) -> Result<JobRequest, FieldError> 
     read_body(v)
 }
 
-/// `POST /v1/jobs` body.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+/// Body of `POST /v1/jobs`. Only `model` is required; every other field may be left out
+/// (or be null) to take the model's or the service's default. Unknown fields, and arrays
+/// or other values where an object belongs, are rejected (422). Integer fields also
+/// accept whole numbers written as floats (e.g. `20.0`).
+// Its schema in openapi.yaml is derived from this type, doc comments as the descriptions.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct JobRequest {
-    /// Model name.
+    /// Model name, as listed by `GET /v1/models`: a built-in model (`ev-cornering`), a
+    /// simulator command of the server's configuration file (its `name`, kind `command`;
+    /// none unless the operator registered one), or `external` for a model the team runs
+    /// itself (a car on a track, its own simulator), declared in `external`. An unknown
+    /// name is refused (422) with the known ones listed.
+    #[schemars(extend("examples" = ["ev-cornering", EXTERNAL_MODEL]))]
     pub model: String,
-    /// Parameters to vary; default: all of the model's with its bounds.
+    /// Parameters to vary (at least one, each at most once, and at most the server's
+    /// `--max-parameters`, default 16; more answer 422). Default: all of the model's
+    /// parameters with their default bounds. Parameters not listed are held at their
+    /// nominal value (returned as the job's `request.fixed`).
+    #[schemars(length(min = 1))]
     pub parameters: Option<Vec<ParamRequest>>,
-    /// Vehicle-data overrides by name.
+    /// Vehicle and scenario data overrides by name (see the model's `vehicle` list), each
+    /// in that datum's unit and within its `min_allowed`..`max_allowed`.
+    #[schemars(extend("example" = {"sprung_mass_kg": 250}))]
     pub vehicle: Option<BTreeMap<String, f64>>,
     /// Plan settings.
     pub plan: Option<PlanRequest>,
-    /// Objectives; default: the model's (the paper's).
+    /// Handling and comfort objectives. Default is the model's (the paper's).
     pub objectives: Option<ObjectivesSpec>,
-    /// Ratios; default: 0.1:0.9 ... 0.9:0.1.
+    /// Handling:comfort ratios to recommend for: between 1 and 101, each summing to 1
+    /// (tolerance 1e-9). Default: the nine ratios 0.1:0.9, 0.2:0.8, ..., 0.9:0.1.
+    #[schemars(length(min = 1, max = MAX_RATIOS))]
     pub ratios: Option<Vec<RatioSpec>>,
     /// Surrogate settings.
     pub surrogate: Option<SurrogateRequest>,
-    /// `weighted_sum` (default, the paper's), `tchebycheff` or `achievement`.
+    /// `weighted_sum` (the paper's: maximise w_h handling + w_c comfort), `tchebycheff`
+    /// (augmented Tchebycheff distance to the utopia point, which also reaches concave
+    /// stretches of the front) or `achievement` (augmented achievement scalarisation from
+    /// the aspiration `reference_point`: an attainable aspiration gives a point that
+    /// dominates it).
+    #[schemars(extend("default" = "weighted_sum"))]
     pub recommendation_method: Option<Scalarisation>,
-    /// Aspiration scores of the `achievement` method (default: the nominal point's predicted).
+    /// Aspiration scores for `recommendation_method` `achievement` (422 with any other
+    /// method). Default is the nominal point's predicted scores.
     pub reference_point: Option<ScoresSpec>,
-    /// The declaration of model `external`: its parameters and responses.
+    /// Required with model `external` (422 with any other model): the parameters the team
+    /// sets and the responses it measures. An external job takes no `parameters` or
+    /// `vehicle` and needs `objectives` over its declared responses; its plan needs at
+    /// least max(3, parameters + 1) samples. Its plan is stored at once and the job is
+    /// `running` while it waits for results (it does not count against
+    /// `--max-queued-jobs`).
     pub external: Option<ExternalRequest>,
-    /// Data the team already has (model `external` only): CSV text with a header row, or an
-    /// array of row objects; its rows become the job's samples instead of a plan.
+    /// Data the team already has, for model `external` only (422 `data` with any other
+    /// model): the job is created from it instead of a plan. Either CSV text with a
+    /// header row naming each declared parameter and response once (as `name` or `name
+    /// [unit]`; a unit must match the declared one; columns in any order), then one row
+    /// per measurement; or an array of objects with a number for each declared parameter
+    /// and response. Rows with the same parameter values are repeats of one sample (the
+    /// fit uses their mean). Every value must be finite, within its parameter's bounds, a
+    /// whole number for scale `integer` and one of the levels for `levels`. A parameter
+    /// that declares neither `low` nor `high` (nor levels) takes its bounds from the
+    /// data's smallest and largest value (listed in the job's `request.data.inferred_bounds`).
+    /// Errors answer 422 naming the cell: `data.line[n].<column>` (n the 1-based line of
+    /// the text), `data.header[k]` (unknown, repeated or wrong-unit column), `data.header`
+    /// (missing column), `data[i].<name>` for JSON rows, or `data` (no rows, more distinct
+    /// settings than `--max-samples`, fewer than max(3, parameters + 1)). A body above
+    /// `--max-body-bytes` answers 413. Such a job takes no `plan` beyond `plan.seed`
+    /// (`plan.samples` absent or 0): it is stored `running` with its samples done in the
+    /// creating transaction, fitted at once, and `done` after the fit. It takes no later
+    /// results (409): a new job from all of the data gives the answer for more rows.
+    // `default` changes nothing for an `Option` (absent is `None`); it tells the schema's
+    // derive that a field with its own schema is not required.
+    #[serde(default)]
+    #[schemars(schema_with = "data_schema")]
     pub data: Option<serde_json::Value>,
-    /// The model's scenario (default: its first).
+    /// The built-in model's scenario (see `scenarios` of GET /v1/models/{name}); default its
+    /// first. 422 for an unknown one or with model `external`.
+    #[schemars(length(max = 64))]
     pub scenario: Option<String>,
-    /// Settings of the scenario by name: numbers, or option names for choices.
+    /// The scenario's settings by name, each a number in the setting's range, the name of one
+    /// of its options, or for a `series` setting a curve `{"x": [...], "y": [...]}` (x
+    /// strictly increasing; both within the setting's allowed ranges; 2 to `max_points`
+    /// points); the others take their defaults. 422 names an unknown setting, a value of the
+    /// wrong kind or out of range, and for a curve the point
+    /// (`scenario_settings.road_profile.x[3]`).
     pub scenario_settings: Option<BTreeMap<String, SettingSpec>>,
-    /// Bounds on responses that recommendations must respect.
+    /// Bounds on responses that recommendations and the front must respect (paper 000
+    /// minimises vibration subject to a maximum roll angle). Each constrained response gets
+    /// its own surrogate unless the objectives already model it. 422 names an unknown
+    /// response, an entry with neither max nor min, min >= max, a response listed twice, or
+    /// more than 8 entries.
+    #[schemars(length(max = MAX_CONSTRAINTS))]
     pub constraints: Option<Vec<ConstraintSpec>>,
+}
+
+/// A job's `data`: CSV text, an array of row objects, or nothing.
+fn data_schema(_: &mut schemars::SchemaGenerator) -> schemars::Schema {
+    schemars::json_schema!({
+        "anyOf": [
+            {
+                "type": "string",
+                "example": "compression_knob [1],spring_index [1],roll_angle_rms [rad],heave_acceleration_rms [m/s^2]\n\
+                3,1,0.0121,0.84\n\
+                3,1,0.0125,0.86\n\
+                9,2,0.0102,0.93\n",
+            },
+            {
+                "type": "array",
+                "minItems": 1,
+                "items": {"type": "object", "additionalProperties": {"type": "number"}},
+            },
+            {"type": "null"},
+        ],
+    })
 }
 
 /// Latin-hypercube plan settings.
@@ -130,7 +211,7 @@ pub struct PlanRequest {
     /// (`--max-samples`, default 200, never above 1000); more answer 422. A job created
     /// from `data` has no plan: leave it out or give 0.
     #[serde(default, deserialize_with = "whole_number")]
-    #[schemars(with = "Option<u64>", range(min = 0, max = 1000), extend("default" = 20))]
+    #[schemars(with = "Option<u64>", range(min = 0, max = MAX_SAMPLES_CEILING), extend("default" = 20))]
     pub samples: Option<u64>,
     /// `maximin` optimises the design for its smallest inter-point distance
     /// (Morris-Mitchell φ_p), `correlation` for the smallest sum of squared column
@@ -157,21 +238,25 @@ pub struct PlanRequest {
 }
 
 /// A bound on a response that recommendations must respect, as sent and stored.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct ConstraintSpec {
     /// Response name.
     pub response: String,
     /// Largest allowed value, in the response's unit.
     #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[schemars(range(min = -MAX_CONSTRAINT_BOUND, max = MAX_CONSTRAINT_BOUND))]
     pub max: Option<f64>,
     /// Smallest allowed value, in the response's unit.
     #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[schemars(range(min = -MAX_CONSTRAINT_BOUND, max = MAX_CONSTRAINT_BOUND))]
     pub min: Option<f64>,
-    /// Posterior probability with which recommendations must meet the bounds, in
-    /// [`MIN_CONSTRAINT_CONFIDENCE`, `MAX_CONSTRAINT_CONFIDENCE`] (default 0.5: the surrogate
-    /// mean meets them).
+    /// Posterior probability with which recommendations and predicted front points must
+    /// meet the bounds (default 0.5, the surrogate mean meets them; 0.95 keeps the mean
+    /// 1.645 sd inside). Outside [0.5, 0.999] answers 422 naming
+    /// `constraints[i].confidence`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[schemars(range(min = MIN_CONSTRAINT_CONFIDENCE, max = MAX_CONSTRAINT_CONFIDENCE))]
     pub confidence: Option<f64>,
 }
 
@@ -221,13 +306,31 @@ pub struct SurrogateRequest {
 }
 
 /// The declaration of an external model, as sent.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
+#[schemars(rename = "ExternalModel", extend("example" = external_example()))]
 pub struct ExternalRequest {
-    /// Parameters the team sets on its car or simulator.
+    /// At most `--max-parameters` (default 16), each name once.
+    #[schemars(length(min = 1))]
     pub parameters: Vec<ExternalParamRequest>,
     /// Responses the team measures.
+    #[schemars(length(min = 1, max = MAX_EXTERNAL_RESPONSES))]
     pub responses: Vec<ExternalResponseRequest>,
+}
+
+/// The example of [`ExternalRequest`]'s schema.
+fn external_example() -> serde_json::Value {
+    serde_json::json!({
+        "parameters": [
+            {"name": "compression_knob", "unit": "1", "scale": "integer", "low": 1, "high": 12},
+            {"name": "rebound_knob", "unit": "1", "scale": "integer", "low": 1, "high": 22},
+            {"name": "spring_index", "unit": "1", "levels": [1, 2, 3]},
+        ],
+        "responses": [
+            {"name": "lap_time_s", "unit": "s"},
+            {"name": "body_accel_rms", "unit": "m/s^2"},
+        ],
+    })
 }
 
 /// A scenario setting's value as sent and stored: a number, an option's name, or a curve.
