@@ -103,6 +103,19 @@ fn drop_null_defaults(schema: &mut Value) {
     }
 }
 
+/// Each route's (method, path, operation id) and the statuses its handler answers itself, as
+/// its operation lists them ([`Operation::problems`]; those that follow from what it takes
+/// are left out): what `tests/api/statuses.rs` holds to the tests that answer them.
+pub fn handler_statuses() -> Vec<(&'static str, &'static str, String, Vec<u16>)> {
+    super::OPERATIONS
+        .iter()
+        .map(|(method, path, operation)| {
+            let op = operation();
+            (*method, *path, op.id().to_string(), op.listed.clone())
+        })
+        .collect()
+}
+
 /// A `$ref` to the schema derived from a body type.
 pub fn schema<T: JsonSchema>() -> Value {
     json!({"$ref": format!("#/components/schemas/{}", T::schema_name())})

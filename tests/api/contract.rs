@@ -13,7 +13,7 @@
 //! OPTIONS and HEAD requests, and the bodies of brotli-compressed responses (their status,
 //! headers and content type are still checked; gzip bodies are decompressed and checked).
 
-use std::collections::HashMap;
+use std::collections::{BTreeSet, HashMap};
 use std::io::Read;
 use std::sync::{Arc, LazyLock, Mutex};
 
@@ -29,6 +29,13 @@ const BASE: &str = "urn:sprung:openapi.yaml";
 
 /// Contract violations seen by one server.
 pub type Violations = Arc<Mutex<Vec<String>>>;
+
+/// The (method, route, status) of responses to documented routes (method lower-case, route
+/// as openapi.yaml's path).
+pub type Routes = BTreeSet<(String, String, u16)>;
+
+/// What one server answered, for `statuses::check`.
+pub type Answered = Arc<Mutex<Routes>>;
 
 static DOC: LazyLock<Value> = LazyLock::new(|| {
     serde_yaml_ng::from_str(include_str!("../../openapi.yaml")).expect("openapi.yaml parses")
@@ -91,15 +98,29 @@ fn response_at(op_ptr: &str, status: &str) -> (String, &'static Value) {
     }
 }
 
-/// Wraps `router` so that each response is checked and violations land in `seen`.
-pub fn layer(router: axum::Router, seen: Violations) -> axum::Router {
-    router.layer(axum::middleware::from_fn_with_state(seen, record))
+/// Wraps `router` so that each response is checked, violations landing in `seen` and what
+/// was answered in `answered`.
+pub fn layer(router: axum::Router, seen: Violations, answered: Answered) -> axum::Router {
+    router.layer(axum::middleware::from_fn_with_state(
+        (seen, answered),
+        record,
+    ))
 }
 
-async fn record(State(seen): State<Violations>, req: Request, next: Next) -> Response {
+async fn record(
+    State((seen, answered)): State<(Violations, Answered)>,
+    req: Request,
+    next: Next,
+) -> Response {
     let method = req.method().as_str().to_ascii_lowercase();
     let path = req.uri().path().to_string();
     let (parts, body) = next.run(req).await.into_parts();
+    if let Some(route) = route_of(&path) {
+        answered
+            .lock()
+            .unwrap()
+            .insert((method.clone(), route.to_string(), parts.status.as_u16()));
+    }
     let bytes = match axum::body::to_bytes(body, usize::MAX).await {
         Ok(b) => b,
         Err(e) => {

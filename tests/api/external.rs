@@ -488,6 +488,21 @@ async fn bad_results_get_a_clear_4xx_and_store_nothing() {
     problem((s, v), 422, Some("header[1]"));
     let (s, v, _) = post(&app, &many, "text/plain", "0,1,2".into(), None).await;
     problem((s, v), 415, Some("Content-Type"));
+    // Only the batch reads CSV: the single sample's post and the fail answer 415 for it.
+    let csv = "roll_angle_rms,heave_acceleration_rms\n0.01,0.5\n";
+    let (s, v, _) = post(&app, &one(0), "text/csv", csv.into(), None).await;
+    problem((s, v), 415, Some("Content-Type"));
+    let fail = format!("/v1/jobs/{id}/samples/0/fail");
+    let (s, v, _) = post(&app, &fail, "text/csv", "reason\ntyre\n".into(), None).await;
+    problem((s, v), 415, Some("Content-Type"));
+    // A job waiting for results is running: it is not deleted until cancelled (409).
+    let r = app
+        .client
+        .delete(app.url(&format!("/v1/jobs/{id}")))
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(r.status().as_u16(), 409);
     // The same Idempotency-Key with another body: 422.
     let body = |x: f64| {
         json!({"results": [{"sample_index": 1, "responses": {"roll_angle_rms": x, "heave_acceleration_rms": 0.5}}]}).to_string()

@@ -10,7 +10,7 @@ use tempfile::TempDir;
 use tokio::sync::oneshot;
 use tokio::task::JoinHandle;
 
-use crate::contract::{self, Violations};
+use crate::contract::{self, Answered, Violations};
 
 pub struct TestApp {
     pub base: String,
@@ -20,6 +20,8 @@ pub struct TestApp {
     handle: Option<JoinHandle<anyhow::Result<()>>>,
     /// Responses that broke openapi.yaml (`contract`); the test fails on drop if any.
     violations: Violations,
+    /// What the server answered, by route and status (`statuses::check`, on drop).
+    answered: Answered,
 }
 
 pub async fn spawn_on(db_path: PathBuf) -> TestApp {
@@ -47,11 +49,14 @@ pub async fn spawn_wrapped(
     let (stop, rx) = oneshot::channel();
     let violations = Violations::default();
     let seen = violations.clone();
-    let handle = tokio::spawn(
-        app.run_wrapped(move |r| contract::layer(wrap(r), seen), async {
+    let answered = Answered::default();
+    let recorded = answered.clone();
+    let handle = tokio::spawn(app.run_wrapped(
+        move |r| contract::layer(wrap(r), seen, recorded),
+        async {
             rx.await.ok();
-        }),
-    );
+        },
+    ));
     TestApp {
         base,
         client: reqwest::Client::new(),
@@ -59,6 +64,7 @@ pub async fn spawn_wrapped(
         stop: Some(stop),
         handle: Some(handle),
         violations,
+        answered,
     }
 }
 
@@ -78,6 +84,9 @@ impl Drop for TestApp {
                 seen.len(),
                 seen.join("\n")
             );
+        }
+        if !std::thread::panicking() {
+            crate::statuses::check(&self.answered);
         }
     }
 }

@@ -13,5 +13,6 @@ mod fixture;
 mod helpers;
 mod nats;
 mod openapi;
+mod statuses;
 mod study;
 mod ui;
