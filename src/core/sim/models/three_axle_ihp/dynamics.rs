@@ -156,8 +156,8 @@ pub struct Plant {
     pub behind_front_m: [f64; 6],
     /// Inverse of the lateral/roll mass matrix `[[m, -M h], [-M h, I_xx + M h²]]`.
     lat_roll_inverse: [[f64; 2]; 2],
-    /// `x^κ` of the gas law at the vehicle's polytropic index: `powf` to round-off (1e-15
-    /// relative) in a fraction of its time, which was 30 % of a ride's.
+    /// `x^κ` of the gas law at the vehicle's polytropic index: `powf` to round-off (2e-15
+    /// relative) in a third of its time, which was 30 % of a ride's.
     gas_law: Polytrope,
 }
 
