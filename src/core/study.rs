@@ -5,6 +5,7 @@ use crate::core::doe::{LhsCriterion, LhsSettings, Space, latin_hypercube};
 use crate::core::gp::{Gp, GpError, GpSettings, Hyperparameters, Prediction};
 use crate::core::optim::{BoundedResult, LbfgsbSettings, minimize_lbfgsb, non_dominated};
 use crate::core::score::{Affine, Constraint, Normalisation, ResolvedObjectives};
+use rayon::prelude::*;
 
 /// A handling:comfort weight pair, summing to 1.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -244,8 +245,9 @@ pub fn fit_surrogates(
         &targets.iter().map(|t| t.0).collect::<Vec<_>>(),
         &normalisation,
     );
+    // The targets' fits are independent: in parallel on the caller's rayon pool, in order.
     let processes = targets
-        .into_iter()
+        .into_par_iter()
         .enumerate()
         .map(|(i, (target, y))| {
             let gp = Gp::fit(
@@ -1174,8 +1176,11 @@ pub fn pareto_front(sur: &Surrogates, space: &Space, ev: &Evaluated, seed: u64) 
         out.retain(|(_, u, _)| sur.feasible_on_surrogate(u));
         out
     };
-    let ws = sweep(Scalarisation::WeightedSum);
-    let tch = sweep(Scalarisation::Tchebycheff);
+    // The two sweeps are independent: in parallel on the caller's rayon pool.
+    let (ws, tch) = rayon::join(
+        || sweep(Scalarisation::WeightedSum),
+        || sweep(Scalarisation::Tchebycheff),
+    );
     let all: Vec<(f64, f64)> = ws.iter().chain(&tch).map(|s| s.2).collect();
     let front = non_dominated(&all);
     for &i in &front {

@@ -373,8 +373,9 @@ pub fn fail(
 
 /// The runner's step for an external job: store the plan if it is missing, fit when enough
 /// samples are done and the stored fit is older than the measurements, and end the job `done`
-/// (or `failed`, with too few samples) once no sample is pending.
-pub fn step(db: &Db, id: i64, spec: &JobSpec) -> Result<Outcome, RunError> {
+/// (or `failed`, with too few samples) once no sample is pending. The fit uses `workers`
+/// threads.
+pub fn step(db: &Db, id: i64, spec: &JobSpec, workers: usize) -> Result<Outcome, RunError> {
     // A job created from data was stored with its samples; there is no plan to draw.
     if spec.data.is_none() {
         db.start_job(id, &plan(spec))?;
@@ -398,7 +399,7 @@ pub fn step(db: &Db, id: i64, spec: &JobSpec) -> Result<Outcome, RunError> {
         if !last && db.fit_measurements(id)? == Some(c.measurements) {
             return Ok(Outcome::Waiting);
         }
-        let fit = match results::fit_and_recommend(db, id, spec) {
+        let fit = match results::fit_and_recommend(db, id, spec, workers) {
             Ok(f) => f,
             Err(RunError::NotReady(msg)) if !last => {
                 tracing::warn!(job_id = id, error = %msg, "fit failed; waiting for more results");

@@ -220,7 +220,7 @@ pub fn execute_job_on(
         return Ok(Outcome::Cancelled);
     }
     if spec.is_external() {
-        return external::step(db, id, &spec);
+        return external::step(db, id, &spec, workers);
     }
     let simulator = match spec.is_command() {
         false => None,
@@ -354,7 +354,7 @@ pub fn execute_job_on(
         }
         db.set_status(id, JobStatus::Fitting, None)?;
     }
-    match results::fit_and_recommend(db, id, &spec) {
+    match results::fit_and_recommend(db, id, &spec, workers) {
         // A cancel that arrived while fitting wins: the results are not stored.
         Ok(_) if db.cancel_requested(id)? => {
             db.set_status(id, JobStatus::Cancelled, None)?;

@@ -479,12 +479,39 @@ fn recommendation_json(
     bodies::to_json(&body)
 }
 
-/// Fits the surrogates and computes recommendations and the front for a job whose samples are in.
-pub fn fit_and_recommend(db: &Db, id: i64, spec: &JobSpec) -> Result<FitResults, RunError> {
+/// Fits the surrogates and computes recommendations and the front for a job whose samples are
+/// in, on `threads` threads (the job's workers: the analysis's independent parts run in
+/// parallel, and its results do not depend on the number of threads).
+pub fn fit_and_recommend(
+    db: &Db,
+    id: i64,
+    spec: &JobSpec,
+    threads: usize,
+) -> Result<FitResults, RunError> {
     let (ev, obj) = load(db, id, spec)?;
-    let sur = study::fit_surrogates(&ev, &obj, &gp_settings(spec), spec.surrogate_mode())
-        .map_err(|e| RunError::NotReady(format!("surrogate fit failed: {e}")))?;
-    Ok(assemble(spec, &ev, &obj, &sur, &spec.ratios(), true))
+    on_threads(threads, || {
+        let sur = study::fit_surrogates(&ev, &obj, &gp_settings(spec), spec.surrogate_mode())
+            .map_err(|e| RunError::NotReady(format!("surrogate fit failed: {e}")))?;
+        Ok(assemble(spec, &ev, &obj, &sur, &spec.ratios(), true))
+    })
+}
+
+/// `f` on a rayon pool of `threads` threads, so that its `rayon::join`s and parallel
+/// iterators use as many cores as the job was given, not every core of the machine. A pool
+/// that cannot be made (no thread available) leaves `f` on the calling thread and rayon's
+/// global pool.
+fn on_threads<T: Send>(threads: usize, f: impl FnOnce() -> T + Send) -> T {
+    match rayon::ThreadPoolBuilder::new()
+        .num_threads(threads.max(1))
+        .thread_name(|i| format!("sprung-fit-{i}"))
+        .build()
+    {
+        Ok(pool) => pool.install(f),
+        Err(e) => {
+            tracing::warn!(error = %e, "no thread pool for the fit; running on the caller's thread");
+            f()
+        }
+    }
 }
 
 fn assemble(
@@ -495,6 +522,28 @@ fn assemble(
     ratios: &[Ratio],
     with_front: bool,
 ) -> FitResults {
+    // The recommendations and the front, and the surrogates' analyses, are independent: they
+    // run in parallel on the caller's rayon pool (the job's workers, `on_workers`).
+    let ((recommendations, front), surrogates) = rayon::join(
+        || recommendations_and_front(spec, ev, obj, sur, ratios, with_front),
+        || analysed_surrogates(spec, ev, sur, with_front),
+    );
+    FitResults {
+        surrogates,
+        recommendations,
+        front,
+    }
+}
+
+/// The recommendations for `ratios`, keyed by ratio, and the front when `with_front`.
+fn recommendations_and_front(
+    spec: &JobSpec,
+    ev: &Evaluated,
+    obj: &ResolvedObjectives,
+    sur: &Surrogates,
+    ratios: &[Ratio],
+    with_front: bool,
+) -> (Vec<RatioBody>, Value) {
     let space = spec.space();
     let eval = evaluator(spec);
     let eval_ref = eval.as_ref().map(|f| f as study::Evaluator<'_>);
@@ -560,36 +609,53 @@ fn assemble(
     } else {
         Value::Null
     };
+    (recommendations, front)
+}
+
+/// Each stored surrogate's body with its sensitivity analysis (none unless `with_front`).
+fn analysed_surrogates(
+    spec: &JobSpec,
+    ev: &Evaluated,
+    sur: &Surrogates,
+    with_front: bool,
+) -> Vec<(String, String, i64, Value)> {
+    use rayon::prelude::*;
     // Only a full fit stores surrogates; recommendations for more ratios (`with_front` false)
     // return only theirs, so they skip the sensitivity analysis.
+    if !with_front {
+        return Vec::new();
+    }
+    // One design per training size and input count, shared by the surrogates it fits.
     let mut designs: Vec<SensitivityDesign> = Vec::new();
-    let mut surrogates = Vec::new();
-    for p in sur.processes.iter().filter(|_| with_front) {
-        let k = match designs.iter().position(|d| d.fits(&p.gp)) {
+    let design_of: Vec<usize> = sur
+        .processes
+        .iter()
+        .map(|p| match designs.iter().position(|d| d.fits(&p.gp)) {
             Some(k) => k,
             None => {
                 designs.push(sensitivity_design(spec, p.gp.n_samples()));
                 designs.len() - 1
             }
-        };
-        surrogates.push((
-            target_label(spec, p.target).0,
-            p.gp.kernel().name().to_string(),
-            ev.index.len() as i64,
-            surrogate_json(
-                spec,
-                p,
-                ev,
-                &p.target.training_values(ev, &sur.scores),
-                &designs[k],
-            ),
-        ));
-    }
-    FitResults {
-        surrogates,
-        recommendations,
-        front,
-    }
+        })
+        .collect();
+    sur.processes
+        .par_iter()
+        .zip(design_of)
+        .map(|(p, k)| {
+            (
+                target_label(spec, p.target).0,
+                p.gp.kernel().name().to_string(),
+                ev.index.len() as i64,
+                surrogate_json(
+                    spec,
+                    p,
+                    ev,
+                    &p.target.training_values(ev, &sur.scores),
+                    &designs[k],
+                ),
+            )
+        })
+        .collect()
 }
 
 /// Recommendations for more ratios from the stored surrogates' hyperparameters.
@@ -736,5 +802,30 @@ mod tests {
         assert!(support_warnings(3, &flat, 0.9)[0].contains("barely vary"));
         assert!(support_warnings(3, &varied, 0.49)[0].contains("Q2 is 0.490"));
         assert_eq!(support_warnings(3, &varied, f64::NAN).len(), 1);
+    }
+
+    /// The analysis's parts run in parallel, but each is computed as on one thread: paper
+    /// 003's job (examples/ev-cornering.json) stores the same surrogates, sensitivity,
+    /// recommendations and front, to the bit, on one thread and on three.
+    #[test]
+    fn the_fit_is_the_same_on_one_thread_and_on_three() {
+        let req: crate::runner::spec::JobRequest =
+            serde_json::from_str(include_str!("../../examples/ev-cornering.json")).unwrap();
+        let spec = req
+            .validate(&crate::runner::spec::Limits::default(), || 0)
+            .unwrap();
+        let db = crate::store::in_memory().unwrap();
+        let (job, _) =
+            crate::runner::create_job(&db, &spec, crate::runner::Submission::default()).unwrap();
+        let stop = std::sync::atomic::AtomicBool::new(false);
+        crate::runner::execute_job(&db, job.id, 2, &stop, &|_, _| {}).unwrap();
+        let one = fit_and_recommend(&db, job.id, &spec, 1).unwrap();
+        let three = fit_and_recommend(&db, job.id, &spec, 3).unwrap();
+        assert_eq!(one.surrogates.len(), 2);
+        assert!(one.surrogates[0].3["sensitivity"]["first_order"].is_array());
+        assert_eq!(one.surrogates, three.surrogates);
+        assert_eq!(one.recommendations, three.recommendations);
+        assert!(one.front["points"].as_array().is_some_and(|p| p.len() > 10));
+        assert_eq!(one.front, three.front);
     }
 }

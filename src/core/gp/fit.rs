@@ -13,7 +13,7 @@
 use nalgebra::{Cholesky, DMatrix, DVector, Dyn};
 
 use super::kernel::{Kernel, dist};
-use super::linalg::Factor;
+use super::linalg::{Factor, dot};
 use crate::core::doe::{LhsCriterion, LhsSettings, latin_hypercube};
 use crate::core::optim::{LbfgsbSettings, minimize_lbfgsb};
 
@@ -1721,18 +1721,21 @@ impl Gp {
         }
         self.core.factor.lower_solve_in_place(&mut v, m);
         let scale = self.core.sigma2 * self.y_std * self.y_std;
+        // The points divided by the length scales once, not once per pair.
+        let d = self.data.d;
+        let inv = &self.scaled.inv_length_scales;
+        let scaled: Vec<f64> = points
+            .iter()
+            .flat_map(|p| p.iter().zip(inv).map(|(x, s)| x * s))
+            .collect();
         let mut out = vec![0.0; m * m];
         for b in 0..m {
             for a in 0..=b {
                 let k = self
                     .kernel
-                    .corr_between(&points[a], &points[b], &self.length_scales);
-                let vv: f64 = v[a * n..(a + 1) * n]
-                    .iter()
-                    .zip(&v[b * n..(b + 1) * n])
-                    .map(|(x, y)| x * y)
-                    .sum();
-                let trend: f64 = g[a].1.iter().zip(&g[b].0).map(|(x, y)| x * y).sum();
+                    .corr_scaled(&scaled[a * d..(a + 1) * d], &scaled[b * d..(b + 1) * d]);
+                let vv = dot(&v[a * n..(a + 1) * n], &v[b * n..(b + 1) * n]);
+                let trend = dot(&g[a].1, &g[b].0);
                 let c = scale * (k - vv + trend);
                 out[a + b * m] = c;
                 out[b + a * m] = c;
@@ -1885,8 +1888,34 @@ impl Gp {
     /// (unit box, `d` coordinates each), and for each input `i` the rows of `a` with
     /// coordinate `i` taken from `b`, returned as `(f(A), f(B), [f(AB_i)])`. Equal to
     /// [`Gp::predict_mean_batch`] at those points, but each row's distances to the data are
-    /// assembled from per-input terms computed once for `a` and `b`.
+    /// assembled from per-input terms computed once for `a` and `b`. Blocks of rows run in
+    /// parallel on the caller's rayon pool (each row's values do not depend on the blocks).
     pub fn pick_freeze_means(
+        &self,
+        a: &[Vec<f64>],
+        b: &[Vec<f64>],
+    ) -> (Vec<f64>, Vec<f64>, Vec<Vec<f64>>) {
+        use rayon::prelude::*;
+        const BLOCK_ROWS: usize = 512;
+        let blocks: Vec<_> = a
+            .par_chunks(BLOCK_ROWS)
+            .zip(b.par_chunks(BLOCK_ROWS))
+            .map(|(a, b)| self.pick_freeze_block(a, b))
+            .collect();
+        let (mut fa, mut fb) = (Vec::with_capacity(a.len()), Vec::with_capacity(a.len()));
+        let mut fab = vec![Vec::with_capacity(a.len()); self.data.d];
+        for (ba, bb, bab) in blocks {
+            fa.extend(ba);
+            fb.extend(bb);
+            for (f, g) in fab.iter_mut().zip(bab) {
+                f.extend(g);
+            }
+        }
+        (fa, fb, fab)
+    }
+
+    /// [`Gp::pick_freeze_means`] of one block of rows.
+    fn pick_freeze_block(
         &self,
         a: &[Vec<f64>],
         b: &[Vec<f64>],

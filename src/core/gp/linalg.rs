@@ -19,6 +19,26 @@ pub enum Factor {
     Large(faer::linalg::solvers::Llt<f64>),
 }
 
+/// `Σ a_k b_k` in four interleaved partial sums, so that the additions do not wait on each
+/// other (one running sum is one chain of dependent additions, about 4 cycles each). Differs
+/// from the sequential sum by round-off only.
+pub fn dot(a: &[f64], b: &[f64]) -> f64 {
+    let mut acc = [0.0; 4];
+    let (ac, bc) = (a.chunks_exact(4), b.chunks_exact(4));
+    let tail: f64 = ac
+        .remainder()
+        .iter()
+        .zip(bc.remainder())
+        .map(|(x, y)| x * y)
+        .sum();
+    for (x, y) in ac.zip(bc) {
+        for k in 0..4 {
+            acc[k] += x[k] * y[k];
+        }
+    }
+    (acc[0] + acc[1]) + (acc[2] + acc[3]) + tail
+}
+
 impl Factor {
     /// Factors the symmetric positive definite `n×n` matrix `a` (column-major, both triangles
     /// filled), choosing the library by size; `None` if it is not positive definite.
@@ -158,6 +178,25 @@ impl Factor {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use proptest::prelude::*;
+
+    proptest! {
+        /// The interleaved sum equals the sequential one to round-off, for every length (the
+        /// tail included): any summation order of the same products is within
+        /// `(n - 1) u Σ|a_k b_k|` of the exact sum, `u = 2⁻⁵³` (Higham, "Accuracy and
+        /// Stability of Numerical Algorithms", 2nd ed., (3.5)), so two orders are within twice
+        /// that of each other.
+        #[test]
+        fn the_interleaved_dot_is_the_sum_to_round_off(
+            ab in proptest::collection::vec((-1e3f64..1e3, -1e3f64..1e3), 0..70)
+        ) {
+            let (a, b): (Vec<f64>, Vec<f64>) = ab.into_iter().unzip();
+            let seq: f64 = a.iter().zip(&b).map(|(x, y)| x * y).sum();
+            let abs: f64 = a.iter().zip(&b).map(|(x, y)| (x * y).abs()).sum();
+            let bound = 2.0 * a.len().saturating_sub(1) as f64 * (f64::EPSILON / 2.0) * abs;
+            prop_assert!((dot(&a, &b) - seq).abs() <= bound, "{} vs {seq}", dot(&a, &b));
+        }
+    }
 
     fn spd(n: usize) -> Vec<f64> {
         // A Matern-like correlation of points on a line plus a small nugget: positive definite.

@@ -24,7 +24,7 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
 use super::fit::Gp;
-use super::linalg::Factor;
+use super::linalg::{Factor, dot};
 use crate::core::doe::{LhsCriterion, LhsSettings, latin_hypercube};
 
 /// How much work the estimates take.
@@ -284,18 +284,19 @@ impl SensitivityDesign {
 /// ones for the point estimate, multiplicities for a bootstrap resample), with the values
 /// centred on the full sample's mean first so that the sums of squares do not cancel.
 struct RowTerms {
-    /// `fa' + fb'` and `fa'² + fb'²` (`f' = f - mean`).
-    sum: Vec<f64>,
-    sum_sq: Vec<f64>,
-    /// Per input: `D_i = f(AB_i) - f(A)`, `fb' D_i` and `D_i²`.
-    diff: Vec<Vec<f64>>,
-    fb_diff: Vec<Vec<f64>>,
-    diff_sq: Vec<Vec<f64>>,
+    d: usize,
+    /// The [`RowTerms::width`] terms, each over the rows: `fa' + fb'`, `fa'² + fb'²` (`f' = f -
+    /// mean`), then per input `D_i = f(AB_i) - f(A)`, then `fb' D_i`, then `D_i²`.
+    terms: Vec<Vec<f64>>,
 }
 
 impl RowTerms {
+    fn width(d: usize) -> usize {
+        2 + 3 * d
+    }
+
     fn new(fa: &[f64], fb: &[f64], fab: &[Vec<f64>]) -> Self {
-        let rows = fa.len();
+        let (rows, d) = (fa.len(), fab.len());
         let m0 = (fa.iter().sum::<f64>() + fb.iter().sum::<f64>()) / (2 * rows) as f64;
         let (ca, cb): (Vec<f64>, Vec<f64>) = (
             fa.iter().map(|v| v - m0).collect(),
@@ -305,51 +306,62 @@ impl RowTerms {
             .iter()
             .map(|f| f.iter().zip(fa).map(|(x, y)| x - y).collect())
             .collect();
-        Self {
-            sum: ca.iter().zip(&cb).map(|(x, y)| x + y).collect(),
-            sum_sq: ca.iter().zip(&cb).map(|(x, y)| x * x + y * y).collect(),
-            fb_diff: diff
-                .iter()
-                .map(|d| d.iter().zip(&cb).map(|(x, y)| x * y).collect())
-                .collect(),
-            diff_sq: diff
-                .iter()
-                .map(|d| d.iter().map(|x| x * x).collect())
-                .collect(),
-            diff,
-        }
+        let mut terms = Vec::with_capacity(Self::width(d));
+        terms.push(ca.iter().zip(&cb).map(|(x, y)| x + y).collect());
+        terms.push(ca.iter().zip(&cb).map(|(x, y)| x * x + y * y).collect());
+        terms.extend(diff.iter().cloned());
+        terms.extend(
+            diff.iter()
+                .map(|d| d.iter().zip(&cb).map(|(x, y)| x * y).collect()),
+        );
+        terms.extend(diff.iter().map(|d| d.iter().map(|x| x * x).collect()));
+        Self { d, terms }
     }
 
-    fn dot(t: &[f64], w: &[f64]) -> f64 {
-        t.iter().zip(w).map(|(a, b)| a * b).sum()
+    /// `Σ w_r` in four interleaved partial sums, as [`dot`].
+    fn total(w: &[f64]) -> f64 {
+        let mut acc = [0.0; 4];
+        let wc = w.chunks_exact(4);
+        let tail: f64 = wc.remainder().iter().sum();
+        for b in wc {
+            for k in 0..4 {
+                acc[k] += b[k];
+            }
+        }
+        (acc[0] + acc[1]) + (acc[2] + acc[3]) + tail
+    }
+
+    /// Every term's weighted sum over the rows.
+    fn sums(&self, w: &[f64]) -> Vec<f64> {
+        self.terms.iter().map(|t| dot(t, w)).collect()
     }
 
     /// The variance of `f` over the weighted rows of `A` and `B`, and the mean's offset from
-    /// the full sample's.
-    fn variance_and_offset(&self, w: &[f64]) -> (f64, f64) {
-        let m = w.iter().sum::<f64>();
-        let delta = Self::dot(&self.sum, w) / (2.0 * m);
-        let var = (Self::dot(&self.sum_sq, w) - 2.0 * delta * Self::dot(&self.sum, w)
-            + 2.0 * m * delta * delta)
-            / (2.0 * m - 1.0);
+    /// the full sample's, from the [`RowTerms::sums`] `s` of weights summing to `m`.
+    fn variance_and_offset(s: &[f64], m: f64) -> (f64, f64) {
+        let delta = s[0] / (2.0 * m);
+        let var = (s[1] - 2.0 * delta * s[0] + 2.0 * m * delta * delta) / (2.0 * m - 1.0);
         (var, delta)
     }
 
+    /// The variance of `f` over the rows weighted by `w`.
+    fn variance(&self, w: &[f64]) -> f64 {
+        Self::variance_and_offset(&self.sums(w), Self::total(w)).0
+    }
+
     fn estimates(&self, w: &[f64]) -> (Vec<f64>, Vec<f64>) {
-        let d = self.diff.len();
-        let m = w.iter().sum::<f64>();
-        let (var, delta) = self.variance_and_offset(w);
+        let d = self.d;
+        let m = Self::total(w);
+        let s = self.sums(w);
+        let (var, delta) = Self::variance_and_offset(&s, m);
         if var.partial_cmp(&0.0) != Some(std::cmp::Ordering::Greater) {
             return (vec![0.0; d], vec![0.0; d]);
         }
+        let (diff, fb_diff, diff_sq) = (&s[2..2 + d], &s[2 + d..2 + 2 * d], &s[2 + 2 * d..]);
         let first = (0..d)
-            .map(|i| {
-                (Self::dot(&self.fb_diff[i], w) - delta * Self::dot(&self.diff[i], w)) / m / var
-            })
+            .map(|i| (fb_diff[i] - delta * diff[i]) / m / var)
             .collect();
-        let total = (0..d)
-            .map(|i| Self::dot(&self.diff_sq[i], w) / (2.0 * m) / var)
-            .collect();
+        let total = (0..d).map(|i| diff_sq[i] / (2.0 * m) / var).collect();
         (first, total)
     }
 }
@@ -376,24 +388,81 @@ pub fn sensitivity_with(gp: &Gp, design: &SensitivityDesign) -> Sensitivity {
         "a sensitivity design drawn for another process"
     );
     let d = design.d;
-    // Point estimates on the posterior mean.
+    // Three independent parts, on as many threads as the caller's rayon pool has.
+    let (point, ((post_s, post_t), main_effects)) = rayon::join(
+        || point_estimates(gp, design),
+        || {
+            rayon::join(
+                || posterior_estimates(gp, design),
+                || main_effects(gp, design),
+            )
+        },
+    );
+    let (boot_s, boot_t) = &point.bootstrap;
+    let combine = |a: &[f64], b: &[f64]| (sd(a).powi(2) + sd(b).powi(2)).sqrt();
+    let first_order_sd = (0..d).map(|i| combine(&boot_s[i], &post_s[i])).collect();
+    let total_sd = (0..d).map(|i| combine(&boot_t[i], &post_t[i])).collect();
+    Sensitivity {
+        first_order: point.first_order,
+        first_order_sd,
+        total: point.total,
+        total_sd,
+        variance: point.variance,
+        base_rows: design.a.len(),
+        main_effects,
+    }
+}
+
+/// Per input, the estimates of each resample (bootstrap or posterior path).
+type Draws = (Vec<Vec<f64>>, Vec<Vec<f64>>);
+
+/// The estimates on the posterior mean and their bootstrap over the base rows.
+struct PointEstimates {
+    first_order: Vec<f64>,
+    total: Vec<f64>,
+    /// Variance of the posterior mean over the base rows.
+    variance: f64,
+    /// The Monte Carlo error's resamples.
+    bootstrap: Draws,
+}
+
+/// [`PointEstimates`] on the design's base rows.
+fn point_estimates(gp: &Gp, design: &SensitivityDesign) -> PointEstimates {
+    let d = design.d;
     let rows = design.a.len();
     let (fa, fb, fab) = gp.pick_freeze_means(&design.a, &design.b);
     let terms = RowTerms::new(&fa, &fb, &fab);
     let all = vec![1.0; rows];
     let (first_order, total) = terms.estimates(&all);
-    let variance = terms.variance_and_offset(&all).0;
-    // Monte Carlo error: bootstrap over the base rows.
+    let variance = terms.variance(&all);
+    let resamples: Vec<(Vec<f64>, Vec<f64>)> = {
+        use rayon::prelude::*;
+        design
+            .bootstrap_weights
+            .par_iter()
+            .map(|w| terms.estimates(w))
+            .collect()
+    };
     let mut boot_s = vec![Vec::new(); d];
     let mut boot_t = vec![Vec::new(); d];
-    for w in &design.bootstrap_weights {
-        let (s, t) = terms.estimates(w);
+    for (s, t) in resamples {
         for i in 0..d {
             boot_s[i].push(s[i]);
             boot_t[i].push(t[i]);
         }
     }
-    // The surrogate's uncertainty: the estimators over joint posterior paths.
+    PointEstimates {
+        first_order,
+        total,
+        variance,
+        bootstrap: (boot_s, boot_t),
+    }
+}
+
+/// The surrogate's uncertainty: the estimators over joint posterior paths on the small
+/// design (none when its covariance cannot be factored even with jitter).
+fn posterior_estimates(gp: &Gp, design: &SensitivityDesign) -> Draws {
+    let d = design.d;
     let small = design.small_rows;
     let spts = &design.small_points;
     let m = spts.len();
@@ -431,14 +500,18 @@ pub fn sensitivity_with(gp: &Gp, design: &SensitivityDesign) -> Sensitivity {
             }
         }
     }
-    let combine = |a: &[f64], b: &[f64]| (sd(a).powi(2) + sd(b).powi(2)).sqrt();
-    let first_order_sd = (0..d).map(|i| combine(&boot_s[i], &post_s[i])).collect();
-    let total_sd = (0..d).map(|i| combine(&boot_t[i], &post_t[i])).collect();
-    // Main effects over a centred Latin hypercube of the other inputs: each margin at its
-    // strata's midpoints, so every term of one other input averages out by the midpoint rule
-    // (a random subset of the base rows left 6 (x1 - 1/2) (x3 - 1/2) a slope of 0.1 in x3).
+    (post_s, post_t)
+}
+
+/// Main effects over a centred Latin hypercube of the other inputs: each margin at its
+/// strata's midpoints, so every term of one other input averages out by the midpoint rule
+/// (a random subset of the base rows left 6 (x1 - 1/2) (x3 - 1/2) a slope of 0.1 in x3).
+/// The inputs' curves in parallel.
+fn main_effects(gp: &Gp, design: &SensitivityDesign) -> Vec<MainEffect> {
+    use rayon::prelude::*;
     let me_base = &design.main_effect_base;
-    let main_effects = (0..d)
+    (0..design.d)
+        .into_par_iter()
         .map(|i| {
             let grid = design.grids[i].clone();
             // The points of every grid value share coordinate i and nothing else changes:
@@ -452,16 +525,7 @@ pub fn sensitivity_with(gp: &Gp, design: &SensitivityDesign) -> Sensitivity {
                 x: grid,
             }
         })
-        .collect();
-    Sensitivity {
-        first_order,
-        first_order_sd,
-        total,
-        total_sd,
-        variance,
-        base_rows: rows,
-        main_effects,
-    }
+        .collect()
 }
 
 #[cfg(test)]
