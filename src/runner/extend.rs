@@ -597,4 +597,127 @@ mod tests {
             "EI's samples won only {sample_wins} of {SEEDS} seeds"
         );
     }
+
+    /// The field and the words of each refusal, as the field-by-field reader before
+    /// `ExtendBody` gave them (its checks' order included: a body with two faults names the
+    /// one checked first).
+    #[test]
+    fn extension_refusals_keep_their_fields_words_and_order() {
+        let ms = "space_filling, max_variance, expected_improvement";
+        let cases: Vec<(Value, &str, String)> = vec![
+            (json!([1]), "body", "must be a JSON object with samples, method, ratio, seed".into()),
+            (
+                json!({"samples": 1, "method": "space_filling", "x": 1}),
+                "x",
+                "unknown field; expected samples, method, ratio, seed".into(),
+            ),
+            (json!({"method": "space_filling"}), "samples", "required: how many samples to add".into()),
+            (
+                json!({"samples": "3", "method": "space_filling"}),
+                "samples",
+                "must be a non-negative whole number, got \"3\"".into(),
+            ),
+            (
+                json!({"samples": 0, "method": "bogus"}),
+                "samples",
+                "0 is outside the allowed range [1, 190]: the job has 10 samples and a job may have at most 200".into(),
+            ),
+            (json!({"samples": 2}), "method", format!("required; one of {ms}")),
+            (
+                json!({"samples": 2, "method": "bogus", "ratio": 3}),
+                "method",
+                format!("unknown method \"bogus\"; one of {ms}"),
+            ),
+            (json!({"samples": 2, "method": 3}), "method", format!("unknown method 3; one of {ms}")),
+            (json!({"samples": 2, "method": null}), "method", format!("unknown method null; one of {ms}")),
+            (
+                json!({"samples": 2, "method": "space_filling", "ratio": "0.5:0.5", "seed": "x"}),
+                "ratio",
+                "only expected_improvement takes a ratio, not space_filling".into(),
+            ),
+            (
+                json!({"samples": 2, "method": "max_variance", "ratio": null}),
+                "ratio",
+                "only expected_improvement takes a ratio, not max_variance".into(),
+            ),
+            (
+                json!({"samples": 2, "method": "expected_improvement", "ratio": null}),
+                "ratio",
+                "give {\"handling\": h, \"comfort\": c} or \"h:c\", e.g. \"0.8:0.2\"".into(),
+            ),
+            (
+                json!({"samples": 2, "method": "expected_improvement", "ratio": "0.8"}),
+                "ratio",
+                "'0.8' is not of the form handling:comfort, e.g. 0.8:0.2".into(),
+            ),
+            (
+                json!({"samples": 2, "method": "expected_improvement", "ratio": "a:b"}),
+                "ratio",
+                "'a:b' is not two numbers handling:comfort".into(),
+            ),
+            (
+                json!({"samples": 2, "method": "expected_improvement", "ratio": {"handling": 0.8}}),
+                "ratio.comfort",
+                "give a number strictly between 0 and 1".into(),
+            ),
+            (
+                json!({"samples": 2, "method": "expected_improvement", "ratio": {"handling": "0.8", "comfort": 0.2}}),
+                "ratio.handling",
+                "give a number strictly between 0 and 1".into(),
+            ),
+            (
+                json!({"samples": 2, "method": "expected_improvement", "ratio": {"comfort": 0.2, "x": 1}}),
+                "ratio.x",
+                "unknown field; expected handling and comfort".into(),
+            ),
+            (
+                json!({"samples": 2, "method": "expected_improvement", "ratio": {"handling": 1, "comfort": 0}}),
+                "ratio.handling",
+                "1 is outside the allowed range (0, 1), bounds excluded".into(),
+            ),
+            (
+                json!({"samples": 2, "method": "expected_improvement", "ratio": [0.5, 0.5]}),
+                "ratio",
+                "give {\"handling\": h, \"comfort\": c} or \"h:c\", e.g. \"0.8:0.2\"".into(),
+            ),
+            (
+                json!({"samples": 2, "method": "max_variance", "seed": "x"}),
+                "seed",
+                "must be a non-negative whole number, got \"x\"".into(),
+            ),
+            (
+                json!({"samples": 2, "method": "max_variance", "seed": 9007199254740992u64}),
+                "seed",
+                "9007199254740992 is outside the allowed range [0, 9007199254740991]".into(),
+            ),
+        ];
+        for (body, field, message) in cases {
+            let e = parse_request(&body, &Limits::default(), 10).unwrap_err();
+            assert_eq!(
+                (e.field.as_str(), e.message.as_str()),
+                (field, message.as_str()),
+                "{body}"
+            );
+        }
+        // Whole numbers written as floats, a null seed, both ratio forms.
+        let ok = |body: Value| parse_request(&body, &Limits::default(), 10).unwrap();
+        let r = ok(json!({"samples": 2.0, "method": "max_variance", "seed": 7.0}));
+        assert_eq!(
+            (r.samples, r.method, r.seed),
+            (2, Acquisition::MaxVariance, Some(7))
+        );
+        let r = ok(json!({"samples": 2, "method": "space_filling", "seed": null}));
+        assert_eq!((r.method, r.seed), (Acquisition::SpaceFilling, None));
+        let ei = Acquisition::ExpectedImprovement(Ratio {
+            handling: 0.25,
+            comfort: 0.75,
+        });
+        for ratio in [
+            json!(" 0.25 : 0.75 "),
+            json!({"handling": 0.25, "comfort": 0.75}),
+        ] {
+            let r = ok(json!({"samples": 1, "method": "expected_improvement", "ratio": ratio}));
+            assert_eq!(r.method, ei);
+        }
+    }
 }

@@ -525,4 +525,169 @@ mod tests {
             );
         }
     }
+
+    /// The field and the words of each refusal of a JSON result post, as the field-by-field
+    /// readers before the typed bodies gave them, their order included (the first row at
+    /// fault; in a row its index before its responses; unknown response names before missing
+    /// or non-numeric values).
+    #[test]
+    fn json_result_refusals_keep_their_fields_words_and_order() {
+        let d = declared();
+        let ok = serde_json::json!({"lap_time_s": 1, "accel_rms": 2});
+        let one: Vec<(Value, &str, &str)> = vec![
+            (
+                serde_json::json!([]),
+                "body",
+                "must be a JSON object with 'responses'",
+            ),
+            (
+                serde_json::json!({"responses": ok, "x": 1}),
+                "x",
+                "unknown field; expected only 'responses'",
+            ),
+            (
+                serde_json::json!({}),
+                "responses",
+                "must be a JSON object of response values",
+            ),
+            (
+                serde_json::json!({"responses": null}),
+                "responses",
+                "must be a JSON object of response values",
+            ),
+            (
+                serde_json::json!({"responses": [1]}),
+                "responses",
+                "must be a JSON object of response values",
+            ),
+            (
+                serde_json::json!({"responses": {"lap_time_s": "1", "zz": 1}}),
+                "responses.zz",
+                "unknown response 'zz'; declared: lap_time_s, accel_rms",
+            ),
+            (
+                serde_json::json!({"responses": {"lap_time_s": "1", "accel_rms": 2}}),
+                "responses.lap_time_s",
+                "must be a finite number, got \"1\"",
+            ),
+            (
+                serde_json::json!({"responses": {"lap_time_s": 1, "accel_rms": null}}),
+                "responses.accel_rms",
+                "must be a finite number, got null",
+            ),
+            (
+                serde_json::json!({"responses": {"accel_rms": 2}}),
+                "responses.lap_time_s",
+                "missing: every declared response needs a value",
+            ),
+        ];
+        for (body, field, message) in one {
+            let Err(RunError::Field(e)) = row_from_json(0, &body, &d) else {
+                panic!("{body} was not refused for a field");
+            };
+            assert_eq!(
+                (e.field.as_str(), e.message.as_str()),
+                (field, message),
+                "{body}"
+            );
+        }
+        let many: Vec<(Value, &str, &str)> = vec![
+            (
+                serde_json::json!("x"),
+                "body",
+                "must be a JSON object with 'results'",
+            ),
+            (
+                serde_json::json!({"rows": []}),
+                "rows",
+                "unknown field; expected only 'results'",
+            ),
+            (
+                serde_json::json!({}),
+                "results",
+                "must be an array of results",
+            ),
+            (
+                serde_json::json!({"results": {"a": 1}}),
+                "results",
+                "must be an array of results",
+            ),
+            (
+                serde_json::json!({"results": []}),
+                "results",
+                "give at least one result",
+            ),
+            (
+                serde_json::json!({"results": [1]}),
+                "results[0]",
+                "must be a JSON object",
+            ),
+            (
+                serde_json::json!({"results": [{"sample_index": 0, "responses": ok, "x": 1}]}),
+                "results[0].x",
+                "unknown field; expected sample_index and responses",
+            ),
+            (
+                serde_json::json!({"results": [{"responses": ok}]}),
+                "results[0].sample_index",
+                "missing",
+            ),
+            (
+                serde_json::json!({"results": [{"sample_index": null, "responses": {}}]}),
+                "results[0].sample_index",
+                "must be a sample index (a non-negative whole number), got null",
+            ),
+            (
+                serde_json::json!({"results": [{"sample_index": -1, "responses": ok}]}),
+                "results[0].sample_index",
+                "must be a sample index (a non-negative whole number), got -1",
+            ),
+            (
+                serde_json::json!({"results": [{"sample_index": 18446744073709551615u64, "responses": ok}]}),
+                "results[0].sample_index",
+                "must be a sample index (a non-negative whole number), got 18446744073709551615",
+            ),
+            (
+                serde_json::json!({"results": [{"sample_index": 0, "responses": {"lap_time_s": 1}}, {"sample_index": "x", "y": 2}]}),
+                "results[0].responses.accel_rms",
+                "missing: every declared response needs a value",
+            ),
+            (
+                serde_json::json!({"results": [[0, ok]]}),
+                "results[0]",
+                "must be a JSON object",
+            ),
+            (
+                serde_json::json!({"results": [{"sample_index": 0, "responses": ok}, 7]}),
+                "results[1]",
+                "must be a JSON object",
+            ),
+        ];
+        for (body, field, message) in many {
+            let Err(RunError::Field(e)) = rows_from_json(&body, &d) else {
+                panic!("{body} was not refused for a field");
+            };
+            assert_eq!(
+                (e.field.as_str(), e.message.as_str()),
+                (field, message),
+                "{body}"
+            );
+        }
+        let rows = rows_from_json(
+            &serde_json::json!({"results": [{"sample_index": 2, "responses": {"accel_rms": 0.5, "lap_time_s": 61}}]}),
+            &d,
+        )
+        .unwrap();
+        assert_eq!(
+            (rows[0].field.as_str(), rows[0].measurement.index),
+            ("results[0]", 2)
+        );
+        let values: Vec<(&str, f64)> = rows[0]
+            .measurement
+            .responses
+            .iter()
+            .map(|r| (r.name.as_str(), r.value))
+            .collect();
+        assert_eq!(values, [("lap_time_s", 61.0), ("accel_rms", 0.5)]);
+    }
 }
