@@ -1419,22 +1419,28 @@ components:
         samples:
           type: integer
           minimum: 1
-          description: How many samples to add; with the job's existing samples at most the samples-per-job limit (default 200).
+          description: |-
+            How many samples to add; with the job's existing samples at most the samples-per-job
+            limit (default 200).
         method:
           type: string
           enum: [space_filling, max_variance, expected_improvement]
         ratio:
-          description: Required with (and only with) expected_improvement. Both weights strictly between 0 and 1, summing to 1.
+          description: |-
+            Required with (and only with) expected_improvement. Both weights strictly between 0 and
+            1, summing to 1.
           oneOf:
           - type: string
             pattern: ^\s*[0-9.eE+-]+\s*:\s*[0-9.eE+-]+\s*$
             example: 0.8:0.2
-          - $ref: '#/components/schemas/Ratio'
+          - $ref: '#/components/schemas/RatioSpec'
         seed:
           type: integer
           minimum: 0
           maximum: 9007199254740991
-          description: Seed of the candidates and the pairing (default derived from the job's seed and the round).
+          description: |-
+            Seed of the candidates and the pairing (default derived from the job's seed and the
+            round).
       additionalProperties: false
     Extension:
       required: [round, method, ratio, samples, seed, sample_indices, created_at]

@@ -7,7 +7,6 @@ use axum::Json;
 use axum::extract::{Path, State};
 use axum::http::{HeaderMap, StatusCode, header};
 use axum::response::{IntoResponse, Response};
-use serde_json::Value;
 
 use super::jobs::{idempotency_key, load_job};
 use super::{ApiError, AppState, Caller, RawBody, blocking, parse_value};
@@ -103,36 +102,18 @@ async fn handle(
                         external::rows_from_csv(text, &declared)?
                     }
                     (Format::Json, Some(i)) => {
-                        vec![external::row_from_json(i, &parse_value(&body)?, &declared)?]
+                        vec![external::row_from_json(i, parse_value(&body)?, &declared)?]
                     }
                     (Format::Json, None) => {
-                        external::rows_from_json(&parse_value(&body)?, &declared)?
+                        external::rows_from_json(parse_value(&body)?, &declared)?
                     }
                 };
                 external::record(&db, &job, &rows, single, k)?
             }
             Post::Fail => {
                 let i = index.ok_or_else(|| ApiError::Internal("fail without a sample".into()))?;
-                let v = parse_value(&body)?;
-                let Some(obj) = v.as_object() else {
-                    return Err(ApiError::Unprocessable {
-                        detail: "must be a JSON object with 'reason'".into(),
-                        field: Some("body".into()),
-                    });
-                };
-                if let Some(k) = obj.keys().find(|k| *k != "reason") {
-                    return Err(ApiError::Unprocessable {
-                        detail: "unknown field; expected only 'reason'".into(),
-                        field: Some(k.clone()),
-                    });
-                }
-                let Some(reason) = obj.get("reason").and_then(Value::as_str) else {
-                    return Err(ApiError::Unprocessable {
-                        detail: "give the reason as a string".into(),
-                        field: Some("reason".into()),
-                    });
-                };
-                external::fail(&db, &job, i, reason, k)?
+                let reason = external::fail_reason(parse_value(&body)?)?;
+                external::fail(&db, &job, i, &reason, k)?
             }
         };
         if created {

@@ -305,7 +305,7 @@ mod tests {
             }
             checked.push(path);
         }
-        assert!(checked.len() >= 15, "{checked:?}");
+        assert!(checked.len() >= 14, "{checked:?}");
         assert!(
             checked.iter().any(|p| p.ends_with("openapi/operations.rs")),
             "{checked:?}"

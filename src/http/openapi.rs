@@ -2,21 +2,22 @@
 //! from the router's table (`api_routes!` names each route's [`Operation`], declared in
 //! `openapi/operations.rs`), its response schemas derived from the body types
 //! (`runner::bodies::component_schemas`), its request schemas derived from the types the
-//! handlers deserialise where those exist ([`request_schemas`]) and written by hand otherwise
-//! (`openapi/requests.rs`), its shared problem responses from one table
+//! handlers deserialise and from the stored job ([`request_schemas`]), its shared problem
+//! responses from one table
 //! ([`SHARED_RESPONSES`]), and the prose (the API's description, tags, parameters and
 //! headers) in `openapi/components.rs` and `openapi/info.md`. `tests/api/openapi.rs` fails
 //! when the committed file differs from [`document`] (`UPDATE_OPENAPI=1` rewrites it).
 
 mod components;
 pub(super) mod operations;
-mod requests;
 
 use schemars::JsonSchema;
 use schemars::generate::SchemaSettings;
 use serde_json::{Map, Value, json};
 
 use crate::runner::bodies;
+use crate::runner::extend::ExtendBody;
+use crate::runner::external::{FailSampleRequest, ResultsBatchRequest, SampleResponsesRequest};
 use crate::runner::spec::{JobRequest, JobSpec, SimulateRequest};
 
 pub use components::SHARED_RESPONSES;
@@ -37,10 +38,10 @@ pub fn document() -> Value {
         item[*method] = op.into_value();
     }
     let mut schemas = bodies::component_schemas();
-    for (name, schema) in request_schemas().into_iter().chain(requests::schemas()) {
+    for (name, schema) in request_schemas() {
         assert!(
             schemas.insert(name.clone(), schema).is_none(),
-            "{name} is both derived and written by hand"
+            "{name} is both a request's and a response's schema"
         );
     }
     let mut doc = json!({
@@ -82,6 +83,10 @@ fn request_schemas() -> Map<String, Value> {
     generator.subschema_for::<SimulateRequest>();
     generator.subschema_for::<JobRequest>();
     generator.subschema_for::<JobSpec>();
+    generator.subschema_for::<ExtendBody>();
+    generator.subschema_for::<SampleResponsesRequest>();
+    generator.subschema_for::<ResultsBatchRequest>();
+    generator.subschema_for::<FailSampleRequest>();
     let mut schemas = generator.take_definitions(true);
     schemas.values_mut().for_each(bodies::drop_number_formats);
     schemas.values_mut().for_each(drop_null_defaults);
@@ -119,11 +124,6 @@ pub fn handler_statuses() -> Vec<(&'static str, &'static str, String, Vec<u16>)>
 /// A `$ref` to the schema derived from a body type.
 pub fn schema<T: JsonSchema>() -> Value {
     json!({"$ref": format!("#/components/schemas/{}", T::schema_name())})
-}
-
-/// A `$ref` to a request schema written by hand (`openapi/requests.rs`).
-fn request(name: &str) -> Value {
-    json!({"$ref": format!("#/components/schemas/{name}")})
 }
 
 /// Fails on a `$ref` that names nothing in `doc`.

@@ -7,7 +7,10 @@ use serde_json::Value;
 
 use super::job::{RunError, job_spec, planned_sample};
 use super::results;
-use super::spec::{FieldError, Limits, MAX_SEED, RATIO_SUM_TOLERANCE};
+use super::spec::{
+    FieldError, Limits, MAX_SEED, RATIO_SUM_TOLERANCE, RatioSpec, Sent, check_fields, read_body,
+    required,
+};
 use crate::core::acquire::{self, AcquireError, Acquisition, METHOD_NAMES, Method};
 use crate::core::study::Ratio;
 use crate::store::extend::NewExtension;
@@ -23,6 +26,83 @@ pub struct ExtendRequest {
     pub method: Acquisition,
     /// Seed given by the client (`None`: derived from the job's seed and the round).
     pub seed: Option<u64>,
+}
+
+// `POST /v1/jobs/{id}/extend` body, as sent: `parse_request` reads it into an
+// `ExtendRequest`, in the order and words of its checks. Its schema in openapi.yaml is
+// derived from this type, doc comments as the descriptions.
+#[derive(Debug, Clone, PartialEq, serde::Deserialize, schemars::JsonSchema)]
+#[serde(deny_unknown_fields)]
+#[schemars(rename = "ExtendRequest", transform = required(&["samples", "method"]))]
+pub struct ExtendBody {
+    /// How many samples to add; with the job's existing samples at most the samples-per-job
+    /// limit (default 200).
+    #[serde(default)]
+    #[schemars(range(min = 1))]
+    pub samples: Sent<u64>,
+    // How to place them.
+    #[serde(default)]
+    pub method: Sent<Method>,
+    /// Required with (and only with) expected_improvement. Both weights strictly between 0 and
+    /// 1, summing to 1.
+    #[serde(default)]
+    pub ratio: Sent<RatioArg>,
+    /// Seed of the candidates and the pairing (default derived from the job's seed and the
+    /// round).
+    #[serde(default)]
+    #[schemars(range(max = MAX_SEED))]
+    pub seed: Sent<u64>,
+}
+
+/// The fields of [`ExtendBody`], in the order they are checked.
+const EXTEND_FIELDS: &[&str] = &["samples", "method", "ratio", "seed"];
+
+/// An extension's ratio: `"0.8:0.2"` or `{"handling": 0.8, "comfort": 0.2}`.
+#[derive(Debug, Clone, PartialEq)]
+pub enum RatioArg {
+    /// `handling:comfort`.
+    Text(String),
+    /// The weights by name.
+    Weights(RatioSpec),
+}
+
+/// A string, or an object of the two weights (not an array, which serde would read as the
+/// weights in order).
+impl<'de> serde::Deserialize<'de> for RatioArg {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        use serde::de::Error;
+        match Value::deserialize(d)? {
+            Value::String(s) => Ok(RatioArg::Text(s)),
+            v @ Value::Object(_) => RatioSpec::deserialize(v)
+                .map(RatioArg::Weights)
+                .map_err(D::Error::custom),
+            _ => Err(D::Error::custom("not a string or an object")),
+        }
+    }
+}
+
+impl schemars::JsonSchema for RatioArg {
+    fn inline_schema() -> bool {
+        true
+    }
+
+    fn schema_name() -> std::borrow::Cow<'static, str> {
+        "RatioArg".into()
+    }
+
+    fn json_schema(generator: &mut schemars::SchemaGenerator) -> schemars::Schema {
+        let weights = generator.subschema_for::<RatioSpec>();
+        schemars::json_schema!({
+            "oneOf": [
+                {
+                    "type": "string",
+                    "pattern": "^\\s*[0-9.eE+-]+\\s*:\\s*[0-9.eE+-]+\\s*$",
+                    "example": "0.8:0.2",
+                },
+                weights,
+            ],
+        })
+    }
 }
 
 fn err<T>(field: &str, message: impl Into<String>) -> Result<T, FieldError> {
@@ -47,9 +127,10 @@ fn whole(field: &str, v: &Value) -> Result<u64, FieldError> {
 
 /// A ratio for expected improvement, in the job body's form `{"handling": 0.8, "comfort":
 /// 0.2}` or the query's `"0.8:0.2"`: both weights strictly between 0 and 1, summing to 1.
-fn ratio(v: &Value) -> Result<Ratio, FieldError> {
+fn ratio(v: &Sent<RatioArg>) -> Result<Ratio, FieldError> {
     let (h, c) = match v {
-        Value::String(s) => {
+        Sent::Is(RatioArg::Weights(w)) => (w.handling, w.comfort),
+        Sent::Is(RatioArg::Text(s)) => {
             let Some((h, c)) = s.split_once(':') else {
                 return err(
                     "ratio",
@@ -66,7 +147,8 @@ fn ratio(v: &Value) -> Result<Ratio, FieldError> {
                 }
             }
         }
-        Value::Object(m) => {
+        // Weights that did not read as numbers (a `RatioSpec`): the first field at fault.
+        Sent::Not(Value::Object(m)) => {
             if let Some(k) = m.keys().find(|k| *k != "handling" && *k != "comfort") {
                 return err(
                     &format!("ratio.{k}"),
@@ -114,22 +196,19 @@ pub fn parse_request(
     limits: &Limits,
     samples_now: i64,
 ) -> Result<ExtendRequest, FieldError> {
-    let Some(m) = v.as_object() else {
-        return err(
-            "body",
-            "must be a JSON object with samples, method, ratio, seed",
-        );
-    };
-    if let Some(k) = m
-        .keys()
-        .find(|k| !["samples", "method", "ratio", "seed"].contains(&k.as_str()))
-    {
-        return err(k, "unknown field; expected samples, method, ratio, seed");
-    }
+    check_fields(
+        v,
+        "body",
+        EXTEND_FIELDS,
+        "must be a JSON object with samples, method, ratio, seed",
+        "unknown field; expected samples, method, ratio, seed",
+    )?;
+    let body = read_body::<ExtendBody>(v.clone())?;
     let room = (limits.max_samples as i64 - samples_now).max(0) as u64;
-    let samples = match m.get("samples") {
-        None => return err("samples", "required: how many samples to add"),
-        Some(v) => whole("samples", v)?,
+    let samples = match &body.samples {
+        Sent::Absent => return err("samples", "required: how many samples to add"),
+        Sent::Is(n) => *n,
+        Sent::Not(v) => whole("samples", v)?,
     };
     if room == 0 {
         return err(
@@ -150,20 +229,18 @@ pub fn parse_request(
         );
     }
     let allowed = METHOD_NAMES.join(", ");
-    let method = match m
-        .get("method")
-        .map(|v| v.as_str().and_then(Method::from_name))
-    {
-        None => return err("method", format!("required; one of {allowed}")),
-        Some(Some(method)) => method,
-        Some(None) => {
-            return err(
-                "method",
-                format!("unknown method {}; one of {allowed}", m["method"]),
-            );
+    let method = match &body.method {
+        Sent::Absent => return err("method", format!("required; one of {allowed}")),
+        Sent::Is(method) => *method,
+        Sent::Not(v) => {
+            return err("method", format!("unknown method {v}; one of {allowed}"));
         }
     };
-    let method = match (method, m.get("ratio")) {
+    let given = match &body.ratio {
+        Sent::Absent => None,
+        r => Some(r),
+    };
+    let method = match (method, given) {
         (Method::ExpectedImprovement, Some(r)) => Acquisition::ExpectedImprovement(ratio(r)?),
         (Method::ExpectedImprovement, None) => {
             return err(
@@ -180,19 +257,19 @@ pub fn parse_request(
         (Method::MaxVariance, None) => Acquisition::MaxVariance,
         (Method::SpaceFilling, None) => Acquisition::SpaceFilling,
     };
-    let seed = match m.get("seed") {
-        None | Some(Value::Null) => None,
-        Some(v) => {
-            let s = whole("seed", v)?;
-            if s > MAX_SEED {
-                return err(
-                    "seed",
-                    format!("{s} is outside the allowed range [0, {MAX_SEED}]"),
-                );
-            }
-            Some(s)
-        }
+    let seed = match &body.seed {
+        Sent::Absent | Sent::Not(Value::Null) => None,
+        Sent::Is(s) => Some(*s),
+        Sent::Not(v) => Some(whole("seed", v)?),
     };
+    if let Some(s) = seed
+        && s > MAX_SEED
+    {
+        return err(
+            "seed",
+            format!("{s} is outside the allowed range [0, {MAX_SEED}]"),
+        );
+    }
     Ok(ExtendRequest {
         samples: samples as usize,
         method,

@@ -3,16 +3,89 @@
 //! evaluated here; it waits `running` until every sample is done or failed, then ends `done`
 //! after a final fit.
 
+use std::collections::BTreeMap;
+
+use serde::Deserialize;
 use serde_json::Value;
 
 use super::job::{Outcome, RunError, job_spec, plan};
 use super::results;
-use super::spec::{JobSpec, ResponseSpec, min_fit_samples};
+use super::spec::{
+    JobSpec, ResponseSpec, Sent, check_fields, min_fit_samples, read_body, required,
+};
 use crate::store::external::{Measurement, PostKey};
 use crate::store::{Db, JobRow, JobStatus, ResponseValue};
 
 /// Longest reason of a failed sample.
 pub const MAX_REASON_LEN: usize = 1000;
+
+// `POST /v1/jobs/{id}/samples/{idx}/responses` body. The schemas of the result posts in openapi.yaml are derived from these types, doc comments
+// as the descriptions; their fields are read as sent ([`Sent`]) and checked against the
+// job's declared responses in the order and words the checks below give.
+#[derive(Debug, Clone, PartialEq, Deserialize, schemars::JsonSchema)]
+#[serde(deny_unknown_fields)]
+#[schemars(
+    transform = required(&["responses"]),
+    extend("example" = serde_json::json!({"responses": {"lap_time_s": 12.31, "body_accel_rms": 0.82}}))
+)]
+pub struct SampleResponsesRequest {
+    /// One finite value per declared response, by name, in the declared unit.
+    #[serde(default)]
+    pub responses: Sent<BTreeMap<String, Sent<f64>>>,
+}
+
+// `POST /v1/jobs/{id}/responses` body (JSON; the same rows may come as CSV).
+#[derive(Debug, Clone, PartialEq, Deserialize, schemars::JsonSchema)]
+#[serde(deny_unknown_fields)]
+#[schemars(transform = required(&["results"]))]
+pub struct ResultsBatchRequest {
+    // Each row is checked to be an object of its fields before it is read as a `ResultRow`
+    // (serde would read one from an array).
+    #[serde(default)]
+    #[schemars(with = "Vec<ResultRow>", length(min = 1))]
+    pub results: Sent<Vec<Value>>,
+}
+
+// One row of `ResultsBatchRequest`: a measurement of one sample.
+#[derive(Debug, Clone, PartialEq, Deserialize, schemars::JsonSchema)]
+#[serde(deny_unknown_fields)]
+#[schemars(inline, transform = required(&["sample_index", "responses"]))]
+pub struct ResultRow {
+    #[serde(default)]
+    pub sample_index: Sent<u64>,
+    #[serde(default)]
+    pub responses: Sent<BTreeMap<String, Sent<f64>>>,
+}
+
+const ROW_FIELDS: &[&str] = &["sample_index", "responses"];
+
+// `POST /v1/jobs/{id}/samples/{idx}/fail` body.
+#[derive(Debug, Clone, PartialEq, Deserialize, schemars::JsonSchema)]
+#[serde(deny_unknown_fields)]
+#[schemars(
+    transform = required(&["reason"]),
+    extend("example" = serde_json::json!({"reason": "test aborted: red flag"}))
+)]
+pub struct FailSampleRequest {
+    #[serde(default)]
+    #[schemars(length(min = 1, max = MAX_REASON_LEN))]
+    pub reason: Sent<String>,
+}
+
+/// The reason of a `fail` post.
+pub fn fail_reason(v: Value) -> Result<String, RunError> {
+    check_fields(
+        &v,
+        "body",
+        &["reason"],
+        "must be a JSON object with 'reason'",
+        "unknown field; expected only 'reason'",
+    )?;
+    match read_body::<FailSampleRequest>(v)?.reason {
+        Sent::Is(reason) => Ok(reason),
+        Sent::Absent | Sent::Not(_) => Err(field_err("reason", "give the reason as a string")),
+    }
+}
 
 /// One posted row and the request field it came from (`results[2]`, `line[4]`, ...).
 #[derive(Debug, Clone, PartialEq)]
@@ -42,10 +115,10 @@ fn known(declared: &[ResponseSpec]) -> String {
 /// once, nothing else, finite numbers. `field` is the object's path.
 pub fn responses_from_json(
     field: &str,
-    v: &Value,
+    v: &Sent<BTreeMap<String, Sent<f64>>>,
     declared: &[ResponseSpec],
 ) -> Result<Vec<ResponseValue>, RunError> {
-    let Some(map) = v.as_object() else {
+    let Sent::Is(map) = v else {
         return Err(field_err(field, "must be a JSON object of response values"));
     };
     for name in map.keys() {
@@ -61,48 +134,49 @@ pub fn responses_from_json(
         .map(|r| {
             let f = format!("{field}.{}", r.name);
             match map.get(&r.name) {
-                None => Err(field_err(
+                None | Some(Sent::Absent) => Err(field_err(
                     f,
                     "missing: every declared response needs a value",
                 )),
-                Some(x) => match x.as_f64() {
-                    Some(value) if value.is_finite() => Ok(ResponseValue {
-                        name: r.name.clone(),
-                        value,
-                        unit: r.unit.clone(),
-                    }),
-                    _ => Err(field_err(f, format!("must be a finite number, got {x}"))),
-                },
+                Some(Sent::Is(value)) if value.is_finite() => Ok(ResponseValue {
+                    name: r.name.clone(),
+                    value: *value,
+                    unit: r.unit.clone(),
+                }),
+                Some(Sent::Is(x)) => Err(field_err(f, format!("must be a finite number, got {x}"))),
+                Some(Sent::Not(x)) => {
+                    Err(field_err(f, format!("must be a finite number, got {x}")))
+                }
             }
         })
         .collect()
 }
 
-fn sample_index(field: &str, v: Option<&Value>) -> Result<i64, RunError> {
+fn sample_index(field: &str, v: &Sent<u64>) -> Result<i64, RunError> {
+    let bad = |x: &dyn std::fmt::Display| {
+        Err(field_err(
+            field,
+            format!("must be a sample index (a non-negative whole number), got {x}"),
+        ))
+    };
     match v {
-        None => Err(field_err(field, "missing")),
-        Some(x) => match x.as_u64() {
-            Some(i) if i <= i64::MAX as u64 => Ok(i as i64),
-            _ => Err(field_err(
-                field,
-                format!("must be a sample index (a non-negative whole number), got {x}"),
-            )),
-        },
+        Sent::Absent => Err(field_err(field, "missing")),
+        Sent::Is(i) if *i <= i64::MAX as u64 => Ok(*i as i64),
+        Sent::Is(i) => bad(i),
+        Sent::Not(x) => bad(x),
     }
 }
 
 /// Reads `{"results": [{"sample_index": i, "responses": {...}}, ...]}`.
-pub fn rows_from_json(v: &Value, declared: &[ResponseSpec]) -> Result<Vec<Row>, RunError> {
-    let Some(obj) = v.as_object() else {
-        return Err(field_err("body", "must be a JSON object with 'results'"));
-    };
-    if let Some(k) = obj.keys().find(|k| *k != "results") {
-        return Err(field_err(
-            k.as_str(),
-            "unknown field; expected only 'results'",
-        ));
-    }
-    let Some(list) = obj.get("results").and_then(Value::as_array) else {
+pub fn rows_from_json(v: Value, declared: &[ResponseSpec]) -> Result<Vec<Row>, RunError> {
+    check_fields(
+        &v,
+        "body",
+        &["results"],
+        "must be a JSON object with 'results'",
+        "unknown field; expected only 'results'",
+    )?;
+    let Sent::Is(list) = read_body::<ResultsBatchRequest>(v)?.results else {
         return Err(field_err("results", "must be an array of results"));
     };
     if list.is_empty() {
@@ -112,21 +186,17 @@ pub fn rows_from_json(v: &Value, declared: &[ResponseSpec]) -> Result<Vec<Row>, 
         .enumerate()
         .map(|(i, item)| {
             let f = format!("results[{i}]");
-            let Some(o) = item.as_object() else {
-                return Err(field_err(&f, "must be a JSON object"));
-            };
-            if let Some(k) = o.keys().find(|k| *k != "sample_index" && *k != "responses") {
-                return Err(field_err(
-                    format!("{f}.{k}"),
-                    "unknown field; expected sample_index and responses",
-                ));
-            }
-            let index = sample_index(&format!("{f}.sample_index"), o.get("sample_index"))?;
-            let responses = responses_from_json(
-                &format!("{f}.responses"),
-                o.get("responses").unwrap_or(&Value::Null),
-                declared,
+            check_fields(
+                item,
+                &f,
+                ROW_FIELDS,
+                "must be a JSON object",
+                "unknown field; expected sample_index and responses",
             )?;
+            let row = read_body::<ResultRow>(item.clone())?;
+            let index = sample_index(&format!("{f}.sample_index"), &row.sample_index)?;
+            let responses =
+                responses_from_json(&format!("{f}.responses"), &row.responses, declared)?;
             Ok(Row {
                 field: f,
                 measurement: Measurement { index, responses },
@@ -136,21 +206,16 @@ pub fn rows_from_json(v: &Value, declared: &[ResponseSpec]) -> Result<Vec<Row>, 
 }
 
 /// Reads a single sample's `{"responses": {...}}`.
-pub fn row_from_json(index: i64, v: &Value, declared: &[ResponseSpec]) -> Result<Row, RunError> {
-    let Some(obj) = v.as_object() else {
-        return Err(field_err("body", "must be a JSON object with 'responses'"));
-    };
-    if let Some(k) = obj.keys().find(|k| *k != "responses") {
-        return Err(field_err(
-            k.as_str(),
-            "unknown field; expected only 'responses'",
-        ));
-    }
-    let responses = responses_from_json(
-        "responses",
-        obj.get("responses").unwrap_or(&Value::Null),
-        declared,
+pub fn row_from_json(index: i64, v: Value, declared: &[ResponseSpec]) -> Result<Row, RunError> {
+    check_fields(
+        &v,
+        "body",
+        &["responses"],
+        "must be a JSON object with 'responses'",
+        "unknown field; expected only 'responses'",
     )?;
+    let body = read_body::<SampleResponsesRequest>(v)?;
+    let responses = responses_from_json("responses", &body.responses, declared)?;
     Ok(Row {
         field: "sample_index".into(),
         measurement: Measurement { index, responses },
@@ -519,7 +584,7 @@ mod tests {
             (serde_json::json!({"rows": []}), "rows"),
         ] {
             assert_eq!(
-                field_of(rows_from_json(&body, &d).unwrap_err()),
+                field_of(rows_from_json(body.clone(), &d).unwrap_err()),
                 field,
                 "{body}"
             );
@@ -582,7 +647,7 @@ mod tests {
             ),
         ];
         for (body, field, message) in one {
-            let Err(RunError::Field(e)) = row_from_json(0, &body, &d) else {
+            let Err(RunError::Field(e)) = row_from_json(0, body.clone(), &d) else {
                 panic!("{body} was not refused for a field");
             };
             assert_eq!(
@@ -664,7 +729,7 @@ mod tests {
             ),
         ];
         for (body, field, message) in many {
-            let Err(RunError::Field(e)) = rows_from_json(&body, &d) else {
+            let Err(RunError::Field(e)) = rows_from_json(body.clone(), &d) else {
                 panic!("{body} was not refused for a field");
             };
             assert_eq!(
@@ -674,7 +739,7 @@ mod tests {
             );
         }
         let rows = rows_from_json(
-            &serde_json::json!({"results": [{"sample_index": 2, "responses": {"accel_rms": 0.5, "lap_time_s": 61}}]}),
+            serde_json::json!({"results": [{"sample_index": 2, "responses": {"accel_rms": 0.5, "lap_time_s": 61}}]}),
             &d,
         )
         .unwrap();

@@ -40,8 +40,9 @@ pub use names::{DATA_CRITERION, PlanCriterion};
 pub use simulate::{SimulateInput, SimulateRequest};
 pub use stored::{DataSummary, ExternalSpec, JobSpec, SimulatorSpec};
 pub use wire::{
-    ConstraintSpec, ExternalRequest, JobRequest, PlanRequest, RatioSpec, ScoresSpec, SeriesSpec,
-    SettingSpec, SurrogateRequest, check_shapes, read_body, read_job_request,
+    ConstraintSpec, ExternalRequest, JobRequest, PlanRequest, RatioSpec, ScoresSpec, Sent,
+    SeriesSpec, SettingSpec, SurrogateRequest, check_fields, check_shapes, read_body,
+    read_job_request, required,
 };
 #[cfg(test)]
 mod stored_tests;

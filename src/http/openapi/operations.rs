@@ -4,9 +4,11 @@
 use serde_json::json;
 
 use super::super::jobs;
-use super::{Body, Header, Operation, Param, Response, request, schema};
+use super::{Body, Header, Operation, Param, Response, schema};
 use crate::runner::bodies;
-use crate::runner::spec::SimulateRequest;
+use crate::runner::extend::ExtendBody;
+use crate::runner::external::{FailSampleRequest, ResultsBatchRequest, SampleResponsesRequest};
+use crate::runner::spec::{JobRequest, SimulateRequest};
 use crate::store::JobStatus;
 
 /// `GET /healthz`.
@@ -136,7 +138,7 @@ pub(in crate::http) fn create_job() -> Operation {
             results again only for the samples an extension adds (`POST /v1/jobs/{id}/extend`).\n")
         .param(Param::shared("IdempotencyKey"))
         .body(Body::new()
-            .json(request("JobRequest"))
+            .json(schema::<JobRequest>())
             .examples(json!({
                 "ev-cornering": {
                     "summary": "The paper's study (examples/ev-cornering.json)",
@@ -236,7 +238,7 @@ pub(in crate::http) fn extend_job() -> Operation {
         .param(Param::shared("JobId"))
         .param(Param::shared("ResultsIdempotencyKey"))
         .body(Body::new()
-            .json(request("ExtendRequest"))
+            .json(schema::<ExtendBody>())
             .example(json!({"samples": 4, "method": "expected_improvement", "ratio": "0.8:0.2"})))
         .answer(202, Response::new("Stored; the extension and the job after the change. A replay under the same \
             `Idempotency-Key` answers the first extension with `idempotent-replayed` true.")
@@ -311,7 +313,7 @@ pub(in crate::http) fn post_sample_responses() -> Operation {
         .param(Param::shared("SampleIndex"))
         .param(Param::shared("ResultsIdempotencyKey"))
         .body(Body::new()
-            .json(request("SampleResponsesRequest")))
+            .json(schema::<SampleResponsesRequest>()))
         .answer(200, result_post_answer()
             .json(schema::<bodies::ResultsRecorded>()))
         .problems(RESULT_POST_PROBLEMS)
@@ -328,7 +330,7 @@ pub(in crate::http) fn fail_sample() -> Operation {
         .param(Param::shared("SampleIndex"))
         .param(Param::shared("ResultsIdempotencyKey"))
         .body(Body::new()
-            .json(request("FailSampleRequest")))
+            .json(schema::<FailSampleRequest>()))
         .answer(200, result_post_answer()
             .json(schema::<bodies::SampleFailed>()))
         .problems(RESULT_POST_PROBLEMS)
@@ -354,7 +356,7 @@ pub(in crate::http) fn post_responses() -> Operation {
         .param(Param::shared("JobId"))
         .param(Param::shared("ResultsIdempotencyKey"))
         .body(Body::new()
-            .json(request("ResultsBatchRequest"))
+            .json(schema::<ResultsBatchRequest>())
             .content("text/csv", json!({
                 "type": "string",
                 "example": "sample_index,lap_time_s [s],body_accel_rms [m/s^2]\n\

@@ -7,6 +7,7 @@ use std::marker::PhantomData;
 use serde::de::{self, Deserializer, Visitor};
 use serde::{Deserialize, Serialize, Serializer};
 
+use crate::core::acquire::Method;
 use crate::core::doe::{LhsCriterion, ScaleKind};
 use crate::core::gp::{Kernel, MeanFunction, Noise};
 use crate::core::names::{Auto, Named};
@@ -67,6 +68,7 @@ serde_by_name!(
     PlanCriterion,
     ScaleKind,
     Sense,
+    Method,
 );
 
 /// A job's plan criterion as stored: a Latin hypercube criterion, or `data` for a job created
@@ -180,13 +182,13 @@ mod tests {
         ]);
         round_trips::<ScaleKind>(&["linear", "log", "integer", "levels"]);
         round_trips::<Sense>(&["maximize", "minimize"]);
+        round_trips::<Method>(&["space_filling", "max_variance", "expected_improvement"]);
     }
 
     /// Each enum list of a property of openapi.yaml that carries one of these options must be
-    /// exactly its name table (with `null` where the field is optional): the derived schemas
-    /// take theirs from the tables, and this holds the ones still written by hand
-    /// (`http/openapi/requests.rs`) and the bodies' to them too, so a new variant fails here
-    /// until the document lists it.
+    /// exactly its name table (with `null` where the field is optional): the request schemas
+    /// take theirs from the tables, and this holds the response bodies' to them too, so a new
+    /// variant fails here until the document lists it.
     #[test]
     fn every_enum_list_of_an_option_in_openapi_yaml_is_its_name_table() {
         use serde_yaml_ng::Value as Y;

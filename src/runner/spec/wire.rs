@@ -389,3 +389,81 @@ pub struct ScoresSpec {
     #[schemars(range(min = -MAX_REFERENCE_SCORE, max = MAX_REFERENCE_SCORE))]
     pub comfort: f64,
 }
+
+/// A field of a body read field by field, as sent: absent, a `T`, or a value that is not one,
+/// kept so that the body's checks refuse it in their own order and words (serde's error for a
+/// wrong type would come first, in the order of the keys, and in serde's words). Its schema
+/// is `T`'s: what the checks accept.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub enum Sent<T> {
+    /// Not in the body (with `#[serde(default)]`).
+    #[default]
+    Absent,
+    /// A `T`.
+    Is(T),
+    /// Anything else, `null` included unless `T` reads it.
+    Not(serde_json::Value),
+}
+
+impl<'de, T: serde::de::DeserializeOwned> Deserialize<'de> for Sent<T> {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        let v = serde_json::Value::deserialize(d)?;
+        Ok(match T::deserialize(&v) {
+            Ok(t) => Sent::Is(t),
+            Err(_) => Sent::Not(v),
+        })
+    }
+}
+
+impl<T: schemars::JsonSchema> schemars::JsonSchema for Sent<T> {
+    fn inline_schema() -> bool {
+        true
+    }
+
+    fn schema_name() -> std::borrow::Cow<'static, str> {
+        format!("Sent_{}", T::schema_name()).into()
+    }
+
+    fn json_schema(generator: &mut schemars::SchemaGenerator) -> schemars::Schema {
+        generator.subschema_for::<T>()
+    }
+}
+
+/// Adds `names` to a schema's `required`: the fields of a body read as sent ([`Sent`], with
+/// `#[serde(default)]`, so that a missing one is refused by the body's checks in their words)
+/// that the checks require.
+pub fn required(names: &'static [&'static str]) -> impl Fn(&mut schemars::Schema) {
+    move |schema: &mut schemars::Schema| {
+        let list = schema
+            .ensure_object()
+            .entry("required")
+            .or_insert_with(|| serde_json::Value::Array(Vec::new()));
+        if let serde_json::Value::Array(list) = list {
+            list.extend(names.iter().map(|n| serde_json::Value::from(*n)));
+        }
+    }
+}
+
+/// Checks that `v` is a JSON object of only `fields` before its fields are read: `field` (its
+/// path, `body` for the body) with `not_object` otherwise, or the first unknown key (under
+/// `field` unless it is the body) with `unknown`.
+pub fn check_fields(
+    v: &serde_json::Value,
+    field: &str,
+    fields: &[&str],
+    not_object: &str,
+    unknown: &str,
+) -> Result<(), FieldError> {
+    let Some(m) = v.as_object() else {
+        return err(field, not_object);
+    };
+    if let Some(k) = m.keys().find(|k| !fields.contains(&k.as_str())) {
+        let at = if field == "body" {
+            k.clone()
+        } else {
+            format!("{field}.{k}")
+        };
+        return err(at, unknown);
+    }
+    Ok(())
+}
