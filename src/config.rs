@@ -9,7 +9,7 @@ use std::path::{Path, PathBuf};
 use serde::Deserialize;
 
 use crate::runner::command::{SimulatorDef, SimulatorEntry};
-use crate::runner::spec::Limits;
+use crate::runner::spec::{Limits, MAX_SAMPLES, MAX_SAMPLES_CEILING, MIN_SAMPLES};
 
 /// Server configuration. Every limit is documented in docs/guide/configuration.md.
 #[derive(Debug, Clone, PartialEq, clap::Args)]
@@ -37,7 +37,7 @@ pub struct Config {
     #[arg(long, env = "SPRUNG_MAX_BODY_BYTES", default_value_t = 262_144)]
     pub max_body_bytes: usize,
     /// Most samples per job (422 beyond), at most 1000.
-    #[arg(long, env = "SPRUNG_MAX_SAMPLES", default_value_t = 200, value_parser = clap::value_parser!(u64).range(3..=1000))]
+    #[arg(long, env = "SPRUNG_MAX_SAMPLES", default_value_t = MAX_SAMPLES, value_parser = clap::value_parser!(u64).range(MIN_SAMPLES..=MAX_SAMPLES_CEILING))]
     pub max_samples: u64,
     /// Most varied parameters per job (422 beyond).
     #[arg(long, env = "SPRUNG_MAX_PARAMETERS", default_value_t = 16)]
@@ -146,10 +146,10 @@ pub fn load_file(path: &Path) -> Result<FileConfig, ConfigFileError> {
 pub fn parse_file(text: &str, base: &Path) -> Result<FileConfig, String> {
     let raw: RawFile = toml::from_str(text).map_err(|e| e.to_string().trim().to_string())?;
     if let Some(n) = raw.server.max_samples
-        && !(3..=1000).contains(&n)
+        && !(MIN_SAMPLES..=MAX_SAMPLES_CEILING).contains(&n)
     {
         return Err(format!(
-            "server.max_samples: {n} is outside the allowed range [3, 1000]"
+            "server.max_samples: {n} is outside the allowed range [{MIN_SAMPLES}, {MAX_SAMPLES_CEILING}]"
         ));
     }
     let mut simulators: Vec<SimulatorDef> = Vec::new();
@@ -200,7 +200,7 @@ impl Config {
             insecure: false,
             cors_origins: Vec::new(),
             max_body_bytes: 262_144,
-            max_samples: 200,
+            max_samples: MAX_SAMPLES,
             max_parameters: 16,
             max_queued_jobs: 20,
             rate_limit_per_s: 100.0,
