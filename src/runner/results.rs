@@ -523,7 +523,7 @@ fn assemble(
     with_front: bool,
 ) -> FitResults {
     // The recommendations and the front, and the surrogates' analyses, are independent: they
-    // run in parallel on the caller's rayon pool (the job's workers, `on_workers`).
+    // run in parallel on the caller's rayon pool (the job's workers, `on_threads`).
     let ((recommendations, front), surrogates) = rayon::join(
         || recommendations_and_front(spec, ev, obj, sur, ratios, with_front),
         || analysed_surrogates(spec, ev, sur, with_front),
