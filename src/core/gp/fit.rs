@@ -1903,7 +1903,9 @@ impl Gp {
             .map(|(a, b)| self.pick_freeze_block(a, b))
             .collect();
         let (mut fa, mut fb) = (Vec::with_capacity(a.len()), Vec::with_capacity(a.len()));
-        let mut fab = vec![Vec::with_capacity(a.len()); self.data.d];
+        let mut fab: Vec<Vec<f64>> = (0..self.data.d)
+            .map(|_| Vec::with_capacity(a.len()))
+            .collect();
         for (ba, bb, bab) in blocks {
             fa.extend(ba);
             fb.extend(bb);

@@ -285,14 +285,15 @@ impl SensitivityDesign {
 /// centred on the full sample's mean first so that the sums of squares do not cancel.
 struct RowTerms {
     d: usize,
-    /// The [`RowTerms::width`] terms, each over the rows: `fa' + fb'`, `fa'² + fb'²` (`f' = f -
-    /// mean`), then per input `D_i = f(AB_i) - f(A)`, then `fb' D_i`, then `D_i²`.
+    /// The [`RowTerms::width`] terms, each over the rows: `1` (so that the weights' total is
+    /// one of the sums), `fa' + fb'`, `fa'² + fb'²` (`f' = f - mean`), then per input
+    /// `D_i = f(AB_i) - f(A)`, then `fb' D_i`, then `D_i²`.
     terms: Vec<Vec<f64>>,
 }
 
 impl RowTerms {
     fn width(d: usize) -> usize {
-        2 + 3 * d
+        3 + 3 * d
     }
 
     fn new(fa: &[f64], fb: &[f64], fab: &[Vec<f64>]) -> Self {
@@ -307,6 +308,7 @@ impl RowTerms {
             .map(|f| f.iter().zip(fa).map(|(x, y)| x - y).collect())
             .collect();
         let mut terms = Vec::with_capacity(Self::width(d));
+        terms.push(vec![1.0; rows]);
         terms.push(ca.iter().zip(&cb).map(|(x, y)| x + y).collect());
         terms.push(ca.iter().zip(&cb).map(|(x, y)| x * x + y * y).collect());
         terms.extend(diff.iter().cloned());
@@ -318,46 +320,34 @@ impl RowTerms {
         Self { d, terms }
     }
 
-    /// `Σ w_r` in four interleaved partial sums, as [`dot`].
-    fn total(w: &[f64]) -> f64 {
-        let mut acc = [0.0; 4];
-        let wc = w.chunks_exact(4);
-        let tail: f64 = wc.remainder().iter().sum();
-        for b in wc {
-            for k in 0..4 {
-                acc[k] += b[k];
-            }
-        }
-        (acc[0] + acc[1]) + (acc[2] + acc[3]) + tail
-    }
-
     /// Every term's weighted sum over the rows.
     fn sums(&self, w: &[f64]) -> Vec<f64> {
         self.terms.iter().map(|t| dot(t, w)).collect()
     }
 
     /// The variance of `f` over the weighted rows of `A` and `B`, and the mean's offset from
-    /// the full sample's, from the [`RowTerms::sums`] `s` of weights summing to `m`.
-    fn variance_and_offset(s: &[f64], m: f64) -> (f64, f64) {
-        let delta = s[0] / (2.0 * m);
-        let var = (s[1] - 2.0 * delta * s[0] + 2.0 * m * delta * delta) / (2.0 * m - 1.0);
+    /// the full sample's, from the [`RowTerms::sums`] `s` (`s[0]` the weights' total).
+    fn variance_and_offset(s: &[f64]) -> (f64, f64) {
+        let m = s[0];
+        let delta = s[1] / (2.0 * m);
+        let var = (s[2] - 2.0 * delta * s[1] + 2.0 * m * delta * delta) / (2.0 * m - 1.0);
         (var, delta)
     }
 
     /// The variance of `f` over the rows weighted by `w`.
     fn variance(&self, w: &[f64]) -> f64 {
-        Self::variance_and_offset(&self.sums(w), Self::total(w)).0
+        Self::variance_and_offset(&self.sums(w)).0
     }
 
     fn estimates(&self, w: &[f64]) -> (Vec<f64>, Vec<f64>) {
         let d = self.d;
-        let m = Self::total(w);
         let s = self.sums(w);
-        let (var, delta) = Self::variance_and_offset(&s, m);
+        let m = s[0];
+        let (var, delta) = Self::variance_and_offset(&s);
         if var.partial_cmp(&0.0) != Some(std::cmp::Ordering::Greater) {
             return (vec![0.0; d], vec![0.0; d]);
         }
-        let (diff, fb_diff, diff_sq) = (&s[2..2 + d], &s[2 + d..2 + 2 * d], &s[2 + 2 * d..]);
+        let (diff, fb_diff, diff_sq) = (&s[3..3 + d], &s[3 + d..3 + 2 * d], &s[3 + 2 * d..]);
         let first = (0..d)
             .map(|i| (fb_diff[i] - delta * diff[i]) / m / var)
             .collect();
