@@ -173,8 +173,8 @@ pub struct CandidateScore {
 
 /// The guard of the automatic model choice, as stored. A candidate riskier than the
 /// reference (the first tried, Matérn 5/2 with a constant mean by default), that is a smoother
-/// kernel, a product form where the reference is isotropic, or more mean terms, replaces it
-/// only when it passes two one-sided paired t tests at 5 %.
+/// kernel, a product form of another smoothness where the reference is isotropic, or more
+/// mean terms, replaces it only when it passes two one-sided paired t tests at 5 %.
 /// - Its gain in LOO log predictive density: the mean of the per-point differences exceeds
 ///   `t(0.95, n - 1)` (1.73 at n = 20, 1.645 for large n) of its standard errors
 ///   ([`guard_threshold`]). One standard error is not enough: on paper 003's 20 samples the
@@ -195,7 +195,10 @@ pub struct CandidateScore {
 ///
 /// A rougher kernel (Matérn 3/2) errs on the side of wider intervals: it needs only a
 /// positive gain in that cross-validation. Requiring the t tests of it too left data from a
-/// Matérn 3/2 process fitted as Matérn 3/2 in 4 of 10 seeds (8 with this rule).
+/// Matérn 3/2 process fitted as Matérn 3/2 in 4 of 10 seeds (8 with this rule). The other
+/// form of the reference's kernel (the product Matérn 5/2 beside Matérn 5/2), its equal in
+/// smoothness, needs a gain there of more than one standard error (see
+/// `other_form_of_reference`; fits stored before 2026-12-18 guarded it as riskier).
 pub const SELECTION_GUARD: &str = "paired_t_test_one_sided_5_percent";
 
 /// Folds of the guard's refitted cross-validation (see [`SELECTION_GUARD`]). Each fold fit
@@ -997,7 +1000,8 @@ impl Gp {
     /// (paper 003's 20 samples chose an over-confident squared exponential by a gain of 0.12
     /// per point), so a gain within its own noise is no evidence against the reference. A
     /// riskier candidate must also gain significantly in a refitted [`GUARD_CV_FOLDS`]-fold
-    /// cross-validation, and a rougher one must gain there at all ([`SELECTION_GUARD`]).
+    /// cross-validation, a rougher one must gain there at all, and the other form of the
+    /// reference's kernel by more than one standard error ([`SELECTION_GUARD`]).
     ///
     /// With more than [`SELECTION_SAMPLES`] points the candidates are compared on a seeded
     /// random subset of that many, and the chosen one is then fitted to all the points from the
@@ -1151,6 +1155,7 @@ impl Gp {
                     }
                     let c = &candidates[i];
                     let risky = riskier(c, &candidates[r]);
+                    let other_form = other_form_of_reference(c, &candidates[r]);
                     if risky && !significant(c.gain_over_reference, c.gain_standard_error) {
                         continue;
                     }
@@ -1173,6 +1178,8 @@ impl Gp {
                     });
                     let passes = if risky {
                         significant(Some(gain), Some(se)) && calibrated
+                    } else if other_form {
+                        gain > se
                     } else {
                         gain > 0.0
                     };
@@ -2157,26 +2164,52 @@ impl Gp {
     }
 }
 
-/// Whether candidate `c` errs further than `reference` towards over-confidence: a smoother
-/// kernel (Matérn 3/2 < Matérn 5/2 < squared exponential, product forms as their factors), a
-/// product form where the reference is isotropic, or more mean terms. A product kernel has
-/// a sharper correlation along the diagonals than an isotropic one of the same length
-/// scales. On 20 points in 6 and 8 inputs (OTL and Borehole, docs/peers) the product Matérn
-/// 3/2 won the criterion within one of its standard errors, with 95 % coverage of 0.74 and
-/// 0.89 on test points.
-fn riskier(c: &CandidateScore, reference: &CandidateScore) -> bool {
-    let smoothness = |k: Kernel| match k {
+/// Kernels by smoothness of their sample paths: Matérn 3/2 < Matérn 5/2 < squared exponential,
+/// product forms as their factors.
+fn smoothness(k: Kernel) -> u8 {
+    match k {
         Kernel::Matern32 | Kernel::Matern32Product => 1,
         Kernel::Matern52 | Kernel::Matern52Product => 2,
         Kernel::SquaredExponential => 3,
-    };
+    }
+}
+
+/// Whether candidate `c` errs further than `reference` towards over-confidence: a smoother
+/// kernel, a product form of another smoothness where the reference is isotropic, or more
+/// mean terms. A product kernel has a sharper correlation along the diagonals than an
+/// isotropic one of the same length scales. On 20 points in 6 and 8 inputs (OTL and
+/// Borehole, docs/peers) the product Matérn 3/2 won the criterion within one of its standard
+/// errors, with 95 % coverage of 0.74 and 0.89 on test points. The other form of the
+/// reference's own kernel is not riskier but its equal ([`other_form_of_reference`]).
+fn riskier(c: &CandidateScore, reference: &CandidateScore) -> bool {
     let terms = |m: MeanFunction| match m {
         MeanFunction::Constant => 0,
         MeanFunction::Linear => 1,
     };
     smoothness(c.kernel) > smoothness(reference.kernel)
-        || (c.kernel.is_product() && !reference.kernel.is_product())
+        || (c.kernel.is_product()
+            && !reference.kernel.is_product()
+            && smoothness(c.kernel) != smoothness(reference.kernel))
         || terms(c.mean) > terms(reference.mean)
+}
+
+/// Whether `c`'s kernel is the reference's kernel in its other form (the product Matérn 5/2
+/// beside Matérn 5/2): as smooth, so not riskier, but a different shape, so it must beat the
+/// reference in the guard's refitted cross-validation by more than one standard error of the
+/// gain (a rougher kernel needs only a positive gain). The product Matérn 5/2 is the peers'
+/// model (SMT, egobox), and fitted alone sprung finds SMT's optimum (test NRMSE 0.13213
+/// against SMT's 0.13213 on Branin at 20 points, 0.4466 against 0.4465 on Hartmann-6 at 200).
+/// Guarded as riskier (fits stored before 2026-12-18) it was refused on Branin at 20 points
+/// (refitted gain 0.10 ± 0.09 per point, 1.2 standard errors) and on Borehole at 200 (0.12 ±
+/// 0.08, and a held-out rms of 1.23 against the limit of 1.19), where it predicts new points
+/// with 0.63x and 0.77x Matérn 5/2's error (docs/BENCHMARKS.md, 2026-12-18). A positive
+/// gain alone was not enough: on 50 maximin Borehole points a gain of 0.6 standard errors
+/// chose it, and its intervals covered 0.81 of 1000 new points against 0.91 for Matérn 5/2.
+fn other_form_of_reference(c: &CandidateScore, reference: &CandidateScore) -> bool {
+    c.kernel != reference.kernel
+        && c.kernel.is_product() != reference.kernel.is_product()
+        && smoothness(c.kernel) == smoothness(reference.kernel)
+        && c.mean == reference.mean
 }
 
 /// The mean of the paired differences `a_i - b_i` and its standard error (sample sd over
@@ -2463,6 +2496,129 @@ mod tests {
             .count();
         // Measured: 8 of 10 (the others Matern 5/2); "most" is more than half.
         assert!(2 * m32 > seeds.count(), "chosen: {chosen:?}");
+    }
+
+    #[test]
+    fn the_product_matern52_replaces_matern52_where_it_predicts_new_points_better() {
+        // Branin on 20 points: the product Matérn 5/2 (the peers' model) fits it better than
+        // Matérn 5/2, but on so few points its refitted cross-validation gain is not always
+        // significant. As the reference's other form it needs a gain of more than one
+        // standard error there. Checked on 1000 uniform random points of the true function
+        // against Matérn 5/2 fitted alone (the choice's reference candidate: same starts).
+        use super::super::test_functions::branin;
+        let test = uniform_points(1000, 2, 17);
+        let fit_both = |x: &[Vec<f64>], seed: u64| {
+            let y: Vec<f64> = x.iter().map(|p| branin(p)).collect();
+            let settings = GpSettings {
+                seed,
+                ..GpSettings::default()
+            };
+            let auto = GpSettings {
+                choose: ModelChoice::AUTO,
+                ..settings
+            };
+            (
+                Gp::fit(x, &y, &auto).unwrap(),
+                Gp::fit(x, &y, &settings).unwrap(),
+            )
+        };
+        // Held-out RMSE relative to the reference's, and the 95 % coverage.
+        let score = |auto: &Gp, reference: &Gp, scale: &dyn Fn(&[f64]) -> Vec<f64>| {
+            let rmse = |gp: &Gp| {
+                let sse: f64 = test
+                    .iter()
+                    .map(|p| (gp.predict_mean(&scale(p)) - branin(p)).powi(2))
+                    .sum();
+                (sse / test.len() as f64).sqrt()
+            };
+            let covered = test
+                .iter()
+                .filter(|p| {
+                    let q = auto.predict(&scale(p));
+                    (q.mean - branin(p)).abs() <= 1.96 * q.sd
+                })
+                .count();
+            (
+                rmse(auto) / rmse(reference),
+                covered as f64 / test.len() as f64,
+            )
+        };
+        let is_product = |gp: &Gp| {
+            (gp.kernel(), gp.mean_function()) == (Kernel::Matern52Product, MeanFunction::Constant)
+        };
+
+        // The peers' Branin design at n = 20 (benches/peers: scipy LatinHypercube, seed 2026),
+        // scaled to its own box as `sprung fit` does. The rule before 2026-12-18 refused the
+        // product form there (refitted gain 0.10 ± 0.09, 1.2 standard errors; docs/peers).
+        let u: [[f64; 2]; 20] = [
+            [0.5308654411389837, 0.34897796970120987],
+            [0.8534017551865374, 0.523665908695257],
+            [0.8115476554189994, 0.6073248967596088],
+            [0.9683782730556206, 0.7516575065913818],
+            [0.13976962277645394, 0.6848197402105424],
+            [0.9219432004189271, 0.12532451175380088],
+            [0.15800517709116227, 0.9669959504732291],
+            [0.2034927817917159, 0.8227630784128411],
+            [0.49417278148647126, 0.36241662567634825],
+            [0.25011305723231325, 0.7231750298763109],
+            [0.7584103892273925, 0.593351386985004],
+            [0.6805828672752292, 0.8507895116729374],
+            [0.3818598163104701, 0.18993239230521827],
+            [0.7439557294345602, 0.07120450636172325],
+            [0.3020067112355714, 0.4903940121434135],
+            [0.06949197262689613, 0.9308693816561577],
+            [0.02993517879488758, 0.24646806210076547],
+            [0.5788022601796315, 0.02166601059973471],
+            [0.4030416735010327, 0.258054460741756],
+            [0.6237133400249084, 0.44269849626834795],
+        ];
+        let (lo, hi): (Vec<f64>, Vec<f64>) = (0..2)
+            .map(|k| {
+                let col = u.iter().map(|p| p[k]);
+                (col.clone().fold(1.0, f64::min), col.fold(0.0, f64::max))
+            })
+            .unzip();
+        let scale =
+            |p: &[f64]| -> Vec<f64> { (0..2).map(|k| (p[k] - lo[k]) / (hi[k] - lo[k])).collect() };
+        let x: Vec<Vec<f64>> = u.iter().map(|p| scale(p)).collect();
+        // The fits see the scaled points; the true function is evaluated at the unscaled ones.
+        let y: Vec<f64> = u.iter().map(|p| branin(p)).collect();
+        let settings = GpSettings::default();
+        let auto = Gp::fit(
+            &x,
+            &y,
+            &GpSettings {
+                choose: ModelChoice::AUTO,
+                ..settings
+            },
+        )
+        .unwrap();
+        let reference = Gp::fit(&x, &y, &settings).unwrap();
+        let sel = auto.selection().unwrap();
+        let c = &sel.candidates[sel.chosen];
+        assert!(is_product(&auto), "{sel:?}");
+        let (g, se) = (
+            c.cv_gain_over_reference.unwrap(),
+            c.cv_gain_standard_error.unwrap(),
+        );
+        assert!(se < g && g <= sel.guard_threshold * se, "{c:?}");
+        let (ratio, cover) = score(&auto, &reference, &scale);
+        // Measured on the peers' 2000 test points: NRMSE 0.132 against 0.209 (0.63x).
+        assert!(ratio < 0.8, "{ratio} {cover}");
+
+        // Maximin designs, seeds 0-9 (measured: chosen in 6, RMSE 0.51-0.62x Matérn 5/2's,
+        // coverage 0.90-1.00).
+        let mut chosen = Vec::new();
+        for seed in 0..10u64 {
+            let x = maximin(20, 2, seed);
+            let (auto, reference) = fit_both(&x, seed);
+            if is_product(&auto) {
+                let (ratio, cover) = score(&auto, &reference, &|p: &[f64]| p.to_vec());
+                assert!(ratio < 0.8 && cover >= 0.88, "seed {seed}: {ratio} {cover}");
+                chosen.push(seed);
+            }
+        }
+        assert!(chosen.len() >= 5, "chosen in seeds {chosen:?}");
     }
 
     /// A sample path of a zero-mean, unit-variance process with `kernel` and length scales `l`

@@ -47,3 +47,12 @@ pub fn hartmann6(u: &[f64]) -> f64 {
         })
         .sum::<f64>()
 }
+
+/// Branin-Hoo on the unit square mapped to `[-5, 10] x [0, 15]` (a = 1, b = 5.1/(4π²), c = 5/π,
+/// r = 6, s = 10, t = 1/(8π); Surjanovic & Bingham, Virtual Library of Simulation Experiments).
+pub fn branin(u: &[f64]) -> f64 {
+    use std::f64::consts::PI;
+    let (x1, x2) = (-5.0 + 15.0 * u[0], 15.0 * u[1]);
+    let (b, c, t) = (5.1 / (4.0 * PI * PI), 5.0 / PI, 1.0 / (8.0 * PI));
+    (x2 - b * x1 * x1 + c * x1 - 6.0).powi(2) + 10.0 * (1.0 - t) * x1.cos() + 10.0
+}
