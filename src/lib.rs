@@ -21,6 +21,13 @@
 //! assert_eq!(responses.len(), model.info().default_scenario().responses.len());
 //! ```
 
+/// mimalloc keeps freed pages for reuse: the sensitivity analyses' megabyte buffers (a 600-point
+/// covariance and its factor per surrogate) then cost no page faults per job, where glibc's
+/// malloc returns them to the kernel and takes fresh zeroed pages each time
+/// (docs/BENCHMARKS.md, 2026-12-18).
+#[global_allocator]
+static ALLOCATOR: mimalloc::MiMalloc = mimalloc::MiMalloc;
+
 pub mod app;
 pub mod auth;
 pub mod cli;

@@ -12,8 +12,8 @@
 
 use nalgebra::{Cholesky, DMatrix, DVector, Dyn};
 
-use super::kernel::{Kernel, dist};
-use super::linalg::{Factor, dot};
+use super::kernel::{Kernel, dist, squared_dist};
+use super::linalg::{Factor, dot, vectorised};
 use crate::core::doe::{LhsCriterion, LhsSettings, latin_hypercube};
 use crate::core::optim::{LbfgsbSettings, minimize_lbfgsb};
 
@@ -733,14 +733,21 @@ pub struct Gp {
 /// [`Gp`]'s inputs in length-scale units.
 #[derive(Debug, Clone, PartialEq)]
 struct Scaled {
+    /// Point after point (`x[j * d + k]`).
     x: Vec<f64>,
+    /// The same, input after input (`xt[k * n + j]`), for loops over the data that vectorise.
+    xt: Vec<f64>,
     inv_length_scales: Vec<f64>,
 }
 
 impl Scaled {
     fn new(data: &Data, length_scales: &[f64]) -> Self {
+        let x = data.scaled(length_scales);
+        let (n, d) = (data.n, data.d);
+        let xt = (0..d * n).map(|i| x[(i % n) * d + i / n]).collect();
         Self {
-            x: data.scaled(length_scales),
+            x,
+            xt,
             inv_length_scales: length_scales.iter().map(|l| 1.0 / l).collect(),
         }
     }
@@ -1592,12 +1599,40 @@ impl Gp {
     }
 
     fn cross(&self, p: &[f64]) -> Vec<f64> {
-        (0..self.data.n)
-            .map(|i| {
-                self.kernel
-                    .corr_between(p, self.data.row(i), &self.length_scales)
-            })
-            .collect()
+        vectorised!(<'a> (gp: &'a Gp = self, p: &'a [f64] = p) -> Vec<f64> { gp.cross_inline(p) })
+    }
+
+    /// [`Gp::cross`] for callers already in [`vectorised`].
+    #[inline(always)]
+    fn cross_inline(&self, p: &[f64]) -> Vec<f64> {
+        let l = &self.length_scales;
+        if self.kernel.is_product() {
+            (0..self.data.n)
+                .map(|i| self.kernel.corr_between(p, self.data.row(i), l))
+                .collect()
+        } else {
+            let mut r: Vec<f64> = (0..self.data.n)
+                .map(|i| Kernel::squared_scaled_distance(p, self.data.row(i), l))
+                .collect();
+            self.kernel.corr_of_squared_in_place(&mut r);
+            r
+        }
+    }
+
+    /// The correlations between the scaled point `ps` and every scaled datum, into `r`.
+    #[inline(always)]
+    fn scaled_cross_into(&self, ps: &[f64], r: &mut [f64]) {
+        let (d, xs) = (self.data.d, &self.scaled.x);
+        if self.kernel.is_product() {
+            for (ri, x) in r.iter_mut().zip(xs.chunks_exact(d)) {
+                *ri = self.kernel.corr_scaled(ps, x);
+            }
+        } else {
+            for (ri, x) in r.iter_mut().zip(xs.chunks_exact(d)) {
+                *ri = squared_dist(ps, x);
+            }
+            self.kernel.corr_of_squared_in_place(r);
+        }
     }
 
     /// `f(p) - FᵀR⁻¹r`: how far the mean's estimate at `p` leans on the data.
@@ -1645,9 +1680,15 @@ impl Gp {
     /// [`Gp::predict`] at many points, with the triangular solves done a block of points at a
     /// time (blocked, SIMD on large models), so much faster than a loop of `predict`.
     pub fn predict_batch(&self, points: &[Vec<f64>]) -> Vec<Prediction> {
+        vectorised!(<'a> (gp: &'a Gp = self, points: &'a [Vec<f64>] = points) -> Vec<Prediction> {
+            gp.predict_batch_inline(points)
+        })
+    }
+
+    #[inline(always)]
+    fn predict_batch_inline(&self, points: &[Vec<f64>]) -> Vec<Prediction> {
         const BLOCK: usize = 256;
         let (n, d) = (self.data.n, self.data.d);
-        let xs = &self.scaled.x;
         let mut out = Vec::with_capacity(points.len());
         let mut ps = vec![0.0; d];
         for chunk in points.chunks(BLOCK) {
@@ -1657,9 +1698,7 @@ impl Gp {
                 for (s, (v, l)) in ps.iter_mut().zip(p.iter().zip(&self.length_scales)) {
                     *s = v / l;
                 }
-                for i in 0..n {
-                    k[i + j * n] = self.kernel.corr_scaled(&ps, &xs[i * d..(i + 1) * d]);
-                }
+                self.scaled_cross_into(&ps, &mut k[j * n..(j + 1) * n]);
             }
             let partial: Vec<(f64, f64)> = chunk
                 .iter()
@@ -1689,8 +1728,14 @@ impl Gp {
     /// [`Gp::predict_mean`] at many points, with the training points scaled once per fit and no
     /// allocation per point (the sensitivity estimates evaluate tens of thousands).
     pub fn predict_mean_batch(&self, points: &[Vec<f64>]) -> Vec<f64> {
+        vectorised!(<'a> (gp: &'a Gp = self, points: &'a [Vec<f64>] = points) -> Vec<f64> {
+            gp.predict_mean_batch_inline(points)
+        })
+    }
+
+    #[inline(always)]
+    fn predict_mean_batch_inline(&self, points: &[Vec<f64>]) -> Vec<f64> {
         let (n, d) = (self.data.n, self.data.d);
-        let xs = &self.scaled.x;
         let (mut ps, mut r, mut f) = (vec![0.0; d], vec![0.0; n], vec![0.0; self.data.p]);
         points
             .iter()
@@ -1698,9 +1743,7 @@ impl Gp {
                 for (s, (v, l)) in ps.iter_mut().zip(p.iter().zip(&self.length_scales)) {
                     *s = v / l;
                 }
-                for (i, ri) in r.iter_mut().enumerate() {
-                    *ri = self.kernel.corr_scaled(&ps, &xs[i * d..(i + 1) * d]);
-                }
+                self.scaled_cross_into(&ps, &mut r);
                 self.data.mean.basis_into(p, &mut f);
                 self.y_mean + self.y_std * self.mean_std(&f, &r)
             })
@@ -1717,11 +1760,18 @@ impl Gp {
     /// column-major in output units², by the universal-kriging formulas of [`Gp::covariance`]
     /// with the triangular solves done for all points at once.
     pub fn posterior_covariance(&self, points: &[Vec<f64>]) -> Vec<f64> {
+        vectorised!(<'a> (gp: &'a Gp = self, points: &'a [Vec<f64>] = points) -> Vec<f64> {
+            gp.posterior_covariance_inline(points)
+        })
+    }
+
+    #[inline(always)]
+    fn posterior_covariance_inline(&self, points: &[Vec<f64>]) -> Vec<f64> {
         let (n, m) = (self.data.n, points.len());
         let mut v = Vec::with_capacity(n * m);
         let mut g = Vec::with_capacity(m);
         for p in points {
-            let r = self.cross(p);
+            let r = self.cross_inline(p);
             let u = self.mean_residual(&self.basis(p), &r);
             g.push((self.core.gram_solve(&u), u));
             v.extend(r);
@@ -1736,11 +1786,22 @@ impl Gp {
             .flat_map(|p| p.iter().zip(inv).map(|(x, s)| x * s))
             .collect();
         let mut out = vec![0.0; m * m];
+        // One column's correlations at a time, in one pass.
+        let mut kb = vec![0.0; m];
         for b in 0..m {
+            let pb = &scaled[b * d..(b + 1) * d];
+            if self.kernel.is_product() {
+                for (a, k) in kb[..=b].iter_mut().enumerate() {
+                    *k = self.kernel.corr_scaled(&scaled[a * d..(a + 1) * d], pb);
+                }
+            } else {
+                for (a, k) in kb[..=b].iter_mut().enumerate() {
+                    *k = squared_dist(&scaled[a * d..(a + 1) * d], pb);
+                }
+                self.kernel.corr_of_squared_in_place(&mut kb[..=b]);
+            }
             for a in 0..=b {
-                let k = self
-                    .kernel
-                    .corr_scaled(&scaled[a * d..(a + 1) * d], &scaled[b * d..(b + 1) * d]);
+                let k = kb[a];
                 let vv = dot(&v[a * n..(a + 1) * n], &v[b * n..(b + 1) * n]);
                 let trend = dot(&g[a].1, &g[b].0);
                 let c = scale * (k - vv + trend);
@@ -1765,12 +1826,32 @@ impl Gp {
     /// only in a coordinate that all of them share: the main-effect curves compute it once
     /// per input, not once per grid point.
     pub fn mean_correlation(&self, points: &[Vec<f64>]) -> f64 {
+        vectorised!(<'a> (gp: &'a Gp = self, points: &'a [Vec<f64>] = points) -> f64 {
+            gp.mean_correlation_inline(points)
+        })
+    }
+
+    #[inline(always)]
+    fn mean_correlation_inline(&self, points: &[Vec<f64>]) -> f64 {
         let m = points.len() as f64;
+        let l = &self.length_scales;
         let mut kk = 0.0;
+        let mut row = vec![0.0; points.len()];
         for (i, a) in points.iter().enumerate() {
             kk += 1.0;
-            for b in &points[..i] {
-                kk += 2.0 * self.kernel.corr_between(a, b, &self.length_scales);
+            let row = &mut row[..i];
+            if self.kernel.is_product() {
+                for (k, b) in row.iter_mut().zip(points) {
+                    *k = self.kernel.corr_between(a, b, l);
+                }
+            } else {
+                for (k, b) in row.iter_mut().zip(points) {
+                    *k = Kernel::squared_scaled_distance(a, b, l);
+                }
+                self.kernel.corr_of_squared_in_place(row);
+            }
+            for k in row.iter() {
+                kk += 2.0 * k;
             }
         }
         kk / (m * m)
@@ -1879,16 +1960,37 @@ impl Gp {
                 })
                 .collect();
             curve(&|g| {
-                let mut kbar = vec![0.0; n];
-                for row in partial.chunks_exact(n) {
-                    for (j, (a, r2)) in kbar.iter_mut().zip(row).enumerate() {
-                        let t = (g * inv[i] - xs[j * d + i]).powi(2);
-                        *a += self.kernel.corr((r2 + t).sqrt());
-                    }
-                }
-                kbar.iter().map(|a| a / m as f64).collect()
+                vectorised!(<'a> (gp: &'a Gp = self, partial: &'a [f64] = &partial, i: usize = i, g: f64 = g)
+                    -> Vec<f64> { gp.isotropic_average_along_inline(partial, i, g) })
             })
         }
+    }
+
+    /// [`Gp::averages_along`]'s averaged correlations to the data at value `g` of input `i`,
+    /// for an isotropic kernel, from the points' squared distances over the other inputs
+    /// (`partial`, point-major).
+    #[inline(always)]
+    fn isotropic_average_along_inline(&self, partial: &[f64], i: usize, g: f64) -> Vec<f64> {
+        let (n, d) = (self.data.n, self.data.d);
+        let (inv, xs) = (&self.scaled.inv_length_scales, &self.scaled.x);
+        let t: Vec<f64> = (0..n)
+            .map(|j| (g * inv[i] - xs[j * d + i]).powi(2))
+            .collect();
+        // Point-major like `partial`: datum j's term repeats every n.
+        let mut corr: Vec<f64> = partial
+            .iter()
+            .zip(t.iter().cycle())
+            .map(|(r2, t)| r2 + t)
+            .collect();
+        self.kernel.corr_of_squared_in_place(&mut corr);
+        let mut kbar = vec![0.0; n];
+        for row in corr.chunks_exact(n) {
+            for (a, c) in kbar.iter_mut().zip(row) {
+                *a += c;
+            }
+        }
+        let m = (partial.len() / n) as f64;
+        kbar.iter().map(|a| a / m).collect()
     }
 
     /// The posterior means at the points of a pick-freeze (Saltelli) design: rows `a` and `b`
@@ -1929,6 +2031,16 @@ impl Gp {
         a: &[Vec<f64>],
         b: &[Vec<f64>],
     ) -> (Vec<f64>, Vec<f64>, Vec<Vec<f64>>) {
+        vectorised!(<'a> (gp: &'a Gp = self, a: &'a [Vec<f64>] = a, b: &'a [Vec<f64>] = b)
+            -> (Vec<f64>, Vec<f64>, Vec<Vec<f64>>) { gp.pick_freeze_block_inline(a, b) })
+    }
+
+    #[inline(always)]
+    fn pick_freeze_block_inline(
+        &self,
+        a: &[Vec<f64>],
+        b: &[Vec<f64>],
+    ) -> (Vec<f64>, Vec<f64>, Vec<Vec<f64>>) {
         let (n, d, rows) = (self.data.n, self.data.d, a.len());
         let inv = &self.scaled.inv_length_scales;
         let beta = &self.core.beta;
@@ -1937,17 +2049,21 @@ impl Gp {
         let mut fb = vec![0.0; rows];
         let mut fab = vec![vec![0.0; rows]; d];
         let (mut ta, mut tb, mut acc) = (vec![0.0; d], vec![0.0; d], vec![0.0; d]);
+        // Isotropic kernels: one row's squared distances to every datum, to `A`, to `B` and to
+        // each `AB_i` (`d + 2` blocks of `n`), turned into correlations in one pass.
+        let mut corr = vec![0.0; n * (d + 2)];
+        let (mut da, mut db) = (vec![0.0; n * d], vec![0.0; n * d]);
         for r in 0..rows {
             let (pa, pb) = (&a[r], &b[r]);
             let (mut sa, mut sb) = (0.0, 0.0);
             acc.fill(0.0);
-            for (j, x) in self.scaled.x.chunks_exact(d).enumerate() {
-                let alpha = self.core.alpha[j];
-                for k in 0..d {
-                    ta[k] = pa[k] * inv[k] - x[k];
-                    tb[k] = pb[k] * inv[k] - x[k];
-                }
-                if self.kernel.is_product() {
+            if self.kernel.is_product() {
+                for (j, x) in self.scaled.x.chunks_exact(d).enumerate() {
+                    let alpha = self.core.alpha[j];
+                    for k in 0..d {
+                        ta[k] = pa[k] * inv[k] - x[k];
+                        tb[k] = pb[k] * inv[k] - x[k];
+                    }
                     sa += alpha * self.kernel.product_corr(ta.iter().copied());
                     sb += alpha * self.kernel.product_corr(tb.iter().copied());
                     for (i, c) in acc.iter_mut().enumerate() {
@@ -1956,18 +2072,49 @@ impl Gp {
                                 .kernel
                                 .product_corr((0..d).map(|k| if k == i { tb[k] } else { ta[k] }));
                     }
-                } else {
-                    for k in 0..d {
-                        ta[k] *= ta[k];
-                        tb[k] *= tb[k];
+                }
+            } else {
+                // Input after input over the data, as `scaled.xt`: the per-input squared
+                // differences to `A` and `B` (`da`, `db`), their sums `r_A`, `r_B` (the
+                // first two blocks of `corr`), and `r_A - da_i + db_i` for each `AB_i`.
+                let xt = &self.scaled.xt;
+                for k in 0..d {
+                    let (ak, bk) = (pa[k] * inv[k], pb[k] * inv[k]);
+                    let x = &xt[k * n..(k + 1) * n];
+                    for ((u, v), x) in da[k * n..(k + 1) * n]
+                        .iter_mut()
+                        .zip(&mut db[k * n..(k + 1) * n])
+                        .zip(x)
+                    {
+                        *u = (ak - x).powi(2);
+                        *v = (bk - x).powi(2);
                     }
-                    let ra: f64 = ta.iter().sum();
-                    let rb: f64 = tb.iter().sum();
-                    sa += alpha * self.kernel.corr(ra.sqrt());
-                    sb += alpha * self.kernel.corr(rb.sqrt());
-                    for (i, c) in acc.iter_mut().enumerate() {
-                        *c += alpha * self.kernel.corr((ra - ta[i] + tb[i]).max(0.0).sqrt());
+                }
+                let (ra, rest) = corr.split_at_mut(n);
+                let (rb, rab) = rest.split_at_mut(n);
+                ra.fill(0.0);
+                rb.fill(0.0);
+                for k in 0..d {
+                    for (r, u) in ra.iter_mut().zip(&da[k * n..(k + 1) * n]) {
+                        *r += u;
                     }
+                    for (r, v) in rb.iter_mut().zip(&db[k * n..(k + 1) * n]) {
+                        *r += v;
+                    }
+                }
+                for (i, out) in rab.chunks_exact_mut(n).enumerate() {
+                    let (u, v) = (&da[i * n..(i + 1) * n], &db[i * n..(i + 1) * n]);
+                    for (((o, r), u), v) in out.iter_mut().zip(ra.iter()).zip(u).zip(v) {
+                        *o = (r - u + v).max(0.0);
+                    }
+                }
+                self.kernel.corr_of_squared_in_place(&mut corr);
+                let alpha = &self.core.alpha;
+                let mut blocks = corr.chunks_exact(n);
+                sa = dot(alpha, blocks.next().unwrap_or_default());
+                sb = dot(alpha, blocks.next().unwrap_or_default());
+                for (s, c) in acc.iter_mut().zip(blocks) {
+                    *s = dot(alpha, c);
                 }
             }
             let trend = |p: &[f64]| -> f64 {
@@ -2022,6 +2169,17 @@ impl Gp {
     /// `grad`: [`Gp::mean_and_gradient`] without allocating, for objectives that sum
     /// several processes.
     pub fn add_weighted_mean_and_gradient(&self, p: &[f64], weight: f64, grad: &mut [f64]) -> f64 {
+        vectorised!(<'a> (gp: &'a Gp = self, p: &'a [f64] = p, weight: f64 = weight, grad: &'a mut [f64] = grad)
+            -> f64 { gp.add_weighted_mean_and_gradient_inline(p, weight, grad) })
+    }
+
+    #[inline(always)]
+    fn add_weighted_mean_and_gradient_inline(
+        &self,
+        p: &[f64],
+        weight: f64,
+        grad: &mut [f64],
+    ) -> f64 {
         let d = p.len();
         let beta = &self.core.beta;
         let s = weight * self.y_std;
@@ -2033,9 +2191,9 @@ impl Gp {
             }
         }
         let inv = &self.scaled.inv_length_scales;
-        for (i, xs) in self.scaled.x.chunks_exact(d).enumerate() {
-            let a = self.core.alpha[i];
-            if self.kernel.is_product() {
+        if self.kernel.is_product() {
+            for (i, xs) in self.scaled.x.chunks_exact(d).enumerate() {
+                let a = self.core.alpha[i];
                 // ∂k/∂p_k = k g'(s_k)/g(s_k) / l_k, s_k = (p_k - x_ik)/l_k.
                 let c = self
                     .kernel
@@ -2045,13 +2203,36 @@ impl Gp {
                     let sk = p[k] * inv[k] - xs[k];
                     grad[k] += s * a * c * self.kernel.factor_dlog(sk) * inv[k];
                 }
-            } else {
-                // ∂k/∂p_k = (1/r dk/dr) (p_k - x_ik) / l_k².
-                let r2: f64 = (0..d).map(|k| (p[k] * inv[k] - xs[k]).powi(2)).sum();
-                let (c, w) = self.kernel.corr_and_dcorr_over_r(r2.sqrt());
-                mean += a * c;
+            }
+        } else {
+            // ∂k/∂p_k = (1/r dk/dr) (p_k - x_ik) / l_k², a chunk of data at a time on the
+            // stack (no allocation: the optimisers call this tens of thousands of times),
+            // input after input over the chunk (`scaled.xt`) so that the loops vectorise.
+            const CHUNK: usize = 16;
+            let (n, xt) = (self.data.n, &self.scaled.xt);
+            let (mut r2, mut c, mut w) = ([0.0; CHUNK], [0.0; CHUNK], [0.0; CHUNK]);
+            for start in (0..n).step_by(CHUNK) {
+                let len = CHUNK.min(n - start);
+                let (r2, c, w) = (&mut r2[..len], &mut c[..len], &mut w[..len]);
+                r2.fill(0.0);
                 for k in 0..d {
-                    grad[k] += s * a * w * (p[k] * inv[k] - xs[k]) * inv[k];
+                    let pk = p[k] * inv[k];
+                    for (r, x) in r2.iter_mut().zip(&xt[k * n + start..k * n + start + len]) {
+                        *r += (pk - x).powi(2);
+                    }
+                }
+                self.kernel.corr_and_dcorr_over_r_of_squared(r2, c, w);
+                let a = &self.core.alpha[start..start + len];
+                mean += dot(a, c);
+                // w_j a_j, reusing `c`.
+                for ((c, w), a) in c.iter_mut().zip(w.iter()).zip(a) {
+                    *c = w * a;
+                }
+                for k in 0..d {
+                    let pk = p[k] * inv[k];
+                    let x = &xt[k * n + start..k * n + start + len];
+                    let g: f64 = c.iter().zip(x).map(|(aw, x)| aw * (pk - x)).sum();
+                    grad[k] += s * g * inv[k];
                 }
             }
         }

@@ -22,6 +22,97 @@ crate::core::names::name_table! {
 const SQRT5: f64 = 2.236_067_977_499_79;
 const SQRT3: f64 = 1.732_050_807_568_877_2;
 
+/// `e^x`, within one unit in the last place of the correctly rounded value for
+/// `-708 ≤ x ≤ 709` (the kernels need `x ≤ 0`); 0 below, where `e^x` is subnormal, `+inf`
+/// above (early: `e^x` overflows only at 709.78), NaN for NaN,
+/// written without branches or calls so that loops over it vectorise (see
+/// [`super::linalg::vectorised`]). Cody and Waite's reduction `x = k ln 2 + r`, `|r| ≤ ln 2 / 2`
+/// (`k` rounded by the 1.5·2⁵² shift, `ln 2` in two parts so that `k ln2_hi` is exact), `e^r`
+/// by its Taylor polynomial to degree 13 (truncation below `0.35^14/14! ≈ 4e-18`), and `2^k`
+/// put into the exponent bits. Plain arithmetic, no fused multiply-add: the same bits on every
+/// machine, whatever the vector width.
+#[inline(always)]
+pub fn exp(x: f64) -> f64 {
+    const LOG2E: f64 = std::f64::consts::LOG2_E;
+    // fdlibm's split of ln 2: the high part has 32 trailing zero bits.
+    const LN2_HI: f64 = 6.931_471_803_691_238e-1;
+    const LN2_LO: f64 = 1.908_214_929_270_587_7e-10;
+    // 2⁵² + 2⁵¹: adding it rounds to an integer, kept in the low bits of the sum.
+    const SHIFT: f64 = 6_755_399_441_055_744.0;
+    const LOW: f64 = -708.0;
+    const HIGH: f64 = 709.0;
+    let xc = x.clamp(LOW, HIGH);
+    let t = xc * LOG2E + SHIFT;
+    let k = t - SHIFT;
+    let r = xc - k * LN2_HI - k * LN2_LO;
+    let mut p = 1.0 / 6_227_020_800.0;
+    for c in [
+        1.0 / 479_001_600.0,
+        1.0 / 39_916_800.0,
+        1.0 / 3_628_800.0,
+        1.0 / 362_880.0,
+        1.0 / 40_320.0,
+        1.0 / 5_040.0,
+        1.0 / 720.0,
+        1.0 / 120.0,
+        1.0 / 24.0,
+        1.0 / 6.0,
+        0.5,
+        1.0,
+        1.0,
+    ] {
+        p = p * r + c;
+    }
+    // The low 12 bits of t's bits are k mod 2¹²; with the bias they are the exponent field of
+    // 2^k for -1022 ≤ k ≤ 1023, which the clamp keeps k within.
+    let v = p * f64::from_bits(t.to_bits().wrapping_add(1023) << 52);
+    if x < LOW {
+        0.0
+    } else if x > HIGH {
+        f64::INFINITY
+    } else if x.is_nan() {
+        x
+    } else {
+        v
+    }
+}
+
+#[inline(always)]
+fn matern52(r: f64) -> f64 {
+    (1.0 + SQRT5 * r + 5.0 / 3.0 * r * r) * exp(-SQRT5 * r)
+}
+
+#[inline(always)]
+fn matern32(r: f64) -> f64 {
+    (1.0 + SQRT3 * r) * exp(-SQRT3 * r)
+}
+
+#[inline(always)]
+fn squared_exponential(r: f64) -> f64 {
+    exp(-0.5 * r * r)
+}
+
+#[inline(always)]
+fn matern52_and_dcorr_over_r(r: f64) -> (f64, f64) {
+    let e = exp(-SQRT5 * r);
+    (
+        (1.0 + SQRT5 * r + 5.0 / 3.0 * r * r) * e,
+        -5.0 / 3.0 * (1.0 + SQRT5 * r) * e,
+    )
+}
+
+#[inline(always)]
+fn matern32_and_dcorr_over_r(r: f64) -> (f64, f64) {
+    let e = exp(-SQRT3 * r);
+    ((1.0 + SQRT3 * r) * e, -3.0 * e)
+}
+
+#[inline(always)]
+fn squared_exponential_and_dcorr_over_r(r: f64) -> (f64, f64) {
+    let e = exp(-0.5 * r * r);
+    (e, -e)
+}
+
 impl Kernel {
     /// Whether the correlation is a product over inputs rather than a function of the scaled
     /// Euclidean distance; the isotropic methods ([`Kernel::corr`], [`Kernel::dcorr_over_r`])
@@ -31,7 +122,7 @@ impl Kernel {
     }
 
     /// Correlation between two points already divided by the length scales.
-    #[inline]
+    #[inline(always)]
     pub fn corr_scaled(self, a: &[f64], b: &[f64]) -> f64 {
         match self {
             Kernel::Matern52Product | Kernel::Matern32Product => {
@@ -42,6 +133,7 @@ impl Kernel {
     }
 
     /// Correlation between `a` and `b` with length scales `l`.
+    #[inline(always)]
     pub fn corr_between(self, a: &[f64], b: &[f64], l: &[f64]) -> f64 {
         match self {
             Kernel::Matern52Product | Kernel::Matern32Product => {
@@ -55,6 +147,7 @@ impl Kernel {
     /// exponential of `Σ|s_k|`. Each factor is at most `exp(c |s_k|)`, so the polynomial product
     /// stays finite while the exponent is below ~700; beyond, the factors are multiplied
     /// one by one.
+    #[inline(always)]
     pub(super) fn product_corr(self, s: impl Iterator<Item = f64> + Clone) -> f64 {
         let c = if self == Kernel::Matern52Product {
             SQRT5
@@ -68,13 +161,13 @@ impl Kernel {
             sum += a;
         }
         if c * sum < 700.0 {
-            poly * (-c * sum).exp()
+            poly * exp(-c * sum)
         } else {
             s.map(|v| self.corr(v.abs())).product()
         }
     }
 
-    #[inline]
+    #[inline(always)]
     fn factor_poly(self, a: f64) -> f64 {
         if self == Kernel::Matern52Product {
             1.0 + SQRT5 * a + 5.0 / 3.0 * a * a
@@ -86,7 +179,7 @@ impl Kernel {
     /// For a product kernel, `g'(s)/g(s)` of the one-dimensional factor at a signed scaled
     /// difference `s` (odd in `s`, continuous at 0): `∂k/∂s_k = k · g'/g`, so
     /// `∂k/∂log l_k = -k s_k g'/g` and `∂k/∂x_k = k (g'/g) / l_k`. Zero for isotropic kernels.
-    #[inline]
+    #[inline(always)]
     pub fn factor_dlog(self, s: f64) -> f64 {
         let a = s.abs();
         match self {
@@ -100,73 +193,143 @@ impl Kernel {
 
     /// Correlation at scaled distance `r` (for product kernels: the one-dimensional factor
     /// `g(r)`).
+    #[inline(always)]
     pub fn corr(self, r: f64) -> f64 {
         match self {
+            Kernel::Matern52 | Kernel::Matern52Product => matern52(r),
+            Kernel::Matern32 | Kernel::Matern32Product => matern32(r),
+            Kernel::SquaredExponential => squared_exponential(r),
+        }
+    }
+
+    /// [`Kernel::corr`] of the square roots of `squared` (squared scaled distances), in place:
+    /// the same values, with the kernel chosen once for the whole slice, so that the loop
+    /// vectorises inside [`super::linalg::vectorised`].
+    #[inline(always)]
+    pub fn corr_of_squared_in_place(self, squared: &mut [f64]) {
+        match self {
             Kernel::Matern52 | Kernel::Matern52Product => {
-                (1.0 + SQRT5 * r + 5.0 / 3.0 * r * r) * (-SQRT5 * r).exp()
+                squared.iter_mut().for_each(|v| *v = matern52(v.sqrt()))
             }
-            Kernel::Matern32 | Kernel::Matern32Product => (1.0 + SQRT3 * r) * (-SQRT3 * r).exp(),
-            Kernel::SquaredExponential => (-0.5 * r * r).exp(),
+            Kernel::Matern32 | Kernel::Matern32Product => {
+                squared.iter_mut().for_each(|v| *v = matern32(v.sqrt()))
+            }
+            Kernel::SquaredExponential => squared
+                .iter_mut()
+                .for_each(|v| *v = squared_exponential(v.sqrt())),
         }
     }
 
     /// `(1/r) dk/dr`, finite at `r = 0`; the building block of every derivative:
     /// `dk/d(log l_k) = -(1/r dk/dr) * d_k²/l_k²` and `dk/dx_k = (1/r dk/dr) * d_k/l_k²`.
+    #[inline(always)]
     pub fn dcorr_over_r(self, r: f64) -> f64 {
         match self {
             Kernel::Matern52 | Kernel::Matern52Product => {
-                -5.0 / 3.0 * (1.0 + SQRT5 * r) * (-SQRT5 * r).exp()
+                -5.0 / 3.0 * (1.0 + SQRT5 * r) * exp(-SQRT5 * r)
             }
-            Kernel::Matern32 | Kernel::Matern32Product => -3.0 * (-SQRT3 * r).exp(),
-            Kernel::SquaredExponential => -(-0.5 * r * r).exp(),
+            Kernel::Matern32 | Kernel::Matern32Product => -3.0 * exp(-SQRT3 * r),
+            Kernel::SquaredExponential => -exp(-0.5 * r * r),
         }
     }
 
     /// [`Kernel::corr`] and [`Kernel::dcorr_over_r`] together, sharing the exponential.
+    #[inline(always)]
     pub fn corr_and_dcorr_over_r(self, r: f64) -> (f64, f64) {
         match self {
-            Kernel::Matern52 | Kernel::Matern52Product => {
-                let e = (-SQRT5 * r).exp();
-                (
-                    (1.0 + SQRT5 * r + 5.0 / 3.0 * r * r) * e,
-                    -5.0 / 3.0 * (1.0 + SQRT5 * r) * e,
-                )
-            }
-            Kernel::Matern32 | Kernel::Matern32Product => {
-                let e = (-SQRT3 * r).exp();
-                ((1.0 + SQRT3 * r) * e, -3.0 * e)
-            }
-            Kernel::SquaredExponential => {
-                let e = (-0.5 * r * r).exp();
-                (e, -e)
-            }
+            Kernel::Matern52 | Kernel::Matern52Product => matern52_and_dcorr_over_r(r),
+            Kernel::Matern32 | Kernel::Matern32Product => matern32_and_dcorr_over_r(r),
+            Kernel::SquaredExponential => squared_exponential_and_dcorr_over_r(r),
         }
     }
 
-    /// Scaled distance between `a` and `b` with length scales `l`.
-    pub fn scaled_distance(a: &[f64], b: &[f64], l: &[f64]) -> f64 {
+    /// [`Kernel::corr_and_dcorr_over_r`] of the square roots of `squared`, into `corr` and
+    /// `dcorr_over_r` (as long as `squared`), with the kernel chosen once for the slice.
+    #[inline(always)]
+    pub fn corr_and_dcorr_over_r_of_squared(
+        self,
+        squared: &[f64],
+        corr: &mut [f64],
+        dcorr_over_r: &mut [f64],
+    ) {
+        let pairs = squared.iter().zip(corr).zip(dcorr_over_r);
+        match self {
+            Kernel::Matern52 | Kernel::Matern52Product => {
+                pairs.for_each(|((v, c), w)| (*c, *w) = matern52_and_dcorr_over_r(v.sqrt()))
+            }
+            Kernel::Matern32 | Kernel::Matern32Product => {
+                pairs.for_each(|((v, c), w)| (*c, *w) = matern32_and_dcorr_over_r(v.sqrt()))
+            }
+            Kernel::SquaredExponential => pairs
+                .for_each(|((v, c), w)| (*c, *w) = squared_exponential_and_dcorr_over_r(v.sqrt())),
+        }
+    }
+
+    /// Squared scaled distance between `a` and `b` with length scales `l`.
+    #[inline(always)]
+    pub fn squared_scaled_distance(a: &[f64], b: &[f64], l: &[f64]) -> f64 {
         a.iter()
             .zip(b)
             .zip(l)
             .map(|((x, y), s)| ((x - y) / s).powi(2))
             .sum::<f64>()
-            .sqrt()
+    }
+
+    /// Scaled distance between `a` and `b` with length scales `l`.
+    pub fn scaled_distance(a: &[f64], b: &[f64], l: &[f64]) -> f64 {
+        Kernel::squared_scaled_distance(a, b, l).sqrt()
     }
 }
 
 /// Euclidean distance between two points already divided by the length scales.
-#[inline]
+#[inline(always)]
 pub(super) fn dist(a: &[f64], b: &[f64]) -> f64 {
-    a.iter()
-        .zip(b)
-        .map(|(x, y)| (x - y) * (x - y))
-        .sum::<f64>()
-        .sqrt()
+    squared_dist(a, b).sqrt()
+}
+
+/// [`dist`] squared.
+#[inline(always)]
+pub(super) fn squared_dist(a: &[f64], b: &[f64]) -> f64 {
+    a.iter().zip(b).map(|(x, y)| (x - y) * (x - y)).sum::<f64>()
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_exponential_is_within_one_ulp_of_libm_on_its_range() {
+        // glibc's exp is correctly rounded in all but rare cases (its documented bound is
+        // 0.502 ulp), so one ulp of it plus its half bounds ours; checked on a dense grid of
+        // the kernels' range x ≤ 0, across the reduction's boundaries, and a little above 0.
+        let mut worst = 0.0f64;
+        let grid = (0..400_000).map(|i| -708.0 * (i as f64 / 400_000.0).powi(2));
+        let boundaries = (-1021..=1021).flat_map(|k| {
+            let x = k as f64 * std::f64::consts::LN_2 / 2.0;
+            [x, x.next_up(), x.next_down()]
+        });
+        for x in grid
+            .chain(boundaries)
+            .filter(|x| (-708.0..=709.0).contains(x))
+        {
+            let (got, want) = (exp(x), x.exp());
+            worst = worst.max((got - want).abs() / (want * f64::EPSILON));
+        }
+        assert!(worst <= 1.5, "worst {worst} ulp");
+        assert_eq!(exp(0.0), 1.0);
+        assert_eq!(exp(-709.0), 0.0);
+        assert_eq!(exp(f64::NEG_INFINITY), 0.0);
+        assert_eq!(exp(710.0), f64::INFINITY);
+        assert!(exp(f64::NAN).is_nan());
+    }
+
+    proptest::proptest! {
+        #[test]
+        fn the_exponential_is_within_one_ulp_of_libm_anywhere_in_its_range(x in -708.0f64..709.0) {
+            let (got, want) = (exp(x), x.exp());
+            proptest::prop_assert!((got - want).abs() <= 1.5 * want * f64::EPSILON, "{x}: {got} {want}");
+        }
+    }
 
     #[test]
     fn derivative_helper_matches_central_differences() {

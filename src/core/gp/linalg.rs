@@ -19,9 +19,43 @@ pub enum Factor {
     Large(faer::linalg::solvers::Llt<f64>),
 }
 
+/// Runs a block compiled for the widest vector instructions this machine has, detected at run
+/// time (AVX2 on most x86-64 machines) by pulp, the SIMD layer faer is built on, so that the
+/// plain loops in it and in the `#[inline(always)]` helpers it calls (such as
+/// [`super::kernel::exp`] and [`super::Kernel::corr_of_squared_in_place`]) use four lanes
+/// instead of two. The results are the same bits as without: Rust never fuses a multiply and
+/// an add by itself, and the arithmetic and square roots are correctly rounded at any width.
+///
+/// `vectorised!(<'a> (name: Type = value, ...) -> Output { body })`: the captures are listed
+/// with their types (`'a` their lifetime), because the block becomes the `#[inline(always)]`
+/// method of a small struct. A closure would not do: one called from each of pulp's
+/// variants is too large to inline and so is compiled once, for two lanes.
+macro_rules! vectorised {
+    (<$lt:lifetime> ($($name:ident: $ty:ty = $val:expr),* $(,)?) -> $ret:ty $body:block) => {{
+        struct Op<$lt> {
+            $($name: $ty,)*
+            _life: ::std::marker::PhantomData<&$lt ()>,
+        }
+        impl<$lt> ::pulp::WithSimd for Op<$lt> {
+            type Output = $ret;
+            #[inline(always)]
+            fn with_simd<S: ::pulp::Simd>(self, _: S) -> $ret {
+                let Op { $($name,)* .. } = self;
+                $body
+            }
+        }
+        ::pulp::Arch::new().dispatch(Op {
+            $($name: $val,)*
+            _life: ::std::marker::PhantomData,
+        })
+    }};
+}
+pub(crate) use vectorised;
+
 /// `Σ a_k b_k` in four interleaved partial sums, so that the additions do not wait on each
 /// other (one running sum is one chain of dependent additions, about 4 cycles each). Differs
 /// from the sequential sum by round-off only.
+#[inline(always)]
 pub fn dot(a: &[f64], b: &[f64]) -> f64 {
     let mut acc = [0.0; 4];
     let (ac, bc) = (a.chunks_exact(4), b.chunks_exact(4));
@@ -34,6 +68,24 @@ pub fn dot(a: &[f64], b: &[f64]) -> f64 {
     for (x, y) in ac.zip(bc) {
         for k in 0..4 {
             acc[k] += x[k] * y[k];
+        }
+    }
+    (acc[0] + acc[1]) + (acc[2] + acc[3]) + tail
+}
+
+/// [`dot`] with whole-number weights `w` (a resample's multiplicities), in the same four
+/// partial sums: `Σ a_k w_k`.
+#[inline(always)]
+pub fn dot_counts(a: &[f64], w: &[u16]) -> f64 {
+    let mut acc = [0.0; 4];
+    let (ac, wc) = (a.chunks_exact(4), w.chunks_exact(4));
+    let mut tail = 0.0;
+    for (x, y) in ac.remainder().iter().zip(wc.remainder()) {
+        tail += x * f64::from(*y);
+    }
+    for (x, y) in ac.zip(wc) {
+        for k in 0..4 {
+            acc[k] += x[k] * f64::from(y[k]);
         }
     }
     (acc[0] + acc[1]) + (acc[2] + acc[3]) + tail
@@ -131,28 +183,30 @@ impl Factor {
                 .as_slice()
                 .to_vec(),
             Factor::Large(c) => {
-                // The product by columns of L here, not faer's matrix product: that product
-                // (gemm's AVX-512 kernels) returns with the vector registers' upper halves
-                // in use, after which every libm `exp` of the process ran about 15x slower
-                // until some other faer routine cleared them (measured on this machine's
-                // Xeon, docs/BENCHMARKS.md, 2026-12-17 night). Column k of L, in L1, is
-                // added to every output column in turn.
-                let l = c.L();
-                let mut out = vec![0.0; n * m];
-                let mut col = Vec::with_capacity(n);
-                for k in 0..n {
-                    col.clear();
-                    col.extend((k..n).map(|i| l[(i, k)]));
-                    for j in 0..m {
-                        let z = b[k + j * n];
-                        if z != 0.0 {
-                            for (o, v) in out[j * n + k..(j + 1) * n].iter_mut().zip(&col) {
-                                *o += v * z;
+                vectorised!(<'a> (c: &'a faer::linalg::solvers::Llt<f64> = c, b: &'a [f64] = b, n: usize = n, m: usize = m) -> Vec<f64> {
+                    // The product by columns of L here, not faer's matrix product: that product
+                    // (gemm's AVX-512 kernels) returns with the vector registers' upper halves
+                    // in use, after which every libm `exp` of the process ran about 15x slower
+                    // until some other faer routine cleared them (measured on this machine's
+                    // Xeon, docs/BENCHMARKS.md, 2026-12-17 night). Column k of L, in L1, is
+                    // added to every output column in turn.
+                    let l = c.L();
+                    let mut out = vec![0.0; n * m];
+                    let mut col = Vec::with_capacity(n);
+                    for k in 0..n {
+                        col.clear();
+                        col.extend((k..n).map(|i| l[(i, k)]));
+                        for j in 0..m {
+                            let z = b[k + j * n];
+                            if z != 0.0 {
+                                for (o, v) in out[j * n + k..(j + 1) * n].iter_mut().zip(&col) {
+                                    *o += v * z;
+                                }
                             }
                         }
                     }
-                }
-                out
+                    out
+                })
             }
         }
     }

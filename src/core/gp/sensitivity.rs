@@ -24,7 +24,7 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
 use super::fit::Gp;
-use super::linalg::{Factor, dot};
+use super::linalg::{Factor, dot_counts, vectorised};
 use crate::core::doe::{LhsCriterion, LhsSettings, latin_hypercube};
 
 /// How much work the estimates take.
@@ -193,7 +193,7 @@ pub struct SensitivityDesign {
     a: Vec<Vec<f64>>,
     b: Vec<Vec<f64>>,
     /// The bootstrap's resamples of the base rows, as multiplicities.
-    bootstrap_weights: Vec<Vec<f64>>,
+    bootstrap_weights: Vec<Vec<u16>>,
     /// Rows of the small pick-freeze design of the posterior paths, and its points.
     small_rows: usize,
     small_points: Vec<Vec<f64>>,
@@ -232,9 +232,12 @@ impl SensitivityDesign {
         let mut rng = ChaCha8Rng::seed_from_u64(settings.seed ^ 0xb007);
         let bootstrap_weights = (0..settings.bootstrap)
             .map(|_| {
-                let mut w = vec![0.0; rows];
+                // Counts, not floats: a quarter of the memory to fill and read. A row is drawn
+                // once on average; 65 535 times is beyond any chance, and saturates.
+                let mut w = vec![0u16; rows];
                 for _ in 0..rows {
-                    w[rng.random_range(0..rows)] += 1.0;
+                    let r = &mut w[rng.random_range(0..rows)];
+                    *r = r.saturating_add(1);
                 }
                 w
             })
@@ -321,8 +324,14 @@ impl RowTerms {
     }
 
     /// Every term's weighted sum over the rows.
-    fn sums(&self, w: &[f64]) -> Vec<f64> {
-        self.terms.iter().map(|t| dot(t, w)).collect()
+    fn sums(&self, w: &[u16]) -> Vec<f64> {
+        vectorised!(<'a> (terms: &'a [Vec<f64>] = &self.terms, w: &'a [u16] = w) -> Vec<f64> {
+            let mut sums = Vec::with_capacity(terms.len());
+            for t in terms {
+                sums.push(dot_counts(t, w));
+            }
+            sums
+        })
     }
 
     /// The variance of `f` over the weighted rows of `A` and `B`, and the mean's offset from
@@ -335,11 +344,11 @@ impl RowTerms {
     }
 
     /// The variance of `f` over the rows weighted by `w`.
-    fn variance(&self, w: &[f64]) -> f64 {
+    fn variance(&self, w: &[u16]) -> f64 {
         Self::variance_and_offset(&self.sums(w)).0
     }
 
-    fn estimates(&self, w: &[f64]) -> (Vec<f64>, Vec<f64>) {
+    fn estimates(&self, w: &[u16]) -> (Vec<f64>, Vec<f64>) {
         let d = self.d;
         let s = self.sums(w);
         let m = s[0];
@@ -422,7 +431,7 @@ fn point_estimates(gp: &Gp, design: &SensitivityDesign) -> PointEstimates {
     let rows = design.a.len();
     let (fa, fb, fab) = gp.pick_freeze_means(&design.a, &design.b);
     let terms = RowTerms::new(&fa, &fb, &fab);
-    let all = vec![1.0; rows];
+    let all = vec![1; rows];
     let (first_order, total) = terms.estimates(&all);
     let variance = terms.variance(&all);
     let resamples: Vec<(Vec<f64>, Vec<f64>)> = {
@@ -479,7 +488,7 @@ fn posterior_estimates(gp: &Gp, design: &SensitivityDesign) -> Draws {
     if let Some(factor) = factor {
         // All the paths in one product.
         let paths = factor.lower_mul(&design.normals, design.posterior_samples);
-        let once = vec![1.0; small];
+        let once = vec![1; small];
         for path in paths.chunks(m) {
             let f: Vec<f64> = smean.iter().zip(path).map(|(a, b)| a + b).collect();
             let (fa, fb, fab) = split(&f, small, d);
@@ -604,9 +613,9 @@ mod tests {
             .collect();
         let terms = RowTerms::new(&fa, &fb, &fab);
         let pick: Vec<usize> = (0..rows).map(|_| rng.random_range(0..rows)).collect();
-        let mut w = vec![0.0; rows];
+        let mut w = vec![0u16; rows];
         for &r in &pick {
-            w[r] += 1.0;
+            w[r] += 1;
         }
         let (s, t) = estimates(&fa, &fb, &fab, &pick);
         let (sw, tw) = terms.estimates(&w);
