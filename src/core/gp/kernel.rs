@@ -77,24 +77,28 @@ pub fn exp(x: f64) -> f64 {
     }
 }
 
+// Each correlation with the exponential as a parameter: one point at a time the kernels use
+// libm's `exp` (table-driven, 17 against our 39 ns a call when each waits on the last), slices
+// of points use [`exp`], which vectorises (docs/BENCHMARKS.md, 2026-12-18).
+
 #[inline(always)]
-fn matern52(r: f64) -> f64 {
-    (1.0 + SQRT5 * r + 5.0 / 3.0 * r * r) * exp(-SQRT5 * r)
+fn matern52(r: f64, e: impl Fn(f64) -> f64) -> f64 {
+    (1.0 + SQRT5 * r + 5.0 / 3.0 * r * r) * e(-SQRT5 * r)
 }
 
 #[inline(always)]
-fn matern32(r: f64) -> f64 {
-    (1.0 + SQRT3 * r) * exp(-SQRT3 * r)
+fn matern32(r: f64, e: impl Fn(f64) -> f64) -> f64 {
+    (1.0 + SQRT3 * r) * e(-SQRT3 * r)
 }
 
 #[inline(always)]
-fn squared_exponential(r: f64) -> f64 {
-    exp(-0.5 * r * r)
+fn squared_exponential(r: f64, e: impl Fn(f64) -> f64) -> f64 {
+    e(-0.5 * r * r)
 }
 
 #[inline(always)]
-fn matern52_and_dcorr_over_r(r: f64) -> (f64, f64) {
-    let e = exp(-SQRT5 * r);
+fn matern52_and_dcorr_over_r(r: f64, e: impl Fn(f64) -> f64) -> (f64, f64) {
+    let e = e(-SQRT5 * r);
     (
         (1.0 + SQRT5 * r + 5.0 / 3.0 * r * r) * e,
         -5.0 / 3.0 * (1.0 + SQRT5 * r) * e,
@@ -102,14 +106,14 @@ fn matern52_and_dcorr_over_r(r: f64) -> (f64, f64) {
 }
 
 #[inline(always)]
-fn matern32_and_dcorr_over_r(r: f64) -> (f64, f64) {
-    let e = exp(-SQRT3 * r);
+fn matern32_and_dcorr_over_r(r: f64, e: impl Fn(f64) -> f64) -> (f64, f64) {
+    let e = e(-SQRT3 * r);
     ((1.0 + SQRT3 * r) * e, -3.0 * e)
 }
 
 #[inline(always)]
-fn squared_exponential_and_dcorr_over_r(r: f64) -> (f64, f64) {
-    let e = exp(-0.5 * r * r);
+fn squared_exponential_and_dcorr_over_r(r: f64, e: impl Fn(f64) -> f64) -> (f64, f64) {
+    let e = e(-0.5 * r * r);
     (e, -e)
 }
 
@@ -161,7 +165,7 @@ impl Kernel {
             sum += a;
         }
         if c * sum < 700.0 {
-            poly * exp(-c * sum)
+            poly * (-c * sum).exp()
         } else {
             s.map(|v| self.corr(v.abs())).product()
         }
@@ -196,9 +200,9 @@ impl Kernel {
     #[inline(always)]
     pub fn corr(self, r: f64) -> f64 {
         match self {
-            Kernel::Matern52 | Kernel::Matern52Product => matern52(r),
-            Kernel::Matern32 | Kernel::Matern32Product => matern32(r),
-            Kernel::SquaredExponential => squared_exponential(r),
+            Kernel::Matern52 | Kernel::Matern52Product => matern52(r, f64::exp),
+            Kernel::Matern32 | Kernel::Matern32Product => matern32(r, f64::exp),
+            Kernel::SquaredExponential => squared_exponential(r, f64::exp),
         }
     }
 
@@ -208,15 +212,15 @@ impl Kernel {
     #[inline(always)]
     pub fn corr_of_squared_in_place(self, squared: &mut [f64]) {
         match self {
-            Kernel::Matern52 | Kernel::Matern52Product => {
-                squared.iter_mut().for_each(|v| *v = matern52(v.sqrt()))
-            }
-            Kernel::Matern32 | Kernel::Matern32Product => {
-                squared.iter_mut().for_each(|v| *v = matern32(v.sqrt()))
-            }
+            Kernel::Matern52 | Kernel::Matern52Product => squared
+                .iter_mut()
+                .for_each(|v| *v = matern52(v.sqrt(), exp)),
+            Kernel::Matern32 | Kernel::Matern32Product => squared
+                .iter_mut()
+                .for_each(|v| *v = matern32(v.sqrt(), exp)),
             Kernel::SquaredExponential => squared
                 .iter_mut()
-                .for_each(|v| *v = squared_exponential(v.sqrt())),
+                .for_each(|v| *v = squared_exponential(v.sqrt(), exp)),
         }
     }
 
@@ -226,10 +230,10 @@ impl Kernel {
     pub fn dcorr_over_r(self, r: f64) -> f64 {
         match self {
             Kernel::Matern52 | Kernel::Matern52Product => {
-                -5.0 / 3.0 * (1.0 + SQRT5 * r) * exp(-SQRT5 * r)
+                -5.0 / 3.0 * (1.0 + SQRT5 * r) * (-SQRT5 * r).exp()
             }
-            Kernel::Matern32 | Kernel::Matern32Product => -3.0 * exp(-SQRT3 * r),
-            Kernel::SquaredExponential => -exp(-0.5 * r * r),
+            Kernel::Matern32 | Kernel::Matern32Product => -3.0 * (-SQRT3 * r).exp(),
+            Kernel::SquaredExponential => -(-0.5 * r * r).exp(),
         }
     }
 
@@ -237,9 +241,9 @@ impl Kernel {
     #[inline(always)]
     pub fn corr_and_dcorr_over_r(self, r: f64) -> (f64, f64) {
         match self {
-            Kernel::Matern52 | Kernel::Matern52Product => matern52_and_dcorr_over_r(r),
-            Kernel::Matern32 | Kernel::Matern32Product => matern32_and_dcorr_over_r(r),
-            Kernel::SquaredExponential => squared_exponential_and_dcorr_over_r(r),
+            Kernel::Matern52 | Kernel::Matern52Product => matern52_and_dcorr_over_r(r, f64::exp),
+            Kernel::Matern32 | Kernel::Matern32Product => matern32_and_dcorr_over_r(r, f64::exp),
+            Kernel::SquaredExponential => squared_exponential_and_dcorr_over_r(r, f64::exp),
         }
     }
 
@@ -255,13 +259,14 @@ impl Kernel {
         let pairs = squared.iter().zip(corr).zip(dcorr_over_r);
         match self {
             Kernel::Matern52 | Kernel::Matern52Product => {
-                pairs.for_each(|((v, c), w)| (*c, *w) = matern52_and_dcorr_over_r(v.sqrt()))
+                pairs.for_each(|((v, c), w)| (*c, *w) = matern52_and_dcorr_over_r(v.sqrt(), exp))
             }
             Kernel::Matern32 | Kernel::Matern32Product => {
-                pairs.for_each(|((v, c), w)| (*c, *w) = matern32_and_dcorr_over_r(v.sqrt()))
+                pairs.for_each(|((v, c), w)| (*c, *w) = matern32_and_dcorr_over_r(v.sqrt(), exp))
             }
-            Kernel::SquaredExponential => pairs
-                .for_each(|((v, c), w)| (*c, *w) = squared_exponential_and_dcorr_over_r(v.sqrt())),
+            Kernel::SquaredExponential => pairs.for_each(|((v, c), w)| {
+                (*c, *w) = squared_exponential_and_dcorr_over_r(v.sqrt(), exp)
+            }),
         }
     }
 
@@ -328,6 +333,29 @@ mod tests {
         fn the_exponential_is_within_one_ulp_of_libm_anywhere_in_its_range(x in -708.0f64..709.0) {
             let (got, want) = (exp(x), x.exp());
             proptest::prop_assert!((got - want).abs() <= 1.5 * want * f64::EPSILON, "{x}: {got} {want}");
+        }
+    }
+
+    #[test]
+    fn slices_of_correlations_agree_with_the_pointwise_ones() {
+        // The slice forms use our exponential, the pointwise ones libm's: within the one ulp
+        // of the exponential (and its half for libm's rounding), times the polynomial's.
+        for k in Kernel::ALL {
+            let r: Vec<f64> = (0..500).map(|i| i as f64 * 0.02).collect();
+            let mut sq: Vec<f64> = r.iter().map(|v| v * v).collect();
+            let (mut c, mut w) = (vec![0.0; r.len()], vec![0.0; r.len()]);
+            k.corr_and_dcorr_over_r_of_squared(&sq, &mut c, &mut w);
+            k.corr_of_squared_in_place(&mut sq);
+            for (i, &ri) in r.iter().enumerate() {
+                let r = (ri * ri).sqrt();
+                let (want_c, want_w) = k.corr_and_dcorr_over_r(r);
+                for (got, want) in [(sq[i], want_c), (c[i], want_c), (w[i], want_w)] {
+                    assert!(
+                        (got - want).abs() <= 4.0 * f64::EPSILON * want.abs(),
+                        "{k:?} r={r}: {got} vs {want}"
+                    );
+                }
+            }
         }
     }
 
