@@ -3,7 +3,9 @@
 
 use crate::core::doe::{LhsCriterion, LhsSettings, Space, latin_hypercube};
 use crate::core::gp::{Gp, GpError, GpSettings, Hyperparameters, Prediction};
-use crate::core::optim::{BoundedResult, LbfgsbSettings, minimize_lbfgsb, non_dominated};
+use crate::core::optim::{
+    BoundedResult, LbfgsbSettings, LineSearch, minimize_lbfgsb, non_dominated,
+};
 use crate::core::score::{Affine, Constraint, Normalisation, ResolvedObjectives};
 use rayon::prelude::*;
 
@@ -594,9 +596,21 @@ impl Surrogates {
         ratio: Ratio,
         starts: &[Vec<f64>],
     ) -> Vec<f64> {
-        let d = starts[0].len();
+        let optima = self.relaxed_optima(method, reference, ratio, starts);
+        let relaxed = optima.first().map_or(&starts[0], |o| &o.1);
+        self.to_levels(space, method, reference, ratio, relaxed)
+    }
+
+    /// The scalarised objective to minimise (the negated weighted sum, or the smoothed
+    /// Tchebycheff / achievement distance from `reference`) with its gradient.
+    fn scalarised(
+        &self,
+        method: Scalarisation,
+        reference: Option<(f64, f64)>,
+        ratio: Ratio,
+    ) -> impl Fn(&[f64]) -> Option<(f64, Vec<f64>)> + Copy + '_ {
         let (zh, zc) = reference.unwrap_or((0.0, 0.0));
-        let objective = |u: &[f64]| {
+        move |u: &[f64]| {
             let (mh, gh) = self.score_mean_and_gradient(ScoreOf::Handling, u);
             let (mc, gc) = self.score_mean_and_gradient(ScoreOf::Comfort, u);
             match method {
@@ -635,53 +649,88 @@ impl Surrogates {
                     ))
                 }
             }
-        };
-        let (lo, hi) = (vec![0.0; d], vec![1.0; d]);
-        if !self.is_constrained() {
-            let relaxed = starts
-                .iter()
-                .filter_map(|s| local_minimum(objective, s, &lo, &hi))
-                .min_by(|a, b| a.value.total_cmp(&b.value))
-                .map(|r| r.x)
-                .unwrap_or_else(|| starts[0].clone());
-            if !space.has_levels() {
-                return relaxed;
-            }
-            return round_to_levels(
-                space,
-                &relaxed,
-                |u| objective(u).map_or(f64::INFINITY, |v| v.0),
-                |u, lo, hi| local_minimum(objective, u, lo, hi).map(|r| r.x),
-            );
         }
-        // Constrained: a penalty continuation from every start, warm-started weight by weight.
-        let penalised = |weight: f64| {
-            move |u: &[f64]| {
-                let (v, g) = objective(u)?;
-                let (pv, pg) = self.penalty(u, weight);
-                Some((v + pv, g.iter().zip(pg).map(|(a, b)| a + b).collect()))
+    }
+
+    /// The scalarisation with the constraints' penalty of `weight` added (none without
+    /// constraints).
+    fn penalised(
+        &self,
+        method: Scalarisation,
+        reference: Option<(f64, f64)>,
+        ratio: Ratio,
+        weight: f64,
+    ) -> impl Fn(&[f64]) -> Option<(f64, Vec<f64>)> + Copy + '_ {
+        let objective = self.scalarised(method, reference, ratio);
+        move |u: &[f64]| {
+            let (v, g) = objective(u)?;
+            if !self.is_constrained() {
+                return Some((v, g));
             }
+            let (pv, pg) = self.penalty(u, weight);
+            Some((v + pv, g.iter().zip(pg).map(|(a, b)| a + b).collect()))
+        }
+    }
+
+    /// Each start's local optimum over the unit box with the discrete parameters relaxed to
+    /// the continuum, with its objective value (penalised when constrained: a penalty
+    /// continuation, warm-started weight by weight), best first; a start whose optimisation
+    /// fails is left out.
+    fn relaxed_optima(
+        &self,
+        method: Scalarisation,
+        reference: Option<(f64, f64)>,
+        ratio: Ratio,
+        starts: &[Vec<f64>],
+    ) -> Vec<(f64, Vec<f64>)> {
+        let d = starts[0].len();
+        let (lo, hi) = (vec![0.0; d], vec![1.0; d]);
+        let weights: &[f64] = if self.is_constrained() {
+            &PENALTY_WEIGHTS
+        } else {
+            &[0.0]
         };
-        let last = *PENALTY_WEIGHTS.last().expect("weights");
-        let f = penalised(last);
-        let relaxed = starts
+        let mut optima: Vec<(f64, Vec<f64>)> = starts
             .iter()
             .filter_map(|s| {
+                let mut found = None;
                 let mut x = s.clone();
-                for w in PENALTY_WEIGHTS {
-                    x = local_minimum(penalised(w), &x, &lo, &hi)?.x;
+                for &w in weights {
+                    let r =
+                        local_minimum(self.penalised(method, reference, ratio, w), &x, &lo, &hi)?;
+                    x = r.x.clone();
+                    found = Some(r);
                 }
-                f(&x).map(|(v, _)| (v, x))
+                found.map(|r| (r.value, r.x))
             })
-            .min_by(|a, b| a.0.total_cmp(&b.0))
-            .map(|r| r.1)
-            .unwrap_or_else(|| starts[0].clone());
+            .collect();
+        optima.sort_by(|a, b| a.0.total_cmp(&b.0));
+        optima
+    }
+
+    /// A relaxed optimum with its discrete parameters rounded to levels (nearest level,
+    /// neighbouring levels tried, continuous parameters re-optimised with the levels held);
+    /// unchanged when every parameter is continuous.
+    fn to_levels(
+        &self,
+        space: &Space,
+        method: Scalarisation,
+        reference: Option<(f64, f64)>,
+        ratio: Ratio,
+        relaxed: &[f64],
+    ) -> Vec<f64> {
         if !space.has_levels() {
-            return relaxed;
+            return relaxed.to_vec();
         }
+        let last = if self.is_constrained() {
+            *PENALTY_WEIGHTS.last().expect("weights")
+        } else {
+            0.0
+        };
+        let f = self.penalised(method, reference, ratio, last);
         round_to_levels(
             space,
-            &relaxed,
+            relaxed,
             |u| f(u).map_or(f64::INFINITY, |v| v.0),
             |u, lo, hi| local_minimum(f, u, lo, hi).map(|r| r.x),
         )
@@ -761,6 +810,13 @@ where
             max_iter: 500,
             ftol: 1e-15,
             gtol: 1e-9,
+            // The Tchebycheff objectives have a sharp ridge (their smoothed max): halving
+            // stalled on it (docs/BENCHMARKS.md, 2026-12-18).
+            line_search: LineSearch::Interpolating,
+            // A hundredth of the box: the continuations' starts are the neighbouring ratio's
+            // optimum, and a unit first step jumped from it to another basin (the broken-front
+            // test below).
+            first_step: 0.01,
         },
     )
 }
@@ -1137,10 +1193,24 @@ pub fn pareto_front(sur: &Surrogates, space: &Space, ev: &Evaluated, seed: u64) 
         })
         .collect();
     let ideal = sur.ideal(space, &ev.unit_x, seed.wrapping_add(900));
-    // A continuation: the first ratio from the best samples and FRONT_FIRST_EXTRA_STARTS
-    // random points, each next one from the best samples and the previous ratio's optimum,
-    // which moves little between neighbouring ratios (docs/BENCHMARKS.md, 2026-12-17).
-    let sweep = |method: Scalarisation| -> Vec<(f64, Vec<f64>, (f64, f64))> {
+    // Each sweep is a continuation (docs/BENCHMARKS.md, 2026-12-17 and 2026-12-18): every
+    // ratio starts from the previous ratio's optimum, which moves little between neighbours,
+    // and from guards against a jump to another basin; the first ratio from the best three
+    // samples and FRONT_FIRST_EXTRA_STARTS random points.
+    let first_starts = |ratio: Ratio| {
+        let mut starts = sur.best_samples(ratio, &ev.unit_x, 3);
+        starts.extend(latin_hypercube(&LhsSettings {
+            samples: FRONT_FIRST_EXTRA_STARTS,
+            dims: ev.unit_x[0].len(),
+            criterion: LhsCriterion::Random,
+            iterations: 0,
+            seed: seed.wrapping_add(1000),
+        }));
+        starts
+    };
+    let sweep = |method: Scalarisation,
+                 next: &dyn Fn(Ratio, Vec<f64>) -> Vec<f64>|
+     -> Vec<(f64, Vec<f64>, (f64, f64))> {
         let mut previous: Option<Vec<f64>> = None;
         let mut out = Vec::with_capacity(FRONT_SWEEP_RATIOS);
         for k in 0..FRONT_SWEEP_RATIOS {
@@ -1150,20 +1220,8 @@ pub fn pareto_front(sur: &Surrogates, space: &Space, ev: &Evaluated, seed: u64) 
                 comfort: 1.0 - w,
             };
             let u = match previous.take() {
-                None => sur.optimise(
-                    space,
-                    method,
-                    Some(ideal),
-                    ratio,
-                    &ev.unit_x,
-                    FRONT_FIRST_EXTRA_STARTS,
-                    seed.wrapping_add(1000 + k as u64),
-                ),
-                Some(p) => {
-                    let mut starts = sur.best_samples(ratio, &ev.unit_x, 3);
-                    starts.push(p);
-                    sur.optimise_from(space, method, Some(ideal), ratio, &starts)
-                }
+                None => sur.optimise_from(space, method, Some(ideal), ratio, &first_starts(ratio)),
+                Some(p) => next(ratio, p),
             };
             previous = Some(u.clone());
             let p = (
@@ -1176,11 +1234,56 @@ pub fn pareto_front(sur: &Surrogates, space: &Space, ev: &Evaluated, seed: u64) 
         out.retain(|(_, u, _)| sur.feasible_on_surrogate(u));
         out
     };
-    // The two sweeps are independent: in parallel on the caller's rayon pool.
-    let (ws, tch) = rayon::join(
-        || sweep(Scalarisation::WeightedSum),
-        || sweep(Scalarisation::Tchebycheff),
-    );
+    // The weighted sum's guards are the best three samples at each ratio, always run: its
+    // optimisations take a few evaluations each.
+    let ws = sweep(Scalarisation::WeightedSum, &|ratio, previous| {
+        let mut starts = sur.best_samples(ratio, &ev.unit_x, 3);
+        starts.push(previous);
+        sur.optimise_from(
+            space,
+            Scalarisation::WeightedSum,
+            Some(ideal),
+            ratio,
+            &starts,
+        )
+    });
+    // Tchebycheff's optimisations from anywhere but the previous optimum take about a hundred
+    // evaluations (they follow the ridge of the smoothed max), so its guards run only where
+    // they are needed: the samples and the weighted sum's optima (feasible first) whose
+    // Tchebycheff distance at the ratio is already below that of the optimum found from the
+    // previous one, the three lowest of them. Where the front is connected, the previous
+    // optimum's continuation is the optimum and no guard runs.
+    let pool: Vec<(bool, (f64, f64), &[f64])> = (0..sur.scores.len())
+        .map(|i| (sur.feasible[i], sur.scores[i], ev.unit_x[i].as_slice()))
+        .chain(ws.iter().map(|(_, u, p)| (true, *p, u.as_slice())))
+        .collect();
+    let any_feasible = pool.iter().any(|c| c.0);
+    let tch = sweep(Scalarisation::Tchebycheff, &|ratio, previous| {
+        let method = Scalarisation::Tchebycheff;
+        let distance = |(h, c): (f64, f64)| {
+            (ratio.handling * (ideal.0 - h)).max(ratio.comfort * (ideal.1 - c))
+        };
+        let mut optima =
+            sur.relaxed_optima(method, Some(ideal), ratio, std::slice::from_ref(&previous));
+        let reached = optima.first().map_or(f64::INFINITY, |(_, u)| {
+            distance((
+                sur.score(ScoreOf::Handling, u).mean,
+                sur.score(ScoreOf::Comfort, u).mean,
+            ))
+        });
+        let mut guards: Vec<&(bool, (f64, f64), &[f64])> = pool
+            .iter()
+            .filter(|c| (c.0 || !any_feasible) && distance(c.1) < reached)
+            .collect();
+        guards.sort_by(|a, b| distance(a.1).total_cmp(&distance(b.1)));
+        let guards: Vec<Vec<f64>> = guards.iter().take(3).map(|c| c.2.to_vec()).collect();
+        if !guards.is_empty() {
+            optima.extend(sur.relaxed_optima(method, Some(ideal), ratio, &guards));
+            optima.sort_by(|a, b| a.0.total_cmp(&b.0));
+        }
+        let relaxed = optima.first().map_or(&previous, |o| &o.1);
+        sur.to_levels(space, method, Some(ideal), ratio, relaxed)
+    });
     let all: Vec<(f64, f64)> = ws.iter().chain(&tch).map(|s| s.2).collect();
     let front = non_dominated(&all);
     for &i in &front {
@@ -1567,6 +1670,76 @@ mod tests {
         assert!(u[0] > 0.98 && u[1] > 0.98, "{u:?}");
         let p = sur.constraint_predictions(&u)[0];
         assert!(p.margin > 1.4 && p.probability_feasible > 0.99, "{p:?}");
+    }
+
+    #[test]
+    fn the_front_holds_the_tchebycheff_optimum_of_every_sweep_ratio_where_the_front_is_broken() {
+        // h = u and c = 1 - u + 0.25 sin(4πu) on [0, 1]: c rises twice as h grows, so the
+        // front is in pieces and the Tchebycheff optimum jumps from one to the next as the
+        // ratio moves; an optimum continued from the previous ratio stays on its piece.
+        use crate::core::doe::Dimension;
+        use crate::core::score::Objectives;
+        let unit_x: Vec<Vec<f64>> = (0..25).map(|i| vec![i as f64 / 24.0]).collect();
+        let responses = unit_x
+            .iter()
+            .map(|u| {
+                let u = u[0];
+                vec![u, 1.0 - u + 0.25 * (4.0 * std::f64::consts::PI * u).sin()]
+            })
+            .collect();
+        let ev = Evaluated {
+            index: (0..25).collect(),
+            unit_x,
+            responses,
+        };
+        let obj = Objectives::maximising("h", "c", &["h", "c"]);
+        let sur =
+            fit_surrogates(&ev, &obj, &GpSettings::default(), SurrogateMode::PerScore).unwrap();
+        let space = Space::new(vec![Dimension::linear("u", 0.0, 1.0)]).unwrap();
+        let seed = 3;
+        let front = pareto_front(&sur, &space, &ev, seed);
+        // The reference: the surrogates' means on a grid of 10 001 points (spacing 1e-4; the
+        // means' slopes are O(1), so the grid's best is within 1e-4 of the optimum).
+        let ideal = sur.ideal(&space, &ev.unit_x, seed.wrapping_add(900));
+        let grid: Vec<(f64, f64)> = (0..=10_000)
+            .map(|i| {
+                let u = [i as f64 / 10_000.0];
+                (
+                    sur.score(ScoreOf::Handling, &u).mean,
+                    sur.score(ScoreOf::Comfort, &u).mean,
+                )
+            })
+            .collect();
+        let mut jumps = 0;
+        let mut previous_best: Option<f64> = None;
+        for k in 0..FRONT_SWEEP_RATIOS {
+            let w = k as f64 / (FRONT_SWEEP_RATIOS - 1) as f64;
+            let distance = |(h, c): (f64, f64)| (w * (ideal.0 - h)).max((1.0 - w) * (ideal.1 - c));
+            let (best_u, best) = grid
+                .iter()
+                .enumerate()
+                .map(|(i, &p)| (i as f64 / 10_000.0, distance(p)))
+                .min_by(|a, b| a.1.total_cmp(&b.1))
+                .unwrap();
+            if previous_best.is_some_and(|b| (b - best_u).abs() > 0.1) {
+                jumps += 1;
+            }
+            previous_best = Some(best_u);
+            let found = front
+                .points
+                .iter()
+                .filter(|p| p.method == Some(Scalarisation::Tchebycheff))
+                .map(|p| distance((p.handling, p.comfort)))
+                .fold(f64::INFINITY, f64::min);
+            // The sweep optimises the log-sum-exp smoothing of the max, within ln 2 / 2000 =
+            // 3.5e-4 of it, plus the augmentation's 1e-3 of the sum: 2e-3 covers both.
+            assert!(
+                found <= best + 2e-3,
+                "ratio {w}: the front's Tchebycheff points' best distance {found} against {best} at u = {best_u}"
+            );
+        }
+        // The case tests what it says: the optimum does jump between pieces.
+        assert!(jumps >= 1, "the global optimum never jumped");
     }
 
     #[test]

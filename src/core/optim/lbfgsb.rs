@@ -28,6 +28,28 @@ pub struct LbfgsbSettings {
     /// Stop when every projected gradient component `|P(x - g) - x|` is at most `gtol`
     /// (scipy's `pgtol`, 1e-5 by default).
     pub gtol: f64,
+    /// How a rejected step is shortened.
+    pub line_search: LineSearch,
+    /// Largest coordinate move of the first trial step, and of a steepest-descent restart
+    /// (scipy's is 1). A local search from a point known to be near the optimum, such as the
+    /// previous optimum of a continuation, wants it small: a unit step can leave the basin.
+    pub first_step: f64,
+}
+
+/// How the backtracking shortens a step that fails the Armijo condition.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum LineSearch {
+    /// Halve it.
+    #[default]
+    Halving,
+    /// To the minimum of the quadratic through `f(x)`, the slope there and `f` at the rejected
+    /// step (Nocedal and Wright, "Numerical Optimization", 2nd ed., eq. 3.57), kept within
+    /// `[0.1, 0.5]` of the rejected step (their safeguard, section 3.5). Near a ridge, where
+    /// the quasi-Newton step overshoots by orders of magnitude, one evaluation lands where
+    /// halving needs several. And when no step is accepted, the curvature pairs are dropped
+    /// and the scaled steepest descent is tried before the search stops: on a ridge the
+    /// pairs go stale, and with halving the search stopped there, short of the optimum.
+    Interpolating,
 }
 
 impl Default for LbfgsbSettings {
@@ -37,6 +59,8 @@ impl Default for LbfgsbSettings {
             max_iter: 200,
             ftol: 2.220_446_049_250_313e-9,
             gtol: 1e-5,
+            line_search: LineSearch::Halving,
+            first_step: 1.0,
         }
     }
 }
@@ -114,9 +138,14 @@ where
         }
         let gamma = match m {
             0 => {
-                // First step: a unit move in the largest coordinate, like scipy's first step.
+                // First step: a move of `first_step` in the largest coordinate (scipy's is a
+                // unit move).
                 let gmax = q.iter().fold(0.0f64, |acc, v| acc.max(v.abs()));
-                if gmax > 0.0 { 1.0 / gmax } else { 1.0 }
+                if gmax > 0.0 {
+                    settings.first_step / gmax
+                } else {
+                    settings.first_step
+                }
             }
             _ => {
                 let (s, y) = (&s_hist[m - 1], &y_hist[m - 1]);
@@ -143,7 +172,10 @@ where
             y_hist.clear();
             rho_hist.clear();
             let gmax = g.iter().fold(0.0f64, |acc, v| acc.max(v.abs()));
-            d = g.iter().map(|v| -v / gmax.max(1e-300)).collect();
+            d = g
+                .iter()
+                .map(|v| -v * settings.first_step / gmax.max(1e-300))
+                .collect();
             mask(&mut d);
         }
         // Projected backtracking: accept the first P(x + a d) with sufficient decrease.
@@ -154,17 +186,36 @@ where
                 .map(|i| (x[i] + step * d[i]).clamp(lo[i], hi[i]))
                 .collect();
             let decrease: f64 = (0..n).map(|i| g[i] * (xn[i] - x[i])).sum();
-            if let Some((fnew, gnew)) = f(&xn)
-                && fnew.is_finite()
-                && gnew.iter().all(|v| v.is_finite())
-                && fnew <= fx + ARMIJO * decrease
-            {
-                accepted = Some((xn, fnew, gnew));
-                break;
-            }
-            step *= 0.5;
+            let value = match f(&xn) {
+                Some((fnew, gnew)) if fnew.is_finite() && gnew.iter().all(|v| v.is_finite()) => {
+                    if fnew <= fx + ARMIJO * decrease {
+                        accepted = Some((xn, fnew, gnew));
+                        break;
+                    }
+                    Some(fnew)
+                }
+                _ => None,
+            };
+            step *= match (settings.line_search, value) {
+                // φ(a) = f(P(x + a d)) with φ(0) = fx, φ'(0) a ≈ decrease (< 0) and φ(step)
+                // = fnew: the quadratic's minimum is at step · (-decrease) / (2 (fnew - fx -
+                // decrease)), as a fraction of step. The denominator is positive, since the
+                // step failed the Armijo condition.
+                (LineSearch::Interpolating, Some(fnew)) if decrease < 0.0 => {
+                    (-decrease / (2.0 * (fnew - fx - decrease))).clamp(0.1, 0.5)
+                }
+                _ => 0.5,
+            };
         }
         let Some((xn, fnew, gnew)) = accepted else {
+            if settings.line_search == LineSearch::Interpolating && !s_hist.is_empty() {
+                // The curvature pairs led nowhere: forget them and try the scaled steepest
+                // descent before giving up.
+                s_hist.clear();
+                y_hist.clear();
+                rho_hist.clear();
+                continue;
+            }
             break;
         };
         let s: Vec<f64> = xn.iter().zip(&x).map(|(a, b)| a - b).collect();

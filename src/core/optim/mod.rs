@@ -6,5 +6,5 @@ pub mod lbfgsb;
 pub mod pareto;
 
 pub use bounded::{BoundedResult, minimize_box};
-pub use lbfgsb::{LbfgsbSettings, minimize_lbfgsb};
+pub use lbfgsb::{LbfgsbSettings, LineSearch, minimize_lbfgsb};
 pub use pareto::non_dominated;
