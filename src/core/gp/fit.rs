@@ -13,7 +13,7 @@
 use nalgebra::{Cholesky, DMatrix, DVector, Dyn};
 
 use super::kernel::{Kernel, dist, squared_dist};
-use super::linalg::{Factor, dot, vectorised};
+use super::linalg::{Factor, dot, mirror_lower, vectorised};
 use crate::core::doe::{LhsCriterion, LhsSettings, latin_hypercube};
 use crate::core::optim::{LbfgsbSettings, minimize_lbfgsb};
 
@@ -1786,29 +1786,37 @@ impl Gp {
             .flat_map(|p| p.iter().zip(inv).map(|(x, s)| x * s))
             .collect();
         let mut out = vec![0.0; m * m];
-        // One column's correlations at a time, in one pass.
+        // The lower triangle column by column, each column's correlations in one pass and
+        // its entries written in order; then the upper triangle as its mirror, tile by tile.
+        // (Writing both at once put every second write a column away: a cache miss each,
+        // most of the time at 600 points.) Entry (a, b), a >= b, is formed as (b, a) was
+        // before, so the values are the same to the bit.
         let mut kb = vec![0.0; m];
         for b in 0..m {
             let pb = &scaled[b * d..(b + 1) * d];
+            let col = &mut kb[b..];
             if self.kernel.is_product() {
-                for (a, k) in kb[..=b].iter_mut().enumerate() {
-                    *k = self.kernel.corr_scaled(&scaled[a * d..(a + 1) * d], pb);
+                for (i, k) in col.iter_mut().enumerate() {
+                    *k = self
+                        .kernel
+                        .corr_scaled(pb, &scaled[(b + i) * d..(b + i + 1) * d]);
                 }
             } else {
-                for (a, k) in kb[..=b].iter_mut().enumerate() {
-                    *k = squared_dist(&scaled[a * d..(a + 1) * d], pb);
+                for (i, k) in col.iter_mut().enumerate() {
+                    *k = squared_dist(pb, &scaled[(b + i) * d..(b + i + 1) * d]);
                 }
-                self.kernel.corr_of_squared_in_place(&mut kb[..=b]);
+                self.kernel.corr_of_squared_in_place(col);
             }
-            for a in 0..=b {
-                let k = kb[a];
-                let vv = dot(&v[a * n..(a + 1) * n], &v[b * n..(b + 1) * n]);
-                let trend = dot(&g[a].1, &g[b].0);
-                let c = scale * (k - vv + trend);
-                out[a + b * m] = c;
-                out[b + a * m] = c;
+            let vb = &v[b * n..(b + 1) * n];
+            let entries = out[b + b * m..(b + 1) * m].iter_mut().zip(col.iter());
+            for (i, (o, k)) in entries.enumerate() {
+                let a = b + i;
+                let vv = dot(vb, &v[a * n..(a + 1) * n]);
+                let trend = dot(&g[b].1, &g[a].0);
+                *o = scale * (k - vv + trend);
             }
         }
+        mirror_lower(&mut out, m);
         out
     }
 

@@ -73,6 +73,21 @@ pub fn dot(a: &[f64], b: &[f64]) -> f64 {
     (acc[0] + acc[1]) + (acc[2] + acc[3]) + tail
 }
 
+/// Copies the lower triangle of the column-major `m × m` matrix `a` onto its upper triangle,
+/// in square tiles small enough that a tile's reads and writes stay in the L1 cache.
+pub fn mirror_lower(a: &mut [f64], m: usize) {
+    const TILE: usize = 32;
+    for jb in (0..m).step_by(TILE) {
+        for ib in (jb..m).step_by(TILE) {
+            for j in jb..(jb + TILE).min(m) {
+                for i in ib.max(j + 1)..(ib + TILE).min(m) {
+                    a[j + i * m] = a[i + j * m];
+                }
+            }
+        }
+    }
+}
+
 /// [`dot`] with whole-number weights `w` (a resample's multiplicities), in the same four
 /// partial sums: `Σ a_k w_k`.
 #[inline(always)]
@@ -231,6 +246,27 @@ impl Factor {
 
 #[cfg(test)]
 mod tests {
+    #[test]
+    fn mirror_lower_makes_the_matrix_symmetric_and_keeps_the_lower_triangle() {
+        // Sizes below, at and across the tile of 32.
+        for m in [1, 5, 31, 32, 33, 70] {
+            let lower = |i: usize, j: usize| (i * 1000 + j) as f64;
+            let mut a = vec![f64::NAN; m * m];
+            for j in 0..m {
+                for i in j..m {
+                    a[i + j * m] = lower(i, j);
+                }
+            }
+            mirror_lower(&mut a, m);
+            for j in 0..m {
+                for i in 0..m {
+                    let (r, c) = if i >= j { (i, j) } else { (j, i) };
+                    assert_eq!(a[i + j * m], lower(r, c), "m = {m}, ({i}, {j})");
+                }
+            }
+        }
+    }
+
     use super::*;
     use proptest::prelude::*;
 

@@ -24,7 +24,7 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
 use super::fit::Gp;
-use super::linalg::{Factor, dot_counts, vectorised};
+use super::linalg::{Factor, dot, dot_counts, vectorised};
 use crate::core::doe::{LhsCriterion, LhsSettings, latin_hypercube};
 
 /// How much work the estimates take.
@@ -96,6 +96,10 @@ pub struct Sensitivity {
     /// One curve per input.
     pub main_effects: Vec<MainEffect>,
 }
+
+/// Rows per block of the bootstrap's sums ([`RowTerms::sums_many`]): a block of the terms
+/// (`3 + 3d` of them, 61 kB at four inputs) stays in L2 while every resample is summed over it.
+const BOOTSTRAP_BLOCK: usize = 512;
 
 /// The base matrices `A`, `B` (rows of `d`): one Latin hypercube of `2d` columns.
 fn base_rows(rows: usize, d: usize, seed: u64) -> Vec<Vec<f64>> {
@@ -348,11 +352,39 @@ impl RowTerms {
         Self::variance_and_offset(&self.sums(w)).0
     }
 
+    /// [`RowTerms::sums`] for each of the weights `ws`, block of rows by block of rows: each
+    /// block of the terms is read from memory once for all of `ws`, where one resample at a
+    /// time read the whole 1 MB of terms (at 8192 rows and four inputs) from L3 each time.
+    fn sums_many(&self, ws: &[Vec<u16>]) -> Vec<Vec<f64>> {
+        vectorised!(<'a> (terms: &'a [Vec<f64>] = &self.terms, ws: &'a [Vec<u16>] = ws) -> Vec<Vec<f64>> {
+            let rows = terms.first().map_or(0, Vec::len);
+            let mut sums = vec![vec![0.0; terms.len()]; ws.len()];
+            let mut buffer = [0.0f64; BOOTSTRAP_BLOCK];
+            for start in (0..rows).step_by(BOOTSTRAP_BLOCK) {
+                let end = (start + BOOTSTRAP_BLOCK).min(rows);
+                let weights = &mut buffer[..end - start];
+                for (w, s) in ws.iter().zip(sums.iter_mut()) {
+                    for (f, c) in weights.iter_mut().zip(&w[start..end]) {
+                        *f = f64::from(*c);
+                    }
+                    for (t, st) in terms.iter().zip(s.iter_mut()) {
+                        *st += dot(&t[start..end], weights);
+                    }
+                }
+            }
+            sums
+        })
+    }
+
     fn estimates(&self, w: &[u16]) -> (Vec<f64>, Vec<f64>) {
+        self.estimates_of_sums(&self.sums(w))
+    }
+
+    /// The estimates from the [`RowTerms::sums`] `s`.
+    fn estimates_of_sums(&self, s: &[f64]) -> (Vec<f64>, Vec<f64>) {
         let d = self.d;
-        let s = self.sums(w);
         let m = s[0];
-        let (var, delta) = Self::variance_and_offset(&s);
+        let (var, delta) = Self::variance_and_offset(s);
         if var.partial_cmp(&0.0) != Some(std::cmp::Ordering::Greater) {
             return (vec![0.0; d], vec![0.0; d]);
         }
@@ -436,11 +468,20 @@ fn point_estimates(gp: &Gp, design: &SensitivityDesign) -> PointEstimates {
     let variance = terms.variance(&all);
     let resamples: Vec<(Vec<f64>, Vec<f64>)> = {
         use rayon::prelude::*;
-        design
+        // A few chunks of resamples, in parallel: each reads the terms once.
+        let chunk = design.bootstrap_weights.len().div_ceil(4).max(1);
+        let chunks: Vec<Vec<(Vec<f64>, Vec<f64>)>> = design
             .bootstrap_weights
-            .par_iter()
-            .map(|w| terms.estimates(w))
-            .collect()
+            .par_chunks(chunk)
+            .map(|ws| {
+                terms
+                    .sums_many(ws)
+                    .iter()
+                    .map(|s| terms.estimates_of_sums(s))
+                    .collect()
+            })
+            .collect();
+        chunks.into_iter().flatten().collect()
     };
     let mut boot_s = vec![Vec::new(); d];
     let mut boot_t = vec![Vec::new(); d];
@@ -601,6 +642,80 @@ mod tests {
     /// squares from cancelling): values of spread 1 at an offset of 1e4 carry about
     /// 1e4 · 2.2e-16 = 2e-12 of rounding each, so the two agree to 1e-9 where uncentred sums
     /// of squares (1e8 each) would not.
+    #[test]
+    fn the_posterior_covariance_agrees_with_the_predictions_and_the_pairwise_covariances() {
+        // Diagonal: each point's predicted variance; off it, Gp::covariance of the pair and,
+        // from the variance of their average (Gp::average_over), 4 Var((f(a) + f(b)) / 2) -
+        // var_a - var_b = 2 cov_ab: three code paths of their own. Every variance is a
+        // difference of terms of the process variance's size, so the round-off is relative
+        // to it. 40 points cross the mirror's tiles of 32.
+        let gp = fit(|x| (3.0 * x[0]).sin() + x[1] * x[1], 15, 2, 5);
+        let points = base_rows(40, 1, 8);
+        let m = points.len();
+        let cov = gp.posterior_covariance(&points);
+        let var: Vec<f64> = points.iter().map(|p| gp.predict(p).sd.powi(2)).collect();
+        let tol = 1e-9 * gp.process_variance();
+        for a in 0..m {
+            assert!(
+                (cov[a + a * m] - var[a]).abs() <= tol,
+                "diagonal {a}: {} against {}",
+                cov[a + a * m],
+                var[a]
+            );
+            for b in 0..m {
+                assert_eq!(cov[a + b * m], cov[b + a * m], "({a}, {b})");
+                let pair = gp.covariance(&points[a], &points[b]);
+                assert!(
+                    (cov[a + b * m] - pair).abs() <= tol,
+                    "({a}, {b}): {} against {pair}",
+                    cov[a + b * m]
+                );
+            }
+        }
+        for (a, b) in [(0, 1), (3, 37), (31, 32), (39, 0), (20, 33)] {
+            let avg = gp
+                .average_over(&[points[a].clone(), points[b].clone()])
+                .sd
+                .powi(2);
+            let expected = (4.0 * avg - var[a] - var[b]) / 2.0;
+            assert!(
+                (cov[a + b * m] - expected).abs() <= 4.0 * tol,
+                "({a}, {b}): {} against {expected}",
+                cov[a + b * m]
+            );
+        }
+    }
+
+    #[test]
+    fn blocked_sums_of_many_resamples_equal_each_resample_summed_alone() {
+        // 1300 rows: two whole blocks of BOOTSTRAP_BLOCK and a partial one.
+        let mut rng = ChaCha8Rng::seed_from_u64(9);
+        let rows = 1300;
+        let mut draw =
+            |offset: f64| -> Vec<f64> { (0..rows).map(|_| offset + rng.random::<f64>()).collect() };
+        let (fa, fb) = (draw(5.0), draw(5.0));
+        let fab: Vec<Vec<f64>> = (0..2).map(|_| draw(5.0)).collect();
+        let terms = RowTerms::new(&fa, &fb, &fab);
+        let ws: Vec<Vec<u16>> = (0..7)
+            .map(|_| (0..rows).map(|_| rng.random_range(0..4u16)).collect())
+            .collect();
+        let blocked = terms.sums_many(&ws);
+        assert_eq!(blocked.len(), ws.len());
+        for (w, got) in ws.iter().zip(&blocked) {
+            for (t, g) in terms.terms.iter().zip(got) {
+                // The plain sequential sum; the two orders of summation differ by round-off,
+                // at most rows · ε of the sum of magnitudes.
+                let (sum, magnitude) = t.iter().zip(w).fold((0.0, 0.0), |(s, m), (x, c)| {
+                    (s + x * f64::from(*c), m + (x * f64::from(*c)).abs())
+                });
+                assert!(
+                    (g - sum).abs() <= rows as f64 * f64::EPSILON * magnitude,
+                    "{g} against {sum}"
+                );
+            }
+        }
+    }
+
     #[test]
     fn weighted_row_terms_equal_the_estimates_over_repeated_rows() {
         let mut rng = ChaCha8Rng::seed_from_u64(4);
