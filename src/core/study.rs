@@ -813,6 +813,7 @@ where
             // The Tchebycheff objectives have a sharp ridge (their smoothed max): halving
             // stalled on it (docs/BENCHMARKS.md, 2026-12-18).
             line_search: LineSearch::Interpolating,
+            restart_when_stalled: true,
             // A hundredth of the box: the continuations' starts are the neighbouring ratio's
             // optimum, and a unit first step jumped from it to another basin (the broken-front
             // test below).

@@ -30,6 +30,12 @@ pub struct LbfgsbSettings {
     pub gtol: f64,
     /// How a rejected step is shortened.
     pub line_search: LineSearch,
+    /// When no step along the quasi-Newton direction is accepted, drop the curvature pairs
+    /// and try the scaled steepest descent before stopping. On a sharp ridge (the smoothed
+    /// max of a Tchebycheff objective) the pairs go stale and the search stopped short of the
+    /// optimum without it; on a smooth likelihood such a failure means round-off at the
+    /// optimum, where retrying only costs evaluations.
+    pub restart_when_stalled: bool,
     /// Largest coordinate move of the first trial step, and of a steepest-descent restart
     /// (scipy's is 1). A local search from a point known to be near the optimum, such as the
     /// previous optimum of a continuation, wants it small: a unit step can leave the basin.
@@ -42,13 +48,12 @@ pub enum LineSearch {
     /// Halve it.
     #[default]
     Halving,
-    /// To the minimum of the quadratic through `f(x)`, the slope there and `f` at the rejected
-    /// step (Nocedal and Wright, "Numerical Optimization", 2nd ed., eq. 3.57), kept within
-    /// `[0.1, 0.5]` of the rejected step (their safeguard, section 3.5). Near a ridge, where
-    /// the quasi-Newton step overshoots by orders of magnitude, one evaluation lands where
-    /// halving needs several. And when no step is accepted, the curvature pairs are dropped
-    /// and the scaled steepest descent is tried before the search stops: on a ridge the
-    /// pairs go stale, and with halving the search stopped there, short of the optimum.
+    /// To the minimum of the quadratic through `f(x)`, the slope `gᵀ(P(x + a d) - x) / a` and
+    /// `f` at the rejected step `a` (Nocedal and Wright, "Numerical Optimization", 2nd ed.,
+    /// eq. 3.57), kept within `[a/10, a/2]` (their safeguard, section 3.5); halving where the
+    /// value is not finite. Where a step overshoots by orders of magnitude (a warm-started
+    /// refit's unit first step, the quasi-Newton step across a ridge) one or two evaluations
+    /// come back where halving needs five or more.
     Interpolating,
 }
 
@@ -60,6 +65,7 @@ impl Default for LbfgsbSettings {
             ftol: 2.220_446_049_250_313e-9,
             gtol: 1e-5,
             line_search: LineSearch::Halving,
+            restart_when_stalled: false,
             first_step: 1.0,
         }
     }
@@ -186,29 +192,35 @@ where
                 .map(|i| (x[i] + step * d[i]).clamp(lo[i], hi[i]))
                 .collect();
             let decrease: f64 = (0..n).map(|i| g[i] * (xn[i] - x[i])).sum();
-            let value = match f(&xn) {
-                Some((fnew, gnew)) if fnew.is_finite() && gnew.iter().all(|v| v.is_finite()) => {
-                    if fnew <= fx + ARMIJO * decrease {
-                        accepted = Some((xn, fnew, gnew));
-                        break;
-                    }
-                    Some(fnew)
+            let value = f(&xn);
+            if let Some((fnew, gnew)) = value.as_ref()
+                && fnew.is_finite()
+                && gnew.iter().all(|v| v.is_finite())
+                && *fnew <= fx + ARMIJO * decrease
+            {
+                accepted = value.map(|(fnew, gnew)| (xn, fnew, gnew));
+                break;
+            }
+            // The quadratic q(t) = fx + decrease t + c t² (t = 1 at this trial) through the
+            // trial's value has its minimum at t = -decrease / 2c.
+            let curvature = match value {
+                Some((fnew, _))
+                    if settings.line_search == LineSearch::Interpolating
+                        && fnew.is_finite()
+                        && decrease < 0.0 =>
+                {
+                    fnew - fx - decrease
                 }
-                _ => None,
+                _ => 0.0,
             };
-            step *= match (settings.line_search, value) {
-                // φ(a) = f(P(x + a d)) with φ(0) = fx, φ'(0) a ≈ decrease (< 0) and φ(step)
-                // = fnew: the quadratic's minimum is at step · (-decrease) / (2 (fnew - fx -
-                // decrease)), as a fraction of step. The denominator is positive, since the
-                // step failed the Armijo condition.
-                (LineSearch::Interpolating, Some(fnew)) if decrease < 0.0 => {
-                    (-decrease / (2.0 * (fnew - fx - decrease))).clamp(0.1, 0.5)
-                }
-                _ => 0.5,
+            step *= if curvature > 0.0 {
+                (-decrease / (2.0 * curvature)).clamp(0.1, 0.5)
+            } else {
+                0.5
             };
         }
         let Some((xn, fnew, gnew)) = accepted else {
-            if settings.line_search == LineSearch::Interpolating && !s_hist.is_empty() {
+            if settings.restart_when_stalled && !s_hist.is_empty() {
                 // The curvature pairs led nowhere: forget them and try the scaled steepest
                 // descent before giving up.
                 s_hist.clear();
