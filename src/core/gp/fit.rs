@@ -483,6 +483,14 @@ impl Data {
 /// The correlation matrix `C + gI` (column-major) and, if asked, the kernel's `1/r dk/dr` at
 /// every pair (column-major upper triangle), both from one pass over the pairs; for product
 /// kernels, whose derivatives need the correlation itself, that triangle holds `C`.
+///
+/// Column `j`'s pairs `i < j` are computed together, from the inputs input after input
+/// (`xt[k * n + i]`), into the contiguous upper part of the column: the squared distances
+/// (or a product kernel's polynomial factors and summed absolute differences) accumulate
+/// input by input, then the kernel converts the whole slice with [`super::kernel::exp`], in
+/// loops that [`vectorised`] compiles for the machine's vector width. The lower triangle is
+/// the mirror. A fit and a rebuild from stored hyperparameters both come through here, so
+/// they build the same matrix to the bit.
 fn correlation(
     kernel: Kernel,
     data: &Data,
@@ -491,32 +499,106 @@ fn correlation(
     want_derivative: bool,
 ) -> (Vec<f64>, Vec<f64>) {
     let (n, d) = (data.n, data.d);
+    let xt = transposed(xs, n, d);
     let mut r = vec![0.0; n * n];
     let mut w = if want_derivative {
         vec![0.0; n * n]
     } else {
         Vec::new()
     };
-    let product = kernel.is_product();
-    for j in 0..n {
-        let xj = &xs[j * d..(j + 1) * d];
-        for i in 0..j {
-            let xi = &xs[i * d..(i + 1) * d];
-            let (c, dc) = if product {
-                let c = kernel.corr_scaled(xi, xj);
-                (c, c)
+    vectorised!(<'a> (kernel: Kernel = kernel, xs: &'a [f64] = xs, xt: &'a [f64] = &xt, r: &'a mut [f64] = &mut r, w: &'a mut [f64] = &mut w, n: usize = n, d: usize = d) -> () {
+        let mut acc = vec![0.0; n];
+        let mut sum = vec![0.0; n];
+        for j in 1..n {
+            let xj = &xs[j * d..(j + 1) * d];
+            let col = &mut r[j * n..j * n + j];
+            if kernel.is_product() {
+                let (poly, sum) = (&mut acc[..j], &mut sum[..j]);
+                poly.fill(1.0);
+                sum.fill(0.0);
+                for (k, &xjk) in xj.iter().enumerate() {
+                    let xk = &xt[k * n..k * n + j];
+                    match kernel {
+                        Kernel::Matern52Product => product_factors(Kernel::Matern52Product, xk, xjk, poly, sum),
+                        _ => product_factors(Kernel::Matern32Product, xk, xjk, poly, sum),
+                    }
+                }
+                let c = kernel.factor_rate();
+                for ((v, p), s) in col.iter_mut().zip(&*poly).zip(&*sum) {
+                    *v = p * super::kernel::exp(-c * s);
+                }
+                // Far apart in many inputs the polynomials could overflow: there the factors
+                // one by one, as `Kernel::product_corr` does.
+                for (i, v) in col.iter_mut().enumerate() {
+                    if c * sum[i] >= 700.0 {
+                        *v = kernel.corr_scaled(&xs[i * d..(i + 1) * d], xj);
+                    }
+                }
+                if !w.is_empty() {
+                    w[j * n..j * n + j].copy_from_slice(col);
+                }
             } else {
-                kernel.corr_and_dcorr_over_r(dist(xi, xj))
-            };
-            r[i + j * n] = c;
-            r[j + i * n] = c;
-            if want_derivative {
-                w[i + j * n] = dc;
+                let sq = &mut acc[..j];
+                sq.fill(0.0);
+                for (k, &xjk) in xj.iter().enumerate() {
+                    for (v, x) in sq.iter_mut().zip(&xt[k * n..k * n + j]) {
+                        let t = x - xjk;
+                        *v += t * t;
+                    }
+                }
+                if w.is_empty() {
+                    col.copy_from_slice(sq);
+                    kernel.corr_of_squared_in_place(col);
+                } else {
+                    kernel.corr_and_dcorr_over_r_of_squared(sq, col, &mut w[j * n..j * n + j]);
+                }
             }
+        }
+    });
+    for j in 0..n {
+        for i in 0..j {
+            r[j + i * n] = r[i + j * n];
         }
         r[j + j * n] = 1.0 + nugget;
     }
     (r, w)
+}
+
+/// Row-major `n × d` inputs input after input: `xt[k * n + i] = xs[i * d + k]`.
+fn transposed(xs: &[f64], n: usize, d: usize) -> Vec<f64> {
+    (0..d * n).map(|t| xs[(t % n) * d + t / n]).collect()
+}
+
+/// One input's share of a product kernel's correlations between point `j` (coordinate `xjk`)
+/// and the points before it (coordinates `xk`): `poly[i] *= p(|s_i|)`, `sum[i] += |s_i|`,
+/// `s_i = xk[i] - xjk`. `kernel` is a constant at each call, so the loop has no branch.
+#[inline(always)]
+fn product_factors(kernel: Kernel, xk: &[f64], xjk: f64, poly: &mut [f64], sum: &mut [f64]) {
+    for ((p, s), x) in poly.iter_mut().zip(sum.iter_mut()).zip(xk) {
+        let a = (x - xjk).abs();
+        *p *= kernel.factor_poly(a);
+        *s += a;
+    }
+}
+
+/// `Σ_i c_i f(x_i)` in four interleaved partial sums (as [`dot`]), so that the loop
+/// vectorises; differs from the sequential sum by round-off only.
+#[inline(always)]
+fn weighted_sum(c: &[f64], x: &[f64], f: impl Fn(f64) -> f64) -> f64 {
+    let mut acc = [0.0; 4];
+    let (cc, xc) = (c.chunks_exact(4), x.chunks_exact(4));
+    let tail: f64 = cc
+        .remainder()
+        .iter()
+        .zip(xc.remainder())
+        .map(|(c, x)| c * f(*x))
+        .sum();
+    for (c, x) in cc.zip(xc) {
+        for q in 0..4 {
+            acc[q] += c[q] * f(x[q]);
+        }
+    }
+    (acc[0] + acc[1]) + (acc[2] + acc[3]) + tail
 }
 
 #[derive(Debug, Clone)]
@@ -600,7 +682,9 @@ impl Param {
     }
 }
 
-/// Concentrated log likelihood and its gradient with respect to `θ`.
+/// Concentrated log likelihood and its gradient with respect to `θ`. The gradient's sum over
+/// pairs runs column by column of the upper triangle, input by input over contiguous slices
+/// (as in [`correlation`]), in [`weighted_sum`]'s partial sums.
 fn lml_and_grad(
     kernel: Kernel,
     data: &Data,
@@ -612,34 +696,43 @@ fn lml_and_grad(
     let xs = data.scaled(&l);
     let (r, w) = correlation(kernel, data, &xs, g, true);
     let core = build_core(data, r)?;
-    let rinv = core.factor.inverse();
+    let rinv = core.factor.inverse_by_triangles();
     let mut grad = vec![0.0; theta.len()];
     let a_scaled: Vec<f64> = core.alpha.iter().map(|a| a / core.sigma2).collect();
+    let xt = transposed(&xs, n, d);
     let (grad_l, grad_g) = grad.split_at_mut(d);
-    let product = kernel.is_product();
-    for j in 0..n {
-        let xj = &xs[j * d..(j + 1) * d];
-        let (rinv_j, w_j) = (&rinv[j * n..j * n + j], &w[j * n..j * n + j]);
-        for i in 0..j {
+    vectorised!(<'a> (kernel: Kernel = kernel, xs: &'a [f64] = &xs, xt: &'a [f64] = &xt, rinv: &'a [f64] = &rinv, w: &'a [f64] = &w, a_scaled: &'a [f64] = &a_scaled, alpha: &'a [f64] = &core.alpha, grad_l: &'a mut [f64] = grad_l, n: usize = n, d: usize = d) -> () {
+        let mut c = vec![0.0; n];
+        for j in 1..n {
+            let xj = &xs[j * d..(j + 1) * d];
+            let (rinv_j, w_j) = (&rinv[j * n..j * n + j], &w[j * n..j * n + j]);
+            let c = &mut c[..j];
             // W_ij = α_i α_j / σ² - (R⁻¹)_ij, counted twice for the symmetric pair (the ½
             // cancels).
-            let c = -(a_scaled[i] * core.alpha[j] - rinv_j[i]) * w_j[i];
-            let xi = &xs[i * d..(i + 1) * d];
-            if product {
-                // ∂R_ij/∂log l_k = -R_ij s_k g'(s_k)/g(s_k), s_k = (x_ik - x_jk)/l_k.
-                for k in 0..d {
-                    let sk = xi[k] - xj[k];
-                    grad_l[k] += c * sk * kernel.factor_dlog(sk);
-                }
-            } else {
-                // ∂R_ij/∂log l_k = -(1/r dk/dr) (x_ik - x_jk)²/l_k².
-                for k in 0..d {
-                    let dk = xi[k] - xj[k];
-                    grad_l[k] += c * dk * dk;
-                }
+            for (((c, a), ri), wi) in c.iter_mut().zip(&a_scaled[..j]).zip(rinv_j).zip(w_j) {
+                *c = -(a * alpha[j] - ri) * wi;
+            }
+            for (k, (gk, &xjk)) in grad_l.iter_mut().zip(xj).enumerate() {
+                let xk = &xt[k * n..k * n + j];
+                *gk += match kernel {
+                    // ∂R_ij/∂log l_k = -R_ij s_k g'(s_k)/g(s_k), s_k = (x_ik - x_jk)/l_k.
+                    Kernel::Matern52Product => weighted_sum(c, xk, |x| {
+                        let s = x - xjk;
+                        s * Kernel::Matern52Product.factor_dlog(s)
+                    }),
+                    Kernel::Matern32Product => weighted_sum(c, xk, |x| {
+                        let s = x - xjk;
+                        s * Kernel::Matern32Product.factor_dlog(s)
+                    }),
+                    // ∂R_ij/∂log l_k = -(1/r dk/dr) (x_ik - x_jk)²/l_k².
+                    _ => weighted_sum(c, xk, |x| {
+                        let t = x - xjk;
+                        t * t
+                    }),
+                };
             }
         }
-    }
+    });
     if let Param::EstimatedNugget = param {
         // ½ tr(W g I) = ½ g (|α|²/σ² - tr R⁻¹).
         let aa: f64 = core.alpha.iter().zip(&a_scaled).map(|(a, b)| a * b).sum();
@@ -2305,7 +2398,7 @@ impl Gp {
     /// predicted.
     pub fn loo(&self) -> Vec<(f64, f64)> {
         let n = self.data.n;
-        let rinv = self.core.factor.inverse();
+        let rinv = self.core.factor.inverse_by_triangles();
         (0..n)
             .map(|i| {
                 let ri: Vec<f64> = (0..self.data.p)

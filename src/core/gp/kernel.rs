@@ -171,8 +171,20 @@ impl Kernel {
         }
     }
 
+    /// For a product kernel, the rate `c` of its one-dimensional factor
+    /// `g(a) = p(a) exp(-c a)` ([`Kernel::factor_poly`] is `p`): √5 or √3.
     #[inline(always)]
-    fn factor_poly(self, a: f64) -> f64 {
+    pub(super) fn factor_rate(self) -> f64 {
+        if self == Kernel::Matern52Product {
+            SQRT5
+        } else {
+            SQRT3
+        }
+    }
+
+    /// The polynomial `p(a)` of a product kernel's one-dimensional factor at `a = |s| ≥ 0`.
+    #[inline(always)]
+    pub(super) fn factor_poly(self, a: f64) -> f64 {
         if self == Kernel::Matern52Product {
             1.0 + SQRT5 * a + 5.0 / 3.0 * a * a
         } else {

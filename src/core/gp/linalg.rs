@@ -226,6 +226,46 @@ impl Factor {
         }
     }
 
+    /// `R⁻¹` as [`Factor::inverse`], with nalgebra's factor computed as LAPACK's `potri` does
+    /// it: the triangle `M = L⁻¹` (forward substitution of each unit column, which is zero
+    /// above its diagonal), then `R⁻¹ = Mᵀ M` by dot products of columns of `M` (the lower
+    /// triangle, mirrored). That is `n³/3` multiply-adds where nalgebra's `inverse`, two
+    /// triangular solves against the identity, takes `n³`, in loops over contiguous columns
+    /// that vectorise. faer's factor uses faer's inverse, which works the same way, blocked.
+    pub fn inverse_by_triangles(&self) -> Vec<f64> {
+        let Factor::Small(c) = self else {
+            return self.inverse();
+        };
+        let l = c.l_dirty();
+        let n = l.nrows();
+        vectorised!(<'a> (l: &'a [f64] = l.as_slice(), n: usize = n) -> Vec<f64> {
+            // Column j of M solves L m = e_j; its entries above j are zero.
+            let mut m = vec![0.0; n * n];
+            for j in 0..n {
+                let col = &mut m[j * n..(j + 1) * n];
+                col[j] = 1.0;
+                for k in j..n {
+                    let v = col[k] / l[k + k * n];
+                    col[k] = v;
+                    for (x, lk) in col[k + 1..].iter_mut().zip(&l[k * n + k + 1..(k + 1) * n]) {
+                        *x -= v * lk;
+                    }
+                }
+            }
+            // (Mᵀ M)_ij = Σ_{k ≥ max(i, j)} M_ki M_kj.
+            let mut out = vec![0.0; n * n];
+            for j in 0..n {
+                let mj = &m[j * n + j..(j + 1) * n];
+                for i in 0..=j {
+                    let v = dot(&m[i * n + j..(i + 1) * n], mj);
+                    out[i + j * n] = v;
+                    out[j + i * n] = v;
+                }
+            }
+            out
+        })
+    }
+
     /// `R⁻¹`, column-major, both triangles.
     pub fn inverse(&self) -> Vec<f64> {
         match self {
@@ -336,6 +376,23 @@ mod tests {
                     assert!((llt - a[i + j * n]).abs() < 1e-12, "{n}: ({i}, {j})");
                 }
             }
+            // The inverse by triangles: nalgebra's to the bound the two factors' inverses are
+            // held to below, and R R⁻¹ = I (the same bound: both are cond(R) ε).
+            let it = s.inverse_by_triangles();
+            let scale_t = it.iter().fold(1.0f64, |m, v| m.max(v.abs()));
+            assert!(
+                it.iter()
+                    .zip(&s.inverse())
+                    .all(|(p, q)| (p - q).abs() < 1e-8 * scale_t)
+            );
+            for i in 0..n {
+                for j in 0..n {
+                    let ri: f64 = (0..n).map(|k| a[i + k * n] * it[k + j * n]).sum();
+                    let want = if i == j { 1.0 } else { 0.0 };
+                    assert!((ri - want).abs() < 1e-8, "{n}: (R R⁻¹)({i}, {j}) = {ri}");
+                }
+            }
+            assert_eq!(l.inverse_by_triangles(), l.inverse());
             let (is, il) = (s.inverse(), l.inverse());
             let scale = is.iter().fold(1.0f64, |m, v| m.max(v.abs()));
             assert!(
