@@ -1402,9 +1402,13 @@ impl Gp {
         range: &LengthScaleRange,
         theta: &[f64],
     ) -> Vec<f64> {
+        use rayon::prelude::*;
         let n = self.data.n;
         let closed = self.loo_log_densities();
+        // The refits are independent: on the caller's rayon pool, collected in point order,
+        // so the densities do not depend on the thread count.
         (0..n)
+            .into_par_iter()
             .map(|i| {
                 let others: Vec<usize> = (0..n).filter(|&j| j != i).collect();
                 match self.refit_on(&others, settings, range, theta) {
@@ -1446,9 +1450,17 @@ impl Gp {
         let closed = self.loo_log_densities();
         let mut out = closed.clone();
         let mut z2 = Vec::new();
-        for f in 0..folds.min(n) {
-            let rest: Vec<usize> = (0..n).filter(|&j| fold_of[j] != f).collect();
-            if let Some(gp) = self.refit_on(&rest, settings, range, &theta) {
+        // The folds' refits on the caller's rayon pool, used in fold order.
+        use rayon::prelude::*;
+        let refits: Vec<Option<Self>> = (0..folds.min(n))
+            .into_par_iter()
+            .map(|f| {
+                let rest: Vec<usize> = (0..n).filter(|&j| fold_of[j] != f).collect();
+                self.refit_on(&rest, settings, range, &theta)
+            })
+            .collect();
+        for (f, refit) in refits.into_iter().enumerate() {
+            if let Some(gp) = refit {
                 for i in (0..n).filter(|&j| fold_of[j] == f) {
                     let (density, z) = gp.observation_score(self.data.row(i), self.y[i]);
                     out[i] = density;

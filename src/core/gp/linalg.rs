@@ -239,13 +239,16 @@ impl Factor {
         let l = c.l_dirty();
         let n = l.nrows();
         vectorised!(<'a> (l: &'a [f64] = l.as_slice(), n: usize = n) -> Vec<f64> {
-            // Column j of M solves L m = e_j; its entries above j are zero.
+            // Column j of M solves L m = e_j; its entries above j are zero. The diagonal's
+            // reciprocals first: a division in the substitution would put its latency on the
+            // chain from one row to the next.
+            let inv_diag: Vec<f64> = (0..n).map(|k| 1.0 / l[k + k * n]).collect();
             let mut m = vec![0.0; n * n];
             for j in 0..n {
                 let col = &mut m[j * n..(j + 1) * n];
                 col[j] = 1.0;
                 for k in j..n {
-                    let v = col[k] / l[k + k * n];
+                    let v = col[k] * inv_diag[k];
                     col[k] = v;
                     for (x, lk) in col[k + 1..].iter_mut().zip(&l[k * n + k + 1..(k + 1) * n]) {
                         *x -= v * lk;
