@@ -15,7 +15,7 @@ use nalgebra::{Cholesky, DMatrix, DVector, Dyn};
 use super::kernel::{Kernel, dist, squared_dist};
 use super::linalg::{Factor, dot, mirror_lower, vectorised};
 use crate::core::doe::{LhsCriterion, LhsSettings, latin_hypercube};
-use crate::core::optim::{LbfgsbSettings, minimize_lbfgsb};
+use crate::core::optim::{LbfgsbSettings, LineSearch, minimize_lbfgsb};
 
 /// Default jitter of a fixed-noise fit, relative to the process variance. Small enough that a
 /// smooth noise-free response is interpolated to ~1e-10 of its range (the miss at the data is
@@ -967,8 +967,11 @@ fn optimise(
         lo.push(range.noise_lower.ln());
         hi.push(NOISE_BOUNDS.1.ln());
     }
+    // Interpolated backtracking: a warm-started refit's unit first step is far too long, and
+    // halving took about five evaluations to come back (docs/BENCHMARKS.md, 2026-12-18).
     let opt = LbfgsbSettings {
         max_iter: settings.max_iter,
+        line_search: LineSearch::Interpolating,
         ..LbfgsbSettings::default()
     };
     let threads = if data.n >= PARALLEL_FROM {

@@ -88,6 +88,27 @@ pub fn mirror_lower(a: &mut [f64], m: usize) {
     }
 }
 
+/// `y += a x` (as long as `y`) in blocks of four: one vector operation per block on AVX2.
+/// The columns of small factors are a few tens long, and a loop the compiler vectorises on its
+/// own takes sixteen at a time, leaving such columns to its one-by-one remainder.
+#[inline(always)]
+fn axpy(y: &mut [f64], a: f64, x: &[f64]) {
+    let x = &x[..y.len()];
+    let (yh, yt) = y.as_chunks_mut::<4>();
+    let (xh, xt) = x.as_chunks::<4>();
+    for (yv, xv) in yh.iter_mut().zip(xh) {
+        *yv = [
+            yv[0] + a * xv[0],
+            yv[1] + a * xv[1],
+            yv[2] + a * xv[2],
+            yv[3] + a * xv[3],
+        ];
+    }
+    for (yv, xv) in yt.iter_mut().zip(xt) {
+        *yv += a * xv;
+    }
+}
+
 /// [`dot`] with whole-number weights `w` (a resample's multiplicities), in the same four
 /// partial sums: `Σ a_k w_k`.
 #[inline(always)]
@@ -227,11 +248,11 @@ impl Factor {
     }
 
     /// `R⁻¹` as [`Factor::inverse`], with nalgebra's factor computed as LAPACK's `potri` does
-    /// it: the triangle `M = L⁻¹` (forward substitution of each unit column, which is zero
-    /// above its diagonal), then `R⁻¹ = Mᵀ M` by dot products of columns of `M` (the lower
-    /// triangle, mirrored). That is `n³/3` multiply-adds where nalgebra's `inverse`, two
-    /// triangular solves against the identity, takes `n³`, in loops over contiguous columns
-    /// that vectorise. faer's factor uses faer's inverse, which works the same way, blocked.
+    /// it: the triangle `M = L⁻¹`, then `R⁻¹ = Mᵀ M` (the lower triangle, mirrored). That is
+    /// `n³/3` multiply-adds where nalgebra's `inverse`, two triangular solves against the
+    /// identity, takes `n³`. Both steps are sums of scaled columns into one column (no
+    /// horizontal sums, no chain from one row's result to the next), which vectorise. faer's
+    /// factor uses faer's inverse, which works the same way, blocked.
     pub fn inverse_by_triangles(&self) -> Vec<f64> {
         let Factor::Small(c) = self else {
             return self.inverse();
@@ -239,30 +260,35 @@ impl Factor {
         let l = c.l_dirty();
         let n = l.nrows();
         vectorised!(<'a> (l: &'a [f64] = l.as_slice(), n: usize = n) -> Vec<f64> {
-            // Column j of M solves L m = e_j; its entries above j are zero. The diagonal's
-            // reciprocals first: a division in the substitution would put its latency on the
-            // chain from one row to the next.
-            let inv_diag: Vec<f64> = (0..n).map(|k| 1.0 / l[k + k * n]).collect();
-            let mut m = vec![0.0; n * n];
-            for j in 0..n {
-                let col = &mut m[j * n..(j + 1) * n];
-                col[j] = 1.0;
-                for k in j..n {
-                    let v = col[k] * inv_diag[k];
-                    col[k] = v;
-                    for (x, lk) in col[k + 1..].iter_mut().zip(&l[k * n + k + 1..(k + 1) * n]) {
-                        *x -= v * lk;
-                    }
+            // U = Mᵀ (upper triangular), column by column: row k of L M = I reads
+            // U[.., k] = (e_k - Σ_{m<k} L_km U[.., m]) / L_kk, and U[.., m] is zero below m.
+            let mut u = vec![0.0; n * n];
+            for k in 0..n {
+                let (done, rest) = u.split_at_mut(k * n);
+                let col = &mut rest[..k + 1];
+                for m in 0..k {
+                    let f = l[k + m * n];
+                    axpy(&mut col[..m + 1], -f, &done[m * n..m * n + m + 1]);
+                }
+                col[k] = 1.0;
+                let inv = 1.0 / l[k + k * n];
+                for x in col.iter_mut() {
+                    *x *= inv;
                 }
             }
-            // (Mᵀ M)_ij = Σ_{k ≥ max(i, j)} M_ki M_kj.
+            // (U Uᵀ)_ij = Σ_{k ≥ max(i, j)} U_ik U_jk: column j's rows i ≥ j gather
+            // U_jk U[j..=k, k] over k ≥ j.
             let mut out = vec![0.0; n * n];
             for j in 0..n {
-                let mj = &m[j * n + j..(j + 1) * n];
-                for i in 0..=j {
-                    let v = dot(&m[i * n + j..(i + 1) * n], mj);
-                    out[i + j * n] = v;
-                    out[j + i * n] = v;
+                let col = &mut out[j * n..(j + 1) * n];
+                for k in j..n {
+                    let f = u[j + k * n];
+                    axpy(&mut col[j..k + 1], f, &u[k * n + j..k * n + k + 1]);
+                }
+            }
+            for j in 0..n {
+                for i in 0..j {
+                    out[i + j * n] = out[j + i * n];
                 }
             }
             out
