@@ -335,6 +335,28 @@ mod tests {
     }
 
     #[test]
+    fn interpolated_backtracking_comes_back_from_a_long_first_step_in_fewer_evaluations() {
+        // f = 50 (x - 0.01)² from x = 0: the first step moves the largest coordinate by 1, a
+        // hundred times the distance to the minimum. Halving needs the step below 0.02 (seven
+        // halvings) before Armijo holds; the quadratic through f(0), f'(0) and f(1) is f itself,
+        // so interpolation reaches 0.01 as soon as the [a/10, a/2] safeguard allows (0.1, then
+        // 0.01). Both must end at the minimum.
+        for (interpolate, most) in [(false, usize::MAX), (true, 6)] {
+            let mut calls = 0;
+            let f = |x: &[f64]| {
+                calls += 1;
+                Some((50.0 * (x[0] - 0.01).powi(2), vec![100.0 * (x[0] - 0.01)]))
+            };
+            let r = lbfgsb(f, &[0.0], &[-5.0], &[5.0], &tight(), interpolate).unwrap();
+            assert!((r.x[0] - 0.01).abs() < 1e-9, "{interpolate}: {:?}", r.x);
+            assert!(calls <= most, "{interpolate}: {calls} evaluations");
+            if !interpolate {
+                assert!(calls >= 9, "halving: {calls} evaluations");
+            }
+        }
+    }
+
+    #[test]
     fn backs_off_from_points_where_the_objective_fails() {
         // f undefined for x > 1.5; the minimum of (x-1)² is inside the defined part.
         let f = |x: &[f64]| (x[0] <= 1.5).then(|| ((x[0] - 1.0).powi(2), vec![2.0 * (x[0] - 1.0)]));
