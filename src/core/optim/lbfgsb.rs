@@ -347,7 +347,15 @@ mod tests {
                 calls += 1;
                 Some((50.0 * (x[0] - 0.01).powi(2), vec![100.0 * (x[0] - 0.01)]))
             };
-            let r = lbfgsb(f, &[0.0], &[-5.0], &[5.0], &tight(), interpolate).unwrap();
+            let settings = LbfgsbSettings {
+                line_search: if interpolate {
+                    LineSearch::Interpolating
+                } else {
+                    LineSearch::Halving
+                },
+                ..tight()
+            };
+            let r = minimize_lbfgsb(f, &[0.0], &[-5.0], &[5.0], &settings).unwrap();
             assert!((r.x[0] - 0.01).abs() < 1e-9, "{interpolate}: {:?}", r.x);
             assert!(calls <= most, "{interpolate}: {calls} evaluations");
             if !interpolate {
