@@ -1677,7 +1677,9 @@ mod tests {
     fn the_front_holds_the_tchebycheff_optimum_of_every_sweep_ratio_where_the_front_is_broken() {
         // h = u and c = 1 - u + 0.25 sin(4πu) on [0, 1]: c rises twice as h grows, so the
         // front is in pieces and the Tchebycheff optimum jumps from one to the next as the
-        // ratio moves; an optimum continued from the previous ratio stays on its piece.
+        // ratio moves. The sweep must land on the global optimum at every ratio, neither
+        // jumping early (a unit first step from the previous optimum did, at 0.82) nor
+        // staying on a piece after the optimum has left it.
         use crate::core::doe::Dimension;
         use crate::core::score::Objectives;
         let unit_x: Vec<Vec<f64>> = (0..25).map(|i| vec![i as f64 / 24.0]).collect();

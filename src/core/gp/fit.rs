@@ -837,7 +837,7 @@ impl Scaled {
     fn new(data: &Data, length_scales: &[f64]) -> Self {
         let x = data.scaled(length_scales);
         let (n, d) = (data.n, data.d);
-        let xt = (0..d * n).map(|i| x[(i % n) * d + i / n]).collect();
+        let xt = transposed(&x, n, d);
         Self {
             x,
             xt,
