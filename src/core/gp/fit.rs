@@ -13,7 +13,7 @@
 use nalgebra::{Cholesky, DMatrix, DVector, Dyn};
 
 use super::kernel::{Kernel, dist, squared_dist};
-use super::linalg::{Factor, dot, mirror_lower, vectorised};
+use super::linalg::{Factor, dot, mirror_lower, vectorised, weighted_sum};
 use crate::core::doe::{LhsCriterion, LhsSettings, latin_hypercube};
 use crate::core::optim::{LbfgsbSettings, LineSearch, minimize_lbfgsb};
 
@@ -579,26 +579,6 @@ fn product_factors(kernel: Kernel, xk: &[f64], xjk: f64, poly: &mut [f64], sum: 
         *p *= kernel.factor_poly(a);
         *s += a;
     }
-}
-
-/// `Σ_i c_i f(x_i)` in four interleaved partial sums (as [`dot`]), so that the loop
-/// vectorises; differs from the sequential sum by round-off only.
-#[inline(always)]
-fn weighted_sum(c: &[f64], x: &[f64], f: impl Fn(f64) -> f64) -> f64 {
-    let mut acc = [0.0; 4];
-    let (cc, xc) = (c.chunks_exact(4), x.chunks_exact(4));
-    let tail: f64 = cc
-        .remainder()
-        .iter()
-        .zip(xc.remainder())
-        .map(|(c, x)| c * f(*x))
-        .sum();
-    for (c, x) in cc.zip(xc) {
-        for q in 0..4 {
-            acc[q] += c[q] * f(x[q]);
-        }
-    }
-    (acc[0] + acc[1]) + (acc[2] + acc[3]) + tail
 }
 
 #[derive(Debug, Clone)]

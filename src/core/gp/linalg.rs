@@ -52,25 +52,31 @@ macro_rules! vectorised {
 }
 pub(crate) use vectorised;
 
-/// `Σ a_k b_k` in four interleaved partial sums, so that the additions do not wait on each
-/// other (one running sum is one chain of dependent additions, about 4 cycles each). Differs
-/// from the sequential sum by round-off only.
+/// `Σ c_k f(x_k)` in four interleaved partial sums, so that the additions do not wait on each
+/// other (one running sum is one chain of dependent additions, about 4 cycles each) and the
+/// loop vectorises. Differs from the sequential sum by round-off only.
 #[inline(always)]
-pub fn dot(a: &[f64], b: &[f64]) -> f64 {
+pub fn weighted_sum<T: Copy>(c: &[f64], x: &[T], f: impl Fn(T) -> f64) -> f64 {
     let mut acc = [0.0; 4];
-    let (ac, bc) = (a.chunks_exact(4), b.chunks_exact(4));
-    let tail: f64 = ac
+    let (cc, xc) = (c.chunks_exact(4), x.chunks_exact(4));
+    let tail: f64 = cc
         .remainder()
         .iter()
-        .zip(bc.remainder())
-        .map(|(x, y)| x * y)
+        .zip(xc.remainder())
+        .map(|(c, x)| c * f(*x))
         .sum();
-    for (x, y) in ac.zip(bc) {
-        for k in 0..4 {
-            acc[k] += x[k] * y[k];
+    for (c, x) in cc.zip(xc) {
+        for q in 0..4 {
+            acc[q] += c[q] * f(x[q]);
         }
     }
     (acc[0] + acc[1]) + (acc[2] + acc[3]) + tail
+}
+
+/// `Σ a_k b_k` ([`weighted_sum`]'s partial sums).
+#[inline(always)]
+pub fn dot(a: &[f64], b: &[f64]) -> f64 {
+    weighted_sum(a, b, |v| v)
 }
 
 /// Copies the lower triangle of the column-major `m × m` matrix `a` onto its upper triangle,
@@ -109,22 +115,10 @@ fn axpy(y: &mut [f64], a: f64, x: &[f64]) {
     }
 }
 
-/// [`dot`] with whole-number weights `w` (a resample's multiplicities), in the same four
-/// partial sums: `Σ a_k w_k`.
+/// [`dot`] with whole-number weights `w` (a resample's multiplicities): `Σ a_k w_k`.
 #[inline(always)]
 pub fn dot_counts(a: &[f64], w: &[u16]) -> f64 {
-    let mut acc = [0.0; 4];
-    let (ac, wc) = (a.chunks_exact(4), w.chunks_exact(4));
-    let mut tail = 0.0;
-    for (x, y) in ac.remainder().iter().zip(wc.remainder()) {
-        tail += x * f64::from(*y);
-    }
-    for (x, y) in ac.zip(wc) {
-        for k in 0..4 {
-            acc[k] += x[k] * f64::from(y[k]);
-        }
-    }
-    (acc[0] + acc[1]) + (acc[2] + acc[3]) + tail
+    weighted_sum(a, w, f64::from)
 }
 
 impl Factor {

@@ -347,11 +347,6 @@ impl RowTerms {
         (var, delta)
     }
 
-    /// The variance of `f` over the rows weighted by `w`.
-    fn variance(&self, w: &[u16]) -> f64 {
-        Self::variance_and_offset(&self.sums(w)).0
-    }
-
     /// [`RowTerms::sums`] for each of the weights `ws`, block of rows by block of rows: each
     /// block of the terms is read from memory once for all of `ws`, where one resample at a
     /// time read the whole 1 MB of terms (at 8192 rows and four inputs) from L3 each time.
@@ -463,9 +458,10 @@ fn point_estimates(gp: &Gp, design: &SensitivityDesign) -> PointEstimates {
     let rows = design.a.len();
     let (fa, fb, fab) = gp.pick_freeze_means(&design.a, &design.b);
     let terms = RowTerms::new(&fa, &fb, &fab);
-    let all = vec![1; rows];
-    let (first_order, total) = terms.estimates(&all);
-    let variance = terms.variance(&all);
+    // Every row once: one pass over the terms gives the estimates and the variance.
+    let all = terms.sums(&vec![1; rows]);
+    let (first_order, total) = terms.estimates_of_sums(&all);
+    let variance = RowTerms::variance_and_offset(&all).0;
     let resamples: Vec<(Vec<f64>, Vec<f64>)> = {
         use rayon::prelude::*;
         // A few chunks of resamples, in parallel: each reads the terms once.
