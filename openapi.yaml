@@ -3313,7 +3313,7 @@ components:
           type: string
         nugget_raised_from:
           type: [number, "null"]
-          description: The requested jitter when the Cholesky factorisation failed with it and the fit raised it (×100 at a time) to `nugget`; null when the requested value was used or the noise was estimated.
+          description: The jitter the fit started from (the requested one, or n·2.2e-16 on n samples if larger) when the Cholesky factorisation failed with it and the fit raised it (×100 at a time) to `nugget`; null when it was not raised or the noise was estimated.
         sensitivity:
           $ref: '#/components/schemas/Sensitivity'
         surrogate_mode:
@@ -3385,11 +3385,11 @@ components:
           type: [string, "null"]
           default: fixed
           description: |-
-            `fixed` (a jitter of 1e-12 of the process variance, raised ×100 only if the
-            factorisation fails, the raise recorded in the surrogate's `nugget_raised_from`:
-            built-in simulations are deterministic) or `estimated` (a noise variance by maximum
-            likelihood, for measured data). Default: `fixed` for built-in models, `estimated`
-            for external ones.
+            `fixed` (a jitter of 2.2e-14 of the process variance, or n·2.2e-16 on n samples if
+            larger; raised ×100 only if the factorisation fails, the raise recorded in the
+            surrogate's `nugget_raised_from`: built-in simulations are deterministic) or
+            `estimated` (a noise variance by maximum likelihood, for measured data). Default:
+            `fixed` for built-in models, `estimated` for external ones.
           enum: [fixed, estimated, null]
         starts:
           type: [integer, "null"]

@@ -104,10 +104,12 @@ enum Command {
         /// hyperparameter fitted by maximum likelihood.
         #[arg(long, default_value = "fixed", value_parser = named::<Noise>())]
         noise: Noise,
-        /// The fixed jitter, relative to the process variance, in [1e-12, 1e-2]: multiplied by
-        /// 100 while the factorisation fails (the diagnostics then give the requested value as
-        /// nugget_raised_from). The default interpolates smooth noise-free functions to near
-        /// machine precision; ignored with --noise estimated.
+        /// The fixed jitter, relative to the process variance, in [1e-14, 1e-2], and at least
+        /// n·ε (2.2e-16 per training point, the factorisation's round-off): multiplied by 100
+        /// while the factorisation fails (the diagnostics then give the value it started from
+        /// as nugget_raised_from). The default, 100 ε (2.2e-14, SMT's and egobox's), interpolates
+        /// smooth noise-free functions to near machine precision; ignored with --noise
+        /// estimated.
         #[arg(long, default_value_t = crate::core::gp::fit::DEFAULT_JITTER, value_parser = parse_nugget)]
         nugget: f64,
         /// Mean function, estimated by generalised least squares: constant or linear in x, or
@@ -372,12 +374,15 @@ impl<T: Named + Send + Sync> clap::builder::TypedValueParser for NamedParser<T> 
     }
 }
 
-/// `--nugget`: a number in [1e-12, MAX_NUGGET].
+/// `--nugget`: a number in [MIN_JITTER, MAX_NUGGET].
 fn parse_nugget(s: &str) -> Result<f64, String> {
-    let max = crate::core::gp::fit::MAX_NUGGET;
+    let (min, max) = (
+        crate::core::gp::fit::MIN_JITTER,
+        crate::core::gp::fit::MAX_NUGGET,
+    );
     match s.parse::<f64>() {
-        Ok(v) if (1e-12..=max).contains(&v) => Ok(v),
-        Ok(_) => Err(format!("{s} is outside the allowed range [1e-12, {max}]")),
+        Ok(v) if (min..=max).contains(&v) => Ok(v),
+        Ok(_) => Err(format!("{s} is outside the allowed range [{min:e}, {max}]")),
         Err(_) => Err(format!("'{s}' is not a number")),
     }
 }

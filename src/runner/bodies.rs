@@ -763,7 +763,7 @@ pub struct Surrogate {
     pub length_scales_unit_box: Vec<f64>,
     /// Nugget relative to the process variance.
     pub nugget: f64,
-    /// The requested jitter when the Cholesky factorisation failed with it and the fit raised it (×100 at a time) to `nugget`; null when the requested value was used or the noise was estimated.
+    /// The jitter the fit started from (the requested one, or n·2.2e-16 on n samples if larger) when the Cholesky factorisation failed with it and the fit raised it (×100 at a time) to `nugget`; null when it was not raised or the noise was estimated.
     pub nugget_raised_from: Option<f64>,
     /// Process variance, in `output_unit` squared.
     pub process_variance: f64,

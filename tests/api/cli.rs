@@ -148,7 +148,7 @@ fn bad_design_arguments_exit_non_zero_with_one_clear_line() {
             vec![
                 "fit", "--train", "a.csv", "--target", "y", "--test", "b.csv", "--nugget", "1e-20",
             ],
-            "1e-20 is outside the allowed range [1e-12, 0.01]",
+            "1e-20 is outside the allowed range [1e-14, 0.01]",
         ),
     ] {
         let (ok, _, err) = sprung(&args);

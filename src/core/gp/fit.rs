@@ -17,18 +17,31 @@ use super::linalg::{Factor, dot, mirror_lower, vectorised, weighted_sum};
 use crate::core::doe::{LhsCriterion, LhsSettings, latin_hypercube};
 use crate::core::optim::{LbfgsbSettings, LineSearch, minimize_lbfgsb};
 
-/// Default jitter of a fixed-noise fit, relative to the process variance. Small enough that a
-/// smooth noise-free response is interpolated to ~1e-10 of its range (the miss at the data is
-/// proportional to the jitter; SMT and egobox use about 2e-14); large enough that the
-/// correlation matrix of the designs sprung fits (up to a few thousand points, every
-/// eigenvalue at least the jitter) still factors: a Cholesky breaks down near `n·ε ≈ 2e-13`
-/// at n = 1000. Raised ×100 only when every start fails, and the raise is recorded.
-pub const DEFAULT_JITTER: f64 = 1e-12;
+/// Default jitter of a fixed-noise fit, relative to the process variance: `100 ε` (2.2e-14),
+/// SMT's and egobox's nugget. The miss at the data and the error between points grow with the
+/// jitter on smooth noise-free responses: with 1e-12, the former default, SMT's own Matérn 5/2
+/// on the peers' 200 Branin points tests at NRMSE 4.84e-5 instead of 2.58e-5, exactly what
+/// sprung's product Matérn 5/2 gave there (docs/BENCHMARKS.md, 2026-12-18, midday). Never below
+/// [`jitter_floor`] of the number of points; raised ×100 only when every start fails, and the
+/// raise is recorded.
+pub const DEFAULT_JITTER: f64 = 100.0 * f64::EPSILON;
+/// Smallest fixed jitter a caller may ask for (`--nugget`): below it `1 + g` is within a few
+/// dozen ulps of 1.
+pub const MIN_JITTER: f64 = 1e-14;
+/// The smallest jitter a fit on `n` points uses: `n ε`, the scale of a Cholesky's backward
+/// error on an `n`-point correlation matrix (the computed factor is exact for `R + ΔR` with
+/// `|ΔR| ≤ γ_(n+1) |L||Lᵀ|`, `γ_k ≈ k ε`: Higham, "Accuracy and Stability of Numerical
+/// Algorithms", 2nd ed., theorem 10.3). A smaller jitter is below the factorisation's own
+/// round-off: on the peers' 1000 Branin points `100 ε` let the squared exponential's intervals
+/// cover 0.857 of the test points, `n ε` (2.2e-13) 0.989, both more accurate than 1e-12.
+pub fn jitter_floor(n: usize) -> f64 {
+    n as f64 * f64::EPSILON
+}
 /// Largest nugget tried before giving up (relative to the process variance).
 pub const MAX_NUGGET: f64 = 1e-2;
 /// Bounds on an estimated noise ratio `g = var(ε)/σ²`. The lower one is the default jitter (the
-/// fit is then an interpolation; see also [`LengthScaleRange`] for the round-off floor of the
-/// outputs); above 1 the noise outweighs the signal and the data no longer say how the response
+/// fit is then an interpolation; see also [`LengthScaleRange`] for the round-off floors of the
+/// outputs and of the factorisation); above 1 the noise outweighs the signal and the data no longer say how the response
 /// varies.
 pub const NOISE_BOUNDS: (f64, f64) = (DEFAULT_JITTER, 1.0);
 /// Length scales are never below this (unit-box coordinates) whatever the design: below it
@@ -407,9 +420,9 @@ pub struct Diagnostics {
     pub noise_estimated: bool,
     /// Nugget times process variance, in output units² (the noise variance when estimated).
     pub noise_variance: f64,
-    /// The requested jitter when the Cholesky failed with it and the fit raised it (×100 at a
-    /// time) to [`Diagnostics::nugget`]; `None` when the requested jitter was used (or the
-    /// nugget was estimated).
+    /// The jitter the fit started from (the requested one, or [`jitter_floor`] of the points if
+    /// larger) when the Cholesky failed with it and the fit raised it (×100 at a time) to
+    /// [`Diagnostics::nugget`]; `None` when it was not raised (or the nugget was estimated).
     pub nugget_raised_from: Option<f64>,
     /// The automatic model choice, when the model was chosen.
     pub model_selection: Option<ModelSelection>,
@@ -843,8 +856,9 @@ pub struct LengthScaleRange {
     /// Five ranges, or ten spacings when the design is sparser than that.
     pub start_upper: f64,
     /// Smallest estimated noise ratio: [`NOISE_BOUNDS`]`.0`, or the square of the outputs'
-    /// round-off in standardised units (64 ε max|y| / sd) when that is larger, so that an
-    /// estimated noise never goes below what the numbers can resolve.
+    /// round-off in standardised units (64 ε max|y| / sd), or [`jitter_floor`] of the number
+    /// of points, whichever is largest, so that an estimated noise never goes below what the
+    /// numbers can resolve.
     pub noise_lower: f64,
 }
 
@@ -880,7 +894,9 @@ impl LengthScaleRange {
             upper: MAX_LENGTH_SCALE,
             start_lower,
             start_upper,
-            noise_lower: (resolution * resolution).clamp(NOISE_BOUNDS.0, 1e-2),
+            noise_lower: (resolution * resolution)
+                .max(jitter_floor(n))
+                .clamp(NOISE_BOUNDS.0, 1e-2),
         }
     }
 }
@@ -930,8 +946,8 @@ struct Optimum {
 }
 
 /// Maximises the likelihood from every start (on two threads from [`PARALLEL_FROM`] points) and
-/// rebuilds the best; a fixed jitter is raised ×100 (up to [`MAX_NUGGET`]) while every start
-/// fails.
+/// rebuilds the best; a fixed jitter (at least [`MIN_JITTER`] and [`jitter_floor`] of the
+/// points) is raised ×100 (up to [`MAX_NUGGET`]) while every start fails.
 fn optimise(
     kernel: Kernel,
     data: &Data,
@@ -959,7 +975,7 @@ fn optimise(
     } else {
         1
     };
-    let first = settings.nugget.max(1e-14);
+    let first = settings.nugget.max(MIN_JITTER).max(jitter_floor(data.n));
     let mut nugget = first;
     loop {
         let param = if estimated {
@@ -1651,7 +1667,8 @@ impl Gp {
         self.nugget
     }
 
-    /// The requested jitter, when the fit had to raise it (see [`Diagnostics::nugget_raised_from`]).
+    /// The jitter the fit started from, when it had to raise it (see
+    /// [`Diagnostics::nugget_raised_from`]).
     pub fn nugget_raised_from(&self) -> Option<f64> {
         self.nugget_raised_from
     }

@@ -293,11 +293,11 @@ pub struct SurrogateRequest {
     /// predicted responses with the samples' normalisation.
     #[schemars(extend("default" = "per_score"))]
     pub mode: Option<SurrogateMode>,
-    /// `fixed` (a jitter of 1e-12 of the process variance, raised ×100 only if the
-    /// factorisation fails, the raise recorded in the surrogate's `nugget_raised_from`:
-    /// built-in simulations are deterministic) or `estimated` (a noise variance by maximum
-    /// likelihood, for measured data). Default: `fixed` for built-in models, `estimated`
-    /// for external ones.
+    /// `fixed` (a jitter of 2.2e-14 of the process variance, or n·2.2e-16 on n samples if
+    /// larger; raised ×100 only if the factorisation fails, the raise recorded in the
+    /// surrogate's `nugget_raised_from`: built-in simulations are deterministic) or
+    /// `estimated` (a noise variance by maximum likelihood, for measured data). Default:
+    /// `fixed` for built-in models, `estimated` for external ones.
     #[schemars(extend("default" = "fixed"))]
     pub noise: Option<Noise>,
     /// The processes' mean function, estimated by generalised least squares; `auto` chooses
