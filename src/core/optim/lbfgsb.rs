@@ -364,6 +364,91 @@ mod tests {
         }
     }
 
+    /// The study's local searches' settings (`core::study::local_minimum`), with the restart
+    /// as given.
+    fn study_settings(restart_when_stalled: bool) -> LbfgsbSettings {
+        LbfgsbSettings {
+            memory: 10,
+            max_iter: 500,
+            ftol: 1e-15,
+            gtol: 1e-9,
+            line_search: LineSearch::Interpolating,
+            restart_when_stalled,
+            first_step: 0.01,
+        }
+    }
+
+    #[test]
+    fn a_stalled_search_restarts_from_steepest_descent_and_reaches_the_tchebycheff_minimum() {
+        use crate::core::study::{TCHEBYCHEFF_AUGMENTATION as RHO, TCHEBYCHEFF_SHARPNESS as TAU};
+        // The study's smoothed Tchebycheff objective (`Surrogates::scalarised`: the max of
+        // a = w_h (z_h - h) and b = w_c (z_c - c) smoothed by a log-sum-exp of sharpness τ,
+        // plus ρ (a + b)) of two concave quadratic scores on the unit square,
+        //   h = 1 - (u - p)ᵀ A (u - p),  p = (-0.5, 0),  A = [[1, 0.9], [0.9, 1]],
+        //   c = 1 - (u - q)ᵀ B (u - q),  q = (1, 0.5),   B = [[1, 0.5], [0.5, 1]],
+        // at the ratio 0.7:0.3 from the utopia point (1, 1) + the study's margin 1e-3,
+        // searched from the centre with the study's settings. Its minimum lies on the ridge
+        // a = b, on the bound u1 = 0.
+        let (wh, wc) = (0.7, 0.3);
+        let (zh, zc) = (1.0 + 1e-3, 1.0 + 1e-3);
+        let quadratic = |m: [[f64; 2]; 2], centre: [f64; 2], u: &[f64]| {
+            let e = [u[0] - centre[0], u[1] - centre[1]];
+            let me = [
+                m[0][0] * e[0] + m[0][1] * e[1],
+                m[1][0] * e[0] + m[1][1] * e[1],
+            ];
+            (e[0] * me[0] + e[1] * me[1], [2.0 * me[0], 2.0 * me[1]])
+        };
+        let f = |u: &[f64]| {
+            let (qa, ga) = quadratic([[1.0, 0.9], [0.9, 1.0]], [-0.5, 0.0], u);
+            let (qb, gb) = quadratic([[1.0, 0.5], [0.5, 1.0]], [1.0, 0.5], u);
+            let (a, b) = (wh * (zh - (1.0 - qa)), wc * (zc - (1.0 - qb)));
+            let m = a.max(b);
+            let (ea, eb) = ((TAU * (a - m)).exp(), (TAU * (b - m)).exp());
+            let (pa, pb) = (ea / (ea + eb) + RHO, eb / (ea + eb) + RHO);
+            Some((
+                m + (ea + eb).ln() / TAU + RHO * (a + b),
+                (0..2)
+                    .map(|i| pa * wh * ga[i] + pb * wc * gb[i])
+                    .collect::<Vec<f64>>(),
+            ))
+        };
+        // The objective is convex (a log-sum-exp, increasing in both arguments, of convex
+        // quadratics, plus their positive sum), so f(y) >= f(x) + ∇f(x)ᵀ(y - x) everywhere,
+        // and the least of the right side over the box bounds the minimum from below:
+        // f(x) + Σ min(g_i (0 - x_i), g_i (1 - x_i)). At the true minimum the bound is tight.
+        let lower_bound = |x: &[f64]| {
+            let (v, g) = f(x).unwrap();
+            v + (0..2)
+                .map(|i| (-g[i] * x[i]).min(g[i] * (1.0 - x[i])))
+                .sum::<f64>()
+        };
+        let (lo, hi) = ([0.0, 0.0], [1.0, 1.0]);
+        let on = minimize_lbfgsb(f, &[0.5, 0.5], &lo, &hi, &study_settings(true)).unwrap();
+        let off = minimize_lbfgsb(f, &[0.5, 0.5], &lo, &hi, &study_settings(false)).unwrap();
+        let minimum_at_least = lower_bound(&on.x);
+        // With the restart the search ends within 1e-9 of the certified minimum (measured:
+        // 4.4e-16, round-off; 1e-9 is five orders of magnitude below the shortfall without it).
+        assert!(
+            on.value - minimum_at_least < 1e-9,
+            "with the restart: {} at {:?}, the minimum is at least {minimum_at_least}",
+            on.value,
+            on.x
+        );
+        // Without it the same search stops at iteration 27, at (0.22766, 1.3e-14): u1 sits
+        // 1.3e-14 inside its bound, so it is not held there, and the quasi-Newton direction
+        // (0.037, -0.044) pushes it into the bound, where the projection stops it, while the
+        // move in u0 is uphill; 40 backtracks (down to 2⁻⁴⁰) find no decrease. Measured 4.8e-4
+        // above the minimum, at 0.372120 against 0.371642; with the restart's branch switched
+        // off in `minimize_lbfgsb`, the first assertion failed with that 0.372120.
+        assert!(
+            off.value - minimum_at_least > 1e-4,
+            "without the restart: {} at {:?}, the minimum is at least {minimum_at_least}",
+            off.value,
+            off.x
+        );
+    }
+
     #[test]
     fn backs_off_from_points_where_the_objective_fails() {
         // f undefined for x > 1.5; the minimum of (x-1)² is inside the defined part.
