@@ -1673,25 +1673,18 @@ mod tests {
         assert!(p.margin > 1.4 && p.probability_feasible > 0.99, "{p:?}");
     }
 
-    #[test]
-    fn the_front_holds_the_tchebycheff_optimum_of_every_sweep_ratio_where_the_front_is_broken() {
-        // h = u and c = 1 - u + 0.25 sin(4πu) on [0, 1]: c rises twice as h grows, so the
-        // front is in pieces and the Tchebycheff optimum jumps from one to the next as the
-        // ratio moves. The sweep must land on the global optimum at every ratio, neither
-        // jumping early (a unit first step from the previous optimum did, at 0.82) nor
-        // staying on a piece after the optimum has left it.
+    /// Surrogates of `responses(u) = [h, c]` from `n` evenly spaced samples of u in [0, 1], with
+    /// both maximised.
+    fn one_parameter_front(
+        n: usize,
+        responses: impl Fn(f64) -> [f64; 2],
+    ) -> (Surrogates, Space, Evaluated) {
         use crate::core::doe::Dimension;
         use crate::core::score::Objectives;
-        let unit_x: Vec<Vec<f64>> = (0..25).map(|i| vec![i as f64 / 24.0]).collect();
-        let responses = unit_x
-            .iter()
-            .map(|u| {
-                let u = u[0];
-                vec![u, 1.0 - u + 0.25 * (4.0 * std::f64::consts::PI * u).sin()]
-            })
-            .collect();
+        let unit_x: Vec<Vec<f64>> = (0..n).map(|i| vec![i as f64 / (n - 1) as f64]).collect();
+        let responses = unit_x.iter().map(|u| responses(u[0]).to_vec()).collect();
         let ev = Evaluated {
-            index: (0..25).collect(),
+            index: (0..n).collect(),
             unit_x,
             responses,
         };
@@ -1699,11 +1692,22 @@ mod tests {
         let sur =
             fit_surrogates(&ev, &obj, &GpSettings::default(), SurrogateMode::PerScore).unwrap();
         let space = Space::new(vec![Dimension::linear("u", 0.0, 1.0)]).unwrap();
-        let seed = 3;
-        let front = pareto_front(&sur, &space, &ev, seed);
+        (sur, space, ev)
+    }
+
+    /// Checks that the front of one-parameter surrogates holds, at every sweep ratio, a
+    /// Tchebycheff point as close to the utopia point as the surrogates' best, and returns
+    /// that best's parameter at each ratio.
+    fn assert_the_front_holds_every_tchebycheff_optimum(
+        sur: &Surrogates,
+        space: &Space,
+        ev: &Evaluated,
+        seed: u64,
+    ) -> Vec<f64> {
+        let front = pareto_front(sur, space, ev, seed);
         // The reference: the surrogates' means on a grid of 10 001 points (spacing 1e-4; the
         // means' slopes are O(1), so the grid's best is within 1e-4 of the optimum).
-        let ideal = sur.ideal(&space, &ev.unit_x, seed.wrapping_add(900));
+        let ideal = sur.ideal(space, &ev.unit_x, seed.wrapping_add(900));
         let grid: Vec<(f64, f64)> = (0..=10_000)
             .map(|i| {
                 let u = [i as f64 / 10_000.0];
@@ -1713,8 +1717,7 @@ mod tests {
                 )
             })
             .collect();
-        let mut jumps = 0;
-        let mut previous_best: Option<f64> = None;
+        let mut optima = Vec::with_capacity(FRONT_SWEEP_RATIOS);
         for k in 0..FRONT_SWEEP_RATIOS {
             let w = k as f64 / (FRONT_SWEEP_RATIOS - 1) as f64;
             let distance = |(h, c): (f64, f64)| (w * (ideal.0 - h)).max((1.0 - w) * (ideal.1 - c));
@@ -1724,10 +1727,7 @@ mod tests {
                 .map(|(i, &p)| (i as f64 / 10_000.0, distance(p)))
                 .min_by(|a, b| a.1.total_cmp(&b.1))
                 .unwrap();
-            if previous_best.is_some_and(|b| (b - best_u).abs() > 0.1) {
-                jumps += 1;
-            }
-            previous_best = Some(best_u);
+            optima.push(best_u);
             let found = front
                 .points
                 .iter()
@@ -1741,8 +1741,48 @@ mod tests {
                 "ratio {w}: the front's Tchebycheff points' best distance {found} against {best} at u = {best_u}"
             );
         }
+        optima
+    }
+
+    #[test]
+    fn the_front_holds_the_tchebycheff_optimum_of_every_sweep_ratio_where_the_front_is_broken() {
+        // h = u and c = 1 - u + 0.25 sin(4πu) on [0, 1]: c rises twice as h grows, so the
+        // front is in pieces and the Tchebycheff optimum jumps from one to the next as the
+        // ratio moves. The sweep must land on the global optimum at every ratio, neither
+        // jumping early (a unit first step from the previous optimum did, at 0.82) nor
+        // staying on a piece after the optimum has left it.
+        let (sur, space, ev) = one_parameter_front(25, |u| {
+            [u, 1.0 - u + 0.25 * (4.0 * std::f64::consts::PI * u).sin()]
+        });
+        let optima = assert_the_front_holds_every_tchebycheff_optimum(&sur, &space, &ev, 3);
         // The case tests what it says: the optimum does jump between pieces.
-        assert!(jumps >= 1, "the global optimum never jumped");
+        assert!(
+            optima.windows(2).any(|p| (p[1] - p[0]).abs() > 0.1),
+            "the global optimum never jumped: {optima:?}"
+        );
+    }
+
+    #[test]
+    fn the_tchebycheff_sweep_leaves_a_basin_the_front_has_left_from_a_sample_in_the_new_one() {
+        // h = (u - 0.6)² and c = (u - 0.35)² on [0, 1]: both fall as u leaves either end, so
+        // each end is a basin of its own and the front is the two ends, u = 1 (comfort: c is
+        // largest there) and u = 0 (handling). Normalised over the samples, u = 1 scores
+        // about (0.44, 1) and u = 0 about (1, 0.29), so from the utopia point (1, 1) + 1e-3
+        // the Tchebycheff distance is 0.557 w at u = 1 and 0.711 (1 - w) at u = 0: the
+        // optimum is u = 1 up to w = 0.56 and u = 0 from 0.58. The sweep starts at u = 1
+        // (w = 0) and its continuation never leaves it, since the projected gradient there
+        // is zero for every w; only a guard, the sample at u = 0, whose distance is below the
+        // continuation's from 0.58, reaches the other end. With the guards switched off (none
+        // taken) the front stayed at u = 1 and the check failed at ratio 0.58, distance 0.3231
+        // against 0.2988 at u = 0 (the broken-front test above still passed).
+        let (sur, space, ev) = one_parameter_front(25, |u| [(u - 0.6).powi(2), (u - 0.35).powi(2)]);
+        let optima = assert_the_front_holds_every_tchebycheff_optimum(&sur, &space, &ev, 3);
+        // The case tests what it says: the optimum is at u = 1 at the first ratio and at
+        // u = 0 at the last.
+        assert!(
+            optima[0] > 0.99 && optima[FRONT_SWEEP_RATIOS - 1] < 0.01,
+            "{optima:?}"
+        );
     }
 
     #[test]
