@@ -33,7 +33,7 @@ pub const MIN_JITTER: f64 = 1e-14;
 /// `|ΔR| ≤ γ_(n+1) |L||Lᵀ|`, `γ_k ≈ k ε`: Higham, "Accuracy and Stability of Numerical
 /// Algorithms", 2nd ed., theorem 10.3). A smaller jitter is below the factorisation's own
 /// round-off: on the peers' 1000 Branin points `100 ε` let the squared exponential's intervals
-/// cover 0.857 of the test points, `n ε` (2.2e-13) 0.989, both more accurate than 1e-12.
+/// cover 0.857 of the test points, `n ε` (2.2e-13) 0.988, both more accurate than 1e-12.
 pub fn jitter_floor(n: usize) -> f64 {
     n as f64 * f64::EPSILON
 }
@@ -41,8 +41,8 @@ pub fn jitter_floor(n: usize) -> f64 {
 pub const MAX_NUGGET: f64 = 1e-2;
 /// Bounds on an estimated noise ratio `g = var(ε)/σ²`. The lower one is the default jitter (the
 /// fit is then an interpolation; see also [`LengthScaleRange`] for the round-off floors of the
-/// outputs and of the factorisation); above 1 the noise outweighs the signal and the data no longer say how the response
-/// varies.
+/// outputs and of the factorisation); above 1 the noise outweighs the signal and the data no
+/// longer say how the response varies.
 pub const NOISE_BOUNDS: (f64, f64) = (DEFAULT_JITTER, 1.0);
 /// Length scales are never below this (unit-box coordinates) whatever the design: below it
 /// the correlation between points a thousandth of the range apart is already near 0.
