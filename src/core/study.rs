@@ -352,6 +352,24 @@ pub const TCHEBYCHEFF_SHARPNESS: f64 = 2000.0;
 /// Augmentation ρ of the Tchebycheff scalarisation, which keeps weakly dominated points out.
 pub const TCHEBYCHEFF_AUGMENTATION: f64 = 1e-3;
 
+/// The augmented Tchebycheff / achievement distance of the weighted shortfalls `a = w_h (z_h -
+/// h)` and `b = w_c (z_c - c)`: `max(a, b) + ρ (a + b)`, with the max smoothed by a log-sum-exp
+/// of sharpness τ ([`TCHEBYCHEFF_SHARPNESS`]; error at most ln 2 / τ) and ρ =
+/// [`TCHEBYCHEFF_AUGMENTATION`]. Returns the value and its partial derivatives in `a` and `b`.
+pub(crate) fn smoothed_tchebycheff(a: f64, b: f64) -> (f64, f64, f64) {
+    let m = a.max(b);
+    let (ea, eb) = (
+        (TCHEBYCHEFF_SHARPNESS * (a - m)).exp(),
+        (TCHEBYCHEFF_SHARPNESS * (b - m)).exp(),
+    );
+    let v = m + (ea + eb).ln() / TCHEBYCHEFF_SHARPNESS + TCHEBYCHEFF_AUGMENTATION * (a + b);
+    (
+        v,
+        ea / (ea + eb) + TCHEBYCHEFF_AUGMENTATION,
+        eb / (ea + eb) + TCHEBYCHEFF_AUGMENTATION,
+    )
+}
+
 /// Predicted scores at a point.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct PredictedScores {
@@ -625,21 +643,8 @@ impl Surrogates {
                     ))
                 }
                 Scalarisation::Tchebycheff | Scalarisation::Achievement => {
-                    // Augmented Tchebycheff / achievement: max_i w_i (z_i - f_i) + ρ Σ w_i (z_i - f_i), with the
-                    // max smoothed by a log-sum-exp of sharpness τ (error at most ln 2 / τ).
-                    let (a, b) = (ratio.handling * (zh - mh), ratio.comfort * (zc - mc));
-                    let m = a.max(b);
-                    let (ea, eb) = (
-                        (TCHEBYCHEFF_SHARPNESS * (a - m)).exp(),
-                        (TCHEBYCHEFF_SHARPNESS * (b - m)).exp(),
-                    );
-                    let v = m
-                        + (ea + eb).ln() / TCHEBYCHEFF_SHARPNESS
-                        + TCHEBYCHEFF_AUGMENTATION * (a + b);
-                    let (pa, pb) = (
-                        ea / (ea + eb) + TCHEBYCHEFF_AUGMENTATION,
-                        eb / (ea + eb) + TCHEBYCHEFF_AUGMENTATION,
-                    );
+                    let (v, pa, pb) =
+                        smoothed_tchebycheff(ratio.handling * (zh - mh), ratio.comfort * (zc - mc));
                     Some((
                         v,
                         gh.iter()
@@ -800,27 +805,24 @@ fn local_minimum<F>(f: F, x0: &[f64], lo: &[f64], hi: &[f64]) -> Option<BoundedR
 where
     F: FnMut(&[f64]) -> Option<(f64, Vec<f64>)>,
 {
-    minimize_lbfgsb(
-        f,
-        x0,
-        lo,
-        hi,
-        &LbfgsbSettings {
-            memory: 10,
-            max_iter: 500,
-            ftol: 1e-15,
-            gtol: 1e-9,
-            // The Tchebycheff objectives have a sharp ridge (their smoothed max): halving
-            // stalled on it (docs/BENCHMARKS.md, 2026-12-18).
-            line_search: LineSearch::Interpolating,
-            restart_when_stalled: true,
-            // A hundredth of the box: the continuations' starts are the neighbouring ratio's
-            // optimum, and a unit first step jumped from it to another basin (the broken-front
-            // test below).
-            first_step: 0.01,
-        },
-    )
+    minimize_lbfgsb(f, x0, lo, hi, &LOCAL_SEARCH)
 }
+
+/// The settings of [`local_minimum`].
+pub(crate) const LOCAL_SEARCH: LbfgsbSettings = LbfgsbSettings {
+    memory: 10,
+    max_iter: 500,
+    ftol: 1e-15,
+    gtol: 1e-9,
+    // The Tchebycheff objectives have a sharp ridge (their smoothed max): halving
+    // stalled on it (docs/BENCHMARKS.md, 2026-12-18).
+    line_search: LineSearch::Interpolating,
+    restart_when_stalled: true,
+    // A hundredth of the box: the continuations' starts are the neighbouring ratio's
+    // optimum, and a unit first step jumped from it to another basin (the broken-front
+    // test below).
+    first_step: 0.01,
+};
 
 /// Rounds a relaxed optimum's discrete coordinates to levels: nearest level, then greedy
 /// moves to a neighbouring level of one parameter while they lower `value`, then `polish`

@@ -364,33 +364,29 @@ mod tests {
         }
     }
 
-    /// The study's local searches' settings (`core::study::local_minimum`), with the restart
+    /// The study's local searches' settings (`core::study::LOCAL_SEARCH`), with the restart
     /// as given.
     fn study_settings(restart_when_stalled: bool) -> LbfgsbSettings {
         LbfgsbSettings {
-            memory: 10,
-            max_iter: 500,
-            ftol: 1e-15,
-            gtol: 1e-9,
-            line_search: LineSearch::Interpolating,
             restart_when_stalled,
-            first_step: 0.01,
+            ..crate::core::study::LOCAL_SEARCH
         }
     }
 
     #[test]
     fn a_stalled_search_restarts_from_steepest_descent_and_reaches_the_tchebycheff_minimum() {
-        use crate::core::study::{TCHEBYCHEFF_AUGMENTATION as RHO, TCHEBYCHEFF_SHARPNESS as TAU};
-        // The study's smoothed Tchebycheff objective (`Surrogates::scalarised`: the max of
-        // a = w_h (z_h - h) and b = w_c (z_c - c) smoothed by a log-sum-exp of sharpness τ,
-        // plus ρ (a + b)) of two concave quadratic scores on the unit square,
+        use crate::core::study::{UTOPIA_MARGIN, smoothed_tchebycheff};
+        // The study's smoothed Tchebycheff objective (`smoothed_tchebycheff`, as
+        // `Surrogates::scalarised` uses it: the max of a = w_h (z_h - h) and b = w_c (z_c - c)
+        // smoothed by a log-sum-exp of sharpness τ, plus ρ (a + b)) of two concave quadratic
+        // scores on the unit square,
         //   h = 1 - (u - p)ᵀ A (u - p),  p = (-0.5, 0),  A = [[1, 0.9], [0.9, 1]],
         //   c = 1 - (u - q)ᵀ B (u - q),  q = (1, 0.5),   B = [[1, 0.5], [0.5, 1]],
         // at the ratio 0.7:0.3 from the utopia point (1, 1) + the study's margin 1e-3,
         // searched from the centre with the study's settings. Its minimum lies on the ridge
         // a = b, on the bound u1 = 0.
         let (wh, wc) = (0.7, 0.3);
-        let (zh, zc) = (1.0 + 1e-3, 1.0 + 1e-3);
+        let (zh, zc) = (1.0 + UTOPIA_MARGIN, 1.0 + UTOPIA_MARGIN);
         let quadratic = |m: [[f64; 2]; 2], centre: [f64; 2], u: &[f64]| {
             let e = [u[0] - centre[0], u[1] - centre[1]];
             let me = [
@@ -403,11 +399,9 @@ mod tests {
             let (qa, ga) = quadratic([[1.0, 0.9], [0.9, 1.0]], [-0.5, 0.0], u);
             let (qb, gb) = quadratic([[1.0, 0.5], [0.5, 1.0]], [1.0, 0.5], u);
             let (a, b) = (wh * (zh - (1.0 - qa)), wc * (zc - (1.0 - qb)));
-            let m = a.max(b);
-            let (ea, eb) = ((TAU * (a - m)).exp(), (TAU * (b - m)).exp());
-            let (pa, pb) = (ea / (ea + eb) + RHO, eb / (ea + eb) + RHO);
+            let (v, pa, pb) = smoothed_tchebycheff(a, b);
             Some((
-                m + (ea + eb).ln() / TAU + RHO * (a + b),
+                v,
                 (0..2)
                     .map(|i| pa * wh * ga[i] + pb * wc * gb[i])
                     .collect::<Vec<f64>>(),
